@@ -1,0 +1,72 @@
+"""The ``hop-designer`` command line.
+
+``hop-designer`` alone serves the web app; the subcommands are listed in ``COMMANDS``.
+Errors of the library (:class:`core.HopDesignerError`) end the command with status 2 and one
+line on stderr; nothing else is printed for them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+from types import ModuleType
+
+from core.errors import HopDesignerError
+
+__all__ = ["COMMANDS", "build_parser", "main"]
+
+#: Modules under ``app.commands`` that make up the subcommands, in the order ``--help`` lists them.
+COMMANDS: tuple[str, ...] = ()
+
+DEFAULT_COMMAND = "serve"
+
+
+def _load(name: str) -> ModuleType:
+    return importlib.import_module(f"app.commands.{name}")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Build the argument parser with every registered subcommand."""
+    parser = argparse.ArgumentParser(
+        prog="hop-designer",
+        description="Design, check and export hopping motions at the resonance frequency.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMANDS:
+        module = _load(name)
+        command_parser = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
+        module.add_arguments(command_parser)
+        command_parser.set_defaults(_module=module)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line and return its exit status.
+
+    Args:
+        argv: Arguments without the program name; ``sys.argv[1:]`` when None.
+
+    Returns:
+        0 on success, 2 when the design or the input is refused.
+    """
+    parser = build_parser()
+    args_list = list(sys.argv[1:] if argv is None else argv)
+    if not args_list or args_list[0].startswith("-") and args_list[0] not in ("-h", "--help"):
+        if DEFAULT_COMMAND in COMMANDS:
+            args_list.insert(0, DEFAULT_COMMAND)
+    args = parser.parse_args(args_list)
+    module = getattr(args, "_module", None)
+    if module is None:
+        parser.print_help()
+        return 0
+    try:
+        return int(module.run(args))
+    except HopDesignerError as error:
+        print(f"hop-designer {args.command}: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
