@@ -1,0 +1,201 @@
+"""The design parameters of a hop, as a frozen, validated dataclass.
+
+The six parameters of the paper (z₀, z_d, v_m, t_mx, T_f, δ₁) plus what the whole motion needs
+(number of hops, which coupled parameter is derived, the start-up and landing, the robot's mass and
+sole). Units are SI throughout: [m], [s], [Hz], [kg].
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, Literal, cast
+
+from core.errors import InvalidParameter
+
+__all__ = ["DERIVABLE", "PARAMETER_KEYS", "HopParams"]
+
+#: The coupled parameters that the planner can compute from the other two.
+DERIVABLE: tuple[str, ...] = ("T_f", "z_d", "delta_1")
+
+Derive = Literal["T_f", "z_d", "delta_1"]
+
+
+@dataclass(frozen=True)
+class HopParams:
+    """Parameters of a multi-hop motion.
+
+    The vertical CoM follows z'' = ω²z − g in support with ω = 2π·δ₁ [rad/s]. The paper writes
+    ω = δ₁ with δ₁ in Hz; taken literally that mixes units, so here δ₁ is a frequency in [Hz] and
+    ω its angular frequency.
+
+    Attributes:
+        z0: CoM height at touch-down and lift-off, above the sole [m].
+        z_d: Lowest CoM height in support [m].
+        v_m: Average forward CoM speed over the first support phase [m/s].
+        t_mx: Instant of minimum forward speed, as a fraction of the support period T_s (0 < t_mx < 1);
+            the paper's absolute t_mx is ``t_mx * T_s`` [s].
+        T_f: Flight time [s].
+        delta_1: Base resonance frequency [Hz].
+        hops: Number of flight phases (≥ 1).
+        derive: The coupled parameter computed from the other two: "T_f", "z_d" or "delta_1".
+            The given value of that parameter is ignored (the plan reports it as such).
+        x0: CoM x in the first foothold's sole frame at the (virtual) touch-down of hop 1 [m].
+        g: Gravitational acceleration [m/s²].
+        mass: Total robot mass [kg], for the ground reaction force.
+        sole_x: Support polygon's x-range in the sole frame, (back, front) [m].
+        zmp_margin: Distance to a sole edge below which the ZMP draws a warning [m].
+        t_rest: Standing still before the start-up and after the landing [s].
+        t_startup: Duration of the start-up from rest into the first support phase [s].
+        t_landing: Duration of the landing from the bottom of the last compression to rest [s].
+        swing_height: Foot clearance at mid-flight [m].
+        L_y: Designated pitch angular momentum about the CoM, as (time [s], L_y [kg·m²/s]) knots,
+            linearly interpolated and held constant outside; empty means L_y = 0.
+    """
+
+    z0: float = 0.40
+    z_d: float = 0.365
+    v_m: float = 0.05
+    t_mx: float = 0.5
+    T_f: float = 0.05
+    delta_1: float = 0.845
+    hops: int = 3
+    derive: Derive = "T_f"
+    x0: float = 0.005
+    g: float = 9.81
+    mass: float = 18.042
+    sole_x: tuple[float, float] = (-0.07, 0.10)
+    zmp_margin: float = 0.01
+    t_rest: float = 0.5
+    t_startup: float = 1.0
+    t_landing: float = 1.0
+    swing_height: float = 0.02
+    L_y: tuple[tuple[float, float], ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        """Validate types and ranges; raise :class:`InvalidParameter` naming the field."""
+        for name in (
+            "z0", "z_d", "v_m", "t_mx", "T_f", "delta_1", "x0", "g", "mass",
+            "zmp_margin", "t_rest", "t_startup", "t_landing", "swing_height",
+        ):  # fmt: skip
+            object.__setattr__(self, name, _real(name, getattr(self, name)))
+        if isinstance(self.hops, bool) or not isinstance(self.hops, int):
+            raise InvalidParameter(f"hops must be a whole number, got {self.hops!r}")
+        if self.hops < 1:
+            raise InvalidParameter(f"hops = {self.hops} must be at least 1")
+        if self.derive not in DERIVABLE:
+            raise InvalidParameter(f"derive = {self.derive!r} is not one of {', '.join(DERIVABLE)}")
+        _positive("z0", self.z0, "m")
+        _positive("z_d", self.z_d, "m")
+        _positive("delta_1", self.delta_1, "Hz", skip=self.derive == "delta_1")
+        _positive("T_f", self.T_f, "s", skip=self.derive == "T_f")
+        _positive("g", self.g, "m/s²")
+        _positive("mass", self.mass, "kg")
+        _positive("t_startup", self.t_startup, "s")
+        _positive("t_landing", self.t_landing, "s")
+        if not 0.0 < self.t_mx < 1.0:
+            raise InvalidParameter(f"t_mx = {self.t_mx:.3f} must lie strictly between 0 and 1 (a fraction of T_s)")
+        for name in ("t_rest", "swing_height", "zmp_margin"):
+            if getattr(self, name) < 0.0:
+                raise InvalidParameter(f"{name} = {getattr(self, name):.3f} must not be negative")
+        sole = tuple(self.sole_x)
+        if len(sole) != 2:
+            raise InvalidParameter(f"sole_x must be (back, front) [m], got {self.sole_x!r}")
+        back, front = _real("sole_x[0]", sole[0]), _real("sole_x[1]", sole[1])
+        if not back < front:
+            raise InvalidParameter(f"sole_x = ({back:.3f}, {front:.3f}) m: the back edge must lie behind the front")
+        object.__setattr__(self, "sole_x", (back, front))
+        knots = tuple((_real("L_y time", k[0]), _real("L_y value", k[1])) for k in self.L_y)
+        times = [k[0] for k in knots]
+        if any(b <= a for a, b in itertools.pairwise(times)):
+            raise InvalidParameter(f"L_y knot times must increase strictly, got {times}")
+        object.__setattr__(self, "L_y", knots)
+
+    @property
+    def omega(self) -> float:
+        """Angular resonance frequency ω = 2π·δ₁ [rad/s] (of the given δ₁)."""
+        return 2.0 * math.pi * self.delta_1
+
+    def replace(self, **changes: Any) -> HopParams:
+        """Return a copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the parameters as JSON-ready plain values."""
+        out = dataclasses.asdict(self)
+        out["sole_x"] = list(self.sole_x)
+        out["L_y"] = [list(k) for k in self.L_y]
+        return out
+
+    @classmethod
+    def from_dict(cls, values: Mapping[str, Any], base: HopParams | None = None) -> HopParams:
+        """Build parameters from a mapping, on top of ``base`` (the defaults when None).
+
+        Raises:
+            InvalidParameter: On an unknown key (the valid keys are listed) or a bad value.
+        """
+        unknown = sorted(set(values) - set(PARAMETER_KEYS))
+        if unknown:
+            raise InvalidParameter(f"unknown parameter {', '.join(unknown)}; valid keys: {', '.join(PARAMETER_KEYS)}")
+        changes = dict(values)
+        if "sole_x" in changes and isinstance(changes["sole_x"], list):
+            changes["sole_x"] = tuple(changes["sole_x"])
+        if "L_y" in changes:
+            try:
+                changes["L_y"] = tuple(tuple(k) for k in changes["L_y"])
+            except TypeError as error:
+                raise InvalidParameter(f"L_y must be a list of [time, value] pairs, got {changes['L_y']!r}") from error
+        return dataclasses.replace(base if base is not None else cls(), **changes)
+
+    @classmethod
+    def parse_assignment(cls, text: str) -> tuple[str, Any]:
+        """Parse one ``KEY=VALUE`` of the command line into a key and a typed value.
+
+        Raises:
+            InvalidParameter: On a malformed assignment, an unknown key or a value of the wrong type.
+        """
+        key, sep, raw = text.partition("=")
+        key, raw = key.strip(), raw.strip()
+        if not sep or not key:
+            raise InvalidParameter(f"expected KEY=VALUE, got {text!r}")
+        if key not in PARAMETER_KEYS:
+            raise InvalidParameter(f"unknown parameter {key}; valid keys: {', '.join(PARAMETER_KEYS)}")
+        if key == "derive":
+            return key, raw
+        if key == "hops":
+            try:
+                return key, int(raw)
+            except ValueError as error:
+                raise InvalidParameter(f"hops must be a whole number, got {raw!r}") from error
+        if key in ("sole_x", "L_y"):
+            import json
+
+            try:
+                return key, json.loads(raw)
+            except json.JSONDecodeError as error:
+                raise InvalidParameter(f"{key} must be JSON, got {raw!r}") from error
+        try:
+            return key, float(raw)
+        except ValueError as error:
+            raise InvalidParameter(f"{key} must be a number, got {raw!r}") from error
+
+
+#: Every parameter key, in declaration order.
+PARAMETER_KEYS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(HopParams))
+
+
+def _real(name: str, value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise InvalidParameter(f"{name} must be a number, got {value!r}")
+    number = float(cast(float, value))
+    if not math.isfinite(number):
+        raise InvalidParameter(f"{name} = {number} is not finite")
+    return number
+
+
+def _positive(name: str, value: float, unit: str, *, skip: bool = False) -> None:
+    if not skip and value <= 0.0:
+        raise InvalidParameter(f"{name} = {value:.3f} {unit} must be positive")

@@ -1,0 +1,199 @@
+"""Closed forms of one support phase (eqs. 4-18) and of the coupling with a ballistic flight.
+
+Vertical: z'' = ω²z − g, so with z* = g/ω² the offset u = z − z* obeys u'' = ω²u. A bottom (ż = 0 at
+z = z_d) exists only for z_d > z*, and then (eq. 10, minus sign) ż₀ = −√((z₀ − z_d)(ω²z₀ − 2g + ω²z_d))
+and (eq. 8) T_s = (2/ω)·atanh(ż₀ω/(g − ω²z₀)). On level ground the flight is ballistic from z₀ back
+to z₀, so T_f = 2|ż₀|/g: z_d, T_f and δ₁ are coupled once z₀ is fixed.
+
+Horizontal: x'' = ω²(x − X_zmp) with a constant ZMP (eqs. 11-18).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from core.errors import InfeasibleHop
+
+__all__ = [
+    "HorizontalDesign",
+    "VerticalDesign",
+    "derive_vertical",
+    "horizontal_design",
+    "speed_ratio",
+    "v_m_for_touchdown_speed",
+    "x0_for_zmp",
+    "zmp_for_x0",
+]
+
+
+@dataclass(frozen=True)
+class VerticalDesign:
+    """The vertical support motion and the flight it implies.
+
+    Attributes:
+        z0: Touch-down and lift-off CoM height [m].
+        z_d: Lowest CoM height [m].
+        delta_1: Resonance frequency [Hz].
+        omega: ω = 2π·δ₁ [rad/s].
+        zdot0: Touch-down vertical CoM speed, negative (eq. 10, minus sign) [m/s].
+        T_s: Support period (eq. 8) [s].
+        T_f: Flight time 2|ż₀|/g [s].
+        g: Gravitational acceleration [m/s²].
+    """
+
+    z0: float
+    z_d: float
+    delta_1: float
+    omega: float
+    zdot0: float
+    T_s: float
+    T_f: float
+    g: float
+
+    @property
+    def z_star(self) -> float:
+        """Equilibrium height g/ω² of z'' = ω²z − g [m]."""
+        return self.g / self.omega**2
+
+    @property
+    def apex(self) -> float:
+        """Height of the flight apex above z₀, ż₀²/(2g) [m]."""
+        return self.zdot0**2 / (2.0 * self.g)
+
+
+def _hz(omega: float) -> float:
+    return omega / (2.0 * math.pi)
+
+
+def derive_vertical(z0: float, z_d: float, delta_1: float, T_f: float, g: float, derive: str) -> VerticalDesign:
+    """Compute the vertical design, deriving one of (T_f, z_d, δ₁) from the other two.
+
+    Args:
+        z0: Touch-down CoM height [m].
+        z_d: Lowest CoM height [m] (ignored when derived).
+        delta_1: Resonance frequency [Hz] (ignored when derived).
+        T_f: Flight time [s] (ignored when derived).
+        g: Gravitational acceleration [m/s²].
+        derive: "T_f", "z_d" or "delta_1".
+
+    Raises:
+        InfeasibleHop: When the condition of a bottom (z_d > g/ω²), of z_d < z₀, or of a real
+            derived value fails; the message gives the numbers and a feasible direction.
+    """
+    if derive == "z_d":
+        omega = 2.0 * math.pi * delta_1
+        z_star = g / omega**2
+        speed = g * T_f / 2.0
+        if z0 <= z_star:
+            raise InfeasibleHop(
+                f"z0 = {z0:.3f} m is not above g/ω² = {z_star:.3f} m at δ₁ = {delta_1:.3f} Hz: "
+                f"no z_d gives a bottom; raise z0 above {z_star:.3f} m or δ₁ above {_hz(math.sqrt(g / z0)):.3f} Hz"
+            )
+        radicand = (z0 - z_star) ** 2 - (speed / omega) ** 2
+        if radicand <= 0.0:
+            t_max = 2.0 * omega * (z0 - z_star) / g
+            raise InfeasibleHop(
+                f"T_f = {T_f:.3f} s needs a lift-off speed {speed:.3f} m/s that z0 = {z0:.3f} m "
+                f"cannot give at δ₁ = {delta_1:.3f} Hz: derived z_d has no real solution; "
+                f"T_f must stay below {t_max:.3f} s"
+            )
+        z_d = z_star + math.sqrt(radicand)
+    elif derive == "delta_1":
+        if not z_d < z0:
+            raise InfeasibleHop(f"z_d = {z_d:.3f} m is not below z0 = {z0:.3f} m: the CoM has no downward stroke")
+        speed = g * T_f / 2.0
+        omega = math.sqrt((speed**2 / (z0 - z_d) + 2.0 * g) / (z0 + z_d))
+        delta_1 = _hz(omega)
+    elif derive == "T_f":
+        omega = 2.0 * math.pi * delta_1
+    else:
+        raise InfeasibleHop(f"derive = {derive!r} is not one of T_f, z_d, delta_1")
+
+    z_star = g / omega**2
+    if derive == "delta_1" and z_d <= z_star:
+        t_min = 2.0 * math.sqrt(g / z_d) * (z0 - z_d) / g
+        raise InfeasibleHop(
+            f"T_f = {T_f:.3f} s is too short for z0 = {z0:.3f} m and z_d = {z_d:.3f} m: the derived "
+            f"δ₁ = {delta_1:.3f} Hz puts g/ω² = {z_star:.3f} m above z_d (the CoM has no bottom); "
+            f"T_f must exceed {t_min:.3f} s"
+        )
+    if not z_d < z0:
+        raise InfeasibleHop(f"z_d = {z_d:.3f} m is not below z0 = {z0:.3f} m: the CoM has no downward stroke")
+    if z_d <= z_star:
+        raise InfeasibleHop(
+            f"z_d = {z_d:.3f} m is below g/ω² = {z_star:.3f} m at δ₁ = {delta_1:.3f} Hz: the CoM has no bottom; "
+            f"raise z_d above {z_star:.3f} m or δ₁ above {_hz(math.sqrt(g / z_d)):.3f} Hz"
+        )
+    zdot0 = -math.sqrt((z0 - z_d) * (omega**2 * z0 - 2.0 * g + omega**2 * z_d))
+    T_s = 2.0 / omega * math.atanh(zdot0 * omega / (g - omega**2 * z0))
+    return VerticalDesign(
+        z0=z0, z_d=z_d, delta_1=delta_1, omega=omega, zdot0=zdot0, T_s=T_s, T_f=2.0 * abs(zdot0) / g, g=g
+    )
+
+
+@dataclass(frozen=True)
+class HorizontalDesign:
+    """One support phase's horizontal motion in its sole frame (eqs. 15-18).
+
+    Attributes:
+        x0: CoM x at touch-down [m].
+        x_d: CoM x at lift-off, x₀ + v_m·T_s (eq. 16) [m].
+        X_zmp: The constant ZMP (eq. 18) [m].
+        xdot0: Touch-down forward speed (eq. 15) [m/s].
+        xdot_e: Lift-off forward speed [m/s].
+        v_m: Average forward speed [m/s].
+    """
+
+    x0: float
+    x_d: float
+    X_zmp: float
+    xdot0: float
+    xdot_e: float
+    v_m: float
+
+
+def _sinh_pair(omega: float, T_s: float, t_mx: float) -> tuple[float, float]:
+    return math.sinh(omega * (T_s - t_mx)), math.sinh(omega * t_mx)
+
+
+def zmp_for_x0(x0: float, v_m: float, omega: float, T_s: float, t_mx: float) -> float:
+    """ZMP of eq. (18) for touch-down CoM x₀ [m], with t_mx absolute [s]."""
+    s1, s2 = _sinh_pair(omega, T_s, t_mx)
+    x_d = x0 + v_m * T_s
+    return (x0 * s1 + x_d * s2) / (s1 + s2)
+
+
+def x0_for_zmp(X_zmp: float, v_m: float, omega: float, T_s: float, t_mx: float) -> float:
+    """Touch-down CoM x₀ [m] that puts the ZMP of eq. (18) at ``X_zmp`` [m]."""
+    s1, s2 = _sinh_pair(omega, T_s, t_mx)
+    return X_zmp - v_m * T_s * s2 / (s1 + s2)
+
+
+def horizontal_design(x0: float, v_m: float, omega: float, T_s: float, t_mx: float) -> HorizontalDesign:
+    """Design one support phase's horizontal motion (eqs. 15, 16, 18).
+
+    Args:
+        x0: CoM x at touch-down in the sole frame [m].
+        v_m: Average forward speed [m/s].
+        omega: ω [rad/s].
+        T_s: Support period [s].
+        t_mx: Instant of minimum speed, absolute [s] (0 < t_mx < T_s).
+    """
+    s1, s2 = _sinh_pair(omega, T_s, t_mx)
+    X = zmp_for_x0(x0, v_m, omega, T_s, t_mx)
+    xdot0 = omega * v_m * T_s * math.cosh(omega * t_mx) / (s1 + s2)
+    return HorizontalDesign(
+        x0=x0, x_d=x0 + v_m * T_s, X_zmp=X, xdot0=xdot0, xdot_e=xdot0 * speed_ratio(omega, T_s, t_mx), v_m=v_m
+    )
+
+
+def speed_ratio(omega: float, T_s: float, t_mx: float) -> float:
+    """Lift-off over touch-down forward speed, cosh(ω(T_s − t_mx))/cosh(ω t_mx) (1 at t_mx = T_s/2)."""
+    return math.cosh(omega * (T_s - t_mx)) / math.cosh(omega * t_mx)
+
+
+def v_m_for_touchdown_speed(xdot0: float, omega: float, T_s: float, t_mx: float) -> float:
+    """Average speed v_m [m/s] of the support phase whose touch-down speed (eq. 15) is ``xdot0`` [m/s]."""
+    s1, s2 = _sinh_pair(omega, T_s, t_mx)
+    return xdot0 * (s1 + s2) / (omega * T_s * math.cosh(omega * t_mx))

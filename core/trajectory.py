@@ -1,0 +1,172 @@
+"""Piecewise analytic trajectories: polynomials plus cosh/sinh terms, evaluated vectorised.
+
+Every segment of a hop plan is, in its local time τ = t − t_start [s], a sum
+``Σ_k c_k τ^k (k ≤ 7) + c_cosh·cosh(ωτ) + c_sinh·sinh(ωτ)`` for each of four signals: the CoM x and z
+and the foot x and z [m]. Rest is a constant, the start-up and landing are quintics, the foot swing is
+a degree-6 bump, flight is a parabola, support is the closed form of z'' = ω²z − g and
+x'' = ω²(x − X_zmp). One basis matrix per derivative and one small matrix product per segment
+evaluate all four signals at once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["N_COEFFS", "PiecewiseTrajectory", "Segment", "hyperbolic", "polynomial", "quintic", "swing_bump"]
+
+#: Coefficients per signal: τ⁰ … τ⁷, cosh(ωτ), sinh(ωτ).
+N_COEFFS = 10
+_DEGREE = 7
+
+FloatArray = NDArray[np.float64]
+
+
+def polynomial(*coeffs: float) -> FloatArray:
+    """Coefficient row of a polynomial Σ c_k τ^k (at most degree 7)."""
+    row = np.zeros(N_COEFFS)
+    row[: len(coeffs)] = coeffs
+    return row
+
+
+def hyperbolic(offset: float, p0: float, v0: float, omega: float) -> FloatArray:
+    """Coefficient row of p'' = ω²(p − offset) from p(0) = p0, p'(0) = v0."""
+    row = np.zeros(N_COEFFS)
+    row[0] = offset
+    row[8] = p0 - offset
+    row[9] = v0 / omega
+    return row
+
+
+def quintic(p0: float, v0: float, a0: float, p1: float, v1: float, a1: float, T: float) -> FloatArray:
+    """Coefficient row of the quintic with the given position, velocity, acceleration at τ = 0 and τ = T."""
+    A = np.array(
+        [
+            [T**3, T**4, T**5],
+            [3 * T**2, 4 * T**3, 5 * T**4],
+            [6 * T, 12 * T**2, 20 * T**3],
+        ]
+    )
+    b = np.array(
+        [
+            p1 - (p0 + v0 * T + 0.5 * a0 * T**2),
+            v1 - (v0 + a0 * T),
+            a1 - a0,
+        ]
+    )
+    c3, c4, c5 = np.linalg.solve(A, b)
+    return polynomial(p0, v0, 0.5 * a0, c3, c4, c5)
+
+
+def swing_bump(height: float, T: float) -> FloatArray:
+    """Coefficient row of h·64·s³(1 − s)³ with s = τ/T: zero value, velocity, acceleration at both ends."""
+    scale = 64.0 * height
+    return polynomial(0.0, 0.0, 0.0, scale / T**3, -3 * scale / T**4, 3 * scale / T**5, -scale / T**6)
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One piece of the plan.
+
+    Attributes:
+        phase: Phase code (index into ``core.planner.PHASES``).
+        t_start: Start time [s].
+        t_end: End time [s].
+        coeffs: (4, N_COEFFS) rows for com_x, com_z, foot_x, foot_z [m].
+        hop: Hop index (0-based) the segment belongs to, or -1.
+        in_contact: Whether the feet are on the ground.
+    """
+
+    phase: int
+    t_start: float
+    t_end: float
+    coeffs: FloatArray
+    hop: int = -1
+    in_contact: bool = True
+
+
+def _basis(tau: FloatArray, omega: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    n = tau.shape[0]
+    powers = np.vander(tau, _DEGREE + 1, increasing=True)
+    B0 = np.empty((n, N_COEFFS))
+    B1 = np.zeros((n, N_COEFFS))
+    B2 = np.zeros((n, N_COEFFS))
+    B0[:, : _DEGREE + 1] = powers
+    k = np.arange(1, _DEGREE + 1, dtype=float)
+    B1[:, 1 : _DEGREE + 1] = powers[:, :_DEGREE] * k
+    B2[:, 2 : _DEGREE + 1] = powers[:, : _DEGREE - 1] * (k[1:] * k[:-1])
+    ch = np.cosh(omega * tau)
+    sh = np.sinh(omega * tau)
+    B0[:, 8], B0[:, 9] = ch, sh
+    B1[:, 8], B1[:, 9] = omega * sh, omega * ch
+    B2[:, 8], B2[:, 9] = omega**2 * ch, omega**2 * sh
+    return B0, B1, B2
+
+
+@dataclass(frozen=True)
+class PiecewiseTrajectory:
+    """A sequence of contiguous segments sharing one ω.
+
+    Attributes:
+        segments: The segments in time order, each starting where the previous one ends.
+        omega: ω of the cosh/sinh terms [rad/s].
+    """
+
+    segments: tuple[Segment, ...]
+    omega: float
+
+    @property
+    def duration(self) -> float:
+        """End time of the last segment [s]."""
+        return self.segments[-1].t_end
+
+    def segment_index(self, t: FloatArray) -> NDArray[np.intp]:
+        """Index of the segment each time falls in; a boundary belongs to the later segment."""
+        starts = np.array([s.t_start for s in self.segments])
+        return np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.segments) - 1)
+
+    def evaluate(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.intp]]:
+        """Evaluate position, velocity and acceleration of the four signals at times ``t`` [s].
+
+        Returns:
+            (pos, vel, acc, segment index): three (N, 4) arrays with columns com_x, com_z, foot_x,
+            foot_z in [m], [m/s], [m/s²], and the (N,) segment index of each sample.
+        """
+        t = np.asarray(t, dtype=float)
+        if t.ndim != 1:
+            t = np.atleast_1d(t).ravel()
+        if t.shape[0] > 1 and np.any(np.diff(t) < 0.0):
+            order = np.argsort(t, kind="stable")
+            p, v, a, seg = self.evaluate(t[order])
+            inverse = np.empty_like(order)
+            inverse[order] = np.arange(order.shape[0])
+            return p[inverse], v[inverse], a[inverse], seg[inverse]
+        idx = self.segment_index(t)
+        starts = np.array([s.t_start for s in self.segments])
+        tau = t - starts[idx]
+        B0, B1, B2 = _basis(tau, self.omega)
+        pos = np.empty((t.shape[0], 4))
+        vel = np.empty_like(pos)
+        acc = np.empty_like(pos)
+        bounds = np.searchsorted(idx, np.arange(len(self.segments) + 1), side="left").tolist()
+        for i, segment in enumerate(self.segments):
+            lo, hi = int(bounds[i]), int(bounds[i + 1])
+            if lo == hi:
+                continue
+            C = segment.coeffs.T
+            pos[lo:hi] = B0[lo:hi] @ C
+            vel[lo:hi] = B1[lo:hi] @ C
+            acc[lo:hi] = B2[lo:hi] @ C
+        return pos, vel, acc, idx
+
+    def evaluate_segment(self, index: int, tau: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Evaluate one segment at local times ``tau`` [s] (also beyond its end, for continuity checks).
+
+        Returns:
+            (pos, vel, acc): (N, 4) arrays with columns com_x, com_z, foot_x, foot_z.
+        """
+        B0, B1, B2 = _basis(np.atleast_1d(np.asarray(tau, dtype=float)), self.omega)
+        C = self.segments[index].coeffs.T
+        return B0 @ C, B1 @ C, B2 @ C
