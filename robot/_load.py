@@ -1,0 +1,228 @@
+"""``robot.load``: a description name or path to a checked :class:`robot.Robot`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from core.errors import RobotDescriptionError
+from robot._description import SAGITTAL_ROLES, LegDescription, RobotDescription, parse_description
+from robot._robot import CompliantJoint, Leg, Robot, SagittalJoint
+
+__all__ = ["ROBOTS_DIR", "available_robots", "load", "resolve_description"]
+
+#: Folder holding one sub-folder (with a ``robot.toml``) per bundled robot.
+ROBOTS_DIR = Path(__file__).parent
+AXIS_TOLERANCE = 1e-6  # [-] on the unit joint axis
+MASS_TOLERANCE = 1e-3  # [kg] between the documented and the URDF's total mass
+
+
+def available_robots() -> tuple[str, ...]:
+    """Return the names of the bundled robot descriptions (folders of ``robot/`` with a robot.toml)."""
+    return tuple(sorted(p.parent.name for p in ROBOTS_DIR.glob("*/robot.toml")))
+
+
+def resolve_description(name_or_path: str | Path) -> Path:
+    """Return the ``robot.toml`` for a bundled robot name, a description file or its folder.
+
+    Raises:
+        RobotDescriptionError: Neither a bundled name nor an existing file; lists the bundled names.
+    """
+    path = Path(name_or_path)
+    if path.is_dir():
+        path = path / "robot.toml"
+    if path.is_file():
+        return path.resolve()
+    bundled = ROBOTS_DIR / str(name_or_path) / "robot.toml"
+    if bundled.is_file():
+        return bundled
+    raise RobotDescriptionError(
+        f"robot description {str(name_or_path)!r} not found: neither a robot.toml path nor a bundled robot; "
+        f"bundled robots: {', '.join(available_robots())}"
+    )
+
+
+def _fail(desc: RobotDescription, key: str, message: str) -> RobotDescriptionError:
+    return RobotDescriptionError(f"{desc.path}: field {key!r}: {message}")
+
+
+def _joint_id(model: pin.Model, desc: RobotDescription, key: str, name: str) -> int:
+    if not model.existJointName(name) or model.getJointId(name) <= 1:
+        valid = ", ".join(model.names[2:])
+        raise _fail(desc, key, f"unknown joint {name!r} in {desc.urdf_path.name}; valid joints: {valid}")
+    return int(model.getJointId(name))
+
+
+def _world_axis(model: pin.Model, data: pin.Data, joint_id: int) -> np.ndarray:
+    J = pin.getJointJacobian(model, data, joint_id, pin.WORLD)
+    return np.asarray(J[3:6, model.joints[joint_id].idx_v])
+
+
+def _check_pitch_axis(model: pin.Model, data: pin.Data, desc: RobotDescription, key: str, joint_id: int) -> float:
+    """Return the sign of the joint axis along y (base frame, zero posture), or raise if not sagittal."""
+    axis = _world_axis(model, data, joint_id)
+    if np.linalg.norm(axis[[0, 2]]) > AXIS_TOLERANCE or abs(abs(axis[1]) - 1.0) > AXIS_TOLERANCE:
+        raise _fail(
+            desc,
+            key,
+            f"joint {model.names[joint_id]!r} turns about {np.round(axis, 6).tolist()} in the base frame at the "
+            "zero posture, not about the pitch axis (0, ±1, 0)",
+        )
+    return float(np.sign(axis[1]))
+
+
+def _sole_frame(model: pin.Model, desc: RobotDescription, leg: LegDescription) -> int:
+    key = f"legs.{leg.side}.sole_frame"
+    if leg.sole_offset is not None:
+        parent = leg.sole_offset.parent
+        if not model.existFrame(parent, pin.FrameType.BODY):
+            bodies = ", ".join(f.name for f in model.frames if f.type == pin.FrameType.BODY)
+            raise _fail(desc, f"legs.{leg.side}.sole_parent", f"unknown link {parent!r}; valid links: {bodies}")
+        parent_id = model.getFrameId(parent, pin.FrameType.BODY)
+        parent_frame = model.frames[parent_id]
+        placement = parent_frame.placement * pin.SE3(np.eye(3), np.array(leg.sole_offset.xyz))
+        frame = pin.Frame(leg.sole_frame, parent_frame.parentJoint, parent_id, placement, pin.FrameType.OP_FRAME)
+        return int(model.addFrame(frame))
+    if not model.existFrame(leg.sole_frame):
+        frames = ", ".join(f.name for f in model.frames if f.type in (pin.FrameType.BODY, pin.FrameType.OP_FRAME))
+        raise _fail(
+            desc, key, f"unknown frame {leg.sole_frame!r} (or give sole_parent and sole_offset); valid frames: {frames}"
+        )
+    return int(model.getFrameId(leg.sole_frame))
+
+
+def _leg(model: pin.Model, data: pin.Data, desc: RobotDescription, leg: LegDescription) -> Leg:
+    names = (leg.ankle_pitch, leg.knee_pitch, leg.hip_pitch)
+    ids = [_joint_id(model, desc, f"legs.{leg.side}.{role}", n) for role, n in zip(SAGITTAL_ROLES, names, strict=True)]
+    sole_id = _sole_frame(model, desc, leg)
+    support = set(model.supports[model.frames[sole_id].parentJoint])
+    for role, name, jid in zip(SAGITTAL_ROLES, names, ids, strict=True):
+        if jid not in support:
+            raise _fail(desc, f"legs.{leg.side}.{role}", f"joint {name!r} does not carry the sole {leg.sole_frame!r}")
+    return Leg(
+        side=leg.side,
+        ankle_pitch=names[0],
+        knee_pitch=names[1],
+        hip_pitch=names[2],
+        sole_frame=leg.sole_frame,
+        sign=leg.sign,
+        q_index=tuple(int(model.joints[j].idx_q) for j in ids),  # type: ignore[arg-type]
+        v_index=tuple(int(model.joints[j].idx_v) for j in ids),  # type: ignore[arg-type]
+        sole_frame_id=sole_id,
+    )
+
+
+def _build_model(desc: RobotDescription) -> pin.Model:
+    try:
+        model = pin.buildModelFromUrdf(str(desc.urdf_path), pin.JointModelFreeFlyer())
+    except (RuntimeError, ValueError) as error:
+        raise _fail(desc, "urdf", f"Pinocchio cannot read {desc.urdf_path}: {error}") from None
+    for jid in range(2, model.njoints):
+        if model.joints[jid].nq != 1 or model.joints[jid].nv != 1:
+            raise _fail(
+                desc, "urdf", f"joint {model.names[jid]!r} is not a 1-DoF revolute or prismatic joint (unsupported)"
+            )
+    return model
+
+
+def _nominal(model: pin.Model, desc: RobotDescription, legs: tuple[Leg, Leg]) -> np.ndarray:
+    q = pin.neutral(model)
+    for name, value in desc.nominal_joints.items():
+        q[model.joints[_joint_id(model, desc, f"nominal.joints.{name}", name)].idx_q] = value
+    for leg in legs:
+        q[list(leg.q_index)] = leg.sign * np.array(desc.nominal_sagittal)
+    lower, upper = model.lowerPositionLimit, model.upperPositionLimit
+    for jid in range(2, model.njoints):
+        i = model.joints[jid].idx_q
+        if not lower[i] <= q[i] <= upper[i]:
+            raise _fail(
+                desc,
+                "nominal",
+                f"joint {model.names[jid]!r} at {q[i]:.6g} rad is outside its limits [{lower[i]:.6g}, {upper[i]:.6g}] rad",
+            )
+    return q
+
+
+def load(name_or_path: str | Path = "compliant_biped") -> Robot:
+    """Load a biped from its description.
+
+    Args:
+        name_or_path: A bundled robot name (a folder of ``robot/``), a ``robot.toml`` path or its folder.
+
+    Returns:
+        The checked robot, its nominal posture with both soles flat at the world origin.
+
+    Raises:
+        RobotDescriptionError: The description or its URDF is missing, malformed or inconsistent;
+            the message names the file, the field and the valid choices.
+    """
+    desc = parse_description(resolve_description(name_or_path))
+    model = _build_model(desc)
+    data = model.createData()
+    legs = (_leg(model, data, desc, desc.legs[0]), _leg(model, data, desc, desc.legs[1]))
+    data = model.createData()  # the sole frames may have been added
+    q_zero = pin.neutral(model)
+    pin.computeJointJacobians(model, data, q_zero)
+    for role in SAGITTAL_ROLES:
+        signs = [
+            _check_pitch_axis(model, data, desc, f"legs.{leg.side}.{role}", model.getJointId(getattr(leg, role)))
+            for leg in legs
+        ]
+        if signs[0] * legs[0].sign != signs[1] * legs[1].sign:
+            raise _fail(
+                desc,
+                "legs.right.sign",
+                f"{legs[1].sign:g} moves {getattr(legs[1], role)!r} against {getattr(legs[0], role)!r} (their axes are "
+                f"{signs[0]:+g}y and {signs[1]:+g}y); valid: {signs[0] * signs[1] * legs[0].sign:g}",
+            )
+    trunk = desc.trunk_pitch_joint
+    if trunk is not None:
+        _check_pitch_axis(model, data, desc, "trunk.pitch_joint", _joint_id(model, desc, "trunk.pitch_joint", trunk))
+    compliant = []
+    for i, (joint, stiffness, deflection) in enumerate(desc.compliant):
+        _joint_id(model, desc, f"compliant[{i}].joint", joint)
+        compliant.append(CompliantJoint(joint, stiffness, deflection))
+    total_mass = float(pin.computeTotalMass(model))
+    if desc.total_mass is not None and abs(total_mass - desc.total_mass) > MASS_TOLERANCE:
+        raise _fail(desc, "total_mass", f"{desc.total_mass:.6g} kg documented but the URDF weighs {total_mass:.6g} kg")
+    q_nominal = _nominal(model, desc, legs)
+    idx = [model.joints[j].idx_q for j in range(2, model.njoints)]
+    vidx = [model.joints[j].idx_v for j in range(2, model.njoints)]
+    sagittal = tuple(
+        SagittalJoint(
+            role.split("_")[0],
+            f"q{i + 1}",
+            (getattr(legs[0], role), getattr(legs[1], role)),
+            (legs[0].sign, legs[1].sign),
+        )
+        for i, role in enumerate(SAGITTAL_ROLES)
+    )
+    robot = Robot(
+        name=desc.name,
+        description_path=desc.path,
+        urdf_path=desc.urdf_path,
+        model=model,
+        total_mass=total_mass,
+        joint_names=tuple(model.names[2:]),
+        legs=legs,
+        sagittal_joints=sagittal,  # type: ignore[arg-type]
+        trunk_pitch_joint=trunk,
+        sole_x=desc.sole_x,
+        sole_y=desc.sole_y,
+        compliant=tuple(compliant),
+        q_nominal=q_nominal,
+        q_sag_nominal=np.array(desc.nominal_sagittal),
+        lower=model.lowerPositionLimit[idx].copy(),
+        upper=model.upperPositionLimit[idx].copy(),
+        velocity_limit=model.velocityLimit[vidx].copy(),
+        effort_limit=model.effortLimit[vidx].copy(),
+        hop_preset=dict(desc.hop_preset),
+        package_dir=desc.package_dir,
+        data=data,
+    )
+    q_nominal[:] = robot.configuration(desc.nominal_sagittal)
+    for array in (q_nominal, robot.q_sag_nominal, robot.lower, robot.upper, robot.velocity_limit, robot.effort_limit):
+        array.setflags(write=False)
+    return robot
