@@ -8,6 +8,7 @@
 from robot._load import available_robots as available_robots
 from robot._load import load as load
 from robot._load import resolve_description as resolve_description
+from robot._report import report as report
 from robot._robot import CompliantJoint as CompliantJoint
 from robot._robot import Leg as Leg
 from robot._robot import Robot as Robot
@@ -20,5 +21,6 @@ __all__ = [
     "SagittalJoint",
     "available_robots",
     "load",
+    "report",
     "resolve_description",
 ]

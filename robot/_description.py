@@ -76,7 +76,7 @@ class RobotDescription:
     nominal_sagittal: tuple[float, float, float]
     nominal_joints: dict[str, float] = field(default_factory=dict)
     total_mass: float | None = None
-    hop_preset: dict[str, float] = field(default_factory=dict)
+    hop_preset: dict[str, float | int | str] = field(default_factory=dict)
 
 
 def package_share_dir(package: str, where: str) -> Path:
@@ -173,6 +173,13 @@ def _compliant(reader: _Reader, doc: dict[str, Any]) -> tuple[tuple[str, float, 
     return tuple(result)
 
 
+def _preset_value(reader: _Reader, table: dict[str, Any], key: str) -> float | int | str:
+    value = table[key]
+    if isinstance(value, bool) or not isinstance(value, int | float | str):
+        raise reader.fail(f"hop_preset.{key}", f"expected a number or a string, got {value!r}")
+    return value
+
+
 def _urdf(reader: _Reader, doc: dict[str, Any]) -> tuple[Path, Path | None]:
     urdf = reader.get(doc, "urdf", "", str)
     package = reader.get(doc, "package", "", str, required=False)
@@ -217,7 +224,7 @@ def parse_description(path: Path) -> RobotDescription:
     joints = reader.get(nominal, "joints", "nominal.", dict, required=False) or {}
     nominal_joints = {k: reader.get(joints, k, "nominal.joints.", float) for k in joints}
     preset = reader.get(doc, "hop_preset", "", dict, required=False) or {}
-    hop_preset = {k: reader.get(preset, k, "hop_preset.", float) for k in preset}
+    hop_preset = {k: _preset_value(reader, preset, k) for k in preset}
     total_mass = reader.get(doc, "total_mass", "", float, required=False)
     return RobotDescription(
         path=path,

@@ -17,6 +17,7 @@ __all__ = ["ROBOTS_DIR", "available_robots", "load", "resolve_description"]
 ROBOTS_DIR = Path(__file__).parent
 AXIS_TOLERANCE = 1e-6  # [-] on the unit joint axis
 MASS_TOLERANCE = 1e-3  # [kg] between the documented and the URDF's total mass
+SOLE_TOLERANCE = 1e-9  # [rad] and [m] between the two soles at the nominal posture
 
 
 def available_robots() -> tuple[str, ...]:
@@ -145,6 +146,23 @@ def _nominal(model: pin.Model, desc: RobotDescription, legs: tuple[Leg, Leg]) ->
     return q
 
 
+def _check_soles_coplanar(robot: Robot, desc: RobotDescription) -> None:
+    """Raise unless both soles lie flat on one plane at the nominal posture."""
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, robot.q_nominal)
+    left, right = (data.oMf[leg.sole_frame_id] for leg in robot.legs)
+    T_left_right = left.actInv(right)
+    tilt = float(np.linalg.norm(pin.log3(T_left_right.rotation)))
+    height = float(T_left_right.translation[2])
+    if tilt > SOLE_TOLERANCE or abs(height) > SOLE_TOLERANCE:
+        raise _fail(
+            desc,
+            "nominal",
+            f"the soles are not flat on one plane at the nominal posture: the right sole is tilted by {tilt:.3g} rad "
+            f"and {height:.3g} m above the left one (tolerance {SOLE_TOLERANCE:g})",
+        )
+
+
 def load(name_or_path: str | Path = "compliant_biped") -> Robot:
     """Load a biped from its description.
 
@@ -223,6 +241,7 @@ def load(name_or_path: str | Path = "compliant_biped") -> Robot:
         data=data,
     )
     q_nominal[:] = robot.configuration(desc.nominal_sagittal)
+    _check_soles_coplanar(robot, desc)
     for array in (q_nominal, robot.q_sag_nominal, robot.lower, robot.upper, robot.velocity_limit, robot.effort_limit):
         array.setflags(write=False)
     return robot

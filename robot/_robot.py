@@ -125,7 +125,7 @@ class Robot:
     upper: np.ndarray = field(repr=False)
     velocity_limit: np.ndarray = field(repr=False)
     effort_limit: np.ndarray = field(repr=False)
-    hop_preset: dict[str, float] = field(repr=False)
+    hop_preset: dict[str, float | int | str] = field(repr=False)
     package_dir: Path | None = field(repr=False)
     data: pin.Data = field(repr=False, compare=False)
 
