@@ -89,7 +89,7 @@ class HopParams:
         if self.derive not in DERIVABLE:
             raise InvalidParameter(f"derive = {self.derive!r} is not one of {', '.join(DERIVABLE)}")
         _positive("z0", self.z0, "m")
-        _positive("z_d", self.z_d, "m")
+        _positive("z_d", self.z_d, "m", skip=self.derive == "z_d")
         _positive("delta_1", self.delta_1, "Hz", skip=self.derive == "delta_1")
         _positive("T_f", self.T_f, "s", skip=self.derive == "T_f")
         _positive("g", self.g, "m/s²")

@@ -187,17 +187,17 @@ def _support_rows(
 
 
 def _state(row: np.ndarray, tau: float, omega: float) -> tuple[float, float, float]:
-    powers = tau ** np.arange(8)
-    k = np.arange(8)
-    p = float(row[:8] @ powers + row[8] * math.cosh(omega * tau) + row[9] * math.sinh(omega * tau))
-    v = float(
-        row[1:8] @ (k[1:] * powers[:7]) + omega * (row[8] * math.sinh(omega * tau) + row[9] * math.cosh(omega * tau))
-    )
-    a = float(
-        row[2:8] @ (k[2:] * k[1:-1] * powers[:6])
-        + omega**2 * (row[8] * math.cosh(omega * tau) + row[9] * math.sinh(omega * tau))
-    )
-    return p, v, a
+    """Position, velocity, acceleration of one coefficient row at local time ``tau`` [s]."""
+    c = row.tolist()
+    p = v = a = 0.0
+    for k in range(7, -1, -1):  # Horner
+        p = p * tau + c[k]
+        if k >= 1:
+            v = v * tau + k * c[k]
+        if k >= 2:
+            a = a * tau + k * (k - 1) * c[k]
+    ch, sh = math.cosh(omega * tau), math.sinh(omega * tau)
+    return p + c[8] * ch + c[9] * sh, v + omega * (c[8] * sh + c[9] * ch), a + omega**2 * (c[8] * ch + c[9] * sh)
 
 
 def _check_zmp_inside(kind: str, X: float, foot: float, p: HopParams, hop: int) -> None:

@@ -10,7 +10,7 @@ evaluate all four signals at once.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,21 +42,10 @@ def hyperbolic(offset: float, p0: float, v0: float, omega: float) -> FloatArray:
 
 def quintic(p0: float, v0: float, a0: float, p1: float, v1: float, a1: float, T: float) -> FloatArray:
     """Coefficient row of the quintic with the given position, velocity, acceleration at τ = 0 and τ = T."""
-    A = np.array(
-        [
-            [T**3, T**4, T**5],
-            [3 * T**2, 4 * T**3, 5 * T**4],
-            [6 * T, 12 * T**2, 20 * T**3],
-        ]
-    )
-    b = np.array(
-        [
-            p1 - (p0 + v0 * T + 0.5 * a0 * T**2),
-            v1 - (v0 + a0 * T),
-            a1 - a0,
-        ]
-    )
-    c3, c4, c5 = np.linalg.solve(A, b)
+    d = p1 - p0
+    c3 = (20.0 * d - (8.0 * v1 + 12.0 * v0) * T - (3.0 * a0 - a1) * T**2) / (2.0 * T**3)
+    c4 = (-30.0 * d + (14.0 * v1 + 16.0 * v0) * T + (3.0 * a0 - 2.0 * a1) * T**2) / (2.0 * T**4)
+    c5 = (12.0 * d - 6.0 * (v1 + v0) * T + (a1 - a0) * T**2) / (2.0 * T**5)
     return polynomial(p0, v0, 0.5 * a0, c3, c4, c5)
 
 
@@ -87,24 +76,6 @@ class Segment:
     in_contact: bool = True
 
 
-def _basis(tau: FloatArray, omega: float) -> tuple[FloatArray, FloatArray, FloatArray]:
-    n = tau.shape[0]
-    powers = np.vander(tau, _DEGREE + 1, increasing=True)
-    B0 = np.empty((n, N_COEFFS))
-    B1 = np.zeros((n, N_COEFFS))
-    B2 = np.zeros((n, N_COEFFS))
-    B0[:, : _DEGREE + 1] = powers
-    k = np.arange(1, _DEGREE + 1, dtype=float)
-    B1[:, 1 : _DEGREE + 1] = powers[:, :_DEGREE] * k
-    B2[:, 2 : _DEGREE + 1] = powers[:, : _DEGREE - 1] * (k[1:] * k[:-1])
-    ch = np.cosh(omega * tau)
-    sh = np.sinh(omega * tau)
-    B0[:, 8], B0[:, 9] = ch, sh
-    B1[:, 8], B1[:, 9] = omega * sh, omega * ch
-    B2[:, 8], B2[:, 9] = omega**2 * ch, omega**2 * sh
-    return B0, B1, B2
-
-
 @dataclass(frozen=True)
 class PiecewiseTrajectory:
     """A sequence of contiguous segments sharing one ω.
@@ -116,6 +87,11 @@ class PiecewiseTrajectory:
 
     segments: tuple[Segment, ...]
     omega: float
+    _prepared: tuple[_Prepared, ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        """Precompute each segment's evaluation matrices."""
+        object.__setattr__(self, "_prepared", tuple(_Prepared(s, self.omega) for s in self.segments))
 
     @property
     def duration(self) -> float:
@@ -144,21 +120,13 @@ class PiecewiseTrajectory:
             inverse[order] = np.arange(order.shape[0])
             return p[inverse], v[inverse], a[inverse], seg[inverse]
         idx = self.segment_index(t)
-        starts = np.array([s.t_start for s in self.segments])
-        tau = t - starts[idx]
-        B0, B1, B2 = _basis(tau, self.omega)
-        pos = np.empty((t.shape[0], 4))
-        vel = np.empty_like(pos)
-        acc = np.empty_like(pos)
+        out = np.empty((t.shape[0], 12))
         bounds = np.searchsorted(idx, np.arange(len(self.segments) + 1), side="left").tolist()
-        for i, segment in enumerate(self.segments):
-            lo, hi = int(bounds[i]), int(bounds[i + 1])
-            if lo == hi:
-                continue
-            C = segment.coeffs.T
-            pos[lo:hi] = B0[lo:hi] @ C
-            vel[lo:hi] = B1[lo:hi] @ C
-            acc[lo:hi] = B2[lo:hi] @ C
+        for i, prepared in enumerate(self._prepared):
+            lo, hi = bounds[i], bounds[i + 1]
+            if lo < hi:
+                out[lo:hi] = prepared.evaluate(t[lo:hi] - self.segments[i].t_start)
+        pos, vel, acc = out[:, 0:4], out[:, 4:8], out[:, 8:12]
         return pos, vel, acc, idx
 
     def evaluate_segment(self, index: int, tau: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -167,6 +135,39 @@ class PiecewiseTrajectory:
         Returns:
             (pos, vel, acc): (N, 4) arrays with columns com_x, com_z, foot_x, foot_z.
         """
-        B0, B1, B2 = _basis(np.atleast_1d(np.asarray(tau, dtype=float)), self.omega)
-        C = self.segments[index].coeffs.T
-        return B0 @ C, B1 @ C, B2 @ C
+        tau = np.atleast_1d(np.asarray(tau, dtype=float))
+        out = self._prepared[index].evaluate(tau)
+        return out[:, 0:4], out[:, 4:8], out[:, 8:12]
+
+
+class _Prepared:
+    """A segment as one matrix M (degree + 3, 12): [τ⁰ … τ^d, cosh, sinh] @ M = [pos | vel | acc]."""
+
+    __slots__ = ("M", "degree", "omega")
+
+    def __init__(self, segment: Segment, omega: float) -> None:
+        C = segment.coeffs
+        used = np.flatnonzero(C[:, : _DEGREE + 1].any(axis=0))
+        self.degree = d = int(used[-1]) if used.size else 0
+        k = np.arange(d + 1, dtype=float)
+        M = np.zeros((d + 3, 12))
+        M[: d + 1, 0:4] = C[:, : d + 1].T
+        M[:d, 4:8] = (C[:, 1 : d + 1] * k[1:]).T
+        if d >= 2:
+            M[: d - 1, 8:12] = (C[:, 2 : d + 1] * (k[2:] * k[1:-1])).T
+        a, b = C[:, 8], C[:, 9]
+        M[d + 1, 0:4], M[d + 2, 0:4] = a, b
+        M[d + 1, 4:8], M[d + 2, 4:8] = omega * b, omega * a
+        M[d + 1, 8:12], M[d + 2, 8:12] = omega**2 * a, omega**2 * b
+        self.M, self.omega = M, omega
+
+    def evaluate(self, tau: FloatArray) -> FloatArray:
+        """Return [pos | vel | acc] (n, 12) at local times ``tau`` [s]."""
+        d = self.degree
+        B = np.empty((tau.shape[0], d + 3))
+        B[:, : d + 1] = np.vander(tau, d + 1, increasing=True)
+        e = np.exp(self.omega * tau)
+        ei = 1.0 / e
+        B[:, d + 1] = 0.5 * (e + ei)
+        B[:, d + 2] = 0.5 * (e - ei)
+        return B @ self.M

@@ -1,0 +1,405 @@
+"""The analytic planner against numerical integration, continuity, the ZMP of eq. (18) and its errors."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from scipy.integrate import solve_ivp
+
+from core import PHASES, HopParams, InfeasibleHop, InvalidParameter, plan_hop, preset
+from core.planner import HopPlan
+from core.support import derive_vertical, zmp_for_x0
+
+SUPPORT, FLIGHT, LANDING, STARTUP, REST = (PHASES.index(n) for n in ("support", "flight", "landing", "startup", "rest"))
+
+
+def _is_dynamics_segment(plan: HopPlan, i: int) -> bool:
+    seg = plan.trajectory.segments[i]
+    return seg.phase in (SUPPORT, FLIGHT) or (seg.phase == LANDING and seg.coeffs[1, 8] != 0.0)
+
+
+def _integrate_segment(plan: HopPlan, i: int) -> tuple[np.ndarray, np.ndarray]:
+    """Integrate (3)/(4) (support) or the ballistic flight with scipy from the segment's start state."""
+    traj = plan.trajectory
+    seg = traj.segments[i]
+    omega, g = traj.omega, plan.params.g
+    pos0, vel0, _ = traj.evaluate_segment(i, np.array([0.0]))
+    duration = seg.t_end - seg.t_start
+    if seg.phase == FLIGHT:
+
+        def rhs(_t: float, y: np.ndarray) -> np.ndarray:
+            return np.array([y[2], y[3], 0.0, -g])
+    else:
+        X = plan.hops[seg.hop - 1].X_zmp
+
+        def rhs(_t: float, y: np.ndarray) -> np.ndarray:
+            return np.array([y[2], y[3], omega**2 * (y[0] - X), omega**2 * y[1] - g])
+
+    taus = np.linspace(0.0, duration, 25)
+    y0 = np.array([pos0[0, 0], pos0[0, 1], vel0[0, 0], vel0[0, 1]])
+    sol = solve_ivp(rhs, (0.0, duration), y0, method="DOP853", t_eval=taus, rtol=1e-13, atol=1e-15)
+    assert sol.success
+    pos, vel, _ = traj.evaluate_segment(i, taus)
+    analytic = np.column_stack([pos[:, 0], pos[:, 1], vel[:, 0], vel[:, 1]])
+    return sol.y.T, analytic
+
+
+@pytest.mark.parametrize("name", ["default", "non-resonant"])
+def test_every_dynamic_segment_matches_scipy_integration(name: str) -> None:
+    plan = plan_hop(preset(name).replace(hops=4, t_mx=0.45))
+    checked = 0
+    for i in range(len(plan.trajectory.segments)):
+        if not _is_dynamics_segment(plan, i):
+            continue
+        numeric, analytic = _integrate_segment(plan, i)
+        scale = np.max(np.abs(numeric), axis=0)
+        rel = np.max(np.abs(numeric - analytic), axis=0) / scale
+        assert np.all(rel <= 1e-9), (i, rel)
+        checked += 1
+    assert checked == 2 * 4 + 1  # 4 supports, 4 flights, the landing's compression
+
+
+def _boundary_jumps(plan: HopPlan) -> list[tuple[int, int, np.ndarray, np.ndarray, np.ndarray]]:
+    traj = plan.trajectory
+    jumps = []
+    for i in range(len(traj.segments) - 1):
+        a, b = traj.segments[i], traj.segments[i + 1]
+        pa, va, aa = traj.evaluate_segment(i, np.array([a.t_end - a.t_start]))
+        pb, vb, ab = traj.evaluate_segment(i + 1, np.array([0.0]))
+        jumps.append((a.phase, b.phase, np.abs(pa - pb)[0], np.abs(va - vb)[0], np.abs(aa - ab)[0]))
+    return jumps
+
+
+@pytest.mark.parametrize("t_mx", [0.5, 0.4, 0.62])
+def test_com_and_feet_are_c1_at_every_boundary_and_c2_where_no_impact(t_mx: float) -> None:
+    plan = plan_hop(preset("default").replace(hops=3, t_mx=t_mx, zmp_margin=0.0))
+    for before, after, dp, dv, da in _boundary_jumps(plan):
+        assert np.all(dp < 1e-12), (before, after, dp)
+        assert np.all(dv < 1e-10), (before, after, dv)
+        impact = FLIGHT in (before, after)
+        if not impact:  # rest ↔ start-up ↔ support and landing ↔ rest are C²
+            assert np.all(da < 1e-8), (before, after, da)
+
+
+def test_zmp_is_constant_in_each_support_phase_and_equals_eq_18() -> None:
+    params = preset("default").replace(hops=4, t_mx=0.45)
+    plan = plan_hop(params)
+    s = plan.sample(1000.0)
+    d = plan.derived
+    for h in plan.hops:
+        inside = (s.t > h.t_start + 1e-6) & (s.t < h.t_end - 1e-6)
+        zmp = s.zmp_x[inside]
+        assert zmp.size > 50
+        np.testing.assert_allclose(zmp, h.X_zmp, atol=1e-12)
+        eq18 = zmp_for_x0(h.x0, h.v_m, d.omega, d.T_s, params.t_mx * d.T_s)
+        assert h.X_zmp_in_sole == pytest.approx(eq18, abs=1e-15)
+    assert np.all(np.isnan(s.zmp_x[s.phase == FLIGHT]))
+    assert not np.any(np.isnan(s.zmp_x[s.phase != FLIGHT]))
+
+
+def test_hop1_uses_the_papers_eqs_15_16_18() -> None:
+    params = preset("non-resonant")
+    plan = plan_hop(params)
+    d = plan.derived
+    tm = params.t_mx * d.T_s
+    X = (params.x0 * math.sinh(d.omega * (d.T_s - tm)) + (params.v_m * d.T_s + params.x0) * math.sinh(d.omega * tm)) / (
+        math.sinh(d.omega * (d.T_s - tm)) + math.sinh(d.omega * tm)
+    )
+    xdot0 = d.omega * (X - params.x0) / math.tanh(d.omega * tm)  # eq. (15)
+    assert plan.hops[0].X_zmp_in_sole == pytest.approx(X, rel=1e-14)
+    assert plan.hops[0].xdot0 == pytest.approx(xdot0, rel=1e-12)
+    # eq. (10), minus sign, and eq. (8)
+    zdot0 = -math.sqrt((params.z0 - params.z_d) * (d.omega**2 * params.z0 - 2 * params.g + d.omega**2 * params.z_d))
+    assert d.zdot0 == pytest.approx(zdot0, rel=1e-14)
+    assert d.T_s == pytest.approx(2 / d.omega * math.atanh(zdot0 * d.omega / (params.g - d.omega**2 * params.z0)))
+    assert d.omega == pytest.approx(2 * math.pi * params.delta_1)
+
+
+def test_cyclic_hops_reproduce_the_papers_x0_equals_minus_x_d() -> None:
+    params = preset("default").replace(hops=4, sole_x=(-0.08, 0.08))
+    plan = plan_hop(params)
+    for h in plan.hops[1:-1]:
+        x_d = h.x0 + h.v_m * plan.derived.T_s
+        assert h.x0 == pytest.approx(-x_d, abs=1e-14)
+        assert h.v_m == pytest.approx(params.v_m, rel=1e-12)
+
+
+def test_speed_changes_by_the_closed_form_ratio_when_t_mx_is_not_half() -> None:
+    params = preset("default").replace(hops=3, t_mx=0.45)
+    plan = plan_hop(params)
+    d = plan.derived
+    tm = params.t_mx * d.T_s
+    ratio = math.cosh(d.omega * (d.T_s - tm)) / math.cosh(d.omega * tm)
+    for a, b in zip(plan.hops, plan.hops[1:], strict=False):
+        assert b.xdot0 == pytest.approx(a.xdot_liftoff, rel=1e-13)
+        assert b.xdot0 == pytest.approx(a.xdot0 * ratio, rel=1e-12)
+    assert any("forward speed changes" in w for w in plan.warnings)
+
+
+def test_flight_is_ballistic_with_zero_force_and_returns_to_z0() -> None:
+    params = preset("default")
+    plan = plan_hop(params)
+    s = plan.sample(2000.0)
+    flight = s.phase == FLIGHT
+    assert flight.any()
+    np.testing.assert_allclose(s.grf_z[flight], 0.0, atol=1e-9)
+    np.testing.assert_allclose(s.grf_x[flight], 0.0, atol=1e-9)
+    assert plan.derived.T_f == pytest.approx(2 * abs(plan.derived.zdot0) / params.g, rel=1e-14)
+    for ph in plan.phases:
+        if ph.kind == "flight":
+            z_end = plan.at(np.array([ph.t_end - 1e-12])).com_z[0]
+            assert z_end == pytest.approx(params.z0, abs=1e-9)
+
+
+def test_feet_are_fixed_in_contact_and_swing_with_clearance_and_zero_end_velocity() -> None:
+    params = preset("default").replace(swing_height=0.03)
+    plan = plan_hop(params)
+    s = plan.sample(1000.0)
+    contact = s.in_contact
+    np.testing.assert_allclose(s.foot_z[contact], 0.0, atol=1e-15)
+    np.testing.assert_allclose(s.foot_vx[contact], 0.0, atol=1e-15)
+    for ph in plan.phases:
+        if ph.kind != "flight":
+            continue
+        at = plan.at(np.array([ph.t_start, 0.5 * (ph.t_start + ph.t_end), ph.t_end - 1e-12]))
+        assert at.foot_z[1] == pytest.approx(0.03, rel=1e-12)
+        np.testing.assert_allclose(at.foot_vx[[0, 2]], 0.0, atol=1e-8)
+        np.testing.assert_allclose(at.foot_vz[[0, 2]], 0.0, atol=1e-8)
+    # the foothold moves forward hop by hop, and the motion ends and starts at rest
+    feet = [h.foot_x for h in plan.hops]
+    assert all(b > a for a, b in itertools.pairwise(feet))
+    for i in (0, -1):
+        assert s.com_vx[i] == 0.0 and s.com_vz[i] == 0.0
+
+
+def test_grf_is_mass_times_acceleration_plus_gravity() -> None:
+    params = preset("default").replace(mass=17.0)
+    s = plan_hop(params).sample(500.0)
+    np.testing.assert_allclose(s.grf_z, 17.0 * (s.com_az + params.g), rtol=1e-14)
+    np.testing.assert_allclose(s.grf_x, 17.0 * s.com_ax, rtol=1e-14)
+
+
+def test_sample_grid_is_uniform_and_arrays_are_read_only() -> None:
+    plan = plan_hop(preset("default"))
+    s = plan.sample(250.0)
+    np.testing.assert_allclose(np.diff(s.t), 1 / 250.0, rtol=1e-9)
+    assert s.t[0] == 0.0 and s.t[-1] <= plan.duration + 1e-12 and plan.duration - s.t[-1] < 1 / 250.0
+    with pytest.raises(ValueError):
+        s.com_x[0] = 1.0
+    with pytest.raises(InvalidParameter, match=r"rate = -5 Hz must be a positive number"):
+        plan.sample(-5)
+
+
+# --- the three coupled parameters -----------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("z0", "z_d", "delta_1"), [(0.40, 0.365, 0.845), (0.36, 0.30, 1.056), (0.42, 0.33, 1.1205), (0.5, 0.45, 0.9)]
+)
+def test_each_derived_parameter_round_trips(z0: float, z_d: float, delta_1: float) -> None:
+    g = 9.81
+    base = derive_vertical(z0, z_d, delta_1, 0.0, g, "T_f")
+    from_zd = derive_vertical(z0, 0.0, delta_1, base.T_f, g, "z_d")
+    from_delta = derive_vertical(z0, z_d, 0.0, base.T_f, g, "delta_1")
+    assert from_zd.z_d == pytest.approx(z_d, rel=1e-12)
+    assert from_delta.delta_1 == pytest.approx(delta_1, rel=1e-12)
+    for other in (from_zd, from_delta):
+        assert other.T_s == pytest.approx(base.T_s, rel=1e-10)
+        assert other.zdot0 == pytest.approx(base.zdot0, rel=1e-12)
+
+
+def test_the_derived_value_is_reported_and_the_given_one_ignored() -> None:
+    params = preset("default").replace(derive="z_d", T_f=0.05, z_d=0.0)
+    plan = plan_hop(params)
+    assert plan.derived.T_f == pytest.approx(0.05, rel=1e-12)
+    assert plan.derived.note == f"z_d = {plan.derived.z_d:.4f} m is derived; the given z_d = 0.0000 m is ignored"
+
+
+# --- errors -----------------------------------------------------------------------------------
+
+
+def test_paper_preset_is_refused_with_the_exact_reason_and_the_feasible_values() -> None:
+    with pytest.raises(InfeasibleHop) as info:
+        plan_hop(preset("paper"))
+    assert str(info.value) == (
+        "z_d = 0.300 m is below g/ω² = 0.348 m at δ₁ = 0.845 Hz: the CoM has no bottom; "
+        "raise z_d above 0.348 m or δ₁ above 0.910 Hz"
+    )
+
+
+def test_the_suggested_feasible_values_are_feasible() -> None:
+    plan_hop(preset("paper").replace(delta_1=0.911))
+    plan_hop(preset("paper").replace(z_d=0.349, z0=0.40))
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"z_d": 0.42}, "z_d = 0.420 m is not below z0 = 0.400 m: the CoM has no downward stroke"),
+        (
+            {"derive": "z_d", "T_f": 0.5},
+            "T_f = 0.500 s needs a lift-off speed 2.453 m/s that z0 = 0.400 m cannot give at δ₁ = 0.845 Hz: "
+            "derived z_d has no real solution; T_f must stay below 0.056 s",
+        ),
+        (
+            {"derive": "delta_1", "T_f": 0.01},
+            "T_f = 0.010 s is too short for z0 = 0.400 m and z_d = 0.365 m: the derived δ₁ = 0.807 Hz puts "
+            "g/ω² = 0.381 m above z_d (the CoM has no bottom); T_f must exceed 0.037 s",
+        ),
+        (
+            {"x0": 0.2},
+            "X_zmp = 0.217 m of hop 1 lies outside the support polygon [-0.070, 0.100] m by 0.117 m; "
+            "x0 must lie in [-0.087, 0.083] m at v_m = 0.050 m/s",
+        ),
+        (
+            {"t_startup": 0.15, "v_m": 0.1},
+            "the ZMP leaves the support polygon [-0.070, 0.100] m in the start-up: -0.147 m at t = 0.533 s; "
+            "lengthen t_startup or lower v_m",
+        ),
+        (
+            {"t_startup": 0.1},
+            "the feet leave the ground in the start-up at t = 0.521 s (z'' = -20.11 m/s² ≤ −g); lengthen t_startup",
+        ),
+    ],
+)
+def test_infeasible_designs_name_the_broken_condition(changes: dict[str, float], message: str) -> None:
+    with pytest.raises(InfeasibleHop) as info:
+        plan_hop(preset("default").replace(**changes))
+    assert str(info.value) == message
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"t_mx": 1.0}, "t_mx = 1.000 must lie strictly between 0 and 1 (a fraction of T_s)"),
+        ({"z0": -0.1}, "z0 = -0.100 m must be positive"),
+        ({"delta_1": 0.0}, "delta_1 = 0.000 Hz must be positive"),
+        ({"hops": 0}, "hops = 0 must be at least 1"),
+        ({"hops": 2.5}, "hops must be a whole number, got 2.5"),
+        ({"z_d": float("nan")}, "z_d = nan is not finite"),
+        ({"v_m": "fast"}, "v_m must be a number, got 'fast'"),
+        ({"derive": "x0"}, "derive = 'x0' is not one of T_f, z_d, delta_1"),
+        ({"sole_x": (0.1, -0.1)}, "sole_x = (0.100, -0.100) m: the back edge must lie behind the front"),
+        ({"t_startup": 0.0}, "t_startup = 0.000 s must be positive"),
+        ({"L_y": ((0.0, 0.0), (0.0, 1.0))}, "L_y knot times must increase strictly, got [0.0, 0.0]"),
+    ],
+)
+def test_invalid_parameters_are_refused_by_name(changes: dict[str, object], message: str) -> None:
+    with pytest.raises(InvalidParameter) as info:
+        HopParams().replace(**changes)
+    assert str(info.value) == message
+
+
+def test_the_derived_parameter_may_hold_any_value() -> None:
+    HopParams(derive="T_f", T_f=-1.0)
+    HopParams(derive="delta_1", delta_1=0.0)
+
+
+def test_parameter_files_and_assignments() -> None:
+    params = HopParams.from_dict({"z0": 0.41, "hops": 2, "sole_x": [-0.06, 0.09]})
+    assert params.z0 == 0.41 and params.hops == 2 and params.sole_x == (-0.06, 0.09)
+    assert HopParams.from_dict(params.to_dict()) == params
+    assert HopParams.parse_assignment("delta_1=0.9") == ("delta_1", 0.9)
+    assert HopParams.parse_assignment("hops = 4") == ("hops", 4)
+    with pytest.raises(InvalidParameter, match=r"^unknown parameter speed; valid keys: z0, z_d, v_m"):
+        HopParams.parse_assignment("speed=3")
+    with pytest.raises(InvalidParameter, match=r"^expected KEY=VALUE, got 'z0'$"):
+        HopParams.parse_assignment("z0")
+    with pytest.raises(InvalidParameter, match=r"^z0 must be a number, got 'high'$"):
+        HopParams.parse_assignment("z0=high")
+
+
+# --- the property over wide parameter ranges ----------------------------------------------------
+
+CONDITIONS = (
+    "is below g/ω²",
+    "is not below z0",
+    "is not above g/ω²",
+    "has no real solution",
+    "is too short",
+    "lies outside the support polygon",
+    "the ZMP leaves the support polygon",
+    "the feet leave the ground",
+)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    z0=st.floats(0.2, 0.8),
+    z_d=st.floats(0.1, 0.8),
+    v_m=st.floats(-0.3, 0.3),
+    t_mx=st.floats(0.05, 0.95),
+    T_f=st.floats(0.01, 0.4),
+    delta_1=st.floats(0.3, 3.0),
+    hops=st.integers(1, 6),
+    derive=st.sampled_from(["T_f", "z_d", "delta_1"]),
+    x0=st.floats(-0.1, 0.1),
+)
+def test_property_every_design_plans_cleanly_or_names_its_condition(
+    z0: float, z_d: float, v_m: float, t_mx: float, T_f: float, delta_1: float, hops: int, derive: str, x0: float
+) -> None:
+    params = HopParams(z0=z0, z_d=z_d, v_m=v_m, t_mx=t_mx, T_f=T_f, delta_1=delta_1, hops=hops, derive=derive, x0=x0)  # type: ignore[arg-type]
+    try:
+        plan = plan_hop(params)
+    except InfeasibleHop as error:
+        assert any(c in str(error) for c in CONDITIONS), str(error)
+        return
+    d = plan.derived
+    assert d.z_star < d.z_d < params.z0 and d.zdot0 < 0 and d.T_s > 0 and d.T_f > 0
+    s = plan.sample(200.0)
+    for name in ("com_x", "com_z", "com_vx", "com_vz", "com_ax", "com_az", "foot_x", "foot_z", "grf_x", "grf_z"):
+        assert np.all(np.isfinite(getattr(s, name))), name
+    flight = s.phase == FLIGHT
+    assert np.all(np.isnan(s.zmp_x[flight])) and np.all(np.isfinite(s.zmp_x[~flight]))
+    back, front = params.sole_x
+    rel = s.zmp_x[~flight] - s.foot_x[~flight]
+    assert np.all(rel >= back - 1e-6) and np.all(rel <= front + 1e-6)
+    assert np.all(s.grf_z[~flight] > 0.0)
+    for _, _, dp, dv, _ in _boundary_jumps(plan):
+        assert np.all(dp < 1e-9 * max(1.0, abs(s.com_x).max())) and np.all(dv < 1e-7 * max(1.0, abs(s.com_vx).max()))
+    z = plan.at(np.array([h.t_start + 1e-9 for h in plan.hops[1:]])).com_z
+    np.testing.assert_allclose(z, params.z0, atol=1e-6)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    delta_1=st.floats(0.6, 2.0),
+    z0=st.floats(0.3, 0.7),
+    frac=st.floats(0.02, 0.98),
+    v_m=st.floats(-0.15, 0.15),
+    t_mx=st.floats(0.3, 0.7),
+    hops=st.integers(1, 8),
+    derive=st.sampled_from(["T_f", "z_d", "delta_1"]),
+)
+def test_property_designs_near_resonance_plan_and_round_trip(
+    delta_1: float, z0: float, frac: float, v_m: float, t_mx: float, hops: int, derive: str
+) -> None:
+    """Designs built to satisfy eq. (10): they plan, and the derived parameter reproduces the third one."""
+    g = 9.81
+    z_star = g / (2 * math.pi * delta_1) ** 2
+    if z0 <= z_star * 1.02:
+        z0 = z_star * 1.02 + 0.05
+    z_d = z_star + frac * (z0 - z_star)
+    base = derive_vertical(z0, z_d, delta_1, 0.0, g, "T_f")
+    params = HopParams(
+        z0=z0, z_d=z_d, delta_1=delta_1, T_f=base.T_f, v_m=v_m, t_mx=t_mx, hops=hops, derive=derive,  # type: ignore[arg-type]
+        x0=0.0, sole_x=(-0.5, 0.5), t_startup=2.0, t_landing=2.0,
+    )  # fmt: skip
+    try:
+        plan = plan_hop(params)
+    except InfeasibleHop as error:  # fast or stiff designs may fail in the quintics
+        assert "support polygon" in str(error) or "feet leave the ground" in str(error), str(error)
+        gentle = delta_1 <= 1.2 and abs(t_mx - 0.5) <= 0.05 and abs(v_m) <= 0.05
+        assert not gentle, str(error)
+        return
+    assert plan.derived.z_d == pytest.approx(z_d, rel=1e-9)
+    assert plan.derived.delta_1 == pytest.approx(delta_1, rel=1e-9)
+    assert plan.derived.T_f == pytest.approx(base.T_f, rel=1e-9)
+    s = plan.sample(100.0)
+    assert np.all(np.isfinite(s.com_x)) and np.all(np.isfinite(s.com_z))
+    assert len(plan.hops) == hops + 1 and sum(ph.kind == "flight" for ph in plan.phases) == hops
