@@ -43,6 +43,12 @@ __all__ = [
 OVERSAMPLE = 8
 #: Smallest ratio of the peak amplitude to the band's smallest amplitude that counts as a peak.
 MIN_PEAK_CONTRAST = 1.5
+#: Amplitude ratio bounding the fitted region around a peak.
+HALF_POWER = 1.0 / np.sqrt(2.0)
+#: Prominence (amplitude ratio) a peak of the smoothed response needs to be a candidate.
+MIN_PROMINENCE = 2.0
+#: Smallest amplitude of a candidate peak relative to the joint's largest amplitude (-20 dB).
+MIN_RELATIVE_PEAK = 0.1
 #: Relative 1σ uncertainty above which a log is called too noisy to tell δ at 1 %.
 NOISY_RELATIVE_UNCERTAINTY = 0.01
 #: Relative 1σ uncertainty above which the estimate is refused.
@@ -219,41 +225,92 @@ def _fit_mode(
     return wn, sigma, a1 / (2.0 * wn)
 
 
-def _estimate(response: FrequencyResponse, j: int, centre: int, joint: str, what: str, oversample: int) -> ModeEstimate:
+class _NoPeak(Exception):
+    """A candidate peak of one joint that the modal fit does not confirm (the reason is the message)."""
+
+
+def _estimate(response: FrequencyResponse, j: int, k: int, oversample: int) -> ModeEstimate:
+    """Fit the mode whose amplitude peak is at bin ``k`` of joint ``j``; raise _NoPeak when it fails."""
     f = response.frequency
     h = response.response[:, j]
     amplitude = np.abs(h)
-    k = centre
     if 0 < k < f.size - 1:
         la, lb, lc = np.log(amplitude[k - 1 : k + 2])
         curvature = la - 2.0 * lb + lc
-        offset = 0.5 * (la - lc) / curvature if curvature < 0.0 else 0.0
+        offset = float(np.clip(0.5 * (la - lc) / curvature, -1.0, 1.0)) if curvature < 0.0 else 0.0
         peak_frequency = float(f[k] + offset * (f[1] - f[0]))
     else:
         peak_frequency = float(f[k])
-    # Fit over the contiguous region above half the peak amplitude, at least ±3 independent bins.
+    # Fit over the contiguous half-power region (within f/1.5..1.5 f), at least ±3 independent bins.
     lo = k
-    while lo > 0 and amplitude[lo - 1] >= 0.5 * amplitude[k]:
+    while lo > 0 and amplitude[lo - 1] >= HALF_POWER * amplitude[k] and f[lo - 1] > f[k] / 1.5:
         lo -= 1
     hi = k
-    while hi < f.size - 1 and amplitude[hi + 1] >= 0.5 * amplitude[k]:
+    while hi < f.size - 1 and amplitude[hi + 1] >= HALF_POWER * amplitude[k] and f[hi + 1] < 1.5 * f[k]:
         hi += 1
     lo, hi = max(min(lo, k - 3 * oversample), 0), min(max(hi, k + 3 * oversample), f.size - 1)
     weight = np.sqrt(response.excitation_power[lo : hi + 1])
     wn, sigma, zeta = _fit_mode(2.0 * np.pi * f[lo : hi + 1], h[lo : hi + 1], weight, oversample)
     delta, uncertainty = wn / (2.0 * np.pi), sigma / (2.0 * np.pi)
     if not (np.isfinite(delta) and 0.0 < zeta < 1.0 and response.band[0] <= delta <= response.band[1]):
-        raise LogError(
-            f"no resonance peak in the response of joint '{joint}' ({what}): the modal fit around "
-            f"{peak_frequency:.4g} Hz gives δ = {delta:.4g} Hz and damping ratio {zeta:.3g} "
-            f"(a peak needs 0 < ζ < 1 and δ inside {response.band[0]:.4g}-{response.band[1]:.4g} Hz)"
+        raise _NoPeak(
+            f"the modal fit of the peak at {peak_frequency:.4g} Hz gives δ = {delta:.4g} Hz, damping ratio "
+            f"{zeta:.3g} (a resonance needs 0 < ζ < 1 and δ inside the band)"
         )
     if not uncertainty <= MAX_RELATIVE_UNCERTAINTY * delta:
-        raise LogError(
-            f"the log is too noisy to tell a resonance in joint '{joint}' ({what}): δ = {delta:.4g} Hz "
-            f"± {uncertainty:.3g} Hz, more than {100 * MAX_RELATIVE_UNCERTAINTY:g} %"
+        raise _NoPeak(
+            f"too noisy: the peak at {peak_frequency:.4g} Hz gives δ = {delta:.4g} ± {uncertainty:.3g} Hz, "
+            f"more than {100 * MAX_RELATIVE_UNCERTAINTY:g} %"
         )
     return ModeEstimate(delta, uncertainty, peak_frequency, zeta, float(amplitude[k]))
+
+
+def _candidates(response: FrequencyResponse, oversample: int) -> tuple[NDArray[np.intp], str]:
+    """Bins of the peaks common to the joints, ascending, and why there are none (or "")."""
+    amplitude = response.amplitude
+    kernel = np.ones(oversample) / oversample
+    smooth = np.column_stack([np.convolve(a, kernel, mode="same") for a in amplitude.T])
+    contrast = np.max(smooth, axis=0) / np.maximum(np.min(smooth, axis=0), 1e-300)
+    if np.all(contrast < MIN_PEAK_CONTRAST):
+        listing = ", ".join(f"{n} {c:.3g}" for n, c in zip(response.joint_names, contrast, strict=True))
+        return np.zeros(0, dtype=np.intp), (
+            f"flat response: the largest amplitude is only {listing} times the smallest "
+            f"(a peak needs {MIN_PEAK_CONTRAST:g})"
+        )
+    # Normalised power summed over the joints: a resonance shows in several joints, noise does not.
+    combined = np.mean((smooth / np.max(smooth, axis=0)) ** 2, axis=1)
+    peaks, _ = signal.find_peaks(np.log(np.maximum(combined, 1e-300)), prominence=2.0 * np.log(MIN_PROMINENCE))
+    peaks = peaks[combined[peaks] >= MIN_RELATIVE_PEAK**2 * np.max(combined)]
+    if peaks.size == 0:
+        edge = "lower" if np.argmax(combined) < combined.size // 2 else "upper"
+        return peaks, (
+            f"no peak stands {20 * np.log10(MIN_PROMINENCE):.0f} dB out of the response; the largest amplitude "
+            f"lies at the {edge} edge of the band (sweep wider if the resonance lies beyond)"
+        )
+    return peaks, ""
+
+
+def _fit_at(response: FrequencyResponse, peak: int, oversample: int) -> tuple[list[ModeEstimate | None], list[str]]:
+    """Per-joint estimates of the resonance at bin ``peak`` (None where it does not show)."""
+    estimates: list[ModeEstimate | None] = []
+    reasons = []
+    f = response.frequency
+    for j, joint in enumerate(response.joint_names):
+        amplitude = response.amplitude[:, j]
+        window = slice(max(peak - oversample, 0), peak + oversample + 1)
+        k = window.start + int(np.argmax(amplitude[window]))
+        try:
+            estimate = _estimate(response, j, k, oversample)
+        except _NoPeak as reason:
+            estimates.append(None)
+            reasons.append(f"{joint}: {reason}")
+            continue
+        if abs(estimate.frequency - f[peak]) > 0.25 * f[peak] or estimate.uncertainty > 0.05 * estimate.frequency:
+            estimates.append(None)
+            reasons.append(f"{joint}: no clear resonance near {f[peak]:.4g} Hz")
+            continue
+        estimates.append(estimate)
+    return estimates, reasons
 
 
 def _combine(estimates: list[ModeEstimate]) -> ModeEstimate:
@@ -275,6 +332,11 @@ def _combine(estimates: list[ModeEstimate]) -> ModeEstimate:
 def identify_resonance(log: ChirpLog, oversample: int = OVERSAMPLE) -> IdentificationResult:
     """Identify δ₁ (and δ₂ if the sweep shows it) from a chirp log.
 
+    Candidate peaks come from the joints' normalised amplitudes summed (a resonance shows in
+    several joints, sensor noise does not); each candidate is fitted in every joint. δ₁ is the
+    lowest candidate that a joint confirms, δ₂ the next one above 1.5 δ₁. A joint that does not show
+    a resonance (e.g. one the first mode barely moves) is left out of it with a warning.
+
     Args:
         log: The validated chirp log.
         oversample: Zero-padding factor of the spectra.
@@ -283,40 +345,45 @@ def identify_resonance(log: ChirpLog, oversample: int = OVERSAMPLE) -> Identific
         The combined and per-joint estimates with the flags of :class:`IdentificationResult`.
 
     Raises:
-        LogError: The response is flat (no peak), or no modal fit explains the peak (too noisy).
+        LogError: No joint shows a resonance peak in the swept band (flat response, peak at the
+            band edge, or too noisy); the message gives each joint's reason.
     """
     response = frequency_response(log, oversample)
     f = response.frequency
-    smooth = np.apply_along_axis(
-        lambda a: np.convolve(a, np.ones(oversample) / oversample, mode="same"), 0, response.amplitude
+    peaks, reason = _candidates(response, oversample)
+    band = f"{response.band[0]:.4g}-{response.band[1]:.4g} Hz"
+    if reason:
+        raise LogError(f"no resonance peak in the swept band {band}: {reason}")
+    modes: list[tuple[list[ModeEstimate | None], list[str]]] = []
+    failures: list[str] = []
+    for peak in peaks:
+        estimates, reasons = _fit_at(response, int(peak), oversample)
+        if any(e is not None for e in estimates):
+            if not modes or f[peak] > 1.5 * _combine([e for e in modes[0][0] if e is not None]).frequency:
+                modes.append((estimates, reasons))
+        else:
+            failures.extend(reasons)
+        if len(modes) == 2:
+            break
+    if not modes:
+        raise LogError(f"no resonance peak in the swept band {band}: " + "; ".join(failures))
+    firsts, first_reasons = modes[0]
+    delta1 = _combine([e for e in firsts if e is not None])
+    seconds: list[ModeEstimate | None] = modes[1][0] if len(modes) > 1 else [None] * len(firsts)
+    delta2 = _combine([e for e in seconds if e is not None]) if len(modes) > 1 else None
+    warnings = [f"left out of δ₁: {r}" for r in first_reasons]
+    per_joint = tuple(
+        (joint, first, second)
+        for joint, first, second in zip(log.joint_names, firsts, seconds, strict=True)
+        if first is not None
     )
-    firsts: list[ModeEstimate] = []
-    seconds: list[ModeEstimate | None] = []
-    warnings: list[str] = []
-    for j, joint in enumerate(log.joint_names):
-        contrast = float(np.max(smooth[:, j]) / max(np.min(smooth[:, j]), 1e-300))
-        if contrast < MIN_PEAK_CONTRAST:
-            raise LogError(
-                f"flat response of joint '{joint}': the largest amplitude is {contrast:.3g} times the "
-                f"smallest over {response.band[0]:.4g}-{response.band[1]:.4g} Hz (a peak needs "
-                f"{MIN_PEAK_CONTRAST:g}); no resonance peak"
-            )
-        k = int(np.argmax(smooth[:, j]))
-        k = max(k - oversample, 0) + int(np.argmax(response.amplitude[max(k - oversample, 0) : k + oversample, j]))
-        first = _estimate(response, j, k, joint, "δ₁", oversample)
-        firsts.append(first)
-        seconds.append(_second_mode(response, smooth[:, j], j, joint, first, oversample))
-    delta1 = _combine(firsts)
-    found = [s for s in seconds if s is not None]
-    delta2 = _combine(found) if found else None
-
-    values = np.array([e.frequency for e in firsts])
-    sigmas = np.array([e.uncertainty for e in firsts])
+    values = np.array([e.frequency for _, e, _ in per_joint])
+    sigmas = np.array([e.uncertainty for _, e, _ in per_joint])
     spread = np.abs(values[:, None] - values[None, :])
     joint_sigma = np.sqrt(sigmas[:, None] ** 2 + sigmas[None, :] ** 2)
     disagree = bool(np.any((spread > 3.0 * joint_sigma) & (spread > 0.01 * delta1.frequency)))
     if disagree:
-        listing = ", ".join(f"{n} {e.frequency:.4g} Hz" for n, e in zip(log.joint_names, firsts, strict=True))
+        listing = ", ".join(f"{n} {e.frequency:.4g} ± {e.uncertainty:.2g} Hz" for n, e, _ in per_joint)
         warnings.append(f"the joints disagree on δ₁ by more than 3σ and 1 %: {listing}")
     half = delta1.damping_ratio * delta1.frequency
     at_edge = bool(delta1.frequency - half <= f[0] or delta1.frequency + half >= f[-1])
@@ -345,7 +412,7 @@ def identify_resonance(log: ChirpLog, oversample: int = OVERSAMPLE) -> Identific
     return IdentificationResult(
         delta1=delta1,
         delta2=delta2,
-        per_joint=tuple(zip(log.joint_names, firsts, seconds, strict=True)),
+        per_joint=per_joint,
         response=response,
         joints_disagree=disagree,
         peak_at_band_edge=at_edge,
@@ -353,27 +420,3 @@ def identify_resonance(log: ChirpLog, oversample: int = OVERSAMPLE) -> Identific
         too_noisy=too_noisy,
         warnings=tuple(warnings),
     )
-
-
-def _second_mode(
-    response: FrequencyResponse,
-    smooth: NDArray[np.float64],
-    j: int,
-    joint: str,
-    first: ModeEstimate,
-    oversample: int,
-) -> ModeEstimate | None:
-    """The most prominent further peak above 1.5 δ₁, clear of the band's upper edge, or None."""
-    f = response.frequency
-    peaks, props = signal.find_peaks(np.log(np.maximum(smooth, 1e-300)), prominence=np.log(2.0))
-    candidates = (f[peaks] > 1.5 * first.frequency) & (f[peaks] < 0.95 * response.band[1])
-    if not np.any(candidates):
-        return None
-    best = peaks[candidates][np.argmax(props["prominences"][candidates])]
-    try:
-        estimate = _estimate(response, j, int(best), joint, "δ₂", oversample)
-    except LogError:
-        return None
-    if estimate.uncertainty > 0.05 * estimate.frequency or estimate.frequency < 1.5 * first.frequency:
-        return None
-    return estimate
