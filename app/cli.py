@@ -53,7 +53,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     parser = build_parser()
     args_list = list(sys.argv[1:] if argv is None else argv)
-    if not args_list or args_list[0].startswith("-") and args_list[0] not in ("-h", "--help"):
+    if not args_list or (args_list[0].startswith("-") and args_list[0] not in ("-h", "--help")):
         if DEFAULT_COMMAND in COMMANDS:
             args_list.insert(0, DEFAULT_COMMAND)
     args = parser.parse_args(args_list)
