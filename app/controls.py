@@ -1,0 +1,221 @@
+"""The design controls: six sliders with number boxes, derived parameter, hops and presets.
+
+A component class behind :meth:`Controls.get_params`, as in pyroki's weight tuner.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import viser
+
+from app._quiet import Quiet, set_value
+from core import DERIVABLE, Derived, HopParams
+
+__all__ = ["SLIDER_KEYS", "Controls", "SliderSpec", "slider_specs"]
+
+#: The paper's six parameters, in the order the sliders appear.
+SLIDER_KEYS: tuple[str, ...] = ("z0", "z_d", "v_m", "t_mx", "T_f", "delta_1")
+
+_DERIVE_LABELS: dict[str, str] = {"T_f": "T_f (flight time)", "z_d": "z_d (lowest CoM)", "delta_1": "δ₁ (resonance)"}
+
+
+@dataclass(frozen=True)
+class SliderSpec:
+    """One parameter slider.
+
+    Attributes:
+        key: The :class:`HopParams` field.
+        label: Label with its unit, as the browser shows it.
+        low: Smallest value, in the unit of the label.
+        high: Largest value.
+        step: Slider step.
+        hint: Tooltip.
+    """
+
+    key: str
+    label: str
+    low: float
+    high: float
+    step: float
+    hint: str
+
+
+def slider_specs(z_range: tuple[float, float]) -> tuple[SliderSpec, ...]:
+    """Return the six slider specifications, the heights limited to ``z_range`` = (z_min, z_max) [m]."""
+    z_lo, z_hi = round(z_range[0], 3), round(z_range[1], 3)
+    return (
+        SliderSpec(
+            "z0", "z₀ [m]", z_lo, z_hi, 0.001, "CoM height at touch-down and lift-off (robot's reachable range)"
+        ),
+        SliderSpec("z_d", "z_d [m]", z_lo, z_hi, 0.001, "Lowest CoM height in support"),
+        SliderSpec("v_m", "v_m [m/s]", 0.0, 0.30, 0.001, "Average forward CoM speed over a support phase"),
+        SliderSpec("t_mx", "t_mx [×T_s]", 0.05, 0.95, 0.01, "Instant of minimum forward speed, fraction of T_s"),
+        SliderSpec("T_f", "T_f [s]", 0.005, 0.40, 0.001, "Flight time"),
+        SliderSpec("delta_1", "δ₁ [Hz]", 0.30, 3.00, 0.001, "Base resonance frequency"),
+    )
+
+
+class Controls:
+    """The folder of design controls.
+
+    Programmatic changes (presets, loading a file, showing a derived value) do not fire the change
+    callbacks; a user's change fires them once with the key that changed.
+
+    Args:
+        gui: Where to add the controls (``server.gui``).
+        base: The robot's parameters (mass, sole) every preset is applied on.
+        presets: Preset name → parameter overrides, in dropdown order.
+        initial: Name of the preset to start with.
+        z_range: Reachable CoM heights (z_min, z_max) [m] for the z₀ and z_d sliders.
+    """
+
+    def __init__(
+        self,
+        gui: viser.GuiApi,
+        base: HopParams,
+        presets: Mapping[str, Mapping[str, Any]],
+        initial: str,
+        z_range: tuple[float, float],
+    ) -> None:
+        self._base = base
+        self._presets: dict[str, Mapping[str, Any]] = dict(presets)
+        self._callbacks: list[Callable[[str], None]] = []
+        self._quiet = Quiet()
+        self._params = HopParams.from_dict(self._presets[initial], base=base)
+        self.specs = {spec.key: spec for spec in slider_specs(z_range)}
+        p = self._params
+        with gui.add_folder("Design"):
+            self.preset = gui.add_dropdown("Preset", tuple(self._presets), initial_value=initial)
+            self.derive = gui.add_dropdown(
+                "Derived", tuple(_DERIVE_LABELS[k] for k in DERIVABLE), initial_value=_DERIVE_LABELS[p.derive]
+            )
+            self.sliders: dict[str, viser.GuiSliderHandle[float]] = {}
+            for spec in self.specs.values():
+                value = float(getattr(p, spec.key))
+                self.sliders[spec.key] = gui.add_slider(
+                    spec.label,
+                    min=min(spec.low, value),
+                    max=max(spec.high, value),
+                    step=spec.step,
+                    initial_value=value,
+                    hint=spec.hint,
+                )
+            self.t_mx_abs = gui.add_markdown("t_mx = – s after touch-down")
+            self.hops = gui.add_slider("Hops", min=1, max=10, step=1, initial_value=p.hops)
+        self._apply_disabled()
+        for key, handle in self.sliders.items():
+            handle.on_update(self._make_listener(key))
+        self.hops.on_update(self._make_listener("hops"))
+        self.derive.on_update(self._on_derive)
+        self.preset.on_update(self._on_preset)
+
+    # ----------------------------------------------------------------------------------- reading
+
+    def get_params(self) -> HopParams:
+        """Return the design the controls show.
+
+        Raises:
+            InvalidParameter: When a value is out of the planner's range (e.g. t_mx = 1).
+        """
+        values: dict[str, Any] = {key: float(handle.value) for key, handle in self.sliders.items()}
+        values["hops"] = int(self.hops.value)
+        values["derive"] = self.derive_key
+        return self._params.replace(**values)
+
+    @property
+    def derive_key(self) -> str:
+        """The derived parameter's key ("T_f", "z_d" or "delta_1")."""
+        return {label: key for key, label in _DERIVE_LABELS.items()}[self.derive.value]
+
+    @property
+    def preset_names(self) -> tuple[str, ...]:
+        """The dropdown's presets."""
+        return tuple(self._presets)
+
+    # ----------------------------------------------------------------------------------- writing
+
+    def on_change(self, callback: Callable[[str], None]) -> None:
+        """Call ``callback(key)`` after each user change of a control ("preset" for a preset)."""
+        self._callbacks.append(callback)
+
+    def set_params(self, params: HopParams) -> None:
+        """Show ``params`` in every control, without firing the change callbacks."""
+        with self.quiet():
+            self._params = params
+            for key, handle in self.sliders.items():
+                self._set_slider(handle, float(getattr(params, key)))
+            set_value(self.hops, params.hops)
+            set_value(self.derive, _DERIVE_LABELS[params.derive])
+            self._apply_disabled()
+
+    def show_derived(self, derived: Derived) -> None:
+        """Put the computed value into the disabled slider and show t_mx in seconds."""
+        with self.quiet():
+            self._set_slider(self.sliders[derived.derive], float(getattr(derived, derived.derive)))
+            self.t_mx_abs.content = f"t_mx = {derived.t_mx_abs:.3f} s after touch-down (T_s = {derived.T_s:.3f} s)"
+
+    def add_preset(self, name: str, values: Mapping[str, Any]) -> None:
+        """Add (or replace) a user preset in the dropdown."""
+        self._presets[name] = dict(values)
+        with self.quiet():
+            self.preset.options = tuple(self._presets)
+
+    def select_preset(self, name: str) -> None:
+        """Show preset ``name`` in the dropdown without applying it."""
+        with self.quiet():
+            set_value(self.preset, name)
+
+    def preset_params(self, name: str) -> HopParams:
+        """Return the parameters of preset ``name`` on the robot's base.
+
+        Raises:
+            InvalidParameter: For a preset with bad values.
+        """
+        return HopParams.from_dict(self._presets[name], base=self._base)
+
+    # ----------------------------------------------------------------------------------- internals
+
+    def quiet(self) -> Quiet:
+        """Context in which control changes made by this thread do not fire the callbacks."""
+        return self._quiet
+
+    def _is_quiet(self) -> bool:
+        return self._quiet.active
+
+    @staticmethod
+    def _set_slider(handle: viser.GuiSliderHandle[float], value: float) -> None:
+        if value > handle.max:
+            handle.max = value
+        if value < handle.min:
+            handle.min = value
+        set_value(handle, value)
+
+    def _apply_disabled(self) -> None:
+        derived = self.derive_key
+        for key, handle in self.sliders.items():
+            handle.disabled = key == derived
+
+    def _fire(self, key: str) -> None:
+        for callback in self._callbacks:
+            callback(key)
+
+    def _make_listener(self, key: str) -> Callable[[viser.GuiEvent[Any]], None]:
+        def listener(_: viser.GuiEvent[Any]) -> None:
+            if not self._is_quiet():
+                self._fire(key)
+
+        return listener
+
+    def _on_derive(self, _: viser.GuiEvent[Any]) -> None:
+        if self._is_quiet():
+            return
+        self._apply_disabled()
+        self._fire("derive")
+
+    def _on_preset(self, _: viser.GuiEvent[Any]) -> None:
+        if self._is_quiet():
+            return
+        self._fire("preset")

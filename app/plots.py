@@ -1,0 +1,210 @@
+"""The uPlot charts: CoM, ZMP against the polygon, vertical GRF, joint angles, springs, and the feasibility map.
+
+Every time chart carries a vertical marker at the playback time, drawn as an extra series with two
+points at that time (uPlot's JSON configuration has no marker of its own).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import viser
+import viser.uplot as up
+from numpy.typing import NDArray
+
+from app.compute import DesignView
+
+__all__ = ["FeasibilityMap", "Plots", "TimeChart"]
+
+_MAX_POINTS = 500
+_MARKER = up.Series(label="now", stroke="#888", width=1.5, spanGaps=False)
+_X_SCALE: dict[str, up.Scale] = {"x": {"time": False, "auto": True}}
+
+Array = NDArray[np.float64]
+
+
+@dataclass
+class TimeChart:
+    """One chart of series against time, with its playback marker.
+
+    Attributes:
+        handle: The uPlot handle.
+        t: Time of the data [s] (decimated).
+        ys: The series' values.
+    """
+
+    handle: viser.GuiUplotHandle
+    t: Array
+    ys: tuple[Array, ...]
+
+    def set_data(self, t: Array, ys: Sequence[Array], marker_t: float) -> None:
+        """Replace the data (and redraw the marker at ``marker_t`` [s])."""
+        self.t = np.asarray(t, dtype=float)
+        self.ys = tuple(np.asarray(y, dtype=float) for y in ys)
+        lo, hi = _y_range(self.ys)
+        # A fixed y range: uPlot's autoscale breaks on a series that is all NaN (no true dynamics yet).
+        self.handle.scales = {**_X_SCALE, "y": {"auto": False, "range": (lo, hi)}}
+        self.draw_marker(marker_t)
+
+    def draw_marker(self, marker_t: float) -> None:
+        """Send the data with the marker at ``marker_t`` [s]."""
+        self.handle.data = _with_marker(self.t, self.ys, marker_t)
+
+
+def _y_range(ys: Sequence[Array]) -> tuple[float, float]:
+    """The finite values' range with a 5 % margin; (0, 1) when there is none."""
+    finite = [y[np.isfinite(y)] for y in ys]
+    values = np.concatenate(finite) if finite else np.zeros(0)
+    if not values.size:
+        return 0.0, 1.0
+    lo, hi = float(values.min()), float(values.max())
+    pad = 0.05 * (hi - lo) if hi > lo else max(1e-3, 0.05 * abs(hi))
+    return lo - pad, hi + pad
+
+
+def _with_marker(t: Array, ys: Sequence[Array], marker_t: float) -> tuple[Array, ...]:
+    if len(t) == 0:
+        return (np.zeros(2), *(np.zeros(2) for _ in ys), np.zeros(2))
+    lo, hi = _y_range(ys)
+    tm = float(np.clip(marker_t, t[0], t[-1]))
+    k = int(np.searchsorted(t, tm))
+    t_out = np.insert(t, k, [tm, tm])
+    ys_out = []
+    for y in ys:
+        neighbour = y[min(k, len(y) - 1)]
+        ys_out.append(np.insert(y, k, [neighbour, neighbour]))
+    marker = np.full(len(t_out), np.nan)
+    marker[k], marker[k + 1] = lo, hi
+    return (t_out, *ys_out, marker)
+
+
+def _chart(gui: viser.GuiApi, title: str, labels: Sequence[tuple[str, str]], y_label: str) -> TimeChart:
+    series = (up.Series(label="t [s]"), *(up.Series(label=label, stroke=color, width=1.5) for label, color in labels))
+    empty = np.zeros(2)
+    handle = gui.add_uplot(
+        data=(empty,) * (len(labels) + 2),
+        series=(*series, _MARKER),
+        title=title,
+        scales=_X_SCALE,
+        axes=({"label": "t [s]"}, {"label": y_label}),
+        aspect=1.6,
+    )
+    return TimeChart(handle, empty, tuple(empty for _ in labels))
+
+
+class Plots:
+    """The time charts of one design.
+
+    Args:
+        gui: Where to add them.
+        sagittal_labels: Legend of the three sagittal joints, e.g. ("ankle", "knee", "hip").
+    """
+
+    def __init__(self, gui: viser.GuiApi, sagittal_labels: Sequence[str] = ("ankle q1", "knee q2", "hip q3")) -> None:
+        self.com = _chart(gui, "CoM", (("com_x [m]", "#d62728"), ("com_z [m]", "#1f77b4")), "m")
+        self.zmp = _chart(
+            gui,
+            "ZMP and support polygon",
+            (("zmp planned [m]", "#d62728"), ("zmp true [m]", "#1f3fd4"), ("back [m]", "#999"), ("front [m]", "#555")),
+            "x [m]",
+        )
+        self.grf = _chart(gui, "Vertical GRF", (("planned [N]", "#d62728"), ("true [N]", "#1f3fd4")), "N")
+        colors = ("#2ca02c", "#9467bd", "#ff7f0e")
+        self.joints = _chart(
+            gui, "Sagittal joints", tuple(zip([f"{n} [rad]" for n in sagittal_labels], colors, strict=True)), "rad"
+        )
+        self.springs = _chart(
+            gui, "Springs", (("max |deflection| [rad]", "#8c564b"), ("elastic energy [J]", "#e377c2")), "rad, J"
+        )
+        self.charts = (self.com, self.zmp, self.grf, self.joints, self.springs)
+        self.marker_t = 0.0
+
+    def draw(self, view: DesignView, marker_t: float) -> None:
+        """Draw every chart for ``view`` with the marker at ``marker_t`` [s]."""
+        self.marker_t = marker_t
+        s = view.samples
+        idx = _decimation(len(s))
+        t = s.t[idx]
+        self.com.set_data(t, (s.com_x[idx], s.com_z[idx]), marker_t)
+        back = np.where(s.in_contact, s.foot_x + view.params.sole_x[0], np.nan)[idx]
+        front = np.where(s.in_contact, s.foot_x + view.params.sole_x[1], np.nan)[idx]
+        nan = np.full(len(idx), np.nan)
+        dyn = view.dynamics
+        zmp_true = np.asarray(dyn.zmp_x_true)[idx] if dyn is not None else nan
+        grf_true = np.asarray(dyn.grf_z_true)[idx] if dyn is not None else nan
+        self.zmp.set_data(t, (s.zmp_x[idx], zmp_true, back, front), marker_t)
+        self.grf.set_data(t, (s.grf_z[idx], grf_true), marker_t)
+        sag = view.extra_arrays.get("q_sagittal")
+        joints = tuple(sag[idx, k] for k in range(3)) if sag is not None else (nan, nan, nan)
+        self.joints.set_data(t, joints, marker_t)
+        deflection = view.extra_arrays.get("deflection_max")
+        energy = view.extra_arrays.get("elastic_energy")
+        self.springs.set_data(
+            t,
+            (deflection[idx] if deflection is not None else nan, energy[idx] if energy is not None else nan),
+            marker_t,
+        )
+
+    def draw_marker(self, marker_t: float) -> None:
+        """Move the playback marker of every chart to ``marker_t`` [s]."""
+        self.marker_t = marker_t
+        for chart in self.charts:
+            chart.draw_marker(marker_t)
+
+
+def _decimation(n: int) -> NDArray[np.int64]:
+    step = max(1, int(np.ceil(n / _MAX_POINTS)))
+    idx = np.arange(0, n, step)
+    if n and idx[-1] != n - 1:
+        idx = np.append(idx, n - 1)
+    return idx
+
+
+class FeasibilityMap:
+    """A scatter chart of feasible and infeasible (z₀, z_d) pairs with the current design marked.
+
+    Args:
+        gui: Where to add it.
+    """
+
+    def __init__(self, gui: viser.GuiApi) -> None:
+        series = (
+            up.Series(label="z₀ [m]"),
+            up.Series(
+                label="feasible z_d", stroke="#2ca02c", width=0, points={"show": True, "size": 7, "fill": "#2ca02c"}
+            ),
+            up.Series(
+                label="infeasible z_d", stroke="#d62728", width=0, points={"show": True, "size": 7, "fill": "#f4b6b6"}
+            ),
+            up.Series(label="current", stroke="#000", width=0, points={"show": True, "size": 14, "fill": "#ffd700"}),
+        )
+        empty = np.zeros(2)
+        self.handle = gui.add_uplot(
+            data=(empty, empty, empty, empty),
+            series=series,
+            title="Feasibility map (T_f derived, current δ₁)",
+            scales=_X_SCALE,
+            axes=({"label": "z₀ [m]"}, {"label": "z_d [m]"}),
+            aspect=1.2,
+        )
+        self.feasible = np.zeros((0, 0), dtype=bool)
+
+    def draw(self, z0: Array, z_d: Array, feasible: NDArray[np.bool_], current: tuple[float, float]) -> None:
+        """Draw the grid ``feasible`` (len(z0), len(z_d)) and the current design (z₀, z_d) [m]."""
+        self.feasible = feasible
+        xs, ys = np.meshgrid(z0, z_d, indexing="ij")
+        x = np.append(xs.ravel(), current[0])
+        y = np.append(ys.ravel(), np.nan)
+        ok = np.append(feasible.ravel(), False)
+        bad = np.append(~feasible.ravel(), False)
+        order = np.argsort(x, kind="stable")
+        cur = np.full(len(x), np.nan)
+        cur[-1] = current[1]
+        pad = 0.01
+        self.handle.scales = {
+            "x": {"time": False, "auto": False, "range": (float(z0.min()) - pad, float(z0.max()) + pad)},
+            "y": {"auto": False, "range": (float(z_d.min()) - pad, float(z_d.max()) + pad)},
+        }
+        self.handle.data = (x[order], np.where(ok, y, np.nan)[order], np.where(bad, y, np.nan)[order], cur[order])

@@ -1,0 +1,251 @@
+"""The 3D view: ground, URDF robot on a floating-base frame, CoM path, ZMP, support polygon, footprints, GRF.
+
+One ``draw_*`` method per family of scene objects; each reads only the :class:`~app.compute.DesignView`
+(and the playback index) it is given.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+import viser
+from numpy.typing import NDArray
+from viser.extras import ViserUrdf
+
+from app.compute import DesignView
+from core import PHASES
+
+__all__ = ["PHASE_COLORS", "STALE_COLOR", "Scene", "sole_offsets_y"]
+
+#: RGB per phase name: support and flight clearly apart.
+PHASE_COLORS: dict[str, tuple[int, int, int]] = {
+    "rest": (120, 120, 120),
+    "startup": (40, 110, 220),
+    "support": (30, 160, 60),
+    "flight": (245, 130, 20),
+    "landing": (150, 60, 200),
+}
+STALE_COLOR = (170, 170, 170)
+_ZMP_PLANNED = (220, 30, 30)
+_ZMP_TRUE = (30, 30, 220)
+_COM = (250, 200, 0)
+_GROUND = 0.002  # lift of the ground markings above the grid [m], against z-fighting
+_PHASE_RGB = np.array([PHASE_COLORS[p] for p in PHASES], dtype=np.uint8)
+
+
+def sole_offsets_y(robot: Any) -> tuple[float, ...]:
+    """Return the lateral position [m] of each sole centre at the nominal posture (left, right)."""
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, robot.q_nominal)
+    return tuple(float(data.oMf[leg.sole_frame_id].translation[1]) for leg in robot.legs)
+
+
+def _solid(segments: NDArray[np.float64], rgb: tuple[int, int, int]) -> NDArray[np.uint8]:
+    """Per-point colours (N, 2, 3) of one colour for ``segments`` (N, 2, 3)."""
+    return np.broadcast_to(np.asarray(rgb, dtype=np.uint8), segments.shape).copy()
+
+
+def _rectangle(x: tuple[float, float], y: tuple[float, float], z: float) -> NDArray[np.float64]:
+    corners = np.array([[x[0], y[0]], [x[1], y[0]], [x[1], y[1]], [x[0], y[1]]])
+    starts = np.column_stack([corners, np.full(4, z)])
+    return np.stack([starts, np.roll(starts, -1, axis=0)], axis=1)  # (4, 2, 3)
+
+
+class Scene:
+    """The scene objects of one server (the live app, or a private one for the HTML replay).
+
+    Args:
+        server: The server whose scene to draw in.
+        robot: The robot (its URDF, soles and nominal configuration).
+        urdf: The yourdfpy URDF to animate (a copy for a second server, since it keeps its configuration).
+    """
+
+    def __init__(self, server: viser.ViserServer, robot: Any, urdf: Any) -> None:
+        self.server = server
+        self.robot = robot
+        scene = server.scene
+        scene.set_up_direction("+z")
+        self.grid = scene.add_grid(
+            "/ground", width=4.0, height=2.0, cell_size=0.1, section_size=0.5, position=(1.0, 0, 0)
+        )
+        self.base = scene.add_frame("/robot", show_axes=False)
+        self.urdf = ViserUrdf(server, urdf, root_node_name="/robot")
+        self._urdf_model = urdf
+        self.sole_y = sole_offsets_y(robot)
+        self.sole_x = tuple(robot.sole_x)
+        self.sole_width = tuple(robot.sole_y)
+        self._q_nominal = np.asarray(robot.q_nominal, dtype=float)
+        empty = np.zeros((1, 2, 3))
+        self.com_path = scene.add_line_segments("/plan/com_path", empty, (0, 0, 0), thickness=0.004)
+        self.zmp_path = scene.add_line_segments("/plan/zmp_path", empty, _ZMP_PLANNED, thickness=0.003)
+        self.footprints = scene.add_line_segments("/plan/footprints", empty, (90, 90, 90), thickness=0.003)
+        self.polygon = scene.add_line_segments("/now/support_polygon", empty, PHASE_COLORS["support"], thickness=0.006)
+        self.com = scene.add_icosphere("/now/com", radius=0.015, color=_COM)
+        self.com_ground = scene.add_icosphere("/now/com_ground", radius=0.006, color=_COM)
+        self.zmp = scene.add_icosphere("/now/zmp_planned", radius=0.012, color=_ZMP_PLANNED)
+        self.zmp_true = scene.add_icosphere("/now/zmp_true", radius=0.009, color=_ZMP_TRUE)
+        self.grf = scene.add_arrows(
+            "/now/grf",
+            np.zeros((1, 2, 3)),
+            PHASE_COLORS["support"],
+            shaft_radius=0.006,
+            head_radius=0.014,
+            head_length=0.03,
+        )
+        self.phase_label = scene.add_label("/now/phase", "rest", position=(0.0, 0.0, 0.62))
+        self.stale_label = scene.add_label(
+            "/plan/stale", "STALE: last feasible motion", position=(0, 0, 0.75), visible=False
+        )
+        self.frame_index = -1
+
+    # ------------------------------------------------------------------------------ per design
+
+    def draw_design(self, view: DesignView, stale: bool) -> None:
+        """Draw everything that depends on the design only (paths, footprints), and the stale marking."""
+        self.draw_com_path(view, stale)
+        self.draw_zmp_path(view, stale)
+        self.draw_footprints(view)
+        self.draw_stale(view, stale)
+
+    def draw_com_path(self, view: DesignView, stale: bool) -> None:
+        """The CoM path, coloured by phase (grey when stale)."""
+        s = _decimate(view, 600)
+        points = np.column_stack([s["com_x"], np.zeros_like(s["com_x"]), s["com_z"]])
+        segments = np.stack([points[:-1], points[1:]], axis=1)
+        if stale:
+            colors = _solid(segments, STALE_COLOR)
+        else:
+            rgb = _PHASE_RGB[s["phase"][:-1]]
+            colors = np.stack([rgb, rgb], axis=1)
+        self.com_path.points = segments.astype(np.float32)
+        self.com_path.colors = colors
+
+    def draw_zmp_path(self, view: DesignView, stale: bool) -> None:
+        """The planned ZMP on the ground during support (segments between consecutive support samples)."""
+        s = _decimate(view, 600)
+        zmp = s["zmp_x"]
+        ok = np.isfinite(zmp[:-1]) & np.isfinite(zmp[1:])
+        if not np.any(ok):
+            self.zmp_path.visible = False
+            return
+        a = np.column_stack([zmp[:-1], np.zeros(len(zmp) - 1), np.full(len(zmp) - 1, _GROUND)])[ok]
+        b = np.column_stack([zmp[1:], np.zeros(len(zmp) - 1), np.full(len(zmp) - 1, _GROUND)])[ok]
+        segments = np.stack([a, b], axis=1)
+        self.zmp_path.points = segments.astype(np.float32)
+        self.zmp_path.colors = _solid(segments, STALE_COLOR if stale else _ZMP_PLANNED)
+        self.zmp_path.visible = True
+
+    def draw_footprints(self, view: DesignView) -> None:
+        """Both soles' outlines at the foothold of every hop and of the landing."""
+        rects = [
+            _rectangle(
+                (hop.foot_x + self.sole_x[0], hop.foot_x + self.sole_x[1]),
+                (y + self.sole_width[0], y + self.sole_width[1]),
+                _GROUND,
+            )
+            for hop in view.plan.hops
+            for y in self.sole_y
+        ]
+        segments = np.concatenate(rects, axis=0)
+        self.footprints.points = segments.astype(np.float32)
+        self.footprints.colors = _solid(segments, (90, 90, 90))
+
+    def draw_stale(self, view: DesignView, stale: bool) -> None:
+        """The stale label above the shown (last feasible) motion."""
+        self.stale_label.position = (float(view.samples.com_x[0]), 0.0, 0.75)
+        self.stale_label.visible = stale
+
+    # ------------------------------------------------------------------------------ per frame
+
+    def draw_frame(self, view: DesignView, index: int) -> None:
+        """Draw the state at sample ``index``: robot, CoM, ZMP, polygon, GRF, phase name."""
+        self.frame_index = index
+        self.draw_robot(view, index)
+        self.draw_com(view, index)
+        self.draw_zmp(view, index)
+        self.draw_support_polygon(view, index)
+        self.draw_grf(view, index)
+        self.draw_phase(view, index)
+
+    def draw_robot(self, view: DesignView, index: int) -> None:
+        """Pose the URDF and its floating base from the joint references (nominal when there are none)."""
+        q = self._q_nominal if view.refs is None else np.asarray(view.refs.q[index])
+        self.base.position = q[:3]
+        self.base.wxyz = (q[6], q[3], q[4], q[5])  # Pinocchio stores the quaternion as (x, y, z, w)
+        self.urdf.update_cfg(self.robot.urdf_cfg(q))
+
+    def draw_com(self, view: DesignView, index: int) -> None:
+        """The current CoM, and its projection on the ground."""
+        s = view.samples
+        x, z = float(s.com_x[index]), float(s.com_z[index])
+        self.com.position = (x, 0.0, z)
+        self.com_ground.position = (x, 0.0, _GROUND)
+
+    def draw_zmp(self, view: DesignView, index: int) -> None:
+        """Planned and true-dynamics ZMP on the ground, shown in support only."""
+        s = view.samples
+        planned = float(s.zmp_x[index])
+        in_support = bool(s.in_contact[index]) and np.isfinite(planned)
+        self.zmp.visible = in_support
+        if in_support:
+            self.zmp.position = (planned, 0.0, _GROUND)
+        true = _true_zmp(view, index)
+        self.zmp_true.visible = in_support and true is not None
+        if in_support and true is not None:
+            self.zmp_true.position = (true, 0.0, 2 * _GROUND)
+
+    def draw_support_polygon(self, view: DesignView, index: int) -> None:
+        """Outline of both soles at the current foot position; support colour on the ground, flight colour in the air."""
+        s = view.samples
+        fx, fz = float(s.foot_x[index]), float(s.foot_z[index])
+        rects = [
+            _rectangle(
+                (fx + self.sole_x[0], fx + self.sole_x[1]),
+                (y + self.sole_width[0], y + self.sole_width[1]),
+                fz + _GROUND,
+            )
+            for y in self.sole_y
+        ]
+        segments = np.concatenate(rects, axis=0)
+        self.polygon.points = segments.astype(np.float32)
+        self.polygon.colors = _solid(segments, PHASE_COLORS["support" if s.in_contact[index] else "flight"])
+
+    def draw_grf(self, view: DesignView, index: int) -> None:
+        """The ground reaction force as an arrow from the ZMP, 0.3 m per body weight."""
+        s = view.samples
+        in_support = bool(s.in_contact[index]) and np.isfinite(s.zmp_x[index])
+        self.grf.visible = in_support
+        if not in_support:
+            return
+        weight = view.params.mass * view.params.g
+        start = np.array([float(s.zmp_x[index]), 0.0, _GROUND])
+        force = 0.3 * np.array([float(s.grf_x[index]), 0.0, float(s.grf_z[index])]) / weight
+        self.grf.points = np.stack([start, start + force])[None, :, :].astype(np.float32)
+
+    def draw_phase(self, view: DesignView, index: int) -> None:
+        """The current phase's name above the robot, in its colour's words."""
+        s = view.samples
+        name = PHASES[int(s.phase[index])]
+        hop = int(s.hop[index])
+        text = f"{name} {hop}" if name in ("support", "flight") else name
+        self.phase_label.text = text
+        self.phase_label.position = (float(s.com_x[index]), 0.0, 0.62)
+
+
+def _true_zmp(view: DesignView, index: int) -> float | None:
+    dyn = view.dynamics
+    if dyn is None:
+        return None
+    value = float(np.asarray(dyn.zmp_x_true)[index])
+    return value if np.isfinite(value) else None
+
+
+def _decimate(view: DesignView, max_points: int) -> dict[str, NDArray[Any]]:
+    s = view.samples
+    step = max(1, int(np.ceil(len(s) / max_points)))
+    idx = np.arange(0, len(s), step)
+    if idx[-1] != len(s) - 1:
+        idx = np.append(idx, len(s) - 1)
+    return {name: np.asarray(getattr(s, name))[idx] for name in ("com_x", "com_z", "zmp_x", "phase", "t")}

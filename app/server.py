@@ -1,0 +1,302 @@
+"""Wiring of the web app: the :class:`App` ties the controls, the worker, the scene, the plots and the files.
+
+The design is **shared**: every browser tab connected to the server sees and edits the same design and
+the same animation (the GUI and the scene are the server's, not per client). There is no per-client
+thread: the app runs exactly two threads, the worker and the playback, whatever the number of tabs, so
+a closed tab leaves nothing behind. :meth:`App.stop` joins both before the server stops.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import viser
+
+import robot as robot_pkg
+from app.compute import FULL_RATE_HZ, PREVIEW_RATE_HZ, DesignView, compute_view
+from app.controls import Controls
+from app.playback import Playback
+from app.plots import FeasibilityMap, Plots
+from app.scene import Scene
+from app.status import Status, StatusState, fmt
+from app.worker import LatestWorker, Request
+from core import PRESETS, HopDesignerError, HopParams, InvalidParameter
+from core.feasibility import feasibility_grid, nearest_feasible
+
+__all__ = ["DEFAULT_ROBOT", "App", "Published"]
+
+DEFAULT_ROBOT = "compliant_biped"
+_MAP_SIZE = 14
+_UNITS = {"z0": "m", "z_d": "m", "v_m": "m/s", "t_mx": "×T_s", "T_f": "s", "delta_1": "Hz", "hops": ""}
+
+
+@dataclass(frozen=True)
+class Published:
+    """A computation the app has drawn.
+
+    Attributes:
+        serial: The worker request's number.
+        final: Full rate (True) or drag preview.
+        feasible: Whether the design planned (else the last feasible one stays, stale).
+        submitted: ``time.perf_counter()`` when the change was submitted [s].
+        done: ``time.perf_counter()`` when the scene, plots and status were sent [s].
+    """
+
+    serial: int
+    final: bool
+    feasible: bool
+    submitted: float
+    done: float
+
+    @property
+    def latency(self) -> float:
+        """Submission to sent [s]."""
+        return self.done - self.submitted
+
+
+@dataclass(frozen=True)
+class _Job:
+    params: HopParams
+    key: str
+
+
+def robot_base_params(robot: Any) -> HopParams:
+    """The planner parameters the robot fixes: its mass [kg] and sole x-range [m]."""
+    return HopParams(mass=float(robot.total_mass), sole_x=tuple(robot.sole_x))
+
+
+class App:
+    """The Hop Designer web app on a running :class:`viser.ViserServer`.
+
+    Args:
+        server: The server (e.g. ``viser.ViserServer(host="127.0.0.1", port=0)`` in tests).
+        robot_name: Robot description name or path (``robot.load``).
+        preset: Initial preset name.
+        settle_s: Quiet time after a drag preview before the full-rate pass [s].
+        preview_rate_hz: Reference rate while dragging [Hz].
+        full_rate_hz: Reference rate on release and for export [Hz].
+    """
+
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        robot_name: str = DEFAULT_ROBOT,
+        preset: str = "default",
+        settle_s: float = 0.25,
+        preview_rate_hz: float = PREVIEW_RATE_HZ,
+        full_rate_hz: float = FULL_RATE_HZ,
+    ) -> None:
+        self.server = server
+        self.robot = robot_pkg.load(robot_name)
+        self.preview_rate_hz = preview_rate_hz
+        self.full_rate_hz = full_rate_hz
+        self.base = robot_base_params(self.robot)
+        presets: dict[str, Mapping[str, Any]] = dict(PRESETS)
+        if self.robot.hop_preset:
+            presets[self.robot.name] = dict(self.robot.hop_preset)
+        if preset not in presets:
+            raise InvalidParameter(f"unknown preset {preset!r}; valid presets: {', '.join(presets)}")
+        self.z_range = tuple(float(z) for z in self.robot.reachable_com_z())
+        self._lock = threading.RLock()
+        self._published_cond = threading.Condition()
+        self.published: list[Published] = []
+        self.view: DesignView | None = None
+        self.stale = False
+        self.last_serial = -1
+        self.errors: list[BaseException] = []
+
+        server.gui.configure_theme(control_width="large", dark_mode=False)
+        tabs = server.gui.add_tab_group()
+        with tabs.add_tab("Design", viser.Icon.ADJUSTMENTS):
+            self.status = Status(server.gui)
+            self.controls = Controls(server.gui, self.base, presets, preset, (self.z_range[0], self.z_range[1]))
+            self.playback = Playback(server.gui, self._draw_frame)
+            self.status.add_derived_panel(server.gui)
+        with tabs.add_tab("Plots", viser.Icon.CHART_LINE):
+            self.plots = Plots(server.gui)
+        with tabs.add_tab("Map", viser.Icon.MAP):
+            self.feasibility = FeasibilityMap(server.gui)
+        self.tabs = tabs
+        self.scene = Scene(server, self.robot, self.robot.urdf)
+        server.initial_camera.position = (0.6, -1.6, 0.8)
+        server.initial_camera.look_at = (0.35, 0.0, 0.3)
+        self.files_tab = tabs.add_tab("Files", viser.Icon.FILE)
+        self._init_files()
+        self.worker: LatestWorker[_Job] = LatestWorker(self._handle, self._on_worker_error, settle_s=settle_s)
+        self.controls.on_change(self._on_change)
+        self.submit("preset", final=True)
+
+    def _init_files(self) -> None:
+        """Add the Files tab (export, save/load, resonance, replay)."""
+        from app.files import Files
+
+        with self.files_tab:
+            self.files = Files(self.server.gui, self)
+
+    # ----------------------------------------------------------------------------- requests
+
+    def submit(self, key: str, final: bool = False) -> int | None:
+        """Read the controls and queue a recomputation; return its serial, None when refused at once.
+
+        Args:
+            key: The control that changed (for the nearest-feasible hint).
+            final: Compute at full rate at once (no preview).
+        """
+        try:
+            params = self.controls.get_params()
+        except HopDesignerError as error:
+            self._show_infeasible(str(error), "")
+            return None
+        serial = self.worker.submit(_Job(params, key), final=final)
+        self.last_serial = serial
+        return serial
+
+    def _on_change(self, key: str) -> None:
+        if key == "preset":
+            name = str(self.controls.preset.value)
+            try:
+                params = self.controls.preset_params(name)
+            except HopDesignerError as error:
+                self._show_infeasible(f"preset {name}: {error}", "")
+                return
+            self.controls.set_params(params)
+            self.submit(key, final=True)
+            return
+        self.submit(key)
+
+    def set_params(self, params: HopParams) -> int | None:
+        """Show ``params`` in the controls and recompute at full rate; return the request's serial."""
+        self.controls.set_params(params)
+        return self.submit("load", final=True)
+
+    def wait_idle(self, timeout: float = 20.0) -> bool:
+        """Block until every change has been computed and drawn, final pass included [s]."""
+        return self.worker.wait_idle(timeout)
+
+    def wait_published(self, serial: int, final: bool = False, timeout: float = 10.0) -> Published | None:
+        """Block until request ``serial`` (preview or final) is drawn; return its record, None on timeout [s]."""
+        deadline = time.monotonic() + timeout
+        with self._published_cond:
+            while True:
+                for record in reversed(self.published):
+                    if record.serial >= serial and (record.final or not final):
+                        return record
+                remaining = deadline - time.monotonic()
+                if remaining <= 0.0:
+                    return None
+                self._published_cond.wait(remaining)
+
+    # ----------------------------------------------------------------------------- worker side
+
+    def _handle(self, request: Request[_Job]) -> None:
+        job = request.payload
+        rate = self.full_rate_hz if request.final else self.preview_rate_hz
+        try:
+            view = compute_view(job.params, self.robot, rate, request.final)
+        except HopDesignerError as error:
+            nearest = self._nearest(job) if request.final else ""
+            self._show_infeasible(str(error), nearest)
+            self._record(request, feasible=False)
+            return
+        self._publish(view)
+        self._record(request, feasible=True)
+        if request.final:
+            self._draw_map(job.params, view)
+
+    def _record(self, request: Request[_Job], feasible: bool) -> None:
+        record = Published(request.serial, request.final, feasible, request.submitted, time.perf_counter())
+        with self._published_cond:
+            self.published.append(record)
+            del self.published[:-1000]
+            self._published_cond.notify_all()
+
+    def _publish(self, view: DesignView) -> None:
+        warnings = view.warnings
+        state = StatusState("warnings" if warnings else "feasible", warnings=warnings)
+        with self._lock, self.server.atomic():
+            self.view, self.stale = view, False
+            self.playback.set_duration(view.duration)
+            self.scene.draw_design(view, stale=False)
+            self.plots.draw(view, self.playback.t)
+            self.status.draw(state)
+            self.status.draw_derived(view)
+            self.controls.show_derived(view.plan.derived)
+            self._draw_frame_locked(self.playback.t)
+        self.server.flush()
+
+    def _show_infeasible(self, message: str, nearest: str) -> None:
+        with self._lock, self.server.atomic():
+            self.stale = self.view is not None
+            self.status.draw(StatusState("infeasible", message=message, nearest=nearest, stale=self.stale))
+            if self.view is not None:
+                self.scene.draw_design(self.view, stale=True)
+        self.server.flush()
+
+    def _nearest(self, job: _Job) -> str:
+        key = job.key
+        if key not in self.controls.sliders or key == job.params.derive:
+            return ""
+        handle = self.controls.sliders[key]
+        value = nearest_feasible(job.params, key, float(handle.min), float(handle.max))
+        if value is None:
+            return f"no {key} in [{handle.min:g}, {handle.max:g}] {_UNITS[key]} plans with the other values"
+        return f"{key} = {fmt(value, _UNITS[key], 4)}"
+
+    def _draw_map(self, params: HopParams, view: DesignView) -> None:
+        z0 = np.linspace(self.z_range[0], self.z_range[1], _MAP_SIZE)
+        z_d = z0.copy()
+        rows = []
+        for value in z0:
+            if self.worker.pending:
+                return  # a newer change is waiting: the map would be stale at once
+            rows.append(feasibility_grid(params, [float(value)], [float(z) for z in z_d]))
+        grid = np.concatenate(rows, axis=0)
+        with self._lock:
+            self.feasibility.draw(z0, z_d, grid, (params.z0, view.plan.derived.z_d))
+
+    def _on_worker_error(self, error: BaseException) -> None:
+        self.errors.append(error)
+        try:
+            self.status.draw(StatusState("infeasible", message=f"internal error: {type(error).__name__}: {error}"))
+        except Exception as again:  # the server may be stopping
+            self.errors.append(again)
+
+    # ----------------------------------------------------------------------------- drawing
+
+    def _draw_frame(self, t: float) -> None:
+        with self._lock:
+            self._draw_frame_locked(t)
+
+    def _draw_frame_locked(self, t: float) -> None:
+        view = self.view
+        if view is None:
+            return
+        index = view.index_at(t)
+        with self.server.atomic():
+            self.scene.draw_frame(view, index)
+            s = view.samples
+            phase = self.scene.phase_label.text
+            self.playback.phase.content = f"Phase: **{phase}** at t = {s.t[index]:.2f} s of {view.duration:.2f} s"
+            now = time.perf_counter()
+            if not self.playback.playing or now - self._last_marker > 0.2:
+                self._last_marker = now
+                self.plots.draw_marker(float(s.t[index]))
+
+    _last_marker = 0.0
+
+    # ----------------------------------------------------------------------------- lifetime
+
+    def stop(self) -> None:
+        """Stop and join the app's threads (worker, playback). Call before ``server.stop()``."""
+        self.playback.stop()
+        self.worker.stop()
+
+    @property
+    def threads_alive(self) -> bool:
+        """Whether any of the app's threads still runs."""
+        return self.playback.alive or self.worker.alive
