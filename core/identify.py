@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import fft, integrate, signal
+from scipy import fft, integrate, ndimage, signal
 
 from core.chirp_log import ChirpLog
 from core.errors import LogError
@@ -112,7 +112,8 @@ class IdentificationResult:
         per_joint: (joint, first resonance, second resonance or None) for every joint.
         response: The frequency response the estimates come from.
         joints_disagree: The joints' δ₁ differ by more than 3σ and more than 1 %.
-        peak_at_band_edge: The half-power band of δ₁ reaches an edge of the swept band.
+        peak_at_band_edge: The flanks of the δ₁ peak (δ₁ ± 3ζδ₁, three half-power half-widths)
+            reach an edge of the swept band.
         too_short: The log ends less than 3 decay times after the sweep passed δ₁, or holds
             fewer than 5 periods of δ₁.
         too_noisy: The relative uncertainty of δ₁ exceeds 1 %.
@@ -268,8 +269,7 @@ def _estimate(response: FrequencyResponse, j: int, k: int, oversample: int) -> M
 def _candidates(response: FrequencyResponse, oversample: int) -> tuple[NDArray[np.intp], str]:
     """Bins of the peaks common to the joints, ascending, and why there are none (or "")."""
     amplitude = response.amplitude
-    kernel = np.ones(oversample) / oversample
-    smooth = np.column_stack([np.convolve(a, kernel, mode="same") for a in amplitude.T])
+    smooth = ndimage.uniform_filter1d(amplitude, oversample, axis=0, mode="nearest")
     contrast = np.max(smooth, axis=0) / np.maximum(np.min(smooth, axis=0), 1e-300)
     if np.all(contrast < MIN_PEAK_CONTRAST):
         listing = ", ".join(f"{n} {c:.3g}" for n, c in zip(response.joint_names, contrast, strict=True))
@@ -277,12 +277,15 @@ def _candidates(response: FrequencyResponse, oversample: int) -> tuple[NDArray[n
             f"flat response: the largest amplitude is only {listing} times the smallest "
             f"(a peak needs {MIN_PEAK_CONTRAST:g})"
         )
-    # Normalised power summed over the joints: a resonance shows in several joints, noise does not.
-    combined = np.mean((smooth / np.max(smooth, axis=0)) ** 2, axis=1)
-    peaks, _ = signal.find_peaks(np.log(np.maximum(combined, 1e-300)), prominence=2.0 * np.log(MIN_PROMINENCE))
-    peaks = peaks[combined[peaks] >= MIN_RELATIVE_PEAK**2 * np.max(combined)]
+    # Every joint's own peaks (6 dB prominent, within 20 dB of that joint's largest amplitude), merged.
+    found = []
+    for j in range(smooth.shape[1]):
+        peaks, _ = signal.find_peaks(np.log(np.maximum(smooth[:, j], 1e-300)), prominence=np.log(MIN_PROMINENCE))
+        found.append(peaks[smooth[peaks, j] >= MIN_RELATIVE_PEAK * np.max(smooth[:, j])])
+    peaks = np.unique(np.concatenate(found)).astype(np.intp)
     if peaks.size == 0:
-        edge = "lower" if np.argmax(combined) < combined.size // 2 else "upper"
+        largest = np.argmax(smooth / np.max(smooth, axis=0), axis=0)
+        edge = "lower" if np.median(largest) < smooth.shape[0] // 2 else "upper"
         return peaks, (
             f"no peak stands {20 * np.log10(MIN_PROMINENCE):.0f} dB out of the response; the largest amplitude "
             f"lies at the {edge} edge of the band (sweep wider if the resonance lies beyond)"
@@ -332,8 +335,8 @@ def _combine(estimates: list[ModeEstimate]) -> ModeEstimate:
 def identify_resonance(log: ChirpLog, oversample: int = OVERSAMPLE) -> IdentificationResult:
     """Identify δ₁ (and δ₂ if the sweep shows it) from a chirp log.
 
-    Candidate peaks come from the joints' normalised amplitudes summed (a resonance shows in
-    several joints, sensor noise does not); each candidate is fitted in every joint. δ₁ is the
+    Candidate peaks are every joint's 6 dB prominent peaks within 20 dB of that joint's largest
+    amplitude; each candidate is fitted in every joint. δ₁ is the
     lowest candidate that a joint confirms, δ₂ the next one above 1.5 δ₁. A joint that does not show
     a resonance (e.g. one the first mode barely moves) is left out of it with a warning.
 
@@ -385,11 +388,11 @@ def identify_resonance(log: ChirpLog, oversample: int = OVERSAMPLE) -> Identific
     if disagree:
         listing = ", ".join(f"{n} {e.frequency:.4g} ± {e.uncertainty:.2g} Hz" for n, e, _ in per_joint)
         warnings.append(f"the joints disagree on δ₁ by more than 3σ and 1 %: {listing}")
-    half = delta1.damping_ratio * delta1.frequency
-    at_edge = bool(delta1.frequency - half <= f[0] or delta1.frequency + half >= f[-1])
+    flank = 3.0 * delta1.damping_ratio * delta1.frequency
+    at_edge = bool(delta1.frequency - flank <= f[0] or delta1.frequency + flank >= f[-1])
     if at_edge:
         warnings.append(
-            f"δ₁ = {delta1.frequency:.4g} Hz: its half-power band reaches the edge of the swept band "
+            f"δ₁ = {delta1.frequency:.4g} Hz: its peak (δ₁ ± 3ζδ₁) reaches the edge of the swept band "
             f"{response.band[0]:.4g}-{response.band[1]:.4g} Hz; sweep wider"
         )
     passed = log.time[
