@@ -3,20 +3,30 @@
 from __future__ import annotations
 
 import json
+import tempfile
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
 import viser
+import viser.uplot as up
 
+from app.replay import replay_html
+from app.status import fmt
 from core import HopDesignerError, HopParams, InvalidParameter
+from core.chirp_log import read_chirp_log
+from core.identify import IdentificationResult, identify_resonance
 
 if TYPE_CHECKING:
     from app.server import App
 
-__all__ = ["DESIGN_FORMAT", "Files", "parse_design"]
+__all__ = ["DESIGN_FORMAT", "Files", "design_json", "parse_design", "zip_files"]
 
 #: Version tag written in saved design files.
 DESIGN_FORMAT = "hop-designer-design/1"
 _MAX_UPLOAD = 1_000_000  # bytes
+_MAX_LOG = 50_000_000  # bytes
+_MAX_POINTS = 800
 
 
 def parse_design(content: bytes, base: HopParams) -> HopParams:
@@ -41,6 +51,23 @@ def parse_design(content: bytes, base: HopParams) -> HopParams:
         raise InvalidParameter(f"design file has a bad value: {error}") from None
 
 
+_COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
+
+
+def zip_files(files: dict[str, bytes]) -> bytes:
+    """A zip archive of ``files`` (name → bytes), stored in the given order with a fixed timestamp."""
+    import io
+    import zipfile
+
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+        for name, content in files.items():
+            info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            archive.writestr(info, content)
+    return buffer.getvalue()
+
+
 def design_json(params: HopParams) -> bytes:
     """The saved-design file of ``params`` (UTF-8 JSON)."""
     return (json.dumps({"format": DESIGN_FORMAT, "params": params.to_dict()}, indent=2) + "\n").encode("utf-8")
@@ -57,12 +84,68 @@ class Files:
     def __init__(self, gui: viser.GuiApi, app: App) -> None:
         self.app = app
         self.downloads: list[tuple[str, bytes]] = []
+        self.identified: IdentificationResult | None = None
+        self.model_delta1: float | None = None
+        with gui.add_folder("Export"):
+            self.export_zip = gui.add_button("Export zip (refs.csv, plan.csv, refs.json)", icon=viser.Icon.FILE_ZIP)
+            self.export_refs = gui.add_button("Export refs.csv", icon=viser.Icon.FILE_SPREADSHEET)
+            self.export_message = gui.add_markdown("")
         with gui.add_folder("Design file"):
             self.save = gui.add_button("Save design", icon=viser.Icon.DEVICE_FLOPPY)
             self.load = gui.add_upload_button("Load design", icon=viser.Icon.UPLOAD, mime_type="application/json")
             self.message = gui.add_markdown("")
-        self.save.on_click(lambda event: self._send(event.client, "design.json", design_json(self.current_params())))
+        with gui.add_folder("Resonance"):
+            self.model = gui.add_markdown("Model δ₁, δ₂: –")
+            self.use_model = gui.add_button("Use model δ₁", icon=viser.Icon.ARROW_BAR_TO_DOWN)
+            self.chirp = gui.add_upload_button(
+                "Identify δ₁ from a chirp log", icon=viser.Icon.UPLOAD, mime_type="text/csv"
+            )
+            self.identified_text = gui.add_markdown("Identified δ₁: – (upload a chirp log CSV)")
+            self.use_identified = gui.add_button("Use identified δ₁", icon=viser.Icon.ARROW_BAR_TO_DOWN, disabled=True)
+            empty = np.ones(2)
+            self.amplitude = gui.add_uplot(
+                data=(empty, empty),
+                series=(up.Series(label="f [Hz]"), up.Series(label="|H|", stroke="#1f77b4")),
+                title="Deflection amplitude vs frequency",
+                scales={"x": {"time": False, "distr": 3}, "y": {"distr": 3}},
+                axes=({"label": "f [Hz]"}, {"label": "|H|"}),
+                aspect=1.4,
+                visible=False,
+            )
+        with gui.add_folder("Replay"):
+            self.replay = gui.add_button("Download HTML replay", icon=viser.Icon.PLAYER_PLAY)
+            self.replay_message = gui.add_markdown("A standalone page that plays the current hop offline.")
+        self.export_zip.on_click(self._on_export_zip)
+        self.export_refs.on_click(self._on_export_refs)
+        self.save.on_click(self._on_save)
         self.load.on_upload(self._on_load)
+        self.use_model.on_click(self._on_use_model)
+        self.chirp.on_upload(self._on_chirp)
+        self.use_identified.on_click(self._on_use_identified)
+        self.replay.on_click(self._on_replay)
+
+    # ----------------------------------------------------------------------------- callbacks
+
+    def _on_export_zip(self, event: viser.GuiEvent[Any]) -> None:
+        self.export(event.client, zipped=True)
+
+    def _on_export_refs(self, event: viser.GuiEvent[Any]) -> None:
+        self.export(event.client, zipped=False)
+
+    def _on_save(self, event: viser.GuiEvent[Any]) -> None:
+        self._send(event.client, "design.json", design_json(self.current_params()))
+
+    def _on_use_model(self, _: viser.GuiEvent[Any]) -> None:
+        self._use_delta1(self.model_delta1)
+
+    def _on_chirp(self, _: viser.GuiEvent[Any]) -> None:
+        self.identify(self.chirp.value.name, self.chirp.value.content)
+
+    def _on_use_identified(self, _: viser.GuiEvent[Any]) -> None:
+        self._use_delta1(None if self.identified is None else self.identified.delta1.frequency)
+
+    def _on_replay(self, event: viser.GuiEvent[Any]) -> None:
+        self.download_replay(event.client)
 
     # ----------------------------------------------------------------------------- actions
 
@@ -89,6 +172,88 @@ class Files:
         self.app.set_params(params)
         self.message.content = f"**Loaded** {name} (added as preset {stem!r})"
         return True
+
+    def export(self, client: viser.ClientHandle | None, zipped: bool) -> bool:
+        """Send the export of the current design (zip of the three files, or refs.csv); return success."""
+        try:
+            files = self.app.export_files(self.current_params())
+        except HopDesignerError as error:
+            self.export_message.content = f"**Not exported:** {error}"
+            return False
+        if zipped:
+            self._send(client, "hop_export.zip", zip_files(files))
+        else:
+            self._send(client, "refs.csv", files["refs.csv"])
+        self.export_message.content = "Exported " + (", ".join(files) + " (zip)" if zipped else "refs.csv")
+        return True
+
+    def download_replay(self, client: viser.ClientHandle | None) -> bool:
+        """Send the standalone HTML replay of the shown design; return success."""
+        view = self.app.view
+        if view is None:
+            self.replay_message.content = "Nothing to replay yet."
+            return False
+        self.replay_message.content = "Recording the replay…"
+        content = replay_html(view, self.app.robot)
+        self._send(client, "hop_replay.html", content)
+        self.replay_message.content = f"Replay: {len(content) / 1e6:.1f} MB, {view.duration:.2f} s of motion."
+        return True
+
+    def draw_model(self, delta1: float | None, delta2: float | None, z0: float, error: str = "") -> None:
+        """Show the model's δ₁, δ₂ at the design's z₀ [m] (or why they are not available)."""
+        self.model_delta1 = delta1 if delta1 is not None and np.isfinite(delta1) else None
+        if error:
+            self.model.content = f"Model δ₁, δ₂ at z₀ = {z0:.3f} m: – ({error})"
+        else:
+            self.model.content = (
+                f"Model δ₁ = {fmt(delta1, 'Hz')}, δ₂ = {fmt(delta2, 'Hz')} (feet clamped, z₀ = {z0:.3f} m)"
+            )
+
+    def identify(self, name: str, content: bytes) -> bool:
+        """Identify δ₁ from an uploaded chirp log; show it and its amplitude plot. Return success."""
+        if len(content) > _MAX_LOG:
+            self.identified_text.content = f"**Not identified:** {name} is larger than {_MAX_LOG} bytes"
+            return False
+        try:
+            with tempfile.TemporaryDirectory() as tmp:
+                path = Path(tmp) / "chirp.csv"
+                path.write_bytes(content)
+                result = identify_resonance(read_chirp_log(path))
+        except (HopDesignerError, UnicodeDecodeError) as error:
+            self.identified_text.content = f"**Not identified:** {name}: {error}"
+            return False
+        self.identified = result
+        d1 = result.delta1
+        lines = [f"Identified δ₁ = {d1.frequency:.4f} ± {d1.uncertainty:.4f} Hz from {name}"]
+        if result.delta2 is not None:
+            lines.append(f"δ₂ = {result.delta2.frequency:.4f} Hz")
+        lines.extend(f"- {w}" for w in result.warnings)
+        self.identified_text.content = "\n\n".join(lines)
+        self.use_identified.disabled = False
+        response = result.response
+        step = max(1, int(np.ceil(len(response.frequency) / _MAX_POINTS)))
+        f = response.frequency[::step]
+        amplitude = response.amplitude[::step]
+        keep = f > 0
+        self.amplitude.series = (
+            up.Series(label="f [Hz]"),
+            *(up.Series(label=joint, stroke=c) for joint, c in zip(response.joint_names, _COLORS, strict=False)),
+        )
+        self.amplitude.data = (f[keep], *(amplitude[keep, j] for j in range(min(amplitude.shape[1], len(_COLORS)))))
+        self.amplitude.visible = True
+        return True
+
+    def _use_delta1(self, value: float | None) -> None:
+        if value is None:
+            return
+        params = self.current_params()
+        derive = "T_f" if params.derive == "delta_1" else params.derive
+        try:
+            new = params.replace(delta_1=round(float(value), 4), derive=derive)
+        except HopDesignerError as error:
+            self.identified_text.content = f"**Not used:** {error}"
+            return
+        self.app.set_params(new)
 
     def _on_load(self, event: viser.GuiEvent[Any]) -> None:
         upload = self.load.value

@@ -27,6 +27,7 @@ from app.status import Status, StatusState, fmt
 from app.worker import LatestWorker, Request
 from core import PRESETS, HopDesignerError, HopParams, InvalidParameter
 from core.feasibility import feasibility_grid, nearest_feasible
+from core.resonance import resonance_frequencies
 
 __all__ = ["DEFAULT_ROBOT", "App", "Published"]
 
@@ -206,6 +207,7 @@ class App:
         self._publish(view)
         self._record(request, feasible=True)
         if request.final:
+            self._draw_model(job.params)
             self._draw_map(job.params, view)
 
     def _record(self, request: Request[_Job], feasible: bool) -> None:
@@ -246,6 +248,28 @@ class App:
         if value is None:
             return f"no {key} in [{handle.min:g}, {handle.max:g}] {_UNITS[key]} plans with the other values"
         return f"{key} = {fmt(value, _UNITS[key], 4)}"
+
+    def _draw_model(self, params: HopParams) -> None:
+        try:
+            result = resonance_frequencies(self.robot, z0=params.z0, com_x=params.x0)
+        except HopDesignerError as error:
+            self.files.draw_model(None, None, params.z0, error=str(error))
+            return
+        self.files.draw_model(result.delta1, result.delta2, params.z0)
+
+    def export_files(self, params: HopParams) -> dict[str, bytes]:
+        """The files ``hop-designer export`` writes for ``params`` on this robot at the full rate (name → bytes).
+
+        Raises:
+            HopDesignerError: When the design is infeasible or its references fail.
+        """
+        try:
+            from core.export import render_export
+            from core.pipeline import design_hop
+        except ImportError as error:  # the export lands with the joint-reference work
+            raise HopDesignerError(f"export is not available yet ({error})") from None
+        design = design_hop(params, self.robot, self.full_rate_hz)
+        return dict(render_export(design.plan, design.refs, design.dynamics, self.robot))
 
     def _draw_map(self, params: HopParams, view: DesignView) -> None:
         z0 = np.linspace(self.z_range[0], self.z_range[1], _MAP_SIZE)

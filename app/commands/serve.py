@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import time
+from types import FrameType
 
 NAME = "serve"
 HELP = "Serve the web hop designer (the default when no command is given)."
@@ -45,10 +47,11 @@ def run(args: argparse.Namespace) -> int:
     except BaseException:
         server.stop()
         raise
-    if port != args.port:
+    if args.port != 0 and port != args.port:
         print(f"hop-designer: port {args.port} is taken; using port {port}", file=sys.stderr)
     host = "127.0.0.1" if args.host in ("127.0.0.1", "localhost") else args.host
     print(f"Hop Designer ready at http://{host}:{port} ({time.perf_counter() - started:.2f} s)", flush=True)
+    signal.signal(signal.SIGTERM, _interrupt)
     try:
         while True:
             time.sleep(1.0)
@@ -58,3 +61,7 @@ def run(args: argparse.Namespace) -> int:
         app.stop()
         server.stop()
     return 0
+
+
+def _interrupt(signum: int, frame: FrameType | None) -> None:
+    raise KeyboardInterrupt

@@ -1,0 +1,42 @@
+"""A standalone HTML replay of a design, recorded with viser's scene serializer on a private server.
+
+The live app's scene is left alone: a second :class:`viser.ViserServer` on a free local port holds a copy of
+the scene, is animated frame by frame into the serializer, and is stopped again.
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+import viser
+
+from app.compute import DesignView
+from app.scene import Scene
+
+__all__ = ["replay_html"]
+
+
+def replay_html(view: DesignView, robot: Any, fps: float = 30.0) -> bytes:
+    """Return a self-contained HTML file (UTF-8) that plays ``view`` offline.
+
+    Args:
+        view: The design to replay.
+        robot: The robot (its URDF is copied, the live one keeps its configuration).
+        fps: Frames per second of the recording [Hz].
+    """
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        server.initial_camera.position = (0.6, -1.6, 0.8)
+        server.initial_camera.look_at = (0.35, 0.0, 0.3)
+        scene = Scene(server, robot, copy.deepcopy(robot.urdf))
+        scene.draw_design(view, stale=False)
+        scene.draw_frame(view, 0)
+        serializer = server.get_scene_serializer()
+        frames = max(2, int(view.duration * fps) + 1)
+        for k in range(frames):
+            scene.draw_frame(view, view.index_at(k / fps))
+            serializer.insert_sleep(1.0 / fps)
+        return serializer.as_html().encode("utf-8")
+    finally:
+        server.stop()

@@ -1,0 +1,254 @@
+"""Headless tests of the web app: a real ViserServer on port 0, the GUI driven from Python."""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+import viser
+
+from app.controls import SLIDER_KEYS
+from app.files import design_json, parse_design
+from app.server import App
+from core import HopParams, InvalidParameter
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# A feasible neighbour of the default design for every slider (T_f is changed with z_d derived).
+NEW_VALUES = {"z0": 0.405, "z_d": 0.37, "v_m": 0.06, "t_mx": 0.55, "T_f": 0.045, "delta_1": 0.86}
+
+
+@pytest.fixture
+def app() -> Iterator[App]:
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    application = App(server, settle_s=0.05)
+    assert application.wait_idle(20.0)
+    yield application
+    application.stop()
+    server.stop()
+
+
+def _com_path(app: App) -> np.ndarray:
+    return np.array(app.scene.com_path.points, copy=True)
+
+
+def _plot_data(app: App) -> np.ndarray:
+    return np.concatenate([np.asarray(series) for series in app.plots.com.handle.data[:3]])
+
+
+def test_initial_design_is_the_default_preset_and_feasible(app: App) -> None:
+    assert app.view is not None and app.view.final
+    assert app.view.params.z0 == pytest.approx(0.40)
+    assert app.status.state.level in ("feasible", "warnings")
+    assert app.status.status.content.startswith("**Status: Feasible")
+    assert "nan" not in app.status.derived.content.lower() if app.status.derived else True
+    assert app.view.params.mass == pytest.approx(app.robot.total_mass)
+    lo, hi = app.z_range
+    assert app.controls.sliders["z0"].min == pytest.approx(lo, abs=1e-3)
+    assert app.controls.sliders["z0"].max == pytest.approx(hi, abs=1e-3)
+
+
+@pytest.mark.parametrize("key", SLIDER_KEYS)
+def test_each_slider_changes_plan_status_scene_and_plots(app: App, key: str) -> None:
+    if key == "T_f":
+        app.controls.derive.value = "z_d (lowest CoM)"
+        assert app.wait_idle()
+    before_view = app.view
+    assert before_view is not None
+    before_path, before_plot = _com_path(app), _plot_data(app)
+    before_derived = app.status.derived.content if app.status.derived else ""
+    app.controls.sliders[key].value = NEW_VALUES[key]
+    assert app.wait_idle()
+    view = app.view
+    assert view is not None and view is not before_view and view.final
+    assert getattr(view.params, key) == pytest.approx(NEW_VALUES[key])
+    assert app.status.state.level in ("feasible", "warnings"), app.status.status.content
+    assert app.status.derived is not None and app.status.derived.content != before_derived
+    after_path = _com_path(app)
+    assert after_path.shape != before_path.shape or not np.allclose(after_path, before_path)
+    after_plot = _plot_data(app)
+    assert after_plot.shape != before_plot.shape or not np.allclose(after_plot, before_plot)
+
+
+def test_derived_slider_is_disabled_and_shows_the_computed_value(app: App) -> None:
+    assert app.controls.sliders["T_f"].disabled
+    assert not app.controls.sliders["z_d"].disabled
+    assert app.view is not None
+    assert app.controls.sliders["T_f"].value == pytest.approx(app.view.plan.derived.T_f, abs=1e-9)
+    app.controls.derive.value = "δ₁ (resonance)"
+    assert app.wait_idle()
+    assert app.controls.sliders["delta_1"].disabled and not app.controls.sliders["T_f"].disabled
+    assert app.controls.sliders["delta_1"].value == pytest.approx(app.view.plan.derived.delta_1, abs=1e-9)
+    assert "delta_1" in app.status.derived.content if app.status.derived else False
+
+
+def test_infeasible_value_keeps_the_last_plan_marked_stale_and_shows_the_error(app: App) -> None:
+    app.controls.sliders["z_d"].value = 0.37
+    assert app.wait_idle()
+    last = app.view
+    assert last is not None
+    app.controls.sliders["z_d"].value = 0.30
+    assert app.wait_idle()
+    assert app.view is last
+    assert app.stale
+    content = app.status.status.content
+    assert "Infeasible" in content and "g/ω²" in content and "stale" in content
+    assert "Nearest feasible: z_d = 0.348" in content
+    assert app.scene.stale_label.visible
+    assert np.all(np.asarray(app.scene.com_path.colors) == 170)
+    assert "nan" not in content.lower()
+    # Back to feasible: no longer stale.
+    app.controls.sliders["z_d"].value = 0.36
+    assert app.wait_idle()
+    assert not app.stale and not app.scene.stale_label.visible
+    assert app.view is not last and app.view.params.z_d == pytest.approx(0.36)
+
+
+def test_presets_apply_all_values(app: App) -> None:
+    assert set(app.controls.preset_names) >= {"default", "paper", "non-resonant"}
+    app.controls.preset.value = "non-resonant"
+    assert app.wait_idle()
+    assert app.controls.sliders["delta_1"].value == pytest.approx(1.25 * 0.845)
+    assert app.view is not None and app.view.params.delta_1 == pytest.approx(1.25 * 0.845)
+    assert int(app.controls.hops.value) == 2
+    app.controls.preset.value = "paper"  # infeasible as published
+    assert app.wait_idle()
+    assert app.status.state.level == "infeasible" and app.stale
+    assert app.controls.sliders["z_d"].value == pytest.approx(0.30)
+
+
+def test_a_drag_never_queues_stale_recomputations(app: App) -> None:
+    handled_before = len(app.published)
+    values = np.round(np.linspace(0.36, 0.39, 60), 4)
+    for value in values:
+        app.controls.sliders["z_d"].value = float(value)
+    assert app.wait_idle()
+    handled = len(app.published) - handled_before
+    assert handled < len(values) // 2
+    assert app.view is not None and app.view.final
+    assert app.view.params.z_d == pytest.approx(values[-1])
+
+
+def test_playback_scrub_and_play_move_the_scene(app: App) -> None:
+    view = app.view
+    assert view is not None
+    app.playback.time.value = 2.0  # scrub, as the browser's time slider does
+    com_a = np.array(app.scene.com.position)
+    phase_a = app.playback.phase.content
+    app.playback.time.value = 2.3
+    com_b = np.array(app.scene.com.position)
+    assert not np.allclose(com_a, com_b)
+    assert "t = 2.30 s" in app.playback.phase.content and phase_a != app.playback.phase.content
+    marker = np.asarray(app.plots.com.handle.data[-1])
+    t_plot = np.asarray(app.plots.com.handle.data[0])
+    assert np.nanmax(np.where(np.isfinite(marker), t_plot, np.nan)) == pytest.approx(2.3, abs=1e-6)
+    app.playback.speed.value = 2.0
+    app.playback.play.value = True  # the button's click
+    time.sleep(0.4)
+    app.playback.play.value = True
+    assert not app.playback.playing
+    assert app.playback.t > 2.3 + 0.4
+
+
+def test_scene_shows_footprints_of_every_hop_and_the_support_polygon(app: App) -> None:
+    view = app.view
+    assert view is not None
+    footprints = np.asarray(app.scene.footprints.points)
+    assert footprints.shape == (4 * 2 * len(view.plan.hops), 2, 3)
+    assert app.scene.polygon.points.shape == (8, 2, 3)
+    # Flight: the polygon takes the flight colour and the GRF arrow disappears.
+    flight = next(p for p in view.plan.phases if p.kind == "flight")
+    app.playback.seek(0.5 * (flight.t_start + flight.t_end))
+    assert not app.scene.grf.visible and not app.scene.zmp.visible
+    assert tuple(np.asarray(app.scene.polygon.colors)[0, 0]) == (245, 130, 20)
+    support = next(p for p in view.plan.phases if p.kind == "support")
+    app.playback.seek(0.5 * (support.t_start + support.t_end))
+    assert app.scene.grf.visible and app.scene.zmp.visible
+    assert app.scene.phase_label.text.startswith("support")
+
+
+def test_feasibility_map_marks_the_current_design(app: App) -> None:
+    grid = app.feasibility.feasible
+    assert grid.shape == (14, 14) and grid.any() and not grid.all()
+    data = app.feasibility.handle.data
+    current = np.asarray(data[3])
+    assert np.count_nonzero(np.isfinite(current)) == 1
+    assert np.nanmax(current) == pytest.approx(0.365)
+
+
+def test_bad_design_files_change_nothing(app: App) -> None:
+    before = app.controls.get_params()
+    serial = app.last_serial
+    bad = {
+        "broken.json": b"{ not json",
+        "list.json": b"[1, 2, 3]",
+        "unknown.json": json.dumps({"z0": 0.4, "bogus": 1}).encode(),
+        "range.json": json.dumps({"t_mx": 1.5}).encode(),
+        "type.json": json.dumps({"z0": "high"}).encode(),
+        "binary.json": b"\xff\xfe\x00",
+    }
+    for name, content in bad.items():
+        assert not app.files.load_design(name, content)
+        assert app.files.message.content.startswith("**Not loaded:**"), app.files.message.content
+        assert name in app.files.message.content
+    assert app.controls.get_params() == before
+    assert app.last_serial == serial
+    with pytest.raises(InvalidParameter, match="unknown parameter bogus"):
+        parse_design(bad["unknown.json"], app.base)
+
+
+def test_save_and_load_design_round_trip(app: App) -> None:
+    app.controls.sliders["v_m"].value = 0.07
+    assert app.wait_idle()
+    app.files.save.value = True
+    name, content = app.files.downloads[-1]
+    assert name == "design.json"
+    saved = parse_design(content, app.base)
+    assert saved.v_m == pytest.approx(0.07)
+    app.controls.preset.value = "default"
+    assert app.wait_idle()
+    assert app.files.load_design("mine.json", content)
+    assert app.wait_idle()
+    assert app.controls.get_params() == saved
+    assert "mine" in app.controls.preset_names
+    assert HopParams.from_dict(json.loads(design_json(saved))["params"]) == saved
+
+
+def test_resonance_model_and_identification_into_the_slider(app: App) -> None:
+    assert "Model δ₁ =" in app.files.model.content
+    log = (ROOT / "static" / "example_chirp_log.csv").read_bytes()
+    assert app.files.identify("example_chirp_log.csv", log)
+    result = app.files.identified
+    assert result is not None
+    assert "Identified δ₁" in app.files.identified_text.content
+    assert app.files.amplitude.visible and len(app.files.amplitude.data[0]) > 10
+    app.files.use_identified.value = True
+    assert app.wait_idle()
+    assert app.controls.sliders["delta_1"].value == pytest.approx(round(result.delta1.frequency, 4))
+    assert not app.files.identify("bad.csv", b"time,frequency\n0,1\n")
+    assert app.files.identified_text.content.startswith("**Not identified:**")
+
+
+def test_html_replay_is_a_standalone_page(app: App) -> None:
+    assert app.files.download_replay(None)
+    name, content = app.files.downloads[-1]
+    assert name == "hop_replay.html"
+    assert content.startswith(b"<!") and b"__VISER_EMBED_DATA__" in content
+
+
+def test_stop_joins_every_thread_and_several_apps_do_not_leak() -> None:
+    before = {t.name for t in threading.enumerate()}
+    for _ in range(2):
+        server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+        application = App(server, settle_s=0.05)
+        assert application.wait_idle()
+        application.stop()
+        assert not application.threads_alive
+        server.stop()
+    names = [t.name for t in threading.enumerate() if t.name.startswith("hop-designer")]
+    assert names == [] or set(names) <= before
