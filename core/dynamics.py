@@ -1,0 +1,228 @@
+"""The true-dynamics check of joint references (what the paper measured on the robot, Figs. 7-8).
+
+Pinocchio's inverse dynamics (RNEA) of the robot's full floating-base model runs along the
+references: q and v as exported, the accelerations from the time derivative of the momentum equation
+the references solve, K·a = ḣ − K̇·v (ḣ from the plan), so that they are consistent with v and exact
+across the phase boundaries where the planned accelerations jump. The base rows of
+the generalized force are the total wrench that the ground must apply: in support it gives the true
+ground reaction force and the true ZMP (−n_y/f_z about the ground point under the world origin);
+in flight it must vanish (the residual is a consistency check). The contact wrench is split equally
+between the two synchronized soles to get the joint torques; a compliant joint deflects by τ/K and
+stores ½Kθ².
+
+Nothing here uses the planner's ZMP formula: where the designated L_y is constant (L̇_y = 0) the true
+ZMP agrees with the plan's eq. (1) up to the numerical error; elsewhere the difference is the
+L̇_y/(m(z̈ + g)) term the planner left out.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from core.errors import InvalidParameter
+from core.joint_refs import evaluate
+from core.sagittal import SagittalModel, sagittal_model, to_full_acceleration
+
+if TYPE_CHECKING:
+    from core.joint_refs import JointReferences
+    from core.planner import HopPlan
+    from robot import Robot
+
+__all__ = ["DynamicsCheck", "check_dynamics"]
+
+FloatArray = NDArray[np.float64]
+#: Share of the allowed spring deflection above which a warning says it is near its limit [-].
+DEFLECTION_WARNING = 0.9
+_MIN_LOAD = 1e-6  # [N] vertical force below which the ZMP is undefined
+_DIRECTION_STEP = 1e-6  # [s] of the central difference of K along v
+
+
+@dataclass(frozen=True)
+class DynamicsCheck:
+    """Ground reaction, ZMP and spring loads of joint references by full inverse dynamics.
+
+    Attributes:
+        t: Sample times [s].
+        in_contact: (N,) planned contact.
+        grf_x_true, grf_z_true: (N,) force the ground applies [N]; in flight the residual (≈ 0).
+        moment_y_true: (N,) its pitch moment about the world origin [N m].
+        zmp_x_true: (N,) true ZMP x [m]; NaN in flight.
+        joint_torques: (N, n_joints) [N m], ``joint_names`` order (contact wrench split equally).
+        joint_names: Actuated joints, model order.
+        compliant_names: The compliant joints, in the robot's order.
+        deflection: (N, n_compliant) spring deflection τ/K [rad].
+        elastic_energy: (N, n_compliant) stored energy ½Kθ² [J].
+        max_abs_deflection: Largest |deflection| per compliant joint [rad].
+        max_deflection_allowed: The robot's allowed deflection per compliant joint [rad].
+        zmp_inside: Whether the true ZMP stays in the support polygon over every support sample.
+        zmp_margin_min: Smallest distance of the true ZMP to a sole edge (negative: outside) [m].
+        zmp_deviation_max: Largest |true − planned ZMP| in support [m].
+        grf_deviation_max: Largest |true − planned GRF| (x or z) in support [N].
+        flight_residual_max: Largest base force norm in flight (should be ≈ 0) [N].
+        touchdown_forces: True vertical GRF at each touch-down [N].
+        touchdown_force: Their maximum, 0 without a flight [N].
+        warnings: Findings: springs near or beyond their allowed deflection, ZMP outside, efforts.
+    """
+
+    t: FloatArray
+    in_contact: NDArray[np.bool_]
+    grf_x_true: FloatArray
+    grf_z_true: FloatArray
+    moment_y_true: FloatArray
+    zmp_x_true: FloatArray
+    joint_torques: FloatArray
+    joint_names: tuple[str, ...]
+    compliant_names: tuple[str, ...]
+    deflection: FloatArray
+    elastic_energy: FloatArray
+    max_abs_deflection: FloatArray
+    max_deflection_allowed: FloatArray
+    zmp_inside: bool
+    zmp_margin_min: float
+    zmp_deviation_max: float
+    grf_deviation_max: float
+    flight_residual_max: float
+    touchdown_forces: tuple[float, ...]
+    touchdown_force: float
+    warnings: tuple[str, ...]
+
+    @property
+    def elastic_energy_total(self) -> FloatArray:
+        """(N,) energy stored in all springs [J]."""
+        return np.sum(self.elastic_energy, axis=1)
+
+
+def _accelerations(sm: SagittalModel, Q: FloatArray, V: FloatArray, Hdot: FloatArray) -> FloatArray:
+    """Reduced accelerations (N, 6) from K(q)·a = ḣ − K̇(q, v)·v, K̇·v by a central difference along v.
+
+    This is the time derivative of the momentum equation that the references satisfy, so it holds
+    across the phase boundaries where the planned accelerations jump (no differencing in time).
+    """
+    A = np.empty_like(V)
+    for k in range(Q.shape[0]):
+        q, v = Q[k], V[k]
+        eps = _DIRECTION_STEP / max(float(np.max(np.abs(v))), 1.0)
+        K_plus, _ = evaluate(sm, q + eps * v)
+        K_minus, _ = evaluate(sm, q - eps * v)
+        K, _ = evaluate(sm, q)
+        A[k] = np.linalg.solve(K, Hdot[k] - (K_plus - K_minus) @ v / (2.0 * eps))
+    return A
+
+
+def _wrenches(robot: Robot, q: FloatArray, v: FloatArray, a: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Return the base wrench (N, 6) at the world origin, world axes, and the joint torques (N, n_joints)."""
+    model, data = robot.model, robot.model.createData()
+    n = q.shape[0]
+    tau = np.empty((n, model.nv))
+    soles = [leg.sole_frame_id for leg in robot.legs]
+    J_sum = np.empty((n, 6, model.nv))
+    rnea, jacobians, frame_jacobian, world = pin.rnea, pin.computeJointJacobians, pin.getFrameJacobian, pin.WORLD
+    for k in range(n):
+        tau[k] = rnea(model, data, q[k], v[k], a[k])
+        jacobians(model, data, q[k])
+        J_sum[k] = frame_jacobian(model, data, soles[0], world) + frame_jacobian(model, data, soles[1], world)
+    # The free flyer's rows are the wrench in the base frame about its origin: rotate it to the world
+    # axes (quaternion x, y, z, w of q[3:7]) and move it to the world origin.
+    x, y, z, w = q[:, 3], q[:, 4], q[:, 5], q[:, 6]
+    R = np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], axis=-1),
+            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], axis=-1),
+            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], axis=-1),
+        ],
+        axis=1,
+    )
+    force = np.einsum("kij,kj->ki", R, tau[:, 0:3])
+    moment = np.einsum("kij,kj->ki", R, tau[:, 3:6]) + np.cross(q[:, 0:3], force)
+    wrench = np.hstack((force, moment))
+    contact_torque = 0.5 * np.einsum("kij,ki->kj", J_sum, wrench)  # each sole takes half the wrench
+    return wrench, tau[:, 6:] - contact_torque[:, 6:]
+
+
+def check_dynamics(plan: HopPlan, refs: JointReferences, robot: Robot) -> DynamicsCheck:
+    """Run the true-dynamics check of ``refs`` (computed from ``plan`` on ``robot``).
+
+    Raises:
+        InvalidParameter: When ``refs`` was not sampled from ``plan`` (different sample times).
+    """
+    s = plan.sample(refs.rate_hz)
+    if len(s) != len(refs) or not np.array_equal(s.t, refs.t):
+        raise InvalidParameter(f"the references have {len(refs)} samples, the plan at {refs.rate_hz:g} Hz {len(s)}")
+    sm = sagittal_model(robot)
+    zeros = np.zeros(len(s))
+    Hdot = np.column_stack((s.com_ax, s.com_az, s.L_y_dot / sm.mass, s.foot_ax, s.foot_az, zeros))
+    a = to_full_acceleration(refs.q_red, refs.v_red, _accelerations(sm, refs.q_red, refs.v_red, Hdot), robot, sm)
+    wrench, torques = _wrenches(robot, refs.q, refs.v, a)
+    contact = s.in_contact
+    f_x, f_z = wrench[:, 0], wrench[:, 2]
+    moment_y = wrench[:, 4] - s.foot_z * f_x  # about the ground point under the origin
+    loaded = contact & (f_z > _MIN_LOAD)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        zmp = np.where(loaded, -moment_y / f_z, np.nan)
+    back, front = robot.sole_x
+    rel = zmp[loaded] - s.foot_x[loaded]
+    margin = float(np.min(np.minimum(rel - back, front - rel))) if rel.size else float("inf")
+    names = tuple(robot.joint_names)
+    compliant = robot.compliant
+    columns = [names.index(c.name) for c in compliant]
+    stiffness = np.array([c.stiffness for c in compliant])
+    allowed = np.array([c.max_deflection for c in compliant])
+    deflection = torques[:, columns] / stiffness
+    energy = 0.5 * stiffness * deflection**2
+    peak = np.max(np.abs(deflection), axis=0) if len(deflection) else np.zeros(len(compliant))
+    touchdowns = np.flatnonzero(contact[1:] & ~contact[:-1]) + 1
+    forces = tuple(float(f_z[k]) for k in touchdowns)
+    warnings = []
+    for c, worst, limit in zip(compliant, peak, allowed, strict=True):
+        if worst > limit:
+            warnings.append(
+                f"{c.name} spring deflects {np.degrees(worst):.2f}°, beyond its allowed {np.degrees(limit):.2f}°"
+            )
+        elif worst > DEFLECTION_WARNING * limit:
+            warnings.append(
+                f"{c.name} spring deflects {np.degrees(worst):.2f}°, near its allowed {np.degrees(limit):.2f}°"
+            )
+    if margin < 0.0:
+        k = int(np.flatnonzero(loaded)[np.argmin(np.minimum(rel - back, front - rel))])
+        warnings.append(f"the true ZMP leaves the support polygon by {-margin:.4f} m at t = {s.t[k]:.3f} s")
+    effort = np.max(np.abs(torques), axis=0) - np.asarray(robot.effort_limit)
+    for j in np.flatnonzero(effort > 0.0):
+        warnings.append(
+            f"{names[j]} needs {effort[j] + robot.effort_limit[j]:.1f} N m, beyond its {robot.effort_limit[j]:.1f} N m"
+        )
+    flight = ~contact
+    arrays = (f_x, f_z, moment_y, zmp, torques, deflection, energy)
+    for array in arrays:
+        array.flags.writeable = False
+    return DynamicsCheck(
+        t=s.t,
+        in_contact=contact,
+        grf_x_true=f_x,
+        grf_z_true=f_z,
+        moment_y_true=moment_y,
+        zmp_x_true=zmp,
+        joint_torques=torques,
+        joint_names=names,
+        compliant_names=tuple(c.name for c in compliant),
+        deflection=deflection,
+        elastic_energy=energy,
+        max_abs_deflection=peak,
+        max_deflection_allowed=allowed,
+        zmp_inside=margin >= 0.0,
+        zmp_margin_min=margin,
+        zmp_deviation_max=float(np.max(np.abs(zmp[loaded] - s.zmp_x[loaded]))) if loaded.any() else 0.0,
+        grf_deviation_max=float(
+            max(np.max(np.abs(f_x[contact] - s.grf_x[contact])), np.max(np.abs(f_z[contact] - s.grf_z[contact])))
+        )
+        if contact.any()
+        else 0.0,
+        flight_residual_max=float(np.max(np.hypot(f_x[flight], f_z[flight]))) if flight.any() else 0.0,
+        touchdown_forces=forces,
+        touchdown_force=max(forces, default=0.0),
+        warnings=tuple(warnings),
+    )

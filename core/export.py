@@ -1,0 +1,304 @@
+"""The export for servo units: ``refs.csv``, ``plan.csv`` and ``refs.json``, and their loader.
+
+* ``refs.csv``: header ``time``, then one column per actuated joint named exactly as the joint
+  (position [rad]), then the same names with ``_vel`` (velocity [rad/s]); robot model order; uniform
+  step 1/rate [s]. Nothing but the header and numbers.
+* ``plan.csv``: ``time``, ``phase`` (rest, startup, support, flight, landing), the planned ``com_x,
+  com_z, com_vx, com_vz, zmp_x, foot_x, foot_z, grf_x, grf_z``, the true-dynamics ``zmp_x_true,
+  grf_z_true`` and ``<joint>_deflection`` [rad] per compliant joint. The ZMP is undefined in flight:
+  its fields are empty there (pandas and numpy read them as NaN).
+* ``refs.json``: parameters, derived values, phase table, robot, joints, sole frames, rate, units,
+  tool version and the accuracy figures.
+
+Numbers are written with Python's shortest round-trip representation (``repr``), so that
+:func:`load_export` returns bit-identical arrays. :func:`render_export` is deterministic: the GUI and
+the command line offer the same bytes for the same design.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import tempfile
+from collections.abc import Mapping
+from dataclasses import dataclass
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from core.errors import HopDesignerError
+from core.samples import PHASES
+
+if TYPE_CHECKING:
+    from core.dynamics import DynamicsCheck
+    from core.joint_refs import JointReferences
+    from core.planner import HopPlan
+    from robot import Robot
+
+__all__ = [
+    "EXPORT_FILES",
+    "FORMAT_VERSION",
+    "ExportData",
+    "ExportError",
+    "load_export",
+    "render_export",
+    "tool_version",
+    "write_export",
+]
+
+#: The files of an export, in the order they are written.
+EXPORT_FILES: tuple[str, ...] = ("refs.csv", "plan.csv", "refs.json")
+FORMAT_VERSION = 1
+PLAN_COLUMNS: tuple[str, ...] = (
+    "com_x", "com_z", "com_vx", "com_vz", "zmp_x", "foot_x", "foot_z", "grf_x", "grf_z",
+)  # fmt: skip
+UNITS: dict[str, str] = {
+    "time": "s", "joint position": "rad", "joint velocity": "rad/s", "com_x": "m", "com_z": "m",
+    "com_vx": "m/s", "com_vz": "m/s", "zmp_x": "m", "foot_x": "m", "foot_z": "m", "grf_x": "N", "grf_z": "N",
+    "zmp_x_true": "m", "grf_z_true": "N", "deflection": "rad", "rate": "Hz",
+}  # fmt: skip
+FloatArray = NDArray[np.float64]
+
+
+class ExportError(HopDesignerError):
+    """An export directory cannot be written or read back."""
+
+
+@dataclass(frozen=True)
+class ExportData:
+    """An export read back.
+
+    Attributes:
+        time: (N,) [s].
+        joint_names: Actuated joints, the column order of ``refs.csv``.
+        joint_positions: (N, n_joints) [rad].
+        joint_velocities: (N, n_joints) [rad/s].
+        phase: (N,) phase names.
+        plan: Every numeric column of ``plan.csv`` by name, (N,) each (NaN where empty).
+        meta: The parsed ``refs.json``.
+    """
+
+    time: FloatArray
+    joint_names: tuple[str, ...]
+    joint_positions: FloatArray
+    joint_velocities: FloatArray
+    phase: tuple[str, ...]
+    plan: Mapping[str, FloatArray]
+    meta: Mapping[str, Any]
+
+
+def tool_version() -> str:
+    """Return the installed version of hop-designer ("unknown" when not installed)."""
+    try:
+        return version("hop-designer")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def _csv(header: list[str], columns: list[list[str]]) -> bytes:
+    rows = [",".join(header)] + [",".join(fields) for fields in zip(*columns, strict=True)]
+    return ("\n".join(rows) + "\n").encode()
+
+
+def _numbers(values: NDArray[np.float64]) -> list[str]:
+    return ["" if math.isnan(x) else repr(x) for x in np.asarray(values, dtype=float).tolist()]
+
+
+def _plain(value: Any) -> Any:
+    """JSON-ready copy: tuples to lists, numpy to Python, non-finite floats to None."""
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, np.generic):
+        return _plain(value.item())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _meta(plan: HopPlan, refs: JointReferences, dyn: DynamicsCheck, robot: Robot, tool: str) -> dict[str, Any]:
+    names = list(refs.joint_names)
+    return {
+        "format": "hop-designer export",
+        "format_version": FORMAT_VERSION,
+        "tool": {"name": "hop-designer", "version": tool},
+        "rate_hz": refs.rate_hz,
+        "time_step": 1.0 / refs.rate_hz,
+        "samples": len(refs),
+        "duration": float(refs.t[-1]),
+        "method": refs.method,
+        "units": UNITS,
+        "files": {
+            "refs.csv": ["time", *names, *(f"{n}_vel" for n in names)],
+            "plan.csv": [
+                "time",
+                "phase",
+                *PLAN_COLUMNS,
+                "zmp_x_true",
+                "grf_z_true",
+                *(f"{n}_deflection" for n in dyn.compliant_names),
+            ],
+            "empty_field": "the ZMP is undefined in flight: zmp_x and zmp_x_true are empty there (NaN)",
+        },
+        "parameters": plan.params.to_dict(),
+        "derived": dataclasses.asdict(plan.derived),
+        "phases": [dataclasses.asdict(p) for p in plan.phases],
+        "hops": [dataclasses.asdict(h) for h in plan.hops],
+        "robot": {
+            "name": robot.name,
+            "description": str(robot.description_path),
+            "urdf": str(robot.urdf_path),
+            "total_mass": robot.total_mass,
+            "joint_names": names,
+            "joint_order": "Pinocchio model order of the URDF (the refs.csv column order)",
+            "sagittal_joints": {
+                j.role: {"paper": j.paper_symbol, "joints": list(j.joints), "signs": list(j.signs)}
+                for j in robot.sagittal_joints
+            },
+            "sole_frames": [leg.sole_frame for leg in robot.legs],
+            "sole_x": list(robot.sole_x),
+            "sole_y": list(robot.sole_y),
+            "compliant": [dataclasses.asdict(c) for c in robot.compliant],
+        },
+        "accuracy": {
+            "com_error_max": refs.com_error_max,
+            "sole_error_max": refs.sole_error_max,
+            "swing_error_max": refs.swing_error_max,
+            "condition_max": refs.condition_max,
+            "refined_samples": refs.refined_samples,
+        },
+        "dynamics": {
+            "zmp_inside": dyn.zmp_inside,
+            "zmp_margin_min": dyn.zmp_margin_min,
+            "zmp_deviation_max": dyn.zmp_deviation_max,
+            "grf_deviation_max": dyn.grf_deviation_max,
+            "flight_residual_max": dyn.flight_residual_max,
+            "touchdown_forces": list(dyn.touchdown_forces),
+            "max_abs_deflection": dict(zip(dyn.compliant_names, dyn.max_abs_deflection.tolist(), strict=True)),
+            "max_deflection_allowed": dict(zip(dyn.compliant_names, dyn.max_deflection_allowed.tolist(), strict=True)),
+            "elastic_energy_max": float(np.max(dyn.elastic_energy_total, initial=0.0)),
+        },
+        "limit_violations": [dataclasses.asdict(v) for v in refs.limit_violations],
+        "warnings": list(plan.warnings) + [str(v) for v in refs.limit_violations] + list(dyn.warnings),
+    }
+
+
+def render_export(
+    plan: HopPlan, refs: JointReferences, dyn: DynamicsCheck, robot: Robot, version: str | None = None
+) -> dict[str, bytes]:
+    """Return the three export files as bytes, keyed by file name (:data:`EXPORT_FILES`).
+
+    Args:
+        plan: The plan.
+        refs: Its joint references.
+        dyn: Their true-dynamics check.
+        robot: The robot.
+        version: Tool version written into refs.json; the installed version when None.
+    """
+    names = list(refs.joint_names)
+    time = _numbers(refs.t)
+    refs_csv = _csv(
+        ["time", *names, *(f"{n}_vel" for n in names)],
+        [time]
+        + [_numbers(refs.joint_positions[:, j]) for j in range(len(names))]
+        + [_numbers(refs.joint_velocities[:, j]) for j in range(len(names))],
+    )
+    s = plan.sample(refs.rate_hz)
+    plan_csv = _csv(
+        ["time", "phase", *PLAN_COLUMNS, "zmp_x_true", "grf_z_true", *(f"{n}_deflection" for n in dyn.compliant_names)],
+        [time, [PHASES[i] for i in s.phase.tolist()]]
+        + [_numbers(getattr(s, c)) for c in PLAN_COLUMNS]
+        + [_numbers(dyn.zmp_x_true), _numbers(dyn.grf_z_true)]
+        + [_numbers(dyn.deflection[:, i]) for i in range(len(dyn.compliant_names))],
+    )
+    meta = _plain(_meta(plan, refs, dyn, robot, tool_version() if version is None else version))
+    refs_json = (json.dumps(meta, indent=2, ensure_ascii=False, allow_nan=False) + "\n").encode()
+    return {"refs.csv": refs_csv, "plan.csv": plan_csv, "refs.json": refs_json}
+
+
+def write_export(out_dir: str | os.PathLike[str], files: Mapping[str, bytes]) -> list[Path]:
+    """Write the files into ``out_dir`` (created if needed), all of them or none.
+
+    They are written to a temporary directory beside ``out_dir`` first, then moved in.
+
+    Raises:
+        ExportError: The directory cannot be created or written.
+    """
+    target = Path(out_dir)
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(prefix=".hop-export-", dir=target) as scratch:
+            for name, content in files.items():
+                (Path(scratch) / name).write_bytes(content)
+            for name in files:
+                os.replace(Path(scratch) / name, target / name)
+    except OSError as error:
+        raise ExportError(f"cannot write the export into {target}: {error}") from None
+    return [target / name for name in files]
+
+
+def _read_csv(path: Path) -> tuple[list[str], list[list[str]]]:
+    try:
+        lines = path.read_text().splitlines()
+    except OSError as error:
+        raise ExportError(f"cannot read {path}: {error}") from None
+    if not lines:
+        raise ExportError(f"{path} is empty")
+    header = lines[0].split(",")
+    columns: list[list[str]] = [[] for _ in header]
+    for number, line in enumerate(lines[1:], start=2):
+        fields = line.split(",")
+        if len(fields) != len(header):
+            raise ExportError(f"{path} line {number}: {len(fields)} fields, the header has {len(header)}")
+        for column, field in zip(columns, fields, strict=True):
+            column.append(field)
+    return header, columns
+
+
+def _floats(path: Path, name: str, fields: list[str]) -> FloatArray:
+    try:
+        return np.array([float(f) if f else math.nan for f in fields], dtype=float)
+    except ValueError as error:
+        raise ExportError(f"{path} column {name}: {error}") from None
+
+
+def load_export(directory: str | os.PathLike[str]) -> ExportData:
+    """Read an export directory back into arrays (bit-identical to what was written).
+
+    Raises:
+        ExportError: A file is missing or malformed.
+    """
+    root = Path(directory)
+    header, columns = _read_csv(root / "refs.csv")
+    if header[0] != "time" or (len(header) - 1) % 2:
+        raise ExportError(f"{root / 'refs.csv'}: expected time, the joints, then <joint>_vel, got {header[:3]}...")
+    n = (len(header) - 1) // 2
+    names = tuple(header[1 : 1 + n])
+    if tuple(h.removesuffix("_vel") for h in header[1 + n :]) != names:
+        raise ExportError(f"{root / 'refs.csv'}: the velocity columns do not repeat the joint names with _vel")
+    data = [_floats(root / "refs.csv", h, c) for h, c in zip(header, columns, strict=True)]
+    plan_header, plan_columns = _read_csv(root / "plan.csv")
+    if plan_header[:2] != ["time", "phase"]:
+        raise ExportError(f"{root / 'plan.csv'}: expected time, phase first, got {plan_header[:2]}")
+    plan = {h: _floats(root / "plan.csv", h, c) for h, c in zip(plan_header, plan_columns, strict=True) if h != "phase"}
+    try:
+        meta = json.loads((root / "refs.json").read_text())
+    except (OSError, json.JSONDecodeError) as error:
+        raise ExportError(f"cannot read {root / 'refs.json'}: {error}") from None
+    return ExportData(
+        time=data[0],
+        joint_names=names,
+        joint_positions=np.column_stack(data[1 : 1 + n]) if n else np.zeros((len(data[0]), 0)),
+        joint_velocities=np.column_stack(data[1 + n :]) if n else np.zeros((len(data[0]), 0)),
+        phase=tuple(plan_columns[1]),
+        plan=plan,
+        meta=meta,
+    )

@@ -1,0 +1,97 @@
+"""Joint position and velocity limit violations of sampled references, reported and never clamped."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from robot import Robot
+
+__all__ = ["LimitViolation", "find_limit_violations"]
+
+FloatArray = NDArray[np.float64]
+_SLACK = 1e-9  # [rad], [rad/s]: rounding allowed at a limit
+
+
+@dataclass(frozen=True)
+class LimitViolation:
+    """One stretch of time during which one joint leaves one of its limits.
+
+    Attributes:
+        joint: Joint name.
+        time: Time of the worst sample of the stretch [s].
+        value: The reference there ([rad] for a position, [rad/s] for a velocity).
+        limit: The limit it breaks (same unit).
+        kind: "position" or "velocity".
+        start: First sample of the stretch [s].
+        end: Last sample of the stretch [s].
+    """
+
+    joint: str
+    time: float
+    value: float
+    limit: float
+    kind: str
+    start: float
+    end: float
+
+    def __str__(self) -> str:
+        unit = "rad" if self.kind == "position" else "rad/s"
+        return (
+            f"{self.joint} {self.kind} {self.value:.4f} {unit} beyond its limit {self.limit:.4f} {unit} at "
+            f"t = {self.time:.3f} s (from {self.start:.3f} s to {self.end:.3f} s)"
+        )
+
+
+def _runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
+    """Return (first, last) sample index of each run of True in ``mask`` (1-D)."""
+    edges = np.diff(np.concatenate(([0], mask.astype(np.int8), [0])))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    return list(zip(starts.tolist(), ends.tolist(), strict=True))
+
+
+def _collect(
+    names: tuple[str, ...], t: FloatArray, values: FloatArray, excess: FloatArray, limit: FloatArray, kind: str
+) -> list[LimitViolation]:
+    out = []
+    for j in np.flatnonzero((excess > _SLACK).any(axis=0)):
+        for first, last in _runs(excess[:, j] > _SLACK):
+            worst = first + int(np.argmax(excess[first : last + 1, j]))
+            out.append(
+                LimitViolation(
+                    joint=names[j],
+                    time=float(t[worst]),
+                    value=float(values[worst, j]),
+                    limit=float(limit[worst, j]),
+                    kind=kind,
+                    start=float(t[first]),
+                    end=float(t[last]),
+                )
+            )
+    return out
+
+
+def find_limit_violations(
+    robot: Robot, t: FloatArray, positions: FloatArray, velocities: FloatArray
+) -> tuple[LimitViolation, ...]:
+    """Return every stretch where a joint leaves its position or velocity limits, sorted by time.
+
+    Args:
+        robot: The robot, whose ``lower``, ``upper`` [rad] and ``velocity_limit`` [rad/s] apply.
+        t: (N,) sample times [s].
+        positions: (N, n_joints) joint positions [rad], ``robot.joint_names`` order.
+        velocities: (N, n_joints) joint velocities [rad/s].
+    """
+    names = tuple(robot.joint_names)
+    lower, upper = np.asarray(robot.lower), np.asarray(robot.upper)
+    speed = np.asarray(robot.velocity_limit)
+    below, above = lower - positions, positions - upper
+    pos_limit = np.where(below > above, lower, upper) * np.ones_like(positions)
+    vel_limit = np.sign(velocities) * speed
+    found = _collect(names, t, positions, np.maximum(below, above), pos_limit, "position")
+    found += _collect(names, t, velocities, np.abs(velocities) - speed, vel_limit, "velocity")
+    return tuple(sorted(found, key=lambda v: (v.time, v.joint, v.kind)))

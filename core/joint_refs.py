@@ -1,0 +1,335 @@
+"""Joint references from momenta (§III-D, eqs. 19-29), computed with Pinocchio.
+
+At every sample the reduced velocities v_red = (ẋ_b, ż_b, θ̇_b, q̇ of the synchronized legs) solve
+one 6×6 system K(q) v_red = h built from Pinocchio's centroidal momentum map (rows P_x, P_z, L_y
+of A_g, at the CoM, world axes) and the sole frame Jacobian (rows v_x, v_z, ω_y, world-aligned):
+
+    h = (m·ẋ_G, m·ż_G, L_y, v_sole,x, v_sole,z, 0).
+
+In support the planned sole velocity is zero (the feet are fixed); in flight it is the planned swing
+while the momenta are the ballistic ones of the plan. The paper's 3×3 matrix M (24) is the Schur
+complement of the sole rows (the momenta of a joint motion with the sole fixed); its condition
+number, in consistent units, detects the straight-knee singularity.
+
+Two integrators, one Pinocchio evaluation per sample:
+
+* ``"trapezoidal"``: the paper's open-loop eq. (29), with M_[k] evaluated at the Euler prediction
+  (explicit trapezoidal rule). Its CoM and sole drift are reported, not corrected.
+* ``"feedback"`` (default): a second-order predictor q̃_k = q_{k-1} + Δt(3/2 v_{k-1} − 1/2 v_{k-2}),
+  then one Newton step on the CoM and sole position errors of q̃_k with the same matrix K
+  (the L_y row has no position and keeps the predictor's value). Samples whose Newton step was large
+  (fast swings) are refined to convergence after the loop. Nothing drifts.
+
+The exported references are measured by forward kinematics afterwards (CoM, both soles).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+from scipy.linalg.lapack import dgesv
+
+from core.errors import InvalidParameter, SingularPosture
+from core.joint_limits import LimitViolation, find_limit_violations
+from core.sagittal import SagittalModel, sagittal_model, to_full
+from core.samples import PHASES
+
+if TYPE_CHECKING:
+    from core.planner import HopPlan
+    from robot import Robot
+
+__all__ = ["METHODS", "JointReferences", "LimitViolation", "compute_joint_references", "condition_numbers", "evaluate"]
+
+FloatArray = NDArray[np.float64]
+Method = Literal["feedback", "trapezoidal"]
+METHODS: tuple[str, ...] = ("feedback", "trapezoidal")
+
+#: Condition number of the unit-consistent M above which the posture counts as singular [-].
+SINGULAR_CONDITION = 1.0e3
+#: FK errors above which a feedback sample is refined by more Newton steps [m].
+REFINE_TOLERANCE = 1e-9
+_REFINE_ITERATIONS = 8
+_MASS_TOLERANCE = 1e-6  # [kg] between the plan's mass and the robot's
+
+
+@dataclass(frozen=True)
+class JointReferences:
+    """Joint position and velocity references of a plan on a robot, with their accuracy.
+
+    Attributes:
+        t: Sample times [s], uniform step 1/rate_hz.
+        rate_hz: Sample rate [Hz].
+        method: "feedback" or "trapezoidal".
+        q: (N, nq) full configurations of the robot's free-flyer model (base pose, quaternion x, y, z, w).
+        v: (N, nv) full velocities (base twist in the base frame, as Pinocchio's free flyer).
+        joint_names: Actuated joints, the robot's model order.
+        joint_positions: (N, n_joints) [rad], ``joint_names`` order; non-sagittal joints at nominal.
+        joint_velocities: (N, n_joints) [rad/s].
+        base: (N, 3) base x [m], z [m] and pitch [rad] in the world.
+        base_velocity: (N, 3) their time derivatives [m/s, m/s, rad/s].
+        q_sag: (N, 3) (ankle, knee, hip) [rad], the paper's q1, q2, q3 (left-leg URDF values).
+        v_sag: (N, 3) their velocities [rad/s].
+        in_contact: (N,) whether the soles are planned on the ground.
+        com: (N, 2) CoM (x, z) [m] of the exported references by forward kinematics.
+        com_error_max: Largest CoM distance from the plan over the whole motion [m].
+        sole_error_max: Largest distance of either sole from its foothold in support [m].
+        swing_error_max: Largest distance of either sole from the planned swing in flight [m].
+        condition: (N,) condition number of M (24) in consistent units (rows P/m, P/m, L_y/(m·z₀)) [-].
+        condition_max: Its maximum [-].
+        limit_violations: Joint position and velocity limit violations (none is clamped).
+        refined_samples: How many feedback samples needed more than one Newton step.
+        q_red: (N, 6) reduced coordinates of :mod:`core.sagittal` (base x, z, pitch, left-leg joints).
+        v_red: (N, 6) their time derivatives.
+    """
+
+    t: FloatArray
+    rate_hz: float
+    method: str
+    q: FloatArray
+    v: FloatArray
+    joint_names: tuple[str, ...]
+    joint_positions: FloatArray
+    joint_velocities: FloatArray
+    base: FloatArray
+    base_velocity: FloatArray
+    q_sag: FloatArray
+    v_sag: FloatArray
+    in_contact: NDArray[np.bool_]
+    com: FloatArray
+    com_error_max: float
+    sole_error_max: float
+    swing_error_max: float
+    condition: FloatArray
+    condition_max: float
+    limit_violations: tuple[LimitViolation, ...]
+    refined_samples: int
+    q_red: FloatArray
+    v_red: FloatArray
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+
+def _integrate(
+    sm: SagittalModel, H: FloatArray, X: FloatArray, q0: FloatArray, dt: float, feedback: bool
+) -> tuple[FloatArray, FloatArray, FloatArray, int]:
+    """Integrate the momentum equation from q0; return Q, V (N, 6), K (N, 6, 6) and the samples done.
+
+    Feedback: the predictor q̃ is evaluated once; one solve gives v = K⁻¹h and y = K⁻¹(e + 3/2·Δt·h)
+    = δ + 3/2·Δt·v, so that q_k = q̃_k + δ (Newton) and q̃_{k+1} = q̃_k + y − 1/2·Δt·v_{k−1} (AB2).
+    Trapezoidal: q̃_k = q_{k−1} + Δt·v_{k−1} (Euler), v_k at q̃_k, q_k = q_{k−1} + Δt/2·(v_{k−1} + v_k).
+    """
+    model, data, fid = sm.model, sm.data, sm.sole_frames[0]
+    n = H.shape[0]
+    a, b = 1.5 * dt, 0.5 * dt
+    T = np.zeros((n, 2, 6))  # per sample, the two right-hand sides (rows of the F-ordered (6, 2))
+    T[:, 0] = H
+    if feedback:
+        T[:, 1] = X + a * H
+    T_com, T_sole = T[:, 1, 0:2], T[:, 1, 3:5]
+    Q, S, Ks = np.empty((n, 6)), np.empty((n, 2, 6)), np.empty((n, 6, 6))
+    ccm, jacobian, lwa = pin.computeCentroidalMap, pin.getFrameJacobian, pin.LOCAL_WORLD_ALIGNED
+    ccm(model, data, q0)
+    jacobian(model, data, fid, lwa)
+    # Live views into Pinocchio's data, refreshed by every call above.
+    momentum_rows, com_xz, sole_xz = data.Ag[0:5:2], data.com[0][0:3:2], data.oMf[fid].translation[0:3:2]
+    q, q_done, step_prev = q0.copy(), q0.copy(), np.zeros(6)
+    for k in range(n):
+        ccm(model, data, q)
+        J = jacobian(model, data, fid, lwa)
+        K = Ks[k]
+        K[:3] = momentum_rows
+        K[3:] = J[0:5:2]
+        if feedback:
+            T_com[k] -= com_xz
+            T_sole[k] -= sole_xz
+        x, info = dgesv(K, T[k].T)[2:]
+        if info != 0:
+            return Q, S[:, 0], Ks, k
+        S[k] = x.T
+        v = x[:, 0]
+        if feedback:
+            Q[k] = q
+            q = q + x[:, 1] - step_prev
+        else:
+            q_done = q_done + (step_prev + b * v) if k else q_done
+            Q[k] = q_done
+            q = q_done + dt * v
+        step_prev = b * v
+    V = S[:, 0]
+    return (Q + S[:, 1] - a * V if feedback else Q), V, Ks, n
+
+
+def evaluate(sm: SagittalModel, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Return K (6, 6) of the unit-mass sagittal model and the measured (com x, com z, 0, sole x, sole z, 0) [m] at q_red."""
+    Ag = pin.computeCentroidalMap(sm.model, sm.data, q)
+    J = pin.getFrameJacobian(sm.model, sm.data, sm.sole_frames[0], pin.LOCAL_WORLD_ALIGNED)
+    com, sole = sm.data.com[0], sm.data.oMf[sm.sole_frames[0]].translation
+    return np.vstack((Ag[0:5:2], J[0:5:2])), np.array([com[0], com[2], 0.0, sole[0], sole[2], 0.0])
+
+
+def _refine(sm: SagittalModel, q: FloatArray, h: FloatArray, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Newton to convergence on the CoM and sole targets at one sample; return q_red and v_red there."""
+    for _ in range(_REFINE_ITERATIONS):
+        K, measured = evaluate(sm, q)
+        error = x - measured
+        if float(np.max(np.abs(error))) < 1e-13:
+            break
+        q = q + np.linalg.solve(K, error)
+    K, _ = evaluate(sm, q)
+    return q, np.asarray(np.linalg.solve(K, h), dtype=np.float64)
+
+
+def _forward_kinematics(
+    sm: SagittalModel, Q: FloatArray, com: FloatArray, soles: FloatArray, rows: range | NDArray[np.intp]
+) -> None:
+    """Fill com[k] (3,) and soles[k] (2, 3) (left, right sole positions) [m] of Q[k] for k in ``rows``."""
+    model, data = sm.model, sm.model.createData()
+    left, right = sm.sole_frames
+    com_of, place = pin.centerOfMass, pin.updateFramePlacement
+    com_of(model, data, Q[0])
+    place(model, data, left)
+    place(model, data, right)
+    c, p_left, p_right = data.com[0], data.oMf[left].translation, data.oMf[right].translation  # live views
+    for k in rows:
+        com_of(model, data, Q[k])
+        place(model, data, left)
+        place(model, data, right)
+        com[k] = c
+        soles[k, 0] = p_left
+        soles[k, 1] = p_right
+
+
+def condition_numbers(K: FloatArray, length: float) -> FloatArray:
+    """Condition numbers (N,) of the paper's M (24) from the stacked K (N, 6, 6), in consistent units.
+
+    M is the Schur complement of the sole rows of K: the momenta (P_x, P_z, L_y) of a leg motion with
+    the sole held fixed. K comes from the unit-mass model (rows P/m, P/m, L_y/m); the last row is also
+    divided by ``length`` [m], so that M maps [rad/s] to [m/s] and its condition number does not
+    depend on the choice of units.
+    """
+    A_b, A_j, J_b, J_j = K[:, :3, :3], K[:, :3, 3:], K[:, 3:, :3], K[:, 3:, 3:]
+    M = A_j - A_b @ np.linalg.solve(J_b, J_j)
+    M = M * np.array([1.0, 1.0, 1.0 / length])[:, None]
+    A = np.swapaxes(M, 1, 2) @ M
+    q = np.trace(A, axis1=1, axis2=2) / 3.0
+    off = A[:, 0, 1] ** 2 + A[:, 0, 2] ** 2 + A[:, 1, 2] ** 2
+    diag = (A[:, 0, 0] - q) ** 2 + (A[:, 1, 1] - q) ** 2 + (A[:, 2, 2] - q) ** 2
+    p = np.sqrt(np.maximum(diag + 2.0 * off, 0.0) / 6.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        B = (A - q[:, None, None] * np.eye(3)) / p[:, None, None]
+        r = np.clip(np.linalg.det(B) / 2.0, -1.0, 1.0)
+        phi = np.where(p > 0.0, np.arccos(r) / 3.0, 0.0)
+        largest = q + 2.0 * p * np.cos(phi)
+        middle = 3.0 * q - largest - (q + 2.0 * p * np.cos(phi + 2.0 * math.pi / 3.0))
+        smallest = np.linalg.det(M) ** 2 / (largest * middle)
+        cond = np.sqrt(largest / smallest)
+    return np.where(np.isfinite(cond), cond, np.inf)
+
+
+def _singular(plan: HopPlan, sm: SagittalModel, t: FloatArray, Q: FloatArray, cond: FloatArray, k: int) -> str:
+    ankle, knee, hip = np.degrees(sm.q_sag(Q[k]))
+    seg = plan.at(t[k])
+    phase = PHASES[int(seg.phase[0])]
+    return (
+        f"the momentum matrix M (24) is singular at t = {t[k]:.3f} s ({phase}): condition number {cond[k]:.3g} "
+        f"> {SINGULAR_CONDITION:.0e} at ankle {ankle:.1f}°, knee {knee:.1f}°, hip {hip:.1f}° (CoM z = "
+        f"{seg.com_z[0] - seg.foot_z[0]:.4f} m above the sole); the knee is (nearly) straight: lower z0 = "
+        f"{plan.params.z0:.4f} m (or the flight apex through T_f)"
+    )
+
+
+def _initial(plan: HopPlan, robot: Robot, sm: SagittalModel, X0: FloatArray) -> FloatArray:
+    """Return q_red at t = 0 from the robot's inverse kinematics at rest (soles flat on the foothold)."""
+    q_sag = robot.inverse_kinematics(X0[0] - X0[3], X0[1] - X0[4], trunk_pitch=0.0)
+    q = robot.configuration(q_sag)
+    pitch = 2.0 * math.atan2(q[4], q[6])
+    return sm.q_red((q[0] + X0[3], q[2] + X0[4], pitch), q_sag)
+
+
+def compute_joint_references(
+    plan: HopPlan, robot: Robot, rate_hz: float = 1000.0, method: Method = "feedback"
+) -> JointReferences:
+    """Compute joint position and velocity references of ``plan`` on ``robot`` at ``rate_hz``.
+
+    Args:
+        plan: A hop plan whose ``params.mass`` is the robot's total mass (see :func:`core.design.for_robot`).
+        robot: The robot (``robot.load``).
+        rate_hz: Export rate [Hz]; the integration step is 1/rate_hz [s].
+        method: "feedback" (default, drift-free) or "trapezoidal" (the paper's open-loop eq. 29).
+
+    Raises:
+        InvalidParameter: Unknown method, bad rate, or a plan mass that is not the robot's.
+        UnreachableTarget: The rest posture is out of the robot's reach.
+        SingularPosture: M loses rank (straight knee) somewhere along the motion; the message gives the
+            time, the posture and the parameter to change.
+    """
+    if method not in METHODS:
+        raise InvalidParameter(f"method = {method!r} is not one of {', '.join(METHODS)}")
+    sm = sagittal_model(robot)
+    if abs(plan.params.mass - sm.mass) > _MASS_TOLERANCE:
+        raise InvalidParameter(
+            f"the plan's mass = {plan.params.mass:.4f} kg is not {robot.name}'s total mass {sm.mass:.4f} kg; "
+            "plan with core.design.for_robot(params, robot)"
+        )
+    s = plan.sample(rate_hz)
+    n, m, zeros = len(s), sm.mass, np.zeros(len(s))
+    H = np.column_stack((s.com_vx, s.com_vz, s.L_y / m, s.foot_vx, s.foot_vz, zeros))
+    X = np.column_stack((s.com_x, s.com_z, zeros, s.foot_x, s.foot_z, zeros))
+    q0 = _initial(plan, robot, sm, X[0])
+    feedback = method == "feedback"
+    Q, V, Kt, done = _integrate(sm, H, X, q0, 1.0 / rate_hz, feedback)
+    cond = condition_numbers(Kt[:done], float(s.com_z[0] - s.foot_z[0]))
+    bad = np.flatnonzero(cond > SINGULAR_CONDITION)
+    if bad.size or done < n:
+        k = int(bad[0]) if bad.size else done - 1
+        raise SingularPosture(_singular(plan, sm, s.t, Q, np.append(cond, np.inf), max(k, 0)))
+    com, soles = np.empty((n, 3)), np.empty((n, 2, 3))
+    _forward_kinematics(sm, Q, com, soles, range(n))
+    refined = np.zeros(0, dtype=np.intp)
+    if feedback:
+        error = np.maximum(
+            np.abs(com[:, 0:3:2] - X[:, 0:2]).max(axis=1), np.abs(soles[:, 0, 0:3:2] - X[:, 3:5]).max(axis=1)
+        )
+        refined = np.flatnonzero(error > REFINE_TOLERANCE)
+        for i in refined:
+            Q[i], V[i] = _refine(sm, Q[i], H[i], X[i])
+        _forward_kinematics(sm, Q, com, soles, refined)
+    com_error = np.hypot(com[:, 0] - s.com_x, com[:, 2] - s.com_z)
+    sole_error = np.hypot(soles[:, :, 0] - s.foot_x[:, None], soles[:, :, 2] - s.foot_z[:, None]).max(axis=1)
+    contact = s.in_contact
+    q_full, v_full = to_full(robot, sm, Q, V)
+    joints = q_full[:, 7:]
+    joint_v = v_full[:, 6:]
+    for array in (q_full, v_full, joints, joint_v, Q, V, cond, com):
+        array.flags.writeable = False
+    return JointReferences(
+        t=s.t,
+        rate_hz=float(rate_hz),
+        method=method,
+        q=q_full,
+        v=v_full,
+        joint_names=tuple(robot.joint_names),
+        joint_positions=joints,
+        joint_velocities=joint_v,
+        base=Q[:, :3],
+        base_velocity=V[:, :3],
+        q_sag=sm.q_sag(Q),
+        v_sag=sm.q_sag(V),
+        in_contact=contact,
+        com=com[:, [0, 2]],
+        com_error_max=float(com_error.max()),
+        sole_error_max=float(sole_error[contact].max()) if contact.any() else 0.0,
+        swing_error_max=float(sole_error[~contact].max()) if (~contact).any() else 0.0,
+        condition=cond,
+        condition_max=float(cond.max()),
+        limit_violations=find_limit_violations(robot, s.t, joints, joint_v),
+        refined_samples=int(refined.size),
+        q_red=Q,
+        v_red=V,
+    )
