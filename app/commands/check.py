@@ -1,0 +1,39 @@
+"""``hop-designer check``: the derived values and the feasibility report of a design.
+
+Exit status 0 when the design is feasible (warnings are printed, limit violations included), 2 when
+it is refused: an infeasible plan, an unreachable or singular posture, or with ``--strict`` a joint
+limit violation or a spring beyond its allowed deflection (one line on stderr).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from app.commands._design_args import add_design_arguments, design_from_args
+
+NAME = "check"
+HELP = "Print the derived values and the feasibility report of a design (exit 2 when infeasible)."
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the design options."""
+    add_design_arguments(parser)
+    parser.add_argument(
+        "--drift", action="store_true", help="also integrate open loop (the paper's eq. 29) and print its drift"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Check the design and print the report; 0 when feasible."""
+    r, design = design_from_args(args)
+    print(f"robot {r.name}: {r.total_mass:.3f} kg, soles x [{r.sole_x[0]:.3f}, {r.sole_x[1]:.3f}] m")
+    print(design.report)
+    if args.drift:
+        from core.joint_refs import compute_joint_references
+
+        open_loop = compute_joint_references(design.plan, r, args.rate, "trapezoidal")
+        print(
+            f"open-loop trapezoidal (eq. 29) drift: CoM {open_loop.com_error_max:.2e} m, support sole "
+            f"{open_loop.sole_error_max:.2e} m, swing {open_loop.swing_error_max:.2e} m"
+        )
+    return 0

@@ -1,0 +1,32 @@
+"""``hop-designer export``: write refs.csv, plan.csv and refs.json of a design for the servo units.
+
+Everything is computed before a file is written: a refused design (exit 2) writes no file at all.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from app.commands._design_args import add_design_arguments, design_from_args
+from core.export import render_export, write_export
+
+NAME = "export"
+HELP = "Write the joint references (refs.csv), the plan (plan.csv) and refs.json of a design into a directory."
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``--out`` and the design options."""
+    parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="output directory (created if needed)")
+    add_design_arguments(parser)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Compute the design, then write its three files; 0 on success."""
+    r, design = design_from_args(args)
+    files = render_export(design.plan, design.refs, design.dynamics, r)
+    for path in write_export(args.out, files):
+        print(path)
+    if design.warnings:
+        print(f"{len(design.warnings)} warning(s); see `hop-designer check`")
+    return 0
