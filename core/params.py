@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
+import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal, cast
@@ -67,7 +68,7 @@ class HopParams:
     x0: float = 0.005
     g: float = 9.81
     mass: float = 18.042
-    sole_x: tuple[float, float] = (-0.07, 0.10)
+    sole_x: tuple[float, float] = (-0.085, 0.085)
     zmp_margin: float = 0.01
     t_rest: float = 0.5
     t_startup: float = 1.0
@@ -82,8 +83,9 @@ class HopParams:
             "zmp_margin", "t_rest", "t_startup", "t_landing", "swing_height",
         ):  # fmt: skip
             object.__setattr__(self, name, _real(name, getattr(self, name)))
-        if isinstance(self.hops, bool) or not isinstance(self.hops, int):
+        if isinstance(self.hops, bool) or not isinstance(self.hops, numbers.Integral):
             raise InvalidParameter(f"hops must be a whole number, got {self.hops!r}")
+        object.__setattr__(self, "hops", int(self.hops))
         if self.hops < 1:
             raise InvalidParameter(f"hops = {self.hops} must be at least 1")
         if self.derive not in DERIVABLE:
@@ -188,7 +190,7 @@ PARAMETER_KEYS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(HopPa
 
 
 def _real(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise InvalidParameter(f"{name} must be a number, got {value!r}")
     number = float(cast(float, value))
     if not math.isfinite(number):

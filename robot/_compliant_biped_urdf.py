@@ -178,7 +178,7 @@ def _leg(side: str, y_sign: float) -> tuple[list[str], list[Joint]]:
             f"{p}_foot_link",
             [
                 box((0.04, 0.05, 0.035), (0, 0, -0.0253), 0.116, "foot"),  # ankle roll bracket
-                box((0.17, 0.09, 0.025), (0.015, 0, -ANKLE_SOLE + 0.0125), 0.3, "foot"),  # sole plate
+                box((0.17, 0.09, 0.025), (0.0, 0, -ANKLE_SOLE + 0.0125), 0.3, "foot"),  # sole plate, centred
             ],
         ),
     ]

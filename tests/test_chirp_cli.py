@@ -16,8 +16,8 @@ def test_resonance_prints_delta1_and_delta2(capsys: pytest.CaptureFixture[str]) 
     assert main(["resonance", "--z0", "0.36"]) == 0
     out = capsys.readouterr().out
     assert "δ1 = 1.1205 Hz" in out
-    assert "δ2 = 10.0003 Hz" in out
-    assert "springs (ankle) [N m/rad]: l_ankle_pitch 82.28, r_ankle_pitch 82.28" in out
+    assert "δ2 = 10.0001 Hz" in out
+    assert "springs (ankle) [N m/rad]: l_ankle_pitch 82.29, r_ankle_pitch 82.29" in out
 
 
 def test_simulate_then_identify_with_plot(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

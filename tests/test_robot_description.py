@@ -187,10 +187,10 @@ def test_malformed_toml(tmp_path: Path) -> None:
 def test_missing_field_and_wrong_type(tmp_path: Path) -> None:
     path = _write(tmp_path, ('hip_pitch = "l_hip_pitch"\n', ""))
     assert _message(path) == f"{path}: field 'legs.left.hip_pitch': missing"
-    path = _write(tmp_path, ("x = [-0.07, 0.10]", 'x = "wide"'))
+    path = _write(tmp_path, ("x = [-0.085, 0.085]", 'x = "wide"'))
     assert _message(path) == f"{path}: field 'sole.x': expected a list, got 'wide'"
-    path = _write(tmp_path, ("x = [-0.07, 0.10]", "x = [0.10, -0.07]"))
-    assert _message(path) == f"{path}: field 'sole.x': expected [min, max] with min < max [m], got [0.1, -0.07]"
+    path = _write(tmp_path, ("x = [-0.085, 0.085]", "x = [0.085, -0.085]"))
+    assert _message(path) == f"{path}: field 'sole.x': expected [min, max] with min < max [m], got [0.085, -0.085]"
 
 
 def test_missing_description_file(tmp_path: Path) -> None:

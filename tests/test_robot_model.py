@@ -133,7 +133,7 @@ def test_compliant_joints_and_limits(biped: robot.Robot) -> None:
     knee = biped.joint_names.index("l_knee_pitch")
     assert (biped.lower[knee], biped.upper[knee]) == (0.0, 2.3)
     assert np.all(biped.lower < biped.upper) and np.all(biped.velocity_limit > 0) and np.all(biped.effort_limit > 0)
-    assert biped.sole_x == (-0.07, 0.10) and biped.sole_y == (-0.045, 0.045)
+    assert biped.sole_x == (-0.085, 0.085) and biped.sole_y == (-0.045, 0.045)
     assert biped.trunk_pitch_joint == "waist_pitch"
     assert [s.role for s in biped.sagittal_joints] == ["ankle", "knee", "hip"]
     assert [s.paper_symbol for s in biped.sagittal_joints] == ["q1", "q2", "q3"]

@@ -47,7 +47,7 @@ def test_report_states_the_numbers(biped: robot.Robot) -> None:
         f"posture at CoM (x=0.0050 m, z=0.3600 m), trunk upright: ankle={q[0]:.4f}, knee={q[1]:.4f}, hip={q[2]:.4f} rad"
         in text
     )
-    assert "sole rectangle: x in [-0.070, 0.100] m, y in [-0.045, 0.045] m" in text
+    assert "sole rectangle: x in [-0.085, 0.085] m, y in [-0.045, 0.045] m" in text
 
 
 def test_report_of_the_second_biped() -> None:

@@ -174,9 +174,9 @@
   </link>
   <link name="l_foot_link">
     <inertial>
-      <origin xyz="0.0108173077 0 -0.0415259615" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.0415259615" rpy="0 0 0"/>
       <mass value="0.416"/>
-      <inertia ixx="0.000296483093" ixy="0" ixz="2.82331731e-05" iyy="0.000826605208" iyz="0" izz="0.000983455449"/>
+      <inertia ixx="0.000296483093" ixy="0" ixz="0" iyy="0.000807783093" iyz="0" izz="0.000964633333"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.0253" rpy="0 0 0"/>
@@ -188,12 +188,12 @@
       <geometry><box size="0.04 0.05 0.035"/></geometry>
     </collision>
     <visual>
-      <origin xyz="0.015 0 -0.0478" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.0478" rpy="0 0 0"/>
       <geometry><box size="0.17 0.09 0.025"/></geometry>
       <material name="foot"/>
     </visual>
     <collision>
-      <origin xyz="0.015 0 -0.0478" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.0478" rpy="0 0 0"/>
       <geometry><box size="0.17 0.09 0.025"/></geometry>
     </collision>
   </link>
@@ -297,9 +297,9 @@
   </link>
   <link name="r_foot_link">
     <inertial>
-      <origin xyz="0.0108173077 0 -0.0415259615" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.0415259615" rpy="0 0 0"/>
       <mass value="0.416"/>
-      <inertia ixx="0.000296483093" ixy="0" ixz="2.82331731e-05" iyy="0.000826605208" iyz="0" izz="0.000983455449"/>
+      <inertia ixx="0.000296483093" ixy="0" ixz="0" iyy="0.000807783093" iyz="0" izz="0.000964633333"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.0253" rpy="0 0 0"/>
@@ -311,12 +311,12 @@
       <geometry><box size="0.04 0.05 0.035"/></geometry>
     </collision>
     <visual>
-      <origin xyz="0.015 0 -0.0478" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.0478" rpy="0 0 0"/>
       <geometry><box size="0.17 0.09 0.025"/></geometry>
       <material name="foot"/>
     </visual>
     <collision>
-      <origin xyz="0.015 0 -0.0478" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.0478" rpy="0 0 0"/>
       <geometry><box size="0.17 0.09 0.025"/></geometry>
     </collision>
   </link>
