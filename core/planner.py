@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.errors import InfeasibleHop
+from core.errors import InfeasibleHop, InvalidParameter
 from core.params import HopParams
 from core.samples import PHASES, PlanSamples, sample_plan
 from core.support import (
@@ -169,8 +169,16 @@ class HopPlan:
         return sample_plan(self, rate_hz)
 
     def at(self, t: np.ndarray | float) -> PlanSamples:
-        """Evaluate the plan at the given times [s] (any order)."""
-        return sample_plan(self, None, np.atleast_1d(np.asarray(t, dtype=float)))
+        """Evaluate the plan at the given times [s] (any order).
+
+        Raises:
+            InvalidParameter: When a time lies outside [0, duration] or is not finite.
+        """
+        times = np.atleast_1d(np.asarray(t, dtype=float))
+        bad = ~np.isfinite(times) | (times < 0.0) | (times > self.duration + 1e-9)
+        if np.any(bad):
+            raise InvalidParameter(f"t = {times[bad][0]:.4f} s lies outside the plan [0, {self.duration:.4f}] s")
+        return sample_plan(self, None, times)
 
 
 def _support_rows(
@@ -337,7 +345,14 @@ def plan_hop(params: HopParams) -> HopPlan:
 
     trajectory = PiecewiseTrajectory(tuple(segments), omega)
     for s in summaries:
-        _check_zmp_inside("landing" if s.kind == "landing" else "hop", s.X_zmp, s.foot_x, p, s.index)
+        try:
+            _check_zmp_inside("landing" if s.kind == "landing" else "hop", s.X_zmp, s.foot_x, p, s.index)
+        except InfeasibleHop as error:
+            ratio = summaries[1].xdot0 / summaries[0].xdot0 if summaries[0].xdot0 else 1.0
+            raise InfeasibleHop(
+                f"{error}: the touch-down speed is {s.xdot0:.3f} m/s (×{ratio:.3f} per hop at t_mx = {p.t_mx:.3f}); "
+                f"lengthen t_landing, lower v_m or bring t_mx closer to 0.5"
+            ) from None
         margin = min(s.X_zmp_in_sole - p.sole_x[0], p.sole_x[1] - s.X_zmp_in_sole)
         if margin < p.zmp_margin:
             warnings.append(f"ZMP margin of {s.kind} {s.index} is {margin:.3f} m, below {p.zmp_margin:.3f} m")

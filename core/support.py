@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from core.errors import InfeasibleHop
+from core.errors import InfeasibleHop, InvalidParameter
 
 __all__ = [
     "HorizontalDesign",
@@ -108,7 +108,7 @@ def derive_vertical(z0: float, z_d: float, delta_1: float, T_f: float, g: float,
     elif derive == "T_f":
         omega = 2.0 * math.pi * delta_1
     else:
-        raise InfeasibleHop(f"derive = {derive!r} is not one of T_f, z_d, delta_1")
+        raise InvalidParameter(f"derive = {derive!r} is not one of T_f, z_d, delta_1")
 
     z_star = g / omega**2
     if derive == "delta_1" and z_d <= z_star:
@@ -126,7 +126,9 @@ def derive_vertical(z0: float, z_d: float, delta_1: float, T_f: float, g: float,
             f"raise z_d above {z_star:.3f} m or δ₁ above {_hz(math.sqrt(g / z_d)):.3f} Hz"
         )
     zdot0 = -math.sqrt((z0 - z_d) * (omega**2 * z0 - 2.0 * g + omega**2 * z_d))
-    T_s = 2.0 / omega * math.atanh(zdot0 * omega / (g - omega**2 * z0))
+    # Eq. (8), T_s = (2/ω)·atanh(ż₀ω/(g − ω²z₀)), written as (2/ω)·acosh((z₀ − z*)/(z_d − z*)): the same
+    # value, and well-conditioned when z_d approaches z* (where the atanh argument rounds to 1).
+    T_s = 2.0 / omega * math.acosh((z0 - z_star) / (z_d - z_star))
     return VerticalDesign(
         z0=z0, z_d=z_d, delta_1=delta_1, omega=omega, zdot0=zdot0, T_s=T_s, T_f=2.0 * abs(zdot0) / g, g=g
     )

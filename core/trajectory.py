@@ -64,7 +64,7 @@ class Segment:
         t_start: Start time [s].
         t_end: End time [s].
         coeffs: (4, N_COEFFS) rows for com_x, com_z, foot_x, foot_z [m].
-        hop: Hop index (0-based) the segment belongs to, or -1.
+        hop: Hop number (1-based; hops + 1 for the landing) the segment belongs to, or 0.
         in_contact: Whether the feet are on the ground.
     """
 
@@ -72,7 +72,7 @@ class Segment:
     t_start: float
     t_end: float
     coeffs: FloatArray
-    hop: int = -1
+    hop: int = 0
     in_contact: bool = True
 
 

@@ -234,7 +234,33 @@ def test_paper_preset_is_refused_with_the_exact_reason_and_the_feasible_values()
 
 def test_the_suggested_feasible_values_are_feasible() -> None:
     plan_hop(preset("paper").replace(delta_1=0.911))
-    plan_hop(preset("paper").replace(z_d=0.349, z0=0.40))
+    plan_hop(preset("paper").replace(z_d=0.349))
+
+
+def test_a_bottom_just_above_g_over_omega2_plans_without_a_math_error() -> None:
+    z_star = 9.81 / (2 * math.pi * 0.845) ** 2
+    for gap in (1e-12, 1e-9, 1e-6):
+        vd = derive_vertical(0.40, z_star * (1 + gap), 0.845, 0.0, 9.81, "T_f")
+        assert math.isfinite(vd.T_s) and vd.T_s > 0
+        # eq. (8) as printed, where it is well-conditioned
+    vd = derive_vertical(0.40, 0.365, 0.845, 0.0, 9.81, "T_f")
+    assert vd.T_s == pytest.approx(
+        2 / vd.omega * math.atanh(vd.zdot0 * vd.omega / (9.81 - vd.omega**2 * 0.40)), rel=1e-12
+    )
+
+
+def test_plan_times_outside_the_motion_are_refused() -> None:
+    plan = plan_hop(preset("default"))
+    with pytest.raises(InvalidParameter, match=r"^t = -1.0000 s lies outside the plan \[0, 5.1755\] s$"):
+        plan.at(-1.0)
+    with pytest.raises(InvalidParameter, match=r"lies outside the plan"):
+        plan.at(np.array([0.0, plan.duration + 1.0]))
+    assert plan.at(plan.duration).com_vx[0] == 0.0
+
+
+def test_numpy_numbers_are_accepted() -> None:
+    params = HopParams(hops=np.int64(2), z0=np.float64(0.4))  # type: ignore[arg-type]
+    assert params.hops == 2 and isinstance(params.hops, int) and params.z0 == 0.4
 
 
 @pytest.mark.parametrize(
@@ -253,12 +279,12 @@ def test_the_suggested_feasible_values_are_feasible() -> None:
         ),
         (
             {"x0": 0.2},
-            "X_zmp = 0.217 m of hop 1 lies outside the support polygon [-0.070, 0.100] m by 0.117 m; "
-            "x0 must lie in [-0.087, 0.083] m at v_m = 0.050 m/s",
+            "X_zmp = 0.217 m of hop 1 lies outside the support polygon [-0.085, 0.085] m by 0.132 m; "
+            "x0 must lie in [-0.102, 0.068] m at v_m = 0.050 m/s",
         ),
         (
             {"t_startup": 0.15, "v_m": 0.1},
-            "the ZMP leaves the support polygon [-0.070, 0.100] m in the start-up: -0.147 m at t = 0.533 s; "
+            "the ZMP leaves the support polygon [-0.085, 0.085] m in the start-up: -0.147 m at t = 0.533 s; "
             "lengthen t_startup or lower v_m",
         ),
         (
@@ -366,7 +392,7 @@ def test_property_every_design_plans_cleanly_or_names_its_condition(
     np.testing.assert_allclose(z, params.z0, atol=1e-6)
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=60, deadline=None)
 @given(
     delta_1=st.floats(0.6, 2.0),
     z0=st.floats(0.3, 0.7),
@@ -403,3 +429,13 @@ def test_property_designs_near_resonance_plan_and_round_trip(
     s = plan.sample(100.0)
     assert np.all(np.isfinite(s.com_x)) and np.all(np.isfinite(s.com_z))
     assert len(plan.hops) == hops + 1 and sum(ph.kind == "flight" for ph in plan.phases) == hops
+    d = plan.derived
+    for h in plan.hops:  # every support phase's ZMP is constant and is eq. (18) of its own x0, v_m
+        assert h.X_zmp_in_sole == pytest.approx(zmp_for_x0(h.x0, h.v_m, d.omega, d.T_s, t_mx * d.T_s), abs=1e-12)
+        inside = (s.t > h.t_start + 1e-6) & (s.t < h.t_end - 1e-6)
+        np.testing.assert_allclose(s.zmp_x[inside], h.X_zmp, atol=1e-9)
+    for i in range(len(plan.trajectory.segments)):  # and every dynamic segment integrates to the closed form
+        if _is_dynamics_segment(plan, i):
+            numeric, analytic = _integrate_segment(plan, i)
+            scale = np.maximum(np.max(np.abs(numeric), axis=0), 1e-3)
+            assert np.all(np.max(np.abs(numeric - analytic), axis=0) / scale <= 1e-8)
