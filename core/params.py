@@ -57,15 +57,15 @@ class HopParams:
             linearly interpolated and held constant outside; empty means L_y = 0.
     """
 
-    z0: float = 0.40
-    z_d: float = 0.365
-    v_m: float = 0.05
+    z0: float = 0.405
+    z_d: float = 0.36
+    v_m: float = 0.0
     t_mx: float = 0.5
     T_f: float = 0.05
     delta_1: float = 0.845
     hops: int = 3
     derive: Derive = "T_f"
-    x0: float = 0.005
+    x0: float = 0.0
     g: float = 9.81
     mass: float = 18.042
     sole_x: tuple[float, float] = (-0.085, 0.085)
@@ -73,7 +73,7 @@ class HopParams:
     t_rest: float = 0.5
     t_startup: float = 1.0
     t_landing: float = 1.0
-    swing_height: float = 0.02
+    swing_height: float = 0.005
     L_y: tuple[tuple[float, float], ...] = field(default=())
 
     def __post_init__(self) -> None:

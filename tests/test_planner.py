@@ -15,6 +15,9 @@ from core import PHASES, HopParams, InfeasibleHop, InvalidParameter, plan_hop, p
 from core.planner import HopPlan
 from core.support import derive_vertical, zmp_for_x0
 
+#: A forward-hopping design (the default preset hops in place): the numbers in the messages below refer to it.
+BASE = HopParams(z0=0.40, z_d=0.365, v_m=0.05, x0=0.005, swing_height=0.02)
+
 SUPPORT, FLIGHT, LANDING, STARTUP, REST = (PHASES.index(n) for n in ("support", "flight", "landing", "startup", "rest"))
 
 
@@ -49,15 +52,15 @@ def _integrate_segment(plan: HopPlan, i: int) -> tuple[np.ndarray, np.ndarray]:
     return sol.y.T, analytic
 
 
-@pytest.mark.parametrize("name", ["default", "non-resonant"])
-def test_every_dynamic_segment_matches_scipy_integration(name: str) -> None:
-    plan = plan_hop(preset(name).replace(hops=4, t_mx=0.45))
+@pytest.mark.parametrize("params", [BASE, preset("default"), preset("non-resonant")])
+def test_every_dynamic_segment_matches_scipy_integration(params: HopParams) -> None:
+    plan = plan_hop(params.replace(hops=4, t_mx=0.45))
     checked = 0
     for i in range(len(plan.trajectory.segments)):
         if not _is_dynamics_segment(plan, i):
             continue
         numeric, analytic = _integrate_segment(plan, i)
-        scale = np.max(np.abs(numeric), axis=0)
+        scale = np.maximum(np.max(np.abs(numeric), axis=0), 1e-3)  # [m], [m/s]: x is 0 when hopping in place
         rel = np.max(np.abs(numeric - analytic), axis=0) / scale
         assert np.all(rel <= 1e-9), (i, rel)
         checked += 1
@@ -77,7 +80,7 @@ def _boundary_jumps(plan: HopPlan) -> list[tuple[int, int, np.ndarray, np.ndarra
 
 @pytest.mark.parametrize("t_mx", [0.5, 0.4, 0.62])
 def test_com_and_feet_are_c1_at_every_boundary_and_c2_where_no_impact(t_mx: float) -> None:
-    plan = plan_hop(preset("default").replace(hops=3, t_mx=t_mx, zmp_margin=0.0))
+    plan = plan_hop(BASE.replace(hops=3, t_mx=t_mx, zmp_margin=0.0))
     for before, after, dp, dv, da in _boundary_jumps(plan):
         assert np.all(dp < 1e-12), (before, after, dp)
         assert np.all(dv < 1e-10), (before, after, dv)
@@ -87,7 +90,7 @@ def test_com_and_feet_are_c1_at_every_boundary_and_c2_where_no_impact(t_mx: floa
 
 
 def test_zmp_is_constant_in_each_support_phase_and_equals_eq_18() -> None:
-    params = preset("default").replace(hops=4, t_mx=0.45)
+    params = BASE.replace(hops=4, t_mx=0.45)
     plan = plan_hop(params)
     s = plan.sample(1000.0)
     d = plan.derived
@@ -121,7 +124,7 @@ def test_hop1_uses_the_papers_eqs_15_16_18() -> None:
 
 
 def test_cyclic_hops_reproduce_the_papers_x0_equals_minus_x_d() -> None:
-    params = preset("default").replace(hops=4, sole_x=(-0.08, 0.08))
+    params = BASE.replace(hops=4, sole_x=(-0.08, 0.08))
     plan = plan_hop(params)
     for h in plan.hops[1:-1]:
         x_d = h.x0 + h.v_m * plan.derived.T_s
@@ -130,7 +133,7 @@ def test_cyclic_hops_reproduce_the_papers_x0_equals_minus_x_d() -> None:
 
 
 def test_speed_changes_by_the_closed_form_ratio_when_t_mx_is_not_half() -> None:
-    params = preset("default").replace(hops=3, t_mx=0.45)
+    params = BASE.replace(hops=3, t_mx=0.45)
     plan = plan_hop(params)
     d = plan.derived
     tm = params.t_mx * d.T_s
@@ -142,7 +145,7 @@ def test_speed_changes_by_the_closed_form_ratio_when_t_mx_is_not_half() -> None:
 
 
 def test_flight_is_ballistic_with_zero_force_and_returns_to_z0() -> None:
-    params = preset("default")
+    params = BASE
     plan = plan_hop(params)
     s = plan.sample(2000.0)
     flight = s.phase == FLIGHT
@@ -157,7 +160,7 @@ def test_flight_is_ballistic_with_zero_force_and_returns_to_z0() -> None:
 
 
 def test_feet_are_fixed_in_contact_and_swing_with_clearance_and_zero_end_velocity() -> None:
-    params = preset("default").replace(swing_height=0.03)
+    params = BASE.replace(swing_height=0.03)
     plan = plan_hop(params)
     s = plan.sample(1000.0)
     contact = s.in_contact
@@ -178,14 +181,14 @@ def test_feet_are_fixed_in_contact_and_swing_with_clearance_and_zero_end_velocit
 
 
 def test_grf_is_mass_times_acceleration_plus_gravity() -> None:
-    params = preset("default").replace(mass=17.0)
+    params = BASE.replace(mass=17.0)
     s = plan_hop(params).sample(500.0)
     np.testing.assert_allclose(s.grf_z, 17.0 * (s.com_az + params.g), rtol=1e-14)
     np.testing.assert_allclose(s.grf_x, 17.0 * s.com_ax, rtol=1e-14)
 
 
 def test_sample_grid_is_uniform_and_arrays_are_read_only() -> None:
-    plan = plan_hop(preset("default"))
+    plan = plan_hop(BASE)
     s = plan.sample(250.0)
     np.testing.assert_allclose(np.diff(s.t), 1 / 250.0, rtol=1e-9)
     assert s.t[0] == 0.0 and s.t[-1] <= plan.duration + 1e-12 and plan.duration - s.t[-1] < 1 / 250.0
@@ -214,13 +217,22 @@ def test_each_derived_parameter_round_trips(z0: float, z_d: float, delta_1: floa
 
 
 def test_the_derived_value_is_reported_and_the_given_one_ignored() -> None:
-    params = preset("default").replace(derive="z_d", T_f=0.05, z_d=0.0)
+    params = BASE.replace(derive="z_d", T_f=0.05, z_d=0.0)
     plan = plan_hop(params)
     assert plan.derived.T_f == pytest.approx(0.05, rel=1e-12)
     assert plan.derived.note == f"z_d = {plan.derived.z_d:.4f} m is derived; the given z_d = 0.0000 m is ignored"
 
 
 # --- errors -----------------------------------------------------------------------------------
+
+
+def test_the_default_preset_hops_in_place_at_the_identified_resonance() -> None:
+    plan = plan_hop(preset("default"))
+    assert plan.params.delta_1 == 0.845 and plan.warnings == ()
+    assert plan.derived.T_f == pytest.approx(0.0603, abs=1e-4) and plan.derived.T_s == pytest.approx(0.8441, abs=1e-4)
+    s = plan.sample(500.0)
+    np.testing.assert_allclose(s.com_x, 0.0, atol=1e-15)
+    assert sum(ph.kind == "flight" for ph in plan.phases) == 3
 
 
 def test_paper_preset_is_refused_with_the_exact_reason_and_the_feasible_values() -> None:
@@ -250,7 +262,7 @@ def test_a_bottom_just_above_g_over_omega2_plans_without_a_math_error() -> None:
 
 
 def test_plan_times_outside_the_motion_are_refused() -> None:
-    plan = plan_hop(preset("default"))
+    plan = plan_hop(BASE)
     with pytest.raises(InvalidParameter, match=r"^t = -1.0000 s lies outside the plan \[0, 5.1755\] s$"):
         plan.at(-1.0)
     with pytest.raises(InvalidParameter, match=r"lies outside the plan"):
@@ -295,7 +307,7 @@ def test_numpy_numbers_are_accepted() -> None:
 )
 def test_infeasible_designs_name_the_broken_condition(changes: dict[str, float], message: str) -> None:
     with pytest.raises(InfeasibleHop) as info:
-        plan_hop(preset("default").replace(**changes))
+        plan_hop(BASE.replace(**changes))
     assert str(info.value) == message
 
 
