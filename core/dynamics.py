@@ -23,9 +23,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
+from scipy.linalg.lapack import dgesv
 
 from core.errors import InvalidParameter
-from core.joint_refs import evaluate
 from core.sagittal import SagittalModel, sagittal_model, to_full_acceleration
 
 if TYPE_CHECKING:
@@ -103,14 +103,20 @@ def _accelerations(sm: SagittalModel, Q: FloatArray, V: FloatArray, Hdot: FloatA
     This is the time derivative of the momentum equation that the references satisfy, so it holds
     across the phase boundaries where the planned accelerations jump (no differencing in time).
     """
+    model, data, fid = sm.model, sm.data, sm.sole_frames[0]
+    ccm, jacobian, lwa = pin.computeCentroidalMap, pin.getFrameJacobian, pin.LOCAL_WORLD_ALIGNED
+    ccm(model, data, Q[0])
+    momentum_rows = data.Ag[0:5:2]  # live view
+    K, K_plus, K_minus = np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6))
+    steps = _DIRECTION_STEP / np.maximum(np.max(np.abs(V), axis=1), 1.0)
     A = np.empty_like(V)
     for k in range(Q.shape[0]):
-        q, v = Q[k], V[k]
-        eps = _DIRECTION_STEP / max(float(np.max(np.abs(v))), 1.0)
-        K_plus, _ = evaluate(sm, q + eps * v)
-        K_minus, _ = evaluate(sm, q - eps * v)
-        K, _ = evaluate(sm, q)
-        A[k] = np.linalg.solve(K, Hdot[k] - (K_plus - K_minus) @ v / (2.0 * eps))
+        q, v, eps = Q[k], V[k], steps[k]
+        for point, target in ((q + eps * v, K_plus), (q - eps * v, K_minus), (q, K)):
+            ccm(model, data, point)
+            target[:3] = momentum_rows
+            target[3:] = jacobian(model, data, fid, lwa)[0:5:2]
+        A[k] = dgesv(K, Hdot[k] - (K_plus - K_minus) @ v / (2.0 * eps))[2]
     return A
 
 

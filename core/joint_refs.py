@@ -34,7 +34,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 from scipy.linalg.lapack import dgesv
 
-from core.errors import InvalidParameter, SingularPosture
+from core.errors import InfeasibleHop, InvalidParameter, SingularPosture
 from core.joint_limits import LimitViolation, find_limit_violations
 from core.sagittal import SagittalModel, sagittal_model, to_full
 from core.samples import PHASES
@@ -53,7 +53,11 @@ METHODS: tuple[str, ...] = ("feedback", "trapezoidal")
 SINGULAR_CONDITION = 1.0e3
 #: FK errors above which a feedback sample is refined by more Newton steps [m].
 REFINE_TOLERANCE = 1e-9
-_REFINE_ITERATIONS = 8
+#: Newton corrections above which a feedback sample's velocity is solved again at the corrected q [rad, m].
+STEP_TOLERANCE = 1e-6
+#: CoM or sole error after refinement above which the references are refused [m].
+ACCURACY_LIMIT = 1e-7
+_REFINE_ITERATIONS = 20
 _MASS_TOLERANCE = 1e-6  # [kg] between the plan's mass and the robot's
 
 
@@ -117,8 +121,10 @@ class JointReferences:
 
 def _integrate(
     sm: SagittalModel, H: FloatArray, X: FloatArray, q0: FloatArray, dt: float, feedback: bool
-) -> tuple[FloatArray, FloatArray, FloatArray, int]:
-    """Integrate the momentum equation from q0; return Q, V (N, 6), K (N, 6, 6) and the samples done.
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, int]:
+    """Integrate the momentum equation from q0; return Q, V (N, 6), K (N, 6, 6), |δ| (N,) and the samples done.
+
+    |δ| is the largest Newton correction of each sample (zero open loop): v was solved at q − δ.
 
     Feedback: the predictor q̃ is evaluated once; one solve gives v = K⁻¹h and y = K⁻¹(e + 3/2·Δt·h)
     = δ + 3/2·Δt·v, so that q_k = q̃_k + δ (Newton) and q̃_{k+1} = q̃_k + y − 1/2·Δt·v_{k−1} (AB2).
@@ -150,7 +156,7 @@ def _integrate(
             T_sole[k] -= sole_xz
         x, info = dgesv(K, T[k].T)[2:]
         if info != 0:
-            return Q, S[:, 0], Ks, k
+            return Q, S[:, 0], Ks, np.zeros(n), k
         S[k] = x.T
         v = x[:, 0]
         if feedback:
@@ -162,7 +168,10 @@ def _integrate(
             q = q_done + dt * v
         step_prev = b * v
     V = S[:, 0]
-    return (Q + S[:, 1] - a * V if feedback else Q), V, Ks, n
+    if not feedback:
+        return Q, V, Ks, np.zeros(n), n
+    delta = S[:, 1] - a * V
+    return Q + delta, V, Ks, np.abs(delta).max(axis=1), n
 
 
 def evaluate(sm: SagittalModel, q: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -205,6 +214,31 @@ def _forward_kinematics(
         soles[k, 1] = p_right
 
 
+def _check_converged(
+    plan: HopPlan,
+    sm: SagittalModel,
+    t: FloatArray,
+    com: FloatArray,
+    soles: FloatArray,
+    X: FloatArray,
+    V: FloatArray,
+    rate_hz: float,
+) -> None:
+    """Raise InfeasibleHop when a refined sample still misses its CoM or sole target (Newton failed)."""
+    error = np.maximum(
+        np.abs(com[:, 0:3:2] - X[:, 0:2]).max(axis=1), np.abs(soles[:, :, 0:3:2] - X[:, None, 3:5]).max(axis=(1, 2))
+    )
+    k = int(np.argmax(error))
+    if error[k] > ACCURACY_LIMIT:
+        phase = PHASES[int(plan.at(t[k]).phase[0])]
+        speed = float(np.max(np.abs(V[k, 3:])))
+        raise InfeasibleHop(
+            f"the joint references cannot follow the plan at {rate_hz:g} Hz: CoM/sole error {error[k]:.2e} m at "
+            f"t = {t[k]:.3f} s ({phase}, joint speed {speed:.1f} rad/s); raise the rate, or slow the motion down "
+            f"(a longer T_f, a lower v_m, or z0 = {plan.params.z0:.4f} m further from the straight knee)"
+        )
+
+
 def condition_numbers(K: FloatArray, length: float) -> FloatArray:
     """Condition numbers (N,) of the paper's M (24) from the stacked K (N, 6, 6), in consistent units.
 
@@ -232,13 +266,13 @@ def condition_numbers(K: FloatArray, length: float) -> FloatArray:
     return np.where(np.isfinite(cond), cond, np.inf)
 
 
-def _singular(plan: HopPlan, sm: SagittalModel, t: FloatArray, Q: FloatArray, cond: FloatArray, k: int) -> str:
+def _singular(plan: HopPlan, sm: SagittalModel, t: FloatArray, Q: FloatArray, peak: float, k: int) -> str:
     ankle, knee, hip = np.degrees(sm.q_sag(Q[k]))
     seg = plan.at(t[k])
     phase = PHASES[int(seg.phase[0])]
     return (
-        f"the momentum matrix M (24) is singular at t = {t[k]:.3f} s ({phase}): condition number {cond[k]:.3g} "
-        f"> {SINGULAR_CONDITION:.0e} at ankle {ankle:.1f}°, knee {knee:.1f}°, hip {hip:.1f}° (CoM z = "
+        f"the momentum matrix M (24) is singular near t = {t[k]:.3f} s ({phase}): condition number up to {peak:.3g} "
+        f"(limit {SINGULAR_CONDITION:.0e}), ankle {ankle:.1f}°, knee {knee:.1f}°, hip {hip:.1f}° (CoM z = "
         f"{seg.com_z[0] - seg.foot_z[0]:.4f} m above the sole); the knee is (nearly) straight: lower z0 = "
         f"{plan.params.z0:.4f} m (or the flight apex through T_f)"
     )
@@ -283,12 +317,16 @@ def compute_joint_references(
     X = np.column_stack((s.com_x, s.com_z, zeros, s.foot_x, s.foot_z, zeros))
     q0 = _initial(plan, robot, sm, X[0])
     feedback = method == "feedback"
-    Q, V, Kt, done = _integrate(sm, H, X, q0, 1.0 / rate_hz, feedback)
+    Q, V, Kt, delta, done = _integrate(sm, H, X, q0, 1.0 / rate_hz, feedback)
     cond = condition_numbers(Kt[:done], float(s.com_z[0] - s.foot_z[0]))
     bad = np.flatnonzero(cond > SINGULAR_CONDITION)
     if bad.size or done < n:
-        k = int(bad[0]) if bad.size else done - 1
-        raise SingularPosture(_singular(plan, sm, s.t, Q, np.append(cond, np.inf), max(k, 0)))
+        first = int(bad[0]) if bad.size else max(done - 1, 0)
+        # Past the singularity the posture folds over: report the straightest knee up to there.
+        knee = sm.q_sag(Q[: first + 1])[:, 1]
+        k = int(np.argmin(np.abs(np.sin(knee))))
+        peak = float(cond[first]) if bad.size else math.inf
+        raise SingularPosture(_singular(plan, sm, s.t, Q, peak, k if bad.size else first))
     com, soles = np.empty((n, 3)), np.empty((n, 2, 3))
     _forward_kinematics(sm, Q, com, soles, range(n))
     refined = np.zeros(0, dtype=np.intp)
@@ -296,10 +334,11 @@ def compute_joint_references(
         error = np.maximum(
             np.abs(com[:, 0:3:2] - X[:, 0:2]).max(axis=1), np.abs(soles[:, 0, 0:3:2] - X[:, 3:5]).max(axis=1)
         )
-        refined = np.flatnonzero(error > REFINE_TOLERANCE)
+        refined = np.flatnonzero((error > REFINE_TOLERANCE) | (delta > STEP_TOLERANCE))
         for i in refined:
             Q[i], V[i] = _refine(sm, Q[i], H[i], X[i])
         _forward_kinematics(sm, Q, com, soles, refined)
+        _check_converged(plan, sm, s.t, com, soles, X, V, rate_hz)
     com_error = np.hypot(com[:, 0] - s.com_x, com[:, 2] - s.com_z)
     sole_error = np.hypot(soles[:, :, 0] - s.foot_x[:, None], soles[:, :, 2] - s.foot_z[:, None]).max(axis=1)
     contact = s.in_contact

@@ -1,0 +1,59 @@
+"""``hop-designer check`` and ``export`` through app.cli.main."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+import robot
+from app.cli import main
+from core import preset
+from core.export import render_export
+from core.pipeline import design_hop
+
+
+def test_export_writes_the_bytes_of_render_export(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "out"
+    assert main(["export", "--out", str(out), "--set", "hops=1", "--rate", "200"]) == 0
+    r = robot.load("compliant_biped")
+    design = design_hop(preset("default").replace(hops=1), r, rate_hz=200.0)
+    expected = render_export(design.plan, design.refs, design.dynamics, r)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == expected
+    assert str(out / "refs.csv") in capsys.readouterr().out
+
+
+def test_infeasible_paper_preset_exits_2_and_writes_nothing(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "out"
+    assert main(["export", "--out", str(out), "--preset", "paper"]) == 2
+    assert not out.exists()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("hop-designer export: z_d = 0.300 m is below g/ω²")
+    assert main(["check", "--preset", "paper"]) == 2
+
+
+def test_check_prints_derived_values_and_the_report(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["check", "--set", "hops=1", "--rate", "200", "--drift"]) == 0
+    out = capsys.readouterr().out
+    assert "derived: ω = 5.3093 rad/s" in out and "T_s = " in out
+    assert "joint references (feedback, 200 Hz" in out and "open-loop trapezoidal (eq. 29) drift" in out
+    assert "true dynamics: ZMP inside the support polygon" in out
+
+
+def test_params_file_and_assignments(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "design.json"
+    path.write_text(json.dumps({"format": "hop-designer-design/1", "params": {"hops": 1, "z_d": 0.37}}))
+    assert main(["check", "--params", str(path), "--set", "v_m=0.01", "--rate", "200"]) == 0
+    assert "z_d = 0.3700 m" in capsys.readouterr().out
+    assert main(["check", "--set", "bogus=1"]) == 2
+    assert "unknown parameter bogus; valid keys: z0" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["check", "export"])
+def test_strict_refuses_limit_violations(tmp_path: Path, capsys: pytest.CaptureFixture[str], command: str) -> None:
+    fast = ["--set", "hops=1", "--set", "v_m=0.05", "--set", "swing_height=0.02", "--rate", "200", "--strict"]
+    extra = ["--out", str(tmp_path / "out")] if command == "export" else []
+    assert main([command, *extra, *fast]) == 2
+    assert "velocity" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

@@ -1,0 +1,106 @@
+"""True-dynamics check: RNEA of the full model along the references against the plan."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import robot
+from core import HopParams, InvalidParameter, plan_hop, preset
+from core.design import for_robot
+from core.dynamics import DynamicsCheck, check_dynamics
+from core.joint_refs import JointReferences, compute_joint_references
+from core.planner import HopPlan
+
+
+@pytest.fixture(scope="module")
+def biped() -> robot.Robot:
+    return robot.load("compliant_biped")
+
+
+@pytest.fixture(scope="module")
+def default(biped: robot.Robot) -> tuple[HopPlan, JointReferences, DynamicsCheck]:
+    plan = plan_hop(for_robot(preset("default"), biped))
+    refs = compute_joint_references(plan, biped, 500.0)
+    return plan, refs, check_dynamics(plan, refs, biped)
+
+
+def test_true_zmp_and_grf_agree_with_the_plan_when_l_y_vanishes(
+    default: tuple[HopPlan, JointReferences, DynamicsCheck],
+) -> None:
+    plan, refs, dyn = default
+    s = plan.sample(refs.rate_hz)
+    support = s.in_contact
+    np.testing.assert_allclose(dyn.zmp_x_true[support], s.zmp_x[support], atol=1e-6)
+    np.testing.assert_allclose(dyn.grf_z_true[support], s.grf_z[support], atol=1e-3)
+    assert np.isnan(dyn.zmp_x_true[~support]).all()
+    assert dyn.zmp_deviation_max < 1e-6 and dyn.grf_deviation_max < 1e-3
+    assert dyn.zmp_inside and dyn.zmp_margin_min > 0.0
+
+
+def test_flight_residual_wrench_vanishes(default: tuple[HopPlan, JointReferences, DynamicsCheck]) -> None:
+    _, _, dyn = default
+    flight = ~dyn.in_contact
+    assert flight.any()
+    assert dyn.flight_residual_max < 1e-3  # [N], against a weight of 177 N
+    assert np.abs(dyn.moment_y_true[flight]).max() < 1e-3
+
+
+def test_true_zmp_carries_the_angular_momentum_term_the_planner_left_out(biped: robot.Robot) -> None:
+    base = for_robot(preset("default").replace(hops=1), biped)
+    support = plan_hop(base).phases[2]
+    t0 = support.t_start + 0.05
+    knots = ((t0, 0.0), (t0 + 0.1, 0.08), (t0 + 0.2, 0.0))  # [s], [kg m²/s]
+    plan = plan_hop(base.replace(L_y=knots))
+    refs = compute_joint_references(plan, biped, 500.0)
+    dyn = check_dynamics(plan, refs, biped)
+    s = plan.sample(refs.rate_hz)
+    loaded = s.in_contact
+    with_l_y = s.zmp_x[loaded] - s.L_y_dot[loaded] / (biped.total_mass * (s.com_az[loaded] + plan.params.g))
+    np.testing.assert_allclose(dyn.zmp_x_true[loaded], with_l_y, atol=1e-6)  # eq. (1) in full
+    assert np.abs(dyn.zmp_x_true[loaded] - s.zmp_x[loaded]).max() > 1e-3  # what the planner's formula misses
+
+
+def test_springs_deflect_by_torque_over_stiffness(
+    default: tuple[HopPlan, JointReferences, DynamicsCheck], biped: robot.Robot
+) -> None:
+    plan, refs, dyn = default
+    names = list(biped.joint_names)
+    for i, c in enumerate(biped.compliant):
+        tau = dyn.joint_torques[:, names.index(c.name)]
+        np.testing.assert_allclose(dyn.deflection[:, i], tau / c.stiffness)
+        np.testing.assert_allclose(dyn.elastic_energy[:, i], 0.5 * c.stiffness * (tau / c.stiffness) ** 2)
+        assert dyn.max_abs_deflection[i] == pytest.approx(np.abs(tau).max() / c.stiffness)
+    # At rest the joint torques are the static ones: gravity, minus the ground's share on each sole.
+    model, data = biped.model, biped.model.createData()
+    q = refs.q[0]
+    gravity = pin.computeGeneralizedGravity(model, data, q)
+    pin.computeJointJacobians(model, data, q)
+    weight = np.array([0.0, 0.0, biped.total_mass * plan.params.g])
+    w = np.concatenate((weight, np.cross(pin.centerOfMass(model, data, q), weight)))  # at the world origin
+    contact = sum(0.5 * pin.getFrameJacobian(model, data, leg.sole_frame_id, pin.WORLD).T @ w for leg in biped.legs)
+    np.testing.assert_allclose(dyn.joint_torques[0], (gravity - contact)[6:], atol=1e-6)
+
+
+def test_touchdown_force_is_the_first_support_sample_after_each_flight(
+    default: tuple[HopPlan, JointReferences, DynamicsCheck],
+) -> None:
+    plan, _, dyn = default
+    k = np.flatnonzero(dyn.in_contact[1:] & ~dyn.in_contact[:-1]) + 1
+    assert len(dyn.touchdown_forces) == len(k) == plan.params.hops
+    assert dyn.touchdown_force == pytest.approx(dyn.grf_z_true[k].max())
+    assert dyn.touchdown_force > biped_weight(plan)
+
+
+def biped_weight(plan: HopPlan) -> float:
+    return plan.params.mass * plan.params.g
+
+
+def test_references_from_another_plan_are_refused(
+    default: tuple[HopPlan, JointReferences, DynamicsCheck], biped: robot.Robot
+) -> None:
+    _, refs, _ = default
+    other = plan_hop(for_robot(HopParams(hops=1), biped))
+    with pytest.raises(InvalidParameter, match="samples"):
+        check_dynamics(other, refs, biped)

@@ -1,0 +1,155 @@
+"""Joint references from momenta: accuracy by full-model FK, the support dynamics, singularity, limits."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+import robot
+from core import HopDesignerError, HopParams, InvalidParameter, SingularPosture, plan_hop, preset
+from core.design import for_robot
+from core.joint_refs import JointReferences, compute_joint_references
+from core.planner import HopPlan
+from core.samples import PHASES
+
+SUPPORT = PHASES.index("support")
+
+
+@pytest.fixture(scope="module")
+def biped() -> robot.Robot:
+    return robot.load("compliant_biped")
+
+
+@pytest.fixture(scope="module")
+def default(biped: robot.Robot) -> tuple[HopPlan, JointReferences]:
+    plan = plan_hop(for_robot(preset("default"), biped))
+    return plan, compute_joint_references(plan, biped)
+
+
+def full_fk(biped: robot.Robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """CoM (N, 3) and both soles (N, 2, 3) by the robot's own free-flyer model, independent of core."""
+    model, data = biped.model, biped.model.createData()
+    com, soles = np.empty((len(q), 3)), np.empty((len(q), 2, 3))
+    for k, qk in enumerate(q):
+        com[k] = pin.centerOfMass(model, data, qk)
+        pin.updateFramePlacements(model, data)
+        for i, leg in enumerate(biped.legs):
+            soles[k, i] = data.oMf[leg.sole_frame_id].translation
+    return com, soles
+
+
+def assert_accurate(plan: HopPlan, refs: JointReferences, biped: robot.Robot, step: int = 1) -> None:
+    s = plan.sample(refs.rate_hz)
+    com, soles = full_fk(biped, refs.q[::step])
+    com_error = np.hypot(com[:, 0] - s.com_x[::step], com[:, 2] - s.com_z[::step])
+    assert com_error.max() <= 1e-5
+    contact = s.in_contact[::step]
+    drift = np.hypot(soles[:, :, 0] - s.foot_x[::step, None], soles[:, :, 2] - s.foot_z[::step, None])
+    assert drift[contact].max() <= 1e-6
+    assert refs.com_error_max <= 1e-5 and refs.sole_error_max <= 1e-6
+
+
+def test_default_preset_meets_the_accuracy_by_full_model_fk(
+    default: tuple[HopPlan, JointReferences], biped: robot.Robot
+) -> None:
+    plan, refs = default
+    assert_accurate(plan, refs, biped)
+    assert refs.q.shape == (len(refs), biped.model.nq) and refs.v.shape == (len(refs), biped.model.nv)
+    assert refs.joint_positions.shape == (len(refs), len(biped.joint_names))
+    np.testing.assert_array_equal(np.diff(refs.t), np.diff(np.arange(len(refs)) / 1000.0))
+
+
+def test_momenta_follow_the_plan_and_l_y_is_zero(default: tuple[HopPlan, JointReferences], biped: robot.Robot) -> None:
+    plan, refs = default
+    s = plan.sample(refs.rate_hz)
+    model, data = biped.model, biped.model.createData()
+    for k in range(0, len(refs), 97):
+        h = pin.computeCentroidalMap(model, data, refs.q[k]) @ refs.v[k]
+        np.testing.assert_allclose(h[[0, 2]] / biped.total_mass, [s.com_vx[k], s.com_vz[k]], atol=1e-6)
+        assert abs(h[4]) < 1e-6  # L_y about the CoM, as designated
+
+
+def test_velocities_integrate_to_the_positions(default: tuple[HopPlan, JointReferences]) -> None:
+    _, refs = default
+    dt = 1.0 / refs.rate_hz
+    trapezoid = 0.5 * dt * (refs.v_red[1:] + refs.v_red[:-1])
+    smooth = refs.in_contact[1:] & refs.in_contact[:-1]
+    assert np.abs(np.diff(refs.q_red, axis=0) - trapezoid)[smooth].max() < 1e-6
+
+
+def test_support_com_satisfies_the_resonance_dynamics(
+    default: tuple[HopPlan, JointReferences], biped: robot.Robot
+) -> None:
+    plan, refs = default
+    s = plan.sample(refs.rate_hz)
+    com, _ = full_fk(biped, refs.q)
+    dt, omega = 1.0 / refs.rate_hz, plan.derived.omega
+    z = com[:, 2] - s.foot_z
+    for start, end in [(p.t_start, p.t_end) for p in plan.phases if p.kind == "support"]:
+        k = np.flatnonzero((s.t > start + 3 * dt) & (s.t < end - 3 * dt))
+        zdd = (z[k + 1] - 2 * z[k] + z[k - 1]) / dt**2
+        slope, offset = np.linalg.lstsq(np.column_stack((z[k], np.ones(len(k)))), zdd, rcond=None)[0]
+        assert slope == pytest.approx(omega**2, rel=1e-3)  # z'' = ω² z − g
+        assert offset == pytest.approx(-plan.params.g, rel=1e-3)
+
+
+def test_open_loop_trapezoidal_drifts_and_feedback_does_not(biped: robot.Robot) -> None:
+    plan = plan_hop(for_robot(preset("default"), biped))
+    open_loop = compute_joint_references(plan, biped, 500.0, "trapezoidal")
+    closed = compute_joint_references(plan, biped, 500.0, "feedback")
+    assert open_loop.com_error_max > 1e-6 and open_loop.sole_error_max > 1e-6
+    assert closed.com_error_max < 1e-8 and closed.sole_error_max < 1e-8
+
+
+def test_limit_violations_are_reported_not_clamped(biped: robot.Robot) -> None:
+    # A 3.6 cm step in a 53 ms flight with L_y = 0: the legs swing far faster than the servos allow.
+    params = HopParams(z0=0.40, z_d=0.365, v_m=0.05, swing_height=0.02, hops=1)
+    refs = compute_joint_references(plan_hop(for_robot(params, biped)), biped, 500.0)
+    speed = np.abs(refs.joint_velocities).max(axis=0)
+    over = speed > np.asarray(biped.velocity_limit)
+    assert over.any()
+    reported = {v.joint for v in refs.limit_violations if v.kind == "velocity"}
+    assert reported == {biped.joint_names[j] for j in np.flatnonzero(over)}
+    worst = max((v for v in refs.limit_violations if v.kind == "velocity"), key=lambda v: abs(v.value))
+    k = round(worst.time * refs.rate_hz)
+    assert worst.value == refs.joint_velocities[k, biped.joint_names.index(worst.joint)]
+    assert abs(worst.value) == pytest.approx(speed.max())
+
+
+def test_straight_knee_raises_singular_posture(biped: robot.Robot) -> None:
+    z_max = biped.reachable_com_z()[1]
+    plan = plan_hop(for_robot(HopParams(z0=z_max - 2e-4, z_d=0.40, hops=1), biped))
+    with pytest.raises(SingularPosture, match=r"singular near t = \d+\.\d+ s .*knee -?\d+\.\d°.*lower z0"):
+        compute_joint_references(plan, biped, 250.0)
+
+
+def test_bad_input_is_refused(biped: robot.Robot) -> None:
+    plan = plan_hop(preset("default").replace(mass=20.0))
+    with pytest.raises(InvalidParameter, match=r"mass = 20\.0000 kg is not compliant_biped's total mass"):
+        compute_joint_references(plan, biped)
+    with pytest.raises(InvalidParameter, match="method = 'euler'"):
+        compute_joint_references(plan_hop(for_robot(preset("default"), biped)), biped, method="euler")  # type: ignore[arg-type]
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    z0=st.floats(0.38, 0.415),
+    depth=st.floats(0.015, 0.05),
+    v_m=st.floats(0.0, 0.08),
+    t_mx=st.floats(0.4, 0.6),
+    hops=st.integers(1, 2),
+)
+def test_sweep_of_feasible_designs_meets_the_accuracy(
+    biped: robot.Robot, z0: float, depth: float, v_m: float, t_mx: float, hops: int
+) -> None:
+    try:
+        params = for_robot(HopParams(z0=z0, z_d=z0 - depth, v_m=v_m, t_mx=t_mx, hops=hops), biped)
+        plan = plan_hop(params)
+        refs = compute_joint_references(plan, biped, 250.0)
+    except HopDesignerError:
+        assume(False)
+        return
+    assert_accurate(plan, refs, biped, step=5)
