@@ -58,6 +58,7 @@ STEP_TOLERANCE = 1e-6
 #: CoM or sole error after refinement above which the references are refused [m].
 ACCURACY_LIMIT = 1e-7
 _REFINE_ITERATIONS = 20
+_CONVERGED = 1e-10  # [rad, m] last Newton step of a refined sample
 _MASS_TOLERANCE = 1e-6  # [kg] between the plan's mass and the robot's
 
 
@@ -124,19 +125,20 @@ def _integrate(
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, int]:
     """Integrate the momentum equation from q0; return Q, V (N, 6), K (N, 6, 6), |δ| (N,) and the samples done.
 
-    |δ| is the largest Newton correction of each sample (zero open loop): v was solved at q − δ.
+    Feedback, per sample: evaluate K and the measured targets at the prediction q̃_k; one solve with
+    two right-hand sides gives v_k = K⁻¹h_k and y_k = K⁻¹(e_k + 3/2·Δt·h_k) = δ_k + 3/2·Δt·v_k, so that
+    q_k = q̃_k + δ_k (one Newton step on the CoM and sole errors e_k; the L_y row has no position, e = 0)
+    and q̃_{k+1} = q_k + Δt·(3/2·v_k − 1/2·v_{k−1}) (Adams-Bashforth). |δ| is the largest Newton step
+    of each sample (v_k was solved at q_k − δ_k); zero open loop.
 
-    Feedback: the predictor q̃ is evaluated once; one solve gives v = K⁻¹h and y = K⁻¹(e + 3/2·Δt·h)
-    = δ + 3/2·Δt·v, so that q_k = q̃_k + δ (Newton) and q̃_{k+1} = q̃_k + y − 1/2·Δt·v_{k−1} (AB2).
-    Trapezoidal: q̃_k = q_{k−1} + Δt·v_{k−1} (Euler), v_k at q̃_k, q_k = q_{k−1} + Δt/2·(v_{k−1} + v_k).
+    Trapezoidal (open loop): q̃_k = q_{k−1} + Δt·v_{k−1}, v_k at q̃_k, q_k = q_{k−1} + Δt/2·(v_{k−1} + v_k).
     """
     model, data, fid = sm.model, sm.data, sm.sole_frames[0]
     n = H.shape[0]
     a, b = 1.5 * dt, 0.5 * dt
     T = np.zeros((n, 2, 6))  # per sample, the two right-hand sides (rows of the F-ordered (6, 2))
     T[:, 0] = H
-    if feedback:
-        T[:, 1] = X + a * H
+    T[:, 1] = X + a * H
     T_com, T_sole = T[:, 1, 0:2], T[:, 1, 3:5]
     Q, S, Ks = np.empty((n, 6)), np.empty((n, 2, 6)), np.empty((n, 6, 6))
     ccm, jacobian, lwa = pin.computeCentroidalMap, pin.getFrameJacobian, pin.LOCAL_WORLD_ALIGNED
@@ -144,34 +146,41 @@ def _integrate(
     jacobian(model, data, fid, lwa)
     # Live views into Pinocchio's data, refreshed by every call above.
     momentum_rows, com_xz, sole_xz = data.Ag[0:5:2], data.com[0][0:3:2], data.oMf[fid].translation[0:3:2]
-    q, q_done, step_prev = q0.copy(), q0.copy(), np.zeros(6)
+    q, step_prev = q0.copy(), np.zeros(6)
+    if feedback:
+        for k in range(n):
+            ccm(model, data, q)
+            J = jacobian(model, data, fid, lwa)
+            K = Ks[k]
+            K[:3] = momentum_rows
+            K[3:] = J[0:5:2]
+            T_com[k] -= com_xz
+            T_sole[k] -= sole_xz
+            x, info = dgesv(K, T[k].T)[2:]
+            if info != 0:
+                return Q, S[:, 0], Ks, np.zeros(n), k
+            Q[k] = q
+            S[k] = x.T
+            q = q + x[:, 1] - step_prev
+            step_prev = b * x[:, 0]
+        delta = S[:, 1] - a * S[:, 0]
+        return Q + delta, S[:, 0], Ks, np.abs(delta).max(axis=1), n
+    q_done, v_prev = q0.copy(), np.zeros(6)
     for k in range(n):
         ccm(model, data, q)
         J = jacobian(model, data, fid, lwa)
         K = Ks[k]
         K[:3] = momentum_rows
         K[3:] = J[0:5:2]
-        if feedback:
-            T_com[k] -= com_xz
-            T_sole[k] -= sole_xz
-        x, info = dgesv(K, T[k].T)[2:]
+        x, info = dgesv(K, T[k, :1].T)[2:]
         if info != 0:
             return Q, S[:, 0], Ks, np.zeros(n), k
-        S[k] = x.T
         v = x[:, 0]
-        if feedback:
-            Q[k] = q
-            q = q + x[:, 1] - step_prev
-        else:
-            q_done = q_done + (step_prev + b * v) if k else q_done
-            Q[k] = q_done
-            q = q_done + dt * v
-        step_prev = b * v
-    V = S[:, 0]
-    if not feedback:
-        return Q, V, Ks, np.zeros(n), n
-    delta = S[:, 1] - a * V
-    return Q + delta, V, Ks, np.abs(delta).max(axis=1), n
+        if k:
+            q_done = q_done + (0.5 * dt) * (v_prev + v)
+        Q[k], S[k, 0] = q_done, v
+        q, v_prev = q_done + dt * v, v
+    return Q, S[:, 0], Ks, np.zeros(n), n
 
 
 def evaluate(sm: SagittalModel, q: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -184,14 +193,19 @@ def evaluate(sm: SagittalModel, q: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 def _refine(sm: SagittalModel, q: FloatArray, h: FloatArray, x: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Newton to convergence on the CoM and sole targets at one sample; return q_red and v_red there."""
+    rhs = np.empty((6, 2), order="F")
+    v = np.zeros(6)
     for _ in range(_REFINE_ITERATIONS):
         K, measured = evaluate(sm, q)
-        error = x - measured
-        if float(np.max(np.abs(error))) < 1e-13:
+        rhs[:, 0], rhs[:, 1] = h, x - measured
+        solution, info = dgesv(K, rhs)[2:]
+        if info != 0:
             break
-        q = q + np.linalg.solve(K, error)
-    K, _ = evaluate(sm, q)
-    return q, np.asarray(np.linalg.solve(K, h), dtype=np.float64)
+        v = solution[:, 0]
+        q = q + solution[:, 1]
+        if float(np.abs(solution[:, 1]).max()) < _CONVERGED:
+            break
+    return q, v
 
 
 def _forward_kinematics(
