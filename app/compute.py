@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from core import HopParams, HopPlan, PlanSamples, plan_hop
+from core import HopParams, HopPlan, PlanSamples
+from core.pipeline import Design, design_hop
 
 __all__ = ["FULL_RATE_HZ", "PREVIEW_RATE_HZ", "DesignView", "compute_view"]
 
@@ -24,29 +24,47 @@ class DesignView:
     """One computed design, ready to draw.
 
     Attributes:
-        params: The parameters.
-        plan: The planner's result.
-        samples: The plan sampled at ``rate_hz``.
-        rate_hz: Sample rate of ``samples`` and ``refs`` [Hz].
+        design: The pipeline's result (plan, joint references, true dynamics, warnings).
+        samples: The plan sampled at ``rate_hz`` (the references' time grid).
+        rate_hz: Sample rate of ``samples`` and of the references [Hz].
         final: Whether this is the full-rate computation (else a drag preview).
-        refs: Joint references (``core.joint_refs``), or None when not available.
-        dynamics: True-dynamics check (``core.dynamics``), or None.
-        warnings: Non-fatal findings of the planner and the checks.
-        extra: Other derived figures by name, e.g. touch-down force [N].
-        extra_arrays: Per-sample arrays by name, aligned with ``samples``: "q_sagittal" (N, 3) [rad],
-            "deflection_max" (N,) [rad], "elastic_energy" (N,) [J].
+        extra: Derived figures by name: "touchdown_force" [N], "max_deflection" [rad],
+            "elastic_energy" [J] (largest total over the motion).
+        extra_arrays: Per-sample arrays aligned with ``samples``: "q_sagittal" (N, 3) [rad],
+            "deflection_max" (N,) [rad] (largest |deflection| of the springs), "elastic_energy" (N,) [J] (total).
     """
 
-    params: HopParams
-    plan: HopPlan
+    design: Design
     samples: PlanSamples
     rate_hz: float
     final: bool
-    refs: Any = None
-    dynamics: Any = None
-    warnings: tuple[str, ...] = ()
     extra: dict[str, float] = field(default_factory=dict)
     extra_arrays: dict[str, NDArray[np.float64]] = field(default_factory=dict)
+
+    @property
+    def params(self) -> HopParams:
+        """The parameters (with the robot's mass and sole)."""
+        return self.design.params
+
+    @property
+    def plan(self) -> HopPlan:
+        """The planner's result."""
+        return self.design.plan
+
+    @property
+    def refs(self) -> Any:
+        """The joint references (``core.joint_refs.JointReferences``)."""
+        return self.design.refs
+
+    @property
+    def dynamics(self) -> Any:
+        """The true-dynamics check (``core.dynamics.DynamicsCheck``)."""
+        return self.design.dynamics
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        """Every non-fatal finding of the planner, the joint limits and the dynamics."""
+        return self.design.warnings
 
     @property
     def duration(self) -> float:
@@ -60,12 +78,28 @@ class DesignView:
 
 
 def compute_view(params: HopParams, robot: Any, rate_hz: float, final: bool) -> DesignView:
-    """Plan ``params`` on ``robot`` and sample it at ``rate_hz`` [Hz].
+    """Design ``params`` on ``robot`` at ``rate_hz`` [Hz] with :func:`core.pipeline.design_hop`.
 
     Raises:
         HopDesignerError: When the design is infeasible or its references cannot be computed.
     """
-    plan = plan_hop(params)
-    samples = plan.sample(rate_hz)
-    extra = {"touchdown_force": float(np.max(samples.grf_z)) if len(samples) else math.nan}
-    return DesignView(params, plan, samples, rate_hz, final, warnings=tuple(plan.warnings), extra=extra)
+    design = design_hop(params, robot, rate_hz)
+    samples = design.plan.sample(rate_hz)
+    dyn = design.dynamics
+    deflection = np.abs(np.asarray(dyn.deflection, dtype=float))
+    energy = np.asarray(dyn.elastic_energy, dtype=float)
+    n = len(samples)
+    deflection_max = deflection.max(axis=1) if deflection.size else np.zeros(n)
+    energy_total = energy.sum(axis=1) if energy.size else np.zeros(n)
+    extra = {
+        "touchdown_force": float(dyn.touchdown_force),
+        "max_deflection": float(np.max(dyn.max_abs_deflection, initial=0.0)),
+        "max_deflection_allowed": float(np.min(dyn.max_deflection_allowed, initial=np.inf)),
+        "elastic_energy": float(np.max(energy_total, initial=0.0)),
+    }
+    arrays = {
+        "q_sagittal": np.asarray(design.refs.q_sag, dtype=float),
+        "deflection_max": deflection_max,
+        "elastic_energy": energy_total,
+    }
+    return DesignView(design, samples, rate_hz, final, extra, arrays)

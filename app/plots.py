@@ -130,22 +130,15 @@ class Plots:
         self.com.set_data(t, (s.com_x[idx], s.com_z[idx]), marker_t)
         back = np.where(s.in_contact, s.foot_x + view.params.sole_x[0], np.nan)[idx]
         front = np.where(s.in_contact, s.foot_x + view.params.sole_x[1], np.nan)[idx]
-        nan = np.full(len(idx), np.nan)
         dyn = view.dynamics
-        zmp_true = np.asarray(dyn.zmp_x_true)[idx] if dyn is not None else nan
-        grf_true = np.asarray(dyn.grf_z_true)[idx] if dyn is not None else nan
+        zmp_true = np.asarray(dyn.zmp_x_true)[idx]
+        grf_true = np.where(s.in_contact, np.asarray(dyn.grf_z_true), np.nan)[idx]
         self.zmp.set_data(t, (s.zmp_x[idx], zmp_true, back, front), marker_t)
         self.grf.set_data(t, (s.grf_z[idx], grf_true), marker_t)
-        sag = view.extra_arrays.get("q_sagittal")
-        joints = tuple(sag[idx, k] for k in range(3)) if sag is not None else (nan, nan, nan)
-        self.joints.set_data(t, joints, marker_t)
-        deflection = view.extra_arrays.get("deflection_max")
-        energy = view.extra_arrays.get("elastic_energy")
-        self.springs.set_data(
-            t,
-            (deflection[idx] if deflection is not None else nan, energy[idx] if energy is not None else nan),
-            marker_t,
-        )
+        sag = view.extra_arrays["q_sagittal"]
+        self.joints.set_data(t, tuple(sag[idx, k] for k in range(3)), marker_t)
+        arrays = view.extra_arrays
+        self.springs.set_data(t, (arrays["deflection_max"][idx], arrays["elastic_energy"][idx]), marker_t)
 
     def draw_marker(self, marker_t: float) -> None:
         """Move the playback marker of every chart to ``marker_t`` [s]."""

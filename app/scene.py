@@ -171,7 +171,7 @@ class Scene:
 
     def draw_robot(self, view: DesignView, index: int) -> None:
         """Pose the URDF and its floating base from the joint references (nominal when there are none)."""
-        q = self._q_nominal if view.refs is None else np.asarray(view.refs.q[index])
+        q = np.asarray(view.refs.q[index])
         self.base.position = q[:3]
         self.base.wxyz = (q[6], q[3], q[4], q[5])  # Pinocchio stores the quaternion as (x, y, z, w)
         self.urdf.update_cfg(self.robot.urdf_cfg(q))
@@ -236,8 +236,6 @@ class Scene:
 
 def _true_zmp(view: DesignView, index: int) -> float | None:
     dyn = view.dynamics
-    if dyn is None:
-        return None
     value = float(np.asarray(dyn.zmp_x_true)[index])
     return value if np.isfinite(value) else None
 

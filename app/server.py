@@ -25,7 +25,9 @@ from app.plots import FeasibilityMap, Plots
 from app.scene import Scene
 from app.status import Status, StatusState, fmt
 from app.worker import LatestWorker, Request
-from core import PRESETS, HopDesignerError, HopParams, InvalidParameter
+from core import HopDesignerError, HopParams, InvalidParameter
+from core.design import for_robot, robot_presets
+from core.export import render_export
 from core.feasibility import feasibility_grid, nearest_feasible
 from core.resonance import resonance_frequencies
 
@@ -66,11 +68,6 @@ class _Job:
     key: str
 
 
-def robot_base_params(robot: Any) -> HopParams:
-    """The planner parameters the robot fixes: its mass [kg] and sole x-range [m]."""
-    return HopParams(mass=float(robot.total_mass), sole_x=tuple(robot.sole_x))
-
-
 class App:
     """The Hop Designer web app on a running :class:`viser.ViserServer`.
 
@@ -96,10 +93,8 @@ class App:
         self.robot = robot_pkg.load(robot_name)
         self.preview_rate_hz = preview_rate_hz
         self.full_rate_hz = full_rate_hz
-        self.base = robot_base_params(self.robot)
-        presets: dict[str, Mapping[str, Any]] = dict(PRESETS)
-        if self.robot.hop_preset:
-            presets[self.robot.name] = dict(self.robot.hop_preset)
+        self.base = for_robot(HopParams(), self.robot)
+        presets: dict[str, Mapping[str, Any]] = robot_presets(self.robot)
         if preset not in presets:
             raise InvalidParameter(f"unknown preset {preset!r}; valid presets: {', '.join(presets)}")
         self.z_range = tuple(float(z) for z in self.robot.reachable_com_z())
@@ -124,6 +119,7 @@ class App:
             self.feasibility = FeasibilityMap(server.gui)
         self.tabs = tabs
         self.scene = Scene(server, self.robot, self.robot.urdf)
+        server.scene.configure_default_lights(cast_shadow=False)  # shadows double the browser's frame time
         server.initial_camera.position = (0.6, -1.6, 0.8)
         server.initial_camera.look_at = (0.35, 0.0, 0.3)
         self.files_tab = tabs.add_tab("Files", viser.Icon.FILE)
@@ -263,12 +259,16 @@ class App:
         Raises:
             HopDesignerError: When the design is infeasible or its references fail.
         """
-        try:
-            from core.export import render_export
-            from core.pipeline import design_hop
-        except ImportError as error:  # the export lands with the joint-reference work
-            raise HopDesignerError(f"export is not available yet ({error})") from None
-        design = design_hop(params, self.robot, self.full_rate_hz)
+        view = self.view
+        if (
+            view is not None
+            and view.final
+            and view.rate_hz == self.full_rate_hz
+            and view.params == for_robot(params, self.robot)
+        ):
+            design = view.design  # the shown design, already at the full rate
+        else:
+            design = compute_view(params, self.robot, self.full_rate_hz, final=True).design
         return dict(render_export(design.plan, design.refs, design.dynamics, self.robot))
 
     def _draw_map(self, params: HopParams, view: DesignView) -> None:

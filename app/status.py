@@ -11,6 +11,8 @@ from app.compute import DesignView
 
 __all__ = ["Status", "StatusState", "fmt"]
 
+_MAX_WARNINGS = 2
+
 
 def fmt(value: float | None, unit: str = "", digits: int = 3) -> str:
     """Format a number with its unit; a missing or non-finite value shows as "–" (never NaN)."""
@@ -70,7 +72,12 @@ class Status:
             lines.append(state.message)
         if state.nearest:
             lines.append(f"Nearest feasible: {state.nearest}")
-        lines.extend(f"- {w}" for w in state.warnings)
+        shown = state.warnings[:_MAX_WARNINGS]
+        lines.extend(f"- {w}" for w in shown)
+        if len(state.warnings) > len(shown):
+            lines.append(
+                f"… and {len(state.warnings) - len(shown)} more warning(s) (`hop-designer check` lists them all)"
+            )
         if state.stale:
             lines.append("*Showing the last feasible motion (stale).*")
         self.status.content = "\n\n".join(lines)
@@ -93,7 +100,13 @@ class Status:
             name = "landing" if hop.kind == "landing" else f"hop {hop.index}"
             rows.append((f"X_zmp {name}", fmt(hop.X_zmp_in_sole, "m")))
         rows.append(("touch-down force", fmt(view.extra.get("touchdown_force"), "N", 1)))
-        rows.append(("max spring deflection", fmt(view.extra.get("max_deflection"), "rad")))
+        allowed = view.extra.get("max_deflection_allowed")
+        rows.append(
+            (
+                "max spring deflection",
+                f"{fmt(view.extra.get('max_deflection'), 'rad')} of {fmt(allowed, 'rad')} allowed",
+            )
+        )
         rows.append(("elastic energy", fmt(view.extra.get("elastic_energy"), "J")))
         table = "| quantity | value |\n|---|---|\n" + "\n".join(f"| {k} | {v} |" for k, v in rows)
         note = f"\n\n{d.note}" + ("" if view.final else " (preview)")

@@ -19,8 +19,8 @@ from core import HopParams, InvalidParameter
 
 ROOT = Path(__file__).resolve().parents[1]
 
-# A feasible neighbour of the default design for every slider (T_f is changed with z_d derived).
-NEW_VALUES = {"z0": 0.405, "z_d": 0.37, "v_m": 0.06, "t_mx": 0.55, "T_f": 0.045, "delta_1": 0.86}
+# A feasible change of the default design for every slider (T_f is changed with z_d derived).
+CHANGES = {"z0": +0.004, "z_d": +0.004, "v_m": +0.02, "t_mx": +0.05, "T_f": -0.005, "delta_1": +0.01}
 
 
 @pytest.fixture
@@ -43,7 +43,7 @@ def _plot_data(app: App) -> np.ndarray:
 
 def test_initial_design_is_the_default_preset_and_feasible(app: App) -> None:
     assert app.view is not None and app.view.final
-    assert app.view.params.z0 == pytest.approx(0.40)
+    assert app.view.params == app.controls.preset_params("default")
     assert app.status.state.level in ("feasible", "warnings")
     assert app.status.status.content.startswith("**Status: Feasible")
     assert "nan" not in app.status.derived.content.lower() if app.status.derived else True
@@ -58,15 +58,19 @@ def test_each_slider_changes_plan_status_scene_and_plots(app: App, key: str) -> 
     if key == "T_f":
         app.controls.derive.value = "z_d (lowest CoM)"
         assert app.wait_idle()
+    if key == "t_mx":  # t_mx shapes the forward motion only
+        app.controls.sliders["v_m"].value = 0.02
+        assert app.wait_idle()
+    new_value = round(float(app.controls.sliders[key].value) + CHANGES[key], 4)
     before_view = app.view
     assert before_view is not None
     before_path, before_plot = _com_path(app), _plot_data(app)
     before_derived = app.status.derived.content if app.status.derived else ""
-    app.controls.sliders[key].value = NEW_VALUES[key]
+    app.controls.sliders[key].value = new_value
     assert app.wait_idle()
     view = app.view
     assert view is not None and view is not before_view and view.final
-    assert getattr(view.params, key) == pytest.approx(NEW_VALUES[key])
+    assert getattr(view.params, key) == pytest.approx(new_value)
     assert app.status.state.level in ("feasible", "warnings"), app.status.status.content
     assert app.status.derived is not None and app.status.derived.content != before_derived
     after_path = _com_path(app)
@@ -88,7 +92,7 @@ def test_derived_slider_is_disabled_and_shows_the_computed_value(app: App) -> No
 
 
 def test_infeasible_value_keeps_the_last_plan_marked_stale_and_shows_the_error(app: App) -> None:
-    app.controls.sliders["z_d"].value = 0.37
+    app.controls.sliders["z_d"].value = 0.362
     assert app.wait_idle()
     last = app.view
     assert last is not None
@@ -103,10 +107,10 @@ def test_infeasible_value_keeps_the_last_plan_marked_stale_and_shows_the_error(a
     assert np.all(np.asarray(app.scene.com_path.colors) == 170)
     assert "nan" not in content.lower()
     # Back to feasible: no longer stale.
-    app.controls.sliders["z_d"].value = 0.36
+    app.controls.sliders["z_d"].value = 0.364
     assert app.wait_idle()
     assert not app.stale and not app.scene.stale_label.visible
-    assert app.view is not last and app.view.params.z_d == pytest.approx(0.36)
+    assert app.view is not last and app.view.params.z_d == pytest.approx(0.364)
 
 
 def test_presets_apply_all_values(app: App) -> None:
@@ -178,7 +182,8 @@ def test_feasibility_map_marks_the_current_design(app: App) -> None:
     data = app.feasibility.handle.data
     current = np.asarray(data[3])
     assert np.count_nonzero(np.isfinite(current)) == 1
-    assert np.nanmax(current) == pytest.approx(0.365)
+    assert app.view is not None
+    assert np.nanmax(current) == pytest.approx(app.view.plan.derived.z_d)
 
 
 def test_bad_design_files_change_nothing(app: App) -> None:
@@ -252,3 +257,46 @@ def test_stop_joins_every_thread_and_several_apps_do_not_leak() -> None:
         server.stop()
     names = [t.name for t in threading.enumerate() if t.name.startswith("hop-designer")]
     assert names == [] or set(names) <= before
+
+
+def test_export_bytes_equal_the_command_line(app: App, tmp_path: Path) -> None:
+    import io
+    import zipfile
+
+    from app.cli import main
+
+    app.controls.sliders["v_m"].value = 0.06
+    assert app.wait_idle()
+    app.files.save.value = True
+    design = tmp_path / "design.json"
+    design.write_bytes(app.files.downloads[-1][1])
+    out = tmp_path / "cli"
+    assert main(["export", "--out", str(out), "--params", str(design)]) == 0
+    app.files.export_zip.value = True
+    name, content = app.files.downloads[-1]
+    assert name == "hop_export.zip"
+    with zipfile.ZipFile(io.BytesIO(content)) as archive:
+        assert sorted(archive.namelist()) == ["plan.csv", "refs.csv", "refs.json"]
+        for member in archive.namelist():
+            assert archive.read(member) == (out / member).read_bytes(), member
+    app.files.export_refs.value = True
+    name, content = app.files.downloads[-1]
+    assert name == "refs.csv" and content == (out / "refs.csv").read_bytes()
+    assert content.startswith(b"time,")
+
+
+def test_robot_follows_the_joint_references_with_its_floating_base(app: App) -> None:
+    view = app.view
+    assert view is not None and view.final and view.rate_hz == 1000.0
+    flight = next(p for p in view.plan.phases if p.kind == "flight")
+    support = next(p for p in view.plan.phases if p.kind == "support")
+    poses = {}
+    for name, t in (("flight", 0.5 * (flight.t_start + flight.t_end)), ("support", support.t_start + 0.05)):
+        app.playback.seek(t)
+        q = view.refs.q[view.index_at(t)]
+        assert np.allclose(app.scene.base.position, q[:3])
+        assert np.allclose(app.scene.base.wxyz, (q[6], q[3], q[4], q[5]))
+        poses[name] = np.array(app.scene.base.position)
+    assert poses["flight"][2] > poses["support"][2]  # the base is higher in flight than early in support
+    assert app.status.derived is not None and "touch-down force" in app.status.derived.content
+    assert "–" not in app.status.derived.content.split("touch-down force")[1].split("\n")[0]

@@ -1,0 +1,235 @@
+"""Browser tests of the web app with Playwright and Debian's Chromium (no browser download).
+
+Skipped when /usr/bin/chromium is missing, unless the environment variable CI is set: then they fail.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import statistics
+import tempfile
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+import viser
+
+from app.server import App
+
+pytestmark = pytest.mark.browser
+
+CHROMIUM = Path("/usr/bin/chromium")
+ROOT = Path(__file__).resolve().parents[1]
+SCREENSHOT = ROOT / "static" / "app.png"
+SLIDER_LABELS = ("z₀ [m]", "z_d [m]", "v_m [m/s]", "t_mx [×T_s]", "T_f [s]", "δ₁ [Hz]")
+ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--enable-unsafe-swiftshader",
+]
+
+if not CHROMIUM.exists():
+    if os.environ.get("CI"):
+        pytest.fail(f"{CHROMIUM} is missing: install Debian's chromium (apt-get install -y chromium)", pytrace=False)
+    pytest.skip(f"{CHROMIUM} is missing (apt-get install -y chromium)", allow_module_level=True)
+
+sync_api = pytest.importorskip("playwright.sync_api")
+
+
+@pytest.fixture(scope="module")
+def app() -> Iterator[App]:
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    application = App(server)
+    assert application.wait_idle(20.0)
+    yield application
+    application.stop()
+    server.stop()
+
+
+@pytest.fixture(scope="module")
+def browser_context(app: App) -> Iterator[Any]:
+    with sync_api.sync_playwright() as playwright, tempfile.TemporaryDirectory() as profile:
+        context = playwright.chromium.launch_persistent_context(
+            profile,
+            executable_path=str(CHROMIUM),
+            headless=True,
+            accept_downloads=True,
+            args=ARGS,
+            viewport={"width": 1400, "height": 900},
+        )
+        yield context
+        context.close()
+
+
+@pytest.fixture(scope="module")
+def page(app: App, browser_context: Any) -> Any:
+    page = browser_context.new_page()
+    page.goto(f"http://127.0.0.1:{app.server.get_port()}")
+    page.locator("label", has_text="z_d [m]").first.wait_for(timeout=20_000)
+    return page
+
+
+def _slider_id(page: Any, label: str) -> str:
+    uuid = page.locator("label", has_text=label).first.get_attribute("for")
+    assert uuid
+    return str(uuid)
+
+
+def _number_box(page: Any, label: str) -> Any:
+    return page.locator(f'[id="{_slider_id(page, label)}"] ~ div input.mantine-NumberInput-input')
+
+
+def _wait_text(page: Any, text: str, timeout_ms: float = 10_000) -> None:
+    page.wait_for_function("(t) => document.body.innerText.includes(t)", arg=text, timeout=timeout_ms, polling="raf")
+
+
+def _set_number(page: Any, label: str, value: str) -> None:
+    box = _number_box(page, label)
+    box.fill(value)
+    box.press("Enter")
+
+
+def test_six_sliders_are_found_by_their_labels(page: Any) -> None:
+    for label in SLIDER_LABELS:
+        uuid = _slider_id(page, label)
+        thumb = page.locator(f'[id="{uuid}"] [role="slider"]')
+        assert thumb.count() == 1
+        assert float(thumb.get_attribute("aria-valuenow")) >= 0.0, label
+        assert _number_box(page, label).count() == 1
+    _wait_text(page, "Status: Feasible")
+
+
+def test_z_d_through_its_number_box_changes_status_and_derived_values(app: App, page: Any) -> None:
+    assert app.view is not None
+    _wait_text(page, f"{app.view.plan.derived.z_d:.3f} m")
+    _set_number(page, "z_d [m]", "0.372")
+    _wait_text(page, "0.372 m")
+    assert app.wait_idle()
+    assert app.view is not None and app.view.params.z_d == pytest.approx(0.372)
+    thumb = page.locator(f'[id="{_slider_id(page, "z_d [m]")}"] [role="slider"]')
+    assert float(thumb.get_attribute("aria-valuenow")) == pytest.approx(0.372)
+    # Infeasible: the status says so with the nearest feasible value.
+    _set_number(page, "z_d [m]", "0.3")
+    _wait_text(page, "Status: Infeasible")
+    _wait_text(page, "Nearest feasible: z_d = 0.348")
+    _wait_text(page, "stale")
+    _set_number(page, "z_d [m]", "0.366")
+    _wait_text(page, "Status: Feasible")
+
+
+#: In-page measurement: set the number box, then time until ``text`` shows (performance.now, [ms]).
+LATENCY_JS = """([uuid, value, text]) => new Promise((resolve) => {
+  const box = document.querySelector(`[id="${uuid}"] ~ div input.mantine-NumberInput-input`);
+  const start = performance.now();
+  const observer = new MutationObserver(() => {
+    if (document.body.innerText.includes(text)) { observer.disconnect(); resolve(performance.now() - start); }
+  });
+  observer.observe(document.body, {subtree: true, childList: true, characterData: true});
+  Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, "value").set.call(box, value);
+  box.dispatchEvent(new Event("input", {bubbles: true}));
+})"""
+
+
+def measure_change(page: Any, uuid: str, value: str, text: str) -> float:
+    """Browser-side latency [ms] from typing ``value`` into a slider's number box to ``text`` on screen."""
+    return float(page.evaluate(LATENCY_JS, [uuid, value, text]))
+
+
+def test_browser_latency_of_a_z_d_change(app: App, page: Any) -> None:
+    """Enter in the number box to the new derived value on screen, median of 8 changes [ms]."""
+    latencies = []
+    for value in ("0.361", "0.366", "0.371", "0.362", "0.367", "0.373", "0.363", "0.368"):
+        assert app.wait_idle()
+        latencies.append(measure_change(page, _slider_id(page, "z_d [m]"), value, f"{value} m"))
+    median = statistics.median(latencies)
+    print(f"\nbrowser latency: median {median:.0f} ms, max {max(latencies):.0f} ms over {len(latencies)} changes")
+    (ROOT / ".browser_latency.json").write_text(json.dumps({"median_ms": median, "all_ms": latencies}))
+    assert median < 1000.0
+
+
+def test_play_and_scrub(app: App, page: Any) -> None:
+    _set_number(page, "Time [s]", "2")
+    _wait_text(page, "at t = 2.00 s")
+    assert app.playback.t == pytest.approx(2.0)
+    page.get_by_role("button", name="Play").click()
+    page.get_by_role("button", name="Pause").wait_for(timeout=5_000)
+    time.sleep(0.6)
+    page.get_by_role("button", name="Pause").click()
+    page.get_by_role("button", name="Play").wait_for(timeout=5_000)
+    assert app.playback.t > 2.3
+    _wait_text(page, f"at t = {app.playback.t:.2f} s")
+
+
+def test_several_tabs_share_the_design_and_leave_no_thread(app: App, page: Any, browser_context: Any) -> None:
+    threads = threading.active_count()
+    other = browser_context.new_page()
+    other.goto(page.url)
+    other.locator("label", has_text="z_d [m]").first.wait_for(timeout=20_000)
+    _set_number(other, "v_m [m/s]", "0.005")
+    page.wait_for_function(  # the first tab sees the shared slider move
+        "(u) => document.querySelector(`[id=\"${u}\"] [role=slider]`).getAttribute('aria-valuenow') === '0.005'",
+        arg=_slider_id(page, "v_m [m/s]"),
+        timeout=10_000,
+    )
+    other.close()
+    time.sleep(0.5)
+    assert app.wait_idle()
+    assert threading.active_count() <= threads
+    assert len(app.server.get_clients()) == 1
+
+
+def test_download_export_and_design_then_upload_a_design(app: App, page: Any, tmp_path: Path) -> None:
+    page.get_by_role("tab", name="Files").click()
+    with page.expect_download(timeout=30_000) as info:
+        page.get_by_role("button", name="Export refs.csv").click()
+    refs = Path(info.value.path()).read_text().splitlines()
+    header = refs[0].split(",")
+    assert header[0] == "time" and "l_knee_pitch" in header and "l_knee_pitch_vel" in header
+    with page.expect_download(timeout=30_000) as info:
+        page.get_by_role("button", name="Save design").click()
+    saved = json.loads(Path(info.value.path()).read_text())
+    assert saved["params"]["v_m"] == pytest.approx(app.controls.get_params().v_m)
+    # Upload a changed design.
+    saved["params"]["v_m"] = 0.01
+    design = tmp_path / "uploaded.json"
+    design.write_text(json.dumps(saved))
+    button_id = page.get_by_role("button", name="Load design").get_attribute("id")
+    page.locator(f'[id="file_upload_{button_id}"]').set_input_files(str(design))
+    _wait_text(page, "Loaded uploaded.json")
+    assert app.wait_idle()
+    assert app.controls.get_params().v_m == pytest.approx(0.01)
+    # A bad file changes nothing.
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"t_mx": 1.5}')
+    page.locator(f'[id="file_upload_{button_id}"]').set_input_files(str(bad))
+    _wait_text(page, "Not loaded: bad.json")
+    assert app.controls.get_params().v_m == pytest.approx(0.01)
+
+
+def test_screenshot_for_the_readme(app: App, page: Any) -> None:
+    page.get_by_role("tab", name="Design").click()
+    for close in page.locator(".mantine-Notification-closeButton").all():
+        try:
+            close.click(timeout=1_000)  # the WebGL notice; it may already be gone
+        except sync_api.Error:
+            pass
+    view = app.view
+    assert view is not None
+    flight = [p for p in view.plan.phases if p.kind == "flight"]
+    support = [p for p in view.plan.phases if p.kind == "support"]
+    t = support[1].t_start + 0.3 * (support[1].t_end - support[1].t_start) if len(support) > 1 else flight[0].t_start
+    _set_number(page, "Time [s]", f"{t:.2f}")
+    _wait_text(page, f"at t = {t:.2f} s")
+    time.sleep(1.5)  # software WebGL
+    SCREENSHOT.parent.mkdir(exist_ok=True)
+    page.screenshot(path=str(SCREENSHOT))
+    assert SCREENSHOT.stat().st_size > 20_000
