@@ -58,7 +58,7 @@ STEP_TOLERANCE = 1e-6
 #: CoM or sole error after refinement above which the references are refused [m].
 ACCURACY_LIMIT = 1e-7
 _REFINE_ITERATIONS = 20
-_CONVERGED = 1e-10  # [rad, m] last Newton step of a refined sample
+_CONVERGED = 1e-8  # [rad, m] last Newton step of a refined sample (it leaves an error ~1e-16 m)
 _MASS_TOLERANCE = 1e-6  # [kg] between the plan's mass and the robot's
 
 
@@ -140,7 +140,7 @@ def _integrate(
     T[:, 0] = H
     T[:, 1] = X + a * H
     T_com, T_sole = T[:, 1, 0:2], T[:, 1, 3:5]
-    Q, S, Ks = np.empty((n, 6)), np.empty((n, 2, 6)), np.empty((n, 6, 6))
+    Q, S, Ks = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6, 6))
     ccm, jacobian, lwa = pin.computeCentroidalMap, pin.getFrameJacobian, pin.LOCAL_WORLD_ALIGNED
     ccm(model, data, q0)
     jacobian(model, data, fid, lwa)
@@ -156,15 +156,14 @@ def _integrate(
             K[3:] = J[0:5:2]
             T_com[k] -= com_xz
             T_sole[k] -= sole_xz
-            x, info = dgesv(K, T[k].T)[2:]
+            x, info = dgesv(K, T[k].T, overwrite_b=1)[2:]  # the solution replaces T[k] (in place)
             if info != 0:
-                return Q, S[:, 0], Ks, np.zeros(n), k
+                return Q, T[:, 0], Ks, np.zeros(n), k
             Q[k] = q
-            S[k] = x.T
             q = q + x[:, 1] - step_prev
             step_prev = b * x[:, 0]
-        delta = S[:, 1] - a * S[:, 0]
-        return Q + delta, S[:, 0], Ks, np.abs(delta).max(axis=1), n
+        delta = T[:, 1] - a * T[:, 0]
+        return Q + delta, T[:, 0], Ks, np.abs(delta).max(axis=1), n
     q_done, v_prev = q0.copy(), np.zeros(6)
     for k in range(n):
         ccm(model, data, q)
@@ -174,21 +173,26 @@ def _integrate(
         K[3:] = J[0:5:2]
         x, info = dgesv(K, T[k, :1].T)[2:]
         if info != 0:
-            return Q, S[:, 0], Ks, np.zeros(n), k
+            return Q, S, Ks, np.zeros(n), k
         v = x[:, 0]
         if k:
             q_done = q_done + (0.5 * dt) * (v_prev + v)
-        Q[k], S[k, 0] = q_done, v
+        Q[k], S[k] = q_done, v
         q, v_prev = q_done + dt * v, v
-    return Q, S[:, 0], Ks, np.zeros(n), n
+    return Q, S, Ks, np.zeros(n), n
 
 
 def evaluate(sm: SagittalModel, q: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Return K (6, 6) of the unit-mass sagittal model and the measured (com x, com z, 0, sole x, sole z, 0) [m] at q_red."""
-    Ag = pin.computeCentroidalMap(sm.model, sm.data, q)
-    J = pin.getFrameJacobian(sm.model, sm.data, sm.sole_frames[0], pin.LOCAL_WORLD_ALIGNED)
-    com, sole = sm.data.com[0], sm.data.oMf[sm.sole_frames[0]].translation
-    return np.vstack((Ag[0:5:2], J[0:5:2])), np.array([com[0], com[2], 0.0, sole[0], sole[2], 0.0])
+    data, fid = sm.data, sm.sole_frames[0]
+    pin.computeCentroidalMap(sm.model, data, q)
+    K = np.empty((6, 6))
+    K[:3] = data.Ag[0:5:2]
+    K[3:] = pin.getFrameJacobian(sm.model, data, fid, pin.LOCAL_WORLD_ALIGNED)[0:5:2]
+    measured = np.zeros(6)
+    measured[0:2] = data.com[0][0:3:2]
+    measured[3:5] = data.oMf[fid].translation[0:3:2]
+    return K, measured
 
 
 def _refine(sm: SagittalModel, q: FloatArray, h: FloatArray, x: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -197,13 +201,14 @@ def _refine(sm: SagittalModel, q: FloatArray, h: FloatArray, x: FloatArray) -> t
     v = np.zeros(6)
     for _ in range(_REFINE_ITERATIONS):
         K, measured = evaluate(sm, q)
-        rhs[:, 0], rhs[:, 1] = h, x - measured
-        solution, info = dgesv(K, rhs)[2:]
+        rhs[:, 0] = h
+        np.subtract(x, measured, out=rhs[:, 1])
+        solution, info = dgesv(K, rhs, overwrite_b=1)[2:]
         if info != 0:
             break
-        v = solution[:, 0]
+        v = solution[:, 0].copy()
         q = q + solution[:, 1]
-        if float(np.abs(solution[:, 1]).max()) < _CONVERGED:
+        if abs(solution[:, 1]).max() < _CONVERGED:
             break
     return q, v
 
@@ -262,7 +267,11 @@ def condition_numbers(K: FloatArray, length: float) -> FloatArray:
     depend on the choice of units.
     """
     A_b, A_j, J_b, J_j = K[:, :3, :3], K[:, :3, 3:], K[:, 3:, :3], K[:, 3:, 3:]
-    M = A_j - A_b @ np.linalg.solve(J_b, J_j)
+    # With the (PX, PZ, RY) root, J_b = [[1, 0, r_z], [0, 1, −r_x], [0, 0, 1]] (r: base to sole): its
+    # inverse only subtracts the ω_y row, scaled, from the two velocity rows.
+    base_solved = J_j.copy()
+    base_solved[:, :2] -= J_b[:, :2, 2:3] * J_j[:, 2:3, :]
+    M = A_j - A_b @ base_solved
     M = M * np.array([1.0, 1.0, 1.0 / length])[:, None]
     A = np.swapaxes(M, 1, 2) @ M
     q = np.trace(A, axis1=1, axis2=2) / 3.0
