@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 import robot
 from core import HopDesignerError, HopParams, InvalidParameter, SingularPosture, plan_hop, preset
-from core.design import for_robot
+from core.design import design_params, for_robot
 from core.joint_refs import JointReferences, compute_joint_references
 from core.planner import HopPlan
 from core.samples import PHASES
@@ -153,3 +153,12 @@ def test_sweep_of_feasible_designs_meets_the_accuracy(
         assume(False)
         return
     assert_accurate(plan, refs, biped, step=5)
+
+
+def test_any_biped_description_works_talos() -> None:
+    talos = robot.load("talos")  # 32 joints, from example-robot-data: arms, torso and head held at nominal
+    plan = plan_hop(design_params(talos, values={"hops": 1}))
+    refs = compute_joint_references(plan, talos, 250.0)
+    assert_accurate(plan, refs, talos, step=3)
+    moving = np.flatnonzero(np.ptp(refs.joint_positions, axis=0) > 0.0)
+    assert {talos.joint_names[j] for j in moving} == {n for s in talos.sagittal_joints for n in s.joints}
