@@ -75,6 +75,10 @@ class ChirpExperiment:
 
     def __post_init__(self) -> None:
         """Refuse non-physical parameters."""
+        for name in ("duration", "amplitude", "sample_rate"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0.0):
+                raise InvalidParameter(f"{name} must be finite and > 0, got {value!r}")
         if not (0.0 < self.f_start < self.f_stop):
             raise InvalidParameter(
                 f"chirp band must satisfy 0 < f_start < f_stop, got {self.f_start} Hz to {self.f_stop} Hz"
@@ -85,9 +89,6 @@ class ChirpExperiment:
             )
         if self.sweep not in ("logarithmic", "linear"):
             raise InvalidParameter(f"sweep must be 'logarithmic' or 'linear', got {self.sweep!r}")
-        for name in ("duration", "amplitude", "sample_rate"):
-            if not getattr(self, name) > 0.0:
-                raise InvalidParameter(f"{name} must be > 0, got {getattr(self, name)!r}")
         if not 0.0 < self.damping < 1.0:
             raise InvalidParameter(f"damping ratio must lie in (0, 1), got {self.damping!r}")
         for name in ("noise", "excitation_noise"):

@@ -158,3 +158,12 @@ def test_reduced_model_posture_roundtrip(biped: robot.Robot, model: ReducedModel
     again = reduced_model(biped, model.q_sag)
     np.testing.assert_allclose(again.mass, model.mass)
     assert list(itertools.chain(*again.joints)) == ["l_ankle_pitch", "r_ankle_pitch", "l_knee_pitch", "r_knee_pitch"]
+
+
+@pytest.mark.parametrize("field", ["duration", "sample_rate"])
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), 0.0, -1.0])
+def test_experiment_refuses_non_finite_or_non_positive_duration_and_rate(field: str, value: float) -> None:
+    from core.errors import InvalidParameter
+
+    with pytest.raises(InvalidParameter, match=f"{field} must be finite and > 0, got {value!r}"):
+        ChirpExperiment(**{field: value})
