@@ -52,6 +52,7 @@ __all__ = ["Derived", "HopPlan", "HopSummary", "PhaseInfo", "plan_hop"]
 
 REST, STARTUP, SUPPORT, FLIGHT, LANDING = range(len(PHASES))
 _CHECK_POINTS = 400
+_OVERSHOOT = 1e-3  # [m] start-up/landing CoM height above z0 that draws a warning
 
 
 @dataclass(frozen=True)
@@ -409,3 +410,11 @@ def _check_quintics(
         margin = float(np.min(np.minimum(zmp_rel - back, front - zmp_rel)))
         if margin < p.zmp_margin:
             warnings.append(f"ZMP margin in the {name} is {margin:.3f} m, below {p.zmp_margin:.3f} m")
+        top = float(np.max(pos[:, 1]))
+        if top > p.z0 + _OVERSHOOT:
+            duration = "t_startup" if seg.phase == STARTUP else "t_landing"
+            warnings.append(
+                f"the CoM rises to {top:.4f} m in the {name}, {1000 * (top - p.z0):.1f} mm above z0 = {p.z0:.3f} m "
+                f"(the bottom's acceleration ω²z_d − g = {acc[-1 if seg.phase == STARTUP else 0, 1]:.2f} m/s² "
+                f"is large for the stroke); a shorter {duration} avoids it"
+            )

@@ -451,3 +451,14 @@ def test_property_designs_near_resonance_plan_and_round_trip(
             numeric, analytic = _integrate_segment(plan, i)
             scale = np.maximum(np.max(np.abs(numeric), axis=0), 1e-3)
             assert np.all(np.max(np.abs(numeric - analytic), axis=0) / scale <= 1e-8)
+
+
+def test_a_start_up_that_rises_above_z0_is_named_with_the_cure() -> None:
+    plan = plan_hop(BASE.replace(z0=0.42, z_d=0.40))
+    assert plan.warnings[0] == (
+        "the CoM rises to 0.4330 m in the start-up, 13.0 mm above z0 = 0.420 m (the bottom's acceleration "
+        "ω²z_d − g = 1.47 m/s² is large for the stroke); a shorter t_startup avoids it"
+    )
+    s = plan.sample(1000.0)
+    assert s.com_z.max() == pytest.approx(0.4330, abs=1e-4)
+    assert plan_hop(BASE.replace(z0=0.42, z_d=0.40, t_startup=0.3, t_landing=0.3)).warnings == ()
