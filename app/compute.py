@@ -15,8 +15,8 @@ __all__ = ["FULL_RATE_HZ", "PREVIEW_RATE_HZ", "DesignView", "compute_view"]
 
 #: Rate of the references on release and for export [Hz].
 FULL_RATE_HZ = 1000.0
-#: Rate while a slider is being dragged [Hz].
-PREVIEW_RATE_HZ = 100.0
+#: Rate while a slider is being dragged [Hz]: above the 30 fps of the animation, and a 5-hop design in ~20 ms.
+PREVIEW_RATE_HZ = 50.0
 
 
 @dataclass(frozen=True)

@@ -78,7 +78,7 @@ class Scene:
         self.sole_width = tuple(robot.sole_y)
         self._q_nominal = np.asarray(robot.q_nominal, dtype=float)
         empty = np.zeros((1, 2, 3))
-        self.com_path = scene.add_line_segments("/plan/com_path", empty, (0, 0, 0), thickness=0.004)
+        self.com_path = scene.add_line_segments("/plan/com_path", empty, (0, 0, 0), thickness=0.008)
         self.zmp_path = scene.add_line_segments("/plan/zmp_path", empty, _ZMP_PLANNED, thickness=0.003)
         self.footprints = scene.add_line_segments("/plan/footprints", empty, (90, 90, 90), thickness=0.003)
         self.polygon = scene.add_line_segments("/now/support_polygon", empty, PHASE_COLORS["support"], thickness=0.006)

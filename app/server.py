@@ -224,7 +224,7 @@ class App:
             self.status.draw(state)
             self.status.draw_derived(view)
             self.controls.show_derived(view.plan.derived)
-            self._draw_frame_locked(self.playback.t)
+            self._draw_frame_locked(self.playback.t, markers=False)  # plots.draw placed the markers
         self.server.flush()
 
     def _show_infeasible(self, message: str, nearest: str) -> None:
@@ -296,7 +296,7 @@ class App:
         with self._lock:
             self._draw_frame_locked(t)
 
-    def _draw_frame_locked(self, t: float) -> None:
+    def _draw_frame_locked(self, t: float, markers: bool = True) -> None:
         view = self.view
         if view is None:
             return
@@ -307,7 +307,7 @@ class App:
             phase = self.scene.phase_label.text
             self.playback.phase.content = f"Phase: **{phase}** at t = {s.t[index]:.2f} s of {view.duration:.2f} s"
             now = time.perf_counter()
-            if not self.playback.playing or now - self._last_marker > 0.2:
+            if markers and (not self.playback.playing or now - self._last_marker > 0.2):
                 self._last_marker = now
                 self.plots.draw_marker(float(s.t[index]))
 

@@ -1,3 +1,5 @@
+# mypy: disable-error-code="misc"
+# (viser declares GUI handles' value setter apart from the getter; mypy reads `handle.value = x` as read-only.)
 """Headless tests of the web app: a real ViserServer on port 0, the GUI driven from Python."""
 
 from __future__ import annotations

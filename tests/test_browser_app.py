@@ -152,7 +152,6 @@ def test_browser_latency_of_a_z_d_change(app: App, page: Any) -> None:
         latencies.append(measure_change(page, _slider_id(page, "z_d [m]"), value, f"{value} m"))
     median = statistics.median(latencies)
     print(f"\nbrowser latency: median {median:.0f} ms, max {max(latencies):.0f} ms over {len(latencies)} changes")
-    (ROOT / ".browser_latency.json").write_text(json.dumps({"median_ms": median, "all_ms": latencies}))
     assert median < 1000.0
 
 
@@ -217,11 +216,8 @@ def test_download_export_and_design_then_upload_a_design(app: App, page: Any, tm
 
 def test_screenshot_for_the_readme(app: App, page: Any) -> None:
     page.get_by_role("tab", name="Design").click()
-    for close in page.locator(".mantine-Notification-closeButton").all():
-        try:
-            close.click(timeout=1_000)  # the WebGL notice; it may already be gone
-        except sync_api.Error:
-            pass
+    # The software-WebGL and upload notices would cover the scene: hide them for the picture.
+    page.add_style_tag(content=".mantine-Notification-root { display: none !important; }")
     view = app.view
     assert view is not None
     flight = [p for p in view.plan.phases if p.kind == "flight"]
