@@ -11,6 +11,7 @@ from core.errors import (
     JointLimitExceeded,
     LogError,
     RobotDescriptionError,
+    SimulationError,
     SingularPosture,
     UnreachableTarget,
 )
@@ -56,6 +57,7 @@ __all__ = [
     "ResonanceMode",
     "ResonanceResult",
     "RobotDescriptionError",
+    "SimulationError",
     "SingularPosture",
     "UnreachableTarget",
     "check_dynamics",

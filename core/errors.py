@@ -14,6 +14,7 @@ __all__ = [
     "JointLimitExceeded",
     "LogError",
     "RobotDescriptionError",
+    "SimulationError",
     "SingularPosture",
     "UnreachableTarget",
 ]
@@ -49,3 +50,7 @@ class JointLimitExceeded(HopDesignerError):
 
 class LogError(HopDesignerError):
     """An experiment log cannot be read or does not allow an identification."""
+
+
+class SimulationError(HopDesignerError):
+    """A numerical simulation (e.g. the clamped robot's forward dynamics) did not complete."""

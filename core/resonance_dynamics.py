@@ -29,7 +29,7 @@ import scipy.linalg
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
-from core.errors import RobotDescriptionError
+from core.errors import RobotDescriptionError, SimulationError
 from core.resonance import ReducedModel
 
 if TYPE_CHECKING:
@@ -164,5 +164,7 @@ class ClampedDynamics:
             method="DOP853", t_eval=time, rtol=rtol, atol=1e-9,
         )  # fmt: skip
         if not solution.success:
-            raise RuntimeError(f"the clamped simulation failed: {solution.message}")
+            raise SimulationError(
+                f"the clamped simulation failed at t = {solution.t[-1]:.4f} s of {time[-1]:.4f} s: {solution.message}"
+            )
         return np.array([self.deflections(state[:nv]) for state in solution.y.T])

@@ -157,6 +157,8 @@ def inverse_kinematics(
 ) -> np.ndarray:
     """Return q_sag (3,) [rad] with the CoM at (com_x, com_z) [m] and the base at ``trunk_pitch`` [rad]."""
     target = np.array([com_x, com_z, trunk_pitch], dtype=float)
+    if not np.all(np.isfinite(target)):
+        raise UnreachableTarget(f"CoM target (x={com_x} m, z={com_z} m, trunk pitch={trunk_pitch} rad) is not finite")
     q0 = robot.q_sag_nominal if q_init is None else _sag(q_init)
     q, _value, ok = _newton(robot, target, q0, [0, 1, 2])
     if ok and _within(robot, q):

@@ -13,7 +13,7 @@ STATIC = Path(__file__).resolve().parents[1] / "static" / "example_chirp_log.csv
 
 
 def test_resonance_prints_delta1_and_delta2(capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["resonance", "--z0", "0.36"]) == 0
+    assert main(["resonance", "--z0", "0.36", "--com-x", "0.005"]) == 0
     out = capsys.readouterr().out
     assert "δ1 = 1.1205 Hz" in out
     assert "δ2 = 10.0001 Hz" in out
@@ -23,7 +23,26 @@ def test_resonance_prints_delta1_and_delta2(capsys: pytest.CaptureFixture[str]) 
 def test_simulate_then_identify_with_plot(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     log = tmp_path / "log.csv"
     png = tmp_path / "plot.png"
-    assert main(["simulate-chirp", "--out", str(log), "--simulator", "linear", "--duration", "20", "--seed", "2"]) == 0
+    assert (
+        main(
+            [
+                "simulate-chirp",
+                "--out",
+                str(log),
+                "--simulator",
+                "linear",
+                "--duration",
+                "20",
+                "--seed",
+                "2",
+                "--z0",
+                "0.36",
+                "--com-x",
+                "0.005",
+            ]
+        )
+        == 0
+    )
     assert read_chirp_log(log).joint_names == ("l_ankle_pitch", "r_ankle_pitch", "l_knee_pitch", "r_knee_pitch")
     capsys.readouterr()
     assert main(["identify", str(log), "--plot", str(png)]) == 0
@@ -49,3 +68,27 @@ def test_a_bad_log_ends_with_status_2_and_one_line(tmp_path: Path, capsys: pytes
     assert (
         err == f"hop-designer identify: log '{bad}' lacks column(s) ['frequency']; it has ['time', 'knee_deflection']\n"
     )
+
+
+def test_resonance_defaults_to_the_designers_posture(capsys: pytest.CaptureFixture[str]) -> None:
+    from core import preset
+
+    assert main(["resonance"]) == 0
+    out = capsys.readouterr().out
+    z0 = preset("default").z0
+    assert f"posture (z0 of the 'default' design): CoM x 0.0000 m, z {z0:.4f} m" in out
+    assert "δ1 = 1.1205 Hz" not in out  # a different posture, a different δ₁
+
+
+def test_simulate_chirp_full_model_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    log = tmp_path / "full.csv"
+    assert main(["simulate-chirp", "--out", str(log), "--duration", "3", "--sample-rate", "50", "--z0", "0.36"]) == 0
+    data = read_chirp_log(log)
+    assert data.time.size == 151 and data.deflections.shape == (151, 4)
+    assert "wrote" in capsys.readouterr().out
+
+
+def test_non_finite_posture_is_refused_in_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["simulate-chirp", "--out", str(tmp_path / "x.csv"), "--z0", "nan"]) == 2
+    assert capsys.readouterr().err.strip() == "hop-designer simulate-chirp: --z0 = nan is not finite"
+    assert not (tmp_path / "x.csv").exists()

@@ -7,7 +7,8 @@ import argparse
 import numpy as np
 
 import robot
-from core.resonance import PAPER_COM_X, PAPER_Z0, resonance_frequencies
+from app.commands._posture import add_posture_arguments, designer_posture
+from core.resonance import resonance_frequencies
 
 NAME = "resonance"
 HELP = "Print the resonance frequencies δ₁, δ₂ of the clamped robot (feet fixed, motors locked) at a posture."
@@ -16,18 +17,18 @@ HELP = "Print the resonance frequencies δ₁, δ₂ of the clamped robot (feet 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``resonance``."""
     parser.add_argument("--robot", default="compliant_biped", help="robot name or robot.toml path")
-    parser.add_argument("--z0", type=float, default=PAPER_Z0, help="CoM height over the soles [m] (default 0.36)")
-    parser.add_argument("--com-x", type=float, default=PAPER_COM_X, help="CoM x over the sole centre [m]")
+    add_posture_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
     """Compute and print the modes; 0 when every mode is stable, 1 otherwise."""
     r = robot.load(args.robot)
-    result = resonance_frequencies(r, z0=args.z0, com_x=args.com_x)
+    com_x, z0, source = designer_posture(r, args)
+    result = resonance_frequencies(r, z0=z0, com_x=com_x)
     model = result.model
     q = ", ".join(f"{s.role} {v:+.4f}" for s, v in zip(r.sagittal_joints, model.q_sag, strict=True))
     print(f"robot {r.name}: {r.total_mass:.3f} kg, feet clamped, legs in sync, motors locked")
-    print(f"posture: CoM x {result.com[0]:.4f} m, z {result.com[1]:.4f} m; q_sag [rad] {q}")
+    print(f"posture ({source}): CoM x {result.com[0]:.4f} m, z {result.com[1]:.4f} m; q_sag [rad] {q}")
     for role, joints, ks in zip(model.coordinates, model.joints, model.stiffnesses, strict=True):
         springs = ", ".join(f"{j} {k:g}" for j, k in zip(joints, ks, strict=True))
         print(f"springs ({role}) [N m/rad]: {springs}")

@@ -5,9 +5,9 @@ from __future__ import annotations
 import argparse
 
 import robot
+from app.commands._posture import add_posture_arguments, designer_posture
 from core.chirp_log import write_chirp_log
 from core.chirp_sim import ChirpExperiment, simulate_chirp
-from core.resonance import PAPER_COM_X, PAPER_Z0
 
 NAME = "simulate-chirp"
 HELP = "Simulate the clamped robot shaken vertically by a chirp (0.25 to 8 Hz) and write the log CSV."
@@ -18,7 +18,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     d = ChirpExperiment()
     parser.add_argument("--out", required=True, help="log CSV to write")
     parser.add_argument("--robot", default="compliant_biped", help="robot name or robot.toml path")
-    parser.add_argument("--z0", type=float, default=PAPER_Z0, help="CoM height of the posture [m]")
+    add_posture_arguments(parser)
     parser.add_argument("--duration", type=float, default=d.duration, help=f"sweep duration [s] ({d.duration:g})")
     parser.add_argument("--f-start", type=float, default=d.f_start, help=f"start frequency [Hz] ({d.f_start:g})")
     parser.add_argument("--f-stop", type=float, default=d.f_stop, help=f"end frequency [Hz] ({d.f_stop:g})")
@@ -52,7 +52,8 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
     )
     r = robot.load(args.robot)
-    q_sag = r.inverse_kinematics(PAPER_COM_X, args.z0)
+    com_x, z0, _source = designer_posture(r, args)
+    q_sag = r.inverse_kinematics(com_x, z0)
     log = simulate_chirp(r, q_sag, experiment, simulator=args.simulator)
     path = write_chirp_log(args.out, log)
     print(
