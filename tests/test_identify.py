@@ -166,4 +166,4 @@ def test_experiment_refuses_non_finite_or_non_positive_duration_and_rate(field: 
     from core.errors import InvalidParameter
 
     with pytest.raises(InvalidParameter, match=f"{field} must be finite and > 0, got {value!r}"):
-        ChirpExperiment(**{field: value})
+        ChirpExperiment(**{field: value})  # type: ignore[arg-type]
