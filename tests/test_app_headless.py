@@ -302,3 +302,34 @@ def test_robot_follows_the_joint_references_with_its_floating_base(app: App) -> 
     assert poses["flight"][2] > poses["support"][2]  # the base is higher in flight than early in support
     assert app.status.derived is not None and "touch-down force" in app.status.derived.content
     assert "–" not in app.status.derived.content.split("touch-down force")[1].split("\n")[0]
+
+
+def test_serve_binds_localhost_prints_the_url_and_stops_on_sigterm() -> None:
+    import re
+    import signal
+    import subprocess
+    import sys
+
+    from app.cli import build_parser
+
+    args = build_parser().parse_args(["serve"])
+    assert (args.host, args.port, args.preset) == ("127.0.0.1", 8080, "default")
+    process = subprocess.Popen(
+        [sys.executable, "-m", "app.cli", "serve", "--port", "0"],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        assert process.stdout is not None
+        deadline = time.monotonic() + 20.0
+        line = ""
+        while time.monotonic() < deadline and "ready at" not in line:
+            line = process.stdout.readline()
+        match = re.search(r"ready at http://127\.0\.0\.1:(\d+) \((\d+\.\d+) s\)", line)
+        assert match, line
+        assert int(match.group(1)) > 0 and float(match.group(2)) <= 3.0
+    finally:
+        process.send_signal(signal.SIGTERM)
+        assert process.wait(10) == 0
