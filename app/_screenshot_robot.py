@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -20,20 +19,9 @@ import viser
 from viser.extras import ViserUrdf
 
 import robot
+from app._chromium import chromium_context
 
 __all__ = ["main", "show_robot"]
-
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--enable-unsafe-swiftshader",
-]
 
 
 def show_robot(server: viser.ViserServer, r: robot.Robot, q: np.ndarray) -> None:
@@ -67,16 +55,7 @@ def show_robot(server: viser.ViserServer, r: robot.Robot, q: np.ndarray) -> None
 
 def screenshot(url: str, out: Path, settle_s: float = 8.0) -> None:
     """Open ``url`` in headless Chromium and save a 1100x800 screenshot to ``out``."""
-    from playwright.sync_api import sync_playwright
-
-    with tempfile.TemporaryDirectory() as profile, sync_playwright() as p:
-        context = p.chromium.launch_persistent_context(
-            profile,
-            executable_path=CHROMIUM,
-            headless=True,
-            args=CHROMIUM_ARGS,
-            viewport={"width": 1100, "height": 800},
-        )
+    with chromium_context(1100, 800) as context:
         page = context.new_page()
         page.goto(url)
         page.wait_for_selector("canvas", timeout=30_000)

@@ -16,17 +16,15 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 import viser
 
+from app._chromium import CHROMIUM, chromium_context
 from app._quiet import set_value
 from app.server import App
-
-CHROMIUM = Path("/usr/bin/chromium")
 
 
 def _summary(name: str, values_s: list[float]) -> str:
@@ -64,14 +62,10 @@ def server_side(app: App, changes: int) -> tuple[list[float], list[float]]:
 def browser_side(app: App, changes: int) -> list[float]:
     """Return browser-side latencies [s] of ``changes`` z_d changes typed into the number box."""
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-    from playwright.sync_api import sync_playwright
-    from test_browser_app import ARGS, measure_change
+    from test_browser_app import measure_change
 
     out = []
-    with sync_playwright() as playwright, tempfile.TemporaryDirectory() as profile:
-        context = playwright.chromium.launch_persistent_context(
-            profile, executable_path=str(CHROMIUM), headless=True, args=ARGS, viewport={"width": 1400, "height": 900}
-        )
+    with chromium_context(1400, 900) as context:
         page = context.new_page()
         page.goto(f"http://127.0.0.1:{app.server.get_port()}")
         label = page.locator("label", has_text="z_d [m]").first

@@ -8,7 +8,6 @@ from __future__ import annotations
 import json
 import os
 import statistics
-import tempfile
 import threading
 import time
 from collections.abc import Iterator
@@ -18,31 +17,22 @@ from typing import Any
 import pytest
 import viser
 
+from app._chromium import CHROMIUM, chromium_context
 from app.server import App
 
 pytestmark = pytest.mark.browser
 
-CHROMIUM = Path("/usr/bin/chromium")
 ROOT = Path(__file__).resolve().parents[1]
 SCREENSHOT = ROOT / "static" / "app.png"
 SLIDER_LABELS = ("z₀ [m]", "z_d [m]", "v_m [m/s]", "t_mx [×T_s]", "T_f [s]", "δ₁ [Hz]")
-ARGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--enable-unsafe-swiftshader",
-]
 
 if not CHROMIUM.exists():
     if os.environ.get("CI"):
         pytest.fail(f"{CHROMIUM} is missing: install Debian's chromium (apt-get install -y chromium)", pytrace=False)
     pytest.skip(f"{CHROMIUM} is missing (apt-get install -y chromium)", allow_module_level=True)
 
-sync_api = pytest.importorskip("playwright.sync_api")
+if not os.environ.get("CI"):
+    pytest.importorskip("playwright.sync_api")  # in CI a missing playwright fails at the first launch
 
 
 @pytest.fixture(scope="module")
@@ -57,17 +47,8 @@ def app() -> Iterator[App]:
 
 @pytest.fixture(scope="module")
 def browser_context(app: App) -> Iterator[Any]:
-    with sync_api.sync_playwright() as playwright, tempfile.TemporaryDirectory() as profile:
-        context = playwright.chromium.launch_persistent_context(
-            profile,
-            executable_path=str(CHROMIUM),
-            headless=True,
-            accept_downloads=True,
-            args=ARGS,
-            viewport={"width": 1400, "height": 900},
-        )
+    with chromium_context(1400, 900, accept_downloads=True) as context:
         yield context
-        context.close()
 
 
 @pytest.fixture(scope="module")
