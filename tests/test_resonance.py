@@ -87,11 +87,6 @@ def test_too_soft_springs_give_an_unstable_mode(tmp_path: Path) -> None:
     assert np.isnan(mode.frequency)
 
 
-@pytest.fixture(scope="module")
-def biped() -> robot.Robot:
-    return robot.load("compliant_biped")
-
-
 def test_calibrated_biped_matches_the_paper(biped: robot.Robot) -> None:
     result = resonance_frequencies(biped)
     assert result.com == pytest.approx((0.005, PAPER_Z0), abs=1e-6)

@@ -11,18 +11,6 @@ from hypothesis import strategies as st
 import robot
 from core.errors import UnreachableTarget
 
-ROBOTS = ("compliant_biped", "talos")
-
-
-@pytest.fixture(scope="module", params=ROBOTS)
-def any_robot(request: pytest.FixtureRequest) -> robot.Robot:
-    return robot.load(request.param)
-
-
-@pytest.fixture(scope="module")
-def biped() -> robot.Robot:
-    return robot.load("compliant_biped")
-
 
 def test_configuration_puts_both_soles_flat_around_the_origin(any_robot: robot.Robot) -> None:
     model, data = any_robot.model, any_robot.model.createData()
@@ -162,3 +150,10 @@ def test_far_forward_target_has_no_posture_at_all(biped: robot.Robot) -> None:
 def test_q_sag_of_the_wrong_shape_is_refused(biped: robot.Robot) -> None:
     with pytest.raises(ValueError, match=r"Expected q_sag of shape \(3,\) \(ankle, knee, hip\) \[rad\] but got \(2,\)"):
         biped.com_in_sole([0.1, 0.2])
+
+
+def test_non_finite_target_is_refused_by_name(biped: robot.Robot) -> None:
+    with pytest.raises(
+        UnreachableTarget, match=r"^CoM target \(x=nan m, z=0.36 m, trunk pitch=0.0 rad\) is not finite$"
+    ):
+        biped.inverse_kinematics(float("nan"), 0.36)

@@ -10,18 +10,6 @@ import yourdfpy
 import robot
 from robot import _compliant_biped_urdf
 
-ROBOTS = ("compliant_biped", "talos")
-
-
-@pytest.fixture(scope="module", params=ROBOTS)
-def any_robot(request: pytest.FixtureRequest) -> robot.Robot:
-    return robot.load(request.param)
-
-
-@pytest.fixture(scope="module")
-def biped() -> robot.Robot:
-    return robot.load("compliant_biped")
-
 
 def _base_identity(r: robot.Robot, q: np.ndarray) -> np.ndarray:
     q = q.copy()

@@ -10,11 +10,6 @@ import pytest
 import robot
 
 
-@pytest.fixture(scope="module")
-def biped() -> robot.Robot:
-    return robot.load("compliant_biped")
-
-
 def test_straight_leg_com_height_and_reachable_range(biped: robot.Robot) -> None:
     z_min, z_max = biped.reachable_com_z(0.0, 0.0)
     assert z_max == pytest.approx(0.4360, abs=5e-5)
