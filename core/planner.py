@@ -31,13 +31,13 @@ on a dense grid; every condition that fails raises :class:`InfeasibleHop` with i
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
-from core.errors import InfeasibleHop, InvalidParameter
+from core.errors import InfeasibleHop
 from core.params import HopParams
-from core.samples import PHASES, PlanSamples, sample_plan
+from core.plan import Derived, HopPlan, HopSummary, PhaseInfo
+from core.samples import PHASES
 from core.support import (
     HorizontalDesign,
     VerticalDesign,
@@ -53,133 +53,6 @@ __all__ = ["Derived", "HopPlan", "HopSummary", "PhaseInfo", "plan_hop"]
 REST, STARTUP, SUPPORT, FLIGHT, LANDING = range(len(PHASES))
 _CHECK_POINTS = 400
 _OVERSHOOT = 1e-3  # [m] start-up/landing CoM height above z0 that draws a warning
-
-
-@dataclass(frozen=True)
-class Derived:
-    """The values the planner computes (eqs. 8, 10, 15-18 and T_f = 2|ż₀|/g).
-
-    Attributes:
-        omega: ω = 2π·δ₁ [rad/s].
-        zdot0: Touch-down vertical speed, negative [m/s].
-        T_s: Support period [s].
-        T_f: Flight time [s].
-        z_d: Lowest CoM height [m].
-        delta_1: Resonance frequency [Hz].
-        z_star: g/ω², the height below which the CoM has no bottom [m].
-        apex: Flight apex above z₀ [m].
-        t_mx_abs: Instant of minimum forward speed after touch-down, t_mx·T_s [s].
-        derive: Which parameter was derived.
-        given: The given (ignored) value of the derived parameter.
-        duration: Length of the whole motion [s].
-    """
-
-    omega: float
-    zdot0: float
-    T_s: float
-    T_f: float
-    z_d: float
-    delta_1: float
-    z_star: float
-    apex: float
-    t_mx_abs: float
-    derive: str
-    given: float
-    duration: float
-
-    @property
-    def note(self) -> str:
-        """One line saying what was derived and that the given value was ignored."""
-        unit = {"T_f": "s", "z_d": "m", "delta_1": "Hz"}[self.derive]
-        value = getattr(self, self.derive)
-        return f"{self.derive} = {value:.4f} {unit} is derived; the given {self.derive} = {self.given:.4f} {unit} is ignored"
-
-
-@dataclass(frozen=True)
-class HopSummary:
-    """One support phase (a hop's, or the landing's) in the world and in its sole frame.
-
-    Attributes:
-        index: Hop number, 1-based; ``hops + 1`` is the landing.
-        kind: "support" or "landing".
-        t_start: When the executed part starts [s] (hop 1: its bottom).
-        t_end: When it ends: lift-off, or the bottom for the landing [s].
-        foot_x: Foothold (sole centre) x in the world [m].
-        x0: CoM x at (virtual, for hop 1) touch-down, in the sole frame [m].
-        X_zmp_in_sole: The constant ZMP in the sole frame [m].
-        X_zmp: The constant ZMP in the world [m].
-        xdot0: Touch-down forward speed [m/s].
-        xdot_liftoff: Forward speed at the end of the full phase [m/s].
-        v_m: Average forward speed of the full phase [m/s].
-    """
-
-    index: int
-    kind: str
-    t_start: float
-    t_end: float
-    foot_x: float
-    x0: float
-    X_zmp_in_sole: float
-    X_zmp: float
-    xdot0: float
-    xdot_liftoff: float
-    v_m: float
-
-
-@dataclass(frozen=True)
-class PhaseInfo:
-    """One row of the phase table: ``kind`` ∈ PHASES, start and end [s], hop index (1-based, 0 for none)."""
-
-    kind: str
-    t_start: float
-    t_end: float
-    hop: int
-
-
-@dataclass(frozen=True)
-class HopPlan:
-    """A complete plan, evaluated analytically at any time.
-
-    Attributes:
-        params: The parameters it was planned from.
-        derived: The derived values.
-        hops: One summary per support phase (the hops, then the landing).
-        phases: The phase table.
-        trajectory: The piecewise analytic CoM and foot trajectory.
-        warnings: Non-fatal findings (small ZMP margins, growing speed).
-    """
-
-    params: HopParams
-    derived: Derived
-    hops: tuple[HopSummary, ...]
-    phases: tuple[PhaseInfo, ...]
-    trajectory: PiecewiseTrajectory
-    warnings: tuple[str, ...]
-
-    @property
-    def duration(self) -> float:
-        """Length of the whole motion [s]."""
-        return self.trajectory.duration
-
-    def sample(self, rate_hz: float = 1000.0) -> PlanSamples:
-        """Sample the plan at a uniform rate from t = 0 to the end.
-
-        Args:
-            rate_hz: Samples per second [Hz].
-        """
-        return sample_plan(self, rate_hz)
-
-    def at(self, t: np.ndarray | float) -> PlanSamples:
-        """Evaluate the plan at the given times [s] (any order).
-
-        Raises:
-            InvalidParameter: When a time lies outside [0, duration] or is not finite.
-        """
-        times = np.atleast_1d(np.asarray(t, dtype=float))
-        bad = ~np.isfinite(times) | (times < 0.0) | (times > self.duration + 1e-9)
-        if np.any(bad):
-            raise InvalidParameter(f"t = {times[bad][0]:.4f} s lies outside the plan [0, {self.duration:.4f}] s")
-        return sample_plan(self, None, times)
 
 
 def _support_rows(

@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from core.errors import InvalidParameter
 
 if TYPE_CHECKING:
-    from core.planner import HopPlan
+    from core.plan import HopPlan
 
 __all__ = ["PHASES", "PlanSamples", "sample_plan"]
 
