@@ -17,7 +17,10 @@ from typing import Any, Literal, cast
 
 from core.errors import InvalidParameter
 
-__all__ = ["DERIVABLE", "PARAMETER_KEYS", "HopParams"]
+__all__ = ["DERIVABLE", "MAX_HOPS", "PARAMETER_KEYS", "HopParams"]
+
+#: Most flight phases of one motion (a bound that keeps every plan and its 1 kHz references a few MB).
+MAX_HOPS = 100
 
 #: The coupled parameters that the planner can compute from the other two.
 DERIVABLE: tuple[str, ...] = ("T_f", "z_d", "delta_1")
@@ -86,8 +89,8 @@ class HopParams:
         if isinstance(self.hops, bool) or not isinstance(self.hops, numbers.Integral):
             raise InvalidParameter(f"hops must be a whole number, got {self.hops!r}")
         object.__setattr__(self, "hops", int(self.hops))
-        if self.hops < 1:
-            raise InvalidParameter(f"hops = {self.hops} must be at least 1")
+        if not 1 <= self.hops <= MAX_HOPS:
+            raise InvalidParameter(f"hops = {self.hops} must lie between 1 and {MAX_HOPS}")
         if self.derive not in DERIVABLE:
             raise InvalidParameter(f"derive = {self.derive!r} is not one of {', '.join(DERIVABLE)}")
         _positive("z0", self.z0, "m")

@@ -43,6 +43,7 @@ from core.support import (
     VerticalDesign,
     derive_vertical,
     horizontal_design,
+    speed_ratio,
     v_m_for_touchdown_speed,
     x0_for_zmp,
 )
@@ -222,7 +223,7 @@ def plan_hop(params: HopParams) -> HopPlan:
         try:
             _check_zmp_inside("landing" if s.kind == "landing" else "hop", s.X_zmp, s.foot_x, p, s.index)
         except InfeasibleHop as error:
-            ratio = summaries[1].xdot0 / summaries[0].xdot0 if summaries[0].xdot0 else 1.0
+            ratio = speed_ratio(omega, T_s, t_mx)
             raise InfeasibleHop(
                 f"{error}: the touch-down speed is {s.xdot0:.3f} m/s (×{ratio:.3f} per hop at t_mx = {p.t_mx:.3f}); "
                 f"lengthen t_landing, lower v_m or bring t_mx closer to 0.5"
@@ -231,8 +232,8 @@ def plan_hop(params: HopParams) -> HopPlan:
         if margin < p.zmp_margin:
             warnings.append(f"ZMP margin of {s.kind} {s.index} is {margin:.3f} m, below {p.zmp_margin:.3f} m")
     _check_quintics(trajectory, summaries, p, warnings)
-    if abs(p.t_mx - 0.5) > 1e-12 and p.hops > 1:
-        ratio = summaries[1].xdot0 / summaries[0].xdot0 if summaries[0].xdot0 else float("nan")
+    if abs(p.t_mx - 0.5) > 1e-12 and p.hops > 1 and summaries[0].xdot0 != 0.0:
+        ratio = speed_ratio(omega, T_s, t_mx)
         warnings.append(f"t_mx = {p.t_mx:.3f} ≠ 0.5: the forward speed changes by ×{ratio:.3f} per hop")
 
     given = {"T_f": p.T_f, "z_d": p.z_d, "delta_1": p.delta_1}[p.derive]

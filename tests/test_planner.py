@@ -317,7 +317,8 @@ def test_infeasible_designs_name_the_broken_condition(changes: dict[str, float],
         ({"t_mx": 1.0}, "t_mx = 1.000 must lie strictly between 0 and 1 (a fraction of T_s)"),
         ({"z0": -0.1}, "z0 = -0.100 m must be positive"),
         ({"delta_1": 0.0}, "delta_1 = 0.000 Hz must be positive"),
-        ({"hops": 0}, "hops = 0 must be at least 1"),
+        ({"hops": 0}, "hops = 0 must lie between 1 and 100"),
+        ({"hops": 100000}, "hops = 100000 must lie between 1 and 100"),
         ({"hops": 2.5}, "hops must be a whole number, got 2.5"),
         ({"z_d": float("nan")}, "z_d = nan is not finite"),
         ({"v_m": "fast"}, "v_m must be a number, got 'fast'"),
@@ -462,3 +463,10 @@ def test_a_start_up_that_rises_above_z0_is_named_with_the_cure() -> None:
     s = plan.sample(1000.0)
     assert s.com_z.max() == pytest.approx(0.4330, abs=1e-4)
     assert plan_hop(BASE.replace(z0=0.42, z_d=0.40, t_startup=0.3, t_landing=0.3)).warnings == ()
+
+
+def test_no_speed_ratio_warning_when_hopping_in_place() -> None:
+    plan = plan_hop(preset("default").replace(t_mx=0.9))
+    assert plan.warnings == ()
+    moving = plan_hop(BASE.replace(t_mx=0.45))
+    assert any("forward speed changes by ×" in w and "nan" not in w for w in moving.warnings)

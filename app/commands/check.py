@@ -11,6 +11,8 @@ import argparse
 
 from app.commands._design_args import add_design_arguments, design_from_args
 
+__all__ = ["HELP", "NAME", "add_arguments", "run"]
+
 NAME = "check"
 HELP = "Print the derived values and the feasibility report of a design (exit 2 when infeasible)."
 

@@ -11,6 +11,8 @@ from pathlib import Path
 from app.commands._design_args import add_design_arguments, design_from_args
 from core.export import render_export, write_export
 
+__all__ = ["HELP", "NAME", "add_arguments", "run"]
+
 NAME = "export"
 HELP = "Write the joint references (refs.csv), the plan (plan.csv) and refs.json of a design into a directory."
 

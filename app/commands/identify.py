@@ -8,6 +8,8 @@ from pathlib import Path
 from core.chirp_log import read_chirp_log
 from core.identify import IdentificationResult, identify_resonance
 
+__all__ = ["HELP", "NAME", "add_arguments", "run"]
+
 NAME = "identify"
 HELP = "Identify the resonance frequency δ₁ (and δ₂ if the sweep reaches it) from a chirp log CSV."
 

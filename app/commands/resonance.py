@@ -10,6 +10,8 @@ import robot
 from app.commands._posture import add_posture_arguments, designer_posture
 from core.resonance import resonance_frequencies
 
+__all__ = ["HELP", "NAME", "add_arguments", "run"]
+
 NAME = "resonance"
 HELP = "Print the resonance frequencies δ₁, δ₂ of the clamped robot (feet fixed, motors locked) at a posture."
 

@@ -8,6 +8,8 @@ import sys
 import time
 from types import FrameType
 
+__all__ = ["HELP", "NAME", "add_arguments", "run"]
+
 NAME = "serve"
 HELP = "Serve the web hop designer (the default when no command is given)."
 

@@ -9,6 +9,8 @@ from app.commands._posture import add_posture_arguments, designer_posture
 from core.chirp_log import write_chirp_log
 from core.chirp_sim import ChirpExperiment, simulate_chirp
 
+__all__ = ["HELP", "NAME", "add_arguments", "run"]
+
 NAME = "simulate-chirp"
 HELP = "Simulate the clamped robot shaken vertically by a chirp (0.25 to 8 Hz) and write the log CSV."
 
