@@ -36,11 +36,12 @@ from scipy.linalg.lapack import dgesv
 
 from core.errors import InfeasibleHop, InvalidParameter, SingularPosture
 from core.joint_limits import LimitViolation, find_limit_violations
-from core.sagittal import SagittalModel, sagittal_model, to_full
+from core.sagittal import SagittalModel, planar_kinematics, sagittal_model, to_full
 from core.samples import PHASES
 
 if TYPE_CHECKING:
     from core.planner import HopPlan
+    from core.samples import PlanSamples
     from robot import Robot
 
 __all__ = ["METHODS", "JointReferences", "LimitViolation", "compute_joint_references", "condition_numbers", "evaluate"]
@@ -58,6 +59,7 @@ STEP_TOLERANCE = 1e-6
 #: CoM or sole error after refinement above which the references are refused [m].
 ACCURACY_LIMIT = 1e-7
 _REFINE_ITERATIONS = 20
+_RESTART_SAMPLES = 3  # samples after a phase change with an extra Newton step (kink in v)
 _CONVERGED = 1e-8  # [rad, m] last Newton step of a refined sample (it leaves an error ~1e-16 m)
 _MASS_TOLERANCE = 1e-6  # [kg] between the plan's mass and the robot's
 
@@ -121,62 +123,90 @@ class JointReferences:
 
 
 def _integrate(
-    sm: SagittalModel, H: FloatArray, X: FloatArray, q0: FloatArray, dt: float, feedback: bool
+    sm: SagittalModel, H: FloatArray, X: FloatArray, q0: FloatArray, dt: float, feedback: bool, extra: NDArray[np.bool_]
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, int]:
     """Integrate the momentum equation from q0; return Q, V (N, 6), K (N, 6, 6), |δ| (N,) and the samples done.
 
     Feedback, per sample: evaluate K and the measured targets at the prediction q̃_k; one solve with
-    two right-hand sides gives v_k = K⁻¹h_k and y_k = K⁻¹(e_k + 3/2·Δt·h_k) = δ_k + 3/2·Δt·v_k, so that
-    q_k = q̃_k + δ_k (one Newton step on the CoM and sole errors e_k; the L_y row has no position, e = 0)
-    and q̃_{k+1} = q_k + Δt·(3/2·v_k − 1/2·v_{k−1}) (Adams-Bashforth). |δ| is the largest Newton step
-    of each sample (v_k was solved at q_k − δ_k); zero open loop.
+    two right-hand sides gives u_k = K⁻¹(Δt/2·h_k) = Δt/2·v_k and y_k = K⁻¹(e_k + 3/2·Δt·h_k) = δ_k + 3·u_k,
+    so that q_k = q̃_k + δ_k (one Newton step on the CoM and sole errors e_k; the L_y row has no
+    position, e = 0) and q̃_{k+1} = q_k + Δt·(3/2·v_k − 1/2·v_{k−1}) = q̃_k + y_k − u_{k−1}
+    (Adams-Bashforth). Where ``extra[k]`` (the plan's moving soles, and just after a phase change, where
+    the predictor's error is far above the Newton step's reach), one more Newton step on the positions
+    comes first, so that v_k is solved at the converged q_k. |δ| is the last Newton step of each sample
+    (v_k was solved at q_k − δ_k); zero open loop.
 
     Trapezoidal (open loop): q̃_k = q_{k−1} + Δt·v_{k−1}, v_k at q̃_k, q_k = q_{k−1} + Δt/2·(v_{k−1} + v_k).
     """
     model, data, fid = sm.model, sm.data, sm.sole_frames[0]
     n = H.shape[0]
-    a, b = 1.5 * dt, 0.5 * dt
-    T = np.zeros((n, 2, 6))  # per sample, the two right-hand sides (rows of the F-ordered (6, 2))
-    T[:, 0] = H
-    T[:, 1] = X + a * H
-    T_com, T_sole = T[:, 1, 0:2], T[:, 1, 3:5]
-    Q, S, Ks = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6, 6))
+    b = 0.5 * dt
     ccm, jacobian, lwa = pin.computeCentroidalMap, pin.getFrameJacobian, pin.LOCAL_WORLD_ALIGNED
     ccm(model, data, q0)
     jacobian(model, data, fid, lwa)
     # Live views into Pinocchio's data, refreshed by every call above.
     momentum_rows, com_xz, sole_xz = data.Ag[0:5:2], data.com[0][0:3:2], data.oMf[fid].translation[0:3:2]
-    q, step_prev = q0.copy(), np.zeros(6)
+    Ks = np.empty((n, 6, 6))
+    K_top, K_bottom = Ks[:, :3], Ks[:, 3:]
     if feedback:
-        for k in range(n):
+        T = np.empty((n, 2, 6))  # per sample, the two right-hand sides (rows of the F-ordered (6, 2))
+        np.multiply(H, b, out=T[:, 0])
+        np.multiply(H, 3.0 * b, out=T[:, 1])
+        T[:, 1] += X
+        Q = np.empty((n + 1, 6))  # the predictions q̃_k, and one past the end
+        Q[0] = q0
+        u_prev, K_pre, r_pre = np.zeros(6), np.empty((6, 6)), np.zeros(6)
+        rows = zip(
+            Ks,
+            K_top,
+            K_bottom,
+            T.transpose(0, 2, 1),
+            T[:, 0],
+            T[:, 1],
+            T[:, 1, 0:2],
+            T[:, 1, 3:5],
+            Q[:-1],
+            Q[1:],
+            strict=True,
+        )
+        for k, (K, top, bottom, rhs, u, y, rhs_com, rhs_sole, q, q_next) in enumerate(rows):
+            if extra[k]:
+                ccm(model, data, q)
+                K_pre[:3] = momentum_rows
+                K_pre[3:] = jacobian(model, data, fid, lwa)[0:5:2]
+                np.subtract(X[k, 0:2], com_xz, out=r_pre[0:2])
+                np.subtract(X[k, 3:5], sole_xz, out=r_pre[3:5])
+                _, _, step, info = dgesv(K_pre, r_pre)
+                if info == 0:
+                    q += step
             ccm(model, data, q)
-            J = jacobian(model, data, fid, lwa)
-            K = Ks[k]
-            K[:3] = momentum_rows
-            K[3:] = J[0:5:2]
-            T_com[k] -= com_xz
-            T_sole[k] -= sole_xz
-            x, info = dgesv(K, T[k].T, overwrite_b=1)[2:]  # the solution replaces T[k] (in place)
+            top[:] = momentum_rows
+            bottom[:] = jacobian(model, data, fid, lwa)[0:5:2]
+            rhs_com -= com_xz
+            rhs_sole -= sole_xz
+            info = dgesv(K, rhs, overwrite_b=1)[3]  # the solution replaces rhs (in place)
             if info != 0:
-                return Q, T[:, 0], Ks, np.zeros(n), k
-            Q[k] = q
-            q = q + x[:, 1] - step_prev
-            step_prev = b * x[:, 0]
-        delta = T[:, 1] - a * T[:, 0]
-        return Q + delta, T[:, 0], Ks, np.abs(delta).max(axis=1), n
-    q_done, v_prev = q0.copy(), np.zeros(6)
+                return Q[:n], T[:, 0] / b, Ks, np.zeros(n), k
+            np.add(q, y, out=q_next)
+            q_next -= u_prev
+            u_prev = u
+        V = T[:, 0] / b
+        delta = T[:, 1] - 3.0 * T[:, 0]
+        return Q[:n] + delta, V, Ks, np.abs(delta).max(axis=1), n
+    Q, S = np.empty((n, 6)), np.empty((n, 6))
+    q, q_done, v_prev = q0.copy(), q0.copy(), np.zeros(6)
     for k in range(n):
         ccm(model, data, q)
         J = jacobian(model, data, fid, lwa)
         K = Ks[k]
         K[:3] = momentum_rows
         K[3:] = J[0:5:2]
-        x, info = dgesv(K, T[k, :1].T)[2:]
+        x, info = dgesv(K, H[k])[2:]
         if info != 0:
             return Q, S, Ks, np.zeros(n), k
-        v = x[:, 0]
+        v = x
         if k:
-            q_done = q_done + (0.5 * dt) * (v_prev + v)
+            q_done = q_done + b * (v_prev + v)
         Q[k], S[k] = q_done, v
         q, v_prev = q_done + dt * v, v
     return Q, S, Ks, np.zeros(n), n
@@ -214,23 +244,25 @@ def _refine(sm: SagittalModel, q: FloatArray, h: FloatArray, x: FloatArray) -> t
 
 
 def _forward_kinematics(
-    sm: SagittalModel, Q: FloatArray, com: FloatArray, soles: FloatArray, rows: range | NDArray[np.intp]
+    sm: SagittalModel, Q: FloatArray, com: FloatArray, soles: FloatArray, rows: slice | NDArray[np.intp]
 ) -> None:
-    """Fill com[k] (3,) and soles[k] (2, 3) (left, right sole positions) [m] of Q[k] for k in ``rows``."""
+    """Fill com[k] (2,) and soles[k] (2, 2) (left, right sole) (x, z) [m] of Q[k] for k in ``rows``.
+
+    Vectorised over the samples for a planar pitch chain (:func:`core.sagittal.planar_kinematics`,
+    checked against Pinocchio in the tests), else Pinocchio's forward kinematics per sample.
+    """
+    if sm.chain is not None:
+        com[rows], soles[rows] = planar_kinematics(sm.chain, Q[rows])
+        return
     model, data = sm.model, sm.model.createData()
     left, right = sm.sole_frames
-    com_of, place = pin.centerOfMass, pin.updateFramePlacement
-    com_of(model, data, Q[0])
-    place(model, data, left)
-    place(model, data, right)
-    c, p_left, p_right = data.com[0], data.oMf[left].translation, data.oMf[right].translation  # live views
-    for k in rows:
-        com_of(model, data, Q[k])
-        place(model, data, left)
-        place(model, data, right)
-        com[k] = c
-        soles[k, 0] = p_left
-        soles[k, 1] = p_right
+    for k in np.arange(Q.shape[0])[rows]:
+        pin.centerOfMass(model, data, Q[k])
+        pin.updateFramePlacement(model, data, left)
+        pin.updateFramePlacement(model, data, right)
+        com[k] = data.com[0][0:3:2]
+        soles[k, 0] = data.oMf[left].translation[0:3:2]
+        soles[k, 1] = data.oMf[right].translation[0:3:2]
 
 
 def _check_converged(
@@ -244,9 +276,7 @@ def _check_converged(
     rate_hz: float,
 ) -> None:
     """Raise InfeasibleHop when a refined sample still misses its CoM or sole target (Newton failed)."""
-    error = np.maximum(
-        np.abs(com[:, 0:3:2] - X[:, 0:2]).max(axis=1), np.abs(soles[:, :, 0:3:2] - X[:, None, 3:5]).max(axis=(1, 2))
-    )
+    error = np.maximum(np.abs(com - X[:, 0:2]).max(axis=1), np.abs(soles - X[:, None, 3:5]).max(axis=(1, 2)))
     k = int(np.argmax(error))
     if error[k] > ACCURACY_LIMIT:
         phase = PHASES[int(plan.at(t[k]).phase[0])]
@@ -309,6 +339,19 @@ def _initial(plan: HopPlan, robot: Robot, sm: SagittalModel, X0: FloatArray) -> 
     return sm.q_red((q[0] + X0[3], q[2] + X0[4], pitch), q_sag)
 
 
+def _predictor_misses(s: PlanSamples) -> NDArray[np.bool_]:
+    """Samples where the multistep predictor is known to miss by far more than STEP_TOLERANCE.
+
+    In flight the soles swing (the joints' third derivatives are large), and at a phase change the
+    planned accelerations jump (a kink in v): there the feedback loop takes one more Newton step.
+    """
+    extra = ~s.in_contact
+    changes = np.flatnonzero(s.phase[1:] != s.phase[:-1]) + 1
+    for lag in range(_RESTART_SAMPLES):
+        extra[np.minimum(changes + lag, len(extra) - 1)] = True
+    return extra
+
+
 def compute_joint_references(
     plan: HopPlan, robot: Robot, rate_hz: float = 1000.0, method: Method = "feedback"
 ) -> JointReferences:
@@ -340,7 +383,7 @@ def compute_joint_references(
     X = np.column_stack((s.com_x, s.com_z, zeros, s.foot_x, s.foot_z, zeros))
     q0 = _initial(plan, robot, sm, X[0])
     feedback = method == "feedback"
-    Q, V, Kt, delta, done = _integrate(sm, H, X, q0, 1.0 / rate_hz, feedback)
+    Q, V, Kt, delta, done = _integrate(sm, H, X, q0, 1.0 / rate_hz, feedback, _predictor_misses(s))
     cond = condition_numbers(Kt[:done], float(s.com_z[0] - s.foot_z[0]))
     bad = np.flatnonzero(cond > SINGULAR_CONDITION)
     if bad.size or done < n:
@@ -350,20 +393,19 @@ def compute_joint_references(
         k = int(np.argmin(np.abs(np.sin(knee))))
         peak = float(cond[first]) if bad.size else math.inf
         raise SingularPosture(_singular(plan, sm, s.t, Q, peak, k if bad.size else first))
-    com, soles = np.empty((n, 3)), np.empty((n, 2, 3))
-    _forward_kinematics(sm, Q, com, soles, range(n))
+    com, soles = np.empty((n, 2)), np.empty((n, 2, 2))
+    _forward_kinematics(sm, Q, com, soles, slice(None))
     refined = np.zeros(0, dtype=np.intp)
     if feedback:
-        error = np.maximum(
-            np.abs(com[:, 0:3:2] - X[:, 0:2]).max(axis=1), np.abs(soles[:, 0, 0:3:2] - X[:, 3:5]).max(axis=1)
-        )
+        error = np.maximum(np.abs(com - X[:, 0:2]).max(axis=1), np.abs(soles[:, 0] - X[:, 3:5]).max(axis=1))
         refined = np.flatnonzero((error > REFINE_TOLERANCE) | (delta > STEP_TOLERANCE))
         for i in refined:
             Q[i], V[i] = _refine(sm, Q[i], H[i], X[i])
-        _forward_kinematics(sm, Q, com, soles, refined)
+        if refined.size:
+            _forward_kinematics(sm, Q, com, soles, refined)
         _check_converged(plan, sm, s.t, com, soles, X, V, rate_hz)
-    com_error = np.hypot(com[:, 0] - s.com_x, com[:, 2] - s.com_z)
-    sole_error = np.hypot(soles[:, :, 0] - s.foot_x[:, None], soles[:, :, 2] - s.foot_z[:, None]).max(axis=1)
+    com_error = np.hypot(com[:, 0] - s.com_x, com[:, 1] - s.com_z)
+    sole_error = np.hypot(soles[:, :, 0] - s.foot_x[:, None], soles[:, :, 1] - s.foot_z[:, None]).max(axis=1)
     contact = s.in_contact
     q_full, v_full = to_full(robot, sm, Q, V)
     joints = q_full[:, 7:]
@@ -384,7 +426,7 @@ def compute_joint_references(
         q_sag=sm.q_sag(Q),
         v_sag=sm.q_sag(V),
         in_contact=contact,
-        com=com[:, [0, 2]],
+        com=com,
         com_error_max=float(com_error.max()),
         sole_error_max=float(sole_error[contact].max()) if contact.any() else 0.0,
         swing_error_max=float(sole_error[~contact].max()) if (~contact).any() else 0.0,

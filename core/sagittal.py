@@ -32,7 +32,7 @@ from core.errors import RobotDescriptionError
 if TYPE_CHECKING:
     from robot import Robot
 
-__all__ = ["SagittalModel", "sagittal_model", "to_full", "to_full_acceleration"]
+__all__ = ["PlanarChain", "SagittalModel", "planar_kinematics", "sagittal_model", "to_full", "to_full_acceleration"]
 
 FloatArray = NDArray[np.float64]
 _PITCH_TOLERANCE = 1e-9  # [rad] off-pitch rotation allowed in the base's rest orientation
@@ -57,6 +57,8 @@ class SagittalModel:
         full_q_columns: Indices into the robot's q (nq,) of (left ankle, knee, hip, right ankle, knee, hip).
         full_v_columns: The same into v (nv,).
         full_signs: Sync sign of each of those six joints [-].
+        chain: The model as a planar pitch chain for the vectorised forward kinematics of
+            :func:`planar_kinematics`, or None when a joint or placement leaves the x-z plane.
     """
 
     model: pin.Model = field(repr=False)
@@ -70,6 +72,7 @@ class SagittalModel:
     full_q_columns: tuple[int, ...]
     full_v_columns: tuple[int, ...]
     full_signs: tuple[float, ...]
+    chain: PlanarChain | None = field(default=None, repr=False)
 
     def q_red(self, base: tuple[float, float, float], q_sag: FloatArray) -> FloatArray:
         """Return q_red (6,) from the base (x [m], z [m], pitch [rad]) and (ankle, knee, hip) [rad]."""
@@ -81,6 +84,142 @@ class SagittalModel:
     def q_sag(self, q_red: FloatArray) -> FloatArray:
         """Return (..., 3) (ankle, knee, hip) [rad] in left-leg URDF values from q_red (..., 6)."""
         return self.left_sign * np.asarray(q_red)[..., list(self.sag_columns)]
+
+
+@dataclass(frozen=True)
+class PlanarChain:
+    """A Pinocchio model whose joints all rotate about y and whose placements are pure pitch.
+
+    Per joint j ≥ 1 (model order, parents first): ``parent[j]``, its placement in the parent
+    (``x[j]``, ``z[j]`` [m], pitch ``angle[j]`` [rad]), and its motion: the (PX, PZ, RY) root takes
+    q[0:3]; every other joint rotates by ``scaling[j]·q[q_index[j]] + offset[j]`` about y (a revolute
+    y joint has scaling 1 and offset 0; a mimic joint its own). Per body: mass and CoM (x, z) in its
+    joint frame. Per frame of ``frames``: its parent joint and placement (x, z, pitch).
+    """
+
+    parent: tuple[int, ...]
+    x: tuple[float, ...]
+    z: tuple[float, ...]
+    angle: tuple[float, ...]
+    q_index: tuple[int, ...]
+    scaling: tuple[float, ...]
+    offset: tuple[float, ...]
+    mass: tuple[float, ...]
+    com_x: tuple[float, ...]
+    com_z: tuple[float, ...]
+    frames: tuple[tuple[int, float, float, float], ...]
+
+
+def _pitch_of(rotation: FloatArray) -> float | None:
+    """Pitch angle [rad] of a rotation about y, or None when it is not exactly one."""
+    r = np.asarray(rotation)
+    if r[0, 1] != 0.0 or r[1, 0] != 0.0 or r[1, 2] != 0.0 or r[2, 1] != 0.0 or r[1, 1] != 1.0:
+        return None
+    return float(np.arctan2(r[0, 2], r[0, 0]))
+
+
+def _planar_chain(model: pin.Model, frame_ids: tuple[int, ...], revolute_y: set[int]) -> PlanarChain | None:
+    """Describe ``model`` as a planar pitch chain, or return None when it is not one.
+
+    ``revolute_y``: the joints (ids) known to rotate about their own y axis; a mimic joint must be one
+    of them (it was a revolute y joint before it mimicked).
+    """
+    parent, xs, zs, angles, q_index, scaling, offset = [0], [0.0], [0.0], [0.0], [0], [1.0], [0.0]
+    for j in range(1, model.njoints):
+        joint, placement = model.joints[j], model.jointPlacements[j]
+        pitch = _pitch_of(placement.rotation)
+        if pitch is None:
+            return None
+        kind = joint.shortname()
+        if j == 1:
+            if kind != "JointModelComposite" or model.parents[j] != 0:
+                return None
+            s, o = 1.0, 0.0
+        elif kind == "JointModelRY":
+            s, o = 1.0, 0.0
+        elif kind == "JointModelMimic" and j in revolute_y:
+            mimic = joint.extract()
+            s, o = float(mimic.scaling), float(mimic.offset)
+        else:
+            return None
+        parent.append(int(model.parents[j]))
+        xs.append(float(placement.translation[0]))
+        zs.append(float(placement.translation[2]))
+        angles.append(pitch)
+        q_index.append(int(joint.idx_q))
+        scaling.append(s)
+        offset.append(o)
+    frames = []
+    for f in frame_ids:
+        frame = model.frames[f]
+        pitch = _pitch_of(frame.placement.rotation)
+        if pitch is None:
+            return None
+        t = frame.placement.translation
+        frames.append((int(frame.parentJoint), float(t[0]), float(t[2]), pitch))
+    inertias = model.inertias
+    return PlanarChain(
+        parent=tuple(parent),
+        x=tuple(xs),
+        z=tuple(zs),
+        angle=tuple(angles),
+        q_index=tuple(q_index),
+        scaling=tuple(scaling),
+        offset=tuple(offset),
+        mass=tuple(float(inertias[j].mass) for j in range(model.njoints)),
+        com_x=tuple(float(inertias[j].lever[0]) for j in range(model.njoints)),
+        com_z=tuple(float(inertias[j].lever[2]) for j in range(model.njoints)),
+        frames=tuple(frames),
+    )
+
+
+def planar_kinematics(chain: PlanarChain, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Forward kinematics of a planar pitch chain, vectorised over samples.
+
+    Args:
+        chain: The chain (``SagittalModel.chain``).
+        q: (N, nq) configurations.
+
+    Returns:
+        The CoM (N, 2) (x, z) [m] and the frames' positions (N, n_frames, 2) (x, z) [m], in the world,
+        as Pinocchio's ``centerOfMass`` and ``oMf`` give them. Under a pitch θ a point (x, z) maps to
+        (cos θ·x + sin θ·z, −sin θ·x + cos θ·z), and pitches add along the chain.
+    """
+    q = np.asarray(q, dtype=float)
+    n, nj = q.shape[0], len(chain.parent)
+    px, pz, th = [np.zeros(n)], [np.zeros(n)], [np.zeros(n)]
+    com_x, com_z = np.zeros(n), np.zeros(n)
+    for j in range(1, nj):
+        p = chain.parent[j]
+        c, s = np.cos(th[p]), np.sin(th[p])
+        x = px[p] + c * chain.x[j] + s * chain.z[j]
+        z = pz[p] - s * chain.x[j] + c * chain.z[j]
+        i = chain.q_index[j]
+        if j == 1:  # (PX, PZ, RY): translate along x then z, then pitch
+            c, s = np.cos(th[p] + chain.angle[j]), np.sin(th[p] + chain.angle[j])
+            x = x + c * q[:, i] + s * q[:, i + 1]
+            z = z - s * q[:, i] + c * q[:, i + 1]
+            theta = th[p] + chain.angle[j] + q[:, i + 2]
+        else:
+            theta = th[p] + chain.angle[j] + (chain.scaling[j] * q[:, i] + chain.offset[j])
+        px.append(x)
+        pz.append(z)
+        th.append(theta)
+    total = 0.0
+    for j in range(nj):
+        m = chain.mass[j]
+        if m == 0.0:
+            continue
+        c, s = np.cos(th[j]), np.sin(th[j])
+        com_x += m * (px[j] + c * chain.com_x[j] + s * chain.com_z[j])
+        com_z += m * (pz[j] - s * chain.com_x[j] + c * chain.com_z[j])
+        total += m
+    frames = np.empty((n, len(chain.frames), 2))
+    for k, (j, fx, fz, _) in enumerate(chain.frames):
+        c, s = np.cos(th[j]), np.sin(th[j])
+        frames[:, k, 0] = px[j] + c * fx + s * fz
+        frames[:, k, 1] = pz[j] - s * fx + c * fz
+    return np.column_stack((com_x / total, com_z / total)), frames
 
 
 def _root_joint() -> pin.JointModelComposite:
@@ -117,6 +256,7 @@ def _build(robot: Robot) -> SagittalModel:
         reference[full.joints[full.getJointId(name)].idx_q] = robot.q_nominal[joint.idx_q]
     locked = [full.getJointId(name) for name in robot.joint_names if name not in kept]
     model = pin.buildReducedModel(full, locked, reference)
+    revolute_y = {j for j in range(2, model.njoints) if model.joints[j].shortname() == "JointModelRY"}
     for role in roles:
         primary = model.getJointId(getattr(left, f"{role}_pitch"))
         secondary = model.getJointId(getattr(right, f"{role}_pitch"))
@@ -152,6 +292,7 @@ def _build(robot: Robot) -> SagittalModel:
         full_q_columns=q_cols,
         full_v_columns=v_cols,
         full_signs=tuple(float(leg.sign) for leg in robot.legs for _ in roles),
+        chain=_planar_chain(model, (sole_frames[0], sole_frames[1]), revolute_y),
     )
 
 

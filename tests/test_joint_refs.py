@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -9,10 +11,11 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import robot
-from core import HopDesignerError, HopParams, InvalidParameter, SingularPosture, plan_hop, preset
+from core import HopDesignerError, HopParams, InvalidParameter, SingularPosture, joint_refs, plan_hop, preset
 from core.design import design_params, for_robot
 from core.joint_refs import JointReferences, compute_joint_references
 from core.planner import HopPlan
+from core.sagittal import _planar_chain, planar_kinematics, sagittal_model
 from core.samples import PHASES
 
 SUPPORT = PHASES.index("support")
@@ -162,3 +165,43 @@ def test_any_biped_description_works_talos() -> None:
     assert_accurate(plan, refs, talos, step=3)
     moving = np.flatnonzero(np.ptp(refs.joint_positions, axis=0) > 0.0)
     assert {talos.joint_names[j] for j in moving} == {n for s in talos.sagittal_joints for n in s.joints}
+
+
+@pytest.mark.parametrize("name", ["compliant_biped", "talos"])
+def test_planar_kinematics_is_pinocchio_forward_kinematics(name: str) -> None:
+    r = robot.load(name)
+    sm = sagittal_model(r)
+    assert sm.chain is not None  # every joint rotates about y, every placement is a pure pitch
+    rng = np.random.default_rng(4)
+    q = rng.uniform(-1.5, 1.5, (200, 6)) + np.array([0.0, 0.5, 0.0, 0.0, 0.0, 0.0])
+    com, soles = planar_kinematics(sm.chain, q)
+    data = sm.model.createData()
+    for k, qk in enumerate(q):
+        pin.centerOfMass(sm.model, data, qk)
+        pin.updateFramePlacements(sm.model, data)
+        np.testing.assert_allclose(com[k], data.com[0][[0, 2]], rtol=0.0, atol=2e-15)
+        for i, frame in enumerate(sm.sole_frames):
+            np.testing.assert_allclose(soles[k, i], data.oMf[frame].translation[[0, 2]], rtol=0.0, atol=2e-15)
+
+
+def test_a_chain_out_of_the_sagittal_plane_falls_back_to_pinocchio(
+    default: tuple[HopPlan, JointReferences], biped: robot.Robot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    sm = sagittal_model(biped)
+    model = sm.model.copy()
+    tilted = model.jointPlacements[2]
+    model.jointPlacements[2] = pin.SE3(pin.utils.rotate("x", 1e-3), tilted.translation)
+    assert _planar_chain(model, sm.sole_frames, {5, 6, 7}) is None
+    plan, refs = default
+    monkeypatch.setattr(joint_refs, "sagittal_model", lambda _: dataclasses.replace(sm, chain=None))
+    slow = compute_joint_references(plan, biped)
+    np.testing.assert_array_equal(slow.q, refs.q)
+    np.testing.assert_allclose(slow.com, refs.com, rtol=0.0, atol=1e-15)
+    assert slow.com_error_max == pytest.approx(refs.com_error_max, abs=1e-15)
+
+
+def test_the_predictor_needs_no_refinement_on_the_default_preset(default: tuple[HopPlan, JointReferences]) -> None:
+    # Flight (swinging soles) and the samples after a phase change take one more Newton step in the loop.
+    _, refs = default
+    assert refs.refined_samples == 0
+    assert refs.com_error_max < 1e-13 and refs.sole_error_max < 1e-13
