@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -55,18 +56,24 @@ def _runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
 
 
 def _collect(
-    names: tuple[str, ...], t: FloatArray, values: FloatArray, excess: FloatArray, limit: FloatArray, kind: str
+    names: tuple[str, ...],
+    t: FloatArray,
+    values: FloatArray,
+    excess: FloatArray,
+    limit_of: Callable[[int, int], float],
+    kind: str,
 ) -> list[LimitViolation]:
     out = []
-    for j in np.flatnonzero((excess > _SLACK).any(axis=0)):
-        for first, last in _runs(excess[:, j] > _SLACK):
+    over = excess > _SLACK
+    for j in np.flatnonzero(over.any(axis=0)):
+        for first, last in _runs(over[:, j]):
             worst = first + int(np.argmax(excess[first : last + 1, j]))
             out.append(
                 LimitViolation(
                     joint=names[j],
                     time=float(t[worst]),
                     value=float(values[worst, j]),
-                    limit=float(limit[worst, j]),
+                    limit=limit_of(worst, int(j)),
                     kind=kind,
                     start=float(t[first]),
                     end=float(t[last]),
@@ -87,11 +94,16 @@ def find_limit_violations(
         velocities: (N, n_joints) joint velocities [rad/s].
     """
     names = tuple(robot.joint_names)
-    lower, upper = np.asarray(robot.lower), np.asarray(robot.upper)
-    speed = np.asarray(robot.velocity_limit)
+    lower, upper = np.asarray(robot.lower, dtype=float), np.asarray(robot.upper, dtype=float)
+    speed = np.asarray(robot.velocity_limit, dtype=float)
     below, above = lower - positions, positions - upper
-    pos_limit = np.where(below > above, lower, upper) * np.ones_like(positions)
-    vel_limit = np.sign(velocities) * speed
-    found = _collect(names, t, positions, np.maximum(below, above), pos_limit, "position")
-    found += _collect(names, t, velocities, np.abs(velocities) - speed, vel_limit, "velocity")
+
+    def position_limit(k: int, j: int) -> float:
+        return float(lower[j] if below[k, j] > above[k, j] else upper[j])
+
+    def velocity_limit(k: int, j: int) -> float:
+        return float(np.sign(velocities[k, j]) * speed[j])
+
+    found = _collect(names, t, positions, np.maximum(below, above), position_limit, "position")
+    found += _collect(names, t, velocities, np.abs(velocities) - speed, velocity_limit, "velocity")
     return tuple(sorted(found, key=lambda v: (v.time, v.joint, v.kind)))

@@ -294,28 +294,39 @@ def condition_numbers(K: FloatArray, length: float) -> FloatArray:
     M is the Schur complement of the sole rows of K: the momenta (P_x, P_z, L_y) of a leg motion with
     the sole held fixed. K comes from the unit-mass model (rows P/m, P/m, L_y/m); the last row is also
     divided by ``length`` [m], so that M maps [rad/s] to [m/s] and its condition number does not
-    depend on the choice of units.
+    depend on the choice of units. Vectorised entry by entry over the samples: the eigenvalues of MᵀM
+    in closed form (trigonometric solution of the symmetric 3×3 case), the smallest from det(M)².
     """
-    A_b, A_j, J_b, J_j = K[:, :3, :3], K[:, :3, 3:], K[:, 3:, :3], K[:, 3:, 3:]
+    k = K.reshape(-1, 36).T.copy()  # (36, N): entry (i, j) of every K in row 6i + j
+
+    def e(i: int, j: int) -> FloatArray:
+        return k[6 * i + j]
+
     # With the (PX, PZ, RY) root, J_b = [[1, 0, r_z], [0, 1, −r_x], [0, 0, 1]] (r: base to sole): its
     # inverse only subtracts the ω_y row, scaled, from the two velocity rows.
-    base_solved = J_j.copy()
-    base_solved[:, :2] -= J_b[:, :2, 2:3] * J_j[:, 2:3, :]
-    M = A_j - A_b @ base_solved
-    M = M * np.array([1.0, 1.0, 1.0 / length])[:, None]
-    A = np.swapaxes(M, 1, 2) @ M
-    q = np.trace(A, axis1=1, axis2=2) / 3.0
-    off = A[:, 0, 1] ** 2 + A[:, 0, 2] ** 2 + A[:, 1, 2] ** 2
-    diag = (A[:, 0, 0] - q) ** 2 + (A[:, 1, 1] - q) ** 2 + (A[:, 2, 2] - q) ** 2
-    p = np.sqrt(np.maximum(diag + 2.0 * off, 0.0) / 6.0)
+    solved = [
+        [e(3 + r, 3 + c) - e(3 + r, 2) * e(5, 3 + c) if r < 2 else e(5, 3 + c) for c in range(3)] for r in range(3)
+    ]
+    M = [[e(i, 3 + c) - (e(i, 0) * solved[0][c] + e(i, 1) * solved[1][c] + e(i, 2) * solved[2][c]) for c in range(3)]
+         for i in range(3)]  # fmt: skip
+    M[2] = [m / length for m in M[2]]
+    a = [[M[0][i] * M[0][j] + M[1][i] * M[1][j] + M[2][i] * M[2][j] for j in range(3)] for i in range(3)]  # MᵀM
+    q = (a[0][0] + a[1][1] + a[2][2]) / 3.0
+    d0, d1, d2 = a[0][0] - q, a[1][1] - q, a[2][2] - q
+    a01, a02, a12 = a[0][1], a[0][2], a[1][2]
+    p = np.sqrt(np.maximum(d0**2 + d1**2 + d2**2 + 2.0 * (a01**2 + a02**2 + a12**2), 0.0) / 6.0)
+    det_shifted = d0 * (d1 * d2 - a12**2) - a01 * (a01 * d2 - a12 * a02) + a02 * (a01 * a12 - d1 * a02)
+    det_m = (
+        M[0][0] * (M[1][1] * M[2][2] - M[1][2] * M[2][1])
+        - M[0][1] * (M[1][0] * M[2][2] - M[1][2] * M[2][0])
+        + M[0][2] * (M[1][0] * M[2][1] - M[1][1] * M[2][0])
+    )
     with np.errstate(divide="ignore", invalid="ignore"):
-        B = (A - q[:, None, None] * np.eye(3)) / p[:, None, None]
-        r = np.clip(np.linalg.det(B) / 2.0, -1.0, 1.0)
+        r = np.clip(det_shifted / (2.0 * p**3), -1.0, 1.0)
         phi = np.where(p > 0.0, np.arccos(r) / 3.0, 0.0)
         largest = q + 2.0 * p * np.cos(phi)
         middle = 3.0 * q - largest - (q + 2.0 * p * np.cos(phi + 2.0 * math.pi / 3.0))
-        smallest = np.linalg.det(M) ** 2 / (largest * middle)
-        cond = np.sqrt(largest / smallest)
+        cond = np.sqrt(largest * largest * middle / det_m**2)  # √(λ_max/λ_min), λ_min = det(M)²/(λ_max·λ_mid)
     return np.where(np.isfinite(cond), cond, np.inf)
 
 

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 import robot
 from core import HopDesignerError, HopParams, InvalidParameter, SingularPosture, joint_refs, plan_hop, preset
 from core.design import design_params, for_robot
-from core.joint_refs import JointReferences, compute_joint_references
+from core.joint_refs import JointReferences, compute_joint_references, condition_numbers
 from core.planner import HopPlan
 from core.sagittal import _planar_chain, planar_kinematics, sagittal_model
 from core.samples import PHASES
@@ -205,3 +205,18 @@ def test_the_predictor_needs_no_refinement_on_the_default_preset(default: tuple[
     _, refs = default
     assert refs.refined_samples == 0
     assert refs.com_error_max < 1e-13 and refs.sole_error_max < 1e-13
+
+
+def test_condition_numbers_are_those_of_the_schur_complement() -> None:
+    rng = np.random.default_rng(7)
+    K = rng.normal(size=(300, 6, 6))
+    r = rng.normal(size=(300, 2))
+    K[:, 3:, :3] = 0.0
+    K[:, 3, 0] = K[:, 4, 1] = K[:, 5, 2] = 1.0
+    K[:, 3, 2], K[:, 4, 2] = r[:, 1], -r[:, 0]  # the (PX, PZ, RY) root's sole block
+    length = 0.4
+    M = K[:, :3, 3:] - K[:, :3, :3] @ np.linalg.solve(K[:, 3:, :3], K[:, 3:, 3:])
+    M[:, 2] /= length
+    np.testing.assert_allclose(condition_numbers(K, length), np.linalg.cond(M), rtol=1e-8)
+    K[0, :, 3] = 0.0  # a joint that moves nothing: M loses rank
+    assert condition_numbers(K[:1], length)[0] == np.inf
