@@ -51,7 +51,7 @@ class ChirpExperiment:
 
     Attributes:
         f_start: Start frequency [Hz].
-        f_stop: End frequency [Hz].
+        f_stop: End frequency [Hz]; below ``f_start`` for a down-sweep.
         duration: Sweep (and log) duration [s].
         sweep: ``"logarithmic"`` (constant octaves per second) or ``"linear"`` (constant Hz/s).
         amplitude: Platform acceleration amplitude A [m/s²].
@@ -79,13 +79,15 @@ class ChirpExperiment:
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0.0):
                 raise InvalidParameter(f"{name} must be finite and > 0, got {value!r}")
-        if not (0.0 < self.f_start < self.f_stop):
+        if not (0.0 < self.f_start and 0.0 < self.f_stop and self.f_start != self.f_stop):
             raise InvalidParameter(
-                f"chirp band must satisfy 0 < f_start < f_stop, got {self.f_start} Hz to {self.f_stop} Hz"
+                "chirp band must satisfy 0 < f_start, 0 < f_stop and f_start != f_stop, "
+                f"got {self.f_start} Hz to {self.f_stop} Hz"
             )
-        if not self.f_stop < 0.5 * self.sample_rate:
+        top = max(self.f_start, self.f_stop)
+        if not top < 0.5 * self.sample_rate:
             raise InvalidParameter(
-                f"f_stop = {self.f_stop} Hz must lie below the Nyquist frequency {0.5 * self.sample_rate} Hz"
+                f"the highest chirp frequency {top} Hz must lie below the Nyquist frequency {0.5 * self.sample_rate} Hz"
             )
         if self.sweep not in ("logarithmic", "linear"):
             raise InvalidParameter(f"sweep must be 'logarithmic' or 'linear', got {self.sweep!r}")
@@ -102,7 +104,10 @@ class ChirpExperiment:
 
 
 def chirp_signal(experiment: ChirpExperiment, time: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
-    """Return (instantaneous frequency [Hz], platform acceleration [m/s²]) at ``time`` [s]."""
+    """Return (instantaneous frequency [Hz], platform acceleration [m/s²]) at ``time`` [s].
+
+    Up-sweeps (f_start < f_stop) and down-sweeps alike.
+    """
     e = experiment
     t = np.asarray(time, dtype=float)
     if e.sweep == "linear":

@@ -104,6 +104,20 @@ def test_flags_too_short_band_edge_and_too_noisy(model: ReducedModel) -> None:
     assert not (clean.too_short or clean.peak_at_band_edge or clean.too_noisy or clean.joints_disagree)
 
 
+def test_a_down_sweep_log(model: ReducedModel) -> None:
+    delta1 = solve_modes(model)[0].frequency
+    down = identify_resonance(simulate_chirp_linear(model, ChirpExperiment(f_start=8.0, f_stop=0.25)))
+    assert down.delta1.frequency == pytest.approx(delta1, rel=0.01)
+    assert not (down.too_short or down.peak_at_band_edge or down.too_noisy or down.joints_disagree), down.warnings
+    # Sweeping 8 → 0.6 Hz passes δ₁ 7 s before the end (less than 3 decay times): too short, whereas
+    # the same sweep upwards passes it 23 s before the end.
+    late = identify_resonance(simulate_chirp_linear(model, ChirpExperiment(f_start=8.0, f_stop=0.6)))
+    assert late.too_short
+    assert any(w.startswith("the log is too short: it ends 7 s after the sweep passed δ₁") for w in late.warnings)
+    early = identify_resonance(simulate_chirp_linear(model, ChirpExperiment(f_start=0.6, f_stop=8.0)))
+    assert not early.too_short
+
+
 def test_joints_that_disagree_are_flagged(model: ReducedModel) -> None:
     experiment = ChirpExperiment(duration=20.0)
     a = simulate_chirp_linear(model, experiment)
