@@ -193,23 +193,26 @@ def _integrate(
         V = T[:, 0] / b
         delta = T[:, 1] - 3.0 * T[:, 0]
         return Q[:n] + delta, V, Ks, np.abs(delta).max(axis=1), n
-    Q, S = np.empty((n, 6)), np.empty((n, 6))
-    q, q_done, v_prev = q0.copy(), q0.copy(), np.zeros(6)
-    for k in range(n):
+    U = H * b  # solved in place: u_k = Δt/2·v_k
+    P, Q = np.empty((n + 1, 6)), np.empty((n, 6))  # the Euler predictions q̃_k (one past the end), and q_k
+    P[0] = Q[0] = q0
+    u_prev = U[0]
+    for k, (K, top, bottom, u, q, q_done, q_next) in enumerate(
+        zip(Ks, K_top, K_bottom, U, P[:-1], Q, P[1:], strict=True)
+    ):
         ccm(model, data, q)
-        J = jacobian(model, data, fid, lwa)
-        K = Ks[k]
-        K[:3] = momentum_rows
-        K[3:] = J[0:5:2]
-        x, info = dgesv(K, H[k])[2:]
+        top[:] = momentum_rows
+        bottom[:] = jacobian(model, data, fid, lwa)[0:5:2]
+        info = dgesv(K, u, overwrite_b=1)[3]
         if info != 0:
-            return Q, S, Ks, np.zeros(n), k
-        v = x
+            return Q, U / b, Ks, np.zeros(n), k
         if k:
-            q_done = q_done + b * (v_prev + v)
-        Q[k], S[k] = q_done, v
-        q, v_prev = q_done + dt * v, v
-    return Q, S, Ks, np.zeros(n), n
+            np.add(Q[k - 1], u_prev, out=q_done)  # q_k = q_{k−1} + Δt/2·(v_{k−1} + v_k)
+            q_done += u
+        np.add(q_done, u, out=q_next)  # q̃_{k+1} = q_k + Δt·v_k
+        q_next += u
+        u_prev = u
+    return Q, U / b, Ks, np.zeros(n), n
 
 
 def evaluate(sm: SagittalModel, q: FloatArray) -> tuple[FloatArray, FloatArray]:
