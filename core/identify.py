@@ -20,6 +20,7 @@ from scipy import ndimage, signal
 from core.chirp_log import ChirpLog
 from core.errors import LogError
 from core.modal_fit import (
+    MIN_SIGNIFICANCE,
     OVERSAMPLE,
     FrequencyResponse,
     ModeEstimate,
@@ -60,7 +61,11 @@ class IdentificationResult:
         delta2: Combined second resonance, or None when the sweep does not show it.
         per_joint: (joint, first resonance, second resonance or None) for every joint.
         response: The frequency response the estimates come from.
-        joints_disagree: The joints' δ₁ differ by more than 3σ and more than 1 %.
+        joints_disagree: A joint's own δ₁ lies more than 3σ and more than 1 % from the shared fit's.
+            Only joints the mode clearly moves are compared (own-fit significance, resonant
+            amplitude over residual, at least ``MIN_SIGNIFICANCE``): a joint the mode barely moves
+            (the knees in mode 1) has an own fit biased by the other modes' background, which its
+            uncertainty does not cover.
         peak_at_band_edge: The flanks of the δ₁ peak (δ₁ ± 3ζδ₁, three half-power half-widths)
             reach an edge of the swept band.
         too_short: The log ends less than 3 decay times after the sweep passed δ₁, or holds
@@ -130,10 +135,23 @@ def _candidates(response: FrequencyResponse, oversample: int) -> tuple[NDArray[n
     return peaks, ""
 
 
-def _fit_at(
-    response: FrequencyResponse, peak: int, oversample: int
-) -> tuple[ModeEstimate | None, list[ModeEstimate | None], list[str]]:
-    """The resonance at bin ``peak``: (all joints' estimate, per-joint estimates or None, reasons)."""
+@dataclass(frozen=True)
+class _Mode:
+    """One resonance: the shared fit (uncertainty as fitted and Birge-scaled), per-joint fits, reasons."""
+
+    shared: ModeEstimate
+    fitted: ModeEstimate
+    estimates: list[ModeEstimate | None]
+    reasons: list[str]
+
+
+def _significant(estimates: list[ModeEstimate | None]) -> list[ModeEstimate]:
+    """The joints' own estimates whose mode stands out of their residual (``MIN_SIGNIFICANCE``)."""
+    return [e for e in estimates if e is not None and e.significance >= MIN_SIGNIFICANCE]
+
+
+def _fit_at(response: FrequencyResponse, peak: int, oversample: int) -> tuple[_Mode | None, list[str]]:
+    """The resonance at bin ``peak``, or None with the joints' reasons."""
     estimates: list[ModeEstimate | None] = []
     reasons = []
     bins: list[int] = []
@@ -158,7 +176,7 @@ def _fit_at(
         estimates.append(estimate)
     confirmed = [j for j, e in enumerate(estimates) if e is not None]
     if not confirmed:
-        return None, estimates, reasons
+        return None, reasons
     # The fit window of the joint that shows the peak best; all confirming joints fitted together in it.
     best = min(confirmed, key=lambda j: _relative(estimates[j]))
     try:
@@ -169,13 +187,17 @@ def _fit_at(
         combined = estimates[best]
     if combined is None or abs(combined.frequency - f[peak]) > 0.25 * f[peak]:
         combined = estimates[best]
-    if len(confirmed) > 1 and combined is not None:
-        # Uncertainty scaled by the Birge ratio when the joints scatter more than their uncertainties.
-        values = np.array([e.frequency for e in estimates if e is not None])
-        sigmas = np.array([max(e.uncertainty, 1e-12) for e in estimates if e is not None])
+    assert combined is not None
+    fitted = combined
+    significant = _significant(estimates)
+    if len(significant) > 1:
+        # Uncertainty scaled by the Birge ratio when the joints that show the mode clearly scatter
+        # more than their uncertainties (the others' own fits are biased, see joints_disagree).
+        values = np.array([e.frequency for e in significant])
+        sigmas = np.array([max(e.uncertainty, 1e-12) for e in significant])
         birge = float(np.sqrt(np.sum(((values - combined.frequency) / sigmas) ** 2) / (values.size - 1)))
         combined = dataclasses.replace(combined, uncertainty=combined.uncertainty * max(birge, 1.0))
-    return combined, estimates, reasons
+    return _Mode(combined, fitted, estimates, reasons), reasons
 
 
 def _relative(estimate: ModeEstimate | None) -> float:
@@ -219,36 +241,49 @@ def identify_resonance(log: ChirpLog, oversample: int = OVERSAMPLE) -> Identific
     band = f"{response.band[0]:.4g}-{response.band[1]:.4g} Hz"
     if reason:
         raise LogError(f"no resonance peak in the swept band {band}: {reason}")
-    modes: list[tuple[ModeEstimate, list[ModeEstimate | None], list[str]]] = []
+    modes: list[_Mode] = []
     failures: list[str] = []
     for peak in peaks:
-        combined, estimates, reasons = _fit_at(response, int(peak), oversample)
-        if combined is not None:
-            if not modes or f[peak] > 1.5 * modes[0][0].frequency:
-                modes.append((combined, estimates, reasons))
+        mode, reasons = _fit_at(response, int(peak), oversample)
+        if mode is not None:
+            if not modes or f[peak] > 1.5 * modes[0].shared.frequency:
+                modes.append(mode)
         else:
             failures.extend(reasons)
         if len(modes) == 2:
             break
     if not modes:
         raise LogError(f"no resonance peak in the swept band {band}: " + "; ".join(failures))
-    delta1, firsts, first_reasons = modes[0]
-    seconds: list[ModeEstimate | None] = modes[1][1] if len(modes) > 1 else [None] * len(firsts)
-    delta2 = modes[1][0] if len(modes) > 1 else None
-    warnings = [f"left out of δ₁: {r}" for r in first_reasons]
+    delta1, firsts = modes[0].shared, modes[0].estimates
+    seconds: list[ModeEstimate | None] = modes[1].estimates if len(modes) > 1 else [None] * len(firsts)
+    delta2 = modes[1].shared if len(modes) > 1 else None
+    warnings = [f"left out of δ₁: {r}" for r in modes[0].reasons]
     per_joint = tuple(
         (joint, first, second)
         for joint, first, second in zip(log.joint_names, firsts, seconds, strict=True)
         if first is not None
     )
-    values = np.array([e.frequency for _, e, _ in per_joint])
-    sigmas = np.array([e.uncertainty for _, e, _ in per_joint])
-    spread = np.abs(values[:, None] - values[None, :])
-    joint_sigma = np.sqrt(sigmas[:, None] ** 2 + sigmas[None, :] ** 2)
-    disagree = bool(np.any((spread > 3.0 * joint_sigma) & (spread > 0.01 * delta1.frequency)))
+    # Each joint that shows the mode clearly, against the shared fit (its uncertainty as fitted,
+    # before the Birge scaling that a disagreement itself inflates).
+    fitted = modes[0].fitted
+    outliers = [
+        (joint, e)
+        for joint, e, _ in per_joint
+        if e.significance >= MIN_SIGNIFICANCE
+        and abs(e.frequency - fitted.frequency) > 3.0 * np.hypot(e.uncertainty, fitted.uncertainty)
+        and abs(e.frequency - fitted.frequency) > 0.01 * fitted.frequency
+    ]
+    disagree = bool(outliers)
     if disagree:
-        listing = ", ".join(f"{n} {e.frequency:.4g} ± {e.uncertainty:.2g} Hz" for n, e, _ in per_joint)
-        warnings.append(f"the joints disagree on δ₁ by more than 3σ and 1 %: {listing}")
+        listing = ", ".join(
+            f"{n} {e.frequency:.4g} ± {e.uncertainty:.2g} Hz"
+            for n, e, _ in per_joint
+            if e.significance >= MIN_SIGNIFICANCE
+        )
+        warnings.append(
+            f"the joints disagree on δ₁ by more than 3σ and 1 %: {listing}; "
+            f"off the shared fit {fitted.frequency:.4g} ± {fitted.uncertainty:.2g} Hz: {', '.join(n for n, _ in outliers)}"
+        )
     flank = 3.0 * delta1.damping_ratio * delta1.frequency
     at_edge = bool(delta1.frequency - flank <= f[0] or delta1.frequency + flank >= f[-1])
     if at_edge:

@@ -30,6 +30,7 @@ from core.errors import LogError
 __all__ = [
     "OVERSAMPLE",
     "FrequencyResponse",
+    "ModalFit",
     "ModeEstimate",
     "NoPeak",
     "deflection_envelope",
@@ -47,6 +48,27 @@ FIT_LEVEL = 0.5
 MIN_FIT_HALF_WIDTH = 4
 #: Relative 1σ uncertainty above which the estimate is refused.
 MAX_RELATIVE_UNCERTAINTY = 0.2
+#: Smallest significance (resonant amplitude over residual) of a joint's own fit whose δ is trusted.
+MIN_SIGNIFICANCE = 10.0
+
+
+@dataclass(frozen=True)
+class ModalFit:
+    """The modal model fitted to J joints around one peak.
+
+    Attributes:
+        wn: Natural angular frequency ωₙ [rad/s] (nan when the fit gives no resonance).
+        sigma: 1σ uncertainty of ``wn`` [rad/s] (inf when the fit gives no resonance).
+        zeta: Damping ratio [-].
+        significance: Per joint, shape (J,): the amplitude at ωₙ of the resonant part of the
+            model, |H_j(iωₙ) − b₂ⱼ|, over the rms of that joint's residual (both whitened by
+            √S_xx), see :attr:`ModeEstimate.significance`.
+    """
+
+    wn: float
+    sigma: float
+    zeta: float
+    significance: NDArray[np.float64]
 
 
 @dataclass(frozen=True)
@@ -87,6 +109,10 @@ class ModeEstimate:
         peak_frequency: Frequency of the largest amplitude, interpolated between bins [Hz].
         damping_ratio: Damping ratio of the fitted mode [-].
         peak_amplitude: |H| at the peak [rad per excitation unit].
+        significance: How far the mode stands out of the fit's residual in the reference joint: the
+            amplitude at δ of the resonant part of the fitted model (without its constant
+            background) over the rms residual of the fit, both in √S_xx-whitened units. Below
+            :data:`MIN_SIGNIFICANCE` the joint's δ is not trusted to be compared with others.
     """
 
     frequency: float
@@ -94,6 +120,7 @@ class ModeEstimate:
     peak_frequency: float
     damping_ratio: float
     peak_amplitude: float
+    significance: float = float("inf")
 
 
 def frequency_response(log: ChirpLog, oversample: int = OVERSAMPLE) -> FrequencyResponse:
@@ -156,7 +183,7 @@ def deflection_envelope(log: ChirpLog) -> NDArray[np.float64]:
 
 def fit_modal(
     w: NDArray[np.float64], h: NDArray[np.complex128], weight: NDArray[np.float64], oversample: int
-) -> tuple[float, float, float]:
+) -> ModalFit:
     """Fit H_j = (b₀ⱼ + b₁ⱼs + b₂ⱼs²)/(s² + a₁s + a₀) on s = iw, one denominator for all joints.
 
     Args:
@@ -166,7 +193,7 @@ def fit_modal(
         oversample: Zero-padding factor (bins per independent bin), to scale the covariance.
 
     Returns:
-        (ωₙ [rad/s], σ(ωₙ) [rad/s], ζ); (nan, inf, nan) when the fit gives no resonance.
+        ωₙ, σ(ωₙ), ζ and each joint's significance; ωₙ = nan, σ = inf when the fit gives no resonance.
     """
     h = h.reshape(w.size, -1)
     joints = h.shape[1]
@@ -200,18 +227,27 @@ def fit_modal(
         converged = np.max(np.abs(denominator - previous) / np.abs(denominator)) < 1e-7
         if converged and np.allclose(level, previous_level, rtol=1e-2):
             break
+    failed = ModalFit(float("nan"), float("inf"), float("nan"), np.zeros(joints))
     if not (a0 > 0.0 and np.isfinite(a0) and np.isfinite(a1)):
-        return float("nan"), float("inf"), float("nan")
+        return failed
     flat_residual = target - real_design @ params
     dof = max(real_design.shape[0] - real_design.shape[1], 1)
     variance = float(flat_residual @ flat_residual) / dof * oversample
     try:
         covariance = variance * np.linalg.inv(real_design.T @ real_design)
     except np.linalg.LinAlgError:
-        return float("nan"), float("inf"), float("nan")
+        return failed
     wn = float(np.sqrt(a0))
     sigma = float(np.sqrt(max(covariance[0, 0], 0.0))) / (2.0 * wn)
-    return wn, sigma, a1 / (2.0 * wn)
+    # Significance: the resonant part N/D − b₂ at ωₙ, (b₀ − b₂a₀ + iωₙ(b₁ − b₂a₁)) / (ia₁ωₙ), against
+    # the rms residual, both whitened by √S_xx.
+    b = (params[2::2] + 1j * params[3::2]).reshape(joints, 3)
+    denominator = s**2 + a1 * s + a0
+    model = (b[:, 0, None] + b[:, 1, None] * s + b[:, 2, None] * s**2) / denominator
+    rms = np.sqrt(np.mean(np.abs(weight * (h.T - model)) ** 2, axis=1))
+    resonant = np.abs(b[:, 0] - b[:, 2] * a0 + 1j * wn * (b[:, 1] - b[:, 2] * a1)) / max(abs(a1) * wn, 1e-300)
+    significance = resonant * float(np.interp(wn, w, weight)) / np.maximum(rms, 1e-300)
+    return ModalFit(wn, sigma, a1 / (2.0 * wn), significance)
 
 
 class NoPeak(Exception):
@@ -261,8 +297,8 @@ def mode_at(
     f = response.frequency
     h = response.response[window][:, joints]
     weight = np.sqrt(response.excitation_power[window])
-    wn, sigma, zeta = fit_modal(2.0 * np.pi * f[window], h, weight, oversample)
-    delta, uncertainty = wn / (2.0 * np.pi), sigma / (2.0 * np.pi)
+    fit = fit_modal(2.0 * np.pi * f[window], h, weight, oversample)
+    delta, uncertainty, zeta = fit.wn / (2.0 * np.pi), fit.sigma / (2.0 * np.pi), fit.zeta
     peak_frequency = _peak_frequency(response, joints[reference], peaks[reference])
     if not (np.isfinite(delta) and 0.0 < zeta < 1.0 and response.band[0] <= delta <= response.band[1]):
         raise NoPeak(
@@ -275,4 +311,4 @@ def mode_at(
             f"more than {100 * MAX_RELATIVE_UNCERTAINTY:g} %"
         )
     peak_amplitude = float(response.amplitude[peaks[reference], joints[reference]])
-    return ModeEstimate(delta, uncertainty, peak_frequency, zeta, peak_amplitude)
+    return ModeEstimate(delta, uncertainty, peak_frequency, zeta, peak_amplitude, float(fit.significance[reference]))

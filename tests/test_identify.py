@@ -13,6 +13,7 @@ from core.chirp_log import ChirpLog
 from core.chirp_sim import ChirpExperiment, simulate_chirp, simulate_chirp_linear
 from core.errors import LogError
 from core.identify import deflection_envelope, identify_resonance
+from core.modal_fit import MIN_SIGNIFICANCE
 from core.resonance import ReducedModel, reduced_model, resonance_frequencies, solve_modes
 
 
@@ -102,6 +103,38 @@ def test_flags_too_short_band_edge_and_too_noisy(model: ReducedModel) -> None:
     assert noisy.too_noisy
     clean = identify_resonance(simulate_chirp_linear(model, ChirpExperiment()))
     assert not (clean.too_short or clean.peak_at_band_edge or clean.too_noisy or clean.joints_disagree)
+
+
+def test_joints_from_robots_with_different_ankles_are_flagged(model: ReducedModel) -> None:
+    # Left leg from the paper's robot, right leg from one with a 10 % stiffer ankle (δ₁ 4 % higher).
+    experiment = ChirpExperiment(duration=20.0)
+    a = simulate_chirp_linear(model, experiment)
+    b = simulate_chirp_linear(_scaled(model, 1.1, 1.0), experiment)
+    columns = [a.deflections[:, 0], b.deflections[:, 1], a.deflections[:, 2], b.deflections[:, 3]]
+    result = identify_resonance(ChirpLog(a.time, a.frequency, np.column_stack(columns), a.joint_names, a.excitation))
+    assert result.joints_disagree
+    (warning,) = [w for w in result.warnings if w.startswith("the joints disagree")]
+    assert "l_ankle_pitch 1.12" in warning and "r_ankle_pitch 1.2" in warning
+    own = {joint: e.frequency for joint, e, _ in result.per_joint}
+    assert own["l_ankle_pitch"] == pytest.approx(solve_modes(model)[0].frequency, rel=0.01)
+    assert own["r_ankle_pitch"] == pytest.approx(solve_modes(_scaled(model, 1.1, 1.0))[0].frequency, rel=0.01)
+
+
+@pytest.mark.parametrize(("stiffness", "seed"), [("soft", 0), ("soft", 3), ("paper", 2)])
+def test_joints_the_mode_barely_moves_do_not_raise_the_disagreement(
+    model: ReducedModel, stiffness: str, seed: int
+) -> None:
+    # ζ = 0.1 with noise: the knees' own fits of mode 1 are biased by mode 2's background (these
+    # seeds flagged a disagreement when every joint's own fit was compared); they are not significant.
+    scaled = _scaled(model, *STIFFNESS[stiffness])
+    result = identify_resonance(
+        simulate_chirp_linear(scaled, ChirpExperiment(duration=30.0, damping=0.1, noise=2e-4, seed=seed))
+    )
+    assert not result.joints_disagree, result.warnings
+    significance = {joint: e.significance for joint, e, _ in result.per_joint}
+    assert min(significance["l_ankle_pitch"], significance["r_ankle_pitch"]) >= MIN_SIGNIFICANCE
+    assert max(significance.get("l_knee_pitch", 0.0), significance.get("r_knee_pitch", 0.0)) < MIN_SIGNIFICANCE
+    assert result.delta1.frequency == pytest.approx(solve_modes(scaled)[0].frequency, rel=0.01)
 
 
 def test_a_down_sweep_log(model: ReducedModel) -> None:
