@@ -15,6 +15,7 @@ Run: ``.venv/bin/python bench/bench_joint_refs.py [--hops 10] [--rate 1000] [--r
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
@@ -39,7 +40,16 @@ def _best(fn, repeat: int) -> tuple[float, JointReferences]:  # type: ignore[no-
 def newton_references(
     r: robot.Robot, targets: np.ndarray, rates: np.ndarray, q0: np.ndarray, tol: float
 ) -> tuple[np.ndarray, np.ndarray, int]:
-    """Per-sample Newton IK on the full model; return q (N, nq), v (N, 6) reduced, iterations in all."""
+    """Per-sample Newton IK on the full model; return q (N, nq), v (N, 6) reduced, iterations in all.
+
+    A generic IK, fair and not wasteful: at each sample, warm-started from the previous sample's
+    solution, Newton iterations on the six targets (CoM x, z; sole x, z, pitch; base pitch) over the six
+    synchronized sagittal increments S of the full free-flyer model. Each iteration is one Pinocchio
+    pass (``jacobianCenterOfMass``, which also fills the joint Jacobians and placements), the sole's
+    placement and Jacobian, one 6×6 solve and ``pin.integrate``; it stops once every error is within
+    ``tol`` (the momentum method's own CoM error), and the converged task Jacobian gives v by one more
+    solve.
+    """
     model, data = r.model, r.model.createData()
     S = np.zeros((model.nv, 6))  # increments: base local vx, vz, wy, then (ankle, knee, hip) in sync
     S[0, 0], S[2, 1], S[4, 2] = 1.0, 1.0, 1.0
@@ -54,8 +64,7 @@ def newton_references(
     q, iterations = q0.copy(), 0
 
     def task(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        J_com = pin.jacobianCenterOfMass(model, data, q, False)
-        pin.computeJointJacobians(model, data, q)
+        J_com = pin.jacobianCenterOfMass(model, data, q, False)  # also fills data.J, data.oMi
         pin.updateFramePlacement(model, data, sole)
         J_sole = pin.getFrameJacobian(model, data, sole, pin.LOCAL_WORLD_ALIGNED)
         R = data.oMf[sole].rotation
@@ -126,6 +135,7 @@ def main() -> None:
         f"max |q_newton − q_momentum| {np.max(np.abs(Q[:, 7:] - refs.q[:, 7:])):.2e} rad"
     )
     print(f"speed-up of the momentum method over Newton IK: {t_nw / t_fb:.1f}×")
+    print("load averages (1, 5, 15 min): " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
 
 
 if __name__ == "__main__":

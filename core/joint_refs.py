@@ -17,10 +17,16 @@ Two integrators, one Pinocchio evaluation per sample:
   (explicit trapezoidal rule). Its CoM and sole drift are reported, not corrected.
 * ``"feedback"`` (default): a second-order predictor q̃_k = q_{k-1} + Δt(3/2 v_{k-1} − 1/2 v_{k-2}),
   then one Newton step on the CoM and sole position errors of q̃_k with the same matrix K
-  (the L_y row has no position and keeps the predictor's value). Samples whose Newton step was large
-  (fast swings) are refined to convergence after the loop. Nothing drifts.
+  (the L_y row has no position and keeps the predictor's value). Where the plan says the predictor
+  cannot be accurate (in flight, where the soles swing fast, and just after a phase change, where the
+  planned accelerations jump), one more Newton step comes first, so that v_k is solved at the
+  converged q_k. Samples whose last Newton step was still large, or whose FK error is, are refined to
+  convergence after the loop (none on the default preset). Nothing drifts.
 
-The exported references are measured by forward kinematics afterwards (CoM, both soles).
+The exported references are measured by forward kinematics afterwards (CoM, both soles), vectorised
+over the samples (:func:`core.sagittal.planar_kinematics`, independent of the loop's Pinocchio
+evaluations; tested against Pinocchio's own FK), or by Pinocchio per sample for a chain that leaves
+the sagittal plane.
 """
 
 from __future__ import annotations
