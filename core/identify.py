@@ -42,8 +42,10 @@ __all__ = [
 
 #: Smallest ratio of the peak amplitude to the band's smallest amplitude that counts as a peak.
 MIN_PEAK_CONTRAST = 1.5
-#: Prominence (amplitude ratio) a peak of the smoothed response needs to be a candidate.
-MIN_PROMINENCE = 2.0
+#: Prominence (amplitude ratio, 1 dB) a peak of the smoothed response needs to be a candidate. Small:
+#: a weakly excited mode can sit on the quasi-static background of the next mode (the soft-ankle
+#: robot's first mode rises only 2-4 dB above it); the noise criterion and the modal fit reject ripple.
+MIN_PROMINENCE = 1.12
 #: Smallest amplitude of a candidate peak relative to the joint's largest amplitude (-20 dB).
 MIN_RELATIVE_PEAK = 0.1
 #: Rise over its base (in noise levels of |H|) a candidate peak needs.
@@ -111,26 +113,42 @@ def _candidates(response: FrequencyResponse, oversample: int) -> tuple[NDArray[n
             f"flat response: the largest amplitude is only {listing} times the smallest "
             f"(a peak needs {MIN_PEAK_CONTRAST:g})"
         )
-    # Every joint's own peaks (6 dB prominent, within 20 dB of that joint's largest amplitude, and
-    # standing NOISE_PROMINENCE noise levels above their base), merged.
+    # Every joint's own peaks (MIN_PROMINENCE prominent, within 20 dB of that joint's largest
+    # amplitude, and standing NOISE_PROMINENCE noise levels above their base), merged.
     noise = _noise_level(response, oversample)
     found = []
+    # The peak that comes closest to the criteria: (shortfall, joint, bin, prominence, rise in noise levels).
+    closest: tuple[float, int, int, float, float] | None = None
     for j in range(smooth.shape[1]):
-        peaks, properties = signal.find_peaks(
-            np.log(np.maximum(smooth[:, j], 1e-300)), prominence=np.log(MIN_PROMINENCE)
-        )
-        rise = smooth[peaks, j] * -np.expm1(-properties["prominences"])
-        keep = (smooth[peaks, j] >= MIN_RELATIVE_PEAK * np.max(smooth[:, j])) & (
-            rise >= NOISE_PROMINENCE * noise[peaks, j]
-        )
+        peaks, properties = signal.find_peaks(np.log(np.maximum(smooth[:, j], 1e-300)), prominence=0.0)
+        prominence = np.exp(properties["prominences"])
+        rise = smooth[peaks, j] * -np.expm1(-properties["prominences"]) / np.maximum(noise[peaks, j], 1e-300)
+        high = smooth[peaks, j] >= MIN_RELATIVE_PEAK * np.max(smooth[:, j])
+        keep = high & (prominence >= MIN_PROMINENCE) & (rise >= NOISE_PROMINENCE)
         found.append(peaks[keep])
+        shortfall = np.minimum(np.log(prominence) / np.log(MIN_PROMINENCE), rise / NOISE_PROMINENCE)
+        for i in np.flatnonzero(high):
+            if closest is None or shortfall[i] > closest[0]:
+                closest = (float(shortfall[i]), j, int(peaks[i]), float(prominence[i]), float(rise[i]))
     peaks = np.unique(np.concatenate(found)).astype(np.intp)
     if peaks.size == 0:
         largest = np.argmax(smooth / np.max(smooth, axis=0), axis=0)
         edge = "lower" if np.median(largest) < smooth.shape[0] // 2 else "upper"
+        needs = (
+            f"a peak needs {20 * np.log10(MIN_PROMINENCE):.0f} dB and {NOISE_PROMINENCE:g} noise levels, "
+            f"within {-20 * np.log10(MIN_RELATIVE_PEAK):.0f} dB of the joint's largest amplitude"
+        )
+        if closest is None:
+            found_text = f"the response has no local peak ({needs})"
+        else:
+            _, j, k, prominence_k, rise_k = closest
+            found_text = (
+                f"the most prominent, at {response.frequency[k]:.4g} Hz in {response.joint_names[j]}, rises "
+                f"{20 * np.log10(prominence_k):.2g} dB and {rise_k:.2g} noise levels above its base ({needs})"
+            )
         return peaks, (
-            f"no peak stands {20 * np.log10(MIN_PROMINENCE):.0f} dB out of the response; the largest amplitude "
-            f"lies at the {edge} edge of the band (sweep wider if the resonance lies beyond)"
+            f"no peak stands out of the response: {found_text}; the largest amplitude lies at the {edge} "
+            "edge of the band (sweep wider if the resonance lies beyond)"
         )
     return peaks, ""
 
