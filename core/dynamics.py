@@ -23,7 +23,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
-from scipy.linalg.lapack import dgesv
 
 from core.errors import InvalidParameter
 from core.sagittal import SagittalModel, sagittal_model, to_full_acceleration
@@ -39,7 +38,6 @@ FloatArray = NDArray[np.float64]
 #: Share of the allowed spring deflection above which a warning says it is near its limit [-].
 DEFLECTION_WARNING = 0.9
 _MIN_LOAD = 1e-6  # [N] vertical force below which the ZMP is undefined
-_DIRECTION_STEP = 1e-6  # [s] of the central difference of K along v
 
 
 @dataclass(frozen=True)
@@ -98,56 +96,74 @@ class DynamicsCheck:
 
 
 def _accelerations(sm: SagittalModel, Q: FloatArray, V: FloatArray, Hdot: FloatArray) -> FloatArray:
-    """Reduced accelerations (N, 6) from K(q)·a = ḣ − K̇(q, v)·v, K̇·v by a central difference along v.
+    """Reduced accelerations (N, 6) from K(q)·a = ḣ − K̇(q, v)·v.
 
     This is the time derivative of the momentum equation that the references satisfy, so it holds
-    across the phase boundaries where the planned accelerations jump (no differencing in time).
+    across the phase boundaries where the planned accelerations jump (no differencing in time). K̇·v
+    is the velocity-product (drift) term, exact from Pinocchio: the centroidal momentum's time
+    variation at a = 0 (rows ḟ_x, ḟ_z, L̇_y) and the sole's classical acceleration at a = 0 (rows
+    a_x, a_z, ω̇_y, world-aligned). The systems are solved together at the end.
     """
     model, data, fid = sm.model, sm.data, sm.sole_frames[0]
     ccm, jacobian, lwa = pin.computeCentroidalMap, pin.getFrameJacobian, pin.LOCAL_WORLD_ALIGNED
+    drift, classical = pin.computeCentroidalMomentumTimeVariation, pin.getFrameClassicalAcceleration
+    n = Q.shape[0]
     ccm(model, data, Q[0])
     momentum_rows = data.Ag[0:5:2]  # live view
-    K, K_plus, K_minus = np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6))
-    steps = _DIRECTION_STEP / np.maximum(np.max(np.abs(V), axis=1), 1.0)
-    A = np.empty_like(V)
-    for k in range(Q.shape[0]):
-        q, v, eps = Q[k], V[k], steps[k]
-        for point, target in ((q + eps * v, K_plus), (q - eps * v, K_minus), (q, K)):
-            ccm(model, data, point)
-            target[:3] = momentum_rows
-            target[3:] = jacobian(model, data, fid, lwa)[0:5:2]
-        A[k] = dgesv(K, Hdot[k] - (K_plus - K_minus) @ v / (2.0 * eps))[2]
-    return A
+    Ks, D, zero = np.empty((n, 6, 6)), np.empty((n, 2, 6)), np.zeros(model.nv)
+    for q, v, K, momentum_drift, sole_drift in zip(Q, V, Ks, D[:, 0], D[:, 1], strict=True):
+        ccm(model, data, q)
+        K[:3] = momentum_rows
+        K[3:] = jacobian(model, data, fid, lwa)[0:5:2]
+        momentum_drift[:] = drift(model, data, q, v, zero).vector  # needs the kinematics at (q, v, 0) ...
+        sole_drift[:] = classical(model, data, fid, lwa).vector  # ... that this reads
+    rhs = Hdot.copy()
+    rhs[:, 0:3] -= D[:, 0, 0:5:2]
+    rhs[:, 3:6] -= D[:, 1, 0:5:2]
+    return np.linalg.solve(Ks, rhs[..., None])[..., 0].astype(np.float64, copy=False)
+
+
+def _support_weights(robot: Robot) -> FloatArray:
+    """(nv,) how many soles each velocity coordinate moves (the columns of their WORLD frame Jacobians)."""
+    model = robot.model
+    weights = np.zeros(model.nv)
+    for leg in robot.legs:
+        for j in model.supports[model.frames[leg.sole_frame_id].parentJoint][1:]:
+            joint = model.joints[j]
+            weights[joint.idx_v : joint.idx_v + joint.nv] += 1.0
+    return weights
 
 
 def _wrenches(robot: Robot, q: FloatArray, v: FloatArray, a: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Return the base wrench (N, 6) at the world origin, world axes, and the joint torques (N, n_joints)."""
+    """Return the base wrench (N, 6) at the world origin, world axes, and the joint torques (N, n_joints).
+
+    A sole's WORLD frame Jacobian is the joint Jacobian's columns of the joints that support it, so the
+    sum of both soles' is the joint Jacobian weighted by :func:`_support_weights`.
+    """
     model, data = robot.model, robot.model.createData()
     n = q.shape[0]
-    tau = np.empty((n, model.nv))
-    soles = [leg.sole_frame_id for leg in robot.legs]
-    J_sum = np.empty((n, 6, model.nv))
-    rnea, jacobians, frame_jacobian, world = pin.rnea, pin.computeJointJacobians, pin.getFrameJacobian, pin.WORLD
-    for k in range(n):
-        tau[k] = rnea(model, data, q[k], v[k], a[k])
-        jacobians(model, data, q[k])
-        J_sum[k] = frame_jacobian(model, data, soles[0], world) + frame_jacobian(model, data, soles[1], world)
+    tau, J = np.empty((n, model.nv)), np.empty((n, 6, model.nv))
+    rnea, jacobians = pin.rnea, pin.computeJointJacobians
+    for qk, vk, ak, tau_k, J_k in zip(q, v, a, tau, J, strict=True):
+        tau_k[:] = rnea(model, data, qk, vk, ak)
+        J_k[:] = jacobians(model, data, qk)
     # The free flyer's rows are the wrench in the base frame about its origin: rotate it to the world
     # axes (quaternion x, y, z, w of q[3:7]) and move it to the world origin.
     x, y, z, w = q[:, 3], q[:, 4], q[:, 5], q[:, 6]
-    R = np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], axis=-1),
-            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], axis=-1),
-            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], axis=-1),
-        ],
-        axis=1,
-    )
-    force = np.einsum("kij,kj->ki", R, tau[:, 0:3])
-    moment = np.einsum("kij,kj->ki", R, tau[:, 3:6]) + np.cross(q[:, 0:3], force)
-    wrench = np.hstack((force, moment))
-    contact_torque = 0.5 * np.einsum("kij,ki->kj", J_sum, wrench)  # each sole takes half the wrench
-    return wrench, tau[:, 6:] - contact_torque[:, 6:]
+    R = np.empty((n, 3, 3))
+    R[:, 0, 0], R[:, 0, 1], R[:, 0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
+    R[:, 1, 0], R[:, 1, 1], R[:, 1, 2] = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
+    R[:, 2, 0], R[:, 2, 1], R[:, 2, 2] = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
+    wrench = np.empty((n, 6))
+    force, moment = wrench[:, 0:3], wrench[:, 3:6]
+    np.matmul(R, tau[:, 0:3, None], out=force[..., None])
+    np.matmul(R, tau[:, 3:6, None], out=moment[..., None])
+    p = q[:, 0:3]
+    moment[:, 0] += p[:, 1] * force[:, 2] - p[:, 2] * force[:, 1]  # + p × f
+    moment[:, 1] += p[:, 2] * force[:, 0] - p[:, 0] * force[:, 2]
+    moment[:, 2] += p[:, 0] * force[:, 1] - p[:, 1] * force[:, 0]
+    contact_torque = np.matmul(wrench[:, None, :], J[:, :, 6:])[:, 0] * (0.5 * _support_weights(robot)[6:])
+    return wrench, tau[:, 6:] - contact_torque  # each sole takes half the wrench
 
 
 def check_dynamics(plan: HopPlan, refs: JointReferences, robot: Robot) -> DynamicsCheck:

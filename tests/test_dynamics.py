@@ -9,9 +9,10 @@ import pytest
 import robot
 from core import HopParams, InvalidParameter, plan_hop, preset
 from core.design import for_robot
-from core.dynamics import DynamicsCheck, check_dynamics
+from core.dynamics import DynamicsCheck, _accelerations, _support_weights, check_dynamics
 from core.joint_refs import JointReferences, compute_joint_references
 from core.planner import HopPlan
+from core.sagittal import sagittal_model
 
 
 @pytest.fixture(scope="module")
@@ -104,3 +105,36 @@ def test_references_from_another_plan_are_refused(
     other = plan_hop(for_robot(HopParams(hops=1), biped))
     with pytest.raises(InvalidParameter, match="samples"):
         check_dynamics(other, refs, biped)
+
+
+@pytest.mark.parametrize("name", ["compliant_biped", "talos"])
+def test_drift_terms_are_the_derivative_of_k_along_v(name: str) -> None:
+    # K̇·v from Pinocchio's momentum time variation and the sole's classical acceleration at a = 0.
+    r = robot.load(name)
+    sm = sagittal_model(r)
+    rng = np.random.default_rng(3)
+    data = sm.model.createData()
+
+    def K_at(q: np.ndarray) -> np.ndarray:
+        pin.computeCentroidalMap(sm.model, data, q)
+        J = pin.getFrameJacobian(sm.model, data, sm.sole_frames[0], pin.LOCAL_WORLD_ALIGNED)
+        return np.vstack((data.Ag[0:5:2], J[0:5:2]))
+
+    for _ in range(5):
+        q = np.array([0.0, 0.45, 0.0, 0.0, 0.0, 0.0]) + rng.uniform(-0.4, 0.4, 6)
+        v, h = rng.normal(size=6), rng.normal(size=6)
+        eps = 1e-6
+        K_dot_v = (K_at(q + eps * v) - K_at(q - eps * v)) @ v / (2.0 * eps)
+        a = _accelerations(sm, q[None], v[None], h[None])[0]
+        np.testing.assert_allclose(K_at(q) @ a, h - K_dot_v, rtol=0.0, atol=1e-7)
+
+
+@pytest.mark.parametrize("name", ["compliant_biped", "talos"])
+def test_both_soles_world_jacobians_are_the_weighted_joint_jacobian(name: str) -> None:
+    r = robot.load(name)
+    model, data = r.model, r.model.createData()
+    q = r.q_nominal.copy()
+    q[7:] += np.random.default_rng(5).uniform(-0.3, 0.3, model.nq - 7)
+    J = pin.computeJointJacobians(model, data, q).copy()
+    both = sum(pin.getFrameJacobian(model, data, leg.sole_frame_id, pin.WORLD) for leg in r.legs)
+    np.testing.assert_array_equal(both, J * _support_weights(r))
