@@ -9,6 +9,8 @@ produce the same motion) by Newton iterations on the robot's full free-flyer mod
 the previous sample, until its CoM error is at least as small as the momentum method's; its joint
 velocities come from one more Jacobian solve. Both are measured by forward kinematics afterwards.
 
+Every timing is the best of ``--repeat`` runs.
+
 Run: ``.venv/bin/python bench/bench_joint_refs.py [--hops 10] [--rate 1000] [--repeat 3]``
 """
 
@@ -17,6 +19,8 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from collections.abc import Callable
+from typing import TypeVar
 
 import numpy as np
 import pinocchio as pin
@@ -24,10 +28,13 @@ import pinocchio as pin
 import robot
 from core import plan_hop, preset
 from core.design import for_robot
-from core.joint_refs import JointReferences, compute_joint_references
+from core.joint_refs import compute_joint_references
+
+T = TypeVar("T")
 
 
-def _best(fn, repeat: int) -> tuple[float, JointReferences]:  # type: ignore[no-untyped-def]
+def _best(fn: Callable[[], T], repeat: int) -> tuple[float, T]:
+    """Best wall time [s] of ``repeat`` calls of ``fn``, and its result."""
     best, out = np.inf, None
     for _ in range(repeat):
         start = time.perf_counter()
@@ -123,15 +130,18 @@ def main() -> None:
     targets = np.column_stack((s.com_x, s.com_z, s.foot_x, s.foot_z, zeros, refs.base[:, 2]))
     rates = np.column_stack((s.com_vx, s.com_vz, s.foot_vx, s.foot_vz, zeros, refs.base_velocity[:, 2]))
     tol = max(refs.com_error_max, 1e-14)
-    start = time.perf_counter()
-    Q, _, iterations = newton_references(r, targets, rates, refs.q[0], tol)
-    t_nw = time.perf_counter() - start
+    t_nw, (Q, _, iterations) = _best(lambda: newton_references(r, targets, rates, refs.q[0], tol), args.repeat)
     data = r.model.createData()
-    com = np.array([pin.centerOfMass(r.model, data, q) for q in Q])
+    com, sole = np.empty((n, 3)), np.empty((n, 3))
+    for k, q in enumerate(Q):
+        com[k] = pin.centerOfMass(r.model, data, q)
+        sole[k] = pin.updateFramePlacement(r.model, data, r.legs[0].sole_frame_id).translation
     newton_error = float(np.max(np.hypot(com[:, 0] - s.com_x, com[:, 2] - s.com_z)))
+    sole_error = np.hypot(sole[:, 0] - s.foot_x, sole[:, 2] - s.foot_z)
+    newton_sole = float(sole_error[s.in_contact].max())
     print(
         f"Newton IK per sample (full model): {t_nw / n * 1e6:6.2f} µs/sample ({t_nw * 1e3:.1f} ms), "
-        f"{iterations / n:.2f} iterations/sample, CoM error max {newton_error:.2e} m, "
+        f"{iterations / n:.2f} iterations/sample, CoM error max {newton_error:.2e} m, support sole {newton_sole:.2e} m, "
         f"max |q_newton − q_momentum| {np.max(np.abs(Q[:, 7:] - refs.q[:, 7:])):.2e} rad"
     )
     print(f"speed-up of the momentum method over Newton IK: {t_nw / t_fb:.1f}×")

@@ -161,7 +161,7 @@ def _integrate(
         T[:, 1] += X
         Q = np.empty((n + 1, 6))  # the predictions q̃_k, and one past the end
         Q[0] = q0
-        u_prev, K_pre, r_pre = np.zeros(6), np.empty((6, 6)), np.zeros(6)
+        u_prev, K_pre, r_pre, more = np.zeros(6), np.empty((6, 6)), np.zeros(6), extra.tolist()
         rows = zip(
             Ks,
             K_top,
@@ -176,7 +176,7 @@ def _integrate(
             strict=True,
         )
         for k, (K, top, bottom, rhs, u, y, rhs_com, rhs_sole, q, q_next) in enumerate(rows):
-            if extra[k]:
+            if more[k]:
                 ccm(model, data, q)
                 K_pre[:3] = momentum_rows
                 K_pre[3:] = jacobian(model, data, fid, lwa)[0:5:2]
@@ -190,7 +190,7 @@ def _integrate(
             bottom[:] = jacobian(model, data, fid, lwa)[0:5:2]
             rhs_com -= com_xz
             rhs_sole -= sole_xz
-            info = dgesv(K, rhs, overwrite_b=1)[3]  # the solution replaces rhs (in place)
+            info = dgesv(K, rhs, 0, 1)[3]  # overwrite_b: the solution replaces rhs (in place)
             if info != 0:
                 return Q[:n], T[:, 0] / b, Ks, np.zeros(n), k
             np.add(q, y, out=q_next)
@@ -209,7 +209,7 @@ def _integrate(
         ccm(model, data, q)
         top[:] = momentum_rows
         bottom[:] = jacobian(model, data, fid, lwa)[0:5:2]
-        info = dgesv(K, u, overwrite_b=1)[3]
+        info = dgesv(K, u, 0, 1)[3]  # overwrite_b: in place
         if info != 0:
             return Q, U / b, Ks, np.zeros(n), k
         if k:
