@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from core import HopParams, HopPlan, PlanSamples
+from core.export import render_export
 from core.pipeline import Design, design_hop
 
-__all__ = ["FULL_RATE_HZ", "PREVIEW_RATE_HZ", "DesignView", "compute_view"]
+__all__ = ["FULL_RATE_HZ", "PREVIEW_RATE_HZ", "DesignView", "compute_view", "export_files"]
 
 #: Rate of the references on release and for export [Hz].
 FULL_RATE_HZ = 1000.0
@@ -38,8 +41,18 @@ class DesignView:
     samples: PlanSamples
     rate_hz: float
     final: bool
-    extra: dict[str, float] = field(default_factory=dict)
-    extra_arrays: dict[str, NDArray[np.float64]] = field(default_factory=dict)
+    extra: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
+    extra_arrays: Mapping[str, NDArray[np.float64]] = field(default_factory=lambda: MappingProxyType({}))
+
+    def __post_init__(self) -> None:
+        """Freeze the mappings (read-only views) and the arrays (not writeable)."""
+        arrays = {}
+        for name, array in self.extra_arrays.items():
+            frozen = np.array(array, dtype=float)
+            frozen.setflags(write=False)
+            arrays[name] = frozen
+        object.__setattr__(self, "extra", MappingProxyType(dict(self.extra)))
+        object.__setattr__(self, "extra_arrays", MappingProxyType(arrays))
 
     @property
     def params(self) -> HopParams:
@@ -103,3 +116,18 @@ def compute_view(params: HopParams, robot: Any, rate_hz: float, final: bool) -> 
         "elastic_energy": energy_total,
     }
     return DesignView(design, samples, rate_hz, final, extra, arrays)
+
+
+def export_files(params: HopParams, robot: Any, rate_hz: float, shown: DesignView | None) -> dict[str, bytes]:
+    """The files ``hop-designer export`` writes for ``params`` (on ``robot``'s mass and sole) at ``rate_hz``.
+
+    The ``shown`` view is reused when it is that very design, final, at that rate: no recomputation.
+
+    Raises:
+        HopDesignerError: When the design is infeasible or its references fail.
+    """
+    if shown is not None and shown.final and shown.rate_hz == rate_hz and shown.params == params:
+        design = shown.design
+    else:
+        design = compute_view(params, robot, rate_hz, final=True).design
+    return dict(render_export(design.plan, design.refs, design.dynamics, robot))

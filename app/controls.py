@@ -64,6 +64,12 @@ class Controls:
     Programmatic changes (presets, loading a file, showing a derived value) do not fire the change
     callbacks; a user's change fires them once with the key that changed.
 
+    The derived parameter's slider shows the computed value, but :meth:`get_params` returns that
+    parameter's *given* value: the preset's or loaded file's, or the user's last setting of the slider
+    while it was not derived. So the design read back equals the one that was set (byte for byte the
+    command line's export), and switching the derived parameter restores the given value of the
+    slider that becomes editable.
+
     Args:
         gui: Where to add the controls (``server.gui``).
         base: The robot's parameters (mass, sole) every preset is applied on.
@@ -85,6 +91,7 @@ class Controls:
         self._callbacks: list[Callable[[str], None]] = []
         self._quiet = Quiet()
         self._params = HopParams.from_dict(self._presets[initial], base=base)
+        self._given: dict[str, float] = {key: float(getattr(self._params, key)) for key in SLIDER_KEYS}
         self.specs = {spec.key: spec for spec in slider_specs(z_range)}
         p = self._params
         with gui.add_folder("Design"):
@@ -105,6 +112,7 @@ class Controls:
                 )
             self.t_mx_abs = gui.add_markdown("t_mx = – s after touch-down")
             self.hops = gui.add_slider("Hops", min=1, max=10, step=1, initial_value=p.hops)
+        self._derive_shown: str = p.derive
         self._apply_disabled()
         for key, handle in self.sliders.items():
             handle.on_update(self._make_listener(key))
@@ -120,10 +128,16 @@ class Controls:
         Raises:
             InvalidParameter: When a value is out of the planner's range (e.g. t_mx = 1).
         """
+        derive = self.derive_key
         values: dict[str, Any] = {key: float(handle.value) for key, handle in self.sliders.items()}
+        values[derive] = self._given[derive]  # the slider shows the computed value, not the given one
         values["hops"] = int(self.hops.value)
-        values["derive"] = self.derive_key
+        values["derive"] = derive
         return self._params.replace(**values)
+
+    def given(self, key: str) -> float:
+        """The given value of slider ``key`` (for the derived parameter, not the computed value it shows)."""
+        return self._given[key]
 
     @property
     def derive_key(self) -> str:
@@ -145,6 +159,7 @@ class Controls:
         """Show ``params`` in every control, without firing the change callbacks."""
         with self.quiet():
             self._params = params
+            self._given = {key: float(getattr(params, key)) for key in SLIDER_KEYS}
             for key, handle in self.sliders.items():
                 self._set_slider(handle, float(getattr(params, key)))
             set_value(self.hops, params.hops)
@@ -195,6 +210,7 @@ class Controls:
 
     def _apply_disabled(self) -> None:
         derived = self.derive_key
+        self._derive_shown = derived
         for key, handle in self.sliders.items():
             handle.disabled = key == derived
 
@@ -204,15 +220,21 @@ class Controls:
 
     def _make_listener(self, key: str) -> Callable[[viser.GuiEvent[Any]], None]:
         def listener(_: viser.GuiEvent[Any]) -> None:
-            if not self._is_quiet():
-                self._fire(key)
+            if self._is_quiet():
+                return
+            if key in self._given and key != self.derive_key:
+                self._given[key] = float(self.sliders[key].value)
+            self._fire(key)
 
         return listener
 
     def _on_derive(self, _: viser.GuiEvent[Any]) -> None:
         if self._is_quiet():
             return
+        editable = self._derive_shown  # derived until now: show its given value again
         self._apply_disabled()
+        with self.quiet():
+            self._set_slider(self.sliders[editable], self._given[editable])
         self._fire("derive")
 
     def _on_preset(self, _: viser.GuiEvent[Any]) -> None:
