@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import json
+import sys
 import tempfile
+import traceback
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -47,7 +49,7 @@ def parse_design(content: bytes, base: HopParams) -> HopParams:
         raise InvalidParameter(f"design file must hold a JSON object of parameters, got {type(data).__name__}")
     try:
         return HopParams.from_dict(data, base=base)
-    except TypeError as error:  # e.g. a list where a number belongs, caught by dataclasses.replace
+    except (TypeError, IndexError) as error:  # e.g. a list where a number belongs, caught by dataclasses.replace
         raise InvalidParameter(f"design file has a bad value: {error}") from None
 
 
@@ -150,7 +152,7 @@ class Files:
     # ----------------------------------------------------------------------------- actions
 
     def current_params(self) -> HopParams:
-        """The design shown by the controls (the last feasible one when they are invalid)."""
+        """The design shown by the controls (the last feasible one when they are invalid), for saving."""
         try:
             return self.app.controls.get_params()
         except HopDesignerError:
@@ -160,11 +162,19 @@ class Files:
             return view.params
 
     def load_design(self, name: str, content: bytes) -> bool:
-        """Load a design file; on any problem show the message and change nothing. Return success."""
+        """Load a design file; on any problem show the message and change nothing. Return success.
+
+        The file is refused unless every value plans on this robot's terms: :class:`HopParams`
+        validation, each slider's range, z₀ and z_d within the robot's reachable CoM heights.
+        """
         try:
-            params = parse_design(content, self.app.base)
+            params = self.app.check_design(parse_design(content, self.app.base))
         except HopDesignerError as error:
             self.message.content = f"**Not loaded:** {name}: {error}"
+            return False
+        except Exception as error:  # a bug, not the file's fault: say so briefly, log the details
+            traceback.print_exception(error, file=sys.stderr)
+            self.message.content = f"**Not loaded:** {name}: unexpected error (details in the server's log)"
             return False
         stem = name.rsplit("/", 1)[-1].removesuffix(".json") or "loaded"
         self.app.controls.add_preset(stem, {k: v for k, v in params.to_dict().items()})
@@ -174,11 +184,18 @@ class Files:
         return True
 
     def export(self, client: viser.ClientHandle | None, zipped: bool) -> bool:
-        """Send the export of the current design (zip of the three files, or refs.csv); return success."""
+        """Send the export of the current design (zip of the three files, or refs.csv); return success.
+
+        The design is the controls' own: when it does not plan, nothing is exported (never the last
+        feasible motion that the scene still shows as stale) and the message says why.
+        """
         try:
-            files = self.app.export_files(self.current_params())
+            files = self.app.export_files(self.app.controls.get_params())
         except HopDesignerError as error:
-            self.export_message.content = f"**Not exported:** {error}"
+            message = f"Not exported: the current design is infeasible ({error})"
+            self.export_message.content = f"**{message}**"
+            if client is not None:
+                client.add_notification("Not exported", message, color="red", auto_close_seconds=10.0)
             return False
         if zipped:
             self._send(client, "hop_export.zip", zip_files(files))

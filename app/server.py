@@ -8,58 +8,38 @@ a closed tab leaves nothing behind. :meth:`App.stop` joins both before the serve
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
+import traceback
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
 import viser
 
 import robot as robot_pkg
-from app.compute import FULL_RATE_HZ, PREVIEW_RATE_HZ, DesignView, compute_view
+from app.compute import FULL_RATE_HZ, PREVIEW_RATE_HZ, DesignView, compute_view, export_files
 from app.controls import Controls
+from app.files import Files
+from app.hints import feasibility_map, nearest_hint
 from app.playback import Playback
 from app.plots import FeasibilityMap, Plots
+from app.published import Published, PublishedLog
 from app.scene import Scene
-from app.status import Status, StatusState, fmt
+from app.status import Status, StatusState
+from app.validation import check_design
 from app.worker import LatestWorker, Request
 from core import HopDesignerError, HopParams, InvalidParameter
 from core.design import for_robot, robot_presets
-from core.export import render_export
-from core.feasibility import feasibility_grid, nearest_feasible
 from core.resonance import resonance_frequencies
 
-__all__ = ["DEFAULT_ROBOT", "App", "Published"]
+__all__ = ["DEFAULT_ROBOT", "INTERNAL_ERROR", "App", "Published"]
 
 DEFAULT_ROBOT = "compliant_biped"
 _MAP_SIZE = 14
-_UNITS = {"z0": "m", "z_d": "m", "v_m": "m/s", "t_mx": "×T_s", "T_f": "s", "delta_1": "Hz", "hops": ""}
-
-
-@dataclass(frozen=True)
-class Published:
-    """A computation the app has drawn.
-
-    Attributes:
-        serial: The worker request's number.
-        final: Full rate (True) or drag preview.
-        feasible: Whether the design planned (else the last feasible one stays, stale).
-        submitted: ``time.perf_counter()`` when the change was submitted [s].
-        done: ``time.perf_counter()`` when the scene, plots and status were sent [s].
-    """
-
-    serial: int
-    final: bool
-    feasible: bool
-    submitted: float
-    done: float
-
-    @property
-    def latency(self) -> float:
-        """Submission to sent [s]."""
-        return self.done - self.submitted
+#: What the status says of an unexpected exception (its traceback goes to stderr).
+INTERNAL_ERROR = "internal error: the computation failed unexpectedly (details in the server's log)"
 
 
 @dataclass(frozen=True)
@@ -99,8 +79,7 @@ class App:
             raise InvalidParameter(f"unknown preset {preset!r}; valid presets: {', '.join(presets)}")
         self.z_range = tuple(float(z) for z in self.robot.reachable_com_z())
         self._lock = threading.RLock()
-        self._published_cond = threading.Condition()
-        self.published: list[Published] = []
+        self.published = PublishedLog()
         self.view: DesignView | None = None
         self.stale = False
         self.last_serial = -1
@@ -120,20 +99,13 @@ class App:
         self.tabs = tabs
         self.scene = Scene(server, self.robot, self.robot.urdf)
         server.scene.configure_default_lights(cast_shadow=False)  # shadows double the browser's frame time
-        server.initial_camera.position = (0.6, -1.6, 0.8)
-        server.initial_camera.look_at = (0.35, 0.0, 0.3)
+        self._frame_camera()
         self.files_tab = tabs.add_tab("Files", viser.Icon.FILE)
-        self._init_files()
+        with self.files_tab:
+            self.files = Files(server.gui, self)
         self.worker: LatestWorker[_Job] = LatestWorker(self._handle, self._on_worker_error, settle_s=settle_s)
         self.controls.on_change(self._on_change)
         self.submit("preset", final=True)
-
-    def _init_files(self) -> None:
-        """Add the Files tab (export, save/load, resonance, replay)."""
-        from app.files import Files
-
-        with self.files_tab:
-            self.files = Files(self.server.gui, self)
 
     # ----------------------------------------------------------------------------- requests
 
@@ -177,16 +149,19 @@ class App:
 
     def wait_published(self, serial: int, final: bool = False, timeout: float = 10.0) -> Published | None:
         """Block until request ``serial`` (preview or final) is drawn; return its record, None on timeout [s]."""
-        deadline = time.monotonic() + timeout
-        with self._published_cond:
-            while True:
-                for record in reversed(self.published):
-                    if record.serial >= serial and (record.final or not final):
-                        return record
-                remaining = deadline - time.monotonic()
-                if remaining <= 0.0:
-                    return None
-                self._published_cond.wait(remaining)
+        return self.published.wait(serial, final, timeout)
+
+    def check_design(self, params: HopParams) -> HopParams:
+        """Return ``params`` on this robot when the GUI can show it and the robot reach it.
+
+        Raises:
+            InvalidParameter: Naming the field, its value and the bound (slider range, reachable CoM height).
+        """
+        params = for_robot(params, self.robot)
+        check_design(
+            params, self.robot, self.controls.specs, (int(self.controls.hops.min), int(self.controls.hops.max))
+        )
+        return params
 
     # ----------------------------------------------------------------------------- worker side
 
@@ -207,11 +182,7 @@ class App:
             self._draw_map(job.params, view)
 
     def _record(self, request: Request[_Job], feasible: bool) -> None:
-        record = Published(request.serial, request.final, feasible, request.submitted, time.perf_counter())
-        with self._published_cond:
-            self.published.append(record)
-            del self.published[:-1000]
-            self._published_cond.notify_all()
+        self.published.add(Published(request.serial, request.final, feasible, request.submitted, time.perf_counter()))
 
     def _publish(self, view: DesignView) -> None:
         warnings = view.warnings
@@ -240,10 +211,7 @@ class App:
         if key not in self.controls.sliders or key == job.params.derive:
             return ""
         handle = self.controls.sliders[key]
-        value = nearest_feasible(job.params, key, float(handle.min), float(handle.max))
-        if value is None:
-            return f"no {key} in [{handle.min:g}, {handle.max:g}] {_UNITS[key]} plans with the other values"
-        return f"{key} = {fmt(value, _UNITS[key], 4)}"
+        return nearest_hint(job.params, key, float(handle.min), float(handle.max))
 
     def _draw_model(self, params: HopParams) -> None:
         try:
@@ -259,36 +227,34 @@ class App:
         Raises:
             HopDesignerError: When the design is infeasible or its references fail.
         """
-        view = self.view
-        if (
-            view is not None
-            and view.final
-            and view.rate_hz == self.full_rate_hz
-            and view.params == for_robot(params, self.robot)
-        ):
-            design = view.design  # the shown design, already at the full rate
-        else:
-            design = compute_view(params, self.robot, self.full_rate_hz, final=True).design
-        return dict(render_export(design.plan, design.refs, design.dynamics, self.robot))
+        return export_files(for_robot(params, self.robot), self.robot, self.full_rate_hz, self.view)
 
     def _draw_map(self, params: HopParams, view: DesignView) -> None:
-        z0 = np.linspace(self.z_range[0], self.z_range[1], _MAP_SIZE)
-        z_d = z0.copy()
-        rows = []
-        for value in z0:
-            if self.worker.pending:
-                return  # a newer change is waiting: the map would be stale at once
-            rows.append(feasibility_grid(params, [float(value)], [float(z) for z in z_d]))
-        grid = np.concatenate(rows, axis=0)
+        grid = feasibility_map(params, (self.z_range[0], self.z_range[1]), _MAP_SIZE, lambda: self.worker.pending)
+        if grid is None:
+            return
         with self._lock:
-            self.feasibility.draw(z0, z_d, grid, (params.z0, view.plan.derived.z_d))
+            self.feasibility.draw(grid[0], grid[0], grid[1], (params.z0, view.plan.derived.z_d))
 
     def _on_worker_error(self, error: BaseException) -> None:
+        """Show our errors' messages; for anything else a short notice, the traceback on stderr."""
         self.errors.append(error)
+        if isinstance(error, HopDesignerError):
+            message = str(error)
+        else:
+            message = INTERNAL_ERROR
+            traceback.print_exception(error, file=sys.stderr)
         try:
-            self.status.draw(StatusState("infeasible", message=f"internal error: {type(error).__name__}: {error}"))
+            self._show_infeasible(message, "")
         except Exception as again:  # the server may be stopping
             self.errors.append(again)
+
+    def _frame_camera(self) -> None:
+        """Frame the standing robot closely: 1.2 m away from the front-left, at hip height."""
+        hip = float(self.robot.q_nominal[2])  # the floating base (pelvis) at the nominal posture [m]
+        x = float(self.base.x0)
+        self.server.initial_camera.look_at = (x, 0.0, 0.8 * hip)
+        self.server.initial_camera.position = (x + 0.85, 0.85, hip)
 
     # ----------------------------------------------------------------------------- drawing
 
