@@ -2,12 +2,16 @@
 
 Every time chart carries a vertical marker at the playback time, drawn as an extra series with two
 points at that time (uPlot's JSON configuration has no marker of its own).
+
+Gaps: viser sends each series as a Float64Array, so a gap is NaN, never JSON null; uPlot breaks a line
+only at null and joins the points either side of NaN. The ZMP and the support polygon's edges exist in
+support only, so they are drawn as points (no line): nothing is drawn across a flight phase. The true
+vertical GRF is zero in flight (no contact), so it is drawn as such.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 import viser
@@ -25,19 +29,23 @@ _X_SCALE: dict[str, up.Scale] = {"x": {"time": False, "auto": True}}
 Array = NDArray[np.float64]
 
 
-@dataclass
 class TimeChart:
-    """One chart of series against time, with its playback marker.
+    """One chart of series against time, with its playback marker (it keeps the data to move the marker).
+
+    Args:
+        handle: The uPlot handle.
 
     Attributes:
-        handle: The uPlot handle.
         t: Time of the data [s] (decimated).
         ys: The series' values.
     """
 
-    handle: viser.GuiUplotHandle
-    t: Array
-    ys: tuple[Array, ...]
+    __slots__ = ("handle", "t", "ys")
+
+    def __init__(self, handle: viser.GuiUplotHandle, n_series: int) -> None:
+        self.handle = handle
+        self.t: Array = np.zeros(2)
+        self.ys: tuple[Array, ...] = tuple(np.zeros(2) for _ in range(n_series))
 
     def set_data(self, t: Array, ys: Sequence[Array], marker_t: float) -> None:
         """Replace the data (and redraw the marker at ``marker_t`` [s])."""
@@ -80,8 +88,16 @@ def _with_marker(t: Array, ys: Sequence[Array], marker_t: float) -> tuple[Array,
     return (t_out, *ys_out, marker)
 
 
-def _chart(gui: viser.GuiApi, title: str, labels: Sequence[tuple[str, str]], y_label: str) -> TimeChart:
-    series = (up.Series(label="t [s]"), *(up.Series(label=label, stroke=color, width=1.5) for label, color in labels))
+def _series(label: str, color: str, points: bool) -> up.Series:
+    if points:  # support-only data: dots, so that no line spans a flight phase
+        return up.Series(label=label, stroke=color, width=0, points={"show": True, "size": 3, "fill": color})
+    return up.Series(label=label, stroke=color, width=1.5)
+
+
+def _chart(
+    gui: viser.GuiApi, title: str, labels: Sequence[tuple[str, str]], y_label: str, points: bool = False
+) -> TimeChart:
+    series = (up.Series(label="t [s]"), *(_series(label, color, points) for label, color in labels))
     empty = np.zeros(2)
     handle = gui.add_uplot(
         data=(empty,) * (len(labels) + 2),
@@ -91,7 +107,7 @@ def _chart(gui: viser.GuiApi, title: str, labels: Sequence[tuple[str, str]], y_l
         axes=({"label": "t [s]"}, {"label": y_label}),
         aspect=1.6,
     )
-    return TimeChart(handle, empty, tuple(empty for _ in labels))
+    return TimeChart(handle, len(labels))
 
 
 class Plots:
@@ -109,6 +125,7 @@ class Plots:
             "ZMP and support polygon",
             (("zmp planned [m]", "#d62728"), ("zmp true [m]", "#1f3fd4"), ("back [m]", "#999"), ("front [m]", "#555")),
             "x [m]",
+            points=True,
         )
         self.grf = _chart(gui, "Vertical GRF", (("planned [N]", "#d62728"), ("true [N]", "#1f3fd4")), "N")
         colors = ("#2ca02c", "#9467bd", "#ff7f0e")
@@ -132,7 +149,7 @@ class Plots:
         front = np.where(s.in_contact, s.foot_x + view.params.sole_x[1], np.nan)[idx]
         dyn = view.dynamics
         zmp_true = np.asarray(dyn.zmp_x_true)[idx]
-        grf_true = np.where(s.in_contact, np.asarray(dyn.grf_z_true), np.nan)[idx]
+        grf_true = np.where(s.in_contact, np.asarray(dyn.grf_z_true), 0.0)[idx]  # no contact, no force
         self.zmp.set_data(t, (s.zmp_x[idx], zmp_true, back, front), marker_t)
         self.grf.set_data(t, (s.grf_z[idx], grf_true), marker_t)
         sag = view.extra_arrays["q_sagittal"]
