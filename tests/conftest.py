@@ -1,10 +1,15 @@
-"""Shared fixtures: the default robot, and every bundled biped for the checks that must hold for any robot."""
+"""Shared fixtures: the default robot, every bundled biped for the checks that must hold for any robot, the web app."""
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
+from typing import Any
+
 import pytest
+import viser
 
 import robot
+from app.server import App
 
 #: The bundled bipeds: ours, and one we did not write (TALOS from example-robot-data).
 ROBOTS = ("compliant_biped", "talos")
@@ -18,3 +23,28 @@ def any_robot(request: pytest.FixtureRequest) -> robot.Robot:
 @pytest.fixture(scope="module")
 def biped() -> robot.Robot:
     return robot.load("compliant_biped")
+
+
+@pytest.fixture
+def app() -> Iterator[App]:
+    """The web app on a real ViserServer on a free local port, its first design drawn (stopped after)."""
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    application = App(server, settle_s=0.05)
+    assert application.wait_idle(20.0)
+    yield application
+    application.stop()
+    server.stop()
+
+
+ControlsState = dict[str, tuple[float, float, float, bool]]
+
+
+def _controls_state(application: App) -> ControlsState:
+    handles: dict[str, viser.GuiSliderHandle[Any]] = {**application.controls.sliders, "hops": application.controls.hops}
+    return {k: (float(h.value), float(h.min), float(h.max), bool(h.disabled)) for k, h in handles.items()}
+
+
+@pytest.fixture
+def controls_state() -> Callable[[App], ControlsState]:
+    """A function of the app: every slider's (value, min, max, disabled), to assert that nothing changed."""
+    return _controls_state

@@ -1,38 +1,24 @@
 # mypy: disable-error-code="misc"
 # (viser declares GUI handles' value setter apart from the getter; mypy reads `handle.value = x` as read-only.)
-"""Headless tests of the web app: a real ViserServer on port 0, the GUI driven from Python."""
+"""Headless tests of the web app's design view: a real ViserServer on port 0, the GUI driven from Python.
+
+Controls, status, derived values, scene, playback, plots and the feasibility map (the ``app`` fixture is
+in conftest.py; the Files tab is tested in test_app_files.py, threads and errors in test_app_lifetime.py).
+"""
 
 from __future__ import annotations
 
-import json
-import threading
 import time
-from collections.abc import Iterator
-from pathlib import Path
 
 import numpy as np
 import pytest
-import viser
 
 from app.controls import SLIDER_KEYS
-from app.files import design_json, parse_design
 from app.server import App
-from core import HopParams, InvalidParameter
-
-ROOT = Path(__file__).resolve().parents[1]
+from app.status import fmt
 
 # A feasible change of the default design for every slider (T_f is changed with z_d derived).
 CHANGES = {"z0": +0.004, "z_d": +0.004, "v_m": +0.02, "t_mx": +0.05, "T_f": -0.005, "delta_1": +0.01}
-
-
-@pytest.fixture
-def app() -> Iterator[App]:
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    application = App(server, settle_s=0.05)
-    assert application.wait_idle(20.0)
-    yield application
-    application.stop()
-    server.stop()
 
 
 def _com_path(app: App) -> np.ndarray:
@@ -74,7 +60,13 @@ def test_each_slider_changes_plan_status_scene_and_plots(app: App, key: str) -> 
     assert view is not None and view is not before_view and view.final
     assert getattr(view.params, key) == pytest.approx(new_value)
     assert app.status.state.level in ("feasible", "warnings"), app.status.status.content
+    status = app.status.status.content
+    assert status.startswith("**Status: Feasible"), status
+    assert "Infeasible" not in status and "stale" not in status
     assert app.status.derived is not None and app.status.derived.content != before_derived
+    d = view.plan.derived
+    for label, value, unit in (("T_s", d.T_s, "s"), ("T_f", d.T_f, "s"), ("z_d", d.z_d, "m"), ("δ₁", d.delta_1, "Hz")):
+        assert f"| {label} | {fmt(value, unit)} |" in app.status.derived.content, label
     after_path = _com_path(app)
     assert after_path.shape != before_path.shape or not np.allclose(after_path, before_path)
     after_plot = _plot_data(app)
@@ -90,7 +82,30 @@ def test_derived_slider_is_disabled_and_shows_the_computed_value(app: App) -> No
     assert app.wait_idle()
     assert app.controls.sliders["delta_1"].disabled and not app.controls.sliders["T_f"].disabled
     assert app.controls.sliders["delta_1"].value == pytest.approx(app.view.plan.derived.delta_1, abs=1e-9)
-    assert "delta_1" in app.status.derived.content if app.status.derived else False
+    assert app.status.derived is not None
+    assert f"| δ₁ | {fmt(app.view.plan.derived.delta_1, 'Hz')} |" in app.status.derived.content
+
+
+def test_the_derived_slider_keeps_its_given_value(app: App) -> None:
+    """The slider shows the computed T_f; the design keeps the given one (the preset's)."""
+    given = app.controls.preset_params("default").T_f
+    assert app.view is not None
+    computed = app.view.plan.derived.T_f
+    assert abs(computed - given) > 1e-3  # the default preset's T_f is not its derived value
+    assert app.controls.sliders["T_f"].value == pytest.approx(computed, abs=1e-9)
+    assert app.controls.get_params().T_f == given
+    assert app.view.params.T_f == given  # so the shown design is the controls' (no recomputation on export)
+    # Editing T_f with z_d derived makes it the given value; switching back restores it.
+    app.controls.derive.value = "z_d (lowest CoM)"
+    assert app.wait_idle()
+    assert app.controls.sliders["T_f"].value == pytest.approx(given)  # editable again: its given value
+    assert app.controls.get_params().z_d == app.controls.preset_params("default").z_d
+    app.controls.sliders["T_f"].value = 0.055
+    assert app.wait_idle()
+    app.controls.derive.value = "T_f (flight time)"
+    assert app.wait_idle()
+    assert app.controls.get_params().T_f == pytest.approx(0.055)
+    assert app.controls.sliders["z_d"].value == pytest.approx(app.controls.preset_params("default").z_d)
 
 
 def test_infeasible_value_keeps_the_last_plan_marked_stale_and_shows_the_error(app: App) -> None:
@@ -188,105 +203,6 @@ def test_feasibility_map_marks_the_current_design(app: App) -> None:
     assert np.nanmax(current) == pytest.approx(app.view.plan.derived.z_d)
 
 
-def test_bad_design_files_change_nothing(app: App) -> None:
-    before = app.controls.get_params()
-    serial = app.last_serial
-    bad = {
-        "broken.json": b"{ not json",
-        "list.json": b"[1, 2, 3]",
-        "unknown.json": json.dumps({"z0": 0.4, "bogus": 1}).encode(),
-        "range.json": json.dumps({"t_mx": 1.5}).encode(),
-        "type.json": json.dumps({"z0": "high"}).encode(),
-        "binary.json": b"\xff\xfe\x00",
-    }
-    for name, content in bad.items():
-        assert not app.files.load_design(name, content)
-        assert app.files.message.content.startswith("**Not loaded:**"), app.files.message.content
-        assert name in app.files.message.content
-    assert app.controls.get_params() == before
-    assert app.last_serial == serial
-    with pytest.raises(InvalidParameter, match="unknown parameter bogus"):
-        parse_design(bad["unknown.json"], app.base)
-
-
-def test_save_and_load_design_round_trip(app: App) -> None:
-    app.controls.sliders["v_m"].value = 0.07
-    assert app.wait_idle()
-    app.files.save.value = True
-    name, content = app.files.downloads[-1]
-    assert name == "design.json"
-    saved = parse_design(content, app.base)
-    assert saved.v_m == pytest.approx(0.07)
-    app.controls.preset.value = "default"
-    assert app.wait_idle()
-    assert app.files.load_design("mine.json", content)
-    assert app.wait_idle()
-    assert app.controls.get_params() == saved
-    assert "mine" in app.controls.preset_names
-    assert HopParams.from_dict(json.loads(design_json(saved))["params"]) == saved
-
-
-def test_resonance_model_and_identification_into_the_slider(app: App) -> None:
-    assert "Model δ₁ =" in app.files.model.content
-    log = (ROOT / "static" / "example_chirp_log.csv").read_bytes()
-    assert app.files.identify("example_chirp_log.csv", log)
-    result = app.files.identified
-    assert result is not None
-    assert "Identified δ₁" in app.files.identified_text.content
-    assert app.files.amplitude.visible and len(app.files.amplitude.data[0]) > 10
-    app.files.use_identified.value = True
-    assert app.wait_idle()
-    assert app.controls.sliders["delta_1"].value == pytest.approx(round(result.delta1.frequency, 4))
-    assert not app.files.identify("bad.csv", b"time,frequency\n0,1\n")
-    assert app.files.identified_text.content.startswith("**Not identified:**")
-
-
-def test_html_replay_is_a_standalone_page(app: App) -> None:
-    assert app.files.download_replay(None)
-    name, content = app.files.downloads[-1]
-    assert name == "hop_replay.html"
-    assert content.startswith(b"<!") and b"__VISER_EMBED_DATA__" in content
-
-
-def test_stop_joins_every_thread_and_several_apps_do_not_leak() -> None:
-    before = {t.name for t in threading.enumerate()}
-    for _ in range(2):
-        server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-        application = App(server, settle_s=0.05)
-        assert application.wait_idle()
-        application.stop()
-        assert not application.threads_alive
-        server.stop()
-    names = [t.name for t in threading.enumerate() if t.name.startswith("hop-designer")]
-    assert names == [] or set(names) <= before
-
-
-def test_export_bytes_equal_the_command_line(app: App, tmp_path: Path) -> None:
-    import io
-    import zipfile
-
-    from app.cli import main
-
-    app.controls.sliders["v_m"].value = 0.06
-    assert app.wait_idle()
-    app.files.save.value = True
-    design = tmp_path / "design.json"
-    design.write_bytes(app.files.downloads[-1][1])
-    out = tmp_path / "cli"
-    assert main(["export", "--out", str(out), "--params", str(design)]) == 0
-    app.files.export_zip.value = True
-    name, content = app.files.downloads[-1]
-    assert name == "hop_export.zip"
-    with zipfile.ZipFile(io.BytesIO(content)) as archive:
-        assert sorted(archive.namelist()) == ["plan.csv", "refs.csv", "refs.json"]
-        for member in archive.namelist():
-            assert archive.read(member) == (out / member).read_bytes(), member
-    app.files.export_refs.value = True
-    name, content = app.files.downloads[-1]
-    assert name == "refs.csv" and content == (out / "refs.csv").read_bytes()
-    assert content.startswith(b"time,")
-
-
 def test_robot_follows_the_joint_references_with_its_floating_base(app: App) -> None:
     view = app.view
     assert view is not None and view.final and view.rate_hz == 1000.0
@@ -302,34 +218,3 @@ def test_robot_follows_the_joint_references_with_its_floating_base(app: App) -> 
     assert poses["flight"][2] > poses["support"][2]  # the base is higher in flight than early in support
     assert app.status.derived is not None and "touch-down force" in app.status.derived.content
     assert "–" not in app.status.derived.content.split("touch-down force")[1].split("\n")[0]
-
-
-def test_serve_binds_localhost_prints_the_url_and_stops_on_sigterm() -> None:
-    import re
-    import signal
-    import subprocess
-    import sys
-
-    from app.cli import build_parser
-
-    args = build_parser().parse_args(["serve"])
-    assert (args.host, args.port, args.preset) == ("127.0.0.1", 8080, "default")
-    process = subprocess.Popen(
-        [sys.executable, "-m", "app.cli", "serve", "--port", "0"],
-        cwd=ROOT,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-    try:
-        assert process.stdout is not None
-        deadline = time.monotonic() + 20.0
-        line = ""
-        while time.monotonic() < deadline and "ready at" not in line:
-            line = process.stdout.readline()
-        match = re.search(r"ready at http://127\.0\.0\.1:(\d+) \((\d+\.\d+) s\)", line)
-        assert match, line
-        assert int(match.group(1)) > 0 and float(match.group(2)) <= 3.0
-    finally:
-        process.send_signal(signal.SIGTERM)
-        assert process.wait(10) == 0

@@ -195,8 +195,37 @@ def test_download_export_and_design_then_upload_a_design(app: App, page: Any, tm
     assert app.controls.get_params().v_m == pytest.approx(0.01)
 
 
+def test_downloaded_html_replay_renders_offline_from_file(app: App, page: Any, tmp_path: Path) -> None:
+    from PIL import Image
+
+    page.get_by_role("tab", name="Files").click()
+    with page.expect_download(timeout=60_000) as info:
+        page.get_by_role("button", name="Download HTML replay").click()
+    replay = tmp_path / "hop_replay.html"
+    info.value.save_as(str(replay))
+    assert replay.read_bytes().startswith(b"<!")
+    offline = page.context.new_page()
+    errors: list[str] = []
+    offline.on("pageerror", lambda error: errors.append(str(error)))
+    offline.goto(replay.as_uri())
+    canvas = offline.locator("canvas").first
+    canvas.wait_for(timeout=30_000)
+    time.sleep(4.0)  # software WebGL draws the first frames
+    shot = tmp_path / "replay.png"
+    canvas.screenshot(path=str(shot))
+    offline.close()
+    with Image.open(shot) as image:
+        colors = image.convert("RGB").getcolors(maxcolors=1 << 20)
+    assert colors is not None and len(colors) > 50, "the replay's canvas is blank"
+    assert not errors, errors
+
+
 def test_screenshot_for_the_readme(app: App, page: Any) -> None:
+    app.controls.select_preset("default")
+    app.set_params(app.controls.preset_params("default"))  # the default design, whatever the tests above did
+    assert app.wait_idle()
     page.get_by_role("tab", name="Design").click()
+    _wait_text(page, "Status: Feasible")
     # The software-WebGL and upload notices would cover the scene: hide them for the picture.
     page.add_style_tag(content=".mantine-Notification-root { display: none !important; }")
     view = app.view
