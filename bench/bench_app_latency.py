@@ -2,8 +2,8 @@
 
 Server side: a real ViserServer on a free local port, a 5-hop design, 200 changes of z_d set from Python
 (as a browser's slider event would), each timed from the assignment until the worker has drawn the
-scene, the plots and the status and flushed them (drag previews at 100 Hz, the mode of a drag), then 20
-releases (full 1 kHz pass after the settle time, settle time excluded).
+scene, the plots and the status and flushed them (drag previews with 50 Hz references, the mode of a drag),
+then 20 releases (full 1 kHz pass after the settle time, settle time excluded).
 
 Browser side (``--browser``): Debian's Chromium through Playwright; the time from typing a value into z_d's
 number box until the new derived value is on the page, measured in the page (performance.now).
