@@ -234,22 +234,33 @@ def evaluate(sm: SagittalModel, q: FloatArray) -> tuple[FloatArray, FloatArray]:
     return K, measured
 
 
-def _refine(sm: SagittalModel, q: FloatArray, h: FloatArray, x: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Newton to convergence on the CoM and sole targets at one sample; return q_red and v_red there."""
-    rhs = np.empty((6, 2), order="F")
-    v = np.zeros(6)
-    for _ in range(_REFINE_ITERATIONS):
-        K, measured = evaluate(sm, q)
-        rhs[:, 0] = h
-        np.subtract(x, measured, out=rhs[:, 1])
-        solution, info = dgesv(K, rhs, overwrite_b=1)[2:]
-        if info != 0:
-            break
-        v = solution[:, 0].copy()
-        q = q + solution[:, 1]
-        if abs(solution[:, 1]).max() < _CONVERGED:
-            break
-    return q, v
+def _refine(
+    sm: SagittalModel, Q: FloatArray, V: FloatArray, H: FloatArray, X: FloatArray, rows: NDArray[np.intp]
+) -> None:
+    """Newton to convergence on the CoM and sole targets at each sample of ``rows``; update Q and V there."""
+    model, data, fid = sm.model, sm.data, sm.sole_frames[0]
+    ccm, jacobian, lwa = pin.computeCentroidalMap, pin.getFrameJacobian, pin.LOCAL_WORLD_ALIGNED
+    ccm(model, data, Q[rows[0]])
+    jacobian(model, data, fid, lwa)
+    momentum_rows, com_xz, sole_xz = data.Ag[0:5:2], data.com[0][0:3:2], data.oMf[fid].translation[0:3:2]
+    K, rhs = np.empty((6, 6)), np.zeros((2, 6))  # rhs: rows of the F-ordered (6, 2), solved in place
+    for i in rows:
+        q, h, x = Q[i].copy(), H[i], X[i]
+        for _ in range(_REFINE_ITERATIONS):
+            ccm(model, data, q)
+            K[:3] = momentum_rows
+            K[3:] = jacobian(model, data, fid, lwa)[0:5:2]
+            rhs[0] = h
+            np.subtract(x[0:2], com_xz, out=rhs[1, 0:2])
+            np.subtract(x[3:5], sole_xz, out=rhs[1, 3:5])
+            rhs[1, 2] = rhs[1, 5] = 0.0
+            if dgesv(K, rhs.T, 0, 1)[3] != 0:
+                break
+            V[i] = rhs[0]
+            q += rhs[1]
+            if abs(rhs[1]).max() < _CONVERGED:
+                break
+        Q[i] = q
 
 
 def _forward_kinematics(
@@ -419,8 +430,8 @@ def compute_joint_references(
     if feedback:
         error = np.maximum(np.abs(com - X[:, 0:2]).max(axis=1), np.abs(soles[:, 0] - X[:, 3:5]).max(axis=1))
         refined = np.flatnonzero((error > REFINE_TOLERANCE) | (delta > STEP_TOLERANCE))
-        for i in refined:
-            Q[i], V[i] = _refine(sm, Q[i], H[i], X[i])
+        if refined.size:
+            _refine(sm, Q, V, H, X, refined)
         if refined.size:
             _forward_kinematics(sm, Q, com, soles, refined)
         _check_converged(plan, sm, s.t, com, soles, X, V, rate_hz)
