@@ -6,9 +6,10 @@ the references solve, K·a = ḣ − K̇·v (ḣ from the plan), so that they ar
 across the phase boundaries where the planned accelerations jump. The base rows of
 the generalized force are the total wrench that the ground must apply: in support it gives the true
 ground reaction force and the true ZMP (−n_y/f_z about the ground point under the world origin);
-in flight it must vanish (the residual is a consistency check). The contact wrench is split equally
-between the two synchronized soles to get the joint torques; a compliant joint deflects by τ/K and
-stores ½Kθ².
+in flight it must vanish (the residual is a consistency check). The contact wrench is split between
+the two synchronized soles, each carrying half the force at its own sole with half the moment about
+the soles' midpoint (:func:`sole_wrenches`), to get the joint torques; a compliant joint deflects by
+τ/K and stores ½Kθ².
 
 Nothing here uses the planner's ZMP formula: where the designated L_y is constant (L̇_y = 0) the true
 ZMP agrees with the plan's eq. (1) up to the numerical error; elsewhere the difference is the
@@ -50,7 +51,7 @@ class DynamicsCheck:
         grf_x_true, grf_z_true: (N,) force the ground applies [N]; in flight the residual (≈ 0).
         moment_y_true: (N,) its pitch moment about the world origin [N m].
         zmp_x_true: (N,) true ZMP x [m]; NaN in flight.
-        joint_torques: (N, n_joints) [N m], ``joint_names`` order (contact wrench split equally).
+        joint_torques: (N, n_joints) [N m], ``joint_names`` order (each sole its own share, :func:`sole_wrenches`).
         joint_names: Actuated joints, model order.
         compliant_names: The compliant joints, in the robot's order.
         deflection: (N, n_compliant) spring deflection τ/K [rad].
@@ -123,30 +124,72 @@ def _accelerations(sm: SagittalModel, Q: FloatArray, V: FloatArray, Hdot: FloatA
     return np.linalg.solve(Ks, rhs[..., None])[..., 0].astype(np.float64, copy=False)
 
 
-def _support_weights(robot: Robot) -> FloatArray:
-    """(nv,) how many soles each velocity coordinate moves (the columns of their WORLD frame Jacobians)."""
+def _support_masks(robot: Robot) -> FloatArray:
+    """(n_legs, nv) 1 where a velocity coordinate moves that leg's sole (its WORLD frame Jacobian's columns)."""
     model = robot.model
-    weights = np.zeros(model.nv)
-    for leg in robot.legs:
+    masks = np.zeros((len(robot.legs), model.nv))
+    for mask, leg in zip(masks, robot.legs, strict=True):
         for j in model.supports[model.frames[leg.sole_frame_id].parentJoint][1:]:
             joint = model.joints[j]
-            weights[joint.idx_v : joint.idx_v + joint.nv] += 1.0
-    return weights
+            mask[joint.idx_v : joint.idx_v + joint.nv] = 1.0
+    return masks
+
+
+def _support_weights(robot: Robot) -> FloatArray:
+    """(nv,) how many soles each velocity coordinate moves (the columns of their WORLD frame Jacobians)."""
+    return np.sum(_support_masks(robot), axis=0)
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Row-wise a × b of (N, 3) arrays (faster than np.cross on small rows)."""
+    out = np.empty_like(a)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
+
+
+def sole_wrenches(wrench: FloatArray, soles: FloatArray) -> FloatArray:
+    """Split the contact wrench between the synchronized soles; return each sole's (N, n_soles, 6) at the world origin.
+
+    Each sole carries the same share of the force, f/n, and of the moment about the soles' midpoint
+    (so about its own sole frame): with the moment n_c about the midpoint c, sole i applies f/n at
+    its own frame origin p_i with moment n_c/n, that is n_c/n + p_i × f/n about the world origin. The
+    shares add up to the total wrench. At rest the force of each sole acts under the CoM within that
+    sole (its own ZMP), not between the feet.
+
+    Args:
+        wrench: (N, 6) total contact wrench (force, moment) about the world origin, world axes.
+        soles: (N, n_soles, 3) sole frame origins in the world [m].
+    """
+    force, moment = wrench[:, 0:3], wrench[:, 3:6]
+    n_soles = soles.shape[1]
+    share = force / n_soles
+    about_mid = (moment - _cross(np.mean(soles, axis=1), force)) / n_soles
+    out = np.empty((wrench.shape[0], n_soles, 6))
+    out[:, :, 0:3] = share[:, None]
+    for i in range(n_soles):
+        out[:, i, 3:6] = about_mid + _cross(soles[:, i], share)
+    return out
 
 
 def _wrenches(robot: Robot, q: FloatArray, v: FloatArray, a: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Return the base wrench (N, 6) at the world origin, world axes, and the joint torques (N, n_joints).
 
-    A sole's WORLD frame Jacobian is the joint Jacobian's columns of the joints that support it, so the
-    sum of both soles' is the joint Jacobian weighted by :func:`_support_weights`.
+    The contact wrench is split between the soles by :func:`sole_wrenches`; a sole's WORLD frame
+    Jacobian is the joint Jacobian's columns of the joints that support it (:func:`_support_masks`),
+    so each joint takes the share of the sole it supports: τ_joint = τ_rnea − J_jointᵀ·w_sole.
     """
     model, data = robot.model, robot.model.createData()
     n = q.shape[0]
-    tau, J = np.empty((n, model.nv)), np.empty((n, 6, model.nv))
-    rnea, jacobians = pin.rnea, pin.computeJointJacobians
-    for qk, vk, ak, tau_k, J_k in zip(q, v, a, tau, J, strict=True):
+    sole_ids = [leg.sole_frame_id for leg in robot.legs]
+    tau, J, soles = np.empty((n, model.nv)), np.empty((n, 6, model.nv)), np.empty((n, len(sole_ids), 3))
+    rnea, jacobians, placement = pin.rnea, pin.computeJointJacobians, pin.updateFramePlacement
+    for qk, vk, ak, tau_k, J_k, soles_k in zip(q, v, a, tau, J, soles, strict=True):
         tau_k[:] = rnea(model, data, qk, vk, ak)
-        J_k[:] = jacobians(model, data, qk)
+        J_k[:] = jacobians(model, data, qk)  # also the forward kinematics at qk
+        for sole, fid in zip(soles_k, sole_ids, strict=True):
+            sole[:] = placement(model, data, fid).translation
     # The free flyer's rows are the wrench in the base frame about its origin: rotate it to the world
     # axes (quaternion x, y, z, w of q[3:7]) and move it to the world origin.
     x, y, z, w = q[:, 3], q[:, 4], q[:, 5], q[:, 6]
@@ -158,12 +201,12 @@ def _wrenches(robot: Robot, q: FloatArray, v: FloatArray, a: FloatArray) -> tupl
     force, moment = wrench[:, 0:3], wrench[:, 3:6]
     np.matmul(R, tau[:, 0:3, None], out=force[..., None])
     np.matmul(R, tau[:, 3:6, None], out=moment[..., None])
-    p = q[:, 0:3]
-    moment[:, 0] += p[:, 1] * force[:, 2] - p[:, 2] * force[:, 1]  # + p × f
-    moment[:, 1] += p[:, 2] * force[:, 0] - p[:, 0] * force[:, 2]
-    moment[:, 2] += p[:, 0] * force[:, 1] - p[:, 1] * force[:, 0]
-    contact_torque = np.matmul(wrench[:, None, :], J[:, :, 6:])[:, 0] * (0.5 * _support_weights(robot)[6:])
-    return wrench, tau[:, 6:] - contact_torque  # each sole takes half the wrench
+    moment += _cross(q[:, 0:3], force)  # + p × f
+    torques = tau[:, 6:].copy()
+    shares = sole_wrenches(wrench, soles)
+    for i, mask in enumerate(_support_masks(robot)):
+        torques -= np.matmul(shares[:, i, None, :], J[:, :, 6:])[:, 0] * mask[6:]
+    return wrench, torques
 
 
 def check_dynamics(plan: HopPlan, refs: JointReferences, robot: Robot) -> DynamicsCheck:

@@ -8,11 +8,11 @@ import pytest
 
 import robot
 from core import HopParams, InvalidParameter, plan_hop, preset
-from core.design import for_robot
+from core.design import design_params, for_robot
 from core.dynamics import DynamicsCheck, _accelerations, _support_weights, check_dynamics
 from core.joint_refs import JointReferences, compute_joint_references
 from core.planner import HopPlan
-from core.sagittal import sagittal_model
+from core.sagittal import sagittal_model, to_full_acceleration
 
 
 @pytest.fixture(scope="module")
@@ -66,22 +66,13 @@ def test_true_zmp_carries_the_angular_momentum_term_the_planner_left_out(biped: 
 def test_springs_deflect_by_torque_over_stiffness(
     default: tuple[HopPlan, JointReferences, DynamicsCheck], biped: robot.Robot
 ) -> None:
-    plan, refs, dyn = default
+    _, _, dyn = default
     names = list(biped.joint_names)
     for i, c in enumerate(biped.compliant):
         tau = dyn.joint_torques[:, names.index(c.name)]
         np.testing.assert_allclose(dyn.deflection[:, i], tau / c.stiffness)
         np.testing.assert_allclose(dyn.elastic_energy[:, i], 0.5 * c.stiffness * (tau / c.stiffness) ** 2)
         assert dyn.max_abs_deflection[i] == pytest.approx(np.abs(tau).max() / c.stiffness)
-    # At rest the joint torques are the static ones: gravity, minus the ground's share on each sole.
-    model, data = biped.model, biped.model.createData()
-    q = refs.q[0]
-    gravity = pin.computeGeneralizedGravity(model, data, q)
-    pin.computeJointJacobians(model, data, q)
-    weight = np.array([0.0, 0.0, biped.total_mass * plan.params.g])
-    w = np.concatenate((weight, np.cross(pin.centerOfMass(model, data, q), weight)))  # at the world origin
-    contact = sum(0.5 * pin.getFrameJacobian(model, data, leg.sole_frame_id, pin.WORLD).T @ w for leg in biped.legs)
-    np.testing.assert_allclose(dyn.joint_torques[0], (gravity - contact)[6:], atol=1e-6)
 
 
 def test_touchdown_force_is_the_first_support_sample_after_each_flight(
@@ -138,3 +129,90 @@ def test_both_soles_world_jacobians_are_the_weighted_joint_jacobian(name: str) -
     J = pin.computeJointJacobians(model, data, q).copy()
     both = sum(pin.getFrameJacobian(model, data, leg.sole_frame_id, pin.WORLD) for leg in r.legs)
     np.testing.assert_array_equal(both, J * _support_weights(r))
+
+
+FORWARD = HopParams(z0=0.40, z_d=0.365, v_m=0.03, x0=0.005, swing_height=0.01)
+
+
+def roll_columns(r: robot.Robot) -> list[int]:
+    """Joint columns (of joint_torques) of the roll (x-axis) joints of the legs."""
+    model = r.model
+    legs = {j for leg in r.legs for j in model.supports[model.frames[leg.sole_frame_id].parentJoint][2:]}
+    return [model.joints[j].idx_v - 6 for j in sorted(legs) if model.joints[j].shortname() == "JointModelRX"]
+
+
+def point_force_torques(r: robot.Robot, q: np.ndarray, tau_rnea: np.ndarray) -> np.ndarray:
+    """Joint torques with each sole pushing half the ground force at its own ZMP (independent of core).
+
+    The total contact wrench is the base rows of ``tau_rnea`` moved to the world by Pinocchio's SE3
+    action. Each sole gets f/2 applied at the point (x_zmp, y_sole + Δy, z_sole), the offset (Δx, Δy)
+    from the soles' midpoint that reproduces the moment about the midpoint, plus half the remaining
+    free yaw moment; the point's Jacobian is the sole's LOCAL_WORLD_ALIGNED Jacobian shifted to it.
+    """
+    model, data = r.model, r.model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    pin.computeJointJacobians(model, data, q)
+    base = pin.SE3(pin.Quaternion(q[6], q[3], q[4], q[5]).matrix(), q[0:3])
+    w = base.act(pin.Force(tau_rnea[0:3], tau_rnea[3:6]))  # at the world origin
+    f, n = w.linear, w.angular
+    soles = [data.oMf[leg.sole_frame_id].translation.copy() for leg in r.legs]
+    mid = 0.5 * (soles[0] + soles[1])
+    n_mid = n - np.cross(mid, f)
+    dy, dx = n_mid[0] / f[2], -n_mid[1] / f[2]
+    free_z = n_mid[2] - (dx * f[1] - dy * f[0])
+    tau = tau_rnea.copy()
+    for leg, p in zip(r.legs, soles, strict=True):
+        J = pin.getFrameJacobian(model, data, leg.sole_frame_id, pin.LOCAL_WORLD_ALIGNED)
+        arm = np.array([dx, dy, 0.0]) + np.array([mid[0] - p[0], 0.0, 0.0])  # from the sole frame to its ZMP
+        J_point = J[0:3] - pin.skew(arm) @ J[3:6]
+        tau -= J_point.T @ (0.5 * f) + J[5] * (0.5 * free_z)
+    return tau[6:]
+
+
+def robot_design(name: str) -> tuple[robot.Robot, HopPlan, float]:
+    r = robot.load(name)
+    if name == "talos":
+        return r, plan_hop(design_params(r, values={"hops": 1})), 250.0
+    return r, plan_hop(for_robot(FORWARD, r)), 500.0
+
+
+@pytest.mark.parametrize("name", ["compliant_biped", "talos"])
+def test_contact_wrench_is_split_per_sole_at_rest_by_statics(name: str) -> None:
+    # At rest, CoM over the soles' centre: statics from computeGeneralizedGravity and the sole Jacobians,
+    # half the weight on each sole at its own ZMP. Nothing of core's wrench split is used.
+    r, plan, rate = robot_design(name)
+    refs = compute_joint_references(plan, r, rate)
+    dyn = check_dynamics(plan, refs, r)
+    model, data = r.model, r.model.createData()
+    q = refs.q[0]
+    gravity = pin.computeGeneralizedGravity(model, data, q)
+    expected = point_force_torques(r, q, gravity)
+    np.testing.assert_allclose(dyn.joint_torques[0], expected, rtol=0.0, atol=1e-9)
+    com = pin.centerOfMass(model, data, q)
+    pin.framesForwardKinematics(model, data, q)
+    sole_y = [data.oMf[leg.sole_frame_id].translation[1] for leg in r.legs]
+    if name == "compliant_biped":  # symmetric: the CoM is midway between the soles, no roll torque
+        assert abs(com[1] - np.mean(sole_y)) < 1e-12
+        np.testing.assert_allclose(dyn.joint_torques[0, roll_columns(r)], 0.0, atol=1e-9)
+        assert np.abs(dyn.joint_torques[0]).max() > 1.0  # the pitch joints do carry the weight
+
+
+@pytest.mark.parametrize("name", ["compliant_biped", "talos"])
+def test_contact_wrench_is_split_per_sole_along_a_motion(name: str) -> None:
+    r, plan, rate = robot_design(name)
+    refs = compute_joint_references(plan, r, rate)
+    dyn = check_dynamics(plan, refs, r)
+    sm = sagittal_model(r)
+    s = plan.sample(rate)
+    zeros = np.zeros(len(s))
+    h_dot = np.column_stack((s.com_ax, s.com_az, s.L_y_dot / sm.mass, s.foot_ax, s.foot_az, zeros))
+    a = to_full_acceleration(refs.q_red, refs.v_red, _accelerations(sm, refs.q_red, refs.v_red, h_dot), r, sm)
+    model, data = r.model, r.model.createData()
+    loaded = np.flatnonzero(s.in_contact & (dyn.grf_z_true > 1.0))
+    assert loaded.size > 10 and (~s.in_contact).any()
+    for k in loaded[:: max(1, loaded.size // 40)]:
+        tau = pin.rnea(model, data, refs.q[k], refs.v[k], a[k])
+        np.testing.assert_allclose(dyn.joint_torques[k], point_force_torques(r, refs.q[k], tau), rtol=0.0, atol=1e-8)
+    if name == "compliant_biped":
+        assert np.ptp(s.com_x) > 0.01  # a forward design
+        np.testing.assert_allclose(dyn.joint_torques[:, roll_columns(r)], 0.0, atol=1e-9)
