@@ -8,8 +8,13 @@ the generalized force are the total wrench that the ground must apply: in suppor
 ground reaction force and the true ZMP (−n_y/f_z about the ground point under the world origin);
 in flight it must vanish (the residual is a consistency check). The contact wrench is split between
 the two synchronized soles, each carrying half the force at its own sole with half the moment about
-the soles' midpoint (:func:`sole_wrenches`), to get the joint torques; a compliant joint deflects by
-τ/K and stores ½Kθ².
+the soles' midpoint (:func:`sole_wrenches`), to get the joint torques τ; a compliant joint deflects
+by θ = −τ/K and stores ½Kθ².
+
+Deflection convention (the whole project's, as :mod:`core.resonance_dynamics` and the chirp logs):
+deflection = link angle − motor angle [rad], positive in the joint's positive direction. The spring
+between motor and link applies −K·θ to the link; that is the torque τ the motion needs at the joint,
+so θ = −τ/K (at rest the knee, carrying the trunk, deflects by +0.0118 rad on the compliant biped).
 
 Nothing here uses the planner's ZMP formula: where the designated L_y is constant (L̇_y = 0) the true
 ZMP agrees with the plan's eq. (1) up to the numerical error; elsewhere the difference is the
@@ -33,11 +38,16 @@ if TYPE_CHECKING:
     from core.planner import HopPlan
     from robot import Robot
 
-__all__ = ["DynamicsCheck", "check_dynamics"]
+__all__ = ["DEFLECTION_CONVENTION", "DynamicsCheck", "check_dynamics", "sole_wrenches"]
 
 FloatArray = NDArray[np.float64]
 #: Share of the allowed spring deflection above which a warning says it is near its limit [-].
 DEFLECTION_WARNING = 0.9
+#: The sign convention of a spring deflection, everywhere in the project (export, resonance, chirp logs).
+DEFLECTION_CONVENTION = (
+    "deflection = link angle − motor angle [rad], positive in the joint's positive direction; the spring applies "
+    "−K·deflection to the link, so deflection = −τ/K of the joint torque τ the motion needs"
+)
 _MIN_LOAD = 1e-6  # [N] vertical force below which the ZMP is undefined
 
 
@@ -54,7 +64,7 @@ class DynamicsCheck:
         joint_torques: (N, n_joints) [N m], ``joint_names`` order (each sole its own share, :func:`sole_wrenches`).
         joint_names: Actuated joints, model order.
         compliant_names: The compliant joints, in the robot's order.
-        deflection: (N, n_compliant) spring deflection τ/K [rad].
+        deflection: (N, n_compliant) spring deflection, link − motor angle, −τ/K [rad] (:data:`DEFLECTION_CONVENTION`).
         elastic_energy: (N, n_compliant) stored energy ½Kθ² [J].
         max_abs_deflection: Largest |deflection| per compliant joint [rad].
         max_deflection_allowed: The robot's allowed deflection per compliant joint [rad].
@@ -237,7 +247,7 @@ def check_dynamics(plan: HopPlan, refs: JointReferences, robot: Robot) -> Dynami
     columns = [names.index(c.name) for c in compliant]
     stiffness = np.array([c.stiffness for c in compliant])
     allowed = np.array([c.max_deflection for c in compliant])
-    deflection = torques[:, columns] / stiffness
+    deflection = -torques[:, columns] / stiffness  # link − motor: the spring's −Kθ supplies τ
     energy = 0.5 * stiffness * deflection**2
     peak = np.max(np.abs(deflection), axis=0) if len(deflection) else np.zeros(len(compliant))
     touchdowns = np.flatnonzero(contact[1:] & ~contact[:-1]) + 1

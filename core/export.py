@@ -5,7 +5,8 @@
   step 1/rate [s]. Nothing but the header and numbers.
 * ``plan.csv``: ``time``, ``phase`` (rest, startup, support, flight, landing), the planned ``com_x,
   com_z, com_vx, com_vz, zmp_x, foot_x, foot_z, grf_x, grf_z``, the true-dynamics ``zmp_x_true,
-  grf_z_true`` and ``<joint>_deflection`` [rad] per compliant joint. The ZMP is undefined in flight:
+  grf_z_true`` and ``<joint>_deflection`` [rad] per compliant joint (link − motor angle, = −τ/K;
+  :data:`core.dynamics.DEFLECTION_CONVENTION`). The ZMP is undefined in flight:
   its fields are empty there (pandas and numpy read them as NaN).
 * ``refs.json``: parameters, derived values, phase table, robot, joints, sole frames, rate, units,
   tool version and the accuracy figures.
@@ -60,7 +61,8 @@ PLAN_COLUMNS: tuple[str, ...] = (
 UNITS: dict[str, str] = {
     "time": "s", "joint position": "rad", "joint velocity": "rad/s", "com_x": "m", "com_z": "m",
     "com_vx": "m/s", "com_vz": "m/s", "zmp_x": "m", "foot_x": "m", "foot_z": "m", "grf_x": "N", "grf_z": "N",
-    "zmp_x_true": "m", "grf_z_true": "N", "deflection": "rad", "rate": "Hz",
+    "zmp_x_true": "m", "grf_z_true": "N", "rate": "Hz",
+    "deflection": "rad, link angle − motor angle, positive in the joint's positive direction (= −τ/K)",
 }  # fmt: skip
 FloatArray = NDArray[np.float64]
 

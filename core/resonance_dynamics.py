@@ -96,7 +96,11 @@ class ClampedDynamics:
         return pin.integrate(self.model, self.q0, dq)
 
     def deflections(self, dq: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Spring deflections (link − motor) [rad] of the compliant joints at q₀ ⊕ Δq."""
+        """Spring deflections (link − motor) [rad] of the compliant joints at q₀ ⊕ Δq.
+
+        The project's convention (:data:`core.dynamics.DEFLECTION_CONVENTION`): at rest this is the
+        same −τ/K as :func:`core.dynamics.check_dynamics` gives at the same posture.
+        """
         return np.asarray(dq)[self.v_index] + self.rest_deflection
 
     def acceleration(self, q: NDArray[np.float64], v: NDArray[np.float64], platform: float) -> NDArray[np.float64]:

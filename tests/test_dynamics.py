@@ -12,6 +12,8 @@ from core.design import design_params, for_robot
 from core.dynamics import DynamicsCheck, _accelerations, _support_weights, check_dynamics
 from core.joint_refs import JointReferences, compute_joint_references
 from core.planner import HopPlan
+from core.resonance import reduced_model
+from core.resonance_dynamics import ClampedDynamics
 from core.sagittal import sagittal_model, to_full_acceleration
 
 
@@ -40,6 +42,20 @@ def test_true_zmp_and_grf_agree_with_the_plan_when_l_y_vanishes(
     assert dyn.zmp_inside and dyn.zmp_margin_min > 0.0
 
 
+def test_true_zmp_and_grf_agree_with_the_plan_on_a_forward_design(biped: robot.Robot) -> None:
+    # Where the ZMP moves (not the in-place default, where it is trivially 0).
+    plan = plan_hop(for_robot(FORWARD, biped))
+    refs = compute_joint_references(plan, biped, 500.0)
+    dyn = check_dynamics(plan, refs, biped)
+    s = plan.sample(refs.rate_hz)
+    support = s.in_contact
+    assert np.ptp(s.zmp_x[support]) > 5e-3 and np.ptp(s.grf_x[support]) > 1.0
+    np.testing.assert_allclose(dyn.zmp_x_true[support], s.zmp_x[support], rtol=0.0, atol=1e-6)
+    np.testing.assert_allclose(dyn.grf_x_true[support], s.grf_x[support], rtol=0.0, atol=1e-3)
+    np.testing.assert_allclose(dyn.grf_z_true[support], s.grf_z[support], rtol=0.0, atol=1e-3)
+    assert dyn.zmp_deviation_max < 1e-6 and dyn.grf_deviation_max < 1e-3
+
+
 def test_flight_residual_wrench_vanishes(default: tuple[HopPlan, JointReferences, DynamicsCheck]) -> None:
     _, _, dyn = default
     flight = ~dyn.in_contact
@@ -63,16 +79,44 @@ def test_true_zmp_carries_the_angular_momentum_term_the_planner_left_out(biped: 
     assert np.abs(dyn.zmp_x_true[loaded] - s.zmp_x[loaded]).max() > 1e-3  # what the planner's formula misses
 
 
-def test_springs_deflect_by_torque_over_stiffness(
+def test_springs_deflect_link_minus_motor_by_minus_torque_over_stiffness(
     default: tuple[HopPlan, JointReferences, DynamicsCheck], biped: robot.Robot
 ) -> None:
     _, _, dyn = default
     names = list(biped.joint_names)
     for i, c in enumerate(biped.compliant):
         tau = dyn.joint_torques[:, names.index(c.name)]
-        np.testing.assert_allclose(dyn.deflection[:, i], tau / c.stiffness)
+        np.testing.assert_allclose(dyn.deflection[:, i], -tau / c.stiffness)
         np.testing.assert_allclose(dyn.elastic_energy[:, i], 0.5 * c.stiffness * (tau / c.stiffness) ** 2)
         assert dyn.max_abs_deflection[i] == pytest.approx(np.abs(tau).max() / c.stiffness)
+
+
+def test_static_deflection_at_rest_from_gravity_and_the_contact_forces(
+    default: tuple[HopPlan, JointReferences, DynamicsCheck], biped: robot.Robot
+) -> None:
+    # Independent of core's torques: statics (computeGeneralizedGravity, each sole's half weight at its ZMP),
+    # and the spring's −Kθ holding the joint torque, θ = link − motor.
+    _, refs, dyn = default
+    q = refs.q[0]
+    tau = point_force_torques(biped, q, pin.computeGeneralizedGravity(biped.model, biped.model.createData(), q))
+    names = list(biped.joint_names)
+    expected = np.array([-tau[names.index(c.name)] / c.stiffness for c in biped.compliant])
+    np.testing.assert_allclose(dyn.deflection[0], expected, rtol=0.0, atol=1e-12)
+    knees = [i for i, c in enumerate(biped.compliant) if "knee" in c.name]
+    np.testing.assert_allclose(dyn.deflection[0, knees], 0.0117501162, rtol=1e-6)  # the trunk bends the knee +
+
+
+def test_deflection_convention_agrees_with_the_resonance_simulation(
+    default: tuple[HopPlan, JointReferences, DynamicsCheck], biped: robot.Robot
+) -> None:
+    # One convention (link − motor) in the true-dynamics check and in core.resonance_dynamics, same posture.
+    _, refs, dyn = default
+    reduced = reduced_model(biped, refs.q_sag[0])
+    clamped = ClampedDynamics(biped, reduced, np.zeros((len(reduced.coordinates),) * 2))
+    at_rest = dict(zip(clamped.joint_names, clamped.deflections(np.zeros(biped.model.nv)), strict=True))
+    assert set(at_rest) == set(dyn.compliant_names)
+    np.testing.assert_allclose(dyn.deflection[0], [at_rest[n] for n in dyn.compliant_names], rtol=1e-9, atol=1e-15)
+    assert max(abs(v) for v in at_rest.values()) > 1e-3
 
 
 def test_touchdown_force_is_the_first_support_sample_after_each_flight(
