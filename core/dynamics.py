@@ -49,6 +49,21 @@ DEFLECTION_CONVENTION = (
     "−K·deflection to the link, so deflection = −τ/K of the joint torque τ the motion needs"
 )
 _MIN_LOAD = 1e-6  # [N] vertical force below which the ZMP is undefined
+#: |L̇_y| [N m] in flight above which the designated L_y counts as varying (it is conserved there).
+FLIGHT_L_Y_RATE = 1e-9
+
+
+def flight_l_y_change(t: FloatArray, in_contact: NDArray[np.bool_], L_y_dot: FloatArray) -> str | None:
+    """Describe where the designated L_y varies in flight (infeasible: it is conserved there), or None."""
+    varying = np.flatnonzero(~in_contact & (np.abs(L_y_dot) > FLIGHT_L_Y_RATE))
+    if not varying.size:
+        return None
+    k = int(varying[np.argmax(np.abs(L_y_dot[varying]))])
+    return (
+        f"the designated L_y varies in flight (L̇_y = {L_y_dot[k]:+.4g} N m at t = {t[k]:.3f} s, "
+        f"{varying.size} flight sample(s) from t = {t[varying[0]]:.3f} s), but in flight the angular momentum about "
+        "the CoM is conserved: no joint motion can realise it; keep the L_y knots constant over each flight"
+    )
 
 
 @dataclass(frozen=True)
@@ -72,7 +87,9 @@ class DynamicsCheck:
         zmp_margin_min: Smallest distance of the true ZMP to a sole edge (negative: outside) [m].
         zmp_deviation_max: Largest |true − planned ZMP| in support [m].
         grf_deviation_max: Largest |true − planned GRF| (x or z) in support [N].
-        flight_residual_max: Largest base force norm in flight (should be ≈ 0) [N].
+        flight_residual_max: Largest norm of the full 6D residual wrench about the CoM in flight, force [N]
+            and moment [N m] together (≈ 0: in flight nothing acts but gravity; a designated L_y that
+            varies in flight shows here as a moment).
         touchdown_forces: True vertical GRF at each touch-down [N].
         touchdown_force: Their maximum, 0 without a flight [N].
         warnings: Findings: springs near or beyond their allowed deflection, ZMP outside, efforts.
@@ -271,6 +288,14 @@ def check_dynamics(plan: HopPlan, refs: JointReferences, robot: Robot) -> Dynami
             f"{names[j]} needs {effort[j] + robot.effort_limit[j]:.1f} N m, beyond its {robot.effort_limit[j]:.1f} N m"
         )
     flight = ~contact
+    residual = wrench[flight].copy()  # in flight, about the CoM
+    if flight.any():
+        data = robot.model.createData()
+        com = np.array([pin.centerOfMass(robot.model, data, qk) for qk in refs.q[flight]])
+        residual[:, 3:6] -= _cross(com, residual[:, 0:3])
+    l_y_change = flight_l_y_change(s.t, contact, s.L_y_dot)
+    if l_y_change is not None:
+        warnings.append(l_y_change)
     arrays = (f_x, f_z, moment_y, zmp, torques, deflection, energy)
     for array in arrays:
         array.flags.writeable = False
@@ -296,7 +321,7 @@ def check_dynamics(plan: HopPlan, refs: JointReferences, robot: Robot) -> Dynami
         )
         if contact.any()
         else 0.0,
-        flight_residual_max=float(np.max(np.hypot(f_x[flight], f_z[flight]))) if flight.any() else 0.0,
+        flight_residual_max=float(np.max(np.linalg.norm(residual, axis=1))) if flight.any() else 0.0,
         touchdown_forces=forces,
         touchdown_force=max(forces, default=0.0),
         warnings=tuple(warnings),

@@ -7,10 +7,11 @@ import pinocchio as pin
 import pytest
 
 import robot
-from core import HopParams, InvalidParameter, plan_hop, preset
+from core import HopParams, InfeasibleHop, InvalidParameter, plan_hop, preset
 from core.design import design_params, for_robot
 from core.dynamics import DynamicsCheck, _accelerations, _support_weights, check_dynamics
 from core.joint_refs import JointReferences, compute_joint_references
+from core.pipeline import design_hop
 from core.planner import HopPlan
 from core.resonance import reduced_model
 from core.resonance_dynamics import ClampedDynamics
@@ -60,8 +61,28 @@ def test_flight_residual_wrench_vanishes(default: tuple[HopPlan, JointReferences
     _, _, dyn = default
     flight = ~dyn.in_contact
     assert flight.any()
-    assert dyn.flight_residual_max < 1e-3  # [N], against a weight of 177 N
+    assert dyn.flight_residual_max < 1e-3  # [N and N m about the CoM], against a weight of 177 N
     assert np.abs(dyn.moment_y_true[flight]).max() < 1e-3
+    assert not any("in flight" in w for w in dyn.warnings)
+
+
+def test_a_designated_l_y_varying_in_flight_is_infeasible(biped: robot.Robot) -> None:
+    # In flight L_y about the CoM is conserved: knots that change it there are refused by the design
+    # pipeline, and the true-dynamics check shows it as a residual moment with a warning.
+    base = for_robot(preset("default").replace(hops=1), biped)
+    flight = next(p for p in plan_hop(base).phases if p.kind == "flight")
+    knots = ((flight.t_start - 0.05, 0.0), (flight.t_end, 0.02))  # ramps over the whole flight [s], [kg m²/s]
+    rate = 0.02 / (flight.t_end - flight.t_start + 0.05)  # L̇_y [N m]
+    with pytest.raises(
+        InfeasibleHop, match=r"L_y varies in flight \(L̇_y = \+(\d\.\d+) N m at t = \d\.\d{3} s"
+    ) as error:
+        design_hop(base.replace(L_y=knots), biped, rate_hz=500.0)
+    assert float(str(error.value).split("L̇_y = ")[1].split(" ")[0]) == pytest.approx(rate, rel=1e-3)
+    plan = plan_hop(base.replace(L_y=knots))
+    refs = compute_joint_references(plan, biped, 500.0)
+    dyn = check_dynamics(plan, refs, biped)
+    assert dyn.flight_residual_max == pytest.approx(rate, rel=1e-3)  # the moment about the CoM in flight
+    assert any("L_y varies in flight" in w for w in dyn.warnings)
 
 
 def test_true_zmp_carries_the_angular_momentum_term_the_planner_left_out(biped: robot.Robot) -> None:
