@@ -64,6 +64,11 @@ REFINE_TOLERANCE = 1e-9
 STEP_TOLERANCE = 1e-6
 #: CoM or sole error after refinement above which the references are refused [m].
 ACCURACY_LIMIT = 1e-7
+#: Margin below the CoM height where M turned singular in the advised bound on z0 [m].
+SINGULAR_MARGIN = 2e-3
+#: Lowest export rate [Hz]: below it a flight (~0.1 s) has a handful of samples, the phase changes and the
+#: touch-down fall between samples, and the multistep predictor misses by far more than one Newton step fixes.
+MIN_RATE_HZ = 50.0
 _REFINE_ITERATIONS = 20
 _RESTART_SAMPLES = 3  # samples after a phase change with an extra Newton step (kink in v)
 _CONVERGED = 1e-8  # [rad, m] last Newton step of a refined sample (it leaves an error ~1e-16 m)
@@ -302,9 +307,10 @@ def _check_converged(
         phase = PHASES[int(plan.at(t[k]).phase[0])]
         speed = float(np.max(np.abs(V[k, 3:])))
         raise InfeasibleHop(
-            f"the joint references cannot follow the plan at {rate_hz:g} Hz: CoM/sole error {error[k]:.2e} m at "
+            f"the joint references cannot follow the plan at {rate_hz:g} Hz: CoM/sole error {error[k]:.2e} m "
+            f"(limit {ACCURACY_LIMIT:.0e} m) at "
             f"t = {t[k]:.3f} s ({phase}, joint speed {speed:.1f} rad/s); raise the rate, or slow the motion down "
-            f"(a longer T_f, a lower v_m, or z0 = {plan.params.z0:.4f} m further from the straight knee)"
+            f"(a longer T_f, a lower v_m, or a lower z0 than {plan.params.z0:.4f} m, further from the straight knee)"
         )
 
 
@@ -350,15 +356,41 @@ def condition_numbers(K: FloatArray, length: float) -> FloatArray:
     return np.where(np.isfinite(cond), cond, np.inf)
 
 
-def _singular(plan: HopPlan, sm: SagittalModel, t: FloatArray, Q: FloatArray, peak: float, k: int) -> str:
+def _singular(
+    plan: HopPlan, robot: Robot, sm: SagittalModel, s: PlanSamples, Q: FloatArray, peak: float, k: int, first: int
+) -> str:
+    """The SingularPosture message: where, the posture, and which parameter to change (with a bound).
+
+    ``first`` is the first singular sample, ``k`` the straightest knee up to it. The CoM height over
+    the sole at ``first`` (at most the straight leg's, :meth:`robot.Robot.reachable_com_z`) is where
+    M became singular: when only the start-up or landing overshoot reaches it, the advice is a shorter
+    t_startup/t_landing; else z0, lowered by how far the hops' highest CoM exceeds it, plus a margin.
+    """
     ankle, knee, hip = np.degrees(sm.q_sag(Q[k]))
-    seg = plan.at(t[k])
-    phase = PHASES[int(seg.phase[0])]
-    return (
-        f"the momentum matrix M (24) is singular near t = {t[k]:.3f} s ({phase}): condition number up to {peak:.3g} "
-        f"(limit {SINGULAR_CONDITION:.0e}), ankle {ankle:.1f}°, knee {knee:.1f}°, hip {hip:.1f}° (CoM z = "
-        f"{seg.com_z[0] - seg.foot_z[0]:.4f} m above the sole); the knee is (nearly) straight: lower z0 = "
-        f"{plan.params.z0:.4f} m (or the flight apex through T_f)"
+    phase = PHASES[int(s.phase[first])]
+    p = plan.params
+    heights = s.com_z - s.foot_z
+    posture = "the knee is (nearly) straight" if abs(knee) < 5.0 else "the leg is near a singular posture"
+    where = (
+        f"the momentum matrix M (24) is singular near t = {s.t[first]:.3f} s ({phase}): condition number up to "
+        f"{peak:.3g} (limit {SINGULAR_CONDITION:.0e}), ankle {ankle:.1f}°, knee {knee:.1f}°, hip {hip:.1f}° (CoM z = "
+        f"{heights[k]:.4f} m above the sole); {posture}: "
+    )
+    ramps = (s.phase == PHASES.index("startup")) | (s.phase == PHASES.index("landing"))
+    top = max(float(np.max(heights[~ramps], initial=p.z0)), p.z0)  # the hops' highest CoM above the soles
+    z_straight = robot.reachable_com_z(float(s.com_x[first] - s.foot_x[first]), 0.0)[1]
+    z_singular = min(float(heights[first]), z_straight)
+    if phase in ("startup", "landing") and heights[first] > p.z0 and top < z_singular:
+        duration = "t_startup" if phase == "startup" else "t_landing"
+        return where + (
+            f"the CoM overshoots z0 = {p.z0:.4f} m by {1000 * (heights[first] - p.z0):.1f} mm in the {phase} (the hops "
+            f"stay below {top:.4f} m): a shorter {duration} (now {getattr(p, duration):.3f} s) avoids it"
+        )
+    bound = p.z0 - (top - z_singular) - SINGULAR_MARGIN
+    return where + (
+        f"lower z0 below ≈{bound:.4f} m (now {p.z0:.4f} m: M is singular at a CoM height of {z_singular:.4f} m over the "
+        f"sole, the straight leg at {z_straight:.4f} m, the hops rise to {top:.4f} m; margin "
+        f"{1000 * SINGULAR_MARGIN:.0f} mm), or lower the flight apex through T_f"
     )
 
 
@@ -395,13 +427,20 @@ def compute_joint_references(
         method: "feedback" (default, drift-free) or "trapezoidal" (the paper's open-loop eq. 29).
 
     Raises:
-        InvalidParameter: Unknown method, bad rate, or a plan mass that is not the robot's.
+        InvalidParameter: Unknown method, a rate below MIN_RATE_HZ (50 Hz) or not finite, or a plan mass
+            that is not the robot's.
         UnreachableTarget: The rest posture is out of the robot's reach.
         SingularPosture: M loses rank (straight knee) somewhere along the motion; the message gives the
-            time, the posture and the parameter to change.
+            time, the phase, the posture and the parameter to change: t_startup/t_landing when the
+            start-up or landing overshoots z0, else z0 with a bound.
     """
     if method not in METHODS:
         raise InvalidParameter(f"method = {method!r} is not one of {', '.join(METHODS)}")
+    if not (math.isfinite(rate_hz) and rate_hz >= MIN_RATE_HZ):
+        raise InvalidParameter(
+            f"rate = {rate_hz:g} Hz is below the minimum {MIN_RATE_HZ:g} Hz of the joint references "
+            "(servo units take 1000 Hz, the default)"
+        )
     sm = sagittal_model(robot)
     if abs(plan.params.mass - sm.mass) > _MASS_TOLERANCE:
         raise InvalidParameter(
@@ -423,7 +462,7 @@ def compute_joint_references(
         knee = sm.q_sag(Q[: first + 1])[:, 1]
         k = int(np.argmin(np.abs(np.sin(knee))))
         peak = float(cond[first]) if bad.size else math.inf
-        raise SingularPosture(_singular(plan, sm, s.t, Q, peak, k if bad.size else first))
+        raise SingularPosture(_singular(plan, robot, sm, s, Q, peak, k if bad.size else first, first))
     com, soles = np.empty((n, 2)), np.empty((n, 2, 2))
     _forward_kinematics(sm, Q, com, soles, slice(None))
     refined = np.zeros(0, dtype=np.intp)

@@ -57,3 +57,11 @@ def test_strict_refuses_limit_violations(tmp_path: Path, capsys: pytest.CaptureF
     assert main([command, *extra, *fast]) == 2
     assert "velocity" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("command", ["check", "export"])
+def test_a_rate_below_the_minimum_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str], command: str) -> None:
+    extra = ["--out", str(tmp_path / "out")] if command == "export" else []
+    assert main([command, *extra, "--set", "hops=1", "--rate", "20"]) == 2
+    assert "rate = 20 Hz is below the minimum 50 Hz" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

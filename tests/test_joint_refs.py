@@ -11,7 +11,16 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import robot
-from core import HopDesignerError, HopParams, InvalidParameter, SingularPosture, joint_refs, plan_hop, preset
+from core import (
+    HopDesignerError,
+    HopParams,
+    InfeasibleHop,
+    InvalidParameter,
+    SingularPosture,
+    joint_refs,
+    plan_hop,
+    preset,
+)
 from core.design import design_params, for_robot
 from core.joint_refs import JointReferences, compute_joint_references, condition_numbers
 from core.planner import HopPlan
@@ -125,8 +134,41 @@ def test_limit_violations_are_reported_not_clamped(biped: robot.Robot) -> None:
 def test_straight_knee_raises_singular_posture(biped: robot.Robot) -> None:
     z_max = biped.reachable_com_z()[1]
     plan = plan_hop(for_robot(HopParams(z0=z_max - 2e-4, z_d=0.40, hops=1), biped))
-    with pytest.raises(SingularPosture, match=r"singular near t = \d+\.\d+ s .*knee -?\d+\.\d°.*lower z0"):
+    with pytest.raises(
+        SingularPosture, match=r"singular near t = \d+\.\d+ s .*knee -?\d+\.\d°.*lower z0 below"
+    ) as error:
         compute_joint_references(plan, biped, 250.0)
+    bound = float(str(error.value).split("lower z0 below ≈")[1].split(" m")[0])
+    assert bound < plan.params.z0 and bound <= z_max - joint_refs.SINGULAR_MARGIN
+    assert f"straight leg at {z_max:.4f} m" in str(error.value)
+
+
+def test_singular_start_up_overshoot_advises_a_shorter_start_up(biped: robot.Robot) -> None:
+    # z0 and the hops are well below the straight leg; only the long start-up's overshoot reaches it.
+    plan = plan_hop(for_robot(HopParams(z0=0.41, z_d=0.38, hops=1, t_startup=2.0), biped))
+    assert any("in the start-up" in w and "shorter t_startup" in w for w in plan.warnings)
+    with pytest.raises(
+        SingularPosture, match=r"\(startup\).*overshoots z0 = 0\.4100 m.*shorter t_startup \(now 2\.000 s\)"
+    ) as error:
+        compute_joint_references(plan, biped, 250.0)
+    assert "lower z0" not in str(error.value)
+    shorter = plan_hop(for_robot(HopParams(z0=0.41, z_d=0.38, hops=1, t_startup=1.0), biped))
+    compute_joint_references(shorter, biped, 250.0)  # the advice works
+
+
+def test_convergence_error_quotes_the_accuracy_bound(biped: robot.Robot, monkeypatch: pytest.MonkeyPatch) -> None:
+    plan = plan_hop(for_robot(HopParams(hops=1), biped))
+    monkeypatch.setattr(joint_refs, "REFINE_TOLERANCE", 1e-30)  # refine every sample ...
+    monkeypatch.setattr(joint_refs, "ACCURACY_LIMIT", 1e-30)  # ... and refuse what is left
+    with pytest.raises(InfeasibleHop, match=r"CoM/sole error \d\.\d+e-\d+ m \(limit 1e-30 m\) at t = "):
+        compute_joint_references(plan, biped, 250.0)
+
+
+@pytest.mark.parametrize("rate", [49.9, 10.0, 0.0, -5.0, float("nan"), float("inf")])
+def test_rates_below_the_minimum_are_refused(biped: robot.Robot, rate: float) -> None:
+    plan = plan_hop(for_robot(HopParams(hops=1), biped))
+    with pytest.raises(InvalidParameter, match=rf"rate = {rate:g} Hz is below the minimum 50 Hz"):
+        compute_joint_references(plan, biped, rate)
 
 
 def test_bad_input_is_refused(biped: robot.Robot) -> None:
