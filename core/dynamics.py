@@ -296,10 +296,7 @@ def check_dynamics(plan: HopPlan, refs: JointReferences, robot: Robot) -> Dynami
     l_y_change = flight_l_y_change(s.t, contact, s.L_y_dot)
     if l_y_change is not None:
         warnings.append(l_y_change)
-    arrays = (f_x, f_z, moment_y, zmp, torques, deflection, energy)
-    for array in arrays:
-        array.flags.writeable = False
-    return DynamicsCheck(
+    result = DynamicsCheck(
         t=s.t,
         in_contact=contact,
         grf_x_true=f_x,
@@ -326,3 +323,7 @@ def check_dynamics(plan: HopPlan, refs: JointReferences, robot: Robot) -> Dynami
         touchdown_force=max(forces, default=0.0),
         warnings=tuple(warnings),
     )
+    for value in vars(result).values():  # every result array read-only
+        if isinstance(value, np.ndarray):
+            value.flags.writeable = False
+    return result

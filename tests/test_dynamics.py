@@ -281,3 +281,13 @@ def test_contact_wrench_is_split_per_sole_along_a_motion(name: str) -> None:
     if name == "compliant_biped":
         assert np.ptp(s.com_x) > 0.01  # a forward design
         np.testing.assert_allclose(dyn.joint_torques[:, roll_columns(r)], 0.0, atol=1e-9)
+
+
+def test_every_result_array_is_read_only(default: tuple[HopPlan, JointReferences, DynamicsCheck]) -> None:
+    _, _, dyn = default
+    arrays = {name: value for name, value in vars(dyn).items() if isinstance(value, np.ndarray)}
+    assert {"t", "in_contact", "max_abs_deflection", "max_deflection_allowed", "deflection"} <= set(arrays)
+    for name, array in arrays.items():
+        assert not array.flags.writeable, name
+        with pytest.raises(ValueError, match="read-only"):
+            array[(0,) * array.ndim] = array[(0,) * array.ndim]

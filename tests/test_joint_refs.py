@@ -262,3 +262,22 @@ def test_condition_numbers_are_those_of_the_schur_complement() -> None:
     np.testing.assert_allclose(condition_numbers(K, length), np.linalg.cond(M), rtol=1e-8)
     K[0, :, 3] = 0.0  # a joint that moves nothing: M loses rank
     assert condition_numbers(K[:1], length)[0] == np.inf
+
+
+def test_every_result_array_is_read_only(default: tuple[HopPlan, JointReferences]) -> None:
+    _, refs = default
+    arrays = {name: value for name, value in vars(refs).items() if isinstance(value, np.ndarray)}
+    assert {"t", "in_contact", "q", "joint_positions", "condition", "com", "q_red"} <= set(arrays)
+    for name, array in arrays.items():
+        assert not array.flags.writeable, name
+        with pytest.raises(ValueError, match="read-only"):
+            array[(0,) * array.ndim] = array[(0,) * array.ndim]
+
+
+def test_the_split_modules_keep_the_public_api() -> None:
+    from core import momentum_integration, singularity
+
+    assert joint_refs.condition_numbers is singularity.condition_numbers
+    assert joint_refs.evaluate is momentum_integration.evaluate
+    assert joint_refs.SINGULAR_CONDITION == singularity.SINGULAR_CONDITION
+    assert set(joint_refs.__all__) <= set(dir(joint_refs))
