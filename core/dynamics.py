@@ -31,6 +31,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from core.errors import InvalidParameter
+from core.momentum_integration import forward_kinematics
 from core.sagittal import SagittalModel, sagittal_model, to_full_acceleration
 
 if TYPE_CHECKING:
@@ -200,23 +201,40 @@ def sole_wrenches(wrench: FloatArray, soles: FloatArray) -> FloatArray:
     return out
 
 
-def _wrenches(robot: Robot, q: FloatArray, v: FloatArray, a: FloatArray) -> tuple[FloatArray, FloatArray]:
+def _sole_positions(robot: Robot, sm: SagittalModel, refs: JointReferences) -> FloatArray:
+    """(N, n_legs, 3) sole frame origins of the references in the world [m], ``robot.legs`` order.
+
+    x, z by the sagittal model's forward kinematics (vectorised for a planar chain); y is constant,
+    since only pitch joints and the base's x, z and pitch move.
+    """
+    n = len(refs)
+    com, xz = np.empty((n, 2)), np.empty((n, 2, 2))
+    forward_kinematics(sm, refs.q_red, com, xz, slice(None))
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, refs.q[0])
+    soles = np.empty((n, len(robot.legs), 3))
+    soles[:, :, 0], soles[:, :, 2] = xz[:, :, 0], xz[:, :, 1]
+    soles[:, :, 1] = [data.oMf[leg.sole_frame_id].translation[1] for leg in robot.legs]
+    return soles
+
+
+def _wrenches(
+    robot: Robot, q: FloatArray, v: FloatArray, a: FloatArray, soles: FloatArray
+) -> tuple[FloatArray, FloatArray]:
     """Return the base wrench (N, 6) at the world origin, world axes, and the joint torques (N, n_joints).
 
     The contact wrench is split between the soles by :func:`sole_wrenches`; a sole's WORLD frame
     Jacobian is the joint Jacobian's columns of the joints that support it (:func:`_support_masks`),
     so each joint takes the share of the sole it supports: τ_joint = τ_rnea − J_jointᵀ·w_sole.
+    ``soles`` (N, n_legs, 3) are the sole frame origins in the world, ``robot.legs`` order.
     """
     model, data = robot.model, robot.model.createData()
     n = q.shape[0]
-    sole_ids = [leg.sole_frame_id for leg in robot.legs]
-    tau, J, soles = np.empty((n, model.nv)), np.empty((n, 6, model.nv)), np.empty((n, len(sole_ids), 3))
-    rnea, jacobians, placement = pin.rnea, pin.computeJointJacobians, pin.updateFramePlacement
-    for qk, vk, ak, tau_k, J_k, soles_k in zip(q, v, a, tau, J, soles, strict=True):
+    tau, J = np.empty((n, model.nv)), np.empty((n, 6, model.nv))
+    rnea, jacobians = pin.rnea, pin.computeJointJacobians
+    for qk, vk, ak, tau_k, J_k in zip(q, v, a, tau, J, strict=True):
         tau_k[:] = rnea(model, data, qk, vk, ak)
-        J_k[:] = jacobians(model, data, qk)  # also the forward kinematics at qk
-        for sole, fid in zip(soles_k, sole_ids, strict=True):
-            sole[:] = placement(model, data, fid).translation
+        J_k[:] = jacobians(model, data, qk)
     # The free flyer's rows are the wrench in the base frame about its origin: rotate it to the world
     # axes (quaternion x, y, z, w of q[3:7]) and move it to the world origin.
     x, y, z, w = q[:, 3], q[:, 4], q[:, 5], q[:, 6]
@@ -249,7 +267,7 @@ def check_dynamics(plan: HopPlan, refs: JointReferences, robot: Robot) -> Dynami
     zeros = np.zeros(len(s))
     Hdot = np.column_stack((s.com_ax, s.com_az, s.L_y_dot / sm.mass, s.foot_ax, s.foot_az, zeros))
     a = to_full_acceleration(refs.q_red, refs.v_red, _accelerations(sm, refs.q_red, refs.v_red, Hdot), robot, sm)
-    wrench, torques = _wrenches(robot, refs.q, refs.v, a)
+    wrench, torques = _wrenches(robot, refs.q, refs.v, a, _sole_positions(robot, sm, refs))
     contact = s.in_contact
     f_x, f_z = wrench[:, 0], wrench[:, 2]
     moment_y = wrench[:, 4] - s.foot_z * f_x  # about the ground point under the origin
@@ -290,8 +308,10 @@ def check_dynamics(plan: HopPlan, refs: JointReferences, robot: Robot) -> Dynami
     flight = ~contact
     residual = wrench[flight].copy()  # in flight, about the CoM
     if flight.any():
-        data = robot.model.createData()
-        com = np.array([pin.centerOfMass(robot.model, data, qk) for qk in refs.q[flight]])
+        # The CoM: x, z by the references' FK; y is constant (only pitch joints and the base's x, z, pitch move).
+        com = np.empty((int(np.count_nonzero(flight)), 3))
+        com[:, 0], com[:, 2] = refs.com[flight, 0], refs.com[flight, 1]
+        com[:, 1] = pin.centerOfMass(robot.model, robot.model.createData(), refs.q[0])[1]
         residual[:, 3:6] -= _cross(com, residual[:, 0:3])
     l_y_change = flight_l_y_change(s.t, contact, s.L_y_dot)
     if l_y_change is not None:
