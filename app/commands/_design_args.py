@@ -33,7 +33,9 @@ def add_design_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"override one parameter (repeatable); keys: {', '.join(PARAMETER_KEYS)}",
     )
     parser.add_argument("--robot", default="compliant_biped", metavar="DESCRIPTION", help="robot name or robot.toml")
-    parser.add_argument("--rate", type=float, default=1000.0, metavar="HZ", help="reference rate [Hz] (default 1000)")
+    parser.add_argument(
+        "--rate", type=float, default=1000.0, metavar="HZ", help="reference rate [Hz] (default 1000, at least 50)"
+    )
     parser.add_argument("--method", choices=METHODS, default="feedback", help="joint integration (default feedback)")
     parser.add_argument(
         "--strict",
