@@ -205,7 +205,8 @@ def _fit_at(response: FrequencyResponse, peak: int, oversample: int) -> tuple[_M
         combined = estimates[best]
     if combined is None or abs(combined.frequency - f[peak]) > 0.25 * f[peak]:
         combined = estimates[best]
-    assert combined is not None
+    if combined is None:  # cannot happen: ``best`` is a confirmed joint; keeps the type exact without assert
+        return None, reasons
     fitted = combined
     significant = _significant(estimates)
     if len(significant) > 1:
