@@ -179,25 +179,27 @@ def test_bad_input_is_refused(biped: robot.Robot) -> None:
         compute_joint_references(plan_hop(for_robot(preset("default"), biped)), biped, method="euler")  # type: ignore[arg-type]
 
 
-@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(
-    z0=st.floats(0.38, 0.415),
-    depth=st.floats(0.015, 0.05),
-    v_m=st.floats(0.0, 0.08),
-    t_mx=st.floats(0.4, 0.6),
-    hops=st.integers(1, 2),
+    z0=st.floats(0.33, 0.425),
+    depth=st.floats(0.01, 0.06),
+    v_m=st.floats(0.0, 0.1),
+    t_mx=st.floats(0.35, 0.65),
+    swing=st.floats(0.0, 0.02),
+    hops=st.integers(1, 3),
 )
 def test_sweep_of_feasible_designs_meets_the_accuracy(
-    biped: robot.Robot, z0: float, depth: float, v_m: float, t_mx: float, hops: int
+    biped: robot.Robot, z0: float, depth: float, v_m: float, t_mx: float, swing: float, hops: int
 ) -> None:
+    """At the export rate (1 kHz), every sample: CoM ≤ 1e-5 m and support soles ≤ 1e-6 m by full-model FK."""
     try:
-        params = for_robot(HopParams(z0=z0, z_d=z0 - depth, v_m=v_m, t_mx=t_mx, hops=hops), biped)
-        plan = plan_hop(params)
-        refs = compute_joint_references(plan, biped, 250.0)
+        params = HopParams(z0=z0, z_d=z0 - depth, v_m=v_m, t_mx=t_mx, swing_height=swing, hops=hops, t_rest=0.1)
+        plan = plan_hop(for_robot(params, biped))
+        refs = compute_joint_references(plan, biped, 1000.0)
     except HopDesignerError:
         assume(False)
         return
-    assert_accurate(plan, refs, biped, step=5)
+    assert_accurate(plan, refs, biped)
 
 
 def test_any_biped_description_works_talos() -> None:
