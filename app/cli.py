@@ -1,15 +1,18 @@
 """The ``hop-designer`` command line.
 
 ``hop-designer`` alone serves the web app; the subcommands are listed in ``COMMANDS``.
-Errors of the library (:class:`core.HopDesignerError`) end the command with status 2 and one
-line on stderr; nothing else is printed for them.
+Errors of the library (:class:`core.HopDesignerError`) and of the file system end the command with
+status 2 and one line on stderr; nothing else is printed for them. Anything else is a bug: one line,
+status 3, and the traceback only with ``HOP_DESIGNER_DEBUG=1``.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+import traceback
 from collections.abc import Sequence
 from types import ModuleType
 
@@ -66,6 +69,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     except HopDesignerError as error:
         print(f"hop-designer {args.command}: {error}", file=sys.stderr)
         return 2
+    except (OSError, MemoryError) as error:
+        print(f"hop-designer {args.command}: {error}", file=sys.stderr)
+        return 2
+    except Exception as error:  # a bug: one line for the user, the traceback when asked for
+        if os.environ.get("HOP_DESIGNER_DEBUG"):
+            traceback.print_exc()
+        print(
+            f"hop-designer {args.command}: unexpected failure ({error}); this is a bug, please report it "
+            "(HOP_DESIGNER_DEBUG=1 prints the details)",
+            file=sys.stderr,
+        )
+        return 3
 
 
 if __name__ == "__main__":

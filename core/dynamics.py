@@ -50,21 +50,6 @@ DEFLECTION_CONVENTION = (
     "−K·deflection to the link, so deflection = −τ/K of the joint torque τ the motion needs"
 )
 _MIN_LOAD = 1e-6  # [N] vertical force below which the ZMP is undefined
-#: |L̇_y| [N m] in flight above which the designated L_y counts as varying (it is conserved there).
-FLIGHT_L_Y_RATE = 1e-9
-
-
-def flight_l_y_change(t: FloatArray, in_contact: NDArray[np.bool_], L_y_dot: FloatArray) -> str | None:
-    """Describe where the designated L_y varies in flight (infeasible: it is conserved there), or None."""
-    varying = np.flatnonzero(~in_contact & (np.abs(L_y_dot) > FLIGHT_L_Y_RATE))
-    if not varying.size:
-        return None
-    k = int(varying[np.argmax(np.abs(L_y_dot[varying]))])
-    return (
-        f"the designated L_y varies in flight (L̇_y = {L_y_dot[k]:+.4g} N m at t = {t[k]:.3f} s, "
-        f"{varying.size} flight sample(s) from t = {t[varying[0]]:.3f} s), but in flight the angular momentum about "
-        "the CoM is conserved: no joint motion can realise it; keep the L_y knots constant over each flight"
-    )
 
 
 @dataclass(frozen=True)
@@ -313,9 +298,6 @@ def check_dynamics(plan: HopPlan, refs: JointReferences, robot: Robot) -> Dynami
         com[:, 0], com[:, 2] = refs.com[flight, 0], refs.com[flight, 1]
         com[:, 1] = pin.centerOfMass(robot.model, robot.model.createData(), refs.q[0])[1]
         residual[:, 3:6] -= _cross(com, residual[:, 0:3])
-    l_y_change = flight_l_y_change(s.t, contact, s.L_y_dot)
-    if l_y_change is not None:
-        warnings.append(l_y_change)
     result = DynamicsCheck(
         t=s.t,
         in_contact=contact,

@@ -106,13 +106,24 @@ class HopParams:
         for name in ("t_rest", "swing_height", "zmp_margin"):
             if getattr(self, name) < 0.0:
                 raise InvalidParameter(f"{name} = {getattr(self, name):.3f} must not be negative")
-        sole = tuple(self.sole_x)
+        for name, (lo, hi, unit) in _SANE.items():
+            derived = name == self.derive
+            value = getattr(self, name)
+            if not derived and not lo <= value <= hi:
+                raise InvalidParameter(f"{name} = {value:.4g} {unit} lies outside [{lo:g}, {hi:g}] {unit}")
+        sole = tuple(self.sole_x) if isinstance(self.sole_x, tuple | list) else ()
         if len(sole) != 2:
             raise InvalidParameter(f"sole_x must be (back, front) [m], got {self.sole_x!r}")
         back, front = _real("sole_x[0]", sole[0]), _real("sole_x[1]", sole[1])
         if not back < front:
             raise InvalidParameter(f"sole_x = ({back:.3f}, {front:.3f}) m: the back edge must lie behind the front")
+        if not -1.0 <= back < front <= 1.0:
+            raise InvalidParameter(f"sole_x = ({back:.4g}, {front:.4g}) m lies outside [-1, 1] m")
         object.__setattr__(self, "sole_x", (back, front))
+        if not isinstance(self.L_y, tuple | list) or not all(
+            isinstance(k, tuple | list) and len(k) == 2 for k in self.L_y
+        ):
+            raise InvalidParameter(f"L_y must be a list of [time [s], L_y [kg·m²/s]] pairs, got {self.L_y!r}")
         knots = tuple((_real("L_y time", k[0]), _real("L_y value", k[1])) for k in self.L_y)
         times = [k[0] for k in knots]
         if any(b <= a for a, b in itertools.pairwise(times)):
@@ -187,6 +198,24 @@ class HopParams:
         except ValueError as error:
             raise InvalidParameter(f"{key} must be a number, got {raw!r}") from error
 
+
+#: Bounds that no hop of a legged robot leaves: they keep every closed form finite (no overflow, no
+#: underflow of ω²). Within them, the method's own conditions decide.
+_SANE: dict[str, tuple[float, float, str]] = {
+    "z0": (0.0, 10.0, "m"),
+    "z_d": (0.0, 10.0, "m"),
+    "v_m": (-10.0, 10.0, "m/s"),
+    "T_f": (0.0, 10.0, "s"),
+    "delta_1": (0.01, 100.0, "Hz"),
+    "x0": (-10.0, 10.0, "m"),
+    "g": (0.1, 100.0, "m/s²"),
+    "mass": (0.0, 1e4, "kg"),
+    "zmp_margin": (0.0, 1.0, "m"),
+    "t_rest": (0.0, 60.0, "s"),
+    "t_startup": (0.0, 60.0, "s"),
+    "t_landing": (0.0, 60.0, "s"),
+    "swing_height": (0.0, 1.0, "m"),
+}
 
 #: Every parameter key, in declaration order.
 PARAMETER_KEYS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(HopParams))

@@ -8,8 +8,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from core.design import for_robot
-from core.dynamics import DynamicsCheck, check_dynamics, flight_l_y_change
-from core.errors import InfeasibleHop, JointLimitExceeded
+from core.dynamics import DynamicsCheck, check_dynamics
+from core.errors import JointLimitExceeded
 from core.joint_refs import JointReferences, Method, compute_joint_references
 from core.params import HopParams
 from core.planner import HopPlan, plan_hop
@@ -89,18 +89,14 @@ def design_hop(
         strict: Refuse joint limit violations and springs beyond their allowed deflection.
 
     Raises:
-        InfeasibleHop: The planner's conditions fail, or the designated L_y varies in a flight (the
-            time and the rate L̇_y; in flight the angular momentum about the CoM is conserved).
+        InfeasibleHop: The planner's conditions fail (including a designated L_y that is not 0 at rest
+            or that changes in flight, where the angular momentum about the CoM is conserved).
         UnreachableTarget: The rest posture is out of reach.
         SingularPosture: The momentum matrix loses rank (straight knee).
         JointLimitExceeded: With ``strict``, the first violation and how many there are.
     """
     params = for_robot(params, robot)
     plan = plan_hop(params)
-    s = plan.sample(rate_hz)
-    l_y_change = flight_l_y_change(s.t, s.in_contact, s.L_y_dot)
-    if l_y_change is not None:
-        raise InfeasibleHop(l_y_change)
     refs = compute_joint_references(plan, robot, rate_hz, method)
     dyn = check_dynamics(plan, refs, robot)
     warnings = tuple(plan.warnings) + tuple(str(v) for v in refs.limit_violations) + tuple(dyn.warnings)

@@ -37,7 +37,7 @@ import numpy as np
 from core.errors import InfeasibleHop
 from core.params import HopParams
 from core.plan import Derived, HopPlan, HopSummary, PhaseInfo
-from core.samples import PHASES
+from core.samples import PHASES, angular_momentum_profile
 from core.support import (
     HorizontalDesign,
     VerticalDesign,
@@ -232,6 +232,7 @@ def plan_hop(params: HopParams) -> HopPlan:
         if margin < p.zmp_margin:
             warnings.append(f"ZMP margin of {s.kind} {s.index} is {margin:.3f} m, below {p.zmp_margin:.3f} m")
     _check_quintics(trajectory, summaries, p, warnings)
+    _check_angular_momentum(trajectory, p)
     if abs(p.t_mx - 0.5) > 1e-12 and p.hops > 1 and summaries[0].xdot0 != 0.0:
         ratio = speed_ratio(omega, T_s, t_mx)
         warnings.append(f"t_mx = {p.t_mx:.3f} ≠ 0.5: the forward speed changes by ×{ratio:.3f} per hop")
@@ -291,4 +292,28 @@ def _check_quintics(
                 f"the CoM rises to {top:.4f} m in the {name}, {1000 * (top - p.z0):.1f} mm above z0 = {p.z0:.3f} m "
                 f"(the bottom's acceleration ω²z_d − g = {acc[-1 if seg.phase == STARTUP else 0, 1]:.2f} m/s² "
                 f"is large for the stroke); a shorter {duration} avoids it"
+            )
+
+
+def _check_angular_momentum(trajectory: PiecewiseTrajectory, p: HopParams) -> None:
+    """Refuse a designated L_y that is not 0 at rest or that changes in flight (no external moment there)."""
+    if not p.L_y:
+        return
+    for seg in trajectory.segments:
+        if seg.phase not in (REST, FLIGHT):
+            continue
+        tt = np.unique(np.concatenate([np.linspace(seg.t_start, seg.t_end, 50), [k[0] for k in p.L_y]]))
+        tt = tt[(tt >= seg.t_start) & (tt <= seg.t_end)]
+        L_y, L_y_dot = angular_momentum_profile(p.L_y, tt)
+        if seg.phase == REST and np.any(L_y != 0.0):
+            i = int(np.argmax(np.abs(L_y)))
+            raise InfeasibleHop(
+                f"L_y = {L_y[i]:.4g} kg·m²/s at t = {tt[i]:.3f} s, while the robot stands still: the designated "
+                "angular momentum must be 0 at rest"
+            )
+        if seg.phase == FLIGHT and np.any(L_y_dot[:-1] != 0.0):
+            i = int(np.argmax(np.abs(L_y_dot[:-1])))
+            raise InfeasibleHop(
+                f"L_y changes at {L_y_dot[i]:.4g} N·m at t = {tt[i]:.3f} s in flight {seg.hop}: nothing applies a "
+                "moment in flight, so the designated L_y must be constant there"
             )

@@ -14,7 +14,10 @@ from core.errors import InvalidParameter
 if TYPE_CHECKING:
     from core.plan import HopPlan
 
-__all__ = ["PHASES", "PlanSamples", "sample_plan"]
+__all__ = ["MAX_SAMPLES", "PHASES", "PlanSamples", "angular_momentum_profile", "sample_plan"]
+
+#: Most samples of one uniform sampling (2 million: 100 hops at 1 kHz need about 0.1 million).
+MAX_SAMPLES = 2_000_000
 
 #: Phase names; ``PlanSamples.phase`` holds indices into this tuple.
 PHASES: tuple[str, ...] = ("rest", "startup", "support", "flight", "landing")
@@ -74,6 +77,21 @@ class PlanSamples:
         return [PHASES[i] for i in self.phase]
 
 
+def angular_momentum_profile(knots: tuple[tuple[float, float], ...], t: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Designated L_y [kg·m²/s] and its rate [N·m] at ``t`` [s]: linear between knots, constant outside, 0 without."""
+    if not knots:
+        return np.zeros_like(t), np.zeros_like(t)
+    kt = np.array([k[0] for k in knots])
+    kv = np.array([k[1] for k in knots])
+    L_y = np.interp(t, kt, kv)
+    slopes = np.diff(kv) / np.diff(kt) if len(knots) > 1 else np.zeros(0)
+    seg = np.searchsorted(kt, t, side="right") - 1
+    inside = (seg >= 0) & (seg < len(knots) - 1)
+    L_y_dot = np.zeros_like(t)
+    L_y_dot[inside] = slopes[seg[inside]]
+    return L_y, L_y_dot
+
+
 def sample_count(duration: float, rate_hz: float) -> int:
     """Number of samples from 0 to ``duration`` [s] inclusive at ``rate_hz`` [Hz]."""
     return math.floor(duration * rate_hz + 1e-9) + 1
@@ -88,7 +106,13 @@ def sample_plan(plan: HopPlan, rate_hz: float | None, t: FloatArray | None = Non
     if t is None:
         if rate_hz is None or isinstance(rate_hz, bool) or not math.isfinite(rate_hz) or rate_hz <= 0.0:
             raise InvalidParameter(f"rate = {rate_hz!r} Hz must be a positive number")
-        t = np.arange(sample_count(plan.duration, rate_hz)) / rate_hz
+        count = sample_count(plan.duration, rate_hz) if rate_hz <= MAX_SAMPLES else MAX_SAMPLES + 1
+        if count > MAX_SAMPLES:
+            raise InvalidParameter(
+                f"rate = {rate_hz:.4g} Hz gives more than {MAX_SAMPLES} samples over the {plan.duration:.3f} s "
+                f"of the motion; the rate must stay below {MAX_SAMPLES / plan.duration:.4g} Hz"
+            )
+        t = np.arange(count) / rate_hz
     traj = plan.trajectory
     pos, vel, acc, idx = traj.evaluate(t)
     segments = traj.segments
@@ -99,19 +123,7 @@ def sample_plan(plan: HopPlan, rate_hz: float | None, t: FloatArray | None = Non
     load = acc[:, 1] + g
     with np.errstate(divide="ignore", invalid="ignore"):
         zmp = np.where(contact, pos[:, 0] - acc[:, 0] * pos[:, 1] / load, np.nan)
-    knots = plan.params.L_y
-    if knots:
-        kt = np.array([k[0] for k in knots])
-        kv = np.array([k[1] for k in knots])
-        L_y = np.interp(t, kt, kv)
-        slopes = np.diff(kv) / np.diff(kt) if len(knots) > 1 else np.zeros(0)
-        seg = np.searchsorted(kt, t, side="right") - 1
-        inside = (seg >= 0) & (seg < len(knots) - 1)
-        L_y_dot = np.zeros_like(t)
-        L_y_dot[inside] = slopes[seg[inside]]
-    else:
-        L_y = np.zeros_like(t)
-        L_y_dot = np.zeros_like(t)
+    L_y, L_y_dot = angular_momentum_profile(plan.params.L_y, t)
     arrays: dict[str, np.ndarray] = {
         "t": np.array(t, dtype=float),
         "phase": phase,

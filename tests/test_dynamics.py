@@ -67,22 +67,16 @@ def test_flight_residual_wrench_vanishes(default: tuple[HopPlan, JointReferences
 
 
 def test_a_designated_l_y_varying_in_flight_is_infeasible(biped: robot.Robot) -> None:
-    # In flight L_y about the CoM is conserved: knots that change it there are refused by the design
-    # pipeline, and the true-dynamics check shows it as a residual moment with a warning.
+    # In flight L_y about the CoM is conserved: knots that change it there are refused before any reference.
     base = for_robot(preset("default").replace(hops=1), biped)
     flight = next(p for p in plan_hop(base).phases if p.kind == "flight")
     knots = ((flight.t_start - 0.05, 0.0), (flight.t_end, 0.02))  # ramps over the whole flight [s], [kg m²/s]
     rate = 0.02 / (flight.t_end - flight.t_start + 0.05)  # L̇_y [N m]
-    with pytest.raises(
-        InfeasibleHop, match=r"L_y varies in flight \(L̇_y = \+(\d\.\d+) N m at t = \d\.\d{3} s"
-    ) as error:
+    with pytest.raises(InfeasibleHop, match=r"^L_y changes at (\S+) N·m at t = \d\.\d{3} s in flight 1: ") as error:
         design_hop(base.replace(L_y=knots), biped, rate_hz=500.0)
-    assert float(str(error.value).split("L̇_y = ")[1].split(" ")[0]) == pytest.approx(rate, rel=1e-3)
-    plan = plan_hop(base.replace(L_y=knots))
-    refs = compute_joint_references(plan, biped, 500.0)
-    dyn = check_dynamics(plan, refs, biped)
-    assert dyn.flight_residual_max == pytest.approx(rate, rel=1e-3)  # the moment about the CoM in flight
-    assert any("L_y varies in flight" in w for w in dyn.warnings)
+    assert float(str(error.value).split("changes at ")[1].split(" ")[0]) == pytest.approx(rate, rel=1e-3)
+    with pytest.raises(InfeasibleHop, match=r"must be 0 at rest$"):
+        plan_hop(base.replace(L_y=((0.0, 0.01),)))
 
 
 def test_true_zmp_carries_the_angular_momentum_term_the_planner_left_out(biped: robot.Robot) -> None:

@@ -326,6 +326,12 @@ def test_infeasible_designs_name_the_broken_condition(changes: dict[str, float],
         ({"sole_x": (0.1, -0.1)}, "sole_x = (0.100, -0.100) m: the back edge must lie behind the front"),
         ({"t_startup": 0.0}, "t_startup = 0.000 s must be positive"),
         ({"L_y": ((0.0, 0.0), (0.0, 1.0))}, "L_y knot times must increase strictly, got [0.0, 0.0]"),
+        ({"L_y": [[0, 1], [0.5]]}, "L_y must be a list of [time [s], L_y [kg·m²/s]] pairs, got [[0, 1], [0.5]]"),
+        ({"sole_x": 0.1}, "sole_x must be (back, front) [m], got 0.1"),
+        ({"delta_1": 1e-300}, "delta_1 = 1e-300 Hz lies outside [0.01, 100] Hz"),
+        ({"z0": 1e308}, "z0 = 1e+308 m lies outside [0, 10] m"),
+        ({"x0": -20.0}, "x0 = -20 m lies outside [-10, 10] m"),
+        ({"sole_x": (-2.0, 0.1)}, "sole_x = (-2, 0.1) m lies outside [-1, 1] m"),
     ],
 )
 def test_invalid_parameters_are_refused_by_name(changes: dict[str, object], message: str) -> None:
@@ -470,3 +476,28 @@ def test_no_speed_ratio_warning_when_hopping_in_place() -> None:
     assert plan.warnings == ()
     moving = plan_hop(BASE.replace(t_mx=0.45))
     assert any("forward speed changes by ×" in w and "nan" not in w for w in moving.warnings)
+
+
+def test_designated_angular_momentum_is_zero_at_rest_and_constant_in_flight() -> None:
+    with pytest.raises(InfeasibleHop) as info:
+        plan_hop(BASE.replace(L_y=((0.0, 0.5),)))
+    assert str(info.value) == (
+        "L_y = 0.5 kg·m²/s at t = 0.000 s, while the robot stands still: the designated angular momentum must be 0 at rest"
+    )
+    flight = next(p for p in plan_hop(BASE).phases if p.kind == "flight")
+    ramp = ((flight.t_start - 0.1, 0.0), (flight.t_end + 0.1, 0.1))
+    with pytest.raises(InfeasibleHop, match=r"^L_y changes at 0.39\d N·m at t = .* in flight 1: nothing applies"):
+        plan_hop(BASE.replace(L_y=ramp))
+    # a profile that is constant over the flights and 0 at rest plans
+    support = next(p for p in plan_hop(BASE).phases if p.kind == "support")
+    plan = plan_hop(
+        BASE.replace(L_y=((support.t_start, 0.0), (support.t_start + 0.1, 0.01), (support.t_end - 0.1, 0.0)))
+    )
+    s = plan.sample(1000.0)
+    assert s.L_y.max() == pytest.approx(0.01, abs=1e-12) and np.all(s.L_y_dot[s.phase == FLIGHT] == 0.0)
+
+
+def test_a_rate_with_too_many_samples_is_refused() -> None:
+    plan = plan_hop(BASE)
+    with pytest.raises(InvalidParameter, match=r"^rate = 1e\+09 Hz gives more than 2000000 samples over the"):
+        plan.sample(1e9)

@@ -1,0 +1,44 @@
+"""The command line's contract: library errors are one line and status 2; a bug is one line and status 3."""
+
+from __future__ import annotations
+
+import argparse
+
+import pytest
+
+import app.cli as cli
+from app.commands import check
+
+
+def test_library_errors_are_one_line_with_status_2(capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli.main(["check", "--set", "sole_x=0.1"]) == 2
+    assert capsys.readouterr().err == "hop-designer check: sole_x must be (back, front) [m], got 0.1\n"
+    assert cli.main(["check", "--params", "/nonexistent/design.json"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("hop-designer check: ") and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_an_unexpected_failure_is_one_line_with_status_3(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def broken(_args: argparse.Namespace) -> int:
+        raise ZeroDivisionError("float division by zero")
+
+    monkeypatch.setattr(check, "run", broken)
+    monkeypatch.delenv("HOP_DESIGNER_DEBUG", raising=False)
+    assert cli.main(["check"]) == 3
+    assert capsys.readouterr().err == (
+        "hop-designer check: unexpected failure (float division by zero); this is a bug, please report it "
+        "(HOP_DESIGNER_DEBUG=1 prints the details)\n"
+    )
+    monkeypatch.setenv("HOP_DESIGNER_DEBUG", "1")
+    assert cli.main(["check"]) == 3
+    assert "Traceback" in capsys.readouterr().err
+
+
+def test_no_subcommand_serves_and_help_lists_every_command(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        cli.main(["--help"])
+    out = capsys.readouterr().out
+    for name in ("serve", "check", "export", "resonance", "identify", "simulate-chirp"):
+        assert name in out
