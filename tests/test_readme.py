@@ -44,7 +44,7 @@ def test_readme_example_output_is_what_the_command_prints(
         for a in args
     ]
     assert main(args) == 0
-    printed = capsys.readouterr().out.splitlines()
+    printed = capsys.readouterr().out.replace(str(root) + "/", "").splitlines()
     position = 0
     for line in expected:
         if line == "...":
