@@ -12,7 +12,6 @@ from hypothesis import strategies as st
 
 import robot
 from core import (
-    HopDesignerError,
     HopParams,
     InfeasibleHop,
     InvalidParameter,
@@ -179,11 +178,14 @@ def test_bad_input_is_refused(biped: robot.Robot) -> None:
         compute_joint_references(plan_hop(for_robot(preset("default"), biped)), biped, method="euler")  # type: ignore[arg-type]
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
-    z0=st.floats(0.33, 0.425),
+    # Where the planner's feasible designs are also the joint references' (scanned): higher z0 brings the
+    # start-up overshoot or the hops near the straight leg, faster v_m with L_y = 0 pitches the trunk over
+    # the hops into a singular M (hip ~100°); both are refused with a reason, outside this sweep.
+    z0=st.floats(0.33, 0.40),
     depth=st.floats(0.01, 0.06),
-    v_m=st.floats(0.0, 0.1),
+    v_m=st.floats(0.0, 0.01),
     t_mx=st.floats(0.35, 0.65),
     swing=st.floats(0.0, 0.02),
     hops=st.integers(1, 3),
@@ -191,14 +193,17 @@ def test_bad_input_is_refused(biped: robot.Robot) -> None:
 def test_sweep_of_feasible_designs_meets_the_accuracy(
     biped: robot.Robot, z0: float, depth: float, v_m: float, t_mx: float, swing: float, hops: int
 ) -> None:
-    """At the export rate (1 kHz), every sample: CoM ≤ 1e-5 m and support soles ≤ 1e-6 m by full-model FK."""
+    """At the export rate (1 kHz), every sample: CoM ≤ 1e-5 m and support soles ≤ 1e-6 m by full-model FK.
+
+    Only the planner may refuse a design; whatever it plans in these ranges must give joint references.
+    """
+    params = HopParams(z0=z0, z_d=z0 - depth, v_m=v_m, t_mx=t_mx, swing_height=swing, hops=hops, t_rest=0.1)
     try:
-        params = HopParams(z0=z0, z_d=z0 - depth, v_m=v_m, t_mx=t_mx, swing_height=swing, hops=hops, t_rest=0.1)
         plan = plan_hop(for_robot(params, biped))
-        refs = compute_joint_references(plan, biped, 1000.0)
-    except HopDesignerError:
+    except InfeasibleHop:
         assume(False)
         return
+    refs = compute_joint_references(plan, biped, 1000.0)  # any error fails the test
     assert_accurate(plan, refs, biped)
 
 
