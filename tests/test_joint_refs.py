@@ -9,6 +9,7 @@ import pinocchio as pin
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+from scipy.optimize import least_squares
 
 import robot
 from core import (
@@ -91,20 +92,43 @@ def test_velocities_integrate_to_the_positions(default: tuple[HopPlan, JointRefe
     assert np.abs(np.diff(refs.q_red, axis=0) - trapezoid)[smooth].max() < 1e-6
 
 
+def fit_resonance(t: np.ndarray, z: np.ndarray, omega0: float) -> tuple[float, float]:
+    """Least-squares fit of z(t) = z* + A cosh(ωt) + B sinh(ωt), the solutions of z'' = ω² z − ω² z*: (ω, z*)."""
+    tc = t - t.mean()  # centred: cosh/sinh stay O(1), the fit well conditioned
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        return x[0] + x[1] * np.cosh(x[3] * tc) + x[2] * np.sinh(x[3] * tc) - z
+
+    start = 1.05 * omega0  # off the answer: the fit must find ω itself
+    linear = np.linalg.lstsq(np.column_stack((np.ones_like(tc), np.cosh(start * tc), np.sinh(start * tc))), z)[0]
+    fit = least_squares(residual, [*linear, start], xtol=1e-15, ftol=1e-15, gtol=1e-15, x_scale="jac")
+    assert np.abs(fit.fun).max() < 1e-11  # the closed form fits the FK CoM to its accuracy
+    return float(fit.x[3]), float(fit.x[0])
+
+
+@pytest.mark.parametrize("design", ["default", "forward"])
 def test_support_com_satisfies_the_resonance_dynamics(
-    default: tuple[HopPlan, JointReferences], biped: robot.Robot
+    design: str, default: tuple[HopPlan, JointReferences], biped: robot.Robot
 ) -> None:
-    plan, refs = default
+    if design == "default":
+        plan, refs = default
+    else:  # walking forward off the sole's centre: the x motion must not leak into z
+        params = HopParams(z0=0.40, z_d=0.365, v_m=0.02, x0=0.005, swing_height=0.005)
+        plan = plan_hop(for_robot(params, biped))
+        refs = compute_joint_references(plan, biped)
     s = plan.sample(refs.rate_hz)
-    com, _ = full_fk(biped, refs.q)
-    dt, omega = 1.0 / refs.rate_hz, plan.derived.omega
+    com, _ = full_fk(biped, refs.q)  # exact to ~1e-14 m
+    omega, g = plan.derived.omega, plan.params.g
     z = com[:, 2] - s.foot_z
-    for start, end in [(p.t_start, p.t_end) for p in plan.phases if p.kind == "support"]:
-        k = np.flatnonzero((s.t > start + 3 * dt) & (s.t < end - 3 * dt))
-        zdd = (z[k + 1] - 2 * z[k] + z[k - 1]) / dt**2
-        slope, offset = np.linalg.lstsq(np.column_stack((z[k], np.ones(len(k)))), zdd, rcond=None)[0]
-        assert slope == pytest.approx(omega**2, rel=1e-3)  # z'' = ω² z − g
-        assert offset == pytest.approx(-plan.params.g, rel=1e-3)
+    supports = [(p.t_start, p.t_end) for p in plan.phases if p.kind == "support"]
+    assert len(supports) == plan.params.hops
+    for start, end in supports:
+        k = np.flatnonzero((s.t > start) & (s.t < end))
+        assert len(k) > 300
+        fitted_omega, z_star = fit_resonance(s.t[k], z[k], omega)
+        # Measured ~1e-13 on both designs: 1e-9 leaves room for the platform, not for a wrong ω.
+        assert fitted_omega == pytest.approx(omega, rel=1e-9)  # z'' = ω² z − g ...
+        assert z_star == pytest.approx(g / omega**2, rel=1e-9)  # ... with its fixed point g/ω²
 
 
 def test_open_loop_trapezoidal_drifts_and_feedback_does_not(biped: robot.Robot) -> None:
