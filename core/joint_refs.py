@@ -29,12 +29,12 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from core.errors import InfeasibleHop, InvalidParameter, SingularPosture
+from core.errors import InvalidParameter
 from core.joint_limits import LimitViolation, find_limit_violations
 from core.momentum_integration import evaluate, forward_kinematics, integrate, refine
 from core.sagittal import SagittalModel, sagittal_model, to_full
 from core.samples import PHASES
-from core.singularity import SINGULAR_CONDITION, SINGULAR_MARGIN, condition_numbers, singular_message
+from core.singularity import SINGULAR_CONDITION, SINGULAR_MARGIN, condition_numbers, failure
 
 if TYPE_CHECKING:
     from core.planner import HopPlan
@@ -130,26 +130,32 @@ class JointReferences:
 
 def _check_converged(
     plan: HopPlan,
+    robot: Robot,
     sm: SagittalModel,
-    t: FloatArray,
+    s: PlanSamples,
     com: FloatArray,
     soles: FloatArray,
+    Q: FloatArray,
     X: FloatArray,
     V: FloatArray,
     rate_hz: float,
 ) -> None:
-    """Raise InfeasibleHop when a refined sample still misses its CoM or sole target (Newton failed)."""
+    """Raise when a refined sample still misses its CoM or sole target (Newton failed).
+
+    UnreachableTarget when the plan leaves the robot's reach there, else InfeasibleHop.
+    """
     error = np.maximum(np.abs(com - X[:, 0:2]).max(axis=1), np.abs(soles - X[:, None, 3:5]).max(axis=(1, 2)))
     k = int(np.argmax(error))
     if error[k] > ACCURACY_LIMIT:
-        phase = PHASES[int(plan.at(t[k]).phase[0])]
+        phase = PHASES[int(s.phase[k])]
         speed = float(np.max(np.abs(V[k, 3:])))
-        raise InfeasibleHop(
+        reason = (
             f"the joint references cannot follow the plan at {rate_hz:g} Hz: CoM/sole error {error[k]:.2e} m "
             f"(limit {ACCURACY_LIMIT:.0e} m) at "
-            f"t = {t[k]:.3f} s ({phase}, joint speed {speed:.1f} rad/s); raise the rate, or slow the motion down "
+            f"t = {s.t[k]:.3f} s ({phase}, joint speed {speed:.1f} rad/s); raise the rate, or slow the motion down "
             f"(a longer T_f, a lower v_m, or a lower z0 than {plan.params.z0:.4f} m, further from the straight knee)"
         )
+        raise failure(plan, robot, sm, s, Q, X, k, None, reason)
 
 
 def _initial(plan: HopPlan, robot: Robot, sm: SagittalModel, X0: FloatArray) -> FloatArray:
@@ -187,10 +193,14 @@ def compute_joint_references(
     Raises:
         InvalidParameter: Unknown method, a rate below MIN_RATE_HZ (50 Hz) or not finite, or a plan mass
             that is not the robot's.
-        UnreachableTarget: The rest posture is out of the robot's reach.
-        SingularPosture: M loses rank (straight knee) somewhere along the motion; the message gives the
-            time, the phase, the posture and the parameter to change: t_startup/t_landing when the
-            start-up or landing overshoots z0, else z0 with a bound.
+        UnreachableTarget: The rest posture is out of the robot's reach, or the integration fails (M
+            singular, Newton not converging) where the plan asks for a CoM height over the sole outside
+            the robot's reachable range; the message gives the time, the phase, the height, the range
+            and the parameter to change (swing_height in flight, z0/z_d otherwise).
+        SingularPosture: M loses rank (straight knee) somewhere along the motion within reach; the
+            message gives the time, the phase, the last good posture and the parameter to change:
+            t_startup/t_landing when the start-up or landing overshoots z0, else z0 with a bound.
+        InfeasibleHop: Newton does not converge on a sample within reach (raise the rate).
     """
     if method not in METHODS:
         raise InvalidParameter(f"method = {method!r} is not one of {', '.join(METHODS)}")
@@ -216,11 +226,7 @@ def compute_joint_references(
     bad = np.flatnonzero(cond > SINGULAR_CONDITION)
     if bad.size or done < n:
         first = int(bad[0]) if bad.size else max(done - 1, 0)
-        # Past the singularity the posture folds over: report the straightest knee up to there.
-        knee = sm.q_sag(Q[: first + 1])[:, 1]
-        k = int(np.argmin(np.abs(np.sin(knee))))
-        peak = float(cond[first]) if bad.size else math.inf
-        raise SingularPosture(singular_message(plan, robot, sm, s, Q, peak, k if bad.size else first, first))
+        raise failure(plan, robot, sm, s, Q, X, first, float(cond[first]) if bad.size else math.inf)
     com, soles = np.empty((n, 2)), np.empty((n, 2, 2))
     forward_kinematics(sm, Q, com, soles, slice(None))
     refined = np.zeros(0, dtype=np.intp)
@@ -231,7 +237,7 @@ def compute_joint_references(
             refine(sm, Q, V, H, X, refined)
         if refined.size:
             forward_kinematics(sm, Q, com, soles, refined)
-        _check_converged(plan, sm, s.t, com, soles, X, V, rate_hz)
+        _check_converged(plan, robot, sm, s, com, soles, Q, X, V, rate_hz)
     com_error = np.hypot(com[:, 0] - s.com_x, com[:, 1] - s.com_z)
     sole_error = np.hypot(soles[:, :, 0] - s.foot_x[:, None], soles[:, :, 1] - s.foot_z[:, None]).max(axis=1)
     contact = s.in_contact

@@ -1,4 +1,11 @@
-"""Singularity of the momentum matrix M (24): its condition number and the SingularPosture advice."""
+"""Failures of the joint references: the condition number of M (24), unreachable targets, and the advice.
+
+When the integration fails (M singular, or Newton not converging), :func:`failure` first asks whether
+the plan wants a CoM height over the sole outside the robot's reachable range around the failing time
+(an :class:`~core.errors.UnreachableTarget` naming the parameter that causes it); only otherwise is it
+a singular posture. Either message quotes the posture of the last sample that still followed the plan,
+never one of a diverged integration.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +15,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from core.errors import InfeasibleHop, SingularPosture, UnreachableTarget
+from core.momentum_integration import forward_kinematics
 from core.samples import PHASES
 
 if TYPE_CHECKING:
@@ -16,13 +25,25 @@ if TYPE_CHECKING:
     from core.samples import PlanSamples
     from robot import Robot
 
-__all__ = ["SINGULAR_CONDITION", "SINGULAR_MARGIN", "condition_numbers", "singular_message"]
+__all__ = [
+    "DIVERGED",
+    "SINGULAR_CONDITION",
+    "SINGULAR_MARGIN",
+    "ReachableHeights",
+    "condition_numbers",
+    "failure",
+    "last_accurate",
+    "singular_message",
+    "unreachable_message",
+]
 
 FloatArray = NDArray[np.float64]
 #: Condition number of the unit-consistent M above which the posture counts as singular [-].
 SINGULAR_CONDITION = 1.0e3
 #: Margin below the CoM height where M turned singular in the advised bound on z0 [m].
 SINGULAR_MARGIN = 2e-3
+#: CoM or sole distance from the plan above which an integrated sample counts as diverged [m].
+DIVERGED = 1e-3
 
 
 def condition_numbers(K: FloatArray, length: float) -> FloatArray:
@@ -103,3 +124,156 @@ def singular_message(
         f"sole, the straight leg at {z_straight:.4f} m, the hops rise to {top:.4f} m; margin "
         f"{1000 * SINGULAR_MARGIN:.0f} mm), or lower the flight apex through T_f"
     )
+
+
+class ReachableHeights:
+    """:meth:`robot.Robot.reachable_com_z` at trunk pitch 0 by the CoM x over the sole, cached per call site.
+
+    One evaluation scans the knee (~15 ms); x is rounded to 1 mm, so a phase needs only a few.
+    (inf, −inf) stands for an x where no posture within the joint limits exists.
+    """
+
+    def __init__(self, robot: Robot) -> None:
+        self._robot = robot
+        self._cache: dict[float, tuple[float, float]] = {}
+
+    def __call__(self, com_x: float) -> tuple[float, float]:
+        """(z_min, z_max) [m] of the CoM over the sole with the CoM ``com_x`` [m] ahead of it."""
+        key = round(com_x, 3)
+        if key not in self._cache:
+            try:
+                self._cache[key] = self._robot.reachable_com_z(key, 0.0)
+            except UnreachableTarget:
+                self._cache[key] = (math.inf, -math.inf)
+        return self._cache[key]
+
+
+def last_accurate(sm: SagittalModel, Q: FloatArray, X: FloatArray, end: int) -> int:
+    """The last sample ≤ ``end`` before the first whose CoM or sole misses the plan by more than DIVERGED."""
+    com, soles = np.empty((end + 1, 2)), np.empty((end + 1, 2, 2))
+    forward_kinematics(sm, Q[: end + 1], com, soles, slice(None))
+    error = np.maximum(np.abs(com - X[: end + 1, 0:2]).max(axis=1), np.abs(soles[:, 0] - X[: end + 1, 3:5]).max(axis=1))
+    off = np.flatnonzero(~(error <= DIVERGED))  # NaN counts as diverged
+    return max(int(off[0]) - 1, 0) if off.size else end
+
+
+def posture_of(sm: SagittalModel, Q: FloatArray, k: int) -> str:
+    """The posture 'ankle …°, knee …°, hip …°' of sample k."""
+    ankle, knee, hip = np.degrees(sm.q_sag(Q[k]))
+    return f"ankle {ankle:.1f}°, knee {knee:.1f}°, hip {hip:.1f}°"
+
+
+def _advice(plan: HopPlan, s: PlanSamples, run: slice, phase: str, extreme: float, low: float, high: float) -> str:
+    """Which parameter to change so that the CoM stays within [low, high] over the sole (``extreme``: the run's worst)."""
+    p = plan.params
+    if extreme < low and phase == "flight":
+        ground = s.foot_z[max(run.start - 1, 0)]  # the foothold the soles lift off
+        rise, room = s.foot_z[run] - ground, s.com_z[run] - ground - low  # the swing bump is ∝ swing_height
+        lifted = rise > 0.0
+        if p.swing_height > 0.0 and lifted.any():
+            bound = max(float(np.min(room[lifted] / rise[lifted])) * p.swing_height, 0.0)
+            return (
+                f"lower swing_height (now {p.swing_height:.4f} m, the soles' rise in flight) to at most ≈{bound:.4f} m"
+            )
+        return f"lower swing_height (now {p.swing_height:.4f} m, the soles' rise in flight)"
+    if extreme < low:
+        return f"raise z_d (now {p.z_d:.4f} m) by at least {1000 * (low - extreme):.1f} mm"
+    heights = s.com_z - s.foot_z
+    ramps = (s.phase == PHASES.index("startup")) | (s.phase == PHASES.index("landing"))
+    top = max(float(np.max(heights[~ramps], initial=p.z0)), p.z0)  # the hops' highest CoM above the soles
+    if phase in ("startup", "landing") and extreme > p.z0 and top < high - SINGULAR_MARGIN:
+        duration = "t_startup" if phase == "startup" else "t_landing"
+        return (
+            f"the CoM overshoots z0 = {p.z0:.4f} m by {1000 * (extreme - p.z0):.1f} mm in the {phase} (the hops stay "
+            f"below {top:.4f} m): a shorter {duration} (now {getattr(p, duration):.3f} s) avoids it"
+        )
+    bound = p.z0 - (extreme - high) - SINGULAR_MARGIN
+    swing = f", or raise swing_height (now {p.swing_height:.4f} m)" if phase == "flight" else ""
+    return (
+        f"lower z0 below ≈{bound:.4f} m (now {p.z0:.4f} m: the straight leg at {high:.4f} m, margin "
+        f"{1000 * SINGULAR_MARGIN:.0f} mm){swing}"
+    )
+
+
+def unreachable_message(
+    plan: HopPlan,
+    robot: Robot,
+    sm: SagittalModel,
+    s: PlanSamples,
+    Q: FloatArray,
+    fail: int,
+    good: int,
+    reach: ReachableHeights,
+) -> str | None:
+    """The UnreachableTarget message when the plan leaves the reachable CoM heights around sample ``fail``.
+
+    The phase run (maximal run of samples of one phase) of ``fail`` and its neighbours are checked, in
+    time order, at their highest and lowest CoM over the sole; in the first run that leaves the range,
+    the first sample out of it is named. ``good`` is the last sample that followed the plan; the
+    posture quoted is that of the last one before the plan left the reach. None when every checked
+    height is reachable.
+    """
+    n = len(s)
+    starts = np.concatenate(([0], np.flatnonzero(s.phase[1:] != s.phase[:-1]) + 1))
+    ends = np.append(starts[1:], n)
+    heights, xs = s.com_z - s.foot_z, s.com_x - s.foot_x
+    r = int(np.searchsorted(starts, fail, side="right")) - 1
+    for j in range(max(r - 1, 0), min(r + 2, len(starts))):
+        run = slice(int(starts[j]), int(ends[j]))
+        h = heights[run]
+        for extreme in (int(np.argmax(h)), int(np.argmin(h))):
+            low, high = reach(float(xs[run][extreme]))
+            above = h[extreme] > high
+            if not (above or h[extreme] < low):
+                continue
+            out = np.flatnonzero(h > high if above else h < low)
+            for i in out[out <= extreme]:  # the first sample out of its own reach (x varies a little in a run)
+                low, high = reach(float(xs[run][i]))
+                if h[i] > high or h[i] < low:
+                    break
+            k = run.start + int(i)
+            last = max(min(good, k - 1), 0)
+            phase = PHASES[int(s.phase[k])]
+            span = f"[{low:.4f}, {high:.4f}] m" if low <= high else "none"
+            furthest = "up to" if above else "down to"
+            return (
+                f"the plan asks for a CoM height over the sole of {heights[k]:.4f} m at t = {s.t[k]:.3f} s ({phase}; "
+                f"{furthest} {h[extreme]:.4f} m at t = {s.t[run][extreme]:.3f} s), outside {robot.name}'s reachable "
+                f"range {span} within its joint limits; the joint references fail from t = {s.t[fail]:.3f} s (last "
+                f"good posture at t = {s.t[last]:.3f} s: {posture_of(sm, Q, last)}): "
+                + _advice(plan, s, run, phase, float(h[extreme]), *reach(float(xs[run][extreme])))
+            )
+    return None
+
+
+def failure(
+    plan: HopPlan,
+    robot: Robot,
+    sm: SagittalModel,
+    s: PlanSamples,
+    Q: FloatArray,
+    X: FloatArray,
+    first: int,
+    peak: float | None,
+    reason: str = "",
+) -> UnreachableTarget | SingularPosture | InfeasibleHop:
+    """The error of a failed integration at sample ``first``.
+
+    M is singular there (condition number up to ``peak``), or, with ``peak`` None, Newton did not
+    converge (InfeasibleHop with ``reason``).
+    UnreachableTarget when the plan asks for an unreachable CoM height over the sole around the failure
+    (checked first: it is the cause, the singularity or Newton's failure only its symptom); else
+    SingularPosture (singular) or InfeasibleHop with ``reason``. The posture quoted is that of the last
+    sample that still followed the plan.
+    """
+    good = last_accurate(sm, Q, X, first)
+    fail = min(first, good + 1)
+    message = unreachable_message(plan, robot, sm, s, Q, fail, good, ReachableHeights(robot))
+    if message is not None:
+        return UnreachableTarget(message)
+    if peak is None:
+        return InfeasibleHop(reason)
+    # Past the singularity the posture folds over: report the straightest knee up to there.
+    knee = sm.q_sag(Q[: good + 1])[:, 1]
+    k = int(np.argmin(np.abs(np.sin(knee))))
+    return SingularPosture(singular_message(plan, robot, sm, s, Q, peak, k, fail))

@@ -17,9 +17,11 @@ from core import (
     InfeasibleHop,
     InvalidParameter,
     SingularPosture,
+    UnreachableTarget,
     joint_refs,
     plan_hop,
     preset,
+    singularity,
 )
 from core.design import design_params, for_robot
 from core.joint_refs import JointReferences, compute_joint_references, condition_numbers
@@ -154,16 +156,61 @@ def test_limit_violations_are_reported_not_clamped(biped: robot.Robot) -> None:
     assert abs(worst.value) == pytest.approx(speed.max())
 
 
-def test_straight_knee_raises_singular_posture(biped: robot.Robot) -> None:
+def test_straight_knee_is_an_unreachable_target_with_a_bound_on_z0(biped: robot.Robot) -> None:
+    # z0 0.2 mm below the straight leg: the start-up's overshoot and the flight apex leave the reach.
     z_max = biped.reachable_com_z()[1]
     plan = plan_hop(for_robot(HopParams(z0=z_max - 2e-4, z_d=0.40, hops=1), biped))
     with pytest.raises(
-        SingularPosture, match=r"singular near t = \d+\.\d+ s .*knee -?\d+\.\d°.*lower z0 below"
+        UnreachableTarget,
+        match=r"CoM height over the sole of 0\.43\d\d m at t = \d\.\d{3} s \(startup; up to 0\.44\d\d m .*"
+        r"reachable range \[0\.2359, 0\.4360\] m .*last good posture at t = \d\.\d{3} s: "
+        r"ankle -?\d+\.\d°, knee -?\d\.\d°, hip -?\d+\.\d°\): lower z0 below",
     ) as error:
         compute_joint_references(plan, biped, 250.0)
     bound = float(str(error.value).split("lower z0 below ≈")[1].split(" m")[0])
     assert bound < plan.params.z0 and bound <= z_max - joint_refs.SINGULAR_MARGIN
     assert f"straight leg at {z_max:.4f} m" in str(error.value)
+    lower = plan_hop(for_robot(HopParams(z0=bound, z_d=0.40, hops=1), biped))
+    with pytest.raises(UnreachableTarget, match=r"\(startup; .*shorter t_startup") as error:  # the hops are in reach
+        compute_joint_references(lower, biped, 250.0)
+    assert "lower z0" not in str(error.value)
+
+
+def test_singular_posture_quotes_a_posture_that_follows_the_plan(
+    biped: robot.Robot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Within reach M never gets near singular on this robot: lower the limit to reach that branch.
+    for module in (joint_refs, singularity):
+        monkeypatch.setattr(module, "SINGULAR_CONDITION", 30.0)
+    plan = plan_hop(for_robot(HopParams(hops=1), biped))
+    with pytest.raises(SingularPosture) as error:
+        compute_joint_references(plan, biped, 250.0)
+    assert str(error.value).startswith(
+        "the momentum matrix M (24) is singular near t = 0.000 s (rest): condition number up to 35.5 (limit 3e+01), "
+        "ankle -23.1°, knee 49.4°, hip -26.3° (CoM z = 0.4050 m above the sole)"
+    )
+
+
+def unbounded_swing(biped: robot.Robot, swing_height: float) -> HopPlan:
+    """The default preset with any swing_height (HopParams may bound it; the joint references must still explain)."""
+    params = for_robot(preset("default"), biped)
+    object.__setattr__(params, "swing_height", swing_height)
+    return plan_hop(params)
+
+
+def test_an_unreachable_swing_names_swing_height(biped: robot.Robot) -> None:
+    # Was: "ankle -25362.0°, knee -13678.4° ... CoM z = -6.7587 m ... lower z0 below ≈0.3970 m".
+    with pytest.raises(UnreachableTarget) as error:
+        compute_joint_references(unbounded_swing(biped, 10.0), biped)
+    assert str(error.value) == (
+        "the plan asks for a CoM height over the sole of 0.1363 m at t = 1.927 s (flight; down to -9.5888 m at "
+        "t = 1.952 s), outside compliant_biped's reachable range [0.2359, 0.4360] m within its joint limits; the "
+        "joint references fail from t = 1.928 s (last good posture at t = 1.926 s: ankle -41.4°, knee 113.0°, "
+        "hip -133.2°): lower swing_height (now 10.0000 m, the soles' rise in flight) to at most ≈0.1736 m"
+    )
+    with pytest.raises(UnreachableTarget, match=r"\(flight; .* lower swing_height \(now 1\.0000 m.* ≈0\.1736 m$"):
+        compute_joint_references(unbounded_swing(biped, 1.0), biped)
+    compute_joint_references(unbounded_swing(biped, 0.17), biped)  # the advice works
 
 
 def test_singular_start_up_overshoot_advises_a_shorter_start_up(biped: robot.Robot) -> None:
@@ -171,7 +218,7 @@ def test_singular_start_up_overshoot_advises_a_shorter_start_up(biped: robot.Rob
     plan = plan_hop(for_robot(HopParams(z0=0.41, z_d=0.38, hops=1, t_startup=2.0), biped))
     assert any("in the start-up" in w and "shorter t_startup" in w for w in plan.warnings)
     with pytest.raises(
-        SingularPosture, match=r"\(startup\).*overshoots z0 = 0\.4100 m.*shorter t_startup \(now 2\.000 s\)"
+        UnreachableTarget, match=r"\(startup; .*overshoots z0 = 0\.4100 m.*shorter t_startup \(now 2\.000 s\)"
     ) as error:
         compute_joint_references(plan, biped, 250.0)
     assert "lower z0" not in str(error.value)
