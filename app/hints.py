@@ -1,38 +1,96 @@
-"""What the app tells a user about where to move: the nearest feasible value and the feasibility map's grid."""
+"""What the app tells a user about where to move: the nearest feasible value and the feasibility map's grid.
+
+"Feasible" in both is what the app itself accepts: the planner, and z₀ / z_d within the robot's reachable
+CoM heights at x0 (``robot.reachable_com_z``). The nearest value is also confirmed once with the full
+pipeline at the preview rate; the map's cells are not (joint limits are not part of the map).
+"""
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from app.status import fmt
-from core import HopParams
-from core.feasibility import feasibility_grid, nearest_feasible
+from core import HopDesignerError, HopParams
+from core.feasibility import _decimals, feasibility_grid, nearest_feasible, within_reach
+from core.pipeline import design_hop
 
-__all__ = ["UNITS", "feasibility_map", "nearest_hint"]
+__all__ = ["SYMBOLS", "UNITS", "feasibility_map", "nearest_hint", "planner_hint", "reach_of"]
 
 #: Unit of each control, as the status shows it.
 UNITS = {"z0": "m", "z_d": "m", "v_m": "m/s", "t_mx": "×T_s", "T_f": "s", "delta_1": "Hz", "hops": ""}
+#: The symbol of each control in the GUI's own text.
+SYMBOLS = {"z0": "z₀", "z_d": "z_d", "v_m": "v_m", "t_mx": "t_mx", "T_f": "T_f", "delta_1": "δ₁", "hops": "hops"}
 
 
-def nearest_hint(params: HopParams, key: str, low: float, high: float) -> str:
-    """The nearest feasible value of ``key`` in [low, high] with the other values kept, as a status line."""
-    value = nearest_feasible(params, key, low, high)
+def reach_of(robot: Any, params: HopParams) -> tuple[float, float] | None:
+    """The robot's reachable CoM heights (z_min, z_max) [m] at the design's x0; None when there are none."""
+    try:
+        lo, hi = (float(z) for z in robot.reachable_com_z(com_x=params.x0))
+    except HopDesignerError:
+        return None
+    return lo, hi
+
+
+def nearest_hint(params: HopParams, key: str, low: float, high: float, step: float, robot: Any, rate_hz: float) -> str:
+    """The nearest feasible value of ``key`` in the slider's [low, high] with the others kept, as a status line.
+
+    The value is on the slider's ``step`` lattice, inside the feasible side, within the robot's reach, and
+    confirmed with :func:`core.pipeline.design_hop` at ``rate_hz``; empty when there is none in the range.
+    """
+    reach = reach_of(robot, params)
+
+    def check(candidate: HopParams) -> bool:
+        return reach is not None and within_reach(candidate, reach)
+
+    def confirm(candidate: HopParams) -> bool:
+        try:
+            design_hop(candidate, robot, rate_hz)
+        except HopDesignerError:
+            return False
+        return True
+
+    value = nearest_feasible(params, key, low, high, step=step, check=check, confirm=confirm)
     if value is None:
-        return f"no {key} in [{low:g}, {high:g}] {UNITS[key]} plans with the other values"
-    return f"{key} = {fmt(value, UNITS[key], 4)}"
+        return ""
+    return f"{SYMBOLS[key]} = {value:.{_decimals(step)}f} {UNITS[key]}".strip()
+
+
+#: Bounds the planner's messages state, e.g. "δ₁ must be at most 0.910 Hz" or "z_d above 0.348 m".
+_BOUND = re.compile(
+    r"(?P<sym>δ₁|delta_1|z_d|z0|z₀|T_f|v_m|t_mx)\s*(?:=\s*[-0-9.e]+\s*\w*\s*)?[^.;:]*?"
+    r"(?P<rel>at most|at least|below|above|≤|≥|<|>)\s*(?P<val>-?[0-9]+\.?[0-9]*)\s*(?P<unit>Hz|m/s|m|s)?"
+)
+
+
+def planner_hint(message: str) -> str:
+    """The bound the planner's error ``message`` states, as a "Nearest feasible" line; empty when none."""
+    hints = []
+    for match in _BOUND.finditer(message):
+        sym = {"delta_1": "δ₁", "z0": "z₀"}.get(match["sym"], match["sym"])
+        rel = {"at most": "≤", "below": "<", "at least": "≥", "above": ">"}.get(match["rel"], match["rel"])
+        hints.append(f"{sym} {rel} {match['val']} {match['unit'] or ''}".strip())
+    return " or ".join(hints)
 
 
 def feasibility_map(
-    params: HopParams, z_range: tuple[float, float], size: int, cancelled: Callable[[], bool]
+    params: HopParams,
+    z_range: tuple[float, float],
+    size: int,
+    cancelled: Callable[[], bool],
+    reach: tuple[float, float] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.bool_]] | None:
-    """The (z₀, z_d) grid over ``z_range`` [m] (size × size) and which pairs plan; None once ``cancelled()``."""
+    """The (z₀, z_d) grid over ``z_range`` [m] (size × size) and which pairs plan within ``reach`` [m].
+
+    Returns None once ``cancelled()``.
+    """
     z = np.linspace(z_range[0], z_range[1], size)
     rows = []
     for value in z:
         if cancelled():
             return None  # a newer change is waiting: the map would be stale at once
-        rows.append(feasibility_grid(params, [float(value)], [float(v) for v in z]))
+        rows.append(feasibility_grid(params, [float(value)], [float(v) for v in z], reach))
     return z, np.concatenate(rows, axis=0)

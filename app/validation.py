@@ -10,6 +10,8 @@ from core import HopDesignerError, HopParams, InvalidParameter
 
 __all__ = ["check_design"]
 
+#: The GUI's symbols of the fields (its own messages use z₀, δ₁).
+_SYMBOLS = {"z0": "z₀", "delta_1": "δ₁"}
 _UNITS = {"z0": "m", "z_d": "m", "v_m": "m/s", "t_mx": "×T_s", "T_f": "s", "delta_1": "Hz"}
 
 
@@ -30,7 +32,7 @@ def check_design(params: HopParams, robot: Any, specs: Mapping[str, SliderSpec],
         if not spec.low <= value <= spec.high:
             unit = _UNITS.get(key, "")
             raise InvalidParameter(
-                f"{key} = {value:g} {unit} is outside the slider's range [{spec.low:g}, {spec.high:g}] {unit}"
+                f"{_SYMBOLS.get(key, key)} = {value:g} {unit} is outside the slider's range [{spec.low:g}, {spec.high:g}] {unit}"
             )
     low, high = hops_range
     if not low <= params.hops <= high:
@@ -45,6 +47,6 @@ def check_design(params: HopParams, robot: Any, specs: Mapping[str, SliderSpec],
         value = float(getattr(params, key))
         if not z_min <= value <= z_max:
             raise InvalidParameter(
-                f"{key} = {value:g} m is outside the robot's reachable CoM heights "
+                f"{_SYMBOLS.get(key, key)} = {value:g} m is outside the robot's reachable CoM heights "
                 f"[{z_min:.3f}, {z_max:.3f}] m at x0 = {params.x0:g} m"
             )

@@ -2,12 +2,17 @@
 
 Pure helpers for the GUI's feasibility map and its "nearest feasible value" hint; each cell or probe
 is one call of :func:`core.planner.plan_hop` (about 1 ms), so a 16 x 16 map costs a quarter second.
+
+"Feasible" here is what the planner accepts, optionally also inside a range of reachable CoM heights
+(``z_reach``) and under any extra check the caller passes (e.g. the full pipeline); joint limits are
+not part of it unless that extra check includes them.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+import time
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -16,11 +21,23 @@ from core.errors import HopDesignerError
 from core.params import HopParams
 from core.planner import plan_hop
 
-__all__ = ["feasibility_grid", "is_feasible", "nearest_feasible"]
+__all__ = ["feasibility_grid", "is_feasible", "nearest_feasible", "within_reach"]
+
+Check = Callable[[HopParams], bool]
 
 
-def is_feasible(params: HopParams) -> bool:
-    """Return whether :func:`plan_hop` accepts ``params`` (any :class:`HopDesignerError` means no)."""
+def within_reach(params: HopParams, z_reach: tuple[float, float] | None) -> bool:
+    """Whether the given z₀ and z_d (not a derived one) lie in ``z_reach`` = (z_min, z_max) [m]; True when None."""
+    if z_reach is None:
+        return True
+    lo, hi = z_reach
+    return all(lo <= float(getattr(params, key)) <= hi for key in ("z0", "z_d") if key != params.derive)
+
+
+def is_feasible(params: HopParams, z_reach: tuple[float, float] | None = None) -> bool:
+    """Return whether :func:`plan_hop` accepts ``params`` (and its heights lie in ``z_reach`` [m] when given)."""
+    if not within_reach(params, z_reach):
+        return False
     try:
         plan_hop(params)
     except HopDesignerError:
@@ -28,7 +45,12 @@ def is_feasible(params: HopParams) -> bool:
     return True
 
 
-def feasibility_grid(params: HopParams, z0_values: Sequence[float], z_d_values: Sequence[float]) -> NDArray[np.bool_]:
+def feasibility_grid(
+    params: HopParams,
+    z0_values: Sequence[float],
+    z_d_values: Sequence[float],
+    z_reach: tuple[float, float] | None = None,
+) -> NDArray[np.bool_]:
     """Return which (z₀, z_d) pairs plan, for the other parameters of ``params`` and T_f derived.
 
     Args:
@@ -36,6 +58,7 @@ def feasibility_grid(params: HopParams, z0_values: Sequence[float], z_d_values: 
             map is over the given δ₁).
         z0_values: Touch-down CoM heights [m].
         z_d_values: Lowest CoM heights [m].
+        z_reach: Reachable CoM heights (z_min, z_max) [m]: a pair outside is infeasible. None: no limit.
 
     Returns:
         A boolean array of shape (len(z0_values), len(z_d_values)).
@@ -49,53 +72,93 @@ def feasibility_grid(params: HopParams, z0_values: Sequence[float], z_d_values: 
                 candidate = params.replace(z0=float(z0), z_d=float(z_d), derive="T_f")
             except HopDesignerError:
                 continue
-            out[i, j] = is_feasible(candidate)
+            out[i, j] = is_feasible(candidate, z_reach)
     return out
 
 
-def nearest_feasible(
-    params: HopParams, key: str, lo: float, hi: float, samples: int = 61, tolerance: float = 1e-4
-) -> float | None:
-    """Return the value of ``key`` in [lo, hi] closest to its current one for which the design plans.
+def _decimals(step: float) -> int:
+    """Decimals that show a multiple of ``step`` exactly (0.001 → 3, 0.01 → 2, 0.5 → 1)."""
+    return max(0, math.ceil(-math.log10(step) - 1e-9)) if step < 1 else 0
 
-    The range is scanned at ``samples`` points, then the boundary next to the best point is refined by
-    bisection to ``tolerance``.
+
+def nearest_feasible(
+    params: HopParams,
+    key: str,
+    lo: float,
+    hi: float,
+    samples: int = 61,
+    step: float = 1e-4,
+    check: Check | None = None,
+    confirm: Check | None = None,
+    max_confirms: int = 61,
+    budget_s: float = 1.0,
+) -> float | None:
+    """Return a feasible value of ``key`` on the ``step`` lattice in [lo, hi], close to its current one.
+
+    The range is scanned at ``samples`` points; the boundary between the nearest feasible point and the
+    current value is found by bisection, and the answer is taken one ``step`` inside the feasible side,
+    rounded to the step's decimals, and verified again (so it is never the infeasible boundary itself).
 
     Args:
         params: The (infeasible) design.
         key: A float field of :class:`HopParams`, e.g. "z_d" or "delta_1".
-        lo: Lower end of the search range, in the key's unit.
+        lo: Lower end of the search range, in the key's unit (e.g. the slider's range).
         hi: Upper end of the search range.
         samples: Scan points.
-        tolerance: Bisection stop, in the key's unit.
+        step: The control's step: the margin from the boundary and the precision of the answer.
+        check: Extra condition (besides the planner) every probe must meet, e.g. the robot's reach.
+        confirm: A costlier condition (e.g. the full pipeline), checked on the planner-feasible scan
+            points nearest the current value (``max_confirms`` at most), in the bisection and on the answer.
+        max_confirms: Scan points to confirm at most before giving up.
+        budget_s: Time for the confirmations of the search [s]; past it, unconfirmed probes count as
+            infeasible (failing designs can take ~0.5 s each). The answer itself is always confirmed.
 
     Returns:
-        The value, or None when no scanned value is feasible.
+        The value (rounded to the step's decimals), or None when no value in [lo, hi] is feasible.
     """
     current = float(getattr(params, key))
+    digits = _decimals(step)
 
-    def ok(value: float) -> bool:
+    def cheap(value: float) -> bool:
         try:
-            return is_feasible(params.replace(**{key: float(value)}))
+            candidate = params.replace(**{key: float(value)})
         except HopDesignerError:
             return False
+        return is_feasible(candidate) and (check is None or check(candidate))
+
+    deadline = time.perf_counter() + budget_s
+
+    def full(value: float, search: bool = True) -> bool:
+        if not lo - 1e-12 <= value <= hi + 1e-12 or not cheap(value):
+            return False
+        if confirm is None:
+            return True
+        if search and time.perf_counter() > deadline:
+            return False  # out of time: treat as infeasible (the answer is still confirmed below)
+        return confirm(params.replace(**{key: float(value)}))
 
     grid = np.linspace(lo, hi, samples)
-    feasible = [v for v in grid if ok(v)]
-    if not feasible:
+    candidates = sorted((float(v) for v in grid if cheap(v)), key=lambda v: abs(v - current))
+    best = next((v for v in candidates[:max_confirms] if full(v)), None)
+    if best is None:
         return None
-    best = min(feasible, key=lambda v: abs(v - current))
-    if ok(current):
-        return current
-    # Bisect between the best feasible scan point and the current value's side.
-    inside, outside = best, current
-    outside = max(lo, min(hi, outside))
-    if ok(outside):
-        return outside
-    while abs(outside - inside) > tolerance:
-        mid = 0.5 * (inside + outside)
-        if ok(mid):
-            inside = mid
-        else:
-            outside = mid
-    return inside if math.isfinite(inside) else None
+    inside, outside = best, min(max(current, lo), hi)
+    first: list[float] = []
+    if full(outside):
+        inside = outside  # the current value clipped to the range is feasible
+        first.append(round(outside, digits))
+    else:
+        while abs(outside - inside) > 0.5 * step:
+            mid = 0.5 * (inside + outside)
+            if full(mid):
+                inside = mid
+            else:
+                outside = mid
+    direction = 1.0 if best >= inside else -1.0  # from the boundary into the feasible side
+    start = round(inside + direction * step, digits)
+    lattice = first + [round(start + direction * k * step, digits) for k in range(6)]
+    lattice.append(round(best, digits))
+    for value in lattice:
+        if full(value, search=False):
+            return value
+    return None
