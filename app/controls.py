@@ -19,6 +19,9 @@ __all__ = ["SLIDER_KEYS", "Controls", "SliderSpec", "slider_specs"]
 #: The paper's six parameters, in the order the sliders appear.
 SLIDER_KEYS: tuple[str, ...] = ("z0", "z_d", "v_m", "t_mx", "T_f", "delta_1")
 
+_LABELS: dict[str, str] = {"z0": "z₀", "z_d": "z_d", "v_m": "v_m", "t_mx": "t_mx", "T_f": "T_f", "delta_1": "δ₁"}
+_UNITS: dict[str, str] = {"z0": "m", "z_d": "m", "v_m": "m/s", "t_mx": "×T_s", "T_f": "s", "delta_1": "Hz", "hops": ""}
+
 _DERIVE_LABELS: dict[str, str] = {"T_f": "T_f (flight time)", "z_d": "z_d (lowest CoM)", "delta_1": "δ₁ (resonance)"}
 
 
@@ -89,6 +92,8 @@ class Controls:
         self._base = base
         self._presets: dict[str, Mapping[str, Any]] = dict(presets)
         self._callbacks: list[Callable[[str], None]] = []
+        self._reject_callbacks: list[Callable[[str], None]] = []
+        self._shown: dict[str, float] = {}
         self._quiet = Quiet()
         self._params = HopParams.from_dict(self._presets[initial], base=base)
         self._given: dict[str, float] = {key: float(getattr(self._params, key)) for key in SLIDER_KEYS}
@@ -96,6 +101,7 @@ class Controls:
         p = self._params
         with gui.add_folder("Design"):
             self.preset = gui.add_dropdown("Preset", tuple(self._presets), initial_value=initial)
+            self.reset = gui.add_button("Reset to preset", hint="Apply the selected preset's values again")
             self.derive = gui.add_dropdown(
                 "Derived", tuple(_DERIVE_LABELS[k] for k in DERIVABLE), initial_value=_DERIVE_LABELS[p.derive]
             )
@@ -110,8 +116,10 @@ class Controls:
                     initial_value=value,
                     hint=spec.hint,
                 )
+                self._shown[spec.key] = value
             self.t_mx_abs = gui.add_markdown("t_mx = – s after touch-down")
             self.hops = gui.add_slider("Hops", min=1, max=10, step=1, initial_value=p.hops)
+            self._shown["hops"] = float(p.hops)
         self._derive_shown: str = p.derive
         self._apply_disabled()
         for key, handle in self.sliders.items():
@@ -119,6 +127,7 @@ class Controls:
         self.hops.on_update(self._make_listener("hops"))
         self.derive.on_update(self._on_derive)
         self.preset.on_update(self._on_preset)
+        self.reset.on_click(self._on_preset)
 
     # ----------------------------------------------------------------------------------- reading
 
@@ -155,6 +164,10 @@ class Controls:
         """Call ``callback(key)`` after each user change of a control ("preset" for a preset)."""
         self._callbacks.append(callback)
 
+    def on_reject(self, callback: Callable[[str], None]) -> None:
+        """Call ``callback(message)`` when a typed value is refused (derived slider, out of range) and reverted."""
+        self._reject_callbacks.append(callback)
+
     def set_params(self, params: HopParams) -> None:
         """Show ``params`` in every control, without firing the change callbacks."""
         with self.quiet():
@@ -163,6 +176,7 @@ class Controls:
             for key, handle in self.sliders.items():
                 self._set_slider(handle, float(getattr(params, key)))
             set_value(self.hops, params.hops)
+            self._shown["hops"] = float(params.hops)
             set_value(self.derive, _DERIVE_LABELS[params.derive])
             self._apply_disabled()
 
@@ -171,6 +185,12 @@ class Controls:
         with self.quiet():
             self._set_slider(self.sliders[derived.derive], float(getattr(derived, derived.derive)))
             self.t_mx_abs.content = f"t_mx = {derived.t_mx_abs:.3f} s after touch-down (T_s = {derived.T_s:.3f} s)"
+
+    def mark_stale(self, stale: bool) -> None:
+        """Tag the t_mx / T_s line as the last feasible design's (or drop the tag)."""
+        tag = " (last feasible design)"
+        text = self.t_mx_abs.content.removesuffix(tag)
+        self.t_mx_abs.content = text + tag if stale else text
 
     def add_preset(self, name: str, values: Mapping[str, Any]) -> None:
         """Add (or replace) a user preset in the dropdown."""
@@ -200,13 +220,15 @@ class Controls:
     def _is_quiet(self) -> bool:
         return self._quiet.active
 
-    @staticmethod
-    def _set_slider(handle: viser.GuiSliderHandle[float], value: float) -> None:
+    def _set_slider(self, handle: viser.GuiSliderHandle[float], value: float) -> None:
         if value > handle.max:
             handle.max = value
         if value < handle.min:
             handle.min = value
         set_value(handle, value)
+        for key, other in self.sliders.items():
+            if other is handle:
+                self._shown[key] = value
 
     def _apply_disabled(self) -> None:
         derived = self.derive_key
@@ -218,10 +240,36 @@ class Controls:
         for callback in self._callbacks:
             callback(key)
 
+    def _revert(self, key: str, message: str) -> None:
+        """Show the last accepted value of control ``key`` again and say why the typed one was not applied."""
+        handle = self.hops if key == "hops" else self.sliders[key]
+        with self.quiet():
+            set_value(handle, int(self._shown[key]) if key == "hops" else self._shown[key])
+        for callback in self._reject_callbacks:
+            callback(message)
+
     def _make_listener(self, key: str) -> Callable[[viser.GuiEvent[Any]], None]:
         def listener(_: viser.GuiEvent[Any]) -> None:
             if self._is_quiet():
                 return
+            handle = self.hops if key == "hops" else self.sliders[key]
+            value = float(handle.value)
+            label = _LABELS.get(key, key)
+            if key == self.derive_key:
+                self._revert(
+                    key,
+                    f"{label} is derived (computed from the others): the typed {value:g} was not applied; "
+                    "choose another parameter under Derived to set it",
+                )
+                return
+            low, high = float(handle.min), float(handle.max)
+            if not low <= value <= high:
+                unit = _UNITS.get(key, "")
+                self._revert(
+                    key, f"{label} = {value:g} {unit} is outside [{low:g}, {high:g}] {unit} and was not applied"
+                )
+                return
+            self._shown[key] = value
             if key in self._given and key != self.derive_key:
                 self._given[key] = float(self.sliders[key].value)
             self._fire(key)

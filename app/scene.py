@@ -32,6 +32,7 @@ _ZMP_PLANNED = (220, 30, 30)
 _ZMP_TRUE = (30, 30, 220)
 _COM = (250, 200, 0)
 _GROUND = 0.002  # lift of the ground markings above the grid [m], against z-fighting
+_LABEL_LIFT = 0.08  # the phase label above the head [m]
 _PHASE_RGB = np.array([PHASE_COLORS[p] for p in PHASES], dtype=np.uint8)
 
 
@@ -40,6 +41,18 @@ def sole_offsets_y(robot: Any) -> tuple[float, ...]:
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, robot.q_nominal)
     return tuple(float(data.oMf[leg.sole_frame_id].translation[1]) for leg in robot.legs)
+
+
+def _head_above_base(robot: Any, urdf: Any) -> float:
+    """Height of the top of the robot's geometry above its floating base at the nominal posture [m]."""
+    try:
+        urdf.update_cfg(robot.urdf_cfg(robot.q_nominal))
+        top = float(urdf.scene.bounds[1][2])  # in the URDF's root (base) frame
+    except Exception:  # no geometry: the highest frame instead
+        data = robot.model.createData()
+        pin.framesForwardKinematics(robot.model, data, robot.q_nominal)
+        top = max(float(frame.translation[2]) for frame in data.oMf) - float(robot.q_nominal[2])
+    return max(0.05, top)
 
 
 def _solid(segments: NDArray[np.float64], rgb: tuple[int, int, int]) -> NDArray[np.uint8]:
@@ -72,6 +85,13 @@ class Scene:
         )
         self.base = scene.add_frame("/robot", show_axes=False)
         self.urdf = ViserUrdf(server, urdf, root_node_name="/robot")
+        # The same robot, grey and translucent, shown instead while the motion is stale (last feasible design).
+        self.urdf_stale = ViserUrdf(
+            server, urdf, root_node_name="/robot/stale", mesh_color_override=(0.62, 0.62, 0.62, 0.35)
+        )
+        self.urdf_stale.show_visual = False
+        self.stale = False
+        self._head = _head_above_base(robot, urdf)
         self._urdf_model = urdf
         self.sole_y = sole_offsets_y(robot)
         self.sole_x = tuple(robot.sole_x)
@@ -94,9 +114,10 @@ class Scene:
             head_radius=0.014,
             head_length=0.03,
         )
-        self.phase_label = scene.add_label("/now/phase", "rest", position=(0.0, 0.0, 0.62))
+        head = float(self._q_nominal[2]) + self._head
+        self.phase_label = scene.add_label("/now/phase", "rest", position=(0.0, 0.0, head + _LABEL_LIFT))
         self.stale_label = scene.add_label(
-            "/plan/stale", "STALE: last feasible motion", position=(0, 0, 0.75), visible=False
+            "/plan/stale", "STALE: last feasible motion", position=(0, 0, head + 2.5 * _LABEL_LIFT), visible=False
         )
         self.frame_index = -1
 
@@ -106,7 +127,7 @@ class Scene:
         """Draw everything that depends on the design only (paths, footprints), and the stale marking."""
         self.draw_com_path(view, stale)
         self.draw_zmp_path(view, stale)
-        self.draw_footprints(view)
+        self.draw_footprints(view, stale)
         self.draw_stale(view, stale)
 
     def draw_com_path(self, view: DesignView, stale: bool) -> None:
@@ -137,7 +158,7 @@ class Scene:
         self.zmp_path.colors = _solid(segments, STALE_COLOR if stale else _ZMP_PLANNED)
         self.zmp_path.visible = True
 
-    def draw_footprints(self, view: DesignView) -> None:
+    def draw_footprints(self, view: DesignView, stale: bool = False) -> None:
         """Both soles' outlines at the foothold of every hop and of the landing."""
         rects = [
             _rectangle(
@@ -150,12 +171,23 @@ class Scene:
         ]
         segments = np.concatenate(rects, axis=0)
         self.footprints.points = segments.astype(np.float32)
-        self.footprints.colors = _solid(segments, (90, 90, 90))
+        self.footprints.colors = _solid(segments, STALE_COLOR if stale else (90, 90, 90))
 
     def draw_stale(self, view: DesignView, stale: bool) -> None:
-        """The stale label above the shown (last feasible) motion."""
-        self.stale_label.position = (float(view.samples.com_x[0]), 0.0, 0.75)
+        """The stale label above the shown (last feasible) motion; the robot grey and translucent while stale."""
+        z = float(self._q_nominal[2]) + self._head + 2.5 * _LABEL_LIFT
+        self.stale_label.position = (float(view.samples.com_x[0]), 0.0, z)
         self.stale_label.visible = stale
+        if stale != self.stale:
+            self.stale = stale
+            self.urdf.show_visual = not stale
+            self.urdf_stale.show_visual = stale
+            if self.frame_index >= 0:
+                self.draw_robot(view, min(self.frame_index, len(view.samples) - 1))
+        self.com.color = STALE_COLOR if stale else _COM
+        self.zmp.color = STALE_COLOR if stale else _ZMP_PLANNED
+        self.zmp_true.color = STALE_COLOR if stale else _ZMP_TRUE
+        self.grf.colors = np.asarray(STALE_COLOR if stale else PHASE_COLORS["support"], dtype=np.uint8)
 
     # ------------------------------------------------------------------------------ per frame
 
@@ -174,7 +206,7 @@ class Scene:
         q = np.asarray(view.refs.q[index])
         self.base.position = q[:3]
         self.base.wxyz = (q[6], q[3], q[4], q[5])  # Pinocchio stores the quaternion as (x, y, z, w)
-        self.urdf.update_cfg(self.robot.urdf_cfg(q))
+        (self.urdf_stale if self.stale else self.urdf).update_cfg(self.robot.urdf_cfg(q))
 
     def draw_com(self, view: DesignView, index: int) -> None:
         """The current CoM, and its projection on the ground."""
@@ -210,7 +242,8 @@ class Scene:
         ]
         segments = np.concatenate(rects, axis=0)
         self.polygon.points = segments.astype(np.float32)
-        self.polygon.colors = _solid(segments, PHASE_COLORS["support" if s.in_contact[index] else "flight"])
+        rgb = STALE_COLOR if self.stale else PHASE_COLORS["support" if s.in_contact[index] else "flight"]
+        self.polygon.colors = _solid(segments, rgb)
 
     def draw_grf(self, view: DesignView, index: int) -> None:
         """The ground reaction force as an arrow from the ZMP, 0.3 m per body weight."""
@@ -231,7 +264,8 @@ class Scene:
         hop = int(s.hop[index])
         text = f"{name} {hop}" if name in ("support", "flight") else name
         self.phase_label.text = text
-        self.phase_label.position = (float(s.com_x[index]), 0.0, 0.62)
+        base_z = float(np.asarray(view.refs.q[index])[2])
+        self.phase_label.position = (float(s.com_x[index]), 0.0, base_z + self._head + _LABEL_LIFT)
 
 
 def _true_zmp(view: DesignView, index: int) -> float | None:

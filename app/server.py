@@ -13,7 +13,7 @@ import threading
 import time
 import traceback
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import viser
@@ -22,7 +22,7 @@ import robot as robot_pkg
 from app.compute import FULL_RATE_HZ, PREVIEW_RATE_HZ, DesignView, compute_view, export_files
 from app.controls import Controls
 from app.files import Files
-from app.hints import feasibility_map, nearest_hint
+from app.hints import feasibility_map, nearest_hint, planner_hint, reach_of
 from app.playback import Playback
 from app.plots import FeasibilityMap, Plots
 from app.published import Published, PublishedLog
@@ -105,6 +105,7 @@ class App:
             self.files = Files(server.gui, self)
         self.worker: LatestWorker[_Job] = LatestWorker(self._handle, self._on_worker_error, settle_s=settle_s)
         self.controls.on_change(self._on_change)
+        self.controls.on_reject(self._on_reject)
         self.submit("preset", final=True)
 
     # ----------------------------------------------------------------------------- requests
@@ -137,6 +138,12 @@ class App:
             self.submit(key, final=True)
             return
         self.submit(key)
+
+    def _on_reject(self, message: str) -> None:
+        """A typed value was refused and reverted: say why, keep the rest of the status."""
+        with self._lock:
+            self.status.draw(replace(self.status.state, notice=message))
+        self.server.flush()
 
     def set_params(self, params: HopParams) -> int | None:
         """Show ``params`` in the controls and recompute at full rate; return the request's serial."""
@@ -171,9 +178,11 @@ class App:
         try:
             view = compute_view(job.params, self.robot, rate, request.final)
         except HopDesignerError as error:
-            nearest = self._nearest(job) if request.final else ""
+            nearest = self._nearest(job, str(error)) if request.final else ""
             self._show_infeasible(str(error), nearest)
             self._record(request, feasible=False)
+            if request.final:
+                self._draw_map(job.params, None)
             return
         self._publish(view)
         self._record(request, feasible=True)
@@ -204,14 +213,18 @@ class App:
             self.status.draw(StatusState("infeasible", message=message, nearest=nearest, stale=self.stale))
             if self.view is not None:
                 self.scene.draw_design(self.view, stale=True)
+                self.controls.mark_stale(True)
         self.server.flush()
 
-    def _nearest(self, job: _Job) -> str:
+    def _nearest(self, job: _Job, message: str) -> str:
+        """A feasible value of the control that changed, else the bound the planner's message states."""
         key = job.key
-        if key not in self.controls.sliders or key == job.params.derive:
-            return ""
-        handle = self.controls.sliders[key]
-        return nearest_hint(job.params, key, float(handle.min), float(handle.max))
+        if key in self.controls.sliders and key != job.params.derive:
+            spec = self.controls.specs[key]
+            hint = nearest_hint(job.params, key, spec.low, spec.high, spec.step, self.robot, self.preview_rate_hz)
+            if hint:
+                return hint
+        return planner_hint(message)
 
     def _draw_model(self, params: HopParams) -> None:
         try:
@@ -229,12 +242,35 @@ class App:
         """
         return export_files(for_robot(params, self.robot), self.robot, self.full_rate_hz, self.view)
 
-    def _draw_map(self, params: HopParams, view: DesignView) -> None:
-        grid = feasibility_map(params, (self.z_range[0], self.z_range[1]), _MAP_SIZE, lambda: self.worker.pending)
+    def _draw_map(self, params: HopParams, view: DesignView | None) -> None:
+        """The map for ``params``'s δ₁ (the computed one when δ₁ is derived and ``view`` has it).
+
+        ``view`` is None for an infeasible design: its marker is at its given z₀, z_d (the last shown z_d
+        when z_d is derived), and the δ₁ is the given one.
+        """
+        if view is not None:
+            z_d = float(view.plan.derived.z_d)
+            delta_1 = float(view.plan.derived.delta_1)
+        else:
+            last = self.view
+            z_d = float(last.plan.derived.z_d) if params.derive == "z_d" and last is not None else float(params.z_d)
+            delta_1 = float(params.delta_1)
+        if params.derive == "delta_1" and view is None and self.view is not None:
+            delta_1 = float(self.view.plan.derived.delta_1)  # no computed δ₁ for this design: the last one
+        with self._lock:
+            self.feasibility.mark_current((float(params.z0), z_d), feasible=view is not None, delta_1=delta_1)
+        try:
+            map_params = params.replace(delta_1=delta_1, derive="T_f")
+        except HopDesignerError:
+            return
+        reach = reach_of(self.robot, params)
+        grid = feasibility_map(
+            map_params, (self.z_range[0], self.z_range[1]), _MAP_SIZE, lambda: self.worker.pending, reach
+        )
         if grid is None:
             return
         with self._lock:
-            self.feasibility.draw(grid[0], grid[0], grid[1], (params.z0, view.plan.derived.z_d))
+            self.feasibility.draw(grid[0], grid[0], grid[1], delta_1)
 
     def _on_worker_error(self, error: BaseException) -> None:
         """Show our errors' messages; for anything else a short notice, the traceback on stderr."""

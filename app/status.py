@@ -32,6 +32,7 @@ class StatusState:
         warnings: The warnings (level "warnings").
         nearest: Hint with the nearest feasible value, or empty.
         stale: Whether the shown motion is the last feasible one, not the current controls.
+        notice: A typed value that was refused and reverted (why), or empty.
     """
 
     level: str
@@ -39,6 +40,7 @@ class StatusState:
     warnings: tuple[str, ...] = ()
     nearest: str = ""
     stale: bool = False
+    notice: str = ""
 
     @property
     def headline(self) -> str:
@@ -56,8 +58,11 @@ class Status:
     def __init__(self, gui: viser.GuiApi) -> None:
         with gui.add_folder("Status"):
             self.status = gui.add_markdown("**Computing…**")
+            with gui.add_folder("All warnings", expand_by_default=False):
+                self.all_warnings = gui.add_markdown("No warnings.")
         self.state = StatusState("feasible")
         self.derived: viser.GuiMarkdownHandle | None = None
+        self._derived_table = ""
 
     def add_derived_panel(self, gui: viser.GuiApi) -> None:
         """Add the derived-values panel (placed apart from the status, below the controls)."""
@@ -75,12 +80,19 @@ class Status:
         shown = state.warnings[:_MAX_WARNINGS]
         lines.extend(f"- {w}" for w in shown)
         if len(state.warnings) > len(shown):
-            lines.append(
-                f"… and {len(state.warnings) - len(shown)} more warning(s) (`hop-designer check` lists them all)"
-            )
+            lines.append(f"… and {len(state.warnings) - len(shown)} more warning(s): open *All warnings* below")
         if state.stale:
-            lines.append("*Showing the last feasible motion (stale).*")
+            lines.append("*Showing the last feasible motion (stale, greyed out).*")
+        if state.notice:
+            lines.append(f"**Not applied:** {state.notice}")
         self.status.content = "\n\n".join(lines)
+        if state.level != "infeasible":
+            self.all_warnings.content = (
+                "\n".join(f"{k + 1}. {w}" for k, w in enumerate(state.warnings)) if state.warnings else "No warnings."
+            )
+        if self.derived is not None and self._derived_table:
+            tag = "**(last feasible design)**\n\n" if state.stale else ""
+            self.derived.content = tag + self._derived_table
 
     def draw_derived(self, view: DesignView) -> None:
         """Show the derived values of ``view``: ω, ż₀, T_s, T_f, z_d, δ₁, X_zmp per hop, forces, springs."""
@@ -110,5 +122,6 @@ class Status:
         rows.append(("elastic energy", fmt(view.extra.get("elastic_energy"), "J")))
         table = "| quantity | value |\n|---|---|\n" + "\n".join(f"| {k} | {v} |" for k, v in rows)
         note = f"\n\n{d.note}" + ("" if view.final else " (preview)")
+        self._derived_table = table + note
         if self.derived is not None:
             self.derived.content = table + note
