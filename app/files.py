@@ -53,6 +53,8 @@ def parse_design(content: bytes, base: HopParams) -> HopParams:
         raise InvalidParameter(f"design file has a bad value: {error}") from None
 
 
+#: The chirp plot's amplitude axis: joint deflection per unit of the excitation signal (linear).
+_AMPLITUDE_LABEL = "|H| [rad per unit excitation]"
 _COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
 
 
@@ -98,19 +100,19 @@ class Files:
             self.message = gui.add_markdown("")
         with gui.add_folder("Resonance"):
             self.model = gui.add_markdown("Model δ₁, δ₂: –")
-            self.use_model = gui.add_button("Use model δ₁", icon=viser.Icon.ARROW_BAR_TO_DOWN)
+            self.use_model = gui.add_button("Use model δ₁", icon=viser.Icon.ARROW_RIGHT)
             self.chirp = gui.add_upload_button(
                 "Identify δ₁ from a chirp log", icon=viser.Icon.UPLOAD, mime_type="text/csv"
             )
             self.identified_text = gui.add_markdown("Identified δ₁: – (upload a chirp log CSV)")
-            self.use_identified = gui.add_button("Use identified δ₁", icon=viser.Icon.ARROW_BAR_TO_DOWN, disabled=True)
+            self.use_identified = gui.add_button("Use identified δ₁", icon=viser.Icon.ARROW_RIGHT, disabled=True)
             empty = np.ones(2)
             self.amplitude = gui.add_uplot(
                 data=(empty, empty),
                 series=(up.Series(label="f [Hz]"), up.Series(label="|H|", stroke="#1f77b4")),
                 title="Deflection amplitude vs frequency",
-                scales={"x": {"time": False, "distr": 3}, "y": {"distr": 3}},
-                axes=({"label": "f [Hz]"}, {"label": "|H|"}),
+                scales={"x": {"time": False}, "y": {"auto": True}},
+                axes=({"label": "f [Hz]"}, {"label": _AMPLITUDE_LABEL, "size": 70}),
                 aspect=1.4,
                 visible=False,
             )
@@ -252,11 +254,24 @@ class Files:
         f = response.frequency[::step]
         amplitude = response.amplitude[::step]
         keep = f > 0
+        f, columns = f[keep], [amplitude[keep, j] for j in range(min(amplitude.shape[1], len(_COLORS)))]
+        top = max((float(np.nanmax(c)) for c in columns if c.size and np.isfinite(c).any()), default=1.0)
+        # The identified δ₁ as a vertical line: an extra series with two points at δ₁ (0 and the top).
+        k = int(np.searchsorted(f, d1.frequency))
+        f_out = np.insert(f, k, [d1.frequency, d1.frequency])
+        marker = np.full(len(f_out), np.nan)
+        marker[k], marker[k + 1] = 0.0, top
         self.amplitude.series = (
             up.Series(label="f [Hz]"),
             *(up.Series(label=joint, stroke=c) for joint, c in zip(response.joint_names, _COLORS, strict=False)),
+            up.Series(label=f"δ₁ = {d1.frequency:.3f} Hz", stroke="#000", width=1.5, dash=(6.0, 4.0)),
         )
-        self.amplitude.data = (f[keep], *(amplitude[keep, j] for j in range(min(amplitude.shape[1], len(_COLORS)))))
+        self.amplitude.scales = {"x": {"time": False}, "y": {"auto": False, "range": (0.0, 1.05 * top)}}
+        self.amplitude.data = (
+            f_out,
+            *(np.insert(c, k, [c[min(k, len(c) - 1)]] * 2) for c in columns),
+            marker,
+        )
         self.amplitude.visible = True
         return True
 

@@ -40,12 +40,13 @@ class TimeChart:
         ys: The series' values.
     """
 
-    __slots__ = ("handle", "t", "ys")
+    __slots__ = ("_range", "handle", "t", "ys")
 
     def __init__(self, handle: viser.GuiUplotHandle, n_series: int) -> None:
         self.handle = handle
         self.t: Array = np.zeros(2)
         self.ys: tuple[Array, ...] = tuple(np.zeros(2) for _ in range(n_series))
+        self._range: tuple[float, float] | None = None
 
     def set_data(self, t: Array, ys: Sequence[Array], marker_t: float) -> None:
         """Replace the data (and redraw the marker at ``marker_t`` [s])."""
@@ -53,7 +54,10 @@ class TimeChart:
         self.ys = tuple(np.asarray(y, dtype=float) for y in ys)
         lo, hi = _y_range(self.ys)
         # A fixed y range: uPlot's autoscale breaks on a series that is all NaN (no true dynamics yet).
-        self.handle.scales = {**_X_SCALE, "y": {"auto": False, "range": (lo, hi)}}
+        # Sent only when it changes (each assignment is a message to every client).
+        if self._range != (lo, hi):
+            self._range = (lo, hi)
+            self.handle.scales = {**_X_SCALE, "y": {"auto": False, "range": (lo, hi)}}
         self.draw_marker(marker_t)
 
     def draw_marker(self, marker_t: float) -> None:
@@ -88,16 +92,32 @@ def _with_marker(t: Array, ys: Sequence[Array], marker_t: float) -> tuple[Array,
     return (t_out, *ys_out, marker)
 
 
-def _series(label: str, color: str, points: bool) -> up.Series:
+def _series(label: str, color: str, points: bool, planned: bool = False) -> up.Series:
+    """A series; ``planned`` ones are drawn first and bolder (dashed lines, big hollow dots), the true ones on top."""
     if points:  # support-only data: dots, so that no line spans a flight phase
+        if planned:
+            return up.Series(
+                label=label, stroke=color, width=0, points={"show": True, "size": 8, "width": 1.5, "fill": "#fff"}
+            )
         return up.Series(label=label, stroke=color, width=0, points={"show": True, "size": 3, "fill": color})
+    if planned:
+        return up.Series(label=label, stroke=color, width=3.0, dash=(8.0, 5.0))
     return up.Series(label=label, stroke=color, width=1.5)
 
 
 def _chart(
-    gui: viser.GuiApi, title: str, labels: Sequence[tuple[str, str]], y_label: str, points: bool = False
+    gui: viser.GuiApi,
+    title: str,
+    labels: Sequence[tuple[str, str]],
+    y_label: str,
+    points: bool = False,
+    planned: int = 0,
 ) -> TimeChart:
-    series = (up.Series(label="t [s]"), *(_series(label, color, points) for label, color in labels))
+    """A time chart; its first ``planned`` series are the plan's (drawn bolder, under the true ones)."""
+    series = (
+        up.Series(label="t [s]"),
+        *(_series(label, color, points, k < planned) for k, (label, color) in enumerate(labels)),
+    )
     empty = np.zeros(2)
     handle = gui.add_uplot(
         data=(empty,) * (len(labels) + 2),
@@ -126,16 +146,17 @@ class Plots:
             (("zmp planned [m]", "#d62728"), ("zmp true [m]", "#1f3fd4"), ("back [m]", "#999"), ("front [m]", "#555")),
             "x [m]",
             points=True,
+            planned=1,
         )
-        self.grf = _chart(gui, "Vertical GRF", (("planned [N]", "#d62728"), ("true [N]", "#1f3fd4")), "N")
+        self.grf = _chart(gui, "Vertical GRF", (("planned [N]", "#d62728"), ("true [N]", "#1f3fd4")), "N", planned=1)
         colors = ("#2ca02c", "#9467bd", "#ff7f0e")
         self.joints = _chart(
             gui, "Sagittal joints", tuple(zip([f"{n} [rad]" for n in sagittal_labels], colors, strict=True)), "rad"
         )
-        self.springs = _chart(
-            gui, "Springs", (("max |deflection| [rad]", "#8c564b"), ("elastic energy [J]", "#e377c2")), "rad, J"
-        )
-        self.charts = (self.com, self.zmp, self.grf, self.joints, self.springs)
+        self.trunk = _chart(gui, "Trunk pitch (from the references)", (("pitch [deg]", "#17becf"),), "deg")
+        self.springs = _chart(gui, "Spring deflection", (("max |deflection| [rad]", "#8c564b"),), "rad")
+        self.energy = _chart(gui, "Elastic energy", (("elastic energy [J]", "#e377c2"),), "J")
+        self.charts = (self.com, self.zmp, self.grf, self.joints, self.trunk, self.springs, self.energy)
         self.marker_t = 0.0
 
     def draw(self, view: DesignView, marker_t: float) -> None:
@@ -155,7 +176,10 @@ class Plots:
         sag = view.extra_arrays["q_sagittal"]
         self.joints.set_data(t, tuple(sag[idx, k] for k in range(3)), marker_t)
         arrays = view.extra_arrays
-        self.springs.set_data(t, (arrays["deflection_max"][idx], arrays["elastic_energy"][idx]), marker_t)
+        self.springs.set_data(t, (arrays["deflection_max"][idx],), marker_t)
+        self.energy.set_data(t, (arrays["elastic_energy"][idx],), marker_t)
+        pitch = np.degrees(np.asarray(view.refs.base, dtype=float)[:, 2])
+        self.trunk.set_data(t, (pitch[np.minimum(idx, len(pitch) - 1)],), marker_t)
 
     def draw_marker(self, marker_t: float) -> None:
         """Move the playback marker of every chart to ``marker_t`` [s]."""
@@ -175,6 +199,11 @@ def _decimation(n: int) -> NDArray[np.int64]:
 class FeasibilityMap:
     """A scatter chart of feasible and infeasible (z₀, z_d) pairs with the current design marked.
 
+    A cell is feasible when the planner accepts it (T_f derived, the map's δ₁) and its z₀ and z_d are
+    reachable CoM heights of the robot at x0; joint limits and the true dynamics are not part of it.
+    The current design is marked where it is, feasible (gold) or not (red); the note says when the map
+    is for another δ₁ than the current design's (a newer change is still being mapped).
+
     Args:
         gui: Where to add it.
     """
@@ -189,32 +218,86 @@ class FeasibilityMap:
                 label="infeasible z_d", stroke="#d62728", width=0, points={"show": True, "size": 7, "fill": "#f4b6b6"}
             ),
             up.Series(label="current", stroke="#000", width=0, points={"show": True, "size": 14, "fill": "#ffd700"}),
+            up.Series(
+                label="current (infeasible)",
+                stroke="#000",
+                width=0,
+                points={"show": True, "size": 14, "fill": "#d62728"},
+            ),
         )
         empty = np.zeros(2)
         self.handle = gui.add_uplot(
-            data=(empty, empty, empty, empty),
+            data=(empty,) * 5,
             series=series,
             title="Feasibility map (T_f derived, current δ₁)",
             scales=_X_SCALE,
             axes=({"label": "z₀ [m]"}, {"label": "z_d [m]"}),
             aspect=1.2,
         )
+        self.note = gui.add_markdown(_MAP_NOTE)
         self.feasible = np.zeros((0, 0), dtype=bool)
+        self.z0: Array = np.zeros(0)
+        self.z_d: Array = np.zeros(0)
+        self.delta_1: float | None = None
+        self.current: tuple[float, float] = (float("nan"), float("nan"))
+        self.current_feasible = True
+        self.current_delta_1: float | None = None
 
-    def draw(self, z0: Array, z_d: Array, feasible: NDArray[np.bool_], current: tuple[float, float]) -> None:
-        """Draw the grid ``feasible`` (len(z0), len(z_d)) and the current design (z₀, z_d) [m]."""
-        self.feasible = feasible
-        xs, ys = np.meshgrid(z0, z_d, indexing="ij")
-        x = np.append(xs.ravel(), current[0])
-        y = np.append(ys.ravel(), np.nan)
-        ok = np.append(feasible.ravel(), False)
-        bad = np.append(~feasible.ravel(), False)
-        order = np.argsort(x, kind="stable")
-        cur = np.full(len(x), np.nan)
-        cur[-1] = current[1]
+    def mark_current(self, current: tuple[float, float], feasible: bool, delta_1: float) -> None:
+        """Mark the current design (z₀, z_d) [m], feasible or not, of δ₁ ``delta_1`` [Hz] on the shown map."""
+        self.current, self.current_feasible, self.current_delta_1 = current, feasible, delta_1
+        self._send()
+
+    def draw(self, z0: Array, z_d: Array, feasible: NDArray[np.bool_], delta_1: float) -> None:
+        """Draw the grid ``feasible`` (len(z0), len(z_d)) computed for δ₁ = ``delta_1`` [Hz]."""
+        self.z0, self.z_d, self.feasible, self.delta_1 = np.asarray(z0), np.asarray(z_d), feasible, delta_1
         pad = 0.01
         self.handle.scales = {
-            "x": {"time": False, "auto": False, "range": (float(z0.min()) - pad, float(z0.max()) + pad)},
-            "y": {"auto": False, "range": (float(z_d.min()) - pad, float(z_d.max()) + pad)},
+            "x": {"time": False, "auto": False, "range": (float(self.z0.min()) - pad, float(self.z0.max()) + pad)},
+            "y": {"auto": False, "range": (float(self.z_d.min()) - pad, float(self.z_d.max()) + pad)},
         }
-        self.handle.data = (x[order], np.where(ok, y, np.nan)[order], np.where(bad, y, np.nan)[order], cur[order])
+        self._send()
+
+    @property
+    def is_previous(self) -> bool:
+        """Whether the map is for another δ₁ than the current design's."""
+        return (
+            self.delta_1 is not None
+            and self.current_delta_1 is not None
+            and abs(self.delta_1 - self.current_delta_1) > 1e-9
+        )
+
+    def _send(self) -> None:
+        xs, ys = np.meshgrid(self.z0, self.z_d, indexing="ij")
+        x = np.append(xs.ravel(), self.current[0])
+        y = np.append(ys.ravel(), np.nan)
+        ok = np.append(self.feasible.ravel(), False)
+        bad = np.append(~self.feasible.ravel(), False)
+        order = np.argsort(x, kind="stable")
+        cur = np.full(len(x), np.nan)
+        cur_bad = np.full(len(x), np.nan)
+        (cur if self.current_feasible else cur_bad)[-1] = self.current[1]
+        self.handle.data = (
+            x[order],
+            np.where(ok, y, np.nan)[order],
+            np.where(bad, y, np.nan)[order],
+            cur[order],
+            cur_bad[order],
+        )
+        lines = []
+        if self.delta_1 is not None:
+            lines.append(f"Map for δ₁ = {self.delta_1:.3f} Hz.")
+        if self.is_previous:
+            lines.append(
+                f"**The map is from a previous δ₁ ({self.delta_1:.3f} Hz); the current design has "
+                f"δ₁ = {self.current_delta_1:.3f} Hz.**"
+            )
+        if not self.current_feasible:
+            lines.append("The current design (red) is infeasible.")
+        self.note.content = " ".join(lines) + "\n\n" + _MAP_NOTE
+
+
+_MAP_NOTE = (
+    "*Green: the planner accepts the pair (T_f derived, the map's δ₁, other values as set) and z₀, z_d are "
+    "reachable CoM heights of the robot at x0. Joint limits and the true dynamics are not included.*"
+)
