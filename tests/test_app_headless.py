@@ -119,7 +119,7 @@ def test_infeasible_value_keeps_the_last_plan_marked_stale_and_shows_the_error(a
     assert app.stale
     content = app.status.status.content
     assert "Infeasible" in content and "g/ω²" in content and "stale" in content
-    assert "Nearest feasible: z_d = 0.348" in content
+    assert "Nearest feasible: z_d = 0.349 m" in content  # one slider step inside g/ω² = 0.348 m
     assert app.scene.stale_label.visible
     assert np.all(np.asarray(app.scene.com_path.colors) == 170)
     assert "nan" not in content.lower()

@@ -101,10 +101,34 @@ def test_z_d_through_its_number_box_changes_status_and_derived_values(app: App, 
     # Infeasible: the status says so with the nearest feasible value.
     _set_number(page, "z_d [m]", "0.3")
     _wait_text(page, "Status: Infeasible")
-    _wait_text(page, "Nearest feasible: z_d = 0.348")
+    _wait_text(page, "Nearest feasible: z_d = 0.349 m")
     _wait_text(page, "stale")
     _set_number(page, "z_d [m]", "0.366")
     _wait_text(page, "Status: Feasible")
+
+
+def test_the_derived_slider_s_number_box_changes_nothing_and_says_so(app: App, page: Any) -> None:
+    assert app.wait_idle() and app.view is not None and app.controls.derive_key == "T_f"
+    shown = f"{app.view.plan.derived.T_f:.3f}"
+    box = _number_box(page, "T_f [s]")
+    thumb = page.locator(f'[id="{_slider_id(page, "T_f [s]")}"] [role="slider"]')
+    before = float(thumb.get_attribute("aria-valuenow"))
+    view = app.view
+    if box.is_disabled() or box.get_attribute("readonly") is not None:
+        return  # the browser refuses the typing itself
+    box.fill("0.1")
+    box.press("Enter")
+    _wait_text(page, "T_f is derived")
+    assert app.wait_idle()
+    assert app.view is view  # nothing recomputed
+    page.wait_for_function(
+        '([uuid, v]) => Math.abs(Number(document.querySelector(`[id="${uuid}"] [role=slider]`)'
+        ".getAttribute('aria-valuenow')) - v) < 1e-9",
+        arg=[_slider_id(page, "T_f [s]"), before],
+        timeout=10_000,
+    )
+    page.wait_for_function("(b) => b.value !== '0.1'", arg=box.element_handle(), timeout=5_000)
+    assert float(box.input_value()) == pytest.approx(float(shown), abs=1e-3), box.input_value()
 
 
 #: In-page measurement: set the number box, then time until ``text`` shows (performance.now, [ms]).

@@ -1,0 +1,192 @@
+# mypy: disable-error-code="misc"
+# (viser declares GUI handles' value setter apart from the getter; mypy reads `handle.value = x` as read-only.)
+"""Headless tests of what the app tells a user after a change: the nearest feasible value (truly feasible),
+refused typed values, stale marking, all warnings, the feasibility map's current marker, reset to preset,
+and the plots' styles (a real ViserServer on port 0, the GUI driven from Python)."""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+
+from app.hints import nearest_hint
+from app.server import App
+
+StateOf = Callable[[App], dict[str, tuple[float, float, float, bool]]]
+_NEAREST = re.compile(r"Nearest feasible: (?P<sym>z₀|z_d|v_m|t_mx|T_f|δ₁) = (?P<val>[0-9.]+) (?:m|Hz|s|m/s|×T_s)\n")
+_KEYS = {"z₀": "z0", "z_d": "z_d", "v_m": "v_m", "t_mx": "t_mx", "T_f": "T_f", "δ₁": "delta_1"}
+
+
+def _nearest(app: App) -> tuple[str, float]:
+    match = _NEAREST.search(app.status.status.content + "\n")
+    assert match is not None, app.status.status.content
+    return _KEYS[match["sym"]], float(match["val"])
+
+
+def _set(app: App, key: str, value: float) -> None:
+    app.controls.sliders[key].value = value
+    assert app.wait_idle()
+
+
+def _assert_feasible(app: App) -> None:
+    assert app.status.state.level in ("feasible", "warnings"), app.status.status.content
+    assert not app.stale
+
+
+def test_nearest_z_d_below_z0_is_feasible_when_set(app: App) -> None:
+    _set(app, "z0", 0.4)
+    _assert_feasible(app)
+    _set(app, "z_d", 0.41)
+    assert app.status.state.level == "infeasible" and "not below" in app.status.state.message
+    key, value = _nearest(app)
+    assert key == "z_d" and value < 0.4  # never the boundary z_d = z0 itself
+    assert f"z_d = {value:.3f} m" in app.status.status.content  # the slider's precision (step 0.001)
+    _set(app, key, value)
+    _assert_feasible(app)
+
+
+def test_nearest_z0_above_the_reach_is_reachable_and_feasible(app: App) -> None:
+    # z₀ = 0.5 m is out of the robot's reach at x0 (the slider refuses it; the hint alone is asked here).
+    assert app.view is not None
+    params = app.view.params.replace(z0=0.5)
+    spec = app.controls.specs["z0"]
+    hint = nearest_hint(params, "z0", spec.low, spec.high, spec.step, app.robot, app.preview_rate_hz)
+    match = re.fullmatch(r"z₀ = ([0-9.]+) m", hint)
+    assert match is not None, hint
+    value = float(match[1])
+    z_min, z_max = app.robot.reachable_com_z(com_x=params.x0)
+    assert z_min <= value <= z_max and value != pytest.approx(0.5)
+    _set(app, "z0", value)
+    _assert_feasible(app)
+
+
+def test_nearest_delta_1_far_out_is_confirmed_by_the_pipeline(app: App) -> None:
+    _set(app, "delta_1", 2.5)
+    assert app.status.state.level == "infeasible"
+    key, value = _nearest(app)
+    assert key == "delta_1"
+    _set(app, key, value)
+    _assert_feasible(app)
+
+
+def test_no_nearest_value_when_none_is_in_the_range(app: App) -> None:
+    assert app.view is not None
+    params = app.view.params.replace(v_m=0.3)
+    # A range in which nothing plans: say nothing rather than an infeasible value.
+    assert nearest_hint(params, "v_m", 0.28, 0.30, 0.001, app.robot, app.preview_rate_hz) == ""
+
+
+def test_paper_preset_shows_the_planner_s_bounds_as_nearest_feasible(app: App) -> None:
+    app.controls.preset.value = "paper"
+    assert app.wait_idle()
+    content = app.status.status.content
+    assert app.status.state.level == "infeasible"
+    assert "Nearest feasible: z_d > 0.348 m or δ₁ > 0.910 Hz" in content
+
+
+def test_typed_value_outside_the_range_is_refused_and_said(app: App, controls_state: StateOf) -> None:
+    before = controls_state(app)
+    view = app.view
+    app.controls.sliders["z0"].value = 0.5
+    assert app.wait_idle()
+    assert app.view is view
+    assert controls_state(app) == before  # reverted, nothing applied
+    content = app.status.status.content
+    lo, hi = app.controls.sliders["z0"].min, app.controls.sliders["z0"].max
+    assert f"z₀ = 0.5 m is outside [{lo:g}, {hi:g}] m and was not applied" in content
+
+
+def test_typing_into_the_derived_slider_changes_nothing_and_says_so(app: App, controls_state: StateOf) -> None:
+    assert app.controls.derive_key == "T_f"
+    before = controls_state(app)
+    view = app.view
+    app.controls.sliders["T_f"].value = 0.1
+    assert app.wait_idle()
+    assert app.view is view and controls_state(app) == before
+    assert "T_f is derived" in app.status.status.content and "not applied" in app.status.status.content
+    app.controls.derive.value = "δ₁ (resonance)"
+    assert app.wait_idle()
+    before = controls_state(app)
+    app.controls.sliders["delta_1"].value = 1.5
+    assert app.wait_idle()
+    assert controls_state(app) == before
+    assert "δ₁ is derived" in app.status.status.content
+
+
+def test_infeasible_design_greys_the_robot_and_tags_the_derived_values(app: App) -> None:
+    assert app.scene.urdf.show_visual and not app.scene.urdf_stale.show_visual
+    _set(app, "z_d", 0.30)
+    assert app.stale
+    assert not app.scene.urdf.show_visual and app.scene.urdf_stale.show_visual
+    assert app.status.derived is not None and "(last feasible design)" in app.status.derived.content
+    assert app.controls.t_mx_abs.content.endswith("(last feasible design)")
+    assert tuple(app.scene.com.color) == (170, 170, 170)
+    _set(app, "z_d", 0.36)
+    assert not app.stale and app.scene.urdf.show_visual and not app.scene.urdf_stale.show_visual
+    assert "(last feasible design)" not in app.status.derived.content
+    assert "last feasible" not in app.controls.t_mx_abs.content
+
+
+def test_map_marks_an_infeasible_current_design_where_it_is(app: App) -> None:
+    _set(app, "z_d", 0.30)
+    data = app.feasibility.handle.data
+    assert np.all(np.isnan(np.asarray(data[3])))  # no feasible current marker
+    bad = np.asarray(data[4])
+    assert np.count_nonzero(np.isfinite(bad)) == 1 and np.nanmax(bad) == pytest.approx(0.30)
+    x = np.asarray(data[0])[np.isfinite(bad)]
+    assert x[0] == pytest.approx(app.controls.sliders["z0"].value)
+    assert "infeasible" in app.feasibility.note.content and "Joint limits" in app.feasibility.note.content
+
+
+def test_map_honours_the_robot_s_reach_and_says_when_it_is_from_a_previous_delta_1(app: App) -> None:
+    assert app.view is not None
+    z_min, z_max = app.robot.reachable_com_z(com_x=app.view.params.x0)
+    z = app.feasibility.z0
+    grid = app.feasibility.feasible
+    outside = (z < z_min) | (z > z_max)
+    assert not grid[outside, :].any() and not grid[:, outside].any()
+    assert grid.any()
+    app.feasibility.mark_current((0.4, 0.36), feasible=True, delta_1=0.9)
+    assert "previous δ₁" in app.feasibility.note.content
+
+
+def test_all_warnings_are_listed(app: App) -> None:
+    assert app.view is not None
+    warnings = app.view.warnings
+    content = app.status.all_warnings.content
+    if warnings:
+        assert all(w in content for w in warnings)
+    else:
+        assert content == "No warnings."
+
+
+def test_reset_to_preset_restores_the_preset(app: App) -> None:
+    default = app.controls.preset_params("default")
+    _set(app, "v_m", 0.05)
+    assert app.view is not None and app.view.params.v_m == pytest.approx(0.05)
+    app.controls.reset.value = True
+    assert app.wait_idle()
+    assert app.view is not None and app.view.params == default
+
+
+def test_plots_planned_dashed_true_on_top_springs_apart_trunk_pitch(app: App) -> None:
+    grf = app.plots.grf.handle.series
+    assert grf[1].get("dash") and grf[1]["width"] > grf[2]["width"]
+    zmp = app.plots.zmp.handle.series
+    assert zmp[1]["points"]["size"] > zmp[2]["points"]["size"]
+    assert len(app.plots.springs.handle.series) == 3 and len(app.plots.energy.handle.series) == 3
+    view = app.view
+    assert view is not None
+    pitch = np.asarray(app.plots.trunk.ys[0])
+    assert np.allclose(pitch[0], np.degrees(view.refs.base[0, 2]))
+    assert np.allclose(np.nanmax(np.abs(pitch)), np.degrees(np.max(np.abs(view.refs.base[:, 2]))), atol=0.5)
+
+
+def test_phase_label_is_above_the_head(app: App) -> None:
+    view = app.view
+    assert view is not None
+    top = float(view.refs.q[app.scene.frame_index][2]) + 0.1
+    assert app.scene.phase_label.position[2] > top
