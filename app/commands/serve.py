@@ -52,8 +52,8 @@ def run(args: argparse.Namespace) -> int:
     if args.port != 0 and port != args.port:
         print(f"hop-designer: port {args.port} is taken; using port {port}", file=sys.stderr)
     host = "127.0.0.1" if args.host in ("127.0.0.1", "localhost") else args.host
+    signal.signal(signal.SIGTERM, _interrupt)  # before "ready": a caller may stop us as soon as it reads it
     print(f"Hop Designer ready at http://{host}:{port} ({time.perf_counter() - started:.2f} s)", flush=True)
-    signal.signal(signal.SIGTERM, _interrupt)
     try:
         while True:
             time.sleep(1.0)
