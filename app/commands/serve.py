@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+import threading
 import time
-from types import FrameType
 
 __all__ = ["HELP", "NAME", "add_arguments", "run"]
 
@@ -52,18 +52,17 @@ def run(args: argparse.Namespace) -> int:
     if args.port != 0 and port != args.port:
         print(f"hop-designer: port {args.port} is taken; using port {port}", file=sys.stderr)
     host = "127.0.0.1" if args.host in ("127.0.0.1", "localhost") else args.host
-    signal.signal(signal.SIGTERM, _interrupt)  # before "ready": a caller may stop us as soon as it reads it
-    print(f"Hop Designer ready at http://{host}:{port} ({time.perf_counter() - started:.2f} s)", flush=True)
+    stop = threading.Event()
+    # Installed before "ready": a caller may stop us as soon as it reads the line. The handler only sets
+    # the event, so SIGTERM cannot interrupt the shutdown itself.
+    signal.signal(signal.SIGTERM, lambda _signum, _frame: stop.set())
     try:
-        while True:
-            time.sleep(1.0)
-    except KeyboardInterrupt:
+        print(f"Hop Designer ready at http://{host}:{port} ({time.perf_counter() - started:.2f} s)", flush=True)
+        while not stop.wait(0.5):
+            pass
+    except KeyboardInterrupt:  # Ctrl-C
         pass
     finally:
         app.stop()
         server.stop()
     return 0
-
-
-def _interrupt(signum: int, frame: FrameType | None) -> None:
-    raise KeyboardInterrupt
