@@ -11,7 +11,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from core import HopParams, HopPlan, PlanSamples
+from core.dynamics import DynamicsCheck
 from core.export import render_export
+from core.joint_refs import JointReferences
 from core.pipeline import Design, design_hop
 
 __all__ = ["FULL_RATE_HZ", "PREVIEW_RATE_HZ", "DesignView", "compute_view", "export_files"]
@@ -65,13 +67,13 @@ class DesignView:
         return self.design.plan
 
     @property
-    def refs(self) -> Any:
-        """The joint references (``core.joint_refs.JointReferences``)."""
+    def refs(self) -> JointReferences:
+        """The joint references."""
         return self.design.refs
 
     @property
-    def dynamics(self) -> Any:
-        """The true-dynamics check (``core.dynamics.DynamicsCheck``)."""
+    def dynamics(self) -> DynamicsCheck:
+        """The true-dynamics check."""
         return self.design.dynamics
 
     @property

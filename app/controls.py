@@ -12,6 +12,7 @@ from typing import Any
 import viser
 
 from app._quiet import Quiet, set_value
+from app.symbols import SYMBOLS, UNITS
 from core import DERIVABLE, Derived, HopParams
 
 __all__ = ["SLIDER_KEYS", "Controls", "SliderSpec", "slider_specs"]
@@ -19,8 +20,6 @@ __all__ = ["SLIDER_KEYS", "Controls", "SliderSpec", "slider_specs"]
 #: The paper's six parameters, in the order the sliders appear.
 SLIDER_KEYS: tuple[str, ...] = ("z0", "z_d", "v_m", "t_mx", "T_f", "delta_1")
 
-_LABELS: dict[str, str] = {"z0": "z₀", "z_d": "z_d", "v_m": "v_m", "t_mx": "t_mx", "T_f": "T_f", "delta_1": "δ₁"}
-_UNITS: dict[str, str] = {"z0": "m", "z_d": "m", "v_m": "m/s", "t_mx": "×T_s", "T_f": "s", "delta_1": "Hz", "hops": ""}
 
 _DERIVE_LABELS: dict[str, str] = {"T_f": "T_f (flight time)", "z_d": "z_d (lowest CoM)", "delta_1": "δ₁ (resonance)"}
 
@@ -254,7 +253,7 @@ class Controls:
                 return
             handle = self.hops if key == "hops" else self.sliders[key]
             value = float(handle.value)
-            label = _LABELS.get(key, key)
+            label = SYMBOLS.get(key, key)
             if key == self.derive_key:
                 self._revert(
                     key,
@@ -264,7 +263,7 @@ class Controls:
                 return
             low, high = float(handle.min), float(handle.max)
             if not low <= value <= high:
-                unit = _UNITS.get(key, "")
+                unit = UNITS.get(key, "")
                 self._revert(
                     key, f"{label} = {value:g} {unit} is outside [{low:g}, {high:g}] {unit} and was not applied"
                 )

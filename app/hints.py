@@ -14,16 +14,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from app.symbols import SYMBOLS, UNITS
 from core import HopDesignerError, HopParams
-from core.feasibility import _decimals, feasibility_grid, nearest_feasible, within_reach
+from core.feasibility import feasibility_grid, nearest_feasible, step_decimals, within_reach
 from core.pipeline import design_hop
 
-__all__ = ["SYMBOLS", "UNITS", "feasibility_map", "nearest_hint", "planner_hint", "reach_of"]
-
-#: Unit of each control, as the status shows it.
-UNITS = {"z0": "m", "z_d": "m", "v_m": "m/s", "t_mx": "×T_s", "T_f": "s", "delta_1": "Hz", "hops": ""}
-#: The symbol of each control in the GUI's own text.
-SYMBOLS = {"z0": "z₀", "z_d": "z_d", "v_m": "v_m", "t_mx": "t_mx", "T_f": "T_f", "delta_1": "δ₁", "hops": "hops"}
+__all__ = ["feasibility_map", "nearest_hint", "planner_hint", "reach_of"]
 
 
 def reach_of(robot: Any, params: HopParams) -> tuple[float, float] | None:
@@ -56,7 +52,7 @@ def nearest_hint(params: HopParams, key: str, low: float, high: float, step: flo
     value = nearest_feasible(params, key, low, high, step=step, check=check, confirm=confirm)
     if value is None:
         return ""
-    return f"{SYMBOLS[key]} = {value:.{_decimals(step)}f} {UNITS[key]}".strip()
+    return f"{SYMBOLS[key]} = {value:.{step_decimals(step)}f} {UNITS[key]}".strip()
 
 
 #: Bounds the planner's messages state, e.g. "δ₁ must be at most 0.910 Hz" or "z_d above 0.348 m".
@@ -70,7 +66,7 @@ def planner_hint(message: str) -> str:
     """The bound the planner's error ``message`` states, as a "Nearest feasible" line; empty when none."""
     hints = []
     for match in _BOUND.finditer(message):
-        sym = {"delta_1": "δ₁", "z0": "z₀"}.get(match["sym"], match["sym"])
+        sym = SYMBOLS.get(match["sym"], match["sym"])
         rel = {"at most": "≤", "below": "<", "at least": "≥", "above": ">"}.get(match["rel"], match["rel"])
         hints.append(f"{sym} {rel} {match['val']} {match['unit'] or ''}".strip())
     return " or ".join(hints)

@@ -6,13 +6,12 @@ from collections.abc import Mapping
 from typing import Any
 
 from app.controls import SliderSpec
+from app.symbols import SYMBOLS, UNITS
 from core import HopDesignerError, HopParams, InvalidParameter
 
 __all__ = ["check_design"]
 
 #: The GUI's symbols of the fields (its own messages use z₀, δ₁).
-_SYMBOLS = {"z0": "z₀", "delta_1": "δ₁"}
-_UNITS = {"z0": "m", "z_d": "m", "v_m": "m/s", "t_mx": "×T_s", "T_f": "s", "delta_1": "Hz"}
 
 
 def check_design(params: HopParams, robot: Any, specs: Mapping[str, SliderSpec], hops_range: tuple[int, int]) -> None:
@@ -30,9 +29,9 @@ def check_design(params: HopParams, robot: Any, specs: Mapping[str, SliderSpec],
     for key, spec in specs.items():
         value = float(getattr(params, key))
         if not spec.low <= value <= spec.high:
-            unit = _UNITS.get(key, "")
+            unit = UNITS.get(key, "")
             raise InvalidParameter(
-                f"{_SYMBOLS.get(key, key)} = {value:g} {unit} is outside the slider's range [{spec.low:g}, {spec.high:g}] {unit}"
+                f"{SYMBOLS.get(key, key)} = {value:g} {unit} is outside the slider's range [{spec.low:g}, {spec.high:g}] {unit}"
             )
     low, high = hops_range
     if not low <= params.hops <= high:
@@ -47,6 +46,6 @@ def check_design(params: HopParams, robot: Any, specs: Mapping[str, SliderSpec],
         value = float(getattr(params, key))
         if not z_min <= value <= z_max:
             raise InvalidParameter(
-                f"{_SYMBOLS.get(key, key)} = {value:g} m is outside the robot's reachable CoM heights "
+                f"{SYMBOLS.get(key, key)} = {value:g} m is outside the robot's reachable CoM heights "
                 f"[{z_min:.3f}, {z_max:.3f}] m at x0 = {params.x0:g} m"
             )

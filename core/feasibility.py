@@ -21,7 +21,7 @@ from core.errors import HopDesignerError
 from core.params import HopParams
 from core.planner import plan_hop
 
-__all__ = ["feasibility_grid", "is_feasible", "nearest_feasible", "within_reach"]
+__all__ = ["feasibility_grid", "is_feasible", "nearest_feasible", "step_decimals", "within_reach"]
 
 Check = Callable[[HopParams], bool]
 
@@ -76,7 +76,7 @@ def feasibility_grid(
     return out
 
 
-def _decimals(step: float) -> int:
+def step_decimals(step: float) -> int:
     """Decimals that show a multiple of ``step`` exactly (0.001 → 3, 0.01 → 2, 0.5 → 1)."""
     return max(0, math.ceil(-math.log10(step) - 1e-9)) if step < 1 else 0
 
@@ -117,7 +117,7 @@ def nearest_feasible(
         The value (rounded to the step's decimals), or None when no value in [lo, hi] is feasible.
     """
     current = float(getattr(params, key))
-    digits = _decimals(step)
+    digits = step_decimals(step)
 
     def cheap(value: float) -> bool:
         try:
