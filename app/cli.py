@@ -16,7 +16,7 @@ import traceback
 from collections.abc import Sequence
 from types import ModuleType
 
-from core.errors import HopDesignerError
+from robot.errors import HopDesignerError
 
 __all__ = ["COMMANDS", "build_parser", "main"]
 

@@ -11,10 +11,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from core import HopParams, HopPlan, PlanSamples
-from core.dynamics import DynamicsCheck
+from core.dynamics.rigid import DynamicsCheck
 from core.export import render_export
-from core.joint_refs import JointReferences
 from core.pipeline import Design, design_hop
+from core.refs.joint_refs import JointReferences
 
 __all__ = ["FULL_RATE_HZ", "PREVIEW_RATE_HZ", "DesignView", "compute_view", "export_files"]
 

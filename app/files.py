@@ -7,7 +7,7 @@ import sys
 import tempfile
 import traceback
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 import viser
@@ -16,11 +16,13 @@ import viser.uplot as up
 from app.replay import replay_html
 from app.status import fmt
 from core import HopDesignerError, HopParams, InvalidParameter
-from core.chirp_log import read_chirp_log
-from core.identify import IdentificationResult, identify_resonance
+from core.resonance.chirp_log import read_chirp_log
+from core.resonance.identify import IdentificationResult, identify_resonance
 
 if TYPE_CHECKING:
-    from app.server import App
+    import robot as robot_pkg
+    from app.compute import DesignView
+    from app.controls import Controls
 
 __all__ = ["DESIGN_FORMAT", "Files", "design_json", "parse_design", "zip_files"]
 
@@ -77,6 +79,27 @@ def design_json(params: HopParams) -> bytes:
     return (json.dumps({"format": DESIGN_FORMAT, "params": params.to_dict()}, indent=2) + "\n").encode("utf-8")
 
 
+class FilesHost(Protocol):
+    """What the Files tab needs of the app (the app's :class:`app.server.App` is one)."""
+
+    robot: robot_pkg.Robot
+    base: HopParams
+    controls: Controls
+    view: DesignView | None
+
+    def check_design(self, params: HopParams) -> HopParams:
+        """Refuse a design the sliders cannot hold (raises InvalidParameter)."""
+        ...
+
+    def set_params(self, params: HopParams) -> int | None:
+        """Put ``params`` into the controls and compute it."""
+        ...
+
+    def export_files(self, params: HopParams) -> dict[str, bytes]:
+        """The files ``hop-designer export`` writes for ``params`` (name → bytes)."""
+        ...
+
+
 class Files:
     """The Files tab's buttons and their messages.
 
@@ -85,7 +108,7 @@ class Files:
         app: The app (its current design, robot and controls).
     """
 
-    def __init__(self, gui: viser.GuiApi, app: App) -> None:
+    def __init__(self, gui: viser.GuiApi, app: FilesHost) -> None:
         self.app = app
         self.downloads: list[tuple[str, bytes]] = []
         self.identified: IdentificationResult | None = None

@@ -16,8 +16,8 @@ from numpy.typing import NDArray
 
 from app.symbols import SYMBOLS, UNITS
 from core import HopDesignerError, HopParams
-from core.feasibility import feasibility_grid, nearest_feasible, step_decimals, within_reach
 from core.pipeline import design_hop
+from core.plan.feasibility import feasibility_grid, nearest_feasible, step_decimals, within_reach
 
 __all__ = ["feasibility_map", "nearest_hint", "planner_hint", "reach_of"]
 

@@ -31,8 +31,8 @@ from app.status import Status, StatusState
 from app.validation import check_design
 from app.worker import LatestWorker, Request
 from core import HopDesignerError, HopParams, InvalidParameter
-from core.design import for_robot, robot_presets
-from core.resonance import resonance_frequencies
+from core.plan.robot_presets import for_robot, robot_presets
+from core.resonance.model import resonance_frequencies
 
 __all__ = ["DEFAULT_ROBOT", "INTERNAL_ERROR", "App", "Published"]
 

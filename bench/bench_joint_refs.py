@@ -1,7 +1,7 @@
 """Cost of joint references per 1 kHz sample, against a generic per-sample Newton IK with Pinocchio.
 
 A 10-hop design (the default preset, hops = 10) on the default robot. The momentum method
-(:func:`core.joint_refs.compute_joint_references`, feedback and the paper's open-loop trapezoidal
+(:func:`core.refs.joint_refs.compute_joint_references`, feedback and the paper's open-loop trapezoidal
 rule) is timed end to end: plan sampling, integration, forward-kinematics accuracy check, condition
 numbers, limit check and full configurations. The baseline solves, at every sample, the same six
 targets (CoM x, z; sole x, z, pitch; base pitch, taken from the momentum references so that both
@@ -27,8 +27,8 @@ import pinocchio as pin
 
 import robot
 from core import plan_hop, preset
-from core.design import for_robot
-from core.joint_refs import compute_joint_references
+from core.plan.robot_presets import for_robot
+from core.refs.joint_refs import compute_joint_references
 
 T = TypeVar("T")
 

@@ -1,10 +1,50 @@
-"""Hop Designer's core: the hop planner and the physics, pure Python (no GUI)."""
+"""Hop Designer's core: the hop planner and the physics, pure Python (no GUI).
 
-from core.chirp_log import ChirpLog, read_chirp_log, write_chirp_log
-from core.chirp_sim import ChirpExperiment, simulate_chirp, simulate_chirp_linear
-from core.design import design_params, for_robot, robot_presets
+The stages of the chain, one subpackage each: :mod:`core.plan` (parameters to CoM/ZMP/foot trajectory),
+:mod:`core.refs` (joint references from the momentum), :mod:`core.dynamics` (what the references ask of the
+robot), :mod:`core.resonance` (δ₁ from the model or a chirp log); :mod:`core.pipeline` runs the chain in one
+call and :mod:`core.export` writes the files for the servo units. The error hierarchy lives in
+:mod:`robot.errors`, below both, and is re-exported here.
+"""
+
 from core.dynamics import DynamicsCheck, check_dynamics
-from core.errors import (
+from core.export import EXPORT_FILES, ExportData, ExportError, load_export, render_export, write_export
+from core.pipeline import Design, design_hop, format_report
+from core.plan import (
+    DERIVABLE,
+    PARAMETER_KEYS,
+    PHASES,
+    PRESETS,
+    Derived,
+    HopParams,
+    HopPlan,
+    HopSummary,
+    PhaseInfo,
+    PlanSamples,
+    design_params,
+    for_robot,
+    plan_hop,
+    preset,
+    robot_presets,
+)
+from core.refs import JointReferences, LimitViolation, compute_joint_references
+from core.resonance import (
+    ChirpExperiment,
+    ChirpLog,
+    IdentificationResult,
+    ModeEstimate,
+    ReducedModel,
+    ResonanceMode,
+    ResonanceResult,
+    identify_resonance,
+    read_chirp_log,
+    reduced_model,
+    resonance_frequencies,
+    simulate_chirp,
+    simulate_chirp_linear,
+    write_chirp_log,
+)
+from robot.errors import (
     HopDesignerError,
     InfeasibleHop,
     InvalidParameter,
@@ -15,16 +55,6 @@ from core.errors import (
     SingularPosture,
     UnreachableTarget,
 )
-from core.export import EXPORT_FILES, ExportData, ExportError, load_export, render_export, write_export
-from core.identify import IdentificationResult, ModeEstimate, identify_resonance
-from core.joint_limits import LimitViolation
-from core.joint_refs import JointReferences, compute_joint_references
-from core.params import DERIVABLE, PARAMETER_KEYS, HopParams
-from core.pipeline import Design, design_hop, format_report
-from core.planner import Derived, HopPlan, HopSummary, PhaseInfo, plan_hop
-from core.presets import PRESETS, preset
-from core.resonance import ReducedModel, ResonanceMode, ResonanceResult, reduced_model, resonance_frequencies
-from core.samples import PHASES, PlanSamples
 
 __all__ = [
     "DERIVABLE",

@@ -6,7 +6,7 @@
 * ``plan.csv``: ``time``, ``phase`` (rest, startup, support, flight, landing), the planned ``com_x,
   com_z, com_vx, com_vz, zmp_x, foot_x, foot_z, grf_x, grf_z``, the true-dynamics ``zmp_x_true,
   grf_z_true`` and ``<joint>_deflection`` [rad] per compliant joint (link − motor angle, = −τ/K;
-  :data:`core.dynamics.DEFLECTION_CONVENTION`). The ZMP is undefined in flight:
+  :data:`core.dynamics.rigid.DEFLECTION_CONVENTION`). The ZMP is undefined in flight:
   its fields are empty there (pandas and numpy read them as NaN).
 * ``refs.json``: parameters, derived values, phase table, robot, joints, sole frames, rate, units,
   tool version and the accuracy figures.
@@ -32,13 +32,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from core.errors import HopDesignerError
-from core.samples import PHASES
+from core.plan.samples import PHASES
+from robot.errors import HopDesignerError
 
 if TYPE_CHECKING:
-    from core.dynamics import DynamicsCheck
-    from core.joint_refs import JointReferences
-    from core.planner import HopPlan
+    from core.dynamics.rigid import DynamicsCheck
+    from core.plan.planner import HopPlan
+    from core.refs.joint_refs import JointReferences
     from robot import Robot
 
 __all__ = [

@@ -7,12 +7,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from core.design import for_robot
-from core.dynamics import DynamicsCheck, check_dynamics
-from core.errors import JointLimitExceeded
-from core.joint_refs import JointReferences, Method, compute_joint_references
-from core.params import HopParams
-from core.planner import HopPlan, plan_hop
+from core.dynamics.rigid import DynamicsCheck, check_dynamics
+from core.plan.params import HopParams
+from core.plan.planner import HopPlan, plan_hop
+from core.plan.robot_presets import for_robot
+from core.refs.joint_refs import JointReferences, Method, compute_joint_references
+from robot.errors import JointLimitExceeded
 
 if TYPE_CHECKING:
     from robot import Robot
@@ -85,7 +85,7 @@ def design_hop(
         params: The design; its mass and sole are replaced by the robot's.
         robot: The robot.
         rate_hz: Reference rate [Hz].
-        method: Integration method of :func:`core.joint_refs.compute_joint_references`.
+        method: Integration method of :func:`core.refs.joint_refs.compute_joint_references`.
         strict: Refuse joint limit violations and springs beyond their allowed deflection.
 
     Raises:

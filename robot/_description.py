@@ -2,7 +2,7 @@
 
 This module reads the file only: types, signs and required fields. Names (joints, frames) are
 checked against the URDF by :mod:`robot._robot`, which knows the model. Every problem raises
-:class:`core.errors.RobotDescriptionError` whose message starts with the file and the field.
+:class:`robot.errors.RobotDescriptionError` whose message starts with the file and the field.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from importlib.metadata import PackageNotFoundError, distribution
 from pathlib import Path
 from typing import Any
 
-from core.errors import RobotDescriptionError
+from robot.errors import RobotDescriptionError
 
 __all__ = ["LegDescription", "RobotDescription", "SoleOffset", "package_share_dir", "parse_description"]
 

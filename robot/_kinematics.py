@@ -8,15 +8,72 @@ frames, both flat on the ground, axes of the left sole.
 from __future__ import annotations
 
 import itertools
-from typing import TYPE_CHECKING, Any
+from collections.abc import Sequence
+from typing import Any, Protocol
 
 import numpy as np
 import pinocchio as pin
 
-from core.errors import UnreachableTarget
+from robot.errors import UnreachableTarget
 
-if TYPE_CHECKING:
-    from robot._robot import Robot
+
+class LegFrames(Protocol):
+    """What the kinematics read of one leg (a :class:`robot.Leg` is one)."""
+
+    @property
+    def sign(self) -> float:
+        """Sync mapping, this leg's joint values = sign * q_sag [-]."""
+        ...
+
+    @property
+    def q_index(self) -> tuple[int, int, int]:
+        """Indices of (ankle, knee, hip) in q (nq,)."""
+        ...
+
+    @property
+    def v_index(self) -> tuple[int, int, int]:
+        """Indices of (ankle, knee, hip) in v (nv,)."""
+        ...
+
+    @property
+    def sole_frame_id(self) -> int:
+        """Pinocchio frame id of the sole."""
+        ...
+
+
+class Robot(Protocol):
+    """What the kinematics read of a robot (a :class:`robot.Robot` is one)."""
+
+    @property
+    def name(self) -> str:
+        """Robot name."""
+        ...
+
+    @property
+    def model(self) -> pin.Model:
+        """Pinocchio model with a free-flyer root."""
+        ...
+
+    @property
+    def data(self) -> pin.Data:
+        """Pinocchio data of ``model``."""
+        ...
+
+    @property
+    def legs(self) -> Sequence[LegFrames]:
+        """(left, right)."""
+        ...
+
+    @property
+    def q_nominal(self) -> np.ndarray:
+        """(nq,) nominal standing configuration."""
+        ...
+
+    @property
+    def q_sag_nominal(self) -> np.ndarray:
+        """(3,) nominal (ankle, knee, hip) [rad]."""
+        ...
+
 
 __all__ = [
     "com_in_sole",

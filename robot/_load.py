@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from core.errors import RobotDescriptionError
 from robot._description import SAGITTAL_ROLES, LegDescription, RobotDescription, parse_description
 from robot._robot import CompliantJoint, Leg, Robot, SagittalJoint
+from robot.errors import RobotDescriptionError
 
 __all__ = ["ROBOTS_DIR", "available_robots", "load", "resolve_description"]
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.errors import UnreachableTarget
 from robot._robot import Robot
+from robot.errors import UnreachableTarget
 
 __all__ = ["PAPER_X0", "PAPER_Z0", "report"]
 

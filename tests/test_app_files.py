@@ -18,7 +18,7 @@ from app.cli import main
 from app.files import design_json, parse_design
 from app.server import App
 from core import HopParams, InvalidParameter
-from core.params import MAX_HOPS
+from core.plan.params import MAX_HOPS
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPORTED = ("plan.csv", "refs.csv", "refs.json")

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from app.cli import main
-from core.chirp_log import read_chirp_log
+from core.resonance.chirp_log import read_chirp_log
 
 STATIC = Path(__file__).resolve().parents[1] / "static" / "example_chirp_log.csv"
 

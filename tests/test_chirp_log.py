@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from core.chirp_log import ChirpLog, read_chirp_log, write_chirp_log
-from core.errors import LogError
+from core.resonance.chirp_log import ChirpLog, read_chirp_log, write_chirp_log
+from robot.errors import LogError
 
 
 def _log(n: int = 200) -> ChirpLog:

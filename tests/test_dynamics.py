@@ -8,14 +8,14 @@ import pytest
 
 import robot
 from core import HopParams, InfeasibleHop, InvalidParameter, plan_hop, preset
-from core.design import design_params, for_robot
-from core.dynamics import DynamicsCheck, _accelerations, _support_weights, check_dynamics
-from core.joint_refs import JointReferences, compute_joint_references
+from core.dynamics.rigid import DynamicsCheck, _accelerations, _support_weights, check_dynamics
 from core.pipeline import design_hop
-from core.planner import HopPlan
-from core.resonance import reduced_model
-from core.resonance_dynamics import ClampedDynamics
-from core.sagittal import sagittal_model, to_full_acceleration
+from core.plan.planner import HopPlan
+from core.plan.robot_presets import design_params, for_robot
+from core.refs.joint_refs import JointReferences, compute_joint_references
+from core.refs.sagittal import sagittal_model, to_full_acceleration
+from core.resonance.clamped import ClampedDynamics
+from core.resonance.model import reduced_model
 
 
 @pytest.fixture(scope="module")
@@ -124,7 +124,7 @@ def test_static_deflection_at_rest_from_gravity_and_the_contact_forces(
 def test_deflection_convention_agrees_with_the_resonance_simulation(
     default: tuple[HopPlan, JointReferences, DynamicsCheck], biped: robot.Robot
 ) -> None:
-    # One convention (link − motor) in the true-dynamics check and in core.resonance_dynamics, same posture.
+    # One convention (link − motor) in the true-dynamics check and in core.resonance.clamped, same posture.
     _, refs, dyn = default
     reduced = reduced_model(biped, refs.q_sag[0])
     clamped = ClampedDynamics(biped, reduced, np.zeros((len(reduced.coordinates),) * 2))

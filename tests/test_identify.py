@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 import robot
-from core.chirp_log import ChirpLog
-from core.chirp_sim import ChirpExperiment, simulate_chirp, simulate_chirp_linear
-from core.errors import LogError
-from core.identify import deflection_envelope, identify_resonance
-from core.modal_fit import MIN_SIGNIFICANCE
-from core.resonance import ReducedModel, reduced_model, resonance_frequencies, solve_modes
+from core.resonance.chirp_log import ChirpLog
+from core.resonance.chirp_sim import ChirpExperiment, simulate_chirp, simulate_chirp_linear
+from core.resonance.identify import deflection_envelope, identify_resonance
+from core.resonance.modal_fit import MIN_SIGNIFICANCE
+from core.resonance.model import ReducedModel, reduced_model, resonance_frequencies, solve_modes
+from robot.errors import LogError
 
 
 @pytest.fixture(scope="module")
@@ -228,7 +228,7 @@ def test_reduced_model_posture_roundtrip(biped: robot.Robot, model: ReducedModel
 @pytest.mark.parametrize("field", ["duration", "sample_rate"])
 @pytest.mark.parametrize("value", [float("nan"), float("inf"), 0.0, -1.0])
 def test_experiment_refuses_non_finite_or_non_positive_duration_and_rate(field: str, value: float) -> None:
-    from core.errors import InvalidParameter
+    from robot.errors import InvalidParameter
 
     with pytest.raises(InvalidParameter, match=f"{field} must be finite and > 0, got {value!r}"):
         ChirpExperiment(**{field: value})  # type: ignore[arg-type]

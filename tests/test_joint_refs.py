@@ -18,16 +18,15 @@ from core import (
     InvalidParameter,
     SingularPosture,
     UnreachableTarget,
-    joint_refs,
     plan_hop,
     preset,
-    singularity,
 )
-from core.design import design_params, for_robot
-from core.joint_refs import JointReferences, compute_joint_references, condition_numbers
-from core.planner import HopPlan
-from core.sagittal import _planar_chain, planar_kinematics, sagittal_model
-from core.samples import PHASES
+from core.plan.planner import HopPlan
+from core.plan.robot_presets import design_params, for_robot
+from core.plan.samples import PHASES
+from core.refs import joint_refs, singularity
+from core.refs.joint_refs import JointReferences, compute_joint_references, condition_numbers
+from core.refs.sagittal import _planar_chain, planar_kinematics, sagittal_model
 
 SUPPORT = PHASES.index("support")
 
@@ -353,7 +352,8 @@ def test_every_result_array_is_read_only(default: tuple[HopPlan, JointReferences
 
 
 def test_the_split_modules_keep_the_public_api() -> None:
-    from core import momentum_integration, singularity
+    from core.refs import integration as momentum_integration
+    from core.refs import singularity
 
     assert joint_refs.condition_numbers is singularity.condition_numbers
     assert joint_refs.evaluate is momentum_integration.evaluate

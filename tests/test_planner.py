@@ -12,8 +12,8 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from core import PHASES, HopParams, InfeasibleHop, InvalidParameter, plan_hop, preset
-from core.planner import HopPlan
-from core.support import derive_vertical, zmp_for_x0
+from core.plan.planner import HopPlan
+from core.plan.support import derive_vertical, zmp_for_x0
 
 #: A forward-hopping design (the default preset hops in place): the numbers in the messages below refer to it.
 BASE = HopParams(z0=0.40, z_d=0.365, v_m=0.05, x0=0.005, swing_height=0.02)

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import robot
-from core.errors import InvalidParameter
-from core.resonance import PAPER_Z0, reduced_model, resonance_frequencies, solve_modes
-from core.resonance_dynamics import ClampedDynamics
+from core.resonance.clamped import ClampedDynamics
+from core.resonance.model import PAPER_Z0, reduced_model, resonance_frequencies, solve_modes
+from robot.errors import InvalidParameter
 
 MASS, LINK, SOLE = 4.0, 0.2, 0.05  # pendulum mass [kg], thigh = shank length [m], ankle-sole [m]
 I_YY = 0.02  # pendulum (pelvis) pitch inertia about its CoM [kg m²]

@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 
 import robot
-from core.errors import RobotDescriptionError
 from robot._load import ROBOTS_DIR
+from robot.errors import RobotDescriptionError
 
 BASE = ROBOTS_DIR / "compliant_biped" / "robot.toml"
 URDF = ROBOTS_DIR / "compliant_biped" / "compliant_biped.urdf"

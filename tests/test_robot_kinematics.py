@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import robot
-from core.errors import UnreachableTarget
+from robot.errors import UnreachableTarget
 
 
 def test_configuration_puts_both_soles_flat_around_the_origin(any_robot: robot.Robot) -> None:

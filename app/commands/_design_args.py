@@ -8,11 +8,11 @@ from pathlib import Path
 from typing import Any
 
 import robot
-from core.design import design_params
-from core.errors import InvalidParameter
-from core.joint_refs import METHODS
-from core.params import PARAMETER_KEYS
 from core.pipeline import Design, design_hop
+from core.plan.params import PARAMETER_KEYS
+from core.plan.robot_presets import design_params
+from core.refs.joint_refs import METHODS
+from robot.errors import InvalidParameter
 
 __all__ = ["add_design_arguments", "design_from_args"]
 

@@ -7,7 +7,7 @@ import math
 
 import robot
 from core import InvalidParameter, preset
-from core.design import robot_presets
+from core.plan.robot_presets import robot_presets
 
 __all__ = ["add_posture_arguments", "designer_posture"]
 

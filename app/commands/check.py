@@ -31,7 +31,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"robot {r.name}: {r.total_mass:.3f} kg, soles x [{r.sole_x[0]:.3f}, {r.sole_x[1]:.3f}] m")
     print(design.report)
     if args.drift:
-        from core.joint_refs import compute_joint_references
+        from core.refs.joint_refs import compute_joint_references
 
         open_loop = compute_joint_references(design.plan, r, args.rate, "trapezoidal")
         print(

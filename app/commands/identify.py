@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from core.chirp_log import read_chirp_log
-from core.identify import IdentificationResult, identify_resonance
+from core.resonance.chirp_log import read_chirp_log
+from core.resonance.identify import IdentificationResult, identify_resonance
 
 __all__ = ["HELP", "NAME", "add_arguments", "run"]
 

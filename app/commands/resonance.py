@@ -8,7 +8,7 @@ import numpy as np
 
 import robot
 from app.commands._posture import add_posture_arguments, designer_posture
-from core.resonance import resonance_frequencies
+from core.resonance.model import resonance_frequencies
 
 __all__ = ["HELP", "NAME", "add_arguments", "run"]
 

@@ -6,8 +6,8 @@ import argparse
 
 import robot
 from app.commands._posture import add_posture_arguments, designer_posture
-from core.chirp_log import write_chirp_log
-from core.chirp_sim import ChirpExperiment, simulate_chirp
+from core.resonance.chirp_log import write_chirp_log
+from core.resonance.chirp_sim import ChirpExperiment, simulate_chirp
 
 __all__ = ["HELP", "NAME", "add_arguments", "run"]
 

@@ -15,7 +15,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal, cast
 
-from core.errors import InvalidParameter
+from robot.errors import InvalidParameter
 
 __all__ = ["DERIVABLE", "MAX_HOPS", "PARAMETER_KEYS", "HopParams"]
 

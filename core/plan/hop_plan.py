@@ -6,10 +6,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.errors import InvalidParameter
-from core.params import HopParams
-from core.samples import PlanSamples, sample_plan
-from core.trajectory import PiecewiseTrajectory
+from core.plan.params import HopParams
+from core.plan.samples import PlanSamples, sample_plan
+from core.plan.trajectory import PiecewiseTrajectory
+from robot.errors import InvalidParameter
 
 __all__ = ["Derived", "HopPlan", "HopSummary", "PhaseInfo"]
 

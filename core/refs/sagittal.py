@@ -27,7 +27,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from core.errors import RobotDescriptionError
+from robot.errors import RobotDescriptionError
 
 if TYPE_CHECKING:
     from robot import Robot

@@ -4,15 +4,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
-from core.errors import InvalidParameter
-
-if TYPE_CHECKING:
-    from core.plan import HopPlan
+from core.plan.params import HopParams
+from core.plan.trajectory import PiecewiseTrajectory
+from robot.errors import InvalidParameter
 
 __all__ = ["MAX_SAMPLES", "PHASES", "PlanSamples", "angular_momentum_profile", "sample_plan"]
 
@@ -92,12 +91,31 @@ def angular_momentum_profile(knots: tuple[tuple[float, float], ...], t: FloatArr
     return L_y, L_y_dot
 
 
+class Sampleable(Protocol):
+    """What :func:`sample_plan` reads of a plan (a :class:`core.plan.HopPlan` is one)."""
+
+    @property
+    def params(self) -> HopParams:
+        """The design (g [m/s²], mass [kg], L_y knots)."""
+        ...
+
+    @property
+    def trajectory(self) -> PiecewiseTrajectory:
+        """The piecewise CoM and foot trajectory."""
+        ...
+
+    @property
+    def duration(self) -> float:
+        """Length of the motion [s]."""
+        ...
+
+
 def sample_count(duration: float, rate_hz: float) -> int:
     """Number of samples from 0 to ``duration`` [s] inclusive at ``rate_hz`` [Hz]."""
     return math.floor(duration * rate_hz + 1e-9) + 1
 
 
-def sample_plan(plan: HopPlan, rate_hz: float | None, t: FloatArray | None = None) -> PlanSamples:
+def sample_plan(plan: Sampleable, rate_hz: float | None, t: FloatArray | None = None) -> PlanSamples:
     """Evaluate ``plan`` at ``t`` [s], or on a uniform grid at ``rate_hz`` [Hz] from 0 to its end.
 
     Raises:

@@ -8,7 +8,7 @@ A chirp log is one CSV file with a header line and one row per sample:
   acceleration [m/s^2]; with it the identification estimates a frequency response;
 - one or more ``<joint>_deflection`` [rad]: the measured spring deflection of each compliant joint.
 
-Every refusal raises :class:`core.errors.LogError` with the offending value and the bound.
+Every refusal raises :class:`robot.errors.LogError` with the offending value and the bound.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from core.errors import LogError
+from robot.errors import LogError
 
 __all__ = [
     "DEFLECTION_SUFFIX",

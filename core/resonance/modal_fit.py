@@ -24,8 +24,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import fft, integrate, signal
 
-from core.chirp_log import ChirpLog
-from core.errors import LogError
+from core.resonance.chirp_log import ChirpLog
+from robot.errors import LogError
 
 __all__ = [
     "OVERSAMPLE",

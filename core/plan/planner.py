@@ -34,11 +34,10 @@ import math
 
 import numpy as np
 
-from core.errors import InfeasibleHop
-from core.params import HopParams
-from core.plan import Derived, HopPlan, HopSummary, PhaseInfo
-from core.samples import PHASES, angular_momentum_profile
-from core.support import (
+from core.plan.hop_plan import Derived, HopPlan, HopSummary, PhaseInfo
+from core.plan.params import HopParams
+from core.plan.samples import PHASES, angular_momentum_profile
+from core.plan.support import (
     HorizontalDesign,
     VerticalDesign,
     derive_vertical,
@@ -47,7 +46,8 @@ from core.support import (
     v_m_for_touchdown_speed,
     x0_for_zmp,
 )
-from core.trajectory import PiecewiseTrajectory, Segment, hyperbolic, polynomial, quintic, swing_bump
+from core.plan.trajectory import PiecewiseTrajectory, Segment, hyperbolic, polynomial, quintic, swing_bump
+from robot.errors import InfeasibleHop
 
 __all__ = ["Derived", "HopPlan", "HopSummary", "PhaseInfo", "plan_hop"]
 
@@ -103,7 +103,7 @@ def plan_hop(params: HopParams) -> HopPlan:
     """Plan the whole motion of ``params``.
 
     Raises:
-        InfeasibleHop: When a condition of the method fails (see :mod:`core.support` and the checks of
+        InfeasibleHop: When a condition of the method fails (see :mod:`core.plan.support` and the checks of
             the ZMP and of the contact in the start-up and the landing).
     """
     p = params

@@ -1,6 +1,6 @@
 """Forward dynamics of the clamped robot on its full Pinocchio model (springs, damping, moving floor).
 
-This is the time-domain counterpart of :mod:`core.resonance`: nothing here uses the reduced
+This is the time-domain counterpart of :mod:`core.resonance.model`: nothing here uses the reduced
 model's inertia or gravity stiffness. The full floating-base model moves under
 
 - gravity g₀ + a(t) along −z, where a(t) is the vertical acceleration of the platform the
@@ -29,8 +29,8 @@ import scipy.linalg
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
-from core.errors import RobotDescriptionError, SimulationError
-from core.resonance import ReducedModel
+from core.resonance.model import ReducedModel
+from robot.errors import RobotDescriptionError, SimulationError
 
 if TYPE_CHECKING:
     from robot._robot import Robot
@@ -98,8 +98,8 @@ class ClampedDynamics:
     def deflections(self, dq: NDArray[np.float64]) -> NDArray[np.float64]:
         """Spring deflections (link − motor) [rad] of the compliant joints at q₀ ⊕ Δq.
 
-        The project's convention (:data:`core.dynamics.DEFLECTION_CONVENTION`): at rest this is the
-        same −τ/K as :func:`core.dynamics.check_dynamics` gives at the same posture.
+        The project's convention (:data:`core.dynamics.rigid.DEFLECTION_CONVENTION`): at rest this is the
+        same −τ/K as :func:`core.dynamics.rigid.check_dynamics` gives at the same posture.
         """
         return np.asarray(dq)[self.v_index] + self.rest_deflection
 

@@ -28,7 +28,7 @@ import pinocchio as pin
 import scipy.linalg
 from numpy.typing import NDArray
 
-from core.errors import InvalidParameter, RobotDescriptionError
+from robot.errors import InvalidParameter, RobotDescriptionError
 
 if TYPE_CHECKING:
     from robot._robot import Robot

@@ -11,11 +11,11 @@ while the momenta are the ballistic ones of the plan. The paper's 3×3 matrix M 
 complement of the sole rows (the momenta of a joint motion with the sole fixed); its condition
 number, in consistent units, detects the straight-knee singularity.
 
-The integration loops are in :mod:`core.momentum_integration`, the condition number of M and the
-singular-posture advice in :mod:`core.singularity`.
+The integration loops are in :mod:`core.refs.integration`, the condition number of M and the
+singular-posture advice in :mod:`core.refs.singularity`.
 
 The exported references are measured by forward kinematics afterwards (CoM, both soles), vectorised
-over the samples (:func:`core.sagittal.planar_kinematics`, independent of the loop's Pinocchio
+over the samples (:func:`core.refs.sagittal.planar_kinematics`, independent of the loop's Pinocchio
 evaluations; tested against Pinocchio's own FK), or by Pinocchio per sample for a chain that leaves
 the sagittal plane.
 """
@@ -29,16 +29,16 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from core.errors import InvalidParameter
-from core.joint_limits import LimitViolation, find_limit_violations
-from core.momentum_integration import evaluate, forward_kinematics, integrate, refine
-from core.sagittal import SagittalModel, sagittal_model, to_full
-from core.samples import PHASES
-from core.singularity import SINGULAR_CONDITION, SINGULAR_MARGIN, condition_numbers, failure
+from core.plan.samples import PHASES
+from core.refs.integration import evaluate, forward_kinematics, integrate, refine
+from core.refs.joint_limits import LimitViolation, find_limit_violations
+from core.refs.sagittal import SagittalModel, sagittal_model, to_full
+from core.refs.singularity import SINGULAR_CONDITION, SINGULAR_MARGIN, condition_numbers, failure
+from robot.errors import InvalidParameter
 
 if TYPE_CHECKING:
-    from core.planner import HopPlan
-    from core.samples import PlanSamples
+    from core.plan.planner import HopPlan
+    from core.plan.samples import PlanSamples
     from robot import Robot
 
 __all__ = [
@@ -96,7 +96,7 @@ class JointReferences:
         condition_max: Its maximum [-].
         limit_violations: Joint position and velocity limit violations (none is clamped).
         refined_samples: How many feedback samples needed more than one Newton step.
-        q_red: (N, 6) reduced coordinates of :mod:`core.sagittal` (base x, z, pitch, left-leg joints).
+        q_red: (N, 6) reduced coordinates of :mod:`core.refs.sagittal` (base x, z, pitch, left-leg joints).
         v_red: (N, 6) their time derivatives.
     """
 
@@ -185,7 +185,7 @@ def compute_joint_references(
     """Compute joint position and velocity references of ``plan`` on ``robot`` at ``rate_hz``.
 
     Args:
-        plan: A hop plan whose ``params.mass`` is the robot's total mass (see :func:`core.design.for_robot`).
+        plan: A hop plan whose ``params.mass`` is the robot's total mass (see :func:`core.plan.robot_presets.for_robot`).
         robot: The robot (``robot.load``).
         rate_hz: Export rate [Hz]; the integration step is 1/rate_hz [s].
         method: "feedback" (default, drift-free) or "trapezoidal" (the paper's open-loop eq. 29).
@@ -213,7 +213,7 @@ def compute_joint_references(
     if abs(plan.params.mass - sm.mass) > _MASS_TOLERANCE:
         raise InvalidParameter(
             f"the plan's mass = {plan.params.mass:.4f} kg is not {robot.name}'s total mass {sm.mass:.4f} kg; "
-            "plan with core.design.for_robot(params, robot)"
+            "plan with core.plan.robot_presets.for_robot(params, robot)"
         )
     s = plan.sample(rate_hz)
     n, m, zeros = len(s), sm.mass, np.zeros(len(s))

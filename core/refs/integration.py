@@ -13,7 +13,7 @@ Two integrators, one Pinocchio evaluation per sample:
   convergence after the loop (none on the default preset). Nothing drifts.
 
 Also the per-sample refinement to convergence and the forward kinematics of the results. The public
-entry point is :func:`core.joint_refs.compute_joint_references`.
+entry point is :func:`core.refs.joint_refs.compute_joint_references`.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 from scipy.linalg.lapack import dgesv
 
-from core.sagittal import SagittalModel, planar_kinematics
+from core.refs.sagittal import SagittalModel, planar_kinematics
 
 __all__ = ["evaluate", "forward_kinematics", "integrate", "refine"]
 
@@ -172,7 +172,7 @@ def forward_kinematics(
 ) -> None:
     """Fill com[k] (2,) and soles[k] (2, 2) (left, right sole) (x, z) [m] of Q[k] for k in ``rows``.
 
-    Vectorised over the samples for a planar pitch chain (:func:`core.sagittal.planar_kinematics`,
+    Vectorised over the samples for a planar pitch chain (:func:`core.refs.sagittal.planar_kinematics`,
     checked against Pinocchio in the tests), else Pinocchio's forward kinematics per sample.
     """
     if sm.chain is not None:

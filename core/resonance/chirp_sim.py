@@ -9,7 +9,7 @@ deflection of every compliant joint [rad], both with white Gaussian sensor noise
 
 Two simulators share the experiment:
 
-- ``"full"``: :class:`core.resonance_dynamics.ClampedDynamics`, the full floating-base Pinocchio
+- ``"full"``: :class:`core.resonance.clamped.ClampedDynamics`, the full floating-base Pinocchio
   model with the soles and locked motors as constraints (nonlinear, a few seconds per log);
 - ``"linear"``: the linearised reduced model M θ̈ + C θ̇ + (K − G) θ = −(a/g₀) ∂V_g/∂θ, solved
   exactly by :func:`scipy.signal.lsim` (milliseconds; the tests use it, cross-checked once against
@@ -28,10 +28,10 @@ import scipy.linalg
 from numpy.typing import NDArray
 from scipy import signal
 
-from core.chirp_log import ChirpLog
-from core.errors import InvalidParameter
-from core.resonance import ReducedModel, reduced_model
-from core.resonance_dynamics import ClampedDynamics
+from core.resonance.chirp_log import ChirpLog
+from core.resonance.clamped import ClampedDynamics
+from core.resonance.model import ReducedModel, reduced_model
+from robot.errors import InvalidParameter
 
 if TYPE_CHECKING:
     from robot._robot import Robot
@@ -189,7 +189,7 @@ def simulate_chirp(
         simulator: ``"full"`` (Pinocchio constrained forward dynamics) or ``"linear"``.
 
     Returns:
-        The log in the format of :mod:`core.chirp_log`.
+        The log in the format of :mod:`core.resonance.chirp_log`.
     """
     model = reduced_model(robot, q_sag)
     if simulator == "linear":

@@ -60,7 +60,7 @@ class Segment:
     """One piece of the plan.
 
     Attributes:
-        phase: Phase code (index into ``core.planner.PHASES``).
+        phase: Phase code (index into ``core.plan.planner.PHASES``).
         t_start: Start time [s].
         t_end: End time [s].
         coeffs: (4, N_COEFFS) rows for com_x, com_z, foot_x, foot_z [m].

@@ -6,8 +6,8 @@ from collections.abc import Mapping
 from types import MappingProxyType
 from typing import Any
 
-from core.errors import InvalidParameter
-from core.params import HopParams
+from core.plan.params import HopParams
+from robot.errors import InvalidParameter
 
 __all__ = ["PRESETS", "preset"]
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
-from core.params import HopParams
-from core.presets import PRESETS, preset
+from core.plan.params import HopParams
+from core.plan.presets import PRESETS, preset
 
 if TYPE_CHECKING:
     from robot import Robot

@@ -1,7 +1,7 @@
 """Feasibility queries on top of the planner: a grid over (z₀, z_d) and the nearest feasible value.
 
 Pure helpers for the GUI's feasibility map and its "nearest feasible value" hint; each cell or probe
-is one call of :func:`core.planner.plan_hop` (about 1 ms), so a 16 x 16 map costs a quarter second.
+is one call of :func:`core.plan.planner.plan_hop` (about 1 ms), so a 16 x 16 map costs a quarter second.
 
 "Feasible" here is what the planner accepts, optionally also inside a range of reachable CoM heights
 (``z_reach``) and under any extra check the caller passes (e.g. the full pipeline); joint limits are
@@ -17,9 +17,9 @@ from collections.abc import Callable, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from core.errors import HopDesignerError
-from core.params import HopParams
-from core.planner import plan_hop
+from core.plan.params import HopParams
+from core.plan.planner import plan_hop
+from robot.errors import HopDesignerError
 
 __all__ = ["feasibility_grid", "is_feasible", "nearest_feasible", "step_decimals", "within_reach"]
 

@@ -2,7 +2,7 @@
 
 When the integration fails (M singular, or Newton not converging), :func:`failure` first asks whether
 the plan wants a CoM height over the sole outside the robot's reachable range around the failing time
-(an :class:`~core.errors.UnreachableTarget` naming the parameter that causes it); only otherwise is it
+(an :class:`~robot.errors.UnreachableTarget` naming the parameter that causes it); only otherwise is it
 a singular posture. Either message quotes the posture of the last sample that still followed the plan,
 never one of a diverged integration.
 """
@@ -15,14 +15,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from core.errors import InfeasibleHop, SingularPosture, UnreachableTarget
-from core.momentum_integration import forward_kinematics
-from core.samples import PHASES
+from core.plan.samples import PHASES
+from core.refs.integration import forward_kinematics
+from robot.errors import InfeasibleHop, SingularPosture, UnreachableTarget
 
 if TYPE_CHECKING:
-    from core.planner import HopPlan
-    from core.sagittal import SagittalModel
-    from core.samples import PlanSamples
+    from core.plan.planner import HopPlan
+    from core.plan.samples import PlanSamples
+    from core.refs.sagittal import SagittalModel
     from robot import Robot
 
 __all__ = [

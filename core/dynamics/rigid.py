@@ -11,7 +11,7 @@ the two synchronized soles, each carrying half the force at its own sole with ha
 the soles' midpoint (:func:`sole_wrenches`), to get the joint torques τ; a compliant joint deflects
 by θ = −τ/K and stores ½Kθ².
 
-Deflection convention (the whole project's, as :mod:`core.resonance_dynamics` and the chirp logs):
+Deflection convention (the whole project's, as :mod:`core.resonance.clamped` and the chirp logs):
 deflection = link angle − motor angle [rad], positive in the joint's positive direction. The spring
 between motor and link applies −K·θ to the link; that is the torque τ the motion needs at the joint,
 so θ = −τ/K (at rest the knee, carrying the trunk, deflects by +0.0118 rad on the compliant biped).
@@ -30,13 +30,13 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from core.errors import InvalidParameter
-from core.momentum_integration import forward_kinematics
-from core.sagittal import SagittalModel, sagittal_model, to_full_acceleration
+from core.refs.integration import forward_kinematics
+from core.refs.sagittal import SagittalModel, sagittal_model, to_full_acceleration
+from robot.errors import InvalidParameter
 
 if TYPE_CHECKING:
-    from core.joint_refs import JointReferences
-    from core.planner import HopPlan
+    from core.plan.planner import HopPlan
+    from core.refs.joint_refs import JointReferences
     from robot import Robot
 
 __all__ = ["DEFLECTION_CONVENTION", "DynamicsCheck", "check_dynamics", "sole_wrenches"]

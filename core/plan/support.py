@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from core.errors import InfeasibleHop, InvalidParameter
+from robot.errors import InfeasibleHop, InvalidParameter
 
 __all__ = [
     "HorizontalDesign",

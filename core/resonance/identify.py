@@ -1,6 +1,6 @@
 """Identification of the resonance frequencies δ₁ (and δ₂) from a chirp experiment log.
 
-The frequency response and its modal fit are in :mod:`core.modal_fit` (which avoids the
+The frequency response and its modal fit are in :mod:`core.resonance.modal_fit` (which avoids the
 sweep-rate bias of reading the deflection envelope against the instantaneous frequency). This
 module finds the candidate peaks common to the joints, fits each in every joint (per-joint
 estimates, to report and to compare), then fits the joints that confirm it together with one
@@ -17,9 +17,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage, signal
 
-from core.chirp_log import ChirpLog
-from core.errors import LogError
-from core.modal_fit import (
+from core.resonance.chirp_log import ChirpLog
+from core.resonance.modal_fit import (
     MIN_SIGNIFICANCE,
     OVERSAMPLE,
     FrequencyResponse,
@@ -30,6 +29,7 @@ from core.modal_fit import (
     frequency_response,
     mode_at,
 )
+from robot.errors import LogError
 
 __all__ = [
     "FrequencyResponse",
