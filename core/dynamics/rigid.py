@@ -239,6 +239,61 @@ def _wrenches(
     return wrench, torques
 
 
+def _warnings(
+    robot: Robot,
+    peak: FloatArray,
+    allowed: FloatArray,
+    margin: float,
+    t_loaded: FloatArray,
+    rel: FloatArray,
+    torques: FloatArray,
+) -> list[str]:
+    """Findings of the check: springs near or beyond their allowed deflection, ZMP outside, efforts.
+
+    Args:
+        robot: The robot.
+        peak: Largest |deflection| per compliant joint [rad].
+        allowed: Allowed deflection per compliant joint [rad].
+        margin: Smallest ZMP distance to a sole edge [m].
+        t_loaded: Times of the loaded support samples [s].
+        rel: ZMP x relative to the sole centre at those samples [m].
+        torques: (N, n_joints) joint torques [N m].
+    """
+    warnings = []
+    for c, worst, limit in zip(robot.compliant, peak, allowed, strict=True):
+        if worst > limit:
+            warnings.append(
+                f"{c.name} spring deflects {np.degrees(worst):.2f}°, beyond its allowed {np.degrees(limit):.2f}°"
+            )
+        elif worst > DEFLECTION_WARNING * limit:
+            warnings.append(
+                f"{c.name} spring deflects {np.degrees(worst):.2f}°, near its allowed {np.degrees(limit):.2f}°"
+            )
+    back, front = robot.sole_x
+    if margin < 0.0:
+        k = int(np.argmin(np.minimum(rel - back, front - rel)))
+        warnings.append(f"the true ZMP leaves the support polygon by {-margin:.4f} m at t = {t_loaded[k]:.3f} s")
+    names = robot.joint_names
+    effort = np.max(np.abs(torques), axis=0) - np.asarray(robot.effort_limit)
+    for j in np.flatnonzero(effort > 0.0):
+        warnings.append(
+            f"{names[j]} needs {effort[j] + robot.effort_limit[j]:.1f} N m, beyond its {robot.effort_limit[j]:.1f} N m"
+        )
+    return warnings
+
+
+def _flight_residual(robot: Robot, refs: JointReferences, wrench: FloatArray, flight: NDArray[np.bool_]) -> FloatArray:
+    """(n_flight, 6) the base wrench in flight, moved to the CoM (≈ 0: only gravity acts in flight)."""
+    residual = wrench[flight].copy()
+    if flight.any():
+        # The CoM: x, z by the references' FK; y is constant (only pitch joints and the base's x, z, pitch move).
+        com = np.empty((int(np.count_nonzero(flight)), 3))
+        com[:, 0], com[:, 2] = refs.com[flight, 0], refs.com[flight, 1]
+        com[:, 1] = pin.centerOfMass(robot.model, robot.model.createData(), refs.q[0])[1]
+        residual[:, 3:6] -= _cross(com, residual[:, 0:3])
+    return residual
+
+
 def check_dynamics(plan: HopPlan, refs: JointReferences, robot: Robot) -> DynamicsCheck:
     """Run the true-dynamics check of ``refs`` (computed from ``plan`` on ``robot``).
 
@@ -272,32 +327,9 @@ def check_dynamics(plan: HopPlan, refs: JointReferences, robot: Robot) -> Dynami
     peak = np.max(np.abs(deflection), axis=0) if len(deflection) else np.zeros(len(compliant))
     touchdowns = np.flatnonzero(contact[1:] & ~contact[:-1]) + 1
     forces = tuple(float(f_z[k]) for k in touchdowns)
-    warnings = []
-    for c, worst, limit in zip(compliant, peak, allowed, strict=True):
-        if worst > limit:
-            warnings.append(
-                f"{c.name} spring deflects {np.degrees(worst):.2f}°, beyond its allowed {np.degrees(limit):.2f}°"
-            )
-        elif worst > DEFLECTION_WARNING * limit:
-            warnings.append(
-                f"{c.name} spring deflects {np.degrees(worst):.2f}°, near its allowed {np.degrees(limit):.2f}°"
-            )
-    if margin < 0.0:
-        k = int(np.flatnonzero(loaded)[np.argmin(np.minimum(rel - back, front - rel))])
-        warnings.append(f"the true ZMP leaves the support polygon by {-margin:.4f} m at t = {s.t[k]:.3f} s")
-    effort = np.max(np.abs(torques), axis=0) - np.asarray(robot.effort_limit)
-    for j in np.flatnonzero(effort > 0.0):
-        warnings.append(
-            f"{names[j]} needs {effort[j] + robot.effort_limit[j]:.1f} N m, beyond its {robot.effort_limit[j]:.1f} N m"
-        )
+    warnings = _warnings(robot, peak, allowed, margin, s.t[loaded], rel, torques)
     flight = ~contact
-    residual = wrench[flight].copy()  # in flight, about the CoM
-    if flight.any():
-        # The CoM: x, z by the references' FK; y is constant (only pitch joints and the base's x, z, pitch move).
-        com = np.empty((int(np.count_nonzero(flight)), 3))
-        com[:, 0], com[:, 2] = refs.com[flight, 0], refs.com[flight, 1]
-        com[:, 1] = pin.centerOfMass(robot.model, robot.model.createData(), refs.q[0])[1]
-        residual[:, 3:6] -= _cross(com, residual[:, 0:3])
+    residual = _flight_residual(robot, refs, wrench, flight)
     result = DynamicsCheck(
         t=s.t,
         in_contact=contact,
@@ -320,7 +352,7 @@ def check_dynamics(plan: HopPlan, refs: JointReferences, robot: Robot) -> Dynami
         )
         if contact.any()
         else 0.0,
-        flight_residual_max=float(np.max(np.linalg.norm(residual, axis=1))) if flight.any() else 0.0,
+        flight_residual_max=float(np.max(np.linalg.norm(residual, axis=1))) if residual.size else 0.0,
         touchdown_forces=forces,
         touchdown_force=max(forces, default=0.0),
         warnings=tuple(warnings),
