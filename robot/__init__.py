@@ -13,12 +13,14 @@ from robot._robot import CompliantJoint as CompliantJoint
 from robot._robot import Leg as Leg
 from robot._robot import Robot as Robot
 from robot._robot import SagittalJoint as SagittalJoint
+from robot._simulation import SimulationSettings as SimulationSettings
 
 __all__ = [
     "CompliantJoint",
     "Leg",
     "Robot",
     "SagittalJoint",
+    "SimulationSettings",
     "available_robots",
     "load",
     "report",

@@ -13,6 +13,7 @@ from importlib.metadata import PackageNotFoundError, distribution
 from pathlib import Path
 from typing import Any
 
+from robot._simulation import SimulationSettings, parse_simulation
 from robot.errors import RobotDescriptionError
 
 __all__ = ["LegDescription", "RobotDescription", "SoleOffset", "package_share_dir", "parse_description"]
@@ -62,6 +63,7 @@ class RobotDescription:
         nominal_joints: Other joints' nominal values [rad]; unlisted joints are 0.
         total_mass: Documented total mass [kg] checked against the URDF, or None.
         hop_preset: Default hop parameters of this robot (planner keys), possibly empty.
+        simulation: The optional ``[simulation]`` table (:mod:`robot._simulation`), defaults when absent.
     """
 
     path: Path
@@ -77,6 +79,7 @@ class RobotDescription:
     nominal_joints: dict[str, float] = field(default_factory=dict)
     total_mass: float | None = None
     hop_preset: dict[str, float | int | str] = field(default_factory=dict)
+    simulation: SimulationSettings = field(default_factory=SimulationSettings)
 
 
 def package_share_dir(package: str, where: str) -> Path:
@@ -240,4 +243,5 @@ def parse_description(path: Path) -> RobotDescription:
         nominal_joints=nominal_joints,
         total_mass=total_mass,
         hop_preset=hop_preset,
+        simulation=parse_simulation(path, doc),
     )

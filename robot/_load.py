@@ -9,6 +9,7 @@ import pinocchio as pin
 
 from robot._description import SAGITTAL_ROLES, LegDescription, RobotDescription, parse_description
 from robot._robot import CompliantJoint, Leg, Robot, SagittalJoint
+from robot._simulation import SimulationSettings
 from robot.errors import RobotDescriptionError
 
 __all__ = ["ROBOTS_DIR", "available_robots", "load", "resolve_description"]
@@ -163,6 +164,19 @@ def _check_soles_coplanar(robot: Robot, desc: RobotDescription) -> None:
         )
 
 
+def _simulation_settings(
+    model: pin.Model, desc: RobotDescription, compliant: list[CompliantJoint]
+) -> SimulationSettings:
+    """The ``[simulation]`` settings, their torque limits checked against the servo (non-compliant) joints."""
+    settings = desc.simulation
+    springs = {c.name for c in compliant}
+    for joint in settings.torque_limits:
+        _joint_id(model, desc, f"simulation.torque_limits.{joint}", joint)
+        if joint in springs:
+            raise _fail(desc, f"simulation.torque_limits.{joint}", "is a compliant joint (springs are not limited)")
+    return settings
+
+
 def load(name_or_path: str | Path = "compliant_biped") -> Robot:
     """Load a biped from its description.
 
@@ -239,6 +253,7 @@ def load(name_or_path: str | Path = "compliant_biped") -> Robot:
         hop_preset=dict(desc.hop_preset),
         package_dir=desc.package_dir,
         data=data,
+        simulation=_simulation_settings(model, desc, compliant),
     )
     q_nominal[:] = robot.configuration(desc.nominal_sagittal)
     _check_soles_coplanar(robot, desc)

@@ -12,6 +12,7 @@ import pinocchio as pin
 import yourdfpy
 
 from robot import _kinematics
+from robot._simulation import SimulationSettings
 
 __all__ = ["CompliantJoint", "Leg", "Robot", "SagittalJoint"]
 
@@ -105,6 +106,7 @@ class Robot:
         effort_limit: (n,) [N m].
         hop_preset: The robot's default hop parameters (planner keys), possibly empty.
         package_dir: Where ``package://`` URIs of the URDF resolve, or None.
+        simulation: Parameters of the elastic-robot simulator (``[simulation]`` of robot.toml, or the defaults).
     """
 
     name: str
@@ -128,6 +130,7 @@ class Robot:
     hop_preset: dict[str, float | int | str] = field(repr=False)
     package_dir: Path | None = field(repr=False)
     data: pin.Data = field(repr=False, compare=False)
+    simulation: SimulationSettings = field(default_factory=SimulationSettings, repr=False)
 
     @cached_property
     def urdf(self) -> yourdfpy.URDF:

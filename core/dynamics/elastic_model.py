@@ -1,0 +1,263 @@
+"""The series-elastic robot as a MuJoCo model, built from its robot.toml and URDF through ``mujoco.MjSpec``.
+
+* The URDF's links and inertias (visual geometry discarded); a free joint at the root link, so the robot
+  stands, hops and falls on its own.
+* Each compliant joint is motor → spring K (+ damping c) → link: a position actuator on the link whose
+  ``ctrl`` is the motor angle (force K·(θ_m − q)), a velocity actuator whose ``ctrl`` is the motor
+  velocity (force c·θ̇_m) and the joint damping −c·q̇, together c·(θ̇_m − q̇). With the motor as an ideal position source this is exactly the series
+  spring and damper of the robot (:data:`core.dynamics.rigid.DEFLECTION_CONVENTION`: deflection = q − θ_m).
+* Every other joint is a stiff position servo (gains, torque limits and rotor inertia from
+  :class:`robot.SimulationSettings`, the robot.toml ``[simulation]`` table), built the same way; the torque
+  limit bounds the servo's position term.
+* A box sole under each sole frame (the support rectangle of robot.toml, 10 mm thick, its bottom face on the
+  sole plane) on a floor plane at z = 0; no other geometry collides. Friction and contact softness from the
+  settings.
+* Sensors, read by :func:`mujoco.rollout.rollout` at every step: per sole a contact sensor of up to
+  :data:`CONTACTS_PER_SOLE` contacts (force, position, frame), the four sole corners, and the robot's CoM.
+
+The ``clamp_feet`` and ``fixed_base`` variants are for the validation tests (feet welded to the world at
+their initial pose; the root link fixed, the robot hanging).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from robot.errors import SimulationError
+
+if TYPE_CHECKING:
+    from robot import Robot, SimulationSettings
+
+__all__ = ["CONTACTS_PER_SOLE", "SOLE_THICKNESS", "ElasticModel", "build_elastic_model"]
+
+FloatArray = NDArray[np.float64]
+#: Contacts reported per sole (a box on a plane touches with at most its four bottom corners).
+CONTACTS_PER_SOLE = 4
+#: Thickness of the box soles [m].
+SOLE_THICKNESS = 0.01
+_CONTACT_FIELDS = ("found", "force", "pos", "normal", "tangent")
+CONTACT_SLOT = 13  # found 1, force 3 (contact frame), pos 3, normal 3, first tangent 3
+
+
+@dataclass(frozen=True)
+class ElasticModel:
+    """A compiled MuJoCo model of the elastic robot and where things are in it.
+
+    Attributes:
+        model: The compiled model.
+        joint_names: The robot's actuated joints (Pinocchio model order); actuator j is joint j's servo or spring.
+        compliant_index: Indices into ``joint_names`` of the compliant joints, ``robot.compliant`` order.
+        stiffness: (n_compliant,) spring stiffness used [N m/rad].
+        qpos_index: (n_joints,) qpos address of each joint.
+        dof_index: (n_joints,) qvel address of each joint.
+        free_base: Whether the root link has a free joint (qpos[0:7], qvel[0:6]).
+        sensor_contacts: (n_soles,) first sensordata index of each sole's contact block.
+        sensor_corners: (n_soles,) first sensordata index of each sole's 4 corner positions (x, y, z each).
+        sensor_com: Sensordata index of the CoM (x, y, z).
+        timestep: Integration step [s].
+    """
+
+    model: mujoco.MjModel = field(repr=False)
+    joint_names: tuple[str, ...]
+    compliant_index: tuple[int, ...]
+    stiffness: FloatArray
+    qpos_index: NDArray[np.intp]
+    dof_index: NDArray[np.intp]
+    free_base: bool
+    sensor_contacts: tuple[int, ...]
+    sensor_corners: tuple[int, ...]
+    sensor_com: int
+    timestep: float
+
+    @property
+    def n_ctrl(self) -> int:
+        """Number of controls: one motor angle per joint, then one motor velocity per joint."""
+        return 2 * len(self.joint_names)
+
+
+def _body_of_joint(spec: mujoco.MjSpec, joint: str) -> mujoco.MjsBody:
+    for body in spec.bodies:
+        if any(j.name == joint for j in body.joints):
+            return body
+    raise SimulationError(f"joint {joint!r} is not in the MuJoCo model read from the URDF")
+
+
+def _sole_geometry(robot: Robot, spec: mujoco.MjSpec, settings: SimulationSettings) -> list[mujoco.MjsBody]:
+    """Add a box sole and four corner sites under each sole frame; return the bodies that carry them."""
+    (x0, x1), (y0, y1) = robot.sole_x, robot.sole_y
+    half = SOLE_THICKNESS / 2
+    bodies = []
+    for leg in robot.legs:
+        frame = robot.model.frames[leg.sole_frame_id]
+        body = _body_of_joint(spec, robot.model.names[frame.parentJoint])
+        R, p = frame.placement.rotation, frame.placement.translation
+        quat = pin.Quaternion(R)
+        geom = body.add_geom()
+        geom.name = f"{leg.side}_sole"
+        geom.type = mujoco.mjtGeom.mjGEOM_BOX
+        geom.size = [(x1 - x0) / 2, (y1 - y0) / 2, half]
+        geom.pos = p + R @ np.array([(x0 + x1) / 2, (y0 + y1) / 2, half])
+        geom.quat = [quat.w, quat.x, quat.y, quat.z]
+        geom.contype, geom.conaffinity = 1, 1
+        geom.mass = 0.0
+        geom.friction = [settings.foot_friction, 0.005, 0.0001]
+        geom.solref = [settings.contact_timeconst, settings.contact_dampratio]
+        for i, (cx, cy) in enumerate(((x0, y0), (x1, y0), (x1, y1), (x0, y1))):
+            site = body.add_site()
+            site.name = f"{leg.side}_sole_corner{i}"
+            site.pos = p + R @ np.array([cx, cy, 0.0])
+        bodies.append(body)
+    return bodies
+
+
+def _actuators(robot: Robot, spec: mujoco.MjSpec, settings: SimulationSettings, stiffness: FloatArray) -> None:
+    """A position actuator and a velocity feed-forward actuator on every joint; the damping as joint damping.
+
+    Joint j: actuator j applies k·(θ_m − q) with ``ctrl`` θ_m (k = K for a spring, the servo gain otherwise),
+    actuator n + j applies c·θ̇_m with ``ctrl`` θ̇_m, and the joint's own damping −c·q̇ completes c·(θ̇_m − q̇)
+    (c = the spring damping, or the servo's velocity gain). MuJoCo's Euler integrator treats joint damping
+    implicitly, so stiff damping stays stable without the cost of the implicit integrators.
+    """
+    compliant = {c.name: i for i, c in enumerate(robot.compliant)}
+    gains = []
+    for j, name in enumerate(robot.joint_names):
+        actuator = spec.add_actuator()
+        actuator.name, actuator.target = name, name
+        actuator.trntype = mujoco.mjtTrn.mjTRN_JOINT
+        actuator.gaintype, actuator.biastype = mujoco.mjtGain.mjGAIN_FIXED, mujoco.mjtBias.mjBIAS_AFFINE
+        joint = spec.joint(name)
+        if name in compliant:
+            k, c = float(stiffness[compliant[name]]), settings.spring_damping
+        else:
+            k, c = settings.servo_kp, settings.servo_kd
+            limit = settings.torque_limits.get(name, float(robot.effort_limit[j]))
+            actuator.forcelimited = True
+            actuator.forcerange = [-limit, limit]
+            joint.armature = settings.rotor_inertia
+        actuator.gainprm[0], actuator.biasprm[1] = k, -k
+        joint.damping = [c, 0.0, 0.0]  # MuJoCo 4: linear damping first
+        gains.append(c)
+    for name, c in zip(robot.joint_names, gains, strict=True):
+        feedforward = spec.add_actuator()
+        feedforward.name, feedforward.target = f"{name}_velocity", name
+        feedforward.trntype = mujoco.mjtTrn.mjTRN_JOINT
+        feedforward.gaintype, feedforward.biastype = mujoco.mjtGain.mjGAIN_FIXED, mujoco.mjtBias.mjBIAS_NONE
+        feedforward.gainprm[0] = c
+
+
+def _sensors(robot: Robot, spec: mujoco.MjSpec, root: str) -> None:
+    mask = 0
+    for name in _CONTACT_FIELDS:
+        mask |= 1 << int(getattr(mujoco.mjtConDataField, f"mjCONDATA_{name.upper()}"))
+    for leg in robot.legs:
+        sensor = spec.add_sensor()
+        sensor.name = f"{leg.side}_sole_contacts"
+        sensor.type = mujoco.mjtSensor.mjSENS_CONTACT
+        sensor.objtype, sensor.objname = mujoco.mjtObj.mjOBJ_GEOM, f"{leg.side}_sole"
+        sensor.intprm[0], sensor.intprm[1], sensor.intprm[2] = mask, 0, CONTACTS_PER_SOLE
+    for leg in robot.legs:
+        for i in range(4):
+            sensor = spec.add_sensor()
+            sensor.type = mujoco.mjtSensor.mjSENS_FRAMEPOS
+            sensor.objtype, sensor.objname = mujoco.mjtObj.mjOBJ_SITE, f"{leg.side}_sole_corner{i}"
+    com = spec.add_sensor()
+    com.type = mujoco.mjtSensor.mjSENS_SUBTREECOM
+    com.objtype, com.objname = mujoco.mjtObj.mjOBJ_BODY, root
+
+
+def _clamp(robot: Robot, spec: mujoco.MjSpec, feet: list[mujoco.MjsBody], q0: FloatArray, timestep: float) -> None:
+    """Weld each foot body to the world at its pose in the Pinocchio configuration ``q0``."""
+    data = robot.model.createData()
+    pin.forwardKinematics(robot.model, data, q0)
+    for leg, body in zip(robot.legs, feet, strict=True):
+        placement = data.oMi[robot.model.frames[leg.sole_frame_id].parentJoint]
+        quat = pin.Quaternion(placement.rotation)
+        weld = spec.add_equality()
+        weld.type = mujoco.mjtEq.mjEQ_WELD
+        weld.objtype = mujoco.mjtObj.mjOBJ_BODY
+        weld.name1, weld.name2 = "world", body.name
+        data_eq = np.zeros(11)
+        data_eq[3:6] = placement.translation
+        data_eq[6:10] = [quat.w, quat.x, quat.y, quat.z]
+        data_eq[10] = 1.0
+        weld.data = data_eq
+        weld.solref = [2 * timestep, 1.0]
+
+
+def build_elastic_model(
+    robot: Robot,
+    timestep: float = 0.0005,
+    *,
+    stiffness_scale: float = 1.0,
+    settings: SimulationSettings | None = None,
+    clamp_feet_at: FloatArray | None = None,
+    fixed_base: bool = False,
+) -> ElasticModel:
+    """Build the MuJoCo model of ``robot`` with series-elastic joints.
+
+    Args:
+        robot: The robot (its URDF, compliant joints, soles and ``simulation`` settings).
+        timestep: Integration step [s], at most 1 ms.
+        stiffness_scale: Factor on every spring stiffness [-] (validation: 1000 makes the springs rigid).
+        settings: Replaces ``robot.simulation``.
+        clamp_feet_at: A Pinocchio configuration (nq,): weld the feet to the world where they are in it.
+        fixed_base: Fix the root link in the world (no free joint): the robot hangs.
+
+    Raises:
+        SimulationError: A step outside (0, 1 ms], or a URDF MuJoCo cannot read.
+    """
+    if not 0.0 < timestep <= 0.001:
+        raise SimulationError(f"the simulation time step must be in (0, 0.001] s, got {timestep:g} s")
+    if not stiffness_scale > 0.0:
+        raise SimulationError(f"the stiffness scale must be > 0, got {stiffness_scale:g}")
+    settings = robot.simulation if settings is None else settings
+    try:
+        spec = mujoco.MjSpec.from_file(str(robot.urdf_path))
+    except (ValueError, RuntimeError) as error:  # mujoco reports unreadable files as ValueError
+        raise SimulationError(f"MuJoCo cannot read {robot.urdf_path}: {error}") from None
+    spec.compiler.discardvisual = True
+    spec.option.timestep = timestep
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    root = spec.worldbody.first_body()
+    if not fixed_base:
+        root.add_freejoint()
+    for geom in spec.geoms:
+        geom.contype, geom.conaffinity = 0, 0
+    floor = spec.worldbody.add_geom()
+    floor.name, floor.type = "floor", mujoco.mjtGeom.mjGEOM_PLANE
+    floor.size = [0.0, 0.0, 0.05]
+    floor.contype, floor.conaffinity = 1, 1
+    floor.friction = [settings.foot_friction, 0.005, 0.0001]
+    floor.solref = [settings.contact_timeconst, settings.contact_dampratio]
+    feet = _sole_geometry(robot, spec, settings)
+    stiffness = np.array([c.stiffness for c in robot.compliant]) * stiffness_scale
+    _actuators(robot, spec, settings, stiffness)
+    _sensors(robot, spec, root.name)
+    if clamp_feet_at is not None:
+        _clamp(robot, spec, feet, np.asarray(clamp_feet_at, dtype=float), timestep)
+    try:
+        model = spec.compile()
+    except ValueError as error:
+        raise SimulationError(f"MuJoCo cannot compile the model of {robot.name}: {error}") from None
+    names = tuple(robot.joint_names)
+    adr = model.sensor_adr
+    n_legs = len(robot.legs)
+    return ElasticModel(
+        model=model,
+        joint_names=names,
+        compliant_index=tuple(names.index(c.name) for c in robot.compliant),
+        stiffness=stiffness,
+        qpos_index=np.array([model.joint(n).qposadr[0] for n in names], dtype=np.intp),
+        dof_index=np.array([model.joint(n).dofadr[0] for n in names], dtype=np.intp),
+        free_base=not fixed_base,
+        sensor_contacts=tuple(int(adr[i]) for i in range(n_legs)),
+        sensor_corners=tuple(int(adr[n_legs + 4 * i]) for i in range(n_legs)),
+        sensor_com=int(adr[n_legs * 5]),
+        timestep=timestep,
+    )

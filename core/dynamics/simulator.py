@@ -1,0 +1,292 @@
+"""Play motor references on the series-elastic robot in MuJoCo (:mod:`core.dynamics.elastic_model`).
+
+The robot starts at rest on flat feet, as the references do: the joints at the motor references' first
+sample plus the static spring deflection there (−τ/K of the rest posture; with spring-aware references
+that is the planned link posture itself), the base placed so that the left sole is where the references put
+it, every velocity zero. The motors then follow their references, linearly interpolated to the time step;
+:func:`mujoco.rollout.rollout` runs the whole motion in C (no Python per step).
+
+What is recorded at every step (the summary is computed from those, :mod:`core.dynamics.sim_summary`) is
+returned at the references' sample times: base pose, CoM, link and motor angles, each spring's deflection
+(link − motor, :data:`core.dynamics.rigid.DEFLECTION_CONVENTION`) and elastic energy ½Kθ², the force of the
+floor on each foot (world axes), the ZMP of the contact forces (Σ(x f_z − z f_x)/Σf_z, NaN while no foot
+carries more than :data:`CONTACT_FORCE`) and the contact flags.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from core.dynamics.elastic_model import CONTACT_SLOT, CONTACTS_PER_SOLE, ElasticModel, build_elastic_model
+from core.dynamics.sim_summary import FullRate, PlannedMotion, SimulationSummary, summarize
+from robot.errors import SimulationError
+
+if TYPE_CHECKING:
+    from core.dynamics.motor_refs import MotorReferences
+    from robot import Robot, SimulationSettings
+
+__all__ = ["CONTACT_FORCE", "SimulationResult", "simulate", "start_configuration"]
+
+FloatArray = NDArray[np.float64]
+#: Vertical force above which a foot counts as on the ground [N].
+CONTACT_FORCE = 1.0
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """The simulated motion at the references' sample times, and its summary.
+
+    Attributes:
+        t: (N,) sample times [s].
+        motor_kind: "link" or "spring-aware".
+        joint_names: Actuated joints, model order.
+        compliant_names: The springs, ``robot.compliant`` order.
+        q: (N, nq) the simulated configuration in Pinocchio's convention (base position, quaternion x, y, z, w,
+            joints), for drawing and for any Pinocchio computation.
+        base_position: (N, 3) root link position [m], world frame.
+        base_pitch: (N,) root link pitch about world y [rad].
+        com: (N, 3) CoM [m], world frame.
+        link_positions: (N, n_joints) link angles [rad].
+        motor_positions: (N, n_joints) motor angles (references) [rad].
+        deflection: (N, n_compliant) spring deflection, link − motor [rad].
+        elastic_energy: (N, n_compliant) ½Kθ² [J].
+        grf: (N, n_legs, 3) force of the floor on each foot, world axes [N].
+        zmp: (N, 2) ZMP (x, y) of the contact forces on the floor [m]; NaN where nothing is loaded.
+        contact: (N, n_legs) foot on the ground (vertical force > :data:`CONTACT_FORCE`).
+        summary: The figures of the whole run (computed at every time step).
+    """
+
+    t: FloatArray
+    motor_kind: str
+    joint_names: tuple[str, ...]
+    compliant_names: tuple[str, ...]
+    q: FloatArray
+    base_position: FloatArray
+    base_pitch: FloatArray
+    com: FloatArray
+    link_positions: FloatArray
+    motor_positions: FloatArray
+    deflection: FloatArray
+    elastic_energy: FloatArray
+    grf: FloatArray
+    zmp: FloatArray
+    contact: NDArray[np.bool_]
+    summary: SimulationSummary
+
+    @property
+    def grf_z(self) -> FloatArray:
+        """(N,) total vertical ground force [N]."""
+        return np.sum(self.grf[:, :, 2], axis=1)
+
+    @property
+    def elastic_energy_total(self) -> FloatArray:
+        """(N,) energy stored in all springs [J]."""
+        return np.sum(self.elastic_energy, axis=1)
+
+
+def start_configuration(robot: Robot, joint_positions: FloatArray, reference: FloatArray) -> FloatArray:
+    """Pinocchio configuration with ``joint_positions`` whose left sole sits where it is in ``reference``.
+
+    Args:
+        robot: The robot.
+        joint_positions: (n_joints,) joint angles [rad], model order.
+        reference: (nq,) a configuration whose left sole pose is kept.
+    """
+    model, data = robot.model, robot.model.createData()
+    fid = robot.legs[0].sole_frame_id
+    q = np.array(reference, dtype=float)
+    pin.framesForwardKinematics(model, data, q)
+    world_sole = data.oMf[fid].copy()
+    q[7:] = joint_positions
+    pin.framesForwardKinematics(model, data, q)
+    base = pin.XYZQUATToSE3(q[:7])
+    new_base = world_sole * data.oMf[fid].inverse() * base
+    q[:7] = pin.SE3ToXYZQUAT(new_base)
+    return q
+
+
+def _controls(em: ElasticModel, motors: MotorReferences, times: FloatArray) -> FloatArray:
+    """(n_steps, n_ctrl): motor angles of every joint, then their velocities, at ``times``."""
+    ctrl = np.empty((len(times), em.n_ctrl))
+    n = len(em.joint_names)
+    for j in range(n):
+        ctrl[:, j] = np.interp(times, motors.t, motors.positions[:, j])
+        ctrl[:, n + j] = np.interp(times, motors.t, motors.velocities[:, j])
+    return ctrl
+
+
+def _contacts(em: ElasticModel, sensors: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """World force on each foot (n, n_legs, 3) and the ZMP moments (n, 3): Σf_z, Σ(x f_z − z f_x), Σ(y f_z − z f_y)."""
+    n, n_legs = sensors.shape[0], len(em.sensor_contacts)
+    grf = np.zeros((n, n_legs, 3))
+    moments = np.zeros((n, 3))
+    for leg, start in enumerate(em.sensor_contacts):
+        block = sensors[:, start : start + CONTACTS_PER_SOLE * CONTACT_SLOT].reshape(n, CONTACTS_PER_SOLE, CONTACT_SLOT)
+        found = block[:, 0, 0]
+        for slot in range(CONTACTS_PER_SOLE):
+            active = (slot < found)[:, None]
+            f, pos = block[:, slot, 1:4], block[:, slot, 4:7]
+            normal, tangent = block[:, slot, 7:10], block[:, slot, 10:13]
+            # The sensor's frame points from the sole into the floor: the floor pushes the foot the other way.
+            world = -(f[:, 0:1] * normal + f[:, 1:2] * tangent + f[:, 2:3] * np.cross(normal, tangent))
+            world = np.where(active, world, 0.0)
+            grf[:, leg] += world
+            moments[:, 0] += world[:, 2]
+            moments[:, 1] += pos[:, 0] * world[:, 2] - pos[:, 2] * world[:, 0]
+            moments[:, 2] += pos[:, 1] * world[:, 2] - pos[:, 2] * world[:, 1]
+    return grf, moments
+
+
+def _to_pinocchio(em: ElasticModel, qpos: FloatArray, q_start: FloatArray) -> FloatArray:
+    """(n, nq) Pinocchio configurations from MuJoCo qpos rows (quaternion w, x, y, z → x, y, z, w)."""
+    q = np.empty((qpos.shape[0], len(q_start)))
+    if em.free_base:
+        q[:, 0:3] = qpos[:, 0:3]
+        q[:, 3:6], q[:, 6] = qpos[:, 4:7], qpos[:, 3]
+    else:
+        q[:, 0:7] = q_start[0:7]
+    q[:, 7:] = qpos[:, em.qpos_index]
+    return q
+
+
+def _initial_state(em: ElasticModel, q0: FloatArray) -> tuple[mujoco.MjData, FloatArray]:
+    """MjData at rest in ``q0`` (Pinocchio order) and its full physics state."""
+    data = mujoco.MjData(em.model)
+    if em.free_base:
+        data.qpos[0:3] = q0[0:3]
+        data.qpos[3:7] = [q0[6], q0[3], q0[4], q0[5]]
+    data.qpos[em.qpos_index] = q0[7:]
+    mujoco.mj_forward(em.model, data)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty(mujoco.mj_stateSize(em.model, spec))
+    mujoco.mj_getState(em.model, data, state, spec)
+    return data, state
+
+
+def simulate(
+    robot: Robot,
+    motors: MotorReferences,
+    planned: PlannedMotion,
+    *,
+    timestep: float = 0.0005,
+    stiffness_scale: float = 1.0,
+    settings: SimulationSettings | None = None,
+    clamp_feet: bool = False,
+    fixed_base: bool = False,
+) -> SimulationResult:
+    """Simulate the robot playing ``motors`` from rest, and compare it with ``planned``.
+
+    Args:
+        robot: The robot.
+        motors: Motor references (:func:`core.dynamics.motor_refs.motor_references`).
+        planned: The plan it should realise (CoM, contact, the start configuration).
+        timestep: Integration step [s], at most 1 ms.
+        stiffness_scale: Factor on every spring stiffness [-].
+        settings: Replaces ``robot.simulation``.
+        clamp_feet: Weld the feet to the world where they start (validation).
+        fixed_base: Hang the robot by its root link (validation).
+
+    Raises:
+        SimulationError: Bad step, unreadable URDF, or a diverging simulation (non-finite state).
+    """
+    rest = np.zeros(len(robot.joint_names))
+    joints0 = motors.positions[0].copy()
+    columns = [robot.joint_names.index(c.name) for c in robot.compliant]
+    rest[columns] = motors.rest_deflection
+    q0 = start_configuration(robot, joints0 + rest, planned.q_start)
+    em = build_elastic_model(
+        robot,
+        timestep,
+        stiffness_scale=stiffness_scale,
+        settings=settings,
+        clamp_feet_at=q0 if clamp_feet else None,
+        fixed_base=fixed_base,
+    )
+    n_steps = round(float(motors.t[-1]) / timestep) + 1
+    times = np.arange(n_steps, dtype=np.float64) * timestep
+    ctrl = _controls(em, motors, times)
+    data, state0 = _initial_state(em, q0)
+    # rollout records after each step the new state and the sensors of the state the step started from:
+    # sensors[k] belong to t_k, states[k] to t_(k+1); one step more than needed gives both at t_0 ... t_(n-1).
+    states, sensors = mujoco.rollout.rollout(em.model, data, state0, ctrl)
+    states, sensordata = states[0], sensors[0]
+    if not (np.all(np.isfinite(states)) and np.all(np.isfinite(sensordata))):
+        raise SimulationError(
+            f"the simulation diverged (non-finite state) at a step of {timestep:g} s; use a smaller one"
+        )
+    nq = em.model.nq
+    qpos = np.vstack((state0[None, 1 : 1 + nq], states[:-1, 1 : 1 + nq]))
+    return _result(robot, em, motors, planned, times, qpos, sensordata, ctrl, q0)
+
+
+def _result(
+    robot: Robot,
+    em: ElasticModel,
+    motors: MotorReferences,
+    planned: PlannedMotion,
+    times: FloatArray,
+    qpos: FloatArray,
+    sensordata: FloatArray,
+    ctrl: FloatArray,
+    q0: FloatArray,
+) -> SimulationResult:
+    """Assemble the full-rate signals, summarise them, and sample them at the references' times."""
+    n_joints = len(em.joint_names)
+    link = qpos[:, em.qpos_index]
+    motor = ctrl[:, :n_joints]
+    cols = list(em.compliant_index)
+    deflection = link[:, cols] - motor[:, cols]
+    energy = 0.5 * em.stiffness * deflection**2
+    grf, moments = _contacts(em, sensordata)
+    loaded = moments[:, 0] > CONTACT_FORCE
+    with np.errstate(divide="ignore", invalid="ignore"):
+        zmp = np.where(loaded[:, None], moments[:, 1:3] / moments[:, 0:1], np.nan)
+    corners = np.stack(
+        [sensordata[:, start : start + 12].reshape(-1, 4, 3) for start in em.sensor_corners], axis=1
+    )  # (n, n_legs, 4, 3)
+    com = sensordata[:, em.sensor_com : em.sensor_com + 3]
+    q = _to_pinocchio(em, qpos, q0)
+    rotation_zz = 1.0 - 2.0 * (q[:, 3] ** 2 + q[:, 4] ** 2)  # R[2, 2] of the base quaternion
+    full = FullRate(
+        t=times,
+        com=com,
+        contact=grf[:, :, 2] > CONTACT_FORCE,
+        grf_z=np.sum(grf[:, :, 2], axis=1),
+        corners=corners,
+        deflection=deflection,
+        energy=energy,
+        base_tilt=np.arccos(np.clip(rotation_zz, -1.0, 1.0)),
+    )
+    summary = summarize(robot, full, planned, motors.kind, em.timestep, tuple(float(k) for k in em.stiffness))
+    index = np.clip(np.round(motors.t / em.timestep).astype(np.intp), 0, len(times) - 1)
+    x, y, z, w = q[index, 3], q[index, 4], q[index, 5], q[index, 6]
+    pitch = np.arcsin(np.clip(2.0 * (w * y - z * x), -1.0, 1.0))
+    result = SimulationResult(
+        t=motors.t,
+        motor_kind=motors.kind,
+        joint_names=em.joint_names,
+        compliant_names=tuple(c.name for c in robot.compliant),
+        q=q[index],
+        base_position=q[index, 0:3],
+        base_pitch=pitch,
+        com=com[index],
+        link_positions=link[index],
+        motor_positions=motor[index],
+        deflection=deflection[index],
+        elastic_energy=energy[index],
+        grf=grf[index],
+        zmp=zmp[index],
+        contact=full.contact[index],
+        summary=summary,
+    )
+    for value in vars(result).values():
+        if isinstance(value, np.ndarray):
+            value.flags.writeable = False
+    return result
