@@ -2,9 +2,9 @@
 
 * The URDF's links and inertias (visual geometry discarded); a free joint at the root link, so the robot
   stands, hops and falls on its own.
-* Each compliant joint is motor → spring K (+ damping c) → link: a position actuator on the link whose
-  ``ctrl`` is the motor angle (force K·(θ_m − q)), a velocity actuator whose ``ctrl`` is the motor
-  velocity (force c·θ̇_m) and the joint damping −c·q̇, together c·(θ̇_m − q̇). With the motor as an ideal position source this is exactly the series
+* Each compliant joint is motor → spring K (+ damping c) → link: an affine actuator on the link whose
+  force is K·(θ_m − q) + c·(θ̇_m − q̇), its control u = θ_m + (c/K)·θ̇_m carrying the motor angle and
+  velocity (:attr:`ElasticModel.damping`). With the motor as an ideal position source this is exactly the series
   spring and damper of the robot (:data:`core.dynamics.rigid.DEFLECTION_CONVENTION`: deflection = q − θ_m).
 * Every other joint is a stiff position servo (gains, torque limits and rotor inertia from
   :class:`robot.SimulationSettings`, the robot.toml ``[simulation]`` table), built the same way; the torque
@@ -54,6 +54,8 @@ class ElasticModel:
         joint_names: The robot's actuated joints (Pinocchio model order); actuator j is joint j's servo or spring.
         compliant_index: Indices into ``joint_names`` of the compliant joints, ``robot.compliant`` order.
         stiffness: (n_compliant,) spring stiffness used [N m/rad].
+        gain: (n_joints,) position gain k of each joint's actuator (K or the servo gain) [N m/rad].
+        damping: (n_joints,) its velocity gain c [N m s/rad]; the control is u = θ_m + (c/k)·θ̇_m.
         qpos_index: (n_joints,) qpos address of each joint.
         dof_index: (n_joints,) qvel address of each joint.
         free_base: Whether the root link has a free joint (qpos[0:7], qvel[0:6]).
@@ -67,6 +69,8 @@ class ElasticModel:
     joint_names: tuple[str, ...]
     compliant_index: tuple[int, ...]
     stiffness: FloatArray
+    gain: FloatArray
+    damping: FloatArray
     qpos_index: NDArray[np.intp]
     dof_index: NDArray[np.intp]
     free_base: bool
@@ -77,8 +81,8 @@ class ElasticModel:
 
     @property
     def n_ctrl(self) -> int:
-        """Number of controls: one motor angle per joint, then one motor velocity per joint."""
-        return 2 * len(self.joint_names)
+        """Number of controls: one per joint."""
+        return len(self.joint_names)
 
 
 def _body_of_joint(spec: mujoco.MjSpec, joint: str) -> mujoco.MjsBody:
@@ -117,38 +121,30 @@ def _sole_geometry(robot: Robot, spec: mujoco.MjSpec, settings: SimulationSettin
 
 
 def _actuators(robot: Robot, spec: mujoco.MjSpec, settings: SimulationSettings, stiffness: FloatArray) -> None:
-    """A position actuator and a velocity feed-forward actuator on every joint; the damping as joint damping.
+    """One actuator per joint: k·(θ_m − q) + c·(θ̇_m − q̇) with the single control u = θ_m + (c/k)·θ̇_m.
 
-    Joint j: actuator j applies k·(θ_m − q) with ``ctrl`` θ_m (k = K for a spring, the servo gain otherwise),
-    actuator n + j applies c·θ̇_m with ``ctrl`` θ̇_m, and the joint's own damping −c·q̇ completes c·(θ̇_m − q̇)
-    (c = the spring damping, or the servo's velocity gain). MuJoCo's Euler integrator treats joint damping
-    implicitly, so stiff damping stays stable without the cost of the implicit integrators.
+    k, c are the spring's K and damping for a compliant joint, the servo gains otherwise. MuJoCo's affine
+    actuator (force = k·u − k·q − c·q̇) is exactly that, so a servo's torque limit bounds its whole PD torque.
+    The URDF's effort limit, which MuJoCo's URDF reader turns into a joint force limit, is replaced by the
+    servo limit of the settings; a spring is passive and not limited.
     """
     compliant = {c.name: i for i, c in enumerate(robot.compliant)}
-    gains = []
     for j, name in enumerate(robot.joint_names):
         actuator = spec.add_actuator()
         actuator.name, actuator.target = name, name
         actuator.trntype = mujoco.mjtTrn.mjTRN_JOINT
         actuator.gaintype, actuator.biastype = mujoco.mjtGain.mjGAIN_FIXED, mujoco.mjtBias.mjBIAS_AFFINE
         joint = spec.joint(name)
+        joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE
         if name in compliant:
             k, c = float(stiffness[compliant[name]]), settings.spring_damping
         else:
             k, c = settings.servo_kp, settings.servo_kd
             limit = settings.torque_limits.get(name, float(robot.effort_limit[j]))
-            actuator.forcelimited = True
+            actuator.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
             actuator.forcerange = [-limit, limit]
             joint.armature = settings.rotor_inertia
-        actuator.gainprm[0], actuator.biasprm[1] = k, -k
-        joint.damping = [c, 0.0, 0.0]  # MuJoCo 4: linear damping first
-        gains.append(c)
-    for name, c in zip(robot.joint_names, gains, strict=True):
-        feedforward = spec.add_actuator()
-        feedforward.name, feedforward.target = f"{name}_velocity", name
-        feedforward.trntype = mujoco.mjtTrn.mjTRN_JOINT
-        feedforward.gaintype, feedforward.biastype = mujoco.mjtGain.mjGAIN_FIXED, mujoco.mjtBias.mjBIAS_NONE
-        feedforward.gainprm[0] = c
+        actuator.gainprm[0], actuator.biasprm[1], actuator.biasprm[2] = k, -k, -c
 
 
 def _sensors(robot: Robot, spec: mujoco.MjSpec, root: str) -> None:
@@ -182,7 +178,7 @@ def _clamp(robot: Robot, spec: mujoco.MjSpec, feet: list[mujoco.MjsBody], q0: Fl
         weld.type = mujoco.mjtEq.mjEQ_WELD
         weld.objtype = mujoco.mjtObj.mjOBJ_BODY
         weld.name1, weld.name2 = "world", body.name
-        data_eq = np.zeros(11)
+        data_eq = np.zeros(12)  # anchor, relative position, relative quaternion, torque scale, (unused)
         data_eq[3:6] = placement.translation
         data_eq[6:10] = [quat.w, quat.x, quat.y, quat.z]
         data_eq[10] = 1.0
@@ -194,7 +190,7 @@ def build_elastic_model(
     robot: Robot,
     timestep: float = 0.0005,
     *,
-    stiffness_scale: float = 1.0,
+    stiffness_scale: float | FloatArray = 1.0,
     settings: SimulationSettings | None = None,
     clamp_feet_at: FloatArray | None = None,
     fixed_base: bool = False,
@@ -204,18 +200,20 @@ def build_elastic_model(
     Args:
         robot: The robot (its URDF, compliant joints, soles and ``simulation`` settings).
         timestep: Integration step [s], at most 1 ms.
-        stiffness_scale: Factor on every spring stiffness [-] (validation: 1000 makes the springs rigid).
+        stiffness_scale: Factor on the spring stiffness [-], one for all or one per compliant joint
+            (validation: 1000 makes the springs rigid).
         settings: Replaces ``robot.simulation``.
         clamp_feet_at: A Pinocchio configuration (nq,): weld the feet to the world where they are in it.
-        fixed_base: Fix the root link in the world (no free joint): the robot hangs.
+        fixed_base: Fix the root link at the world origin (no free joint, no floor): the robot hangs.
 
     Raises:
         SimulationError: A step outside (0, 1 ms], or a URDF MuJoCo cannot read.
     """
     if not 0.0 < timestep <= 0.001:
         raise SimulationError(f"the simulation time step must be in (0, 0.001] s, got {timestep:g} s")
-    if not stiffness_scale > 0.0:
-        raise SimulationError(f"the stiffness scale must be > 0, got {stiffness_scale:g}")
+    scale = np.broadcast_to(np.asarray(stiffness_scale, dtype=float), (len(robot.compliant),))
+    if not np.all(scale > 0.0):
+        raise SimulationError(f"the stiffness scale must be > 0, got {scale.tolist()}")
     settings = robot.simulation if settings is None else settings
     try:
         spec = mujoco.MjSpec.from_file(str(robot.urdf_path))
@@ -229,14 +227,15 @@ def build_elastic_model(
         root.add_freejoint()
     for geom in spec.geoms:
         geom.contype, geom.conaffinity = 0, 0
-    floor = spec.worldbody.add_geom()
-    floor.name, floor.type = "floor", mujoco.mjtGeom.mjGEOM_PLANE
-    floor.size = [0.0, 0.0, 0.05]
-    floor.contype, floor.conaffinity = 1, 1
-    floor.friction = [settings.foot_friction, 0.005, 0.0001]
-    floor.solref = [settings.contact_timeconst, settings.contact_dampratio]
+    if not fixed_base:  # hanging by its root link (at the world origin), the robot is far from any floor
+        floor = spec.worldbody.add_geom()
+        floor.name, floor.type = "floor", mujoco.mjtGeom.mjGEOM_PLANE
+        floor.size = [0.0, 0.0, 0.05]
+        floor.contype, floor.conaffinity = 1, 1
+        floor.friction = [settings.foot_friction, 0.005, 0.0001]
+        floor.solref = [settings.contact_timeconst, settings.contact_dampratio]
     feet = _sole_geometry(robot, spec, settings)
-    stiffness = np.array([c.stiffness for c in robot.compliant]) * stiffness_scale
+    stiffness = np.array([c.stiffness for c in robot.compliant]) * scale
     _actuators(robot, spec, settings, stiffness)
     _sensors(robot, spec, root.name)
     if clamp_feet_at is not None:
@@ -253,6 +252,8 @@ def build_elastic_model(
         joint_names=names,
         compliant_index=tuple(names.index(c.name) for c in robot.compliant),
         stiffness=stiffness,
+        gain=model.actuator_gainprm[:, 0].copy(),
+        damping=-model.actuator_biasprm[:, 2].copy(),
         qpos_index=np.array([model.joint(n).qposadr[0] for n in names], dtype=np.intp),
         dof_index=np.array([model.joint(n).dofadr[0] for n in names], dtype=np.intp),
         free_base=not fixed_base,

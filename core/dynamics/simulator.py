@@ -112,14 +112,14 @@ def start_configuration(robot: Robot, joint_positions: FloatArray, reference: Fl
     return q
 
 
-def _controls(em: ElasticModel, motors: MotorReferences, times: FloatArray) -> FloatArray:
-    """(n_steps, n_ctrl): motor angles of every joint, then their velocities, at ``times``."""
-    ctrl = np.empty((len(times), em.n_ctrl))
-    n = len(em.joint_names)
-    for j in range(n):
-        ctrl[:, j] = np.interp(times, motors.t, motors.positions[:, j])
-        ctrl[:, n + j] = np.interp(times, motors.t, motors.velocities[:, j])
-    return ctrl
+def _controls(em: ElasticModel, motors: MotorReferences, times: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The controls u = θ_m + (c/k)·θ̇_m and the motor angles θ_m at ``times``, (n_steps, n_joints) each."""
+    theta = np.empty((len(times), len(em.joint_names)))
+    u = np.empty_like(theta)
+    for j in range(len(em.joint_names)):
+        theta[:, j] = np.interp(times, motors.t, motors.positions[:, j])
+        u[:, j] = theta[:, j] + em.damping[j] / em.gain[j] * np.interp(times, motors.t, motors.velocities[:, j])
+    return u, theta
 
 
 def _contacts(em: ElasticModel, sensors: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -176,10 +176,11 @@ def simulate(
     planned: PlannedMotion,
     *,
     timestep: float = 0.0005,
-    stiffness_scale: float = 1.0,
+    stiffness_scale: float | FloatArray = 1.0,
     settings: SimulationSettings | None = None,
     clamp_feet: bool = False,
     fixed_base: bool = False,
+    lift: float = 0.0,
 ) -> SimulationResult:
     """Simulate the robot playing ``motors`` from rest, and compare it with ``planned``.
 
@@ -188,10 +189,11 @@ def simulate(
         motors: Motor references (:func:`core.dynamics.motor_refs.motor_references`).
         planned: The plan it should realise (CoM, contact, the start configuration).
         timestep: Integration step [s], at most 1 ms.
-        stiffness_scale: Factor on every spring stiffness [-].
+        stiffness_scale: Factor on the spring stiffness [-], one for all or one per compliant joint.
         settings: Replaces ``robot.simulation``.
         clamp_feet: Weld the feet to the world where they start (validation).
         fixed_base: Hang the robot by its root link (validation).
+        lift: Start this much above the floor [m] (validation: a drop).
 
     Raises:
         SimulationError: Bad step, unreadable URDF, or a diverging simulation (non-finite state).
@@ -199,8 +201,10 @@ def simulate(
     rest = np.zeros(len(robot.joint_names))
     joints0 = motors.positions[0].copy()
     columns = [robot.joint_names.index(c.name) for c in robot.compliant]
-    rest[columns] = motors.rest_deflection
+    scale = np.broadcast_to(np.asarray(stiffness_scale, dtype=float), (len(columns),))
+    rest[columns] = motors.rest_deflection / scale  # the static deflection −τ/K of the scaled springs
     q0 = start_configuration(robot, joints0 + rest, planned.q_start)
+    q0[2] += lift
     em = build_elastic_model(
         robot,
         timestep,
@@ -211,7 +215,8 @@ def simulate(
     )
     n_steps = round(float(motors.t[-1]) / timestep) + 1
     times = np.arange(n_steps, dtype=np.float64) * timestep
-    ctrl = _controls(em, motors, times)
+    ctrl, _ = _controls(em, motors, times + 0.5 * timestep)  # each step holds its control: the midpoint
+    _, theta = _controls(em, motors, times)
     data, state0 = _initial_state(em, q0)
     # rollout records after each step the new state and the sensors of the state the step started from:
     # sensors[k] belong to t_k, states[k] to t_(k+1); one step more than needed gives both at t_0 ... t_(n-1).
@@ -223,7 +228,7 @@ def simulate(
         )
     nq = em.model.nq
     qpos = np.vstack((state0[None, 1 : 1 + nq], states[:-1, 1 : 1 + nq]))
-    return _result(robot, em, motors, planned, times, qpos, sensordata, ctrl, q0)
+    return _result(robot, em, motors, planned, times, qpos, sensordata, theta, q0)
 
 
 def _result(
@@ -234,13 +239,13 @@ def _result(
     times: FloatArray,
     qpos: FloatArray,
     sensordata: FloatArray,
-    ctrl: FloatArray,
+    theta: FloatArray,
     q0: FloatArray,
 ) -> SimulationResult:
     """Assemble the full-rate signals, summarise them, and sample them at the references' times."""
     n_joints = len(em.joint_names)
     link = qpos[:, em.qpos_index]
-    motor = ctrl[:, :n_joints]
+    motor = theta
     cols = list(em.compliant_index)
     deflection = link[:, cols] - motor[:, cols]
     energy = 0.5 * em.stiffness * deflection**2

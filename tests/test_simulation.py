@@ -1,0 +1,265 @@
+"""The elastic-robot simulator (MuJoCo), each check against something independent of it."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from functools import cache
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import robot
+from core import design_hop, design_params, resonance_frequencies
+from core.dynamics import (
+    MotorReferences,
+    PlannedMotion,
+    build_elastic_model,
+    inputs_from_design,
+    motor_references,
+    simulate,
+    simulate_design,
+)
+from core.pipeline import Design
+from robot.errors import InvalidParameter, RobotDescriptionError, SimulationError
+
+G = 9.81
+
+
+@cache
+def _robot() -> robot.Robot:
+    return robot.load("compliant_biped")
+
+
+@cache
+def _design(preset: str = "default") -> Design:
+    r = _robot()
+    return design_hop(design_params(r, preset), r)
+
+
+def _hold(
+    motor_row: np.ndarray, rest: np.ndarray, q_start: np.ndarray, duration: float, rate: float = 1000.0
+) -> tuple[MotorReferences, PlannedMotion]:
+    """Motors held at ``motor_row`` for ``duration`` s, sampled at ``rate``."""
+    r = _robot()
+    t = np.arange(round(duration * rate) + 1) / rate
+    positions = np.tile(motor_row, (len(t), 1))
+    motors = MotorReferences(t, "link", r.joint_names, positions, np.zeros_like(positions), rest)
+    com = pin.centerOfMass(r.model, r.model.createData(), q_start)
+    planned = PlannedMotion(t, np.tile([com[0], com[2]], (len(t), 1)), np.ones(len(t), bool), q_start)
+    return motors, planned
+
+
+def _zero_crossing_frequency(t: np.ndarray, x: np.ndarray) -> float:
+    """Frequency [Hz] from the interpolated zero crossings of ``x`` − its mean (first to last crossing)."""
+    y = x - np.mean(x)
+    k = np.flatnonzero(np.signbit(y[1:]) != np.signbit(y[:-1]))
+    crossings = t[k] - y[k] * (t[k + 1] - t[k]) / (y[k + 1] - y[k])
+    return (len(crossings) - 1) / (2.0 * (crossings[-1] - crossings[0]))
+
+
+# --- the model ---------------------------------------------------------------------------------------------------
+
+
+def test_sole_corners_are_the_support_rectangle_of_the_sole_frames() -> None:
+    r = _robot()
+    em = build_elastic_model(r)
+    data = mujoco.MjData(em.model)
+    q = r.q_nominal
+    data.qpos[0:3], data.qpos[3:7] = q[0:3], [q[6], q[3], q[4], q[5]]
+    data.qpos[em.qpos_index] = q[7:]
+    mujoco.mj_forward(em.model, data)
+    pdata = r.model.createData()
+    pin.framesForwardKinematics(r.model, pdata, q)
+    (x0, x1), (y0, y1) = r.sole_x, r.sole_y
+    for leg, start in zip(r.legs, em.sensor_corners, strict=True):
+        sole = pdata.oMf[leg.sole_frame_id]
+        expected = [sole.act(np.array([x, y, 0.0])) for x, y in ((x0, y0), (x1, y0), (x1, y1), (x0, y1))]
+        np.testing.assert_allclose(data.sensordata[start : start + 12].reshape(4, 3), expected, atol=1e-12)
+    np.testing.assert_allclose(data.subtree_com[1], pin.centerOfMass(r.model, pdata, q), atol=1e-12)
+
+
+def test_standing_still_the_floor_carries_the_weight_under_the_com() -> None:
+    d, r = _design(), _robot()
+    motors = motor_references(d.refs, d.dynamics, r, "spring-aware")
+    held, planned = _hold(motors.positions[0], motors.rest_deflection, d.refs.q[0], 1.0)
+    res = simulate(r, held, planned)
+    late = res.t > 0.5
+    np.testing.assert_allclose(res.grf_z[late], r.total_mass * G, rtol=2e-3)
+    np.testing.assert_allclose(res.zmp[late, 0], res.com[late, 0], atol=1e-3)
+    # The spring-aware motors hold the planned posture: the links stay where the references put them.
+    assert np.max(np.abs(res.com[:, [0, 2]] - d.refs.com[0])) < 1e-3
+    assert res.summary.flights == () and not res.summary.fell
+
+
+def test_bad_inputs_are_refused_with_their_values() -> None:
+    r = _robot()
+    with pytest.raises(SimulationError, match=r"time step must be in \(0, 0.001\] s, got 0.002 s"):
+        build_elastic_model(r, 0.002)
+    with pytest.raises(InvalidParameter, match="unknown motor references 'motor'; valid: link, spring-aware"):
+        motor_references(_design().refs, _design().dynamics, r, "motor")
+
+
+def test_simulation_settings_are_read_and_checked(tmp_path) -> None:
+    source = _robot().description_path
+    text = source.read_text().replace(
+        'urdf = "compliant_biped.urdf"', f'urdf = "{source.parent / "compliant_biped.urdf"}"'
+    )
+    path = tmp_path / "robot.toml"
+    path.write_text(
+        text
+        + "\n[simulation]\nspring_damping = 0.5\nfoot_friction = 0.8\n[simulation.torque_limits]\nl_hip_pitch = 50\n"
+    )
+    r = robot.load(path)
+    assert (r.simulation.spring_damping, r.simulation.foot_friction) == (0.5, 0.8)
+    assert dict(r.simulation.torque_limits) == {"l_hip_pitch": 50.0}
+    assert r.simulation.servo_kp == robot.SimulationSettings().servo_kp  # the default where not given
+    path.write_text(text + "\n[simulation]\nfoot_friction = 0\n")
+    with pytest.raises(RobotDescriptionError, match=r"field 'simulation.foot_friction': must be > 0 \[-\], got 0"):
+        robot.load(path)
+    path.write_text(text + "\n[simulation]\nfriction = 1\n")
+    with pytest.raises(RobotDescriptionError, match="field 'simulation.friction': unknown; valid fields: servo_kp"):
+        robot.load(path)
+    path.write_text(text + "\n[simulation.torque_limits]\nl_knee_pitch = 50\n")
+    with pytest.raises(RobotDescriptionError, match="is a compliant joint"):
+        robot.load(path)
+
+
+# --- validation against independent computations ------------------------------------------------------------------
+
+
+def test_clamped_feet_sway_at_the_models_delta1() -> None:
+    """Feet welded to the world, springs undamped: the free sway is the linear model's first mode."""
+    d, r = _design(), _robot()
+    com = d.refs.com[0]
+    model_delta1 = resonance_frequencies(r, z0=float(com[1]), com_x=float(com[0])).delta1
+    motors = motor_references(d.refs, d.dynamics, r, "spring-aware")
+    start = motors.positions[0].copy()
+    ankles = [r.joint_names.index(leg.ankle_pitch) for leg in r.legs]
+    kicked = start.copy()
+    kicked[ankles] += 0.01  # the motors step: the links sway about the new equilibrium
+    held, planned = _hold(
+        kicked, motors.rest_deflection + (start - kicked)[list(_compliant_columns())], d.refs.q[0], 8.0
+    )
+    stiff = dataclasses.replace(r.simulation, spring_damping=0.0, servo_kp=2e4, servo_kd=20.0)
+    res = simulate(r, held, planned, settings=stiff, clamp_feet=True)
+    simulated = _zero_crossing_frequency(res.t, res.com[:, 0])
+    assert simulated == pytest.approx(model_delta1, rel=0.02)
+
+
+def _compliant_columns() -> list[int]:
+    r = _robot()
+    return [r.joint_names.index(c.name) for c in r.compliant]
+
+
+def test_hanging_ankle_spring_rings_at_the_closed_form_frequency() -> None:
+    """Root link fixed, legs in the air, everything but the ankles rigid: each foot is a pendulum on its spring.
+
+    Closed form: ω² = (K + m g d) / I about the ankle pitch axis, with the mass m, the CoM distance d below
+    the axis and the inertia I of everything below it (Pinocchio's inertias of the URDF links).
+    """
+    r = _robot()
+    q = r.q_nominal.copy()
+    data = r.model.createData()
+    pin.forwardKinematics(r.model, data, q)
+    leg = r.legs[0]
+    jid = r.model.getJointId(leg.ankle_pitch)
+    axis = data.oMi[jid]
+    # Composite inertia of the subtree below the ankle pitch, about its axis (world y through its origin).
+    mass, first_moment, inertia = 0.0, np.zeros(3), 0.0
+    for j in range(jid, r.model.njoints):
+        if jid not in r.model.supports[j]:
+            continue
+        body = data.oMi[j].act(r.model.inertias[j])
+        rel = body.lever - axis.translation
+        mass += body.mass
+        first_moment += body.mass * rel
+        inertia += body.inertia[1, 1] + body.mass * (rel[0] ** 2 + rel[2] ** 2)
+    d_x, d_z = first_moment[0] / mass, first_moment[2] / mass
+    k = next(c.stiffness for c in r.compliant if c.name == leg.ankle_pitch)
+    gravity_stiffness = -mass * G * d_z  # the foot hangs below the axis: gravity adds stiffness
+    omega = math.sqrt((k + gravity_stiffness) / inertia)
+    assert abs(d_x) < 1e-3  # the foot's CoM is under the axis in this posture: no static torque to speak of
+    motors = np.array(q[7:])
+    ankle = r.joint_names.index(leg.ankle_pitch)
+    kicked = motors.copy()
+    kicked[ankle] += 0.02
+    rest = np.zeros(len(r.compliant))
+    rest[[c.name for c in r.compliant].index(leg.ankle_pitch)] = -0.02
+    held, planned = _hold(kicked, rest, q, 0.5, rate=20000.0)
+    # Knee springs and servos made rigid (and the step small enough for them): only the ankle spring is left.
+    scale = np.array([1.0 if "ankle" in c.name else 1e4 for c in r.compliant])
+    rigid = dataclasses.replace(r.simulation, spring_damping=0.0, servo_kp=1e6, servo_kd=100.0)
+    res = simulate(r, held, planned, settings=rigid, fixed_base=True, stiffness_scale=scale, timestep=0.00005)
+    column = [c.name for c in r.compliant].index(leg.ankle_pitch)
+    simulated = _zero_crossing_frequency(res.t, res.deflection[:, column])
+    assert simulated == pytest.approx(omega / (2 * math.pi), rel=0.01)
+
+
+def test_an_undamped_drop_loses_energy_only_at_the_contact() -> None:
+    """No damping anywhere, motors still: in the air the mechanical energy stays; the impact takes some."""
+    d, r = _design(), _robot()
+    undamped = dataclasses.replace(r.simulation, spring_damping=0.0, servo_kd=0.0)
+    em = build_elastic_model(r, 0.0002, settings=undamped)
+    m = em.model
+    m.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_ENERGY)
+    # Runge-Kutta, so that what is left in the air is the model's, not the first-order Euler drift of a fall.
+    m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    data = mujoco.MjData(m)
+    q = d.refs.q[0]
+    data.qpos[0:3], data.qpos[3:7] = q[0:3] + [0, 0, 0.05], [q[6], q[3], q[4], q[5]]
+    data.qpos[em.qpos_index] = q[7:]
+    n = len(em.joint_names)
+    data.ctrl[:n] = q[7:]  # the links start on their motors: no spring is loaded
+    gains = m.actuator_gainprm[:n, 0]
+    energy, touching = [], []
+    for _ in range(1500):  # 0.3 s: about 0.1 s of fall, then the impact and the bounce
+        mujoco.mj_step(m, data)
+        springs = 0.5 * np.sum(gains * (data.ctrl[:n] - data.qpos[em.qpos_index]) ** 2)
+        energy.append(data.energy[0] + data.energy[1] + springs)
+        touching.append(data.ncon > 0)
+    energy_arr, touching_arr = np.array(energy), np.array(touching)
+    first = int(np.argmax(touching_arr))
+    assert first > 100  # it fell for a while
+    in_air = energy_arr[:first]
+    assert np.ptp(in_air) < 1e-3 * r.total_mass * G * 0.05  # < 0.1 % of the drop's potential energy
+    assert energy_arr[-1] < in_air[-1] - 0.05 * r.total_mass * G * 0.05  # the contact took more than 5 % of it
+
+
+def test_stiff_springs_follow_the_plan() -> None:
+    """Springs 1000× stiffer: the robot is rigid and realises the plan (CoM within 5 mm, flights within 10 ms)."""
+    d, r = _design(), _robot()
+    motors, planned = inputs_from_design(d, r, "link")
+    res = simulate(r, motors, planned, timestep=0.0001, stiffness_scale=1000.0)
+    s = res.summary
+    assert s.com_departure < 0.005
+    assert len(s.flights) == len(s.planned_flights)
+    for (lo, td), (plo, ptd) in zip(s.flights, s.planned_flights, strict=True):
+        assert abs(lo - plo) < 0.010 and abs(td - ptd) < 0.010
+
+
+def test_halving_the_time_step_changes_no_summary_figure_by_more_than_2_percent() -> None:
+    """0.5 ms against 0.25 ms: 2 % of each figure, or an absolute floor where the figure itself is tiny.
+
+    Measured on the default design: flight times 0.04 %, clearance 0.5 %, peak forces 0.3-0.7 %, peak energy
+    0.4 %, peak deflection 2.9 % of the ankle's 0.55° (0.26 mrad), CoM departure and final CoM 5 % of about
+    10 mm (0.6 mm), slip 2 % of 0.3 mm.
+    """
+    d, r = _design(), _robot()
+    coarse, fine = (simulate_design(d, r, "link", timestep=dt).summary for dt in (0.0005, 0.00025))
+    assert len(coarse.flights) == len(fine.flights) == len(coarse.planned_flights)
+    figures = {  # name: (coarse, fine, absolute floor)
+        "peak deflection [rad]": (coarse.peak_deflection, fine.peak_deflection, 5e-4),
+        "peak energy [J]": (coarse.peak_energy, fine.peak_energy, 0.0),
+        "peak ground force [N]": (coarse.peak_grf, fine.peak_grf, 0.0),
+        "touch-down forces [N]": (coarse.touchdown_forces, fine.touchdown_forces, 0.0),
+        "clearance [m]": (coarse.clearance, fine.clearance, 0.0),
+        "flight times [s]": (coarse.flights, fine.flights, 0.0),
+        "CoM departure [m]": (coarse.com_departure, fine.com_departure, 1e-3),
+        "final CoM [m]": (coarse.final_com, fine.final_com, 1e-3),
+        "slip [m]": (coarse.slip, fine.slip, 1e-3),
+    }
+    for name, (a, b, floor) in figures.items():
+        np.testing.assert_allclose(np.array(a), np.array(b), rtol=0.02, atol=floor, err_msg=name)
