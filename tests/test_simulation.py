@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from functools import cache
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -102,7 +103,7 @@ def test_bad_inputs_are_refused_with_their_values() -> None:
         motor_references(_design().refs, _design().dynamics, r, "motor")
 
 
-def test_simulation_settings_are_read_and_checked(tmp_path) -> None:
+def test_simulation_settings_are_read_and_checked(tmp_path: Path) -> None:
     source = _robot().description_path
     text = source.read_text().replace(
         'urdf = "compliant_biped.urdf"', f'urdf = "{source.parent / "compliant_biped.urdf"}"'
@@ -120,7 +121,7 @@ def test_simulation_settings_are_read_and_checked(tmp_path) -> None:
     with pytest.raises(RobotDescriptionError, match=r"field 'simulation.foot_friction': must be > 0 \[-\], got 0"):
         robot.load(path)
     path.write_text(text + "\n[simulation]\nfriction = 1\n")
-    with pytest.raises(RobotDescriptionError, match="field 'simulation.friction': unknown; valid fields: servo_kp"):
+    with pytest.raises(RobotDescriptionError, match=r"field 'simulation\.friction': unknown; valid fields: servo_kp"):
         robot.load(path)
     path.write_text(text + "\n[simulation.torque_limits]\nl_knee_pitch = 50\n")
     with pytest.raises(RobotDescriptionError, match="is a compliant joint"):
@@ -209,7 +210,7 @@ def test_an_undamped_drop_loses_energy_only_at_the_contact() -> None:
     m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
     data = mujoco.MjData(m)
     q = d.refs.q[0]
-    data.qpos[0:3], data.qpos[3:7] = q[0:3] + [0, 0, 0.05], [q[6], q[3], q[4], q[5]]
+    data.qpos[0:3], data.qpos[3:7] = q[0:3] + np.array([0.0, 0.0, 0.05]), [q[6], q[3], q[4], q[5]]
     data.qpos[em.qpos_index] = q[7:]
     n = len(em.joint_names)
     data.ctrl[:n] = q[7:]  # the links start on their motors: no spring is loaded

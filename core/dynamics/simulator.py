@@ -243,7 +243,6 @@ def _result(
     q0: FloatArray,
 ) -> SimulationResult:
     """Assemble the full-rate signals, summarise them, and sample them at the references' times."""
-    n_joints = len(em.joint_names)
     link = qpos[:, em.qpos_index]
     motor = theta
     cols = list(em.compliant_index)
