@@ -21,7 +21,7 @@ from robot.errors import HopDesignerError
 __all__ = ["COMMANDS", "build_parser", "main"]
 
 #: Modules under ``app.commands`` that make up the subcommands, in the order ``--help`` lists them.
-COMMANDS: tuple[str, ...] = ("serve", "check", "export", "resonance", "identify", "simulate_chirp")
+COMMANDS: tuple[str, ...] = ("serve", "check", "export", "simulate", "sweep", "resonance", "identify", "simulate_chirp")
 
 DEFAULT_COMMAND = "serve"
 

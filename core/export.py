@@ -6,8 +6,10 @@
 * ``plan.csv``: ``time``, ``phase`` (rest, startup, support, flight, landing), the planned ``com_x,
   com_z, com_vx, com_vz, zmp_x, foot_x, foot_z, grf_x, grf_z``, the true-dynamics ``zmp_x_true,
   grf_z_true`` and ``<joint>_deflection`` [rad] per compliant joint (link − motor angle, = −τ/K;
-  :data:`core.dynamics.rigid.DEFLECTION_CONVENTION`). The ZMP is undefined in flight:
-  its fields are empty there (pandas and numpy read them as NaN).
+  :data:`core.dynamics.rigid.DEFLECTION_CONVENTION`), then the spring-aware motor references
+  ``<joint>_motor`` [rad] and ``<joint>_motor_vel`` [rad/s] per compliant joint (θ_m = q + τ/K,
+  :mod:`core.dynamics.motor_refs`: the motor angles that make the link, not the motor, follow the plan).
+  The ZMP is undefined in flight: its fields are empty there (pandas and numpy read them as NaN).
 * ``refs.json``: parameters, derived values, phase table, robot, joints, sole frames, rate, units,
   tool version and the accuracy figures.
 
@@ -32,6 +34,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from core.dynamics.motor_refs import spring_aware_offsets
 from core.plan.samples import PHASES
 from robot.errors import HopDesignerError
 
@@ -63,6 +66,8 @@ UNITS: dict[str, str] = {
     "com_vx": "m/s", "com_vz": "m/s", "zmp_x": "m", "foot_x": "m", "foot_z": "m", "grf_x": "N", "grf_z": "N",
     "zmp_x_true": "m", "grf_z_true": "N", "rate": "Hz",
     "deflection": "rad, link angle − motor angle, positive in the joint's positive direction (= −τ/K)",
+    "motor": "rad, spring-aware motor reference θ_m = q + τ/K of a compliant joint",
+    "motor_vel": "rad/s, its time derivative",
 }  # fmt: skip
 FloatArray = NDArray[np.float64]
 
@@ -126,6 +131,11 @@ def _plain(value: Any) -> Any:
     return value
 
 
+def _motor_columns(compliant: tuple[str, ...]) -> list[str]:
+    """The spring-aware motor reference columns of plan.csv: ``<joint>_motor``, ``<joint>_motor_vel`` per spring."""
+    return [f"{n}_{suffix}" for n in compliant for suffix in ("motor", "motor_vel")]
+
+
 def _meta(plan: HopPlan, refs: JointReferences, dyn: DynamicsCheck, robot: Robot, tool: str) -> dict[str, Any]:
     names = list(refs.joint_names)
     return {
@@ -147,6 +157,7 @@ def _meta(plan: HopPlan, refs: JointReferences, dyn: DynamicsCheck, robot: Robot
                 "zmp_x_true",
                 "grf_z_true",
                 *(f"{n}_deflection" for n in dyn.compliant_names),
+                *_motor_columns(dyn.compliant_names),
             ],
             "empty_field": "the ZMP is undefined in flight: zmp_x and zmp_x_true are empty there (NaN)",
         },
@@ -214,12 +225,29 @@ def render_export(
         + [_numbers(refs.joint_velocities[:, j]) for j in range(len(names))],
     )
     s = plan.sample(refs.rate_hz)
+    offset, rate = spring_aware_offsets(dyn, refs.t)
+    motor: list[list[str]] = []
+    for i, name in enumerate(dyn.compliant_names):
+        j = names.index(name)
+        motor += [
+            _numbers(refs.joint_positions[:, j] + offset[:, i]),
+            _numbers(refs.joint_velocities[:, j] + rate[:, i]),
+        ]
     plan_csv = _csv(
-        ["time", "phase", *PLAN_COLUMNS, "zmp_x_true", "grf_z_true", *(f"{n}_deflection" for n in dyn.compliant_names)],
+        [
+            "time",
+            "phase",
+            *PLAN_COLUMNS,
+            "zmp_x_true",
+            "grf_z_true",
+            *(f"{n}_deflection" for n in dyn.compliant_names),
+            *_motor_columns(dyn.compliant_names),
+        ],
         [time, [PHASES[i] for i in s.phase.tolist()]]
         + [_numbers(getattr(s, c)) for c in PLAN_COLUMNS]
         + [_numbers(dyn.zmp_x_true), _numbers(dyn.grf_z_true)]
-        + [_numbers(dyn.deflection[:, i]) for i in range(len(dyn.compliant_names))],
+        + [_numbers(dyn.deflection[:, i]) for i in range(len(dyn.compliant_names))]
+        + motor,
     )
     meta = _plain(_meta(plan, refs, dyn, robot, tool_version() if version is None else version))
     refs_json = (json.dumps(meta, indent=2, ensure_ascii=False, allow_nan=False) + "\n").encode()

@@ -46,6 +46,7 @@ def test_plan_csv_columns_and_empty_zmp_in_flight(files: dict[str, bytes], desig
     assert header == [
         "time", "phase", "com_x", "com_z", "com_vx", "com_vz", "zmp_x", "foot_x", "foot_z", "grf_x", "grf_z",
         "zmp_x_true", "grf_z_true", *(f"{c.name}_deflection" for c in biped.compliant),
+        *(f"{c.name}_{s}" for c in biped.compliant for s in ("motor", "motor_vel")),
     ]  # fmt: skip
     rows = [line.split(",") for line in lines[1:]]
     flight = [r for r in rows if r[1] == "flight"]
