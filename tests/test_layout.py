@@ -1,0 +1,142 @@
+"""The package layout: no run-time import cycle, and no import from a higher layer (robot < core < app)."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGES = ("robot", "core", "app")
+LAYER = {name: rank for rank, name in enumerate(PACKAGES)}
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def _modules() -> dict[str, Path]:
+    return {_module_name(p): p for pkg in PACKAGES for p in sorted((ROOT / pkg).rglob("*.py"))}
+
+
+def _is_type_checking(node: ast.If) -> bool:
+    test = node.test
+    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
+        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"
+    )
+
+
+class _ImportVisitor(ast.NodeVisitor):
+    """Collects the project modules imported by one file (``from pkg import sub`` of a submodule counts as sub)."""
+
+    def __init__(self, package: str, known: set[str], runtime_only: bool) -> None:
+        self.package, self.known, self.runtime_only = package, known, runtime_only
+        self.found: set[str] = set()
+
+    def visit_If(self, node: ast.If) -> None:
+        if not (self.runtime_only and _is_type_checking(node)):
+            for child in node.body:
+                self.visit(child)
+        for child in node.orelse:
+            self.visit(child)
+
+    def visit_Import(self, node: ast.Import) -> None:
+        self.found.update(a.name for a in node.names if a.name in self.known)
+
+    def visit_ImportFrom(self, node: ast.ImportFrom) -> None:
+        base = node.module or ""
+        if node.level:
+            parts = self.package.split(".")[: len(self.package.split(".")) - node.level + 1]
+            base = ".".join(p for p in [*parts, base] if p)
+        submodules = {f"{base}.{a.name}" for a in node.names} & self.known
+        self.found.update(submodules)
+        if base in self.known and len(submodules) < len(node.names):  # a name of the package itself
+            self.found.add(base)
+
+
+def _imports(path: Path, known: set[str], runtime_only: bool) -> set[str]:
+    """The project modules that ``path`` imports, at run time only or with type-checking imports too."""
+    module = _module_name(path) if path.is_relative_to(ROOT) else path.stem
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    visitor = _ImportVisitor(package, known, runtime_only)
+    visitor.visit(ast.parse(path.read_text(encoding="utf-8")))
+    return visitor.found - {module}
+
+
+def _graph(runtime_only: bool) -> dict[str, set[str]]:
+    modules = _modules()
+    return {name: _imports(path, set(modules), runtime_only) for name, path in modules.items()}
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components with more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    result: list[list[str]] = []
+
+    def strong(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in graph[v]:
+            if w not in index:
+                strong(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                result.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            strong(v)
+    return result
+
+
+def test_no_run_time_import_cycle() -> None:
+    assert _cycles(_graph(runtime_only=True)) == []
+
+
+def test_no_import_from_a_higher_layer() -> None:
+    """robot needs nothing from core or app, core nothing from app, type-checking imports included."""
+    bad = [
+        f"{module} imports {target}"
+        for module, targets in _graph(runtime_only=False).items()
+        for target in targets
+        if LAYER[target.split(".")[0]] > LAYER[module.split(".")[0]]
+    ]
+    assert bad == []
+
+
+def test_the_checks_see_a_cycle_and_an_upward_import(tmp_path: Path) -> None:
+    """The checks above can fail: a planted cycle and a planted robot → core import are found."""
+    graph = _graph(runtime_only=True)
+    graph["core.plan.params"] = graph["core.plan.params"] | {"core.pipeline"}
+    assert any("core.plan.params" in c and "core.pipeline" in c for c in _cycles(graph))
+    planted = tmp_path / "planted.py"
+    planted.write_text("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from core.plan import params\n")
+    assert _imports(planted, set(_modules()), runtime_only=False) == {"core.plan.params"}
+    assert _imports(planted, set(_modules()), runtime_only=True) == set()
+
+
+@pytest.mark.parametrize("package", ["core", "core.plan", "core.refs", "core.dynamics", "core.resonance", "robot"])
+def test_every_package_states_its_surface(package: str) -> None:
+    import importlib
+
+    module = importlib.import_module(package)
+    assert module.__all__, package
+    assert all(hasattr(module, name) for name in module.__all__)
