@@ -30,57 +30,31 @@ on a dense grid; every condition that fails raises :class:`InfeasibleHop` with i
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from core.plan.hop_plan import Derived, HopPlan, HopSummary, PhaseInfo
 from core.plan.params import HopParams
-from core.plan.samples import PHASES, angular_momentum_profile
-from core.plan.support import (
-    HorizontalDesign,
-    VerticalDesign,
-    derive_vertical,
-    horizontal_design,
-    speed_ratio,
-    v_m_for_touchdown_speed,
-    x0_for_zmp,
+from core.plan.phases import (
+    FLIGHT,
+    LANDING,
+    REST,
+    STARTUP,
+    Timeline,
+    add_flight,
+    add_landing,
+    add_startup,
+    add_support,
+    chain_designs,
 )
-from core.plan.trajectory import PiecewiseTrajectory, Segment, hyperbolic, polynomial, quintic, swing_bump
+from core.plan.samples import PHASES, angular_momentum_profile
+from core.plan.support import VerticalDesign, derive_vertical, horizontal_design, speed_ratio, x0_for_zmp
+from core.plan.trajectory import PiecewiseTrajectory
 from robot.errors import InfeasibleHop
 
 __all__ = ["Derived", "HopPlan", "HopSummary", "PhaseInfo", "plan_hop"]
 
-REST, STARTUP, SUPPORT, FLIGHT, LANDING = range(len(PHASES))
 _CHECK_POINTS = 400
 _OVERSHOOT = 1e-3  # [m] start-up/landing CoM height above z0 that draws a warning
-
-
-def _support_rows(
-    x_world: float, xdot: float, X_world: float, z: float, zdot: float, foot: float, vd: VerticalDesign
-) -> np.ndarray:
-    return np.vstack(
-        [
-            hyperbolic(X_world, x_world, xdot, vd.omega),
-            hyperbolic(vd.z_star, z, zdot, vd.omega),
-            polynomial(foot),
-            polynomial(0.0),
-        ]
-    )
-
-
-def _state(row: np.ndarray, tau: float, omega: float) -> tuple[float, float, float]:
-    """Position, velocity, acceleration of one coefficient row at local time ``tau`` [s]."""
-    c = row.tolist()
-    p = v = a = 0.0
-    for k in range(7, -1, -1):  # Horner
-        p = p * tau + c[k]
-        if k >= 1:
-            v = v * tau + k * c[k]
-        if k >= 2:
-            a = a * tau + k * (k - 1) * c[k]
-    ch, sh = math.cosh(omega * tau), math.sinh(omega * tau)
-    return p + c[8] * ch + c[9] * sh, v + omega * (c[8] * sh + c[9] * ch), a + omega**2 * (c[8] * ch + c[9] * sh)
 
 
 def _check_zmp_inside(kind: str, X: float, foot: float, p: HopParams, hop: int) -> None:
@@ -100,7 +74,7 @@ def _hop1_zmp_hint(p: HopParams, T_s: float, omega: float, t_mx: float) -> str:
 
 
 def plan_hop(params: HopParams) -> HopPlan:
-    """Plan the whole motion of ``params``.
+    """Plan the whole motion of ``params``: the phases in time order, then the checks.
 
     Raises:
         InfeasibleHop: When a condition of the method fails (see :mod:`core.plan.support` and the checks of
@@ -108,122 +82,56 @@ def plan_hop(params: HopParams) -> HopPlan:
     """
     p = params
     vd = derive_vertical(p.z0, p.z_d, p.delta_1, p.T_f, p.g, p.derive)
-    omega, T_s, T_f = vd.omega, vd.T_s, vd.T_f
-    t_mx = p.t_mx * T_s
-    centre = 0.5 * (p.sole_x[0] + p.sole_x[1])
-    warnings: list[str] = []
-
-    # Horizontal designs in each sole frame, chained by momentum continuity.
-    designs: list[HorizontalDesign] = [horizontal_design(p.x0, p.v_m, omega, T_s, t_mx)]
+    t_mx = p.t_mx * vd.T_s
+    first = horizontal_design(p.x0, p.v_m, vd.omega, vd.T_s, t_mx)
     try:
-        _check_zmp_inside("hop", designs[0].X_zmp, 0.0, p, 1)
+        _check_zmp_inside("hop", first.X_zmp, 0.0, p, 1)
     except InfeasibleHop as error:
-        raise InfeasibleHop(str(error) + _hop1_zmp_hint(p, T_s, omega, t_mx)) from None
-    for _ in range(p.hops):  # hops 2..N, then the landing
-        xdot0 = designs[-1].xdot_e
-        v_m = v_m_for_touchdown_speed(xdot0, omega, T_s, t_mx)
-        designs.append(horizontal_design(x0_for_zmp(centre, v_m, omega, T_s, t_mx), v_m, omega, T_s, t_mx))
-    # Landing: place the foot so the landing ZMP and the final rest CoM are symmetric about the centre.
-    land = designs[-1]
-    half = 0.5 * T_s
-    bottom_rel = hyperbolic(land.X_zmp, land.x0, land.xdot0, omega)
-    x_b_rel, xdot_b_land, _ = _state(bottom_rel, half, omega)
-    beta = x_b_rel - land.X_zmp
-    X_land = centre - 0.5 * (beta + 0.5 * xdot_b_land * p.t_landing)
-    designs[-1] = horizontal_design(x0_for_zmp(X_land, land.v_m, omega, T_s, t_mx), land.v_m, omega, T_s, t_mx)
-
-    segments: list[Segment] = []
-    t = 0.0
-
-    def add(phase: int, duration: float, rows: np.ndarray, hop: int, contact: bool = True) -> None:
-        nonlocal t
-        if duration > 0.0:
-            segments.append(Segment(phase, t, t + duration, rows, hop, contact))
-            t += duration
-
-    # Hop 1, entered at its bottom.
-    h1 = designs[0]
-    x_row = hyperbolic(h1.X_zmp, h1.x0, h1.xdot0, omega)
-    z_row = hyperbolic(vd.z_star, p.z0, vd.zdot0, omega)
-    xb, vxb, axb = _state(x_row, half, omega)
-    zb, vzb, azb = _state(z_row, half, omega)
-    x_rest = xb - 0.5 * vxb * p.t_startup
-    rest_rows = np.vstack([polynomial(x_rest), polynomial(p.z0), polynomial(0.0), polynomial(0.0)])
-    add(REST, p.t_rest, rest_rows, 0)
-    startup_rows = np.vstack(
-        [
-            quintic(x_rest, 0.0, 0.0, xb, vxb, axb, p.t_startup),
-            quintic(p.z0, 0.0, 0.0, zb, vzb, azb, p.t_startup),
-            polynomial(0.0),
-            polynomial(0.0),
-        ]
-    )
-    add(STARTUP, p.t_startup, startup_rows, 0)
-
+        raise InfeasibleHop(str(error) + _hop1_zmp_hint(p, vd.T_s, vd.omega, t_mx)) from None
+    designs = chain_designs(first, p, vd, t_mx)
+    tl = Timeline()
+    bottom = add_startup(tl, first, p, vd)
     summaries: list[HopSummary] = []
     foot = 0.0
-    x_world, xdot, zdot = xb, vxb, vzb
-    for k, design in enumerate(designs):
-        last = k == len(designs) - 1
-        if k == 0:
-            duration, z_start = half, zb
-        else:
-            x_world, xdot, zdot, z_start = foot + design.x0, design.xdot0, vd.zdot0, p.z0
-            duration = half if last else T_s
-        rows = _support_rows(x_world, xdot, foot + design.X_zmp, z_start, zdot, foot, vd)
-        t_start = t
-        add(LANDING if last else SUPPORT, duration, rows, k + 1)
-        summaries.append(
-            HopSummary(
-                index=k + 1,
-                kind="landing" if last else "support",
-                t_start=t_start,
-                t_end=t,
-                foot_x=foot,
-                x0=design.x0,
-                X_zmp_in_sole=design.X_zmp,
-                X_zmp=foot + design.X_zmp,
-                xdot0=design.xdot0,
-                xdot_liftoff=design.xdot_e,
-                v_m=design.v_m,
-            )
-        )
-        end_x, end_vx, end_ax = _state(rows[0], duration, omega)
-        end_z, end_vz, end_az = _state(rows[1], duration, omega)
-        if last:
-            x_end = foot + 2.0 * centre - design.X_zmp
-            landing_rows = np.vstack(
-                [
-                    quintic(end_x, end_vx, end_ax, x_end, 0.0, 0.0, p.t_landing),
-                    quintic(end_z, end_vz, end_az, p.z0, 0.0, 0.0, p.t_landing),
-                    polynomial(foot),
-                    polynomial(0.0),
-                ]
-            )
-            add(LANDING, p.t_landing, landing_rows, k + 1)
-            add(REST, p.t_rest, np.vstack([polynomial(x_end), polynomial(p.z0), polynomial(foot), polynomial(0.0)]), 0)
-            break
-        # Flight to the next foothold.
-        nxt = designs[k + 1]
-        x_td = end_x + end_vx * T_f
-        next_foot = x_td - nxt.x0
-        flight_rows = np.vstack(
-            [
-                polynomial(end_x, end_vx),
-                polynomial(end_z, end_vz, -0.5 * p.g),
-                quintic(foot, 0.0, 0.0, next_foot, 0.0, 0.0, T_f),
-                swing_bump(p.swing_height, T_f),
-            ]
-        )
-        add(FLIGHT, T_f, flight_rows, k + 1, contact=False)
-        foot = next_foot
+    for k in range(p.hops):
+        summary, rows, duration = add_support(tl, k, designs[k], foot, bottom if k == 0 else None, vd, p.z0)
+        summaries.append(summary)
+        foot = add_flight(tl, k, rows, duration, foot, designs[k + 1], p, vd)
+    summaries.append(add_landing(tl, p.hops, designs[-1], foot, p, vd))
+    trajectory = PiecewiseTrajectory(tuple(tl.segments), vd.omega)
+    warnings = _check_plan(trajectory, summaries, p, vd, t_mx)
+    phases = tuple(PhaseInfo(PHASES[s.phase], s.t_start, s.t_end, s.hop) for s in tl.segments)
+    return HopPlan(p, _derived(p, vd, t_mx, trajectory.duration), tuple(summaries), phases, trajectory, warnings)
 
-    trajectory = PiecewiseTrajectory(tuple(segments), omega)
+
+def _derived(p: HopParams, vd: VerticalDesign, t_mx: float, duration: float) -> Derived:
+    given = {"T_f": p.T_f, "z_d": p.z_d, "delta_1": p.delta_1}[p.derive]
+    return Derived(
+        omega=vd.omega,
+        zdot0=vd.zdot0,
+        T_s=vd.T_s,
+        T_f=vd.T_f,
+        z_d=vd.z_d,
+        delta_1=vd.delta_1,
+        z_star=vd.z_star,
+        apex=vd.apex,
+        t_mx_abs=t_mx,
+        derive=p.derive,
+        given=given,
+        duration=duration,
+    )
+
+
+def _check_plan(
+    trajectory: PiecewiseTrajectory, summaries: list[HopSummary], p: HopParams, vd: VerticalDesign, t_mx: float
+) -> tuple[str, ...]:
+    """Check every support ZMP, the start-up and landing quintics and L_y; return the warnings."""
+    warnings: list[str] = []
     for s in summaries:
         try:
             _check_zmp_inside("landing" if s.kind == "landing" else "hop", s.X_zmp, s.foot_x, p, s.index)
         except InfeasibleHop as error:
-            ratio = speed_ratio(omega, T_s, t_mx)
+            ratio = speed_ratio(vd.omega, vd.T_s, t_mx)
             raise InfeasibleHop(
                 f"{error}: the touch-down speed is {s.xdot0:.3f} m/s (×{ratio:.3f} per hop at t_mx = {p.t_mx:.3f}); "
                 f"lengthen t_landing, lower v_m or bring t_mx closer to 0.5"
@@ -234,26 +142,9 @@ def plan_hop(params: HopParams) -> HopPlan:
     _check_quintics(trajectory, summaries, p, warnings)
     _check_angular_momentum(trajectory, p)
     if abs(p.t_mx - 0.5) > 1e-12 and p.hops > 1 and summaries[0].xdot0 != 0.0:
-        ratio = speed_ratio(omega, T_s, t_mx)
+        ratio = speed_ratio(vd.omega, vd.T_s, t_mx)
         warnings.append(f"t_mx = {p.t_mx:.3f} ≠ 0.5: the forward speed changes by ×{ratio:.3f} per hop")
-
-    given = {"T_f": p.T_f, "z_d": p.z_d, "delta_1": p.delta_1}[p.derive]
-    derived = Derived(
-        omega=omega,
-        zdot0=vd.zdot0,
-        T_s=T_s,
-        T_f=T_f,
-        z_d=vd.z_d,
-        delta_1=vd.delta_1,
-        z_star=vd.z_star,
-        apex=vd.apex,
-        t_mx_abs=t_mx,
-        derive=p.derive,
-        given=given,
-        duration=trajectory.duration,
-    )
-    phases = tuple(PhaseInfo(PHASES[s.phase], s.t_start, s.t_end, s.hop) for s in segments)
-    return HopPlan(p, derived, tuple(summaries), phases, trajectory, tuple(warnings))
+    return tuple(warnings)
 
 
 def _check_quintics(

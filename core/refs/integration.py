@@ -48,61 +48,87 @@ def integrate(
 
     Trapezoidal (open loop): q̃_k = q_{k−1} + Δt·v_{k−1}, v_k at q̃_k, q_k = q_{k−1} + Δt/2·(v_{k−1} + v_k).
     """
+    if feedback:
+        return _feedback(sm, H, X, q0, dt, extra)
+    return _trapezoidal(sm, H, q0, dt)
+
+
+def _setup(
+    sm: SagittalModel, q0: FloatArray, n: int
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Evaluate at q0; return live views into Pinocchio's data (momentum rows, CoM x-z, sole x-z), K (n, 6, 6), its halves."""
+    model, data, fid = sm.model, sm.data, sm.sole_frames[0]
+    pin.computeCentroidalMap(model, data, q0)
+    pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+    # Live views into Pinocchio's data, refreshed by every later call.
+    Ks = np.empty((n, 6, 6))
+    return data.Ag[0:5:2], data.com[0][0:3:2], data.oMf[fid].translation[0:3:2], Ks, Ks[:, :3], Ks[:, 3:]
+
+
+def _feedback(
+    sm: SagittalModel, H: FloatArray, X: FloatArray, q0: FloatArray, dt: float, extra: NDArray[np.bool_]
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, int]:
+    """The feedback integrator (see :func:`integrate`)."""
     model, data, fid = sm.model, sm.data, sm.sole_frames[0]
     n = H.shape[0]
     b = 0.5 * dt
     ccm, jacobian, lwa = pin.computeCentroidalMap, pin.getFrameJacobian, pin.LOCAL_WORLD_ALIGNED
-    ccm(model, data, q0)
-    jacobian(model, data, fid, lwa)
-    # Live views into Pinocchio's data, refreshed by every call above.
-    momentum_rows, com_xz, sole_xz = data.Ag[0:5:2], data.com[0][0:3:2], data.oMf[fid].translation[0:3:2]
-    Ks = np.empty((n, 6, 6))
-    K_top, K_bottom = Ks[:, :3], Ks[:, 3:]
-    if feedback:
-        T = np.empty((n, 2, 6))  # per sample, the two right-hand sides (rows of the F-ordered (6, 2))
-        np.multiply(H, b, out=T[:, 0])
-        np.multiply(H, 3.0 * b, out=T[:, 1])
-        T[:, 1] += X
-        Q = np.empty((n + 1, 6))  # the predictions q̃_k, and one past the end
-        Q[0] = q0
-        u_prev, K_pre, r_pre, more = np.zeros(6), np.empty((6, 6)), np.zeros(6), extra.tolist()
-        rows = zip(
-            Ks,
-            K_top,
-            K_bottom,
-            T.transpose(0, 2, 1),
-            T[:, 0],
-            T[:, 1],
-            T[:, 1, 0:2],
-            T[:, 1, 3:5],
-            Q[:-1],
-            Q[1:],
-            strict=True,
-        )
-        for k, (K, top, bottom, rhs, u, y, rhs_com, rhs_sole, q, q_next) in enumerate(rows):
-            if more[k]:
-                ccm(model, data, q)
-                K_pre[:3] = momentum_rows
-                K_pre[3:] = jacobian(model, data, fid, lwa)[0:5:2]
-                np.subtract(X[k, 0:2], com_xz, out=r_pre[0:2])
-                np.subtract(X[k, 3:5], sole_xz, out=r_pre[3:5])
-                _, _, step, info = dgesv(K_pre, r_pre)
-                if info == 0:
-                    q += step
+    momentum_rows, com_xz, sole_xz, Ks, K_top, K_bottom = _setup(sm, q0, n)
+    T = np.empty((n, 2, 6))  # per sample, the two right-hand sides (rows of the F-ordered (6, 2))
+    np.multiply(H, b, out=T[:, 0])
+    np.multiply(H, 3.0 * b, out=T[:, 1])
+    T[:, 1] += X
+    Q = np.empty((n + 1, 6))  # the predictions q̃_k, and one past the end
+    Q[0] = q0
+    u_prev, K_pre, r_pre, more = np.zeros(6), np.empty((6, 6)), np.zeros(6), extra.tolist()
+    rows = zip(
+        Ks,
+        K_top,
+        K_bottom,
+        T.transpose(0, 2, 1),
+        T[:, 0],
+        T[:, 1],
+        T[:, 1, 0:2],
+        T[:, 1, 3:5],
+        Q[:-1],
+        Q[1:],
+        strict=True,
+    )
+    for k, (K, top, bottom, rhs, u, y, rhs_com, rhs_sole, q, q_next) in enumerate(rows):
+        if more[k]:
             ccm(model, data, q)
-            top[:] = momentum_rows
-            bottom[:] = jacobian(model, data, fid, lwa)[0:5:2]
-            rhs_com -= com_xz
-            rhs_sole -= sole_xz
-            info = dgesv(K, rhs, 0, 1)[3]  # overwrite_b: the solution replaces rhs (in place)
-            if info != 0:
-                return Q[:n], T[:, 0] / b, Ks, np.zeros(n), k
-            np.add(q, y, out=q_next)
-            q_next -= u_prev
-            u_prev = u
-        V = T[:, 0] / b
-        delta = T[:, 1] - 3.0 * T[:, 0]
-        return Q[:n] + delta, V, Ks, np.abs(delta).max(axis=1), n
+            K_pre[:3] = momentum_rows
+            K_pre[3:] = jacobian(model, data, fid, lwa)[0:5:2]
+            np.subtract(X[k, 0:2], com_xz, out=r_pre[0:2])
+            np.subtract(X[k, 3:5], sole_xz, out=r_pre[3:5])
+            _, _, step, info = dgesv(K_pre, r_pre)
+            if info == 0:
+                q += step
+        ccm(model, data, q)
+        top[:] = momentum_rows
+        bottom[:] = jacobian(model, data, fid, lwa)[0:5:2]
+        rhs_com -= com_xz
+        rhs_sole -= sole_xz
+        info = dgesv(K, rhs, 0, 1)[3]  # overwrite_b: the solution replaces rhs (in place)
+        if info != 0:
+            return Q[:n], T[:, 0] / b, Ks, np.zeros(n), k
+        np.add(q, y, out=q_next)
+        q_next -= u_prev
+        u_prev = u
+    V = T[:, 0] / b
+    delta = T[:, 1] - 3.0 * T[:, 0]
+    return Q[:n] + delta, V, Ks, np.abs(delta).max(axis=1), n
+
+
+def _trapezoidal(
+    sm: SagittalModel, H: FloatArray, q0: FloatArray, dt: float
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, int]:
+    """The open-loop trapezoidal rule of eq. (29) (see :func:`integrate`)."""
+    model, data, fid = sm.model, sm.data, sm.sole_frames[0]
+    n = H.shape[0]
+    b = 0.5 * dt
+    ccm, jacobian, lwa = pin.computeCentroidalMap, pin.getFrameJacobian, pin.LOCAL_WORLD_ALIGNED
+    momentum_rows, _, _, Ks, K_top, K_bottom = _setup(sm, q0, n)
     U = H * b  # solved in place: u_k = Δt/2·v_k
     P, Q = np.empty((n + 1, 6)), np.empty((n, 6))  # the Euler predictions q̃_k (one past the end), and q_k
     P[0] = Q[0] = q0

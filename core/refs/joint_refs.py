@@ -202,19 +202,7 @@ def compute_joint_references(
             t_startup/t_landing when the start-up or landing overshoots z0, else z0 with a bound.
         InfeasibleHop: Newton does not converge on a sample within reach (raise the rate).
     """
-    if method not in METHODS:
-        raise InvalidParameter(f"method = {method!r} is not one of {', '.join(METHODS)}")
-    if not (math.isfinite(rate_hz) and rate_hz >= MIN_RATE_HZ):
-        raise InvalidParameter(
-            f"rate = {rate_hz:g} Hz is below the minimum {MIN_RATE_HZ:g} Hz of the joint references "
-            "(servo units take 1000 Hz, the default)"
-        )
-    sm = sagittal_model(robot)
-    if abs(plan.params.mass - sm.mass) > _MASS_TOLERANCE:
-        raise InvalidParameter(
-            f"the plan's mass = {plan.params.mass:.4f} kg is not {robot.name}'s total mass {sm.mass:.4f} kg; "
-            "plan with core.plan.robot_presets.for_robot(params, robot)"
-        )
+    sm = _validated_model(plan, robot, rate_hz, method)
     s = plan.sample(rate_hz)
     n, m, zeros = len(s), sm.mass, np.zeros(len(s))
     H = np.column_stack((s.com_vx, s.com_vz, s.L_y / m, s.foot_vx, s.foot_vz, zeros))
@@ -238,6 +226,41 @@ def compute_joint_references(
         if refined.size:
             forward_kinematics(sm, Q, com, soles, refined)
         _check_converged(plan, robot, sm, s, com, soles, Q, X, V, rate_hz)
+    return _assemble(robot, sm, s, method, rate_hz, Q, V, com, soles, cond, int(refined.size))
+
+
+def _validated_model(plan: HopPlan, robot: Robot, rate_hz: float, method: str) -> SagittalModel:
+    """Refuse an unknown method, a rate below MIN_RATE_HZ or a plan mass not the robot's; return the sagittal model."""
+    if method not in METHODS:
+        raise InvalidParameter(f"method = {method!r} is not one of {', '.join(METHODS)}")
+    if not (math.isfinite(rate_hz) and rate_hz >= MIN_RATE_HZ):
+        raise InvalidParameter(
+            f"rate = {rate_hz:g} Hz is below the minimum {MIN_RATE_HZ:g} Hz of the joint references "
+            "(servo units take 1000 Hz, the default)"
+        )
+    sm = sagittal_model(robot)
+    if abs(plan.params.mass - sm.mass) > _MASS_TOLERANCE:
+        raise InvalidParameter(
+            f"the plan's mass = {plan.params.mass:.4f} kg is not {robot.name}'s total mass {sm.mass:.4f} kg; "
+            "plan with core.plan.robot_presets.for_robot(params, robot)"
+        )
+    return sm
+
+
+def _assemble(
+    robot: Robot,
+    sm: SagittalModel,
+    s: PlanSamples,
+    method: str,
+    rate_hz: float,
+    Q: FloatArray,
+    V: FloatArray,
+    com: FloatArray,
+    soles: FloatArray,
+    cond: FloatArray,
+    refined: int,
+) -> JointReferences:
+    """The read-only result: full configurations, accuracy figures and limit violations."""
     com_error = np.hypot(com[:, 0] - s.com_x, com[:, 1] - s.com_z)
     sole_error = np.hypot(soles[:, :, 0] - s.foot_x[:, None], soles[:, :, 1] - s.foot_z[:, None]).max(axis=1)
     contact = s.in_contact
@@ -265,7 +288,7 @@ def compute_joint_references(
         condition=cond,
         condition_max=float(cond.max()),
         limit_violations=find_limit_violations(robot, s.t, joints, joint_v),
-        refined_samples=int(refined.size),
+        refined_samples=refined,
         q_red=Q,
         v_red=V,
     )

@@ -1,0 +1,227 @@
+"""The phase builders of :func:`core.plan.planner.plan_hop`: one function per phase of the motion.
+
+``rest → start-up → support₁ → flight₁ → support₂ → … → flight_N → landing → rest``
+
+Each builder appends its segments to a :class:`Timeline` and returns the state its successor starts
+from; :mod:`core.plan.planner` composes them and checks the result.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from core.plan.hop_plan import HopSummary
+from core.plan.params import HopParams
+from core.plan.samples import PHASES
+from core.plan.support import (
+    HorizontalDesign,
+    VerticalDesign,
+    horizontal_design,
+    v_m_for_touchdown_speed,
+    x0_for_zmp,
+)
+from core.plan.trajectory import Segment, hyperbolic, polynomial, quintic, swing_bump
+
+__all__ = [
+    "FLIGHT",
+    "LANDING",
+    "REST",
+    "STARTUP",
+    "SUPPORT",
+    "CoMState",
+    "Timeline",
+    "add_flight",
+    "add_landing",
+    "add_startup",
+    "add_support",
+    "chain_designs",
+    "state",
+]
+
+REST, STARTUP, SUPPORT, FLIGHT, LANDING = range(len(PHASES))
+
+
+@dataclass
+class Timeline:
+    """The segments built so far and the time [s] at which the next one starts."""
+
+    segments: list[Segment] = field(default_factory=list)
+    t: float = 0.0
+
+    def add(self, phase: int, duration: float, rows: np.ndarray, hop: int, contact: bool = True) -> None:
+        """Append one segment of ``duration`` [s] (nothing when it is not positive)."""
+        if duration > 0.0:
+            self.segments.append(Segment(phase, self.t, self.t + duration, rows, hop, contact))
+            self.t += duration
+
+
+@dataclass(frozen=True)
+class CoMState:
+    """CoM position [m], velocity [m/s] and acceleration [m/s²] in x and z at a phase boundary (world)."""
+
+    x: float
+    vx: float
+    ax: float
+    z: float
+    vz: float
+    az: float
+
+
+def state(row: np.ndarray, tau: float, omega: float) -> tuple[float, float, float]:
+    """Position, velocity, acceleration of one coefficient row at local time ``tau`` [s]."""
+    c = row.tolist()
+    p = v = a = 0.0
+    for k in range(7, -1, -1):  # Horner
+        p = p * tau + c[k]
+        if k >= 1:
+            v = v * tau + k * c[k]
+        if k >= 2:
+            a = a * tau + k * (k - 1) * c[k]
+    ch, sh = math.cosh(omega * tau), math.sinh(omega * tau)
+    return p + c[8] * ch + c[9] * sh, v + omega * (c[8] * sh + c[9] * ch), a + omega**2 * (c[8] * ch + c[9] * sh)
+
+
+def _support_rows(
+    x_world: float, xdot: float, X_world: float, z: float, zdot: float, foot: float, vd: VerticalDesign
+) -> np.ndarray:
+    return np.vstack(
+        [
+            hyperbolic(X_world, x_world, xdot, vd.omega),
+            hyperbolic(vd.z_star, z, zdot, vd.omega),
+            polynomial(foot),
+            polynomial(0.0),
+        ]
+    )
+
+
+def chain_designs(first: HorizontalDesign, p: HopParams, vd: VerticalDesign, t_mx: float) -> list[HorizontalDesign]:
+    """The horizontal designs of hops 2..N and of the landing, chained by momentum continuity.
+
+    From hop 2 on each foothold puts X_zmp at the centre of the support polygon; the landing's foothold
+    is then moved so that its ZMP and the final rest CoM sit symmetrically about that centre.
+    """
+    omega, T_s = vd.omega, vd.T_s
+    centre = 0.5 * (p.sole_x[0] + p.sole_x[1])
+    designs = [first]
+    for _ in range(p.hops):  # hops 2..N, then the landing
+        xdot0 = designs[-1].xdot_e
+        v_m = v_m_for_touchdown_speed(xdot0, omega, T_s, t_mx)
+        designs.append(horizontal_design(x0_for_zmp(centre, v_m, omega, T_s, t_mx), v_m, omega, T_s, t_mx))
+    land = designs[-1]
+    bottom_rel = hyperbolic(land.X_zmp, land.x0, land.xdot0, omega)
+    x_b_rel, xdot_b_land, _ = state(bottom_rel, 0.5 * T_s, omega)
+    beta = x_b_rel - land.X_zmp
+    X_land = centre - 0.5 * (beta + 0.5 * xdot_b_land * p.t_landing)
+    designs[-1] = horizontal_design(x0_for_zmp(X_land, land.v_m, omega, T_s, t_mx), land.v_m, omega, T_s, t_mx)
+    return designs
+
+
+def add_startup(tl: Timeline, first: HorizontalDesign, p: HopParams, vd: VerticalDesign) -> CoMState:
+    """Rest, then the start-up quintic (C²) from standing still into the bottom of hop 1; return that bottom."""
+    omega, half = vd.omega, 0.5 * vd.T_s
+    x_row = hyperbolic(first.X_zmp, first.x0, first.xdot0, omega)
+    z_row = hyperbolic(vd.z_star, p.z0, vd.zdot0, omega)
+    xb, vxb, axb = state(x_row, half, omega)
+    zb, vzb, azb = state(z_row, half, omega)
+    x_rest = xb - 0.5 * vxb * p.t_startup
+    tl.add(REST, p.t_rest, np.vstack([polynomial(x_rest), polynomial(p.z0), polynomial(0.0), polynomial(0.0)]), 0)
+    startup_rows = np.vstack(
+        [
+            quintic(x_rest, 0.0, 0.0, xb, vxb, axb, p.t_startup),
+            quintic(p.z0, 0.0, 0.0, zb, vzb, azb, p.t_startup),
+            polynomial(0.0),
+            polynomial(0.0),
+        ]
+    )
+    tl.add(STARTUP, p.t_startup, startup_rows, 0)
+    return CoMState(xb, vxb, axb, zb, vzb, azb)
+
+
+def add_support(
+    tl: Timeline, k: int, design: HorizontalDesign, foot: float, start: CoMState | None, vd: VerticalDesign, z0: float
+) -> tuple[HopSummary, np.ndarray, float]:
+    """Support phase ``k`` (0-based) on the foothold ``foot`` [m].
+
+    Hop 1 (``start`` given: its bottom) runs half a period from there; every later hop a full period from
+    its touch-down. Returns the summary, the coefficient rows and the duration [s].
+    """
+    if start is not None:
+        x_world, xdot, zdot, z_start, duration = start.x, start.vx, start.vz, start.z, 0.5 * vd.T_s
+    else:
+        x_world, xdot, zdot, z_start, duration = foot + design.x0, design.xdot0, vd.zdot0, z0, vd.T_s
+    rows = _support_rows(x_world, xdot, foot + design.X_zmp, z_start, zdot, foot, vd)
+    t_start = tl.t
+    tl.add(SUPPORT, duration, rows, k + 1)
+    return _summary(k, "support", t_start, tl.t, foot, design), rows, duration
+
+
+def _summary(k: int, kind: str, t_start: float, t_end: float, foot: float, design: HorizontalDesign) -> HopSummary:
+    return HopSummary(
+        index=k + 1,
+        kind=kind,
+        t_start=t_start,
+        t_end=t_end,
+        foot_x=foot,
+        x0=design.x0,
+        X_zmp_in_sole=design.X_zmp,
+        X_zmp=foot + design.X_zmp,
+        xdot0=design.xdot0,
+        xdot_liftoff=design.xdot_e,
+        v_m=design.v_m,
+    )
+
+
+def add_flight(
+    tl: Timeline,
+    k: int,
+    rows: np.ndarray,
+    duration: float,
+    foot: float,
+    nxt: HorizontalDesign,
+    p: HopParams,
+    vd: VerticalDesign,
+) -> float:
+    """The ballistic flight after support phase ``k`` (its ``rows``, ``duration``); return the next foothold [m]."""
+    omega, T_f = vd.omega, vd.T_f
+    end_x, end_vx, _ = state(rows[0], duration, omega)
+    end_z, end_vz, _ = state(rows[1], duration, omega)
+    next_foot = end_x + end_vx * T_f - nxt.x0
+    flight_rows = np.vstack(
+        [
+            polynomial(end_x, end_vx),
+            polynomial(end_z, end_vz, -0.5 * p.g),
+            quintic(foot, 0.0, 0.0, next_foot, 0.0, 0.0, T_f),
+            swing_bump(p.swing_height, T_f),
+        ]
+    )
+    tl.add(FLIGHT, T_f, flight_rows, k + 1, contact=False)
+    return next_foot
+
+
+def add_landing(
+    tl: Timeline, k: int, design: HorizontalDesign, foot: float, p: HopParams, vd: VerticalDesign
+) -> HopSummary:
+    """The landing on ``foot`` [m]: support dynamics from touch-down to the bottom, a quintic to rest, rest."""
+    centre = 0.5 * (p.sole_x[0] + p.sole_x[1])
+    half = 0.5 * vd.T_s
+    rows = _support_rows(foot + design.x0, design.xdot0, foot + design.X_zmp, p.z0, vd.zdot0, foot, vd)
+    t_start = tl.t
+    tl.add(LANDING, half, rows, k + 1)
+    summary = _summary(k, "landing", t_start, tl.t, foot, design)
+    end_x, end_vx, end_ax = state(rows[0], half, vd.omega)
+    end_z, end_vz, end_az = state(rows[1], half, vd.omega)
+    x_end = foot + 2.0 * centre - design.X_zmp
+    landing_rows = np.vstack(
+        [
+            quintic(end_x, end_vx, end_ax, x_end, 0.0, 0.0, p.t_landing),
+            quintic(end_z, end_vz, end_az, p.z0, 0.0, 0.0, p.t_landing),
+            polynomial(foot),
+            polynomial(0.0),
+        ]
+    )
+    tl.add(LANDING, p.t_landing, landing_rows, k + 1)
+    tl.add(REST, p.t_rest, np.vstack([polynomial(x_end), polynomial(p.z0), polynomial(foot), polynomial(0.0)]), 0)
+    return summary
