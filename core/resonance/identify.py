@@ -235,6 +235,83 @@ def _time_past(log: ChirpLog, frequency: float) -> float:
     return float(log.time[index])
 
 
+def _find_modes(response: FrequencyResponse, oversample: int) -> list[_Mode]:
+    """δ₁ and (when confirmed) δ₂: the lowest confirmed candidate and the next one above 1.5 δ₁.
+
+    Raises:
+        LogError: No joint shows a resonance peak in the swept band.
+    """
+    f = response.frequency
+    peaks, reason = _candidates(response, oversample)
+    band = f"{response.band[0]:.4g}-{response.band[1]:.4g} Hz"
+    if reason:
+        raise LogError(f"no resonance peak in the swept band {band}: {reason}")
+    modes: list[_Mode] = []
+    failures: list[str] = []
+    for peak in peaks:
+        mode, reasons = _fit_at(response, int(peak), oversample)
+        if mode is not None:
+            if not modes or f[peak] > 1.5 * modes[0].shared.frequency:
+                modes.append(mode)
+        else:
+            failures.extend(reasons)
+        if len(modes) == 2:
+            break
+    if not modes:
+        raise LogError(f"no resonance peak in the swept band {band}: " + "; ".join(failures))
+    return modes
+
+
+def _disagreement(per_joint: tuple[tuple[str, ModeEstimate, ModeEstimate | None], ...], fitted: ModeEstimate) -> str:
+    """The warning when a clearly moved joint's own δ₁ is > 3σ and > 1 % off the shared fit, else ""."""
+    # Each joint that shows the mode clearly, against the shared fit (its uncertainty as fitted,
+    # before the Birge scaling that a disagreement itself inflates).
+    outliers = [
+        (joint, e)
+        for joint, e, _ in per_joint
+        if e.significance >= MIN_SIGNIFICANCE
+        and abs(e.frequency - fitted.frequency) > 3.0 * np.hypot(e.uncertainty, fitted.uncertainty)
+        and abs(e.frequency - fitted.frequency) > 0.01 * fitted.frequency
+    ]
+    if not outliers:
+        return ""
+    listing = ", ".join(
+        f"{n} {e.frequency:.4g} ± {e.uncertainty:.2g} Hz" for n, e, _ in per_joint if e.significance >= MIN_SIGNIFICANCE
+    )
+    return (
+        f"the joints disagree on δ₁ by more than 3σ and 1 %: {listing}; "
+        f"off the shared fit {fitted.frequency:.4g} ± {fitted.uncertainty:.2g} Hz: {', '.join(n for n, _ in outliers)}"
+    )
+
+
+def _quality_warnings(log: ChirpLog, response: FrequencyResponse, delta1: ModeEstimate) -> tuple[str, str, str]:
+    """The band-edge, too-short and too-noisy warnings for δ₁ (each "" when not raised)."""
+    f = response.frequency
+    flank = 3.0 * delta1.damping_ratio * delta1.frequency
+    at_edge = ""
+    if delta1.frequency - flank <= f[0] or delta1.frequency + flank >= f[-1]:
+        at_edge = (
+            f"δ₁ = {delta1.frequency:.4g} Hz: its peak (δ₁ ± 3ζδ₁) reaches the edge of the swept band "
+            f"{response.band[0]:.4g}-{response.band[1]:.4g} Hz; sweep wider"
+        )
+    passed = _time_past(log, delta1.frequency)
+    decay = 1.0 / (2.0 * np.pi * delta1.frequency * max(delta1.damping_ratio, 1e-6))
+    too_short = ""
+    if log.time[-1] - passed < 3.0 * decay or log.duration * delta1.frequency < 5.0:
+        too_short = (
+            f"the log is too short: it ends {log.time[-1] - passed:.3g} s after the sweep passed δ₁ "
+            f"(3 decay times are {3 * decay:.3g} s) and spans {log.duration * delta1.frequency:.3g} periods "
+            "of δ₁ (5 needed)"
+        )
+    too_noisy = ""
+    if delta1.uncertainty > NOISY_RELATIVE_UNCERTAINTY * delta1.frequency:
+        too_noisy = (
+            f"the log is too noisy to tell δ₁ within {100 * NOISY_RELATIVE_UNCERTAINTY:g} %: "
+            f"δ₁ = {delta1.frequency:.4g} ± {delta1.uncertainty:.2g} Hz"
+        )
+    return at_edge, too_short, too_noisy
+
+
 def identify_resonance(log: ChirpLog, oversample: int = OVERSAMPLE) -> IdentificationResult:
     """Identify δ₁ (and δ₂ if the sweep shows it) from a chirp log.
 
@@ -255,84 +332,27 @@ def identify_resonance(log: ChirpLog, oversample: int = OVERSAMPLE) -> Identific
             band edge, or too noisy); the message gives each joint's reason.
     """
     response = frequency_response(log, oversample)
-    f = response.frequency
-    peaks, reason = _candidates(response, oversample)
-    band = f"{response.band[0]:.4g}-{response.band[1]:.4g} Hz"
-    if reason:
-        raise LogError(f"no resonance peak in the swept band {band}: {reason}")
-    modes: list[_Mode] = []
-    failures: list[str] = []
-    for peak in peaks:
-        mode, reasons = _fit_at(response, int(peak), oversample)
-        if mode is not None:
-            if not modes or f[peak] > 1.5 * modes[0].shared.frequency:
-                modes.append(mode)
-        else:
-            failures.extend(reasons)
-        if len(modes) == 2:
-            break
-    if not modes:
-        raise LogError(f"no resonance peak in the swept band {band}: " + "; ".join(failures))
+    modes = _find_modes(response, oversample)
     delta1, firsts = modes[0].shared, modes[0].estimates
     seconds: list[ModeEstimate | None] = modes[1].estimates if len(modes) > 1 else [None] * len(firsts)
     delta2 = modes[1].shared if len(modes) > 1 else None
-    warnings = [f"left out of δ₁: {r}" for r in modes[0].reasons]
     per_joint = tuple(
         (joint, first, second)
         for joint, first, second in zip(log.joint_names, firsts, seconds, strict=True)
         if first is not None
     )
-    # Each joint that shows the mode clearly, against the shared fit (its uncertainty as fitted,
-    # before the Birge scaling that a disagreement itself inflates).
-    fitted = modes[0].fitted
-    outliers = [
-        (joint, e)
-        for joint, e, _ in per_joint
-        if e.significance >= MIN_SIGNIFICANCE
-        and abs(e.frequency - fitted.frequency) > 3.0 * np.hypot(e.uncertainty, fitted.uncertainty)
-        and abs(e.frequency - fitted.frequency) > 0.01 * fitted.frequency
-    ]
-    disagree = bool(outliers)
-    if disagree:
-        listing = ", ".join(
-            f"{n} {e.frequency:.4g} ± {e.uncertainty:.2g} Hz"
-            for n, e, _ in per_joint
-            if e.significance >= MIN_SIGNIFICANCE
-        )
-        warnings.append(
-            f"the joints disagree on δ₁ by more than 3σ and 1 %: {listing}; "
-            f"off the shared fit {fitted.frequency:.4g} ± {fitted.uncertainty:.2g} Hz: {', '.join(n for n, _ in outliers)}"
-        )
-    flank = 3.0 * delta1.damping_ratio * delta1.frequency
-    at_edge = bool(delta1.frequency - flank <= f[0] or delta1.frequency + flank >= f[-1])
-    if at_edge:
-        warnings.append(
-            f"δ₁ = {delta1.frequency:.4g} Hz: its peak (δ₁ ± 3ζδ₁) reaches the edge of the swept band "
-            f"{response.band[0]:.4g}-{response.band[1]:.4g} Hz; sweep wider"
-        )
-    passed = _time_past(log, delta1.frequency)
-    decay = 1.0 / (2.0 * np.pi * delta1.frequency * max(delta1.damping_ratio, 1e-6))
-    too_short = bool(log.time[-1] - passed < 3.0 * decay or log.duration * delta1.frequency < 5.0)
-    if too_short:
-        warnings.append(
-            f"the log is too short: it ends {log.time[-1] - passed:.3g} s after the sweep passed δ₁ "
-            f"(3 decay times are {3 * decay:.3g} s) and spans {log.duration * delta1.frequency:.3g} periods "
-            "of δ₁ (5 needed)"
-        )
-    too_noisy = bool(delta1.uncertainty > NOISY_RELATIVE_UNCERTAINTY * delta1.frequency)
-    if too_noisy:
-        warnings.append(
-            f"the log is too noisy to tell δ₁ within {100 * NOISY_RELATIVE_UNCERTAINTY:g} %: "
-            f"δ₁ = {delta1.frequency:.4g} ± {delta1.uncertainty:.2g} Hz"
-        )
+    disagree = _disagreement(per_joint, modes[0].fitted)
+    at_edge, too_short, too_noisy = _quality_warnings(log, response, delta1)
+    warnings = [f"left out of δ₁: {r}" for r in modes[0].reasons]
+    warnings += [w for w in (disagree, at_edge, too_short, too_noisy) if w]
     return IdentificationResult(
         delta1=delta1,
         delta2=delta2,
         per_joint=per_joint,
         response=response,
-        joints_disagree=disagree,
-        peak_at_band_edge=at_edge,
-        too_short=too_short,
-        too_noisy=too_noisy,
+        joints_disagree=bool(disagree),
+        peak_at_band_edge=bool(at_edge),
+        too_short=bool(too_short),
+        too_noisy=bool(too_noisy),
         warnings=tuple(warnings),
     )
