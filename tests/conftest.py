@@ -2,14 +2,23 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Iterator
 from typing import Any
 
 import pytest
 import viser
+from hypothesis import settings
 
 import robot
 from app.server import App
+
+# Hypothesis: deterministic in CI (derandomized: the same examples on every run, no example database, so a
+# red CI is reproducible and nothing is written into the checkout); random locally, with its database in the
+# ignored .hypothesis/ folder, so that new examples keep being tried. HYPOTHESIS_PROFILE picks one explicitly.
+settings.register_profile("ci", derandomize=True, database=None, print_blob=True)
+settings.register_profile("dev", print_blob=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev"))
 
 #: The bundled bipeds: ours, and one we did not write (TALOS from example-robot-data).
 ROBOTS = ("compliant_biped", "talos")

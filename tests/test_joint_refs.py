@@ -248,13 +248,20 @@ def test_bad_input_is_refused(biped: robot.Robot) -> None:
         compute_joint_references(plan_hop(for_robot(preset("default"), biped)), biped, method="euler")  # type: ignore[arg-type]
 
 
+#: The default preset's δ₁ [Hz] and its g/ω² [m]: below it no z_d gives a bottom (the planner refuses).
+_DELTA_1 = preset("default").delta_1
+_Z_STAR = 9.81 / (2.0 * np.pi * _DELTA_1) ** 2
+
+
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     # Where the planner's feasible designs are also the joint references' (scanned): higher z0 brings the
     # start-up overshoot or the hops near the straight leg, faster v_m with L_y = 0 pitches the trunk over
     # the hops into a singular M (hip ~100°); both are refused with a reason, outside this sweep.
-    z0=st.floats(0.33, 0.40),
-    depth=st.floats(0.01, 0.06),
+    # z_d is drawn between g/ω² (+2 mm) and z0 − 1 cm, at most 6 cm below z0: drawn as a depth below z0 it
+    # fell under g/ω² three times in four, and that filter tripped Hypothesis' health check.
+    z0=st.floats(_Z_STAR + 0.014, 0.40),
+    depth=st.floats(0.0, 1.0),
     v_m=st.floats(0.0, 0.01),
     t_mx=st.floats(0.35, 0.65),
     swing=st.floats(0.0, 0.02),
@@ -265,9 +272,12 @@ def test_sweep_of_feasible_designs_meets_the_accuracy(
 ) -> None:
     """At the export rate (1 kHz), every sample: CoM ≤ 1e-5 m and support soles ≤ 1e-6 m by full-model FK.
 
-    Only the planner may refuse a design; whatever it plans in these ranges must give joint references.
+    Only the planner may refuse a design (about 1 in 50 here: the landing's ZMP); whatever it plans in these
+    ranges must give joint references.
     """
-    params = HopParams(z0=z0, z_d=z0 - depth, v_m=v_m, t_mx=t_mx, swing_height=swing, hops=hops, t_rest=0.1)
+    lo, hi = max(_Z_STAR + 0.002, z0 - 0.06), z0 - 0.01
+    z_d = lo + depth * (hi - lo)
+    params = HopParams(z0=z0, z_d=z_d, v_m=v_m, t_mx=t_mx, swing_height=swing, hops=hops, t_rest=0.1)
     try:
         plan = plan_hop(for_robot(params, biped))
     except InfeasibleHop:

@@ -7,13 +7,13 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from core import PHASES, HopParams, InfeasibleHop, InvalidParameter, plan_hop, preset
 from core.plan.planner import HopPlan
-from core.plan.support import derive_vertical, zmp_for_x0
+from core.plan.support import derive_vertical, speed_ratio, zmp_for_x0
 
 #: A forward-hopping design (the default preset hops in place): the numbers in the messages below refer to it.
 BASE = HopParams(z0=0.40, z_d=0.365, v_m=0.05, x0=0.005, swing_height=0.02)
@@ -421,6 +421,7 @@ def test_property_every_design_plans_cleanly_or_names_its_condition(
     hops=st.integers(1, 8),
     derive=st.sampled_from(["T_f", "z_d", "delta_1"]),
 )
+@example(delta_1=1.0, z0=0.5, frac=0.03125, v_m=0.03125, t_mx=0.453125, hops=7, derive="T_f")  # ×2.18 per hop
 def test_property_designs_near_resonance_plan_and_round_trip(
     delta_1: float, z0: float, frac: float, v_m: float, t_mx: float, hops: int, derive: str
 ) -> None:
@@ -435,11 +436,18 @@ def test_property_designs_near_resonance_plan_and_round_trip(
         z0=z0, z_d=z_d, delta_1=delta_1, T_f=base.T_f, v_m=v_m, t_mx=t_mx, hops=hops, derive=derive,  # type: ignore[arg-type]
         x0=0.0, sole_x=(-0.5, 0.5), t_startup=2.0, t_landing=2.0,
     )  # fmt: skip
+    # The forward speed changes by this ratio per hop (t_mx ≠ ½); over the hops it compounds, so a t_mx close
+    # to ½ is not enough for a gentle design when ωT_s is large (z_d near g/ω²): at δ₁ = 1 Hz, z₀ = 0.5 m,
+    # z_d 3 % above g/ω², t_mx = 0.453 the ratio is ×2.18 and seven hops take 0.03 m/s to 19 m/s.
+    ratio = speed_ratio(base.omega, base.T_s, t_mx * base.T_s)
+    growth = max(ratio, 1.0 / ratio) ** hops
     try:
         plan = plan_hop(params)
     except InfeasibleHop as error:  # fast or stiff designs may fail in the quintics
         assert "support polygon" in str(error) or "feet leave the ground" in str(error), str(error)
-        gentle = delta_1 <= 1.2 and abs(t_mx - 0.5) <= 0.05 and abs(v_m) <= 0.05
+        if "lies outside the support polygon" in str(error):  # a hop's or the landing's ZMP: the speed growth
+            assert f"(×{ratio:.3f} per hop at t_mx = {t_mx:.3f})" in str(error), str(error)
+        gentle = delta_1 <= 1.2 and abs(v_m) <= 0.05 and growth <= 2.0
         assert not gentle, str(error)
         return
     assert plan.derived.z_d == pytest.approx(z_d, rel=1e-9)
