@@ -140,3 +140,19 @@ def test_every_package_states_its_surface(package: str) -> None:
     module = importlib.import_module(package)
     assert module.__all__, package
     assert all(hasattr(module, name) for name in module.__all__)
+
+
+#: Longest function allowed in core/ [lines, docstring included]: "about 80", so that each reads at once.
+MAX_FUNCTION_LINES = 85
+
+
+def test_core_functions_read_at_once() -> None:
+    long = [
+        f"{path.relative_to(ROOT)}:{node.lineno} {node.name} has {node.end_lineno - node.lineno + 1} lines"
+        for path in sorted((ROOT / "core").rglob("*.py"))
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef)
+        and node.end_lineno is not None
+        and node.end_lineno - node.lineno + 1 > MAX_FUNCTION_LINES
+    ]
+    assert long == []
