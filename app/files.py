@@ -14,6 +14,7 @@ import viser
 import viser.uplot as up
 
 from app.replay import replay_html
+from app.simulated import Simulation
 from app.status import fmt
 from core import HopDesignerError, HopParams, InvalidParameter
 from core.resonance.chirp_log import read_chirp_log
@@ -86,6 +87,7 @@ class FilesHost(Protocol):
     base: HopParams
     controls: Controls
     view: DesignView | None
+    simulation: Simulation
 
     def check_design(self, params: HopParams) -> HopParams:
         """Refuse a design the sliders cannot hold (raises InvalidParameter)."""
@@ -236,7 +238,9 @@ class Files:
             self.replay_message.content = "Nothing to replay yet."
             return False
         self.replay_message.content = "Recording the replay…"
-        content = replay_html(view, self.app.robot)
+        sim = self.app.simulation
+        simulated = sim.result if sim.view is view else None  # only the shown design's own simulation
+        content = replay_html(view, self.app.robot, simulated=simulated)
         self._send(client, "hop_replay.html", content)
         self.replay_message.content = f"Replay: {len(content) / 1e6:.1f} MB, {view.duration:.2f} s of motion."
         return True

@@ -13,17 +13,20 @@ import viser
 
 from app.compute import DesignView
 from app.scene import Scene
+from app.simulated import SimulatedRobot
+from core.dynamics import SimulationResult
 
 __all__ = ["replay_html"]
 
 
-def replay_html(view: DesignView, robot: Any, fps: float = 30.0) -> bytes:
+def replay_html(view: DesignView, robot: Any, fps: float = 30.0, simulated: SimulationResult | None = None) -> bytes:
     """Return a self-contained HTML file (UTF-8) that plays ``view`` offline.
 
     Args:
         view: The design to replay.
         robot: The robot (its URDF is copied, the live one keeps its configuration).
         fps: Frames per second of the recording [Hz].
+        simulated: The design's simulation, drawn as the translucent second robot (none when None).
     """
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     try:
@@ -32,10 +35,16 @@ def replay_html(view: DesignView, robot: Any, fps: float = 30.0) -> bytes:
         scene = Scene(server, robot, copy.deepcopy(robot.urdf))
         scene.draw_design(view, stale=False)
         scene.draw_frame(view, 0)
+        twin = SimulatedRobot(server, robot, robot.urdf) if simulated is not None else None
+        if twin is not None and simulated is not None:
+            twin.show(True)
+            twin.draw(simulated, 0.0)
         serializer = server.get_scene_serializer()
         frames = max(2, int(view.duration * fps) + 1)
         for k in range(frames):
             scene.draw_frame(view, view.index_at(k / fps))
+            if twin is not None and simulated is not None:
+                twin.draw(simulated, k / fps)
             serializer.insert_sleep(1.0 / fps)
         return serializer.as_html().encode("utf-8")
     finally:

@@ -27,6 +27,7 @@ from app.playback import Playback
 from app.plots import FeasibilityMap, Plots
 from app.published import Published, PublishedLog
 from app.scene import Scene
+from app.simulated import Simulation
 from app.status import Status, StatusState
 from app.validation import check_design
 from app.worker import LatestWorker, Request
@@ -89,15 +90,18 @@ class App:
         tabs = server.gui.add_tab_group()
         with tabs.add_tab("Design", viser.Icon.ADJUSTMENTS):
             self.status = Status(server.gui)
+            self.simulation = Simulation(server.gui, self.robot, self._lock, server.flush)
             self.controls = Controls(server.gui, self.base, presets, preset, (self.z_range[0], self.z_range[1]))
             self.playback = Playback(server.gui, self._draw_frame)
             self.status.add_derived_panel(server.gui)
         with tabs.add_tab("Plots", viser.Icon.CHART_LINE):
             self.plots = Plots(server.gui)
+            self.simulation.add_plots(server.gui)
         with tabs.add_tab("Map", viser.Icon.MAP):
             self.feasibility = FeasibilityMap(server.gui)
         self.tabs = tabs
         self.scene = Scene(server, self.robot, self.robot.urdf)
+        self.simulation.add_scene(server, self.robot.urdf)
         server.scene.configure_default_lights(cast_shadow=False)  # shadows double the browser's frame time
         self._frame_camera()
         self.files_tab = tabs.add_tab("Files", viser.Icon.FILE)
@@ -206,8 +210,13 @@ class App:
             self.controls.show_derived(view.plan.derived)
             self._draw_frame_locked(self.playback.t, markers=False)  # plots.draw placed the markers
         self.server.flush()
+        if view.final:  # the elastic robot, simulated off the drag path (its own latest-wins thread)
+            self.simulation.submit(view)
+        else:
+            self.simulation.clear("simulated when the slider is released")
 
     def _show_infeasible(self, message: str, nearest: str) -> None:
+        self.simulation.clear("infeasible design")
         with self._lock, self.server.atomic():
             self.stale = self.view is not None
             self.status.draw(StatusState("infeasible", message=message, nearest=nearest, stale=self.stale))
@@ -306,12 +315,14 @@ class App:
         with self.server.atomic():
             self.scene.draw_frame(view, index)
             s = view.samples
+            self.simulation.draw_frame(float(s.t[index]), markers=False)
             phase = self.scene.phase_label.text
             self.playback.phase.content = f"Phase: **{phase}** at t = {s.t[index]:.2f} s of {view.duration:.2f} s"
             now = time.perf_counter()
             if markers and (not self.playback.playing or now - self._last_marker > 0.2):
                 self._last_marker = now
                 self.plots.draw_marker(float(s.t[index]))
+                self.simulation.draw_frame(float(s.t[index]), markers=True)
 
     _last_marker = 0.0
 
@@ -321,8 +332,9 @@ class App:
         """Stop and join the app's threads (worker, playback). Call before ``server.stop()``."""
         self.playback.stop()
         self.worker.stop()
+        self.simulation.stop()
 
     @property
     def threads_alive(self) -> bool:
         """Whether any of the app's threads still runs."""
-        return self.playback.alive or self.worker.alive
+        return self.playback.alive or self.worker.alive or self.simulation.alive

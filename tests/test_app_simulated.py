@@ -1,0 +1,72 @@
+# mypy: disable-error-code="misc"
+"""The simulated robot in the web app (headless, a real ViserServer): status line, second robot, plots, replay."""
+
+from __future__ import annotations
+
+import base64
+
+import numpy as np
+import zstandard
+
+from app.replay import replay_html
+from app.server import App
+from core.dynamics import simulate_design
+
+
+def test_each_full_design_is_simulated_and_summarised(app: App) -> None:
+    sim = app.simulation
+    assert sim.wait_idle(30.0)
+    view = app.view
+    assert view is not None and sim.view is view and sim.result is not None
+    # The same simulation as the library's, for the shown design.
+    expected = simulate_design(view.design, app.robot).summary
+    assert sim.result.summary == expected
+    assert sim.line.content == expected.line() and sim.line.content.startswith("simulated: 3 of 3 flights")
+    assert sim.robot3d is not None and sim.robot3d.frame.visible
+    plots = sim.plots
+    assert plots is not None
+    simulated_grf = np.asarray(plots.grf.ys[2])
+    assert np.all(np.isfinite(simulated_grf)) and np.max(simulated_grf) > app.robot.total_mass * 9.81
+
+
+def test_the_toggle_hides_the_simulated_robot(app: App) -> None:
+    sim = app.simulation
+    assert sim.wait_idle(30.0) and sim.robot3d is not None
+    sim.toggle.value = False
+    assert not sim.robot3d.frame.visible
+    sim.toggle.value = True
+    assert sim.robot3d.frame.visible
+
+
+def test_a_drag_preview_clears_the_simulation_of_the_previous_design(app: App) -> None:
+    sim = app.simulation
+    assert sim.wait_idle(30.0)
+    before = sim.result
+    app.controls.sliders["z_d"].value = round(float(app.controls.sliders["z_d"].value) + 0.004, 4)
+    assert app.wait_idle() and sim.wait_idle(30.0)
+    assert sim.result is not None and sim.result is not before and sim.view is app.view
+    assert app.view is not None and sim.result.t.shape == app.view.refs.t.shape
+
+
+def test_an_infeasible_change_hides_the_simulated_robot(app: App) -> None:
+    sim = app.simulation
+    assert sim.wait_idle(30.0) and sim.robot3d is not None
+    app.controls.sliders["z_d"].value = 0.30  # below g/ω² at δ₁ = 0.845 Hz: infeasible
+    assert app.wait_idle()
+    assert app.status.state.level == "infeasible"
+    assert sim.result is None and not sim.robot3d.frame.visible
+    assert sim.line.content == "simulated: – (infeasible design)"
+
+
+def _scene_payload(html: bytes) -> bytes:
+    """The replay's recorded scene messages: the page's base64 data, after its 8-byte size, zstd-decompressed."""
+    start = html.index(b'__VISER_EMBED_DATA__="') + len(b'__VISER_EMBED_DATA__="')
+    data = base64.b64decode(html[start : html.index(b'"', start)])
+    return zstandard.ZstdDecompressor().decompress(data[8:], max_output_size=int.from_bytes(data[:8], "little"))
+
+
+def test_the_replay_holds_the_simulated_robot(app: App) -> None:
+    sim = app.simulation
+    assert sim.wait_idle(30.0) and app.view is not None and sim.result is not None
+    assert b"/simulated" not in _scene_payload(replay_html(app.view, app.robot))
+    assert b"/simulated" in _scene_payload(replay_html(app.view, app.robot, simulated=sim.result))
