@@ -24,6 +24,7 @@ from core.dynamics import (
     simulate_design,
 )
 from core.pipeline import Design
+from robot._simulation import SIMULATION_FIELDS
 from robot.errors import InvalidParameter, RobotDescriptionError, SimulationError
 
 G = 9.81
@@ -264,3 +265,11 @@ def test_halving_the_time_step_changes_no_summary_figure_by_more_than_2_percent(
     }
     for name, (a, b, floor) in figures.items():
         np.testing.assert_allclose(np.array(a), np.array(b), rtol=0.02, atol=floor, err_msg=name)
+
+
+def test_the_bundled_robot_documents_the_default_settings() -> None:
+    """robot/compliant_biped/robot.toml writes out every default of [simulation]: the comments cannot drift."""
+    assert _robot().simulation == robot.SimulationSettings()
+    text = _robot().description_path.read_text()
+    for name in SIMULATION_FIELDS:
+        assert f"\n{name} = " in text
