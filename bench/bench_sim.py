@@ -1,3 +1,5 @@
+# mypy: disable-error-code="misc"
+# (viser declares GUI handles' value setter apart from the getter; mypy reads `handle.value = x` as read-only.)
 """Speed of the elastic-robot simulator: 10 s of hopping, and the app's release-to-simulated latency.
 
     .venv/bin/python bench/bench_sim.py [--repeat 5] [--app]

@@ -109,6 +109,7 @@ def test_simulation_settings_are_read_and_checked(tmp_path: Path) -> None:
     text = source.read_text().replace(
         'urdf = "compliant_biped.urdf"', f'urdf = "{source.parent / "compliant_biped.urdf"}"'
     )
+    text = text[: text.index("\n[simulation]")]  # without the bundled table: each case adds its own
     path = tmp_path / "robot.toml"
     path.write_text(
         text
