@@ -72,10 +72,9 @@ def plot(result: SweepResult, path: Path) -> Path:
     bottom.set_xlabel(f"δ / δ₁ (δ₁ = {result.delta_1:.3f} Hz; dotted: δ₁, dashed: 1.25 δ₁; red: infeasible)")
     bottom.legend(fontsize=8)
     deflection, energy = result.ratio("ankle_deflection"), result.ratio("ankle_energy")
+    ratios = "no ratio" if math.isnan(deflection) else f"{deflection:.2f}× deflection, {energy:.2f}× energy"
     top.set_title(
-        f"simulated, {result.motor_kind} motor references: δ₁ / 1.25 δ₁ = {deflection:.2f}× deflection, "
-        f"{energy:.2f}× energy (paper: 2.5×, 10×)",
-        fontsize=9,
+        f"simulated, {result.motor_kind} motor references: δ₁ / 1.25 δ₁ = {ratios} (paper: 2.5×, 10×)", fontsize=9
     )
     figure.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -105,10 +104,14 @@ def run(args: argparse.Namespace) -> int:
             f"  {s.touchdown_force:14.0f}  {fall}"
         )
     deflection, energy = result.ratio("ankle_deflection"), result.ratio("ankle_energy")
-    print(
-        f"resonant / non-resonant (δ₁ against 1.25 δ₁): ankle deflection {deflection:.2f}× (paper: about 2.5×), "
-        f"ankle elastic energy {energy:.2f}× (paper: about 10×)"
-    )
+    if math.isnan(deflection):
+        missing = [f"{f:g} δ₁" for f in (1.0, 1.25) if (p := result.point(f)) is None or p.summary is None]
+        print(f"resonant / non-resonant (δ₁ against 1.25 δ₁): no ratio, no feasible design at {' and '.join(missing)}")
+    else:
+        print(
+            f"resonant / non-resonant (δ₁ against 1.25 δ₁): ankle deflection {deflection:.2f}× (paper: about 2.5×), "
+            f"ankle elastic energy {energy:.2f}× (paper: about 10×)"
+        )
     if args.plot is not None:
         print(f"plot: {plot(result, args.plot)}")
     return 0

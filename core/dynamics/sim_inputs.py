@@ -23,7 +23,12 @@ def inputs_from_design(design: Design, robot: Robot, kind: str = "link") -> tupl
     """Motor references of ``kind`` and the planned motion of a design."""
     refs = design.refs
     motors = motor_references(refs, design.dynamics, robot, kind)
-    return motors, PlannedMotion(t=refs.t, com=refs.com, in_contact=refs.in_contact, q_start=refs.q[0])
+    # The start as an export gives it (the first row's joints, both soles flat around the world origin), so that
+    # simulating a design and simulating its export are the same computation (refs.q[0] agrees to 1e-15 m).
+    q_start = start_configuration(robot, refs.joint_positions[0], robot.configuration(robot.q_sag_nominal))
+    s = design.plan.sample(refs.rate_hz)  # the planned CoM, as plan.csv holds it
+    com = np.column_stack((s.com_x, s.com_z))
+    return motors, PlannedMotion(t=refs.t, com=com, in_contact=refs.in_contact, q_start=q_start)
 
 
 def inputs_from_export(data: ExportData, robot: Robot, kind: str = "link") -> tuple[MotorReferences, PlannedMotion]:

@@ -1,0 +1,96 @@
+"""``hop-designer simulate`` and ``hop-designer sweep``: files, the export round trip, refusals."""
+
+from __future__ import annotations
+
+import json
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import robot
+from app.cli import main
+from core import design_hop, design_params
+from core.dynamics import SimulationResult, simulate_design
+from core.pipeline import Design
+
+
+@cache
+def _design() -> tuple[robot.Robot, Design]:
+    r = robot.load("compliant_biped")
+    return r, design_hop(design_params(r, "default"), r)
+
+
+@cache
+def _simulated(kind: str) -> SimulationResult:
+    r, d = _design()
+    return simulate_design(d, r, kind)
+
+
+def test_simulate_prints_the_summary_and_writes_sim_csv_and_json(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["simulate", "--preset", "default", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    expected = _simulated("link")
+    assert expected.summary.line() in out and expected.summary.report() in out
+    meta = json.loads((tmp_path / "sim.json").read_text())
+    assert meta["summary"]["line"] == expected.summary.line()
+    assert meta["summary"]["units"]["peak_grf"].startswith("N")
+    assert meta["source"]["motor"] == "link" and meta["settings"]["spring_damping"] == 2.0
+    data = np.genfromtxt(tmp_path / "sim.csv", delimiter=",", names=True)
+    assert list(data.dtype.names) == meta["columns"]
+    np.testing.assert_array_equal(data["com_z"], expected.com[:, 2])
+    np.testing.assert_array_equal(data["l_ankle_pitch_deflection"], expected.deflection[:, 0])
+    np.testing.assert_array_equal(data["left_contact"], expected.contact[:, 0].astype(float))
+    assert np.isnan(data["zmp_x"][~np.any(expected.contact, axis=1)]).all()  # empty where nothing is loaded
+
+
+@pytest.mark.parametrize("kind", ["link", "spring-aware"])
+def test_simulating_the_export_is_simulating_the_design(
+    kind: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The export's refs.csv and its motor columns in plan.csv carry everything the simulation needs."""
+    assert main(["export", "--preset", "default", "--out", str(tmp_path / "refs")]) == 0
+    assert main(["simulate", "--refs", str(tmp_path / "refs"), "--motor", kind, "--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    meta = json.loads((tmp_path / "sim.json").read_text())
+    expected = json.loads(json.dumps(_simulated(kind).summary.to_dict()))
+    assert meta["summary"] == expected  # bit for bit: the export holds the design's references exactly
+
+
+def test_the_export_holds_the_spring_aware_motor_references(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from core import load_export
+    from core.dynamics import motor_references
+
+    assert main(["export", "--preset", "default", "--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    data = load_export(tmp_path)
+    r, d = _design()
+    motors = motor_references(d.refs, d.dynamics, r, "spring-aware")
+    for c in r.compliant:
+        j = r.joint_names.index(c.name)
+        np.testing.assert_array_equal(data.plan[f"{c.name}_motor"], motors.positions[:, j])
+        np.testing.assert_array_equal(data.plan[f"{c.name}_motor_vel"], motors.velocities[:, j])
+        # θ_m = q + τ/K: the motor leads the link by −deflection.
+        np.testing.assert_allclose(
+            data.plan[f"{c.name}_motor"], data.joint_positions[:, j] - data.plan[f"{c.name}_deflection"], atol=1e-15
+        )
+
+
+def test_refs_with_design_options_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["simulate", "--refs", str(tmp_path), "--set", "hops=2"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "hop-designer simulate: --refs simulates an export as it is: leave out --preset, --params and --set"
+    )
+
+
+def test_sweep_says_why_a_point_is_infeasible_and_goes_on(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    png = tmp_path / "sweep.png"
+    assert main(["sweep", "--factors", "0.6,1", "--plot", str(png)]) == 0
+    out = capsys.readouterr().out
+    assert "   0.60   0.5070  infeasible: z_d = 0.360 m is below g/ω² = 0.967 m at δ₁ = 0.507 Hz" in out
+    assert "   1.00   0.8450   3 of 3" in out
+    assert "no ratio, no feasible design at 1.25 δ₁" in out
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
