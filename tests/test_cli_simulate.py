@@ -40,7 +40,7 @@ def test_simulate_prints_the_summary_and_writes_sim_csv_and_json(
     assert meta["summary"]["units"]["peak_grf"].startswith("N")
     assert meta["source"]["motor"] == "link" and meta["settings"]["spring_damping"] == 2.0
     data = np.genfromtxt(tmp_path / "sim.csv", delimiter=",", names=True)
-    assert list(data.dtype.names) == meta["columns"]
+    assert data.dtype.names is not None and list(data.dtype.names) == meta["columns"]
     np.testing.assert_array_equal(data["com_z"], expected.com[:, 2])
     np.testing.assert_array_equal(data["l_ankle_pitch_deflection"], expected.deflection[:, 0])
     np.testing.assert_array_equal(data["left_contact"], expected.contact[:, 0].astype(float))

@@ -105,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
         )
     deflection, energy = result.ratio("ankle_deflection"), result.ratio("ankle_energy")
     if math.isnan(deflection):
-        missing = [f"{f:g} δ₁" for f in (1.0, 1.25) if (p := result.point(f)) is None or p.summary is None]
+        missing = [f"{f:g} δ₁" for f in (1.0, 1.25) if (q := result.point(f)) is None or q.summary is None]
         print(f"resonant / non-resonant (δ₁ against 1.25 δ₁): no ratio, no feasible design at {' and '.join(missing)}")
     else:
         print(
