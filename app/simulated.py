@@ -28,6 +28,7 @@ from app.compute import DesignView
 from app.plots import TimeChart, _chart, _decimation
 from app.worker import LatestWorker, Request
 from core.dynamics import SimulationResult, simulate_design
+from core.dynamics.simulator import SimulationCancelled
 from robot.errors import HopDesignerError
 
 __all__ = ["SIM_COLOR", "SimulatedPlots", "SimulatedRobot", "Simulation"]
@@ -138,6 +139,7 @@ class Simulation:
         self.robot3d: SimulatedRobot | None = None
         self.plots: SimulatedPlots | None = None
         self.errors: list[BaseException] = []
+        self._stopping = False
         self.toggle.on_update(lambda _: self._on_toggle())
         self.worker: LatestWorker[DesignView] = LatestWorker(
             self._handle, self._on_error, settle_s=0.0, name="hop-designer-simulation"
@@ -183,8 +185,10 @@ class Simulation:
 
     def _handle(self, request: Request[DesignView]) -> None:
         view = request.payload
-        try:
-            result = simulate_design(view.design, self.robot)
+        try:  # given up between chunks as soon as a newer design (or stop) is waiting
+            result = simulate_design(view.design, self.robot, cancel=lambda: self.worker.pending or self._stopping)
+        except SimulationCancelled:
+            return
         except HopDesignerError as error:
             with self._lock:
                 if self.view is view:
@@ -228,7 +232,8 @@ class Simulation:
         return self.worker.wait_idle(timeout)
 
     def stop(self) -> None:
-        """Stop and join the simulation thread."""
+        """Stop and join the simulation thread (a running simulation gives up at its next chunk)."""
+        self._stopping = True
         self.worker.stop()
 
     @property

@@ -23,6 +23,7 @@ from core.dynamics import (
     simulate,
     simulate_design,
 )
+from core.dynamics.simulator import SimulationCancelled
 from core.pipeline import Design
 from robot._simulation import SIMULATION_FIELDS
 from robot.errors import InvalidParameter, RobotDescriptionError, SimulationError
@@ -274,3 +275,23 @@ def test_the_bundled_robot_documents_the_default_settings() -> None:
     text = _robot().description_path.read_text()
     for name in SIMULATION_FIELDS:
         assert f"\n{name} = " in text
+
+
+def test_chunks_change_nothing_and_a_cancel_stops_between_them(monkeypatch: pytest.MonkeyPatch) -> None:
+    import core.dynamics.simulator as simulator
+
+    d, r = _design(), _robot()
+    asked: list[int] = []
+
+    def second_time() -> bool:
+        asked.append(1)
+        return len(asked) > 1
+
+    with pytest.raises(SimulationCancelled, match="the simulation was cancelled"):
+        simulate_design(d, r, cancel=second_time)
+    assert len(asked) == 2
+    chunked = simulate_design(d, r)
+    monkeypatch.setattr(simulator, "CHUNK_STEPS", 10**9)  # the whole motion in one call of the C rollout
+    whole = simulate_design(d, r)
+    assert chunked.summary == whole.summary
+    np.testing.assert_array_equal(chunked.q, whole.q)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -77,7 +78,8 @@ def simulate_design(
     *,
     timestep: float = 0.0005,
     settings: SimulationSettings | None = None,
+    cancel: Callable[[], bool] | None = None,
 ) -> SimulationResult:
     """Simulate a design's references on the elastic robot (:func:`core.dynamics.simulator.simulate`)."""
     motors, planned = inputs_from_design(design, robot, kind)
-    return simulate(robot, motors, planned, timestep=timestep, settings=settings)
+    return simulate(robot, motors, planned, timestep=timestep, settings=settings, cancel=cancel)

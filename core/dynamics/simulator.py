@@ -15,6 +15,7 @@ carries more than :data:`CONTACT_FORCE`) and the contact flags.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -32,11 +33,17 @@ if TYPE_CHECKING:
     from core.dynamics.motor_refs import MotorReferences
     from robot import Robot, SimulationSettings
 
-__all__ = ["CONTACT_FORCE", "SimulationResult", "simulate", "start_configuration"]
+__all__ = ["CHUNK_STEPS", "CONTACT_FORCE", "SimulationCancelled", "SimulationResult", "simulate", "start_configuration"]
 
 FloatArray = NDArray[np.float64]
 #: Vertical force above which a foot counts as on the ground [N].
 CONTACT_FORCE = 1.0
+#: Steps per call of the C rollout; a ``cancel`` callback is asked between them (the results do not depend on it).
+CHUNK_STEPS = 1000
+
+
+class SimulationCancelled(SimulationError):
+    """The simulation was cancelled through its ``cancel`` callback (a newer request replaced it)."""
 
 
 @dataclass(frozen=True)
@@ -181,6 +188,7 @@ def simulate(
     clamp_feet: bool = False,
     fixed_base: bool = False,
     lift: float = 0.0,
+    cancel: Callable[[], bool] | None = None,
 ) -> SimulationResult:
     """Simulate the robot playing ``motors`` from rest, and compare it with ``planned``.
 
@@ -194,9 +202,11 @@ def simulate(
         clamp_feet: Weld the feet to the world where they start (validation).
         fixed_base: Hang the robot by its root link (validation).
         lift: Start this much above the floor [m] (validation: a drop).
+        cancel: Asked every :data:`CHUNK_STEPS` steps; when it returns True the simulation stops.
 
     Raises:
         SimulationError: Bad step, unreadable URDF, or a diverging simulation (non-finite state).
+        SimulationCancelled: ``cancel`` returned True.
     """
     rest = np.zeros(len(robot.joint_names))
     joints0 = motors.positions[0].copy()
@@ -218,10 +228,7 @@ def simulate(
     ctrl, _ = _controls(em, motors, times + 0.5 * timestep)  # each step holds its control: the midpoint
     _, theta = _controls(em, motors, times)
     data, state0 = _initial_state(em, q0)
-    # rollout records after each step the new state and the sensors of the state the step started from:
-    # sensors[k] belong to t_k, states[k] to t_(k+1); one step more than needed gives both at t_0 ... t_(n-1).
-    states, sensors = mujoco.rollout.rollout(em.model, data, state0, ctrl)
-    states, sensordata = states[0], sensors[0]
+    states, sensordata = _rollout(em, data, state0, ctrl, cancel)
     if not (np.all(np.isfinite(states)) and np.all(np.isfinite(sensordata))):
         raise SimulationError(
             f"the simulation diverged (non-finite state) at a step of {timestep:g} s; use a smaller one"
@@ -229,6 +236,29 @@ def simulate(
     nq = em.model.nq
     qpos = np.vstack((state0[None, 1 : 1 + nq], states[:-1, 1 : 1 + nq]))
     return _result(robot, em, motors, planned, times, qpos, sensordata, theta, q0)
+
+
+def _rollout(
+    em: ElasticModel, data: mujoco.MjData, state0: FloatArray, ctrl: FloatArray, cancel: Callable[[], bool] | None
+) -> tuple[FloatArray, FloatArray]:
+    """States and sensor values of the whole motion, in chunks of :data:`CHUNK_STEPS` (bit-identical to one call).
+
+    rollout records after each step the new state and the sensors of the state the step started from:
+    sensors[k] belong to t_k, states[k] to t_(k+1); one step more than needed gives both at t_0 ... t_(n-1).
+    The solver's warm start is carried from chunk to chunk, so chunking changes nothing.
+    """
+    states, sensors = [], []
+    state, warmstart = state0, None
+    for start in range(0, len(ctrl), CHUNK_STEPS):
+        if cancel is not None and cancel():
+            raise SimulationCancelled("the simulation was cancelled")
+        chunk_states, chunk_sensors = mujoco.rollout.rollout(
+            em.model, data, state, ctrl[start : start + CHUNK_STEPS], initial_warmstart=warmstart
+        )
+        states.append(chunk_states[0])
+        sensors.append(chunk_sensors[0])
+        state, warmstart = chunk_states[0, -1], data.qacc_warmstart.copy()
+    return np.vstack(states), np.vstack(sensors)
 
 
 def _result(
