@@ -27,12 +27,7 @@ def test_each_full_design_is_simulated_and_summarised(app: App) -> None:
     assert plots is not None
     simulated_grf = np.asarray(plots.grf.ys[2])
     assert np.all(np.isfinite(simulated_grf)) and np.max(simulated_grf) > app.robot.total_mass * 9.81
-
-
-def test_the_toggle_hides_the_simulated_robot(app: App) -> None:
-    sim = app.simulation
-    assert sim.wait_idle(30.0) and sim.robot3d is not None
-    sim.toggle.value = False
+    sim.toggle.value = False  # the checkbox hides and shows the simulated robot
     assert not sim.robot3d.frame.visible
     sim.toggle.value = True
     assert sim.robot3d.frame.visible
@@ -68,5 +63,5 @@ def _scene_payload(html: bytes) -> bytes:
 def test_the_replay_holds_the_simulated_robot(app: App) -> None:
     sim = app.simulation
     assert sim.wait_idle(30.0) and app.view is not None and sim.result is not None
-    assert b"/simulated" not in _scene_payload(replay_html(app.view, app.robot))
-    assert b"/simulated" in _scene_payload(replay_html(app.view, app.robot, simulated=sim.result))
+    assert b"/simulated" in _scene_payload(replay_html(app.view, app.robot, fps=5.0, simulated=sim.result))
+    assert b"/simulated" not in _scene_payload(replay_html(app.view, app.robot, fps=2.0))

@@ -47,7 +47,7 @@ def test_simulate_prints_the_summary_and_writes_sim_csv_and_json(
     assert np.isnan(data["zmp_x"][~np.any(expected.contact, axis=1)]).all()  # empty where nothing is loaded
 
 
-@pytest.mark.parametrize("kind", ["link", "spring-aware"])
+@pytest.mark.parametrize("kind", [pytest.param("link", marks=pytest.mark.slow), "spring-aware"])
 def test_simulating_the_export_is_simulating_the_design(
     kind: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
