@@ -116,6 +116,11 @@ class SimulatedPlots:
         for chart in self.charts:
             chart.draw_marker(marker_t)
 
+    def clear_simulated(self, marker_t: float) -> None:
+        """Blank the simulated series (they belong to another design); the others stay until redrawn."""
+        for chart in self.charts:
+            chart.set_data(chart.t, (*chart.ys[:-1], np.full(len(chart.t), np.nan)), marker_t)
+
 
 class Simulation:
     """The app's simulation: its own latest-wins worker, the toggle and the status line, the robot and plots.
@@ -165,11 +170,16 @@ class Simulation:
 
     def clear(self, why: str) -> None:
         """Forget the shown simulation (the design changed): hide the robot, say ``why``."""
+        line = f"simulated: – ({why})"
         with self._lock:
+            if self.view is None and self.line.content == line:
+                return  # already cleared: nothing to send while a slider is dragged
             self.view, self.result = None, None
-            self.line.content = f"simulated: – ({why})"
+            self.line.content = line
             if self.robot3d is not None:
                 self.robot3d.show(False)
+            if self.plots is not None:
+                self.plots.clear_simulated(self.marker_t)
 
     def draw_frame(self, t: float, markers: bool) -> None:
         """Pose the simulated robot at ``t`` [s], or (``markers``) move the charts' markers there. Under the app's lock."""

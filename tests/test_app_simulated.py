@@ -51,6 +51,7 @@ def test_an_infeasible_change_hides_the_simulated_robot(app: App) -> None:
     assert app.status.state.level == "infeasible"
     assert sim.result is None and not sim.robot3d.frame.visible
     assert sim.line.content == "simulated: – (infeasible design)"
+    assert sim.plots is not None and np.all(np.isnan(sim.plots.grf.ys[-1]))  # no simulated series of another design
 
 
 def _scene_payload(html: bytes) -> bytes:
