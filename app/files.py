@@ -239,7 +239,8 @@ class Files:
             return False
         self.replay_message.content = "Recording the replay…"
         sim = self.app.simulation
-        simulated = sim.result if sim.view is view else None  # only the shown design's own simulation
+        # The simulated robot when it is shown: the shown design's own simulation, with its checkbox ticked.
+        simulated = sim.result if sim.view is view and sim.toggle.value else None
         content = replay_html(view, self.app.robot, simulated=simulated)
         self._send(client, "hop_replay.html", content)
         self.replay_message.content = f"Replay: {len(content) / 1e6:.1f} MB, {view.duration:.2f} s of motion."

@@ -5,7 +5,8 @@ runs :func:`core.dynamics.simulate_design` (MuJoCo) off the drag path, newest de
 drawn only if its design is still the one shown; a drag preview or an infeasible change hides the previous
 result at once (it belongs to another design). What is shown:
 
-* the simulated robot, blue and translucent, beside the planned one (a checkbox hides it);
+* the simulated robot, blue and translucent, over the planned one, when its checkbox is ticked (off by default:
+  a second animated robot doubles the scene updates that software WebGL renders); the HTML replay then has it too;
 * four charts of planned, rigid-check and simulated vertical GRF, ZMP, largest spring deflection and total
   elastic energy;
 * one status line, e.g. "simulated: 3 of 3 flights, clearance 4–4 mm, l_knee_pitch 1.6° of 11.45°, ...".
@@ -136,7 +137,7 @@ class Simulation:
         self.robot = robot
         self._lock = lock
         self._flush = flush
-        self.toggle = gui.add_checkbox("Show the simulated robot", initial_value=True, hint="MuJoCo, series springs")
+        self.toggle = gui.add_checkbox("Show the simulated robot", initial_value=False, hint="MuJoCo, series springs")
         self.line = gui.add_markdown("simulated: –")
         self.view: DesignView | None = None  # the design whose simulation is wanted
         self.result: SimulationResult | None = None  # the simulation of ``view``, once done

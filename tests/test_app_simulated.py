@@ -8,7 +8,6 @@ import base64
 import numpy as np
 import zstandard
 
-from app.replay import replay_html
 from app.server import App
 from core.dynamics import simulate_design
 
@@ -22,15 +21,15 @@ def test_each_full_design_is_simulated_and_summarised(app: App) -> None:
     expected = simulate_design(view.design, app.robot).summary
     assert sim.result.summary == expected
     assert sim.line.content == expected.line() and sim.line.content.startswith("simulated: 3 of 3 flights")
-    assert sim.robot3d is not None and sim.robot3d.frame.visible
+    assert sim.robot3d is not None and not sim.robot3d.frame.visible  # off until asked for
     plots = sim.plots
     assert plots is not None
     simulated_grf = np.asarray(plots.grf.ys[2])
     assert np.all(np.isfinite(simulated_grf)) and np.max(simulated_grf) > app.robot.total_mass * 9.81
-    sim.toggle.value = False  # the checkbox hides and shows the simulated robot
-    assert not sim.robot3d.frame.visible
-    sim.toggle.value = True
+    sim.toggle.value = True  # the checkbox shows and hides the simulated robot
     assert sim.robot3d.frame.visible
+    sim.toggle.value = False
+    assert not sim.robot3d.frame.visible
 
 
 def test_a_drag_preview_clears_the_simulation_of_the_previous_design(app: App) -> None:
@@ -46,6 +45,8 @@ def test_a_drag_preview_clears_the_simulation_of_the_previous_design(app: App) -
 def test_an_infeasible_change_hides_the_simulated_robot(app: App) -> None:
     sim = app.simulation
     assert sim.wait_idle(30.0) and sim.robot3d is not None
+    sim.toggle.value = True
+    assert sim.robot3d.frame.visible
     app.controls.sliders["z_d"].value = 0.30  # below g/ω² at δ₁ = 0.845 Hz: infeasible
     assert app.wait_idle()
     assert app.status.state.level == "infeasible"
@@ -61,8 +62,10 @@ def _scene_payload(html: bytes) -> bytes:
     return zstandard.ZstdDecompressor().decompress(data[8:], max_output_size=int.from_bytes(data[:8], "little"))
 
 
-def test_the_replay_holds_the_simulated_robot(app: App) -> None:
+def test_the_files_tab_replay_has_the_simulated_robot_when_it_is_shown(app: App) -> None:
     sim = app.simulation
-    assert sim.wait_idle(30.0) and app.view is not None and sim.result is not None
-    assert b"/simulated" in _scene_payload(replay_html(app.view, app.robot, fps=5.0, simulated=sim.result))
-    assert b"/simulated" not in _scene_payload(replay_html(app.view, app.robot, fps=2.0))
+    assert sim.wait_idle(30.0)
+    sim.toggle.value = True
+    assert app.files.download_replay(None)
+    name, content = app.files.downloads[-1]
+    assert name == "hop_replay.html" and b"/simulated" in _scene_payload(content)
