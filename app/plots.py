@@ -1,5 +1,8 @@
 """The uPlot charts: CoM, ZMP against the polygon, vertical GRF, joint angles, springs, and the feasibility map.
 
+The ZMP, GRF, deflection and energy charts carry a last "simulated" series (the MuJoCo simulation of the design,
+:mod:`app.simulated`), NaN until the simulation is drawn with :meth:`Plots.draw_simulated`.
+
 Every time chart carries a vertical marker at the playback time, drawn as an extra series with two
 points at that time (uPlot's JSON configuration has no marker of its own).
 
@@ -19,12 +22,15 @@ import viser.uplot as up
 from numpy.typing import NDArray
 
 from app.compute import DesignView
+from core.dynamics import SimulationResult
 
 __all__ = ["FeasibilityMap", "Plots", "TimeChart"]
 
 _MAX_POINTS = 500
 _MARKER = up.Series(label="now", stroke="#888", width=1.5, spanGaps=False)
 _X_SCALE: dict[str, up.Scale] = {"x": {"time": False, "auto": True}}
+#: Colour of the simulated series.
+SIMULATED = "#1f9e89"
 
 Array = NDArray[np.float64]
 
@@ -143,27 +149,47 @@ class Plots:
         self.zmp = _chart(
             gui,
             "ZMP and support polygon",
-            (("zmp planned [m]", "#d62728"), ("zmp true [m]", "#1f3fd4"), ("back [m]", "#999"), ("front [m]", "#555")),
+            (
+                ("zmp planned [m]", "#d62728"),
+                ("zmp true [m]", "#1f3fd4"),
+                ("back [m]", "#999"),
+                ("front [m]", "#555"),
+                ("zmp simulated [m]", SIMULATED),
+            ),
             "x [m]",
             points=True,
             planned=1,
         )
-        self.grf = _chart(gui, "Vertical GRF", (("planned [N]", "#d62728"), ("true [N]", "#1f3fd4")), "N", planned=1)
+        self.grf = _chart(
+            gui,
+            "Vertical GRF",
+            (("planned [N]", "#d62728"), ("true [N]", "#1f3fd4"), ("simulated [N]", SIMULATED)),
+            "N",
+            planned=1,
+        )
         colors = ("#2ca02c", "#9467bd", "#ff7f0e")
         self.joints = _chart(
             gui, "Sagittal joints", tuple(zip([f"{n} [rad]" for n in sagittal_labels], colors, strict=True)), "rad"
         )
         self.trunk = _chart(gui, "Trunk pitch (from the references)", (("pitch [deg]", "#17becf"),), "deg")
-        self.springs = _chart(gui, "Spring deflection", (("max |deflection| [rad]", "#8c564b"),), "rad")
-        self.energy = _chart(gui, "Elastic energy", (("elastic energy [J]", "#e377c2"),), "J")
+        self.springs = _chart(
+            gui,
+            "Spring deflection",
+            (("max |deflection| [rad]", "#8c564b"), ("simulated [rad]", SIMULATED)),
+            "rad",
+        )
+        self.energy = _chart(
+            gui, "Elastic energy", (("elastic energy [J]", "#e377c2"), ("simulated [J]", SIMULATED)), "J"
+        )
         self.charts = (self.com, self.zmp, self.grf, self.joints, self.trunk, self.springs, self.energy)
         self.marker_t = 0.0
 
-    def draw(self, view: DesignView, marker_t: float) -> None:
-        """Draw every chart for ``view`` with the marker at ``marker_t`` [s]."""
+    def draw(self, view: DesignView, marker_t: float, simulated: SimulationResult | None = None) -> None:
+        """Draw every chart for ``view`` with the marker at ``marker_t`` [s] (and its simulation, if given)."""
         self.marker_t = marker_t
         s = view.samples
         idx = _decimation(len(s))
+        sim = _simulated_series(view, simulated, idx)
         t = s.t[idx]
         self.com.set_data(t, (s.com_x[idx], s.com_z[idx]), marker_t)
         back = np.where(s.in_contact, s.foot_x + view.params.sole_x[0], np.nan)[idx]
@@ -171,13 +197,13 @@ class Plots:
         dyn = view.dynamics
         zmp_true = np.asarray(dyn.zmp_x_true)[idx]
         grf_true = np.where(s.in_contact, np.asarray(dyn.grf_z_true), 0.0)[idx]  # no contact, no force
-        self.zmp.set_data(t, (s.zmp_x[idx], zmp_true, back, front), marker_t)
-        self.grf.set_data(t, (s.grf_z[idx], grf_true), marker_t)
+        self.zmp.set_data(t, (s.zmp_x[idx], zmp_true, back, front, sim[0]), marker_t)
+        self.grf.set_data(t, (s.grf_z[idx], grf_true, sim[1]), marker_t)
         sag = view.extra_arrays["q_sagittal"]
         self.joints.set_data(t, tuple(sag[idx, k] for k in range(3)), marker_t)
         arrays = view.extra_arrays
-        self.springs.set_data(t, (arrays["deflection_max"][idx],), marker_t)
-        self.energy.set_data(t, (arrays["elastic_energy"][idx],), marker_t)
+        self.springs.set_data(t, (arrays["deflection_max"][idx], sim[2]), marker_t)
+        self.energy.set_data(t, (arrays["elastic_energy"][idx], sim[3]), marker_t)
         pitch = np.degrees(np.asarray(view.refs.base, dtype=float)[:, 2])
         self.trunk.set_data(t, (pitch[np.minimum(idx, len(pitch) - 1)],), marker_t)
 
@@ -186,6 +212,37 @@ class Plots:
         self.marker_t = marker_t
         for chart in self.charts:
             chart.draw_marker(marker_t)
+
+    def draw_simulated(self, view: DesignView | None, simulated: SimulationResult | None) -> None:
+        """Replace the simulated series of the four charts by ``simulated`` of ``view`` (NaN when either is None).
+
+        Nothing is drawn when the charts do not show ``view``'s samples (another design was drawn since).
+        """
+        charts = (self.zmp, self.grf, self.springs, self.energy)
+        if view is None or simulated is None:
+            for chart in charts:
+                chart.set_data(chart.t, (*chart.ys[:-1], np.full(len(chart.t), np.nan)), self.marker_t)
+            return
+        idx = _decimation(len(view.samples))
+        if not np.array_equal(view.samples.t[idx], self.grf.t):
+            return
+        for chart, series in zip(charts, _simulated_series(view, simulated, idx), strict=True):
+            chart.set_data(chart.t, (*chart.ys[:-1], series), self.marker_t)
+
+
+def _simulated_series(
+    view: DesignView, simulated: SimulationResult | None, idx: NDArray[np.int64]
+) -> tuple[Array, Array, Array, Array]:
+    """ZMP x, vertical GRF, largest |deflection| and total energy of the simulation at ``idx`` (NaN without one)."""
+    if simulated is None or len(simulated.t) != len(view.samples):
+        nan = np.full(len(idx), np.nan)
+        return nan, nan, nan, nan
+    return (
+        simulated.zmp[idx, 0],
+        simulated.grf_z[idx],
+        np.max(np.abs(simulated.deflection), axis=1)[idx],
+        simulated.elastic_energy_total[idx],
+    )
 
 
 def _decimation(n: int) -> NDArray[np.int64]:

@@ -96,7 +96,7 @@ class App:
             self.status.add_derived_panel(server.gui)
         with tabs.add_tab("Plots", viser.Icon.CHART_LINE):
             self.plots = Plots(server.gui)
-            self.simulation.add_plots(server.gui)
+            self.simulation.add_plots(self.plots)
         with tabs.add_tab("Map", viser.Icon.MAP):
             self.feasibility = FeasibilityMap(server.gui)
         self.tabs = tabs
@@ -315,14 +315,13 @@ class App:
         with self.server.atomic():
             self.scene.draw_frame(view, index)
             s = view.samples
-            self.simulation.draw_frame(float(s.t[index]), markers=False)
+            self.simulation.draw_frame(float(s.t[index]))
             phase = self.scene.phase_label.text
             self.playback.phase.content = f"Phase: **{phase}** at t = {s.t[index]:.2f} s of {view.duration:.2f} s"
             now = time.perf_counter()
             if markers and (not self.playback.playing or now - self._last_marker > 0.2):
                 self._last_marker = now
                 self.plots.draw_marker(float(s.t[index]))
-                self.simulation.draw_frame(float(s.t[index]), markers=True)
 
     _last_marker = 0.0
 

@@ -7,8 +7,8 @@ result at once (it belongs to another design). What is shown:
 
 * the simulated robot, blue and translucent, over the planned one, when its checkbox is ticked (off by default:
   a second animated robot doubles the scene updates that software WebGL renders); the HTML replay then has it too;
-* four charts of planned, rigid-check and simulated vertical GRF, ZMP, largest spring deflection and total
-  elastic energy;
+* the simulated vertical GRF, ZMP, largest spring deflection and total elastic energy as the last series of the
+  planned / rigid-check charts (:meth:`app.plots.Plots.draw_simulated`);
 * one status line, e.g. "simulated: 3 of 3 flights, clearance 4–4 mm, l_knee_pitch 1.6° of 11.45°, ...".
 """
 
@@ -26,17 +26,16 @@ import viser
 from viser.extras import ViserUrdf
 
 from app.compute import DesignView
-from app.plots import TimeChart, _chart, _decimation
+from app.plots import Plots
 from app.worker import LatestWorker, Request
 from core.dynamics import SimulationResult, simulate_design
 from core.dynamics.simulator import SimulationCancelled
 from robot.errors import HopDesignerError
 
-__all__ = ["SIM_COLOR", "SimulatedPlots", "SimulatedRobot", "Simulation"]
+__all__ = ["SIM_COLOR", "SimulatedRobot", "Simulation"]
 
 #: The simulated robot's colour and opacity (RGBA, 0-1).
 SIM_COLOR = (0.15, 0.45, 0.95, 0.35)
-_SIM = "#1f9e89"
 
 
 class SimulatedRobot:
@@ -60,69 +59,6 @@ class SimulatedRobot:
         self.urdf.update_cfg(self.robot.urdf_cfg(q))
 
 
-class SimulatedPlots:
-    """Planned, rigid-check ("true") and simulated GRF, ZMP, deflection and energy on four charts."""
-
-    def __init__(self, gui: viser.GuiApi) -> None:
-        self.grf = _chart(
-            gui,
-            "Vertical GRF: simulated",
-            (("planned [N]", "#d62728"), ("rigid check [N]", "#1f3fd4"), ("simulated [N]", _SIM)),
-            "N",
-            planned=1,
-        )
-        self.zmp = _chart(
-            gui,
-            "ZMP: simulated",
-            (("planned [m]", "#d62728"), ("simulated [m]", _SIM)),
-            "x [m]",
-            points=True,
-            planned=1,
-        )
-        self.springs = _chart(
-            gui,
-            "Spring deflection: simulated",
-            (("rigid check max |θ| [rad]", "#8c564b"), ("simulated max |θ| [rad]", _SIM)),
-            "rad",
-        )
-        self.energy = _chart(
-            gui, "Elastic energy: simulated", (("rigid check [J]", "#e377c2"), ("simulated [J]", _SIM)), "J"
-        )
-        self.charts: tuple[TimeChart, ...] = (self.grf, self.zmp, self.springs, self.energy)
-
-    def draw(self, view: DesignView, result: SimulationResult | None, marker_t: float) -> None:
-        """Draw the charts for ``view``; the simulated series are NaN while there is no ``result``."""
-        s = view.samples
-        idx = _decimation(len(s))
-        t = s.t[idx]
-        dyn = view.dynamics
-        nan = np.full(len(idx), np.nan)
-        if result is not None and len(result.t) == len(s):
-            sim = (
-                result.grf_z[idx],
-                result.zmp[idx, 0],
-                np.max(np.abs(result.deflection), axis=1)[idx],
-                result.elastic_energy_total[idx],
-            )
-        else:
-            sim = (nan, nan, nan, nan)
-        grf_true = np.where(s.in_contact, np.asarray(dyn.grf_z_true), 0.0)[idx]
-        self.grf.set_data(t, (s.grf_z[idx], grf_true, sim[0]), marker_t)
-        self.zmp.set_data(t, (s.zmp_x[idx], sim[1]), marker_t)
-        self.springs.set_data(t, (view.extra_arrays["deflection_max"][idx], sim[2]), marker_t)
-        self.energy.set_data(t, (view.extra_arrays["elastic_energy"][idx], sim[3]), marker_t)
-
-    def draw_marker(self, marker_t: float) -> None:
-        """Move the playback marker of every chart to ``marker_t`` [s]."""
-        for chart in self.charts:
-            chart.draw_marker(marker_t)
-
-    def clear_simulated(self, marker_t: float) -> None:
-        """Blank the simulated series (they belong to another design); the others stay until redrawn."""
-        for chart in self.charts:
-            chart.set_data(chart.t, (*chart.ys[:-1], np.full(len(chart.t), np.nan)), marker_t)
-
-
 class Simulation:
     """The app's simulation: its own latest-wins worker, the toggle and the status line, the robot and plots.
 
@@ -143,7 +79,7 @@ class Simulation:
         self.result: SimulationResult | None = None  # the simulation of ``view``, once done
         self.marker_t = 0.0
         self.robot3d: SimulatedRobot | None = None
-        self.plots: SimulatedPlots | None = None
+        self.plots: Plots | None = None
         self.errors: list[BaseException] = []
         self._stopping = False
         self.toggle.on_update(lambda _: self._on_toggle())
@@ -155,9 +91,9 @@ class Simulation:
         """Add the translucent robot to the scene."""
         self.robot3d = SimulatedRobot(server, self.robot, urdf)
 
-    def add_plots(self, gui: viser.GuiApi) -> None:
-        """Add the four overlay charts (in the Plots tab)."""
-        self.plots = SimulatedPlots(gui)
+    def add_plots(self, plots: Plots) -> None:
+        """Draw the simulated series into the app's charts."""
+        self.plots = plots
 
     # ------------------------------------------------------------------ from the app (worker thread)
 
@@ -180,15 +116,11 @@ class Simulation:
             if self.robot3d is not None:
                 self.robot3d.show(False)
             if self.plots is not None:
-                self.plots.clear_simulated(self.marker_t)
+                self.plots.draw_simulated(None, None)
 
-    def draw_frame(self, t: float, markers: bool) -> None:
-        """Pose the simulated robot at ``t`` [s], or (``markers``) move the charts' markers there. Under the app's lock."""
+    def draw_frame(self, t: float) -> None:
+        """Pose the simulated robot at ``t`` [s] when it is shown. Call under the app's lock."""
         self.marker_t = t
-        if markers:
-            if self.plots is not None and self.view is not None:
-                self.plots.draw_marker(t)
-            return
         if self.result is not None and self.robot3d is not None and self.toggle.value:
             self.robot3d.draw(self.result, t)
 
@@ -216,7 +148,7 @@ class Simulation:
 
     def _draw_locked(self) -> None:
         if self.plots is not None and self.view is not None:
-            self.plots.draw(self.view, self.result, self.marker_t)
+            self.plots.draw_simulated(self.view, self.result)
         if self.robot3d is not None:
             shown = self.result is not None and bool(self.toggle.value)
             self.robot3d.show(shown)

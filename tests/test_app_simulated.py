@@ -24,7 +24,7 @@ def test_each_full_design_is_simulated_and_summarised(app: App) -> None:
     assert sim.robot3d is not None and not sim.robot3d.frame.visible  # off until asked for
     plots = sim.plots
     assert plots is not None
-    simulated_grf = np.asarray(plots.grf.ys[2])
+    simulated_grf = np.asarray(plots.grf.ys[-1])  # the GRF chart's last series
     assert np.all(np.isfinite(simulated_grf)) and np.max(simulated_grf) > app.robot.total_mass * 9.81
     sim.toggle.value = True  # the checkbox shows and hides the simulated robot
     assert sim.robot3d.frame.visible
