@@ -31,6 +31,9 @@ class Derived:
         derive: Which parameter was derived.
         given: The given (ignored) value of the derived parameter.
         duration: Length of the whole motion [s].
+        t_startup: Duration of the start-up [s] (derived unless given).
+        t_landing: Duration of the landing quintic [s] (derived unless given).
+        swing_height: Foot clearance at mid-flight [m] (derived unless given).
     """
 
     omega: float
@@ -45,6 +48,9 @@ class Derived:
     derive: str
     given: float
     duration: float
+    t_startup: float
+    t_landing: float
+    swing_height: float
 
     @property
     def note(self) -> str:

@@ -17,7 +17,7 @@ from typing import Any, Literal, cast
 
 from robot.errors import InvalidParameter
 
-__all__ = ["DERIVABLE", "MAX_HOPS", "PARAMETER_KEYS", "HopParams"]
+__all__ = ["DERIVABLE", "L_Y_MODES", "MAX_HOPS", "OPTIONAL", "PARAMETER_KEYS", "HopParams"]
 
 #: Most flight phases of one motion (a bound that keeps every plan and its 1 kHz references a few MB).
 MAX_HOPS = 100
@@ -26,6 +26,13 @@ MAX_HOPS = 100
 DERIVABLE: tuple[str, ...] = ("T_f", "z_d", "delta_1")
 
 Derive = Literal["T_f", "z_d", "delta_1"]
+LyMode = Literal["upright", "given"]
+
+#: How L_y is chosen: designed for an upright trunk, or the given knots (default none: L_y = 0).
+L_Y_MODES: tuple[str, ...] = ("upright", "given")
+
+#: Parameters whose None (the default) means "derived from the design"; ``--set KEY=none`` restores that.
+OPTIONAL: tuple[str, ...] = ("t_startup", "t_landing", "swing_height")
 
 
 @dataclass(frozen=True)
@@ -53,11 +60,17 @@ class HopParams:
         sole_x: Support polygon's x-range in the sole frame, (back, front) [m].
         zmp_margin: Distance to a sole edge below which the ZMP draws a warning [m].
         t_rest: Standing still before the start-up and after the landing [s].
-        t_startup: Duration of the start-up from rest into the first support phase [s].
-        t_landing: Duration of the landing from the bottom of the last compression to rest [s].
-        swing_height: Foot clearance at mid-flight [m].
+        t_startup: Duration of the start-up from rest into the first support phase [s]; None (the default)
+            derives it from the design (:func:`core.plan.ramps.ramp_duration`), a value overrides it.
+        t_landing: Duration of the landing from the bottom of the last compression to rest [s]; None derives it.
+        swing_height: Foot clearance at mid-flight [m]; None (the default) derives it from the flight's CoM
+            rise (:data:`core.plan.ramps.CLEARANCE_RATIO` of the apex), a value overrides it.
         L_y: Designated pitch angular momentum about the CoM, as (time [s], L_y [kg·m²/s]) knots,
-            linearly interpolated and held constant outside; empty means L_y = 0.
+            linearly interpolated and held constant outside; empty means L_y = 0. Used with
+            ``L_y_mode = "given"`` only.
+        L_y_mode: "upright" (the default): the pipeline designs L_y so that the trunk stays upright
+            (:mod:`core.refs.angular_momentum`); "given": the knots of ``L_y`` as they are (none: L_y = 0,
+            the paper's literal choice).
     """
 
     z0: float = 0.405
@@ -74,10 +87,11 @@ class HopParams:
     sole_x: tuple[float, float] = (-0.085, 0.085)
     zmp_margin: float = 0.01
     t_rest: float = 0.5
-    t_startup: float = 1.0
-    t_landing: float = 1.0
-    swing_height: float = 0.005
+    t_startup: float | None = None
+    t_landing: float | None = None
+    swing_height: float | None = None
     L_y: tuple[tuple[float, float], ...] = field(default=())
+    L_y_mode: LyMode = "upright"
 
     def __post_init__(self) -> None:
         """Validate types and ranges; raise :class:`InvalidParameter` naming the field."""
@@ -85,6 +99,8 @@ class HopParams:
             "z0", "z_d", "v_m", "t_mx", "T_f", "delta_1", "x0", "g", "mass",
             "zmp_margin", "t_rest", "t_startup", "t_landing", "swing_height",
         ):  # fmt: skip
+            if name in OPTIONAL and getattr(self, name) is None:
+                continue
             object.__setattr__(self, name, _real(name, getattr(self, name)))
         if isinstance(self.hops, bool) or not isinstance(self.hops, numbers.Integral):
             raise InvalidParameter(f"hops must be a whole number, got {self.hops!r}")
@@ -99,17 +115,17 @@ class HopParams:
         _positive("T_f", self.T_f, "s", skip=self.derive == "T_f")
         _positive("g", self.g, "m/s²")
         _positive("mass", self.mass, "kg")
-        _positive("t_startup", self.t_startup, "s")
-        _positive("t_landing", self.t_landing, "s")
+        _positive("t_startup", self.t_startup, "s", skip=self.t_startup is None)
+        _positive("t_landing", self.t_landing, "s", skip=self.t_landing is None)
         if not 0.0 < self.t_mx < 1.0:
             raise InvalidParameter(f"t_mx = {self.t_mx:.3f} must lie strictly between 0 and 1 (a fraction of T_s)")
         for name in ("t_rest", "swing_height", "zmp_margin"):
-            if getattr(self, name) < 0.0:
+            if getattr(self, name) is not None and getattr(self, name) < 0.0:
                 raise InvalidParameter(f"{name} = {getattr(self, name):.3f} must not be negative")
         for name, (lo, hi, unit) in _SANE.items():
             derived = name == self.derive
             value = getattr(self, name)
-            if not derived and not lo <= value <= hi:
+            if not derived and value is not None and not lo <= value <= hi:
                 raise InvalidParameter(f"{name} = {value:.4g} {unit} lies outside [{lo:g}, {hi:g}] {unit}")
         sole = tuple(self.sole_x) if isinstance(self.sole_x, tuple | list) else ()
         if len(sole) != 2:
@@ -129,6 +145,12 @@ class HopParams:
         if any(b <= a for a, b in itertools.pairwise(times)):
             raise InvalidParameter(f"L_y knot times must increase strictly, got {times}")
         object.__setattr__(self, "L_y", knots)
+        if self.L_y_mode not in L_Y_MODES:
+            raise InvalidParameter(f"L_y_mode = {self.L_y_mode!r} is not one of {', '.join(L_Y_MODES)}")
+        if knots and self.L_y_mode != "given":
+            raise InvalidParameter(
+                "L_y knots are given while L_y_mode = 'upright' designs L_y itself; set L_y_mode=given to use them"
+            )
 
     @property
     def omega(self) -> float:
@@ -179,13 +201,15 @@ class HopParams:
             raise InvalidParameter(f"expected KEY=VALUE, got {text!r}")
         if key not in PARAMETER_KEYS:
             raise InvalidParameter(f"unknown parameter {key}; valid keys: {', '.join(PARAMETER_KEYS)}")
-        if key == "derive":
+        if key in ("derive", "L_y_mode"):
             return key, raw
         if key == "hops":
             try:
                 return key, int(raw)
             except ValueError as error:
                 raise InvalidParameter(f"hops must be a whole number, got {raw!r}") from error
+        if key in OPTIONAL and raw.lower() in ("none", "auto", "derived"):
+            return key, None
         if key in ("sole_x", "L_y"):
             import json
 
@@ -230,6 +254,6 @@ def _real(name: str, value: object) -> float:
     return number
 
 
-def _positive(name: str, value: float, unit: str, *, skip: bool = False) -> None:
-    if not skip and value <= 0.0:
+def _positive(name: str, value: float | None, unit: str, *, skip: bool = False) -> None:
+    if not skip and value is not None and value <= 0.0:
         raise InvalidParameter(f"{name} = {value:.3f} {unit} must be positive")

@@ -97,7 +97,9 @@ def _support_rows(
     )
 
 
-def chain_designs(first: HorizontalDesign, p: HopParams, vd: VerticalDesign, t_mx: float) -> list[HorizontalDesign]:
+def chain_designs(
+    first: HorizontalDesign, p: HopParams, vd: VerticalDesign, t_mx: float, t_landing: float
+) -> list[HorizontalDesign]:
     """The horizontal designs of hops 2..N and of the landing, chained by momentum continuity.
 
     From hop 2 on each foothold puts X_zmp at the centre of the support polygon; the landing's foothold
@@ -114,29 +116,29 @@ def chain_designs(first: HorizontalDesign, p: HopParams, vd: VerticalDesign, t_m
     bottom_rel = hyperbolic(land.X_zmp, land.x0, land.xdot0, omega)
     x_b_rel, xdot_b_land, _ = state(bottom_rel, 0.5 * T_s, omega)
     beta = x_b_rel - land.X_zmp
-    X_land = centre - 0.5 * (beta + 0.5 * xdot_b_land * p.t_landing)
+    X_land = centre - 0.5 * (beta + 0.5 * xdot_b_land * t_landing)
     designs[-1] = horizontal_design(x0_for_zmp(X_land, land.v_m, omega, T_s, t_mx), land.v_m, omega, T_s, t_mx)
     return designs
 
 
-def add_startup(tl: Timeline, first: HorizontalDesign, p: HopParams, vd: VerticalDesign) -> CoMState:
+def add_startup(tl: Timeline, first: HorizontalDesign, p: HopParams, vd: VerticalDesign, t_startup: float) -> CoMState:
     """Rest, then the start-up quintic (C²) from standing still into the bottom of hop 1; return that bottom."""
     omega, half = vd.omega, 0.5 * vd.T_s
     x_row = hyperbolic(first.X_zmp, first.x0, first.xdot0, omega)
     z_row = hyperbolic(vd.z_star, p.z0, vd.zdot0, omega)
     xb, vxb, axb = state(x_row, half, omega)
     zb, vzb, azb = state(z_row, half, omega)
-    x_rest = xb - 0.5 * vxb * p.t_startup
+    x_rest = xb - 0.5 * vxb * t_startup
     tl.add(REST, p.t_rest, np.vstack([polynomial(x_rest), polynomial(p.z0), polynomial(0.0), polynomial(0.0)]), 0)
     startup_rows = np.vstack(
         [
-            quintic(x_rest, 0.0, 0.0, xb, vxb, axb, p.t_startup),
-            quintic(p.z0, 0.0, 0.0, zb, vzb, azb, p.t_startup),
+            quintic(x_rest, 0.0, 0.0, xb, vxb, axb, t_startup),
+            quintic(p.z0, 0.0, 0.0, zb, vzb, azb, t_startup),
             polynomial(0.0),
             polynomial(0.0),
         ]
     )
-    tl.add(STARTUP, p.t_startup, startup_rows, 0)
+    tl.add(STARTUP, t_startup, startup_rows, 0)
     return CoMState(xb, vxb, axb, zb, vzb, azb)
 
 
@@ -181,8 +183,8 @@ def add_flight(
     duration: float,
     foot: float,
     nxt: HorizontalDesign,
-    p: HopParams,
     vd: VerticalDesign,
+    clearance: float,
 ) -> float:
     """The ballistic flight after support phase ``k`` (its ``rows``, ``duration``); return the next foothold [m]."""
     omega, T_f = vd.omega, vd.T_f
@@ -192,9 +194,9 @@ def add_flight(
     flight_rows = np.vstack(
         [
             polynomial(end_x, end_vx),
-            polynomial(end_z, end_vz, -0.5 * p.g),
+            polynomial(end_z, end_vz, -0.5 * vd.g),
             quintic(foot, 0.0, 0.0, next_foot, 0.0, 0.0, T_f),
-            swing_bump(p.swing_height, T_f),
+            swing_bump(clearance, T_f),
         ]
     )
     tl.add(FLIGHT, T_f, flight_rows, k + 1, contact=False)
@@ -202,7 +204,7 @@ def add_flight(
 
 
 def add_landing(
-    tl: Timeline, k: int, design: HorizontalDesign, foot: float, p: HopParams, vd: VerticalDesign
+    tl: Timeline, k: int, design: HorizontalDesign, foot: float, p: HopParams, vd: VerticalDesign, t_landing: float
 ) -> HopSummary:
     """The landing on ``foot`` [m]: support dynamics from touch-down to the bottom, a quintic to rest, rest."""
     centre = 0.5 * (p.sole_x[0] + p.sole_x[1])
@@ -216,12 +218,12 @@ def add_landing(
     x_end = foot + 2.0 * centre - design.X_zmp
     landing_rows = np.vstack(
         [
-            quintic(end_x, end_vx, end_ax, x_end, 0.0, 0.0, p.t_landing),
-            quintic(end_z, end_vz, end_az, p.z0, 0.0, 0.0, p.t_landing),
+            quintic(end_x, end_vx, end_ax, x_end, 0.0, 0.0, t_landing),
+            quintic(end_z, end_vz, end_az, p.z0, 0.0, 0.0, t_landing),
             polynomial(foot),
             polynomial(0.0),
         ]
     )
-    tl.add(LANDING, p.t_landing, landing_rows, k + 1)
+    tl.add(LANDING, t_landing, landing_rows, k + 1)
     tl.add(REST, p.t_rest, np.vstack([polynomial(x_end), polynomial(p.z0), polynomial(foot), polynomial(0.0)]), 0)
     return summary

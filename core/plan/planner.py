@@ -30,6 +30,8 @@ on a dense grid; every condition that fails raises :class:`InfeasibleHop` with i
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from core.plan.hop_plan import Derived, HopPlan, HopSummary, PhaseInfo
@@ -46,6 +48,7 @@ from core.plan.phases import (
     add_support,
     chain_designs,
 )
+from core.plan.ramps import longest_ramp, ramp_durations, swing_height
 from core.plan.samples import PHASES, angular_momentum_profile
 from core.plan.support import VerticalDesign, derive_vertical, horizontal_design, speed_ratio, x0_for_zmp
 from core.plan.trajectory import PiecewiseTrajectory
@@ -54,7 +57,6 @@ from robot.errors import InfeasibleHop
 __all__ = ["Derived", "HopPlan", "HopSummary", "PhaseInfo", "plan_hop"]
 
 _CHECK_POINTS = 400
-_OVERSHOOT = 1e-3  # [m] start-up/landing CoM height above z0 that draws a warning
 
 
 def _check_zmp_inside(kind: str, X: float, foot: float, p: HopParams, hop: int) -> None:
@@ -88,23 +90,32 @@ def plan_hop(params: HopParams) -> HopPlan:
         _check_zmp_inside("hop", first.X_zmp, 0.0, p, 1)
     except InfeasibleHop as error:
         raise InfeasibleHop(str(error) + _hop1_zmp_hint(p, vd.T_s, vd.omega, t_mx)) from None
-    designs = chain_designs(first, p, vd, t_mx)
+    t_startup, t_landing = ramp_durations(p, vd)
+    clearance = swing_height(p, vd)
+    designs = chain_designs(first, p, vd, t_mx, t_landing)
     tl = Timeline()
-    bottom = add_startup(tl, first, p, vd)
+    bottom = add_startup(tl, first, p, vd, t_startup)
     summaries: list[HopSummary] = []
     foot = 0.0
     for k in range(p.hops):
         summary, rows, duration = add_support(tl, k, designs[k], foot, bottom if k == 0 else None, vd, p.z0)
         summaries.append(summary)
-        foot = add_flight(tl, k, rows, duration, foot, designs[k + 1], p, vd)
-    summaries.append(add_landing(tl, p.hops, designs[-1], foot, p, vd))
+        foot = add_flight(tl, k, rows, duration, foot, designs[k + 1], vd, clearance)
+    summaries.append(add_landing(tl, p.hops, designs[-1], foot, p, vd, t_landing))
     trajectory = PiecewiseTrajectory(tuple(tl.segments), vd.omega)
-    warnings = _check_plan(trajectory, summaries, p, vd, t_mx)
+    try:
+        warnings = _check_plan(trajectory, summaries, p, vd, t_mx)
+    except _RampFailure as error:
+        current = t_startup if error.duration == "t_startup" else t_landing
+        raise InfeasibleHop(str(error) + _ramp_advice(p, error.duration, current, longest_ramp(vd))) from None
     phases = tuple(PhaseInfo(PHASES[s.phase], s.t_start, s.t_end, s.hop) for s in tl.segments)
-    return HopPlan(p, _derived(p, vd, t_mx, trajectory.duration), tuple(summaries), phases, trajectory, warnings)
+    derived = _derived(p, vd, t_mx, trajectory.duration, (t_startup, t_landing, clearance))
+    return HopPlan(p, derived, tuple(summaries), phases, trajectory, warnings)
 
 
-def _derived(p: HopParams, vd: VerticalDesign, t_mx: float, duration: float) -> Derived:
+def _derived(
+    p: HopParams, vd: VerticalDesign, t_mx: float, duration: float, ramps: tuple[float, float, float]
+) -> Derived:
     given = {"T_f": p.T_f, "z_d": p.z_d, "delta_1": p.delta_1}[p.derive]
     return Derived(
         omega=vd.omega,
@@ -119,6 +130,9 @@ def _derived(p: HopParams, vd: VerticalDesign, t_mx: float, duration: float) -> 
         derive=p.derive,
         given=given,
         duration=duration,
+        t_startup=ramps[0],
+        t_landing=ramps[1],
+        swing_height=ramps[2],
     )
 
 
@@ -147,6 +161,14 @@ def _check_plan(
     return tuple(warnings)
 
 
+class _RampFailure(InfeasibleHop):
+    """A start-up or landing check failed; :func:`plan_hop` adds the advice that it has verified."""
+
+    def __init__(self, message: str, duration: str) -> None:
+        super().__init__(message)
+        self.duration = duration
+
+
 def _check_quintics(
     trajectory: PiecewiseTrajectory, summaries: list[HopSummary], p: HopParams, warnings: list[str]
 ) -> None:
@@ -155,35 +177,52 @@ def _check_quintics(
         if seg.phase not in (STARTUP, LANDING) or seg.coeffs[1, 8] != 0.0:  # the support-dynamics part
             continue
         name = "start-up" if seg.phase == STARTUP else "landing"
+        duration = "t_startup" if seg.phase == STARTUP else "t_landing"
+        length = seg.t_end - seg.t_start
         tt = np.linspace(seg.t_start, seg.t_end, _CHECK_POINTS)
         pos, _, acc, _ = trajectory.evaluate(tt)
         load = acc[:, 1] + p.g
         if np.min(load) <= 0.0:
             i = int(np.argmin(load))
-            raise InfeasibleHop(
+            raise _RampFailure(
                 f"the feet leave the ground in the {name} at t = {tt[i]:.3f} s (z'' = {acc[i, 1]:.2f} m/s² "
-                f"≤ −g); lengthen t_{'startup' if seg.phase == STARTUP else 'landing'}"
+                f"≤ −g) with {duration} = {length:.3f} s",
+                duration,
             )
         zmp_rel = pos[:, 0] - acc[:, 0] * pos[:, 1] / load - pos[:, 2]
         back, front = p.sole_x
         worst = int(np.argmax(np.maximum(back - zmp_rel, zmp_rel - front)))
         if not back <= zmp_rel[worst] <= front:
-            raise InfeasibleHop(
+            raise _RampFailure(
                 f"the ZMP leaves the support polygon [{back:.3f}, {front:.3f}] m in the {name}: "
-                f"{zmp_rel[worst]:.3f} m at t = {tt[worst]:.3f} s; lengthen "
-                f"t_{'startup' if seg.phase == STARTUP else 'landing'} or lower v_m"
+                f"{zmp_rel[worst]:.3f} m at t = {tt[worst]:.3f} s with {duration} = {length:.3f} s",
+                duration,
             )
         margin = float(np.min(np.minimum(zmp_rel - back, front - zmp_rel)))
         if margin < p.zmp_margin:
             warnings.append(f"ZMP margin in the {name} is {margin:.3f} m, below {p.zmp_margin:.3f} m")
-        top = float(np.max(pos[:, 1]))
-        if top > p.z0 + _OVERSHOOT:
-            duration = "t_startup" if seg.phase == STARTUP else "t_landing"
-            warnings.append(
-                f"the CoM rises to {top:.4f} m in the {name}, {1000 * (top - p.z0):.1f} mm above z0 = {p.z0:.3f} m "
-                f"(the bottom's acceleration ω²z_d − g = {acc[-1 if seg.phase == STARTUP else 0, 1]:.2f} m/s² "
-                f"is large for the stroke); a shorter {duration} avoids it"
-            )
+
+
+def _ramp_advice(p: HopParams, duration: str, current: float, longest: float) -> str:
+    """A change of the ramp's duration or of v_m that plans (tried here), or why there is none."""
+    for T in np.linspace(longest, 0.2 * current, 16):
+        T = math.floor(float(T) * 1000.0) / 1000.0
+        if T > 0.0 and abs(T - current) > 1e-3 and _plans(p.replace(**{duration: T})):
+            return f"; {duration} = {T:.3f} s avoids it"
+    if p.v_m != 0.0:
+        for factor in np.linspace(0.9, 0.0, 10):
+            v_m = round(float(factor) * p.v_m, 3)
+            if _plans(p.replace(v_m=v_m)):
+                return f"; v_m = {v_m:.3f} m/s (now {p.v_m:.3f} m/s) avoids it"
+    return f"; no {duration} up to {longest:.3f} s (beyond it the CoM rises above the hops) avoids it"
+
+
+def _plans(p: HopParams) -> bool:
+    try:
+        plan_hop(p)
+    except InfeasibleHop:
+        return False
+    return True
 
 
 def _check_angular_momentum(trajectory: PiecewiseTrajectory, p: HopParams) -> None:

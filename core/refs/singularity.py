@@ -116,7 +116,7 @@ def singular_message(
         duration = "t_startup" if phase == "startup" else "t_landing"
         return where + (
             f"the CoM overshoots z0 = {p.z0:.4f} m by {1000 * (heights[first] - p.z0):.1f} mm in the {phase} (the hops "
-            f"stay below {top:.4f} m): a shorter {duration} (now {getattr(p, duration):.3f} s) avoids it"
+            f"stay below {top:.4f} m): a shorter {duration} (now {getattr(plan.derived, duration):.3f} s) avoids it"
         )
     bound = p.z0 - (top - z_singular) - SINGULAR_MARGIN
     return where + (
@@ -170,12 +170,10 @@ def _advice(plan: HopPlan, s: PlanSamples, run: slice, phase: str, extreme: floa
         ground = s.foot_z[max(run.start - 1, 0)]  # the foothold the soles lift off
         rise, room = s.foot_z[run] - ground, s.com_z[run] - ground - low  # the swing bump is ∝ swing_height
         lifted = rise > 0.0
-        if p.swing_height > 0.0 and lifted.any():
-            bound = max(float(np.min(room[lifted] / rise[lifted])) * p.swing_height, 0.0)
-            return (
-                f"lower swing_height (now {p.swing_height:.4f} m, the soles' rise in flight) to at most ≈{bound:.4f} m"
-            )
-        return f"lower swing_height (now {p.swing_height:.4f} m, the soles' rise in flight)"
+        if plan.derived.swing_height > 0.0 and lifted.any():
+            bound = max(float(np.min(room[lifted] / rise[lifted])) * plan.derived.swing_height, 0.0)
+            return f"lower swing_height (now {plan.derived.swing_height:.4f} m, the soles' rise in flight) to at most ≈{bound:.4f} m"
+        return f"lower swing_height (now {plan.derived.swing_height:.4f} m, the soles' rise in flight)"
     if extreme < low:
         return f"raise z_d (now {p.z_d:.4f} m) by at least {1000 * (low - extreme):.1f} mm"
     heights = s.com_z - s.foot_z
@@ -185,10 +183,10 @@ def _advice(plan: HopPlan, s: PlanSamples, run: slice, phase: str, extreme: floa
         duration = "t_startup" if phase == "startup" else "t_landing"
         return (
             f"the CoM overshoots z0 = {p.z0:.4f} m by {1000 * (extreme - p.z0):.1f} mm in the {phase} (the hops stay "
-            f"below {top:.4f} m): a shorter {duration} (now {getattr(p, duration):.3f} s) avoids it"
+            f"below {top:.4f} m): a shorter {duration} (now {getattr(plan.derived, duration):.3f} s) avoids it"
         )
     bound = p.z0 - (extreme - high) - SINGULAR_MARGIN
-    swing = f", or raise swing_height (now {p.swing_height:.4f} m)" if phase == "flight" else ""
+    swing = f", or raise swing_height (now {plan.derived.swing_height:.4f} m)" if phase == "flight" else ""
     return (
         f"lower z0 below ≈{bound:.4f} m (now {p.z0:.4f} m: the straight leg at {high:.4f} m, margin "
         f"{1000 * SINGULAR_MARGIN:.0f} mm){swing}"
