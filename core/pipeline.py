@@ -9,15 +9,28 @@ import numpy as np
 
 from core.dynamics.rigid import DynamicsCheck, check_dynamics
 from core.plan.params import HopParams
-from core.plan.planner import HopPlan, plan_hop
+from core.plan.planner import HopPlan, plan_hop, with_L_y
 from core.plan.robot_presets import for_robot
+from core.refs.angular_momentum import AngularMomentumDesign, design_angular_momentum
 from core.refs.joint_refs import JointReferences, Method, compute_joint_references
+from core.verdict import (
+    VERDICTS,
+    FlightClearance,
+    TrunkPitch,
+    WorstLimit,
+    flight_clearances,
+    trunk_pitch,
+    worst_limit,
+)
 from robot.errors import JointLimitExceeded
 
 if TYPE_CHECKING:
     from robot import Robot
 
-__all__ = ["Design", "design_hop", "format_report"]
+__all__ = ["MIN_CLEARANCE_RATIO", "Design", "design_hop", "format_report", "verdict_of"]
+
+#: Least clearance of a flight, as a share of the CoM's rise, below which a warning says so [-].
+MIN_CLEARANCE_RATIO = 0.5
 
 
 @dataclass(frozen=True)
@@ -31,6 +44,12 @@ class Design:
         dynamics: The true-dynamics check.
         warnings: Every non-fatal finding: the planner's, each limit violation, the dynamics'.
         report: The feasibility report, as printed by ``hop-designer check``.
+        verdict: "feasible", "feasible with warnings" or "exceeds limits" (:data:`core.verdict.VERDICTS`).
+        worst_limit: The limit exceeded by the largest ratio (position, speed, torque or spring deflection), or None.
+        clearances: The soles' clearance of every flight against the CoM's rise (by forward kinematics).
+        trunk: The trunk pitch in support and flight and at every touch-down [deg].
+        L_y_mode: "upright" (L_y designed for an upright trunk) or "given" (the parameters' knots; none: 0).
+        angular_momentum: The designed L_y profile (``L_y_mode`` "upright"), else None.
     """
 
     params: HopParams
@@ -39,22 +58,38 @@ class Design:
     dynamics: DynamicsCheck
     warnings: tuple[str, ...]
     report: str
+    verdict: str
+    worst_limit: WorstLimit | None
+    clearances: tuple[FlightClearance, ...]
+    trunk: TrunkPitch
+    L_y_mode: str
+    angular_momentum: AngularMomentumDesign | None
 
     @property
     def within_limits(self) -> bool:
-        """Whether no joint limit is broken and every spring stays within its allowed deflection."""
-        d = self.dynamics
-        return not self.refs.limit_violations and bool(np.all(d.max_abs_deflection <= d.max_deflection_allowed))
+        """Whether no joint position, speed or torque limit is broken and every spring stays within its deflection."""
+        return self.worst_limit is None
 
 
-def format_report(plan: HopPlan, refs: JointReferences, dyn: DynamicsCheck, warnings: tuple[str, ...]) -> str:
-    """Return the feasibility report: derived values, accuracy, true dynamics, then the warnings."""
+def format_report(
+    plan: HopPlan,
+    refs: JointReferences,
+    dyn: DynamicsCheck,
+    warnings: tuple[str, ...],
+    worst: WorstLimit | None = None,
+    clearances: tuple[FlightClearance, ...] = (),
+    trunk: TrunkPitch | None = None,
+) -> str:
+    """Return the feasibility report: derived values, accuracy, true dynamics, trunk and flights, then the verdict."""
     d = plan.derived
     lines = [
         f"derived: ω = {d.omega:.4f} rad/s, ż₀ = {d.zdot0:.4f} m/s, T_s = {d.T_s:.4f} s, T_f = {d.T_f:.4f} s, "
         f"z_d = {d.z_d:.4f} m, δ₁ = {d.delta_1:.4f} Hz, g/ω² = {d.z_star:.4f} m, apex = {d.apex * 1000:.2f} mm, "
         f"duration = {d.duration:.3f} s",
         f"  {d.note}",
+        f"start-up {d.t_startup:.3f} s, landing {d.t_landing:.3f} s, swing height {1000 * d.swing_height:.1f} mm "
+        f"({'given' if plan.params.t_startup is not None else 'derived'} start-up, "
+        f"{'given' if plan.params.swing_height is not None else 'derived'} swing)",
         "X_zmp per hop [m, sole frame]: " + ", ".join(f"{h.kind} {h.index}: {h.X_zmp_in_sole:+.4f}" for h in plan.hops),
         f"joint references ({refs.method}, {refs.rate_hz:g} Hz, {len(refs)} samples): CoM error max "
         f"{refs.com_error_max:.2e} m, support sole error max {refs.sole_error_max:.2e} m, swing error max "
@@ -71,9 +106,34 @@ def format_report(plan: HopPlan, refs: JointReferences, dyn: DynamicsCheck, warn
             )
         ),
     ]
-    lines.append("feasible" if not warnings else f"feasible with {len(warnings)} warning(s):")
+    if trunk is not None:
+        lines.append(
+            f"trunk pitch (L_y {plan.params.L_y_mode}): support [{trunk.support[0]:+.1f}, {trunk.support[1]:+.1f}]°, "
+            f"flight [{trunk.flight[0]:+.1f}, {trunk.flight[1]:+.1f}]°, touch-downs within {trunk.drift:.2f}°"
+        )
+    if clearances:
+        lines.append(
+            "clearance per flight [mm, × the CoM's rise]: "
+            + ", ".join(f"{c.hop}: {1000 * c.clearance:.1f} ({c.ratio:.2f}×)" for c in clearances)
+        )
+    lines.append(verdict_line(warnings, worst))
     lines += [f"  - {w}" for w in warnings]
     return "\n".join(lines)
+
+
+def verdict_of(warnings: tuple[str, ...], worst: WorstLimit | None) -> str:
+    """The verdict: "exceeds limits" with a worst limit, else "feasible with warnings" or "feasible"."""
+    if worst is not None:
+        return VERDICTS[2]
+    return VERDICTS[1] if warnings else VERDICTS[0]
+
+
+def verdict_line(warnings: tuple[str, ...], worst: WorstLimit | None) -> str:
+    """The report's verdict line."""
+    verdict = verdict_of(warnings, worst)
+    if worst is not None:
+        return f"{verdict}: {worst} ({len(warnings)} warning(s)):"
+    return verdict if not warnings else f"{verdict} ({len(warnings)}):"
 
 
 def design_hop(
@@ -97,11 +157,27 @@ def design_hop(
     """
     params = for_robot(params, robot)
     plan = plan_hop(params)
+    am = None
+    if params.L_y_mode == "upright":
+        am = design_angular_momentum(plan, robot)
+        plan = with_L_y(plan, am.knots)
     refs = compute_joint_references(plan, robot, rate_hz, method)
     dyn = check_dynamics(plan, refs, robot)
     warnings = tuple(plan.warnings) + tuple(str(v) for v in refs.limit_violations) + tuple(dyn.warnings)
-    design = Design(params, plan, refs, dyn, warnings, format_report(plan, refs, dyn, warnings))
-    if strict and not design.within_limits:
-        problems = [str(v) for v in refs.limit_violations] + [w for w in dyn.warnings if "beyond its allowed" in w]
-        raise JointLimitExceeded(f"{problems[0]} ({len(problems)} limit problem(s) in all; see `hop-designer check`)")
+    clearances = flight_clearances(plan, refs)
+    warnings += tuple(
+        f"flight {c.hop}: the soles rise {1000 * c.clearance:.1f} mm, {c.ratio:.2f}× the CoM's rise of "
+        f"{1000 * c.com_rise:.1f} mm (below {MIN_CLEARANCE_RATIO}×: a shuffle more than a hop)"
+        for c in clearances
+        if c.ratio < MIN_CLEARANCE_RATIO
+    )
+    worst, trunk = worst_limit(robot, refs, dyn), trunk_pitch(plan, refs)
+    report = format_report(plan, refs, dyn, warnings, worst, clearances, trunk)
+    verdict = verdict_of(warnings, worst)
+    design = Design(params, plan, refs, dyn, warnings, report, verdict, worst, clearances, trunk, params.L_y_mode, am)
+    if strict and worst is not None:
+        problems = [str(v) for v in refs.limit_violations] + [w for w in dyn.warnings if "beyond its" in w]
+        raise JointLimitExceeded(
+            f"exceeds limits: {worst} ({max(len(problems), 1)} limit problem(s) in all; see `hop-designer check`)"
+        )
     return design

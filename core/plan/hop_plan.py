@@ -112,6 +112,9 @@ class HopPlan:
         phases: The phase table.
         trajectory: The piecewise analytic CoM and foot trajectory.
         warnings: Non-fatal findings (small ZMP margins, growing speed).
+        L_y_knots: The designated pitch angular momentum about the CoM that sampling uses, as (time [s],
+            L_y [kg·m²/s]) knots (linear between knots): the given ``params.L_y``, or the profile that
+            :func:`core.refs.angular_momentum.design_angular_momentum` designed (:func:`core.plan.planner.with_L_y`).
     """
 
     params: HopParams
@@ -120,6 +123,7 @@ class HopPlan:
     phases: tuple[PhaseInfo, ...]
     trajectory: PiecewiseTrajectory
     warnings: tuple[str, ...]
+    L_y_knots: tuple[tuple[float, float], ...] = ()
 
     @property
     def duration(self) -> float:

@@ -30,6 +30,7 @@ on a dense grid; every condition that fails raises :class:`InfeasibleHop` with i
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -54,7 +55,7 @@ from core.plan.support import VerticalDesign, derive_vertical, horizontal_design
 from core.plan.trajectory import PiecewiseTrajectory
 from robot.errors import InfeasibleHop
 
-__all__ = ["Derived", "HopPlan", "HopSummary", "PhaseInfo", "plan_hop"]
+__all__ = ["Derived", "HopPlan", "HopSummary", "PhaseInfo", "plan_hop", "with_L_y"]
 
 _CHECK_POINTS = 400
 
@@ -110,7 +111,17 @@ def plan_hop(params: HopParams) -> HopPlan:
         raise InfeasibleHop(str(error) + _ramp_advice(p, error.duration, current, longest_ramp(vd))) from None
     phases = tuple(PhaseInfo(PHASES[s.phase], s.t_start, s.t_end, s.hop) for s in tl.segments)
     derived = _derived(p, vd, t_mx, trajectory.duration, (t_startup, t_landing, clearance))
-    return HopPlan(p, derived, tuple(summaries), phases, trajectory, warnings)
+    return HopPlan(p, derived, tuple(summaries), phases, trajectory, warnings, p.L_y)
+
+
+def with_L_y(plan: HopPlan, knots: tuple[tuple[float, float], ...]) -> HopPlan:
+    """Return ``plan`` with a designated L_y profile (knots (time [s], L_y [kg·m²/s]), times increasing).
+
+    Raises:
+        InfeasibleHop: L_y is not 0 at rest or changes in flight.
+    """
+    _check_angular_momentum(plan.trajectory, knots)
+    return dataclasses.replace(plan, L_y_knots=tuple(knots))
 
 
 def _derived(
@@ -154,7 +165,7 @@ def _check_plan(
         if margin < p.zmp_margin:
             warnings.append(f"ZMP margin of {s.kind} {s.index} is {margin:.3f} m, below {p.zmp_margin:.3f} m")
     _check_quintics(trajectory, summaries, p, warnings)
-    _check_angular_momentum(trajectory, p)
+    _check_angular_momentum(trajectory, p.L_y)
     if abs(p.t_mx - 0.5) > 1e-12 and p.hops > 1 and summaries[0].xdot0 != 0.0:
         ratio = speed_ratio(vd.omega, vd.T_s, t_mx)
         warnings.append(f"t_mx = {p.t_mx:.3f} ≠ 0.5: the forward speed changes by ×{ratio:.3f} per hop")
@@ -225,16 +236,17 @@ def _plans(p: HopParams) -> bool:
     return True
 
 
-def _check_angular_momentum(trajectory: PiecewiseTrajectory, p: HopParams) -> None:
+def _check_angular_momentum(trajectory: PiecewiseTrajectory, knots: tuple[tuple[float, float], ...]) -> None:
     """Refuse a designated L_y that is not 0 at rest or that changes in flight (no external moment there)."""
-    if not p.L_y:
+    if not knots:
         return
+    times = np.array([k[0] for k in knots])
     for seg in trajectory.segments:
         if seg.phase not in (REST, FLIGHT):
             continue
-        tt = np.unique(np.concatenate([np.linspace(seg.t_start, seg.t_end, 50), [k[0] for k in p.L_y]]))
-        tt = tt[(tt >= seg.t_start) & (tt <= seg.t_end)]
-        L_y, L_y_dot = angular_momentum_profile(p.L_y, tt)
+        inside = times[(times >= seg.t_start) & (times <= seg.t_end)]
+        tt = np.unique(np.concatenate([np.linspace(seg.t_start, seg.t_end, 50), inside]))
+        L_y, L_y_dot = angular_momentum_profile(knots, tt)
         if seg.phase == REST and np.any(L_y != 0.0):
             i = int(np.argmax(np.abs(L_y)))
             raise InfeasibleHop(

@@ -96,7 +96,7 @@ class Sampleable(Protocol):
 
     @property
     def params(self) -> HopParams:
-        """The design (g [m/s²], mass [kg], L_y knots)."""
+        """The design (g [m/s²], mass [kg])."""
         ...
 
     @property
@@ -107,6 +107,11 @@ class Sampleable(Protocol):
     @property
     def duration(self) -> float:
         """Length of the motion [s]."""
+        ...
+
+    @property
+    def L_y_knots(self) -> tuple[tuple[float, float], ...]:
+        """The designated L_y as (time [s], L_y [kg·m²/s]) knots."""
         ...
 
 
@@ -141,7 +146,7 @@ def sample_plan(plan: Sampleable, rate_hz: float | None, t: FloatArray | None = 
     load = acc[:, 1] + g
     with np.errstate(divide="ignore", invalid="ignore"):
         zmp = np.where(contact, pos[:, 0] - acc[:, 0] * pos[:, 1] / load, np.nan)
-    L_y, L_y_dot = angular_momentum_profile(plan.params.L_y, t)
+    L_y, L_y_dot = angular_momentum_profile(plan.L_y_knots, t)
     arrays: dict[str, np.ndarray] = {
         "t": np.array(t, dtype=float),
         "phase": phase,

@@ -89,6 +89,7 @@ class JointReferences:
         v_sag: (N, 3) their velocities [rad/s].
         in_contact: (N,) whether the soles are planned on the ground.
         com: (N, 2) CoM (x, z) [m] of the exported references by forward kinematics.
+        soles: (N, 2, 2) (left, right) sole frame (x, z) [m] of the references by forward kinematics.
         com_error_max: Largest CoM distance from the plan over the whole motion [m].
         sole_error_max: Largest distance of either sole from its foothold in support [m].
         swing_error_max: Largest distance of either sole from the planned swing in flight [m].
@@ -114,6 +115,7 @@ class JointReferences:
     v_sag: FloatArray
     in_contact: NDArray[np.bool_]
     com: FloatArray
+    soles: FloatArray
     com_error_max: float
     sole_error_max: float
     swing_error_max: float
@@ -158,7 +160,7 @@ def _check_converged(
         raise failure(plan, robot, sm, s, Q, X, k, None, reason)
 
 
-def _initial(plan: HopPlan, robot: Robot, sm: SagittalModel, X0: FloatArray) -> FloatArray:
+def initial_configuration(robot: Robot, sm: SagittalModel, X0: FloatArray) -> FloatArray:
     """Return q_red at t = 0 from the robot's inverse kinematics at rest (soles flat on the foothold)."""
     q_sag = robot.inverse_kinematics(X0[0] - X0[3], X0[1] - X0[4], trunk_pitch=0.0)
     q = robot.configuration(q_sag)
@@ -207,7 +209,7 @@ def compute_joint_references(
     n, m, zeros = len(s), sm.mass, np.zeros(len(s))
     H = np.column_stack((s.com_vx, s.com_vz, s.L_y / m, s.foot_vx, s.foot_vz, zeros))
     X = np.column_stack((s.com_x, s.com_z, zeros, s.foot_x, s.foot_z, zeros))
-    q0 = _initial(plan, robot, sm, X[0])
+    q0 = initial_configuration(robot, sm, X[0])
     feedback = method == "feedback"
     Q, V, Kt, delta, done = integrate(sm, H, X, q0, 1.0 / rate_hz, feedback, _predictor_misses(s))
     cond = condition_numbers(Kt[:done], float(s.com_z[0] - s.foot_z[0]))
@@ -282,6 +284,7 @@ def _assemble(
         v_sag=sm.q_sag(V),
         in_contact=contact,
         com=com,
+        soles=soles,
         com_error_max=float(com_error.max()),
         sole_error_max=float(sole_error[contact].max()) if contact.any() else 0.0,
         swing_error_max=float(sole_error[~contact].max()) if (~contact).any() else 0.0,
