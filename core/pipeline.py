@@ -11,7 +11,7 @@ from core.dynamics.rigid import DynamicsCheck, check_dynamics
 from core.plan.params import HopParams
 from core.plan.planner import HopPlan, plan_hop, with_L_y
 from core.plan.robot_presets import for_robot
-from core.refs.angular_momentum import AngularMomentumDesign, design_angular_momentum
+from core.refs.angular_momentum import FLIGHT_BOUND, SUPPORT_BOUND, AngularMomentumDesign, design_angular_momentum
 from core.refs.joint_refs import JointReferences, Method, compute_joint_references
 from core.verdict import (
     VERDICTS,
@@ -136,6 +136,17 @@ def verdict_line(warnings: tuple[str, ...], worst: WorstLimit | None) -> str:
     return verdict if not warnings else f"{verdict} ({len(warnings)}):"
 
 
+def _trunk_warnings(trunk: TrunkPitch) -> tuple[str, ...]:
+    out = []
+    for where, (lo, hi), bound in (("support", trunk.support, SUPPORT_BOUND), ("flight", trunk.flight, FLIGHT_BOUND)):
+        worst = max(abs(lo), abs(hi))
+        if worst > np.degrees(bound) + 0.05:
+            out.append(
+                f"the trunk pitches {worst:.1f}° in {where}, beyond ±{np.degrees(bound):.0f}° of its nominal pitch"
+            )
+    return tuple(out)
+
+
 def design_hop(
     params: HopParams, robot: Robot, rate_hz: float = 1000.0, method: Method = "feedback", strict: bool = False
 ) -> Design:
@@ -172,6 +183,7 @@ def design_hop(
         if c.ratio < MIN_CLEARANCE_RATIO
     )
     worst, trunk = worst_limit(robot, refs, dyn), trunk_pitch(plan, refs)
+    warnings += _trunk_warnings(trunk)
     report = format_report(plan, refs, dyn, warnings, worst, clearances, trunk)
     verdict = verdict_of(warnings, worst)
     design = Design(params, plan, refs, dyn, warnings, report, verdict, worst, clearances, trunk, params.L_y_mode, am)

@@ -186,8 +186,10 @@ def _leg(side: str, y_sign: float) -> tuple[list[str], list[Joint]]:
     joints = [
         Joint(f"{p}_hip_yaw", "pelvis", f"{p}_hip_yaw_link", (0, s * HIP_Y, HIP_YAW_Z), "z", -0.6, 0.6, 40, 6),
         Joint(f"{p}_hip_roll", f"{p}_hip_yaw_link", f"{p}_hip_roll_link", (0, 0, HIP_ROLL_Z), "x", -0.5, 0.5, 60, 6),
-        Joint(f"{p}_hip_pitch", f"{p}_hip_roll_link", f"{p}_thigh_link", (0, 0, 0), "y", -2.0, 0.6, 80, 7),
-        Joint(f"{p}_knee_pitch", f"{p}_thigh_link", f"{p}_shank_link", (0, 0, -UPPER_LEG), "y", 0.0, 2.3, 80, 8),
+        # Hip pitch 17 and knee 10 rad/s (were 7 and 8, our assumptions: Table I gives no speeds): the paper's
+        # experiment, which the robot performed (§IV), needs 16.4 and 9.2 rad/s here; see robot.toml.
+        Joint(f"{p}_hip_pitch", f"{p}_hip_roll_link", f"{p}_thigh_link", (0, 0, 0), "y", -2.0, 0.6, 80, 17),
+        Joint(f"{p}_knee_pitch", f"{p}_thigh_link", f"{p}_shank_link", (0, 0, -UPPER_LEG), "y", 0.0, 2.3, 80, 10),
         Joint(f"{p}_ankle_pitch", f"{p}_shank_link", f"{p}_ankle_link", (0, 0, -LOWER_LEG), "y", -1.2, 0.75, 60, 8),
         Joint(f"{p}_ankle_roll", f"{p}_ankle_link", f"{p}_foot_link", (0, 0, 0), "x", -0.5, 0.5, 40, 6),
     ]

@@ -1,4 +1,8 @@
-"""Named parameter sets: the paper's experiment, a feasible default, and the non-resonant comparison."""
+"""Named parameter sets: the paper's experiment (literal and at the model's δ₁), a default, the non-resonant comparison.
+
+The default robot's model δ₁ (``hop-designer resonance``): 1.1205 Hz at the paper's posture (z0 0.36 m, x0 0.005 m),
+1.0396 Hz at the default's z0 = 0.38 m.
+"""
 
 from __future__ import annotations
 
@@ -12,16 +16,21 @@ from robot.errors import InvalidParameter
 __all__ = ["PRESETS", "preset"]
 
 _PAPER: dict[str, Any] = {"z0": 0.36, "x0": 0.005, "z_d": 0.30, "v_m": 0.08, "T_f": 0.15, "delta_1": 0.845, "hops": 2}
+#: The paper's experiment (§IV: 3 hops) at the default robot's model δ₁ at its posture, T_f derived.
+_PAPER_MODEL: dict[str, Any] = {**_PAPER, "delta_1": 1.1205, "hops": 3}
 
 #: Preset name → parameter overrides on top of :class:`HopParams`' defaults.
 PRESETS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
     {
         # As published (§IV): infeasible under eq. (10), since g/ω² = 0.348 m > z_d at δ₁ = 0.845 Hz.
         "paper": MappingProxyType(_PAPER),
-        # A feasible hop at the identified δ₁ = 0.845 Hz: the app opens with it.
-        "default": MappingProxyType({}),
-        # The paper's comparison: the same design at 1.25 δ₁ (§IV, Fig. 8).
-        "non-resonant": MappingProxyType({**_PAPER, "delta_1": 1.25 * 0.845}),
+        # A forward hop at the default robot's model δ₁ (1.0396 Hz at z0 = 0.38 m) with a visible flight
+        # (T_f = 0.122 s derived, 12 mm apex): the app opens with it.
+        "default": MappingProxyType({"z0": 0.38, "z_d": 0.349, "v_m": 0.05, "delta_1": 1.0396}),
+        # The paper's experiment at the model's δ₁ = 1.1205 Hz (its posture), T_f derived.
+        "paper-model": MappingProxyType(_PAPER_MODEL),
+        # The paper's comparison: the same design at 1.25 δ₁ (§IV, Fig. 8), of the model's δ₁.
+        "non-resonant": MappingProxyType({**_PAPER_MODEL, "delta_1": 1.25 * 1.1205}),
     }
 )
 

@@ -280,7 +280,7 @@ def _blend(
     ZMP leaves to the sole's edges (less the margin). Without a blend in the budget, the least excess.
     """
     best: tuple[float, float, float] | None = None
-    for tau in np.arange(0.03, min(0.4 * T_s, 0.2) + 1e-9, 0.01):
+    for tau in np.arange(0.03, min(0.45 * T_s, 0.2) + 1e-9, 0.01):
         win = _window(t, L_up, rate, flight[0], flight[1], float(tau), dt)
         c, _, cost = _best_offsets(win, L_up)
         support = ~win.in_flight

@@ -339,14 +339,14 @@
     <child link="l_thigh_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-2" upper="0.6" effort="80" velocity="7"/>
+    <limit lower="-2" upper="0.6" effort="80" velocity="17"/>
   </joint>
   <joint name="l_knee_pitch" type="revolute">
     <parent link="l_thigh_link"/>
     <child link="l_shank_link"/>
     <origin xyz="0 0 -0.22663" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="0" upper="2.3" effort="80" velocity="8"/>
+    <limit lower="0" upper="2.3" effort="80" velocity="10"/>
   </joint>
   <joint name="l_ankle_pitch" type="revolute">
     <parent link="l_shank_link"/>
@@ -381,14 +381,14 @@
     <child link="r_thigh_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-2" upper="0.6" effort="80" velocity="7"/>
+    <limit lower="-2" upper="0.6" effort="80" velocity="17"/>
   </joint>
   <joint name="r_knee_pitch" type="revolute">
     <parent link="r_thigh_link"/>
     <child link="r_shank_link"/>
     <origin xyz="0 0 -0.22663" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="0" upper="2.3" effort="80" velocity="8"/>
+    <limit lower="0" upper="2.3" effort="80" velocity="10"/>
   </joint>
   <joint name="r_ankle_pitch" type="revolute">
     <parent link="r_shank_link"/>
