@@ -34,9 +34,10 @@ def test_infeasible_paper_preset_exits_2_and_writes_nothing(tmp_path: Path, caps
 
 
 def test_check_prints_derived_values_and_the_report(capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["check", "--set", "hops=1", "--rate", "200", "--drift"]) == 0
+    assert main(["check", "--rate", "200", "--drift"]) == 0
     out = capsys.readouterr().out
-    assert "derived: ω = 5.3093 rad/s" in out and "T_s = " in out
+    assert "derived: ω = 6.5320 rad/s" in out and "T_s = " in out
+    assert "\nfeasible\n" in out  # the default preset is clean
     assert "joint references (feedback, 200 Hz" in out and "open-loop trapezoidal (eq. 29) drift" in out
     assert "true dynamics: ZMP inside the support polygon" in out
 
@@ -52,11 +53,16 @@ def test_params_file_and_assignments(tmp_path: Path, capsys: pytest.CaptureFixtu
 
 @pytest.mark.parametrize("command", ["check", "export"])
 def test_strict_refuses_limit_violations(tmp_path: Path, capsys: pytest.CaptureFixture[str], command: str) -> None:
-    fast = ["--set", "hops=1", "--set", "v_m=0.05", "--set", "swing_height=0.02", "--rate", "200", "--strict"]
+    # The paper's comparison at 1.25 of the model's δ₁: its knee needs 13.5 of 10 rad/s.
+    fast = ["--preset", "non-resonant", "--set", "hops=1", "--rate", "200", "--strict"]
     extra = ["--out", str(tmp_path / "out")] if command == "export" else []
     assert main([command, *extra, *fast]) == 2
-    assert "velocity" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "exceeds limits: l_knee_pitch speed 13.5 of 10.0 rad/s, 1.3× at t = " in err
     assert not (tmp_path / "out").exists()
+    extra = ["--out", str(tmp_path / "loose")] if command == "export" else []
+    assert main([command, *extra, *fast[:-1]]) == 0  # without --strict: reported, not refused
+    assert "exceeds limits: l_knee_pitch speed 13.5 of 10.0 rad/s" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("command", ["check", "export"])

@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 import robot
-from core import HopParams, InfeasibleHop, InvalidParameter, plan_hop, preset
+from core import HopParams, InfeasibleHop, InvalidParameter, plan_hop
 from core.dynamics.rigid import DynamicsCheck, _accelerations, _support_weights, check_dynamics
 from core.pipeline import design_hop
 from core.plan.planner import HopPlan
@@ -23,9 +23,16 @@ def biped() -> robot.Robot:
     return robot.load("compliant_biped")
 
 
+#: The paper-literal L_y = 0 hop in place at the identified δ₁ (the old default preset): the planned and the true
+#: ZMP agree exactly there, which these cross-checks rely on.
+IN_PLACE = HopParams(
+    z0=0.405, z_d=0.36, delta_1=0.845, swing_height=0.005, t_startup=1.0, t_landing=1.0, L_y_mode="given"
+)
+
+
 @pytest.fixture(scope="module")
 def default(biped: robot.Robot) -> tuple[HopPlan, JointReferences, DynamicsCheck]:
-    plan = plan_hop(for_robot(preset("default"), biped))
+    plan = plan_hop(for_robot(IN_PLACE, biped))
     refs = compute_joint_references(plan, biped, 500.0)
     return plan, refs, check_dynamics(plan, refs, biped)
 
@@ -68,7 +75,7 @@ def test_flight_residual_wrench_vanishes(default: tuple[HopPlan, JointReferences
 
 def test_a_designated_l_y_varying_in_flight_is_infeasible(biped: robot.Robot) -> None:
     # In flight L_y about the CoM is conserved: knots that change it there are refused before any reference.
-    base = for_robot(preset("default").replace(hops=1), biped)
+    base = for_robot(IN_PLACE.replace(hops=1), biped)
     flight = next(p for p in plan_hop(base).phases if p.kind == "flight")
     knots = ((flight.t_start - 0.05, 0.0), (flight.t_end, 0.02))  # ramps over the whole flight [s], [kg m²/s]
     rate = 0.02 / (flight.t_end - flight.t_start + 0.05)  # L̇_y [N m]
@@ -80,7 +87,7 @@ def test_a_designated_l_y_varying_in_flight_is_infeasible(biped: robot.Robot) ->
 
 
 def test_true_zmp_carries_the_angular_momentum_term_the_planner_left_out(biped: robot.Robot) -> None:
-    base = for_robot(preset("default").replace(hops=1), biped)
+    base = for_robot(IN_PLACE.replace(hops=1), biped)
     support = plan_hop(base).phases[2]
     t0 = support.t_start + 0.05
     knots = ((t0, 0.0), (t0 + 0.1, 0.08), (t0 + 0.2, 0.0))  # [s], [kg m²/s]
@@ -190,7 +197,7 @@ def test_both_soles_world_jacobians_are_the_weighted_joint_jacobian(name: str) -
     np.testing.assert_array_equal(both, J * _support_weights(r))
 
 
-FORWARD = HopParams(z0=0.40, z_d=0.365, v_m=0.03, x0=0.005, swing_height=0.01)
+FORWARD = HopParams(z0=0.40, z_d=0.365, v_m=0.03, x0=0.005, swing_height=0.01, L_y_mode="given")
 
 
 def roll_columns(r: robot.Robot) -> list[int]:

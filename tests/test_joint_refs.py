@@ -36,9 +36,16 @@ def biped() -> robot.Robot:
     return robot.load("compliant_biped")
 
 
+#: The old default preset, a hop in place at the identified δ₁ with L_y = 0 and the old 1 s ramps: these tests
+#: check the reference machinery on it (the new default's supports are 0.22 s long, too short for some fits).
+IN_PLACE = HopParams(
+    z0=0.405, z_d=0.36, delta_1=0.845, swing_height=0.005, t_startup=1.0, t_landing=1.0, L_y_mode="given"
+)
+
+
 @pytest.fixture(scope="module")
 def default(biped: robot.Robot) -> tuple[HopPlan, JointReferences]:
-    plan = plan_hop(for_robot(preset("default"), biped))
+    plan = plan_hop(for_robot(IN_PLACE, biped))
     return plan, compute_joint_references(plan, biped)
 
 
@@ -133,7 +140,7 @@ def test_support_com_satisfies_the_resonance_dynamics(
 
 
 def test_open_loop_trapezoidal_drifts_and_feedback_does_not(biped: robot.Robot) -> None:
-    plan = plan_hop(for_robot(preset("default"), biped))
+    plan = plan_hop(for_robot(IN_PLACE, biped))
     open_loop = compute_joint_references(plan, biped, 500.0, "trapezoidal")
     closed = compute_joint_references(plan, biped, 500.0, "feedback")
     assert open_loop.com_error_max > 1e-6 and open_loop.sole_error_max > 1e-6
@@ -156,12 +163,12 @@ def test_limit_violations_are_reported_not_clamped(biped: robot.Robot) -> None:
 
 
 def test_straight_knee_is_an_unreachable_target_with_a_bound_on_z0(biped: robot.Robot) -> None:
-    # z0 0.2 mm below the straight leg: the start-up's overshoot and the flight apex leave the reach.
+    # z0 0.2 mm below the straight leg: the flight apex leaves the reach (the start-up no longer rises above z0).
     z_max = biped.reachable_com_z()[1]
     plan = plan_hop(for_robot(HopParams(z0=z_max - 2e-4, z_d=0.40, hops=1), biped))
     with pytest.raises(
         UnreachableTarget,
-        match=r"CoM height over the sole of 0\.43\d\d m at t = \d\.\d{3} s \(startup; up to 0\.44\d\d m .*"
+        match=r"CoM height over the sole of 0\.43\d\d m at t = \d\.\d{3} s \(flight; up to 0\.43\d\d m .*"
         r"reachable range \[0\.2359, 0\.4360\] m .*last good posture at t = \d\.\d{3} s: "
         r"ankle -?\d+\.\d°, knee -?\d\.\d°, hip -?\d+\.\d°\): lower z0 below",
     ) as error:
@@ -170,9 +177,7 @@ def test_straight_knee_is_an_unreachable_target_with_a_bound_on_z0(biped: robot.
     assert bound < plan.params.z0 and bound <= z_max - joint_refs.SINGULAR_MARGIN
     assert f"straight leg at {z_max:.4f} m" in str(error.value)
     lower = plan_hop(for_robot(HopParams(z0=bound, z_d=0.40, hops=1), biped))
-    with pytest.raises(UnreachableTarget, match=r"\(startup; .*shorter t_startup") as error:  # the hops are in reach
-        compute_joint_references(lower, biped, 250.0)
-    assert "lower z0" not in str(error.value)
+    compute_joint_references(lower, biped, 250.0)  # the advice works
 
 
 def test_singular_posture_quotes_a_posture_that_follows_the_plan(
@@ -192,7 +197,7 @@ def test_singular_posture_quotes_a_posture_that_follows_the_plan(
 
 def unbounded_swing(biped: robot.Robot, swing_height: float) -> HopPlan:
     """The default preset with any swing_height (HopParams may bound it; the joint references must still explain)."""
-    params = for_robot(preset("default"), biped)
+    params = for_robot(IN_PLACE, biped)
     object.__setattr__(params, "swing_height", swing_height)
     return plan_hop(params)
 
@@ -212,17 +217,18 @@ def test_an_unreachable_swing_names_swing_height(biped: robot.Robot) -> None:
     compute_joint_references(unbounded_swing(biped, 0.17), biped)  # the advice works
 
 
-def test_singular_start_up_overshoot_advises_a_shorter_start_up(biped: robot.Robot) -> None:
-    # z0 and the hops are well below the straight leg; only the long start-up's overshoot reaches it.
-    plan = plan_hop(for_robot(HopParams(z0=0.41, z_d=0.38, hops=1, t_startup=2.0), biped))
-    assert any("in the start-up" in w and "shorter t_startup" in w for w in plan.warnings)
-    with pytest.raises(
-        UnreachableTarget, match=r"\(startup; .*overshoots z0 = 0\.4100 m.*shorter t_startup \(now 2\.000 s\)"
-    ) as error:
-        compute_joint_references(plan, biped, 250.0)
-    assert "lower z0" not in str(error.value)
-    shorter = plan_hop(for_robot(HopParams(z0=0.41, z_d=0.38, hops=1, t_startup=1.0), biped))
-    compute_joint_references(shorter, biped, 250.0)  # the advice works
+def test_a_start_up_into_the_straight_leg_is_refused_by_the_planner_with_a_bound_that_works(
+    biped: robot.Robot,
+) -> None:
+    # Once a singular posture in the references (the 2 s start-up overshot z0 into the straight leg): the planner
+    # now refuses any start-up that rises above the hops, with the longest one that does not.
+    with pytest.raises(InfeasibleHop, match=r"^t_startup = 2\.000 s lifts the CoM to 0\.4530 m") as error:
+        plan_hop(for_robot(HopParams(z0=0.41, z_d=0.38, hops=1, t_startup=2.0), biped))
+    bound = float(str(error.value).split("at most ")[1].split(" s")[0])
+    plan = plan_hop(for_robot(HopParams(z0=0.41, z_d=0.38, hops=1, t_startup=bound), biped))
+    compute_joint_references(plan, biped, 250.0)  # the advice works
+    derived = plan_hop(for_robot(HopParams(z0=0.41, z_d=0.38, hops=1), biped))
+    compute_joint_references(derived, biped, 250.0)
 
 
 def test_convergence_error_quotes_the_accuracy_bound(biped: robot.Robot, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -226,12 +226,12 @@ def test_the_derived_value_is_reported_and_the_given_one_ignored() -> None:
 # --- errors -----------------------------------------------------------------------------------
 
 
-def test_the_default_preset_hops_in_place_at_the_identified_resonance() -> None:
+def test_the_default_preset_is_a_forward_hop_with_a_visible_flight() -> None:
     plan = plan_hop(preset("default"))
-    assert plan.params.delta_1 == 0.845 and plan.warnings == ()
-    assert plan.derived.T_f == pytest.approx(0.0603, abs=1e-4) and plan.derived.T_s == pytest.approx(0.8441, abs=1e-4)
+    assert plan.params.delta_1 == 1.0396 and plan.params.v_m >= 0.05 and plan.warnings == ()
+    assert plan.derived.T_f >= 0.12 and plan.derived.T_f == pytest.approx(0.1216, abs=1e-4)
     s = plan.sample(500.0)
-    np.testing.assert_allclose(s.com_x, 0.0, atol=1e-15)
+    assert s.com_x[-1] > 0.05  # it moves forward
     assert sum(ph.kind == "flight" for ph in plan.phases) == 3
 
 
@@ -296,12 +296,13 @@ def test_numpy_numbers_are_accepted() -> None:
         ),
         (
             {"t_startup": 0.15, "v_m": 0.1},
-            "the ZMP leaves the support polygon [-0.085, 0.085] m in the start-up: -0.147 m at t = 0.533 s; "
-            "lengthen t_startup or lower v_m",
+            "the ZMP leaves the support polygon [-0.085, 0.085] m in the start-up: -0.147 m at t = 0.533 s with "
+            "t_startup = 0.150 s; unset t_startup (t_startup=none, derived from the design) avoids it",
         ),
         (
             {"t_startup": 0.1},
-            "the feet leave the ground in the start-up at t = 0.521 s (z'' = -20.11 m/s² ≤ −g); lengthen t_startup",
+            "the feet leave the ground in the start-up at t = 0.521 s (z'' = -20.11 m/s² ≤ −g) with t_startup = "
+            "0.100 s; unset t_startup (t_startup=none, derived from the design) avoids it",
         ),
     ],
 )
@@ -326,6 +327,11 @@ def test_infeasible_designs_name_the_broken_condition(changes: dict[str, float],
         ({"sole_x": (0.1, -0.1)}, "sole_x = (0.100, -0.100) m: the back edge must lie behind the front"),
         ({"t_startup": 0.0}, "t_startup = 0.000 s must be positive"),
         ({"L_y": ((0.0, 0.0), (0.0, 1.0))}, "L_y knot times must increase strictly, got [0.0, 0.0]"),
+        (
+            {"L_y": ((0.0, 0.0),)},
+            "L_y knots are given while L_y_mode = 'upright' designs L_y itself; set L_y_mode=given to use them",
+        ),
+        ({"L_y_mode": "free"}, "L_y_mode = 'free' is not one of upright, given"),
         ({"L_y": [[0, 1], [0.5]]}, "L_y must be a list of [time [s], L_y [kg·m²/s]] pairs, got [[0, 1], [0.5]]"),
         ({"sole_x": 0.1}, "sole_x must be (back, front) [m], got 0.1"),
         ({"delta_1": 1e-300}, "delta_1 = 1e-300 Hz lies outside [0.01, 100] Hz"),
@@ -433,7 +439,7 @@ def test_property_designs_near_resonance_plan_and_round_trip(
     base = derive_vertical(z0, z_d, delta_1, 0.0, g, "T_f")
     params = HopParams(
         z0=z0, z_d=z_d, delta_1=delta_1, T_f=base.T_f, v_m=v_m, t_mx=t_mx, hops=hops, derive=derive,  # type: ignore[arg-type]
-        x0=0.0, sole_x=(-0.5, 0.5), t_startup=2.0, t_landing=2.0,
+        x0=0.0, sole_x=(-0.5, 0.5),
     )  # fmt: skip
     try:
         plan = plan_hop(params)
@@ -442,6 +448,12 @@ def test_property_designs_near_resonance_plan_and_round_trip(
         gentle = delta_1 <= 1.2 and abs(t_mx - 0.5) <= 0.05 and abs(v_m) <= 0.05
         assert not gentle, str(error)
         return
+    s_ramps = plan.sample(500.0)
+    ramps = (s_ramps.phase == PHASES.index("startup")) | (s_ramps.phase == PHASES.index("landing"))
+    top = params.z0 + plan.derived.apex  # the hops' highest point
+    assert np.all(s_ramps.com_z[ramps] <= max(params.z0, top) + 1e-9)  # never above the hops' highest point
+    assert np.all(s_ramps.com_z[ramps] >= plan.derived.z_d - 1e-9)  # nor below their lowest
+    assert np.all(s_ramps.grf_z[ramps] > 0.0)  # the feet stay loaded
     assert plan.derived.z_d == pytest.approx(z_d, rel=1e-9)
     assert plan.derived.delta_1 == pytest.approx(delta_1, rel=1e-9)
     assert plan.derived.T_f == pytest.approx(base.T_f, rel=1e-9)
@@ -460,19 +472,43 @@ def test_property_designs_near_resonance_plan_and_round_trip(
             assert np.all(np.max(np.abs(numeric - analytic), axis=0) / scale <= 1e-8)
 
 
-def test_a_start_up_that_rises_above_z0_is_named_with_the_cure() -> None:
-    plan = plan_hop(BASE.replace(z0=0.42, z_d=0.40))
-    assert plan.warnings[0] == (
-        "the CoM rises to 0.4330 m in the start-up, 13.0 mm above z0 = 0.420 m (the bottom's acceleration "
-        "ω²z_d − g = 1.47 m/s² is large for the stroke); a shorter t_startup avoids it"
-    )
+@pytest.mark.parametrize(
+    "changes", [{"t_startup": 0.15, "v_m": 0.1}, {"t_startup": 0.1}, {"t_landing": 0.1}, {"t_startup": 0.05, "v_m": 0.2}]
+)
+def test_every_start_up_or_landing_advice_plans_when_applied(changes: dict[str, float]) -> None:
+    with pytest.raises(InfeasibleHop) as info:
+        plan_hop(BASE.replace(**changes))
+    advice = str(info.value).rsplit("; ", 1)[1]
+    if advice.startswith("unset "):
+        key = advice.split()[1]
+        fixed = BASE.replace(**{**changes, key: None})
+    else:
+        key, value = advice.split(" avoids it")[0].split(" (")[0].split(" = ")
+        fixed = BASE.replace(**{**changes, key: float(value.split()[0])})
+    plan_hop(fixed)  # the advice, applied, plans
+
+
+def test_the_derived_start_up_and_landing_never_rise_above_z0() -> None:
+    plan = plan_hop(BASE.replace(z0=0.42, z_d=0.40))  # once a 13 mm overshoot with the old 1 s start-up
     s = plan.sample(1000.0)
-    assert s.com_z.max() == pytest.approx(0.4330, abs=1e-4)
-    assert plan_hop(BASE.replace(z0=0.42, z_d=0.40, t_startup=0.3, t_landing=0.3)).warnings == ()
+    ramps = (s.phase == PHASES.index("startup")) | (s.phase == PHASES.index("landing"))
+    assert s.com_z[ramps].max() <= 0.42 + 1e-12 and plan.warnings == ()
+    assert plan.derived.t_startup == pytest.approx(0.9 * math.sqrt(20 * 0.02 / ((2 * math.pi * 0.845) ** 2 * 0.40 - 9.81)))
+
+
+def test_a_given_start_up_that_rises_above_the_hops_is_refused_and_its_bound_works() -> None:
+    with pytest.raises(InfeasibleHop) as info:
+        plan_hop(BASE.replace(z0=0.42, z_d=0.40, t_startup=2.0))
+    message = str(info.value)
+    assert message.startswith("t_startup = 2.000 s lifts the CoM to ") and "set t_startup to at most " in message
+    bound = float(message.split("set t_startup to at most ")[1].split(" s")[0])
+    plan = plan_hop(BASE.replace(z0=0.42, z_d=0.40, t_startup=bound))  # the advice, applied, plans
+    s = plan.sample(1000.0)
+    assert s.com_z[s.phase == PHASES.index("startup")].max() <= 0.42 + plan.derived.apex + 1e-12
 
 
 def test_no_speed_ratio_warning_when_hopping_in_place() -> None:
-    plan = plan_hop(preset("default").replace(t_mx=0.9))
+    plan = plan_hop(preset("default").replace(t_mx=0.9, v_m=0.0))
     assert plan.warnings == ()
     moving = plan_hop(BASE.replace(t_mx=0.45))
     assert any("forward speed changes by ×" in w and "nan" not in w for w in moving.warnings)
@@ -480,18 +516,20 @@ def test_no_speed_ratio_warning_when_hopping_in_place() -> None:
 
 def test_designated_angular_momentum_is_zero_at_rest_and_constant_in_flight() -> None:
     with pytest.raises(InfeasibleHop) as info:
-        plan_hop(BASE.replace(L_y=((0.0, 0.5),)))
+        plan_hop(BASE.replace(L_y=((0.0, 0.5),), L_y_mode="given"))
     assert str(info.value) == (
         "L_y = 0.5 kg·m²/s at t = 0.000 s, while the robot stands still: the designated angular momentum must be 0 at rest"
     )
     flight = next(p for p in plan_hop(BASE).phases if p.kind == "flight")
     ramp = ((flight.t_start - 0.1, 0.0), (flight.t_end + 0.1, 0.1))
     with pytest.raises(InfeasibleHop, match=r"^L_y changes at 0.39\d N·m at t = .* in flight 1: nothing applies"):
-        plan_hop(BASE.replace(L_y=ramp))
+        plan_hop(BASE.replace(L_y=ramp, L_y_mode="given"))
     # a profile that is constant over the flights and 0 at rest plans
     support = next(p for p in plan_hop(BASE).phases if p.kind == "support")
     plan = plan_hop(
-        BASE.replace(L_y=((support.t_start, 0.0), (support.t_start + 0.1, 0.01), (support.t_end - 0.1, 0.0)))
+        BASE.replace(
+            L_y=((support.t_start, 0.0), (support.t_start + 0.1, 0.01), (support.t_end - 0.1, 0.0)), L_y_mode="given"
+        )
     )
     s = plan.sample(1000.0)
     assert s.L_y.max() == pytest.approx(0.01, abs=1e-12) and np.all(s.L_y_dot[s.phase == FLIGHT] == 0.0)

@@ -29,6 +29,8 @@ def run(args: argparse.Namespace) -> int:
     files = render_export(design.plan, design.refs, design.dynamics, r)
     for path in write_export(args.out, files):
         print(path)
-    if design.warnings:
+    if design.worst_limit is not None:
+        print(f"exceeds limits: {design.worst_limit}; {len(design.warnings)} warning(s), see `hop-designer check`")
+    elif design.warnings:
         print(f"{len(design.warnings)} warning(s); see `hop-designer check`")
     return 0

@@ -83,6 +83,11 @@ def plan_hop(params: HopParams) -> HopPlan:
         InfeasibleHop: When a condition of the method fails (see :mod:`core.plan.support` and the checks of
             the ZMP and of the contact in the start-up and the landing).
     """
+    return _plan(params, advise=True)
+
+
+def _plan(params: HopParams, advise: bool) -> HopPlan:
+    """:func:`plan_hop`; ``advise``: add the advice of a failed start-up or landing (tried on other values)."""
     p = params
     vd = derive_vertical(p.z0, p.z_d, p.delta_1, p.T_f, p.g, p.derive)
     t_mx = p.t_mx * vd.T_s
@@ -107,6 +112,8 @@ def plan_hop(params: HopParams) -> HopPlan:
     try:
         warnings = _check_plan(trajectory, summaries, p, vd, t_mx)
     except _RampFailure as error:
+        if not advise:
+            raise
         current = t_startup if error.duration == "t_startup" else t_landing
         raise InfeasibleHop(str(error) + _ramp_advice(p, error.duration, current, longest_ramp(vd))) from None
     phases = tuple(PhaseInfo(PHASES[s.phase], s.t_start, s.t_end, s.hop) for s in tl.segments)
@@ -216,6 +223,8 @@ def _check_quintics(
 
 def _ramp_advice(p: HopParams, duration: str, current: float, longest: float) -> str:
     """A change of the ramp's duration or of v_m that plans (tried here), or why there is none."""
+    if getattr(p, duration) is not None and _plans(p.replace(**{duration: None})):
+        return f"; unset {duration} ({duration}=none, derived from the design) avoids it"
     for T in np.linspace(longest, 0.2 * current, 16):
         T = math.floor(float(T) * 1000.0) / 1000.0
         if T > 0.0 and abs(T - current) > 1e-3 and _plans(p.replace(**{duration: T})):
@@ -230,7 +239,7 @@ def _ramp_advice(p: HopParams, duration: str, current: float, longest: float) ->
 
 def _plans(p: HopParams) -> bool:
     try:
-        plan_hop(p)
+        _plan(p, advise=False)
     except InfeasibleHop:
         return False
     return True

@@ -33,7 +33,7 @@ RAMP_FRACTION = 0.9
 RAMP_MAX = 1.0
 #: Derived foot clearance in flight, as a share of the CoM's rise (the apex) [-]; at least 0.5.
 CLEARANCE_RATIO = 0.6
-_S = np.linspace(1e-3, 1.0, 400)
+_S = np.linspace(1e-3, 1.0 - 1e-3, 400)
 _P = 10 * _S**3 - 15 * _S**4 + 6 * _S**5
 _H = 0.5 * _S**3 * (1 - _S) ** 2
 
@@ -50,7 +50,7 @@ def no_overshoot_bound(vd: VerticalDesign) -> float:
 def longest_ramp(vd: VerticalDesign) -> float:
     """Longest ramp [s] whose CoM stays at or below the hops' highest point z₀ + apex."""
     D, a_b = vd.z0 - vd.z_d, _bottom_acceleration(vd)
-    return float(np.sqrt(np.min((vd.apex + D * _P) / (a_b * _H[_H > 0.0]))))
+    return float(np.sqrt(np.min((vd.apex + D * _P) / (a_b * _H))))
 
 
 def _duration(given: float | None, name: str, phase: str, vd: VerticalDesign) -> float:

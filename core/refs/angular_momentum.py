@@ -46,6 +46,8 @@ DESIGN_RATE_HZ = 100.0
 #: Largest trunk deviation from its nominal pitch in support and in flight [rad] (5° and 10°).
 SUPPORT_BOUND = np.radians(5.0)
 FLIGHT_BOUND = np.radians(10.0)
+#: Room kept for the true ZMP beyond the design's zmp_margin [m]: what the linear model and the knots miss.
+ZMP_RESERVE = 0.005
 #: Trunk pitch rate at lift-off and touch-down [rad/s] that weighs as much as a deviation at its bound: L_y is
 #: continuous there, so the trunk turns at (c − L_up)/I whatever the blend, and the hips carry that rate.
 RATE_SCALE = 8.0
@@ -314,7 +316,7 @@ def design_angular_momentum(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN
     back, front = plan.params.sole_x
     with np.errstate(invalid="ignore"):
         zmp = s.zmp_x - s.foot_x
-        budget = np.minimum(zmp - back, front - zmp) - plan.params.zmp_margin
+        budget = np.minimum(zmp - back, front - zmp) - plan.params.zmp_margin - ZMP_RESERVE
     tau = _blend(t, L_up, rate, flights[0], dt, plan.derived.T_s, force, budget) if flights else 0.05
     E, values, cost, turns = _excess(t, L_up, rate, flights, tau, dt, span)
     E += _correct_drift(sm, H, X, q0, dt, t, np.where(rest, 0.0, L_up + E), rate, turns)
