@@ -1,8 +1,9 @@
 """What the app tells a user about where to move: the nearest feasible value and the feasibility map's grid.
 
 "Feasible" in both is what the app itself accepts: the planner, and z₀ / z_d within the robot's reachable
-CoM heights at x0 (``robot.reachable_com_z``). The nearest value is also confirmed once with the full
-pipeline at the preview rate; the map's cells are not (joint limits are not part of the map).
+CoM heights at x0 (``robot.reachable_com_z``). The nearest value is also confirmed with the full pipeline at
+the preview rate, joint limits included (no "exceeds limits"); the map's cells are not (joint limits are not
+part of the map).
 """
 
 from __future__ import annotations
@@ -15,11 +16,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.symbols import SYMBOLS, UNITS
-from core import HopDesignerError, HopParams
+from core import HopDesignerError, HopParams, plan_hop
 from core.pipeline import design_hop
 from core.plan.feasibility import feasibility_grid, nearest_feasible, step_decimals, within_reach
 
-__all__ = ["feasibility_map", "nearest_hint", "planner_hint", "reach_of"]
+__all__ = ["HINT_BUDGET_S", "feasibility_map", "nearest_hint", "planner_hint", "reach_of"]
+
+#: Time for the pipeline confirmations of one nearest-value search [s]: with the joint limits part of
+#: feasibility, the values nearest an infeasible one often fail the pipeline (each ~0.5 s at the preview rate).
+HINT_BUDGET_S = 4.0
 
 
 def reach_of(robot: Any, params: HopParams) -> tuple[float, float] | None:
@@ -40,16 +45,21 @@ def nearest_hint(params: HopParams, key: str, low: float, high: float, step: flo
     reach = reach_of(robot, params)
 
     def check(candidate: HopParams) -> bool:
-        return reach is not None and within_reach(candidate, reach)
+        if reach is None or not within_reach(candidate, reach):
+            return False
+        try:  # the CoM over the soles (flight apex included) within the straight leg: cheap, before the pipeline
+            s = plan_hop(candidate).sample(100.0)
+        except HopDesignerError:
+            return False
+        return float(np.max(s.com_z - s.foot_z)) <= reach[1]
 
     def confirm(candidate: HopParams) -> bool:
         try:
-            design_hop(candidate, robot, rate_hz)
+            return design_hop(candidate, robot, rate_hz).worst_limit is None  # joint limits included
         except HopDesignerError:
             return False
-        return True
 
-    value = nearest_feasible(params, key, low, high, step=step, check=check, confirm=confirm)
+    value = nearest_feasible(params, key, low, high, step=step, check=check, confirm=confirm, budget_s=HINT_BUDGET_S)
     if value is None:
         return ""
     return f"{SYMBOLS[key]} = {value:.{step_decimals(step)}f} {UNITS[key]}".strip()

@@ -11,7 +11,13 @@ from core.dynamics.rigid import DynamicsCheck, check_dynamics
 from core.plan.params import HopParams
 from core.plan.planner import HopPlan, plan_hop, with_L_y
 from core.plan.robot_presets import for_robot
-from core.refs.angular_momentum import FLIGHT_BOUND, SUPPORT_BOUND, AngularMomentumDesign, design_angular_momentum
+from core.refs.angular_momentum import (
+    DESIGN_RATE_HZ,
+    FLIGHT_BOUND,
+    SUPPORT_BOUND,
+    AngularMomentumDesign,
+    design_angular_momentum,
+)
 from core.refs.joint_refs import JointReferences, Method, compute_joint_references
 from core.verdict import (
     VERDICTS,
@@ -22,13 +28,16 @@ from core.verdict import (
     trunk_pitch,
     worst_limit,
 )
-from robot.errors import JointLimitExceeded
+from robot.errors import HopDesignerError, JointLimitExceeded
 
 if TYPE_CHECKING:
     from robot import Robot
 
 __all__ = ["MIN_CLEARANCE_RATIO", "Design", "design_hop", "format_report", "verdict_of"]
 
+#: CoM height over the soles kept below the straight leg's in flight [m], and the rate that checks it [Hz].
+REACH_MARGIN = 0.005
+REACH_RATE_HZ = 200.0
 #: Least clearance of a flight, as a share of the CoM's rise, below which a warning says so [-].
 MIN_CLEARANCE_RATIO = 0.5
 
@@ -136,6 +145,37 @@ def verdict_line(warnings: tuple[str, ...], worst: WorstLimit | None) -> str:
     return verdict if not warnings else f"{verdict} ({len(warnings)}):"
 
 
+def _within_reach_in_flight(params: HopParams, plan: HopPlan, robot: Robot) -> HopPlan:
+    """Raise a derived clearance until the legs reach the soles at the flight's apex (straight leg less REACH_MARGIN).
+
+    The derived clearance is a share of the CoM's rise; when the CoM then rises over the soles higher than the
+    straight leg reaches, the soles rise more (up to the CoM's own rise), so that the leg never stretches beyond
+    its reach in flight. A given ``swing_height`` is kept as given.
+    """
+    if params.swing_height is not None or plan.derived.apex <= 0.0:
+        return plan
+    for _ in range(3):
+        s = plan.sample(REACH_RATE_HZ)
+        flight = ~s.in_contact
+        if not flight.any():
+            return plan
+        over = (s.com_z - s.foot_z)[flight]
+        k = int(np.argmax(over))
+        x = float((s.com_x - s.foot_x)[flight][k])
+        try:
+            z_max = robot.reachable_com_z(round(x, 3), 0.0)[1] - REACH_MARGIN
+        except HopDesignerError:
+            return plan
+        excess = float(over[k]) - z_max
+        h = plan.derived.swing_height
+        if excess <= 0.0 or h >= plan.derived.apex:
+            return plan
+        ground = float(s.foot_z[flight][k] - s.foot_z[np.flatnonzero(flight)[0] - 1])
+        share = ground / h if h > 0.0 else 1.0  # the bump's value there per unit swing height
+        plan = plan_hop(params.replace(swing_height=min(h + excess / max(share, 0.1) + 1e-4, plan.derived.apex)))
+    return plan
+
+
 def _trunk_warnings(trunk: TrunkPitch) -> tuple[str, ...]:
     out = []
     for where, (lo, hi), bound in (("support", trunk.support, SUPPORT_BOUND), ("flight", trunk.flight, FLIGHT_BOUND)):
@@ -167,10 +207,10 @@ def design_hop(
         JointLimitExceeded: With ``strict``, the first violation and how many there are.
     """
     params = for_robot(params, robot)
-    plan = plan_hop(params)
+    plan = _within_reach_in_flight(params, plan_hop(params), robot)
     am = None
     if params.L_y_mode == "upright":
-        am = design_angular_momentum(plan, robot)
+        am = design_angular_momentum(plan, robot, min(DESIGN_RATE_HZ, rate_hz))
         plan = with_L_y(plan, am.knots)
     refs = compute_joint_references(plan, robot, rate_hz, method)
     dyn = check_dynamics(plan, refs, robot)

@@ -118,6 +118,7 @@ def test_typing_into_the_derived_slider_changes_nothing_and_says_so(app: App, co
 
 def test_infeasible_design_greys_the_robot_and_tags_the_derived_values(app: App) -> None:
     assert app.scene.urdf.show_visual and not app.scene.urdf_stale.show_visual
+    _set(app, "delta_1", 0.845)  # the identified δ₁: z_d = 0.30 m has no bottom there
     _set(app, "z_d", 0.30)
     assert app.stale
     assert not app.scene.urdf.show_visual and app.scene.urdf_stale.show_visual
@@ -131,6 +132,7 @@ def test_infeasible_design_greys_the_robot_and_tags_the_derived_values(app: App)
 
 
 def test_map_marks_an_infeasible_current_design_where_it_is(app: App) -> None:
+    _set(app, "delta_1", 0.845)
     _set(app, "z_d", 0.30)
     data = app.feasibility.handle.data
     assert np.all(np.isnan(np.asarray(data[3])))  # no feasible current marker

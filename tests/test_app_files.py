@@ -82,6 +82,7 @@ def test_a_changed_design_exports_the_command_lines_bytes(
 
 def test_an_infeasible_design_is_not_exported(app: App) -> None:
     """The scene keeps the last feasible motion (stale); the export refuses rather than send it."""
+    app.controls.sliders["delta_1"].value = 0.845  # the identified δ₁: z_d = 0.30 m has no bottom there
     app.controls.sliders["z_d"].value = 0.30
     assert app.wait_idle()
     assert app.stale

@@ -109,6 +109,8 @@ def test_the_derived_slider_keeps_its_given_value(app: App) -> None:
 
 
 def test_infeasible_value_keeps_the_last_plan_marked_stale_and_shows_the_error(app: App) -> None:
+    app.controls.sliders["delta_1"].value = 0.845  # the identified δ₁: g/ω² = 0.348 m
+    app.controls.sliders["v_m"].value = 0.0  # in place: the flights there are short
     app.controls.sliders["z_d"].value = 0.362
     assert app.wait_idle()
     last = app.view
@@ -134,9 +136,9 @@ def test_presets_apply_all_values(app: App) -> None:
     assert set(app.controls.preset_names) >= {"default", "paper", "non-resonant"}
     app.controls.preset.value = "non-resonant"
     assert app.wait_idle()
-    assert app.controls.sliders["delta_1"].value == pytest.approx(1.25 * 0.845)
-    assert app.view is not None and app.view.params.delta_1 == pytest.approx(1.25 * 0.845)
-    assert int(app.controls.hops.value) == 2
+    assert app.controls.sliders["delta_1"].value == pytest.approx(1.25 * 1.1205)
+    assert app.view is not None and app.view.params.delta_1 == pytest.approx(1.25 * 1.1205)
+    assert int(app.controls.hops.value) == 3
     app.controls.preset.value = "paper"  # infeasible as published
     assert app.wait_idle()
     assert app.status.state.level == "infeasible" and app.stale
@@ -145,7 +147,7 @@ def test_presets_apply_all_values(app: App) -> None:
 
 def test_a_drag_never_queues_stale_recomputations(app: App) -> None:
     handled_before = len(app.published)
-    values = np.round(np.linspace(0.36, 0.39, 60), 4)
+    values = np.round(np.linspace(0.33, 0.36, 60), 4)
     for value in values:
         app.controls.sliders["z_d"].value = float(value)
     assert app.wait_idle()
@@ -158,22 +160,22 @@ def test_a_drag_never_queues_stale_recomputations(app: App) -> None:
 def test_playback_scrub_and_play_move_the_scene(app: App) -> None:
     view = app.view
     assert view is not None
-    app.playback.time.value = 2.0  # scrub, as the browser's time slider does
+    app.playback.time.value = 1.0  # scrub, as the browser's time slider does
     com_a = np.array(app.scene.com.position)
     phase_a = app.playback.phase.content
-    app.playback.time.value = 2.3
+    app.playback.time.value = 1.3
     com_b = np.array(app.scene.com.position)
     assert not np.allclose(com_a, com_b)
-    assert "t = 2.30 s" in app.playback.phase.content and phase_a != app.playback.phase.content
+    assert "t = 1.30 s" in app.playback.phase.content and phase_a != app.playback.phase.content
     marker = np.asarray(app.plots.com.handle.data[-1])
     t_plot = np.asarray(app.plots.com.handle.data[0])
-    assert np.nanmax(np.where(np.isfinite(marker), t_plot, np.nan)) == pytest.approx(2.3, abs=1e-6)
+    assert np.nanmax(np.where(np.isfinite(marker), t_plot, np.nan)) == pytest.approx(1.3, abs=1e-6)
     app.playback.speed.value = 2.0
     app.playback.play.value = True  # the button's click
     time.sleep(0.4)
     app.playback.play.value = True
     assert not app.playback.playing
-    assert app.playback.t > 2.3 + 0.4
+    assert app.playback.t > 1.3 + 0.4
 
 
 def test_scene_shows_footprints_of_every_hop_and_the_support_polygon(app: App) -> None:

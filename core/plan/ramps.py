@@ -8,7 +8,8 @@ the stroke D = z₀ − z_d, P(s) = 10s³ − 15s⁴ + 6s⁵ and h(s) = s³(1 �
 
 so z ≥ z_d always, and z ≤ z₀ exactly when a_b·T²·h(s) ≤ D·P(s) for every s; h/P is largest (1/20) at
 s → 0, hence the bound T ≤ √(20·D/a_b). The derived duration is :data:`RAMP_FRACTION` of that bound (so
-the CoM never rises above z₀), at most :data:`RAMP_MAX`. A given duration may be longer as long as the
+the CoM never rises above z₀), at most :data:`RAMP_MAX`; when that is too short for the feet to stay loaded
+(z'' + g > 0, :func:`shortest_loaded_ramp`), the shortest loaded one, as long as the CoM stays below z₀ + apex. A given duration may be longer as long as the
 CoM stays below the hops' highest point z₀ + apex (:func:`longest_ramp`).
 
 The feet rise in every flight by :data:`CLEARANCE_RATIO` of the CoM's rise (the apex) unless
@@ -36,6 +37,8 @@ CLEARANCE_RATIO = 0.6
 _S = np.linspace(1e-3, 1.0 - 1e-3, 400)
 _P = 10 * _S**3 - 15 * _S**4 + 6 * _S**5
 _H = 0.5 * _S**3 * (1 - _S) ** 2
+_P2 = 60 * _S - 180 * _S**2 + 120 * _S**3  # P''(s)
+_H2 = 3 * _S - 12 * _S**2 + 10 * _S**3  # h''(s)
 
 
 def _bottom_acceleration(vd: VerticalDesign) -> float:
@@ -53,8 +56,22 @@ def longest_ramp(vd: VerticalDesign) -> float:
     return float(np.sqrt(np.min((vd.apex + D * _P) / (a_b * _H))))
 
 
+def shortest_loaded_ramp(vd: VerticalDesign) -> float:
+    """Shortest ramp [s] whose feet stay loaded, z'' + g > 0: z'' = −D·P''(s)/T² + a_b·h''(s)."""
+    D, a_b = vd.z0 - vd.z_d, _bottom_acceleration(vd)
+    room = vd.g + a_b * _H2
+    need = D * _P2
+    if np.any((room <= 0.0) & (need >= 0.0)):
+        return math.inf
+    ratio = np.where(need > 0.0, need / np.where(room > 0.0, room, np.inf), 0.0)
+    return float(np.sqrt(np.max(ratio)))
+
+
 def _duration(given: float | None, name: str, phase: str, vd: VerticalDesign) -> float:
     derived = min(RAMP_MAX, RAMP_FRACTION * no_overshoot_bound(vd))
+    loaded = 1.05 * shortest_loaded_ramp(vd)
+    if derived < loaded:  # a gentler ramp, rising above z0 but not above the hops' highest point
+        derived = min(loaded, longest_ramp(vd))
     if given is None:
         return derived
     longest = longest_ramp(vd)

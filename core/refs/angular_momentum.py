@@ -182,9 +182,10 @@ def _best_offsets(win: _Window, L_up: FloatArray) -> tuple[float, float, float]:
     lo = np.stack([sup.min(axis=1), fl.min(axis=1, initial=np.inf)], axis=1)  # falling: −(θ + lo)/bound
     bound = np.array([S, F])
     # (θ + h)/b1 = −(θ + l)/b2  →  θ = −(h·b2 + l·b1)/(b1 + b2), for every rising/falling pair.
-    thetas = -(hi[:, :, None] * bound[None, None, :] + lo[:, None, :] * bound[None, :, None]) / (
-        bound[None, :, None] + bound[None, None, :]
-    )
+    with np.errstate(invalid="ignore"):  # a window without flight samples: ±inf pairs, dropped below
+        thetas = -(hi[:, :, None] * bound[None, None, :] + lo[:, None, :] * bound[None, :, None]) / (
+            bound[None, :, None] + bound[None, None, :]
+        )
     thetas = np.where(np.isfinite(thetas), thetas, 0.0).reshape(len(c), 4)
     cost = np.max(
         np.maximum((thetas[:, :, None] + hi[:, None, :]) / bound, -(thetas[:, :, None] + lo[:, None, :]) / bound),
