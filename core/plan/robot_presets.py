@@ -11,7 +11,13 @@ from core.plan.presets import PRESETS, preset
 if TYPE_CHECKING:
     from robot import Robot
 
-__all__ = ["design_params", "for_robot", "robot_presets"]
+__all__ = ["DERIVED_HEIGHTS", "DERIVED_STROKES", "derived_default", "design_params", "for_robot", "robot_presets"]
+
+#: A robot without ``[hop_preset]`` hops at one of these shares of its reachable CoM range above its lowest
+#: height [-] ...
+DERIVED_HEIGHTS = (0.7, 0.5)
+#: ... with a stroke z0 − z_d of one of these shares of the range [-], in place, at its model δ₁ at that height.
+DERIVED_STROKES = (0.15, 0.3)
 
 
 def for_robot(params: HopParams, robot: Robot, *, robot_defaults: bool = False) -> HopParams:
@@ -29,11 +35,49 @@ def for_robot(params: HopParams, robot: Robot, *, robot_defaults: bool = False) 
     return HopParams.from_dict(changes, base=params)
 
 
+def derived_default(robot: Robot) -> dict[str, Any]:
+    """The default hop of a robot without ``[hop_preset]``, from its geometry and its model δ₁.
+
+    With (z_min, z_max) the reachable CoM heights at x = 0, trunk upright, candidates z0 = z_min + h·(z_max −
+    z_min) and z_d = z0 − d·(z_max − z_min) over :data:`DERIVED_HEIGHTS` × :data:`DERIVED_STROKES`, each at the
+    model's δ₁ at its z0 (:func:`core.resonance.resonance_frequencies`, feet clamped, the robot's springs), in
+    place (v_m = 0, x0 = 0), 3 hops, T_f derived: the first whose whole pipeline (50 Hz) is "feasible" (no
+    warning, no limit); else the first that plans; else the first candidate.
+    """
+    from core.pipeline import design_hop  # the pipeline and the model sit above the plan: used only here
+    from core.resonance.model import resonance_frequencies
+    from robot.errors import HopDesignerError
+
+    z_min, z_max = robot.reachable_com_z(0.0, 0.0)
+    span = z_max - z_min
+    candidates, planned = [], []
+    for h in DERIVED_HEIGHTS:
+        z0 = round(z_min + h * span, 3)
+        try:
+            delta_1 = round(float(resonance_frequencies(robot, z0=z0, com_x=0.0).delta1), 4)
+        except HopDesignerError:
+            continue
+        for d in DERIVED_STROKES:
+            values = {"z0": z0, "z_d": round(z0 - d * span, 3), "delta_1": delta_1, "v_m": 0.0, "x0": 0.0, "hops": 3}
+            candidates.append(values)
+            try:
+                design = design_hop(for_robot(HopParams.from_dict(values), robot), robot, 50.0)
+            except HopDesignerError:
+                continue
+            planned.append(values)
+            if design.verdict == "feasible":
+                return values
+    return (planned or candidates or [{}])[0]
+
+
 def robot_presets(robot: Robot) -> dict[str, Mapping[str, Any]]:
-    """Return the presets as seen on ``robot``: its hop preset, if any, becomes its ``default``."""
-    if not robot.hop_preset:
-        return dict(PRESETS)
-    return {**PRESETS, "default": {**PRESETS["default"], **robot.hop_preset}}
+    """Return the presets as seen on ``robot``: its hop preset becomes its ``default``.
+
+    A robot without ``[hop_preset]`` gets a default derived from its geometry and model δ₁
+    (:func:`derived_default`).
+    """
+    own = robot.hop_preset if robot.hop_preset else derived_default(robot)
+    return {**PRESETS, "default": {**PRESETS["default"], **own}}
 
 
 def design_params(

@@ -38,7 +38,14 @@ if TYPE_CHECKING:
     from core.plan.planner import HopPlan
     from robot import Robot
 
-__all__ = ["DESIGN_RATE_HZ", "FLIGHT_BOUND", "SUPPORT_BOUND", "AngularMomentumDesign", "design_angular_momentum"]
+__all__ = [
+    "DESIGN_RATE_HZ",
+    "FLIGHT_BOUND",
+    "SUPPORT_BOUND",
+    "AngularMomentumDesign",
+    "design_angular_momentum",
+    "upright_support_speeds",
+]
 
 FloatArray = NDArray[np.float64]
 #: Rate of the upright pass and of the knots [Hz].
@@ -74,9 +81,11 @@ class AngularMomentumDesign:
 
 
 def _upright_pass(
-    sm: SagittalModel, H: FloatArray, X: FloatArray, q0: FloatArray, dt: float
+    sm: SagittalModel, H: FloatArray, X: FloatArray, q0: FloatArray, dt: float, speeds: list[FloatArray] | None = None
 ) -> tuple[FloatArray, FloatArray]:
     """Follow the CoM and soles with the base pitch held; return L_up/m (N,) [m²/s] and g·m = (K⁻¹)₂₂ (N,).
+
+    ``speeds``, when given, receives the reduced velocities (N, 6) of that upright motion.
 
     The feedback integrator of :mod:`core.refs.integration` with θ̇ = 0 in place of the L_y row: per sample a
     second-order prediction, one Newton step on the CoM and sole errors, the velocity solved at the prediction.
@@ -116,6 +125,8 @@ def _upright_pass(
         q_next -= u_prev
         u_prev = u
     V = T[:, 0] / b
+    if speeds is not None:
+        speeds.append(V)
     L = np.einsum("ij,ij->i", Kl, V)
     Ks[:, 2] = Kl
     g = np.asarray(np.linalg.inv(Ks)[:, 2, 2], dtype=np.float64)
@@ -294,6 +305,23 @@ def _blend(
         if best is None or key < best:
             best = key
     return best[2] if best is not None else 0.05
+
+
+def upright_support_speeds(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN_RATE_HZ) -> FloatArray:
+    """Largest |speed| (3,) [rad/s] of (ankle, knee, hip) in support with the trunk held upright along the plan.
+
+    What the limits allow at best: the census's bound (``bench/bench_census.py``) counts the designs for which
+    these stay within the URDF's speed limits.
+    """
+    sm = sagittal_model(robot)
+    s = plan.sample(rate_hz)
+    zeros = np.zeros(len(s))
+    H = np.column_stack((s.com_vx, s.com_vz, zeros, s.foot_vx, s.foot_vz, zeros))
+    X = np.column_stack((s.com_x, s.com_z, zeros, s.foot_x, s.foot_z, zeros))
+    out: list[FloatArray] = []
+    _upright_pass(sm, H, X, initial_configuration(robot, sm, X[0]), 1.0 / rate_hz, out)
+    support = s.in_contact
+    return np.asarray(np.max(np.abs(sm.q_sag(out[0][support])), axis=0), dtype=np.float64)
 
 
 def design_angular_momentum(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN_RATE_HZ) -> AngularMomentumDesign:

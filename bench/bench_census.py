@@ -1,0 +1,73 @@
+"""Benchmark and census: 240 ordinary designs per robot through the whole pipeline at 200 Hz (issue 10).
+
+Run: ``.venv/bin/python bench/bench_census.py [ROBOT ...]`` (default: compliant_biped, talos, robot/g1/robot.toml).
+Prints, per robot, how many designs plan, produce references (the rest refused, by reason), come out clean,
+exceed limits or carry warnings, forward designs apart, against the bound: the designs whose legs, with the
+trunk held upright along the planned support CoM, keep the ankle, knee and hip speeds within the robot's own
+limits (robot.toml / URDF). Also the time of each census (target ≤ 20 s on the default robot) and of the 10-hop
+1 kHz ``design_hop`` of the default preset (target ≤ 300 ms).
+"""
+
+from __future__ import annotations
+
+import statistics
+import sys
+import time
+
+import robot
+from core import design_hop, design_params
+from core.census import census, grid_for
+
+
+def _table(result: object) -> None:
+    from core.census import Census
+
+    assert isinstance(result, Census)
+    planned = result.count()
+    refs = planned - result.count("refused")
+    clean, bound = result.count("feasible"), result.count(bound=True)
+    clean_in_bound = result.count("feasible", bound=True)
+    print(f"  planned {planned} of {len(result.rows)}; references {refs} ({100 * refs / max(planned, 1):.0f} %)")
+    print(
+        f"  clean {clean} (forward {result.count('feasible', forward=True)}), with warnings "
+        f"{result.count('feasible with warnings')}, exceeds limits {result.count('exceeds limits')}"
+    )
+    print(
+        f"  bound (upright trunk in support within the speed limits): {bound} (forward "
+        f"{result.count(bound=True, forward=True)}); clean among them {clean_in_bound} "
+        f"({100 * clean_in_bound / max(bound, 1):.0f} %)"
+    )
+    for reason, n in result.reasons.most_common(4):
+        print(f"  refused {n}: {reason} …")
+    worst: dict[str, int] = {}
+    for row in result.rows:
+        if row.outcome == "exceeds limits":
+            key = " ".join(row.reason.split()[:2])
+            worst[key] = worst.get(key, 0) + 1
+    if worst:
+        print("  worst limits: " + ", ".join(f"{k} {n}" for k, n in sorted(worst.items(), key=lambda kv: -kv[1])[:4]))
+
+
+def main(names: list[str]) -> None:
+    """Run the census on each robot and print its table and time; then time the 10-hop design."""
+    for name in names:
+        r = robot.load(name)
+        designs = grid_for(r)
+        t0 = time.perf_counter()
+        result = census(r, designs)
+        print(f"{r.name}: census of {len(designs)} designs at 200 Hz in {time.perf_counter() - t0:.1f} s")
+        _table(result)
+    r = robot.load("compliant_biped")
+    params = design_params(r, "default").replace(hops=10)
+    design_hop(params, r)
+    times = []
+    for _ in range(7):
+        t0 = time.perf_counter()
+        design_hop(params, r)
+        times.append(time.perf_counter() - t0)
+    print(f"design_hop, default preset, 10 hops at 1 kHz: median {1000 * statistics.median(times):.0f} ms, "
+          f"best {1000 * min(times):.0f} ms")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:] or ["compliant_biped", "talos", "robot/g1/robot.toml"])

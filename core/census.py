@@ -1,0 +1,136 @@
+"""A census of ordinary designs on a robot: how many plan, produce references, and come out clean.
+
+The grid (issue 10) on the default robot: δ₁ 0.845-1.12 Hz, z₀ 0.34-0.42 m, z_d 2-8 cm below z₀, v_m
+0-0.08 m/s, 3 hops, T_f derived; on another robot the heights and strokes scale with its straight-leg CoM
+height (relative to the default robot's 0.436 m), speeds with its square root and δ₁ with its inverse square
+root (a pendulum's scaling). The bound for "clean": designs whose legs, with the trunk held upright along the
+planned CoM in support, keep the ankle, knee and hip within their speed limits
+(:func:`core.refs.angular_momentum.upright_support_speeds`), computed from the robot's own limits.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from core.pipeline import design_hop
+from core.plan.params import HopParams
+from core.plan.planner import plan_hop
+from core.plan.robot_presets import for_robot
+from core.refs.angular_momentum import upright_support_speeds
+from robot.errors import HopDesignerError
+
+if TYPE_CHECKING:
+    from robot import Robot
+
+__all__ = ["DEFAULT_GRID", "REFERENCE_HEIGHT", "Census", "CensusRow", "census", "grid_for"]
+
+#: The default robot's straight-leg CoM height [m], the grid's reference.
+REFERENCE_HEIGHT = 0.436
+#: The grid on the default robot: δ₁ [Hz], z₀ [m], z₀ − z_d [m], v_m [m/s] (4 × 5 × 4 × 3 = 240 designs).
+DEFAULT_GRID: tuple[tuple[float, ...], ...] = (
+    (0.845, 0.937, 1.028, 1.12),
+    (0.34, 0.36, 0.38, 0.40, 0.42),
+    (0.02, 0.04, 0.06, 0.08),
+    (0.0, 0.04, 0.08),
+)
+
+
+@dataclass(frozen=True)
+class CensusRow:
+    """One design of the census: its parameters and what became of it.
+
+    Attributes:
+        params: The design (the robot's mass and sole).
+        outcome: "unplanned", "refused", "exceeds limits", "feasible with warnings" or "feasible".
+        reason: The first line of the refusal or the worst limit (empty when feasible).
+        within_bound: Whether the upright-trunk support speeds stay within the limits (None when unplanned).
+    """
+
+    params: HopParams
+    outcome: str
+    reason: str
+    within_bound: bool | None
+
+
+@dataclass(frozen=True)
+class Census:
+    """The census of one robot.
+
+    Attributes:
+        robot: The robot's name.
+        rows: One per design.
+        reasons: Refusal reasons, by their kind (the exception's name and the message's first words), counted.
+    """
+
+    robot: str
+    rows: tuple[CensusRow, ...]
+    reasons: Counter[str] = field(default_factory=Counter)
+
+    def count(self, outcome: str | None = None, *, forward: bool | None = None, bound: bool | None = None) -> int:
+        """How many rows have ``outcome`` (None: any planned one), optionally forward only and within the bound."""
+        n = 0
+        for r in self.rows:
+            if outcome is None and r.outcome == "unplanned":
+                continue
+            if outcome is not None and r.outcome != outcome:
+                continue
+            if forward is not None and (r.params.v_m > 0.0) != forward:
+                continue
+            if bound is not None and r.within_bound is not bound:
+                continue
+            n += 1
+        return n
+
+
+def grid_for(robot: Robot, grid: tuple[tuple[float, ...], ...] = DEFAULT_GRID, hops: int = 3) -> list[HopParams]:
+    """The grid's designs scaled to ``robot``'s straight-leg CoM height (module docstring)."""
+    scale = robot.reachable_com_z(0.0, 0.0)[1] / REFERENCE_HEIGHT
+    out = []
+    for delta_1, z0, stroke, v_m in itertools.product(*grid):
+        params = HopParams(
+            z0=round(z0 * scale, 4),
+            z_d=round((z0 - stroke) * scale, 4),
+            v_m=round(v_m * math.sqrt(scale), 4),
+            delta_1=round(delta_1 / math.sqrt(scale), 4),
+            hops=hops,
+        )
+        out.append(for_robot(params, robot))
+    return out
+
+
+def _bound(params: HopParams, robot: Robot, limits: np.ndarray) -> bool | None:
+    try:
+        speeds = upright_support_speeds(plan_hop(params), robot)
+    except HopDesignerError:
+        return None
+    return bool(np.all(speeds <= limits + 1e-9))
+
+
+def census(robot: Robot, designs: list[HopParams], rate_hz: float = 200.0) -> Census:
+    """Run every design through the pipeline at ``rate_hz`` [Hz] and sort the outcomes."""
+    names = list(robot.joint_names)
+    leg = robot.legs[0]
+    limits = np.array([robot.velocity_limit[names.index(j)] for j in (leg.ankle_pitch, leg.knee_pitch, leg.hip_pitch)])
+    rows, reasons = [], Counter[str]()
+    for params in designs:
+        try:
+            plan_hop(params)
+        except HopDesignerError as error:
+            rows.append(CensusRow(params, "unplanned", str(error), None))
+            continue
+        bound = _bound(params, robot, limits)
+        try:
+            design = design_hop(params, robot, rate_hz)
+        except HopDesignerError as error:
+            reasons[f"{type(error).__name__}: {' '.join(str(error).split()[:6])}"] += 1
+            rows.append(CensusRow(params, "refused", str(error), bound))
+            continue
+        reason = str(design.worst_limit) if design.worst_limit is not None else "; ".join(design.warnings[:1])
+        rows.append(CensusRow(params, design.verdict, reason, bound))
+    return Census(robot.name, tuple(rows), reasons)
