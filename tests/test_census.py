@@ -13,7 +13,7 @@ from core.census import DEFAULT_GRID, census, grid_for
 from robot.errors import HopDesignerError
 
 _WORST = re.compile(r"^\S+ (speed|torque|deflection) \d+\.\d of \d+\.\d (rad/s|N m|rad), \d+\.\d× at t = \d+\.\d{3} s$")
-_SMALL = ((0.937, 1.12), (0.36, 0.40), (0.04,), (0.0, 0.08))
+_SMALL = ((0.937, 1.12), (0.36, 0.40), (0.04,), (0.0, 0.04))
 
 
 @pytest.fixture(scope="module")
