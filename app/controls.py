@@ -22,6 +22,7 @@ SLIDER_KEYS: tuple[str, ...] = ("z0", "z_d", "v_m", "t_mx", "T_f", "delta_1")
 
 
 _DERIVE_LABELS: dict[str, str] = {"T_f": "T_f (flight time)", "z_d": "z_d (lowest CoM)", "delta_1": "δ₁ (resonance)"}
+_L_Y_LABELS: dict[str, str] = {"upright": "upright trunk (designed)", "given": "given (none: 0, the paper)"}
 
 
 @dataclass(frozen=True)
@@ -119,12 +120,18 @@ class Controls:
             self.t_mx_abs = gui.add_markdown("t_mx = – s after touch-down")
             self.hops = gui.add_slider("Hops", min=1, max=10, step=1, initial_value=p.hops)
             self._shown["hops"] = float(p.hops)
+            self.L_y_mode = gui.add_dropdown(
+                "L_y", tuple(_L_Y_LABELS.values()), initial_value=_L_Y_LABELS[p.L_y_mode],
+                hint="upright: L_y designed to hold the trunk (default); given: the design's L_y knots, none = 0 "
+                "(the paper's literal choice)",
+            )  # fmt: skip
         self._derive_shown: str = p.derive
         self._apply_disabled()
         for key, handle in self.sliders.items():
             handle.on_update(self._make_listener(key))
         self.hops.on_update(self._make_listener("hops"))
         self.derive.on_update(self._on_derive)
+        self.L_y_mode.on_update(lambda _: None if self._is_quiet() else self._fire("L_y_mode"))
         self.preset.on_update(self._on_preset)
         self.reset.on_click(self._on_preset)
 
@@ -141,6 +148,7 @@ class Controls:
         values[derive] = self._given[derive]  # the slider shows the computed value, not the given one
         values["hops"] = int(self.hops.value)
         values["derive"] = derive
+        values["L_y_mode"] = {label: key for key, label in _L_Y_LABELS.items()}[self.L_y_mode.value]
         return self._params.replace(**values)
 
     def given(self, key: str) -> float:
@@ -177,6 +185,7 @@ class Controls:
             set_value(self.hops, params.hops)
             self._shown["hops"] = float(params.hops)
             set_value(self.derive, _DERIVE_LABELS[params.derive])
+            set_value(self.L_y_mode, _L_Y_LABELS[params.L_y_mode])
             self._apply_disabled()
 
     def show_derived(self, derived: Derived) -> None:

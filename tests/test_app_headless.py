@@ -220,3 +220,16 @@ def test_robot_follows_the_joint_references_with_its_floating_base(app: App) -> 
     assert poses["flight"][2] > poses["support"][2]  # the base is higher in flight than early in support
     assert app.status.derived is not None and "touch-down force" in app.status.derived.content
     assert "–" not in app.status.derived.content.split("touch-down force")[1].split("\n")[0]
+
+
+def test_the_l_y_selector_switches_between_the_upright_design_and_the_paper_s_zero(app: App) -> None:
+    assert app.view is not None and app.view.design.L_y_mode == "upright"
+    upright = max(map(abs, app.view.design.trunk.support))
+    app.controls.L_y_mode.value = "given (none: 0, the paper)"
+    assert app.wait_idle()
+    assert app.view.params.L_y_mode == "given" and app.view.design.L_y_mode == "given"
+    assert max(map(abs, app.view.design.trunk.support)) > upright  # L_y = 0: the trunk counter-rotates the legs
+    assert np.all(app.view.design.plan.sample(100.0).L_y == 0.0)
+    app.controls.L_y_mode.value = "upright trunk (designed)"
+    assert app.wait_idle()
+    assert app.view.params.L_y_mode == "upright"

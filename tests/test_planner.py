@@ -473,7 +473,8 @@ def test_property_designs_near_resonance_plan_and_round_trip(
 
 
 @pytest.mark.parametrize(
-    "changes", [{"t_startup": 0.15, "v_m": 0.1}, {"t_startup": 0.1}, {"t_landing": 0.1}, {"t_startup": 0.05, "v_m": 0.2}]
+    "changes",
+    [{"t_startup": 0.15, "v_m": 0.1}, {"t_startup": 0.1}, {"t_landing": 0.1}, {"t_startup": 0.05, "v_m": 0.2}],
 )
 def test_every_start_up_or_landing_advice_plans_when_applied(changes: dict[str, float]) -> None:
     with pytest.raises(InfeasibleHop) as info:
@@ -493,7 +494,9 @@ def test_the_derived_start_up_and_landing_never_rise_above_z0() -> None:
     s = plan.sample(1000.0)
     ramps = (s.phase == PHASES.index("startup")) | (s.phase == PHASES.index("landing"))
     assert s.com_z[ramps].max() <= 0.42 + 1e-12 and plan.warnings == ()
-    assert plan.derived.t_startup == pytest.approx(0.9 * math.sqrt(20 * 0.02 / ((2 * math.pi * 0.845) ** 2 * 0.40 - 9.81)))
+    assert plan.derived.t_startup == pytest.approx(
+        0.9 * math.sqrt(20 * 0.02 / ((2 * math.pi * 0.845) ** 2 * 0.40 - 9.81))
+    )
 
 
 def test_a_given_start_up_that_rises_above_the_hops_is_refused_and_its_bound_works() -> None:
