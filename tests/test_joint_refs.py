@@ -254,8 +254,9 @@ def test_bad_input_is_refused(biped: robot.Robot) -> None:
         compute_joint_references(plan_hop(for_robot(preset("default"), biped)), biped, method="euler")  # type: ignore[arg-type]
 
 
-#: The default preset's δ₁ [Hz] and its g/ω² [m]: below it no z_d gives a bottom (the planner refuses).
-_DELTA_1 = preset("default").delta_1
+#: The sweep's δ₁ [Hz] (HopParams' default, the identified 0.845 Hz) and its g/ω² [m]: below it no z_d gives a
+#: bottom (the planner refuses).
+_DELTA_1 = HopParams().delta_1
 _Z_STAR = 9.81 / (2.0 * np.pi * _DELTA_1) ** 2
 
 

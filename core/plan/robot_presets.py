@@ -41,16 +41,16 @@ def derived_default(robot: Robot) -> dict[str, Any]:
     With (z_min, z_max) the reachable CoM heights at x = 0, trunk upright, candidates z0 = z_min + h·(z_max −
     z_min) and z_d = z0 − d·(z_max − z_min) over :data:`DERIVED_HEIGHTS` × :data:`DERIVED_STROKES`, each at the
     model's δ₁ at its z0 (:func:`core.resonance.resonance_frequencies`, feet clamped, the robot's springs), in
-    place (v_m = 0, x0 = 0), 3 hops, T_f derived: the first whose whole pipeline (50 Hz) is "feasible" (no
-    warning, no limit); else the first that plans; else the first candidate.
+    place (v_m = 0, x0 = 0), 3 hops, T_f derived: the first that plans; else the first candidate. (Whether it
+    is clean is the pipeline's verdict: ``hop-designer check``.)
     """
-    from core.pipeline import design_hop  # the pipeline and the model sit above the plan: used only here
-    from core.resonance.model import resonance_frequencies
+    from core.plan.planner import plan_hop
+    from core.resonance.model import resonance_frequencies  # the model sits beside the plan: used only here
     from robot.errors import HopDesignerError
 
     z_min, z_max = robot.reachable_com_z(0.0, 0.0)
     span = z_max - z_min
-    candidates, planned = [], []
+    candidates: list[dict[str, Any]] = []
     for h in DERIVED_HEIGHTS:
         z0 = round(z_min + h * span, 3)
         try:
@@ -61,13 +61,11 @@ def derived_default(robot: Robot) -> dict[str, Any]:
             values = {"z0": z0, "z_d": round(z0 - d * span, 3), "delta_1": delta_1, "v_m": 0.0, "x0": 0.0, "hops": 3}
             candidates.append(values)
             try:
-                design = design_hop(for_robot(HopParams.from_dict(values), robot), robot, 50.0)
+                plan_hop(for_robot(HopParams.from_dict(values), robot))
             except HopDesignerError:
                 continue
-            planned.append(values)
-            if design.verdict == "feasible":
-                return values
-    return (planned or candidates or [{}])[0]
+            return values
+    return (candidates or [{}])[0]
 
 
 def robot_presets(robot: Robot) -> dict[str, Mapping[str, Any]]:
