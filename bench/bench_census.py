@@ -65,8 +65,10 @@ def main(names: list[str]) -> None:
         t0 = time.perf_counter()
         design_hop(params, r)
         times.append(time.perf_counter() - t0)
-    print(f"design_hop, default preset, 10 hops at 1 kHz: median {1000 * statistics.median(times):.0f} ms, "
-          f"best {1000 * min(times):.0f} ms")
+    print(
+        f"design_hop, default preset, 10 hops at 1 kHz: median {1000 * statistics.median(times):.0f} ms, "
+        f"best {1000 * min(times):.0f} ms"
+    )
 
 
 if __name__ == "__main__":
