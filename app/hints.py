@@ -8,6 +8,7 @@ part of the map).
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Callable
 from typing import Any
@@ -20,11 +21,12 @@ from core import HopDesignerError, HopParams, plan_hop
 from core.pipeline import design_hop
 from core.plan.feasibility import feasibility_grid, nearest_feasible, step_decimals, within_reach
 
-__all__ = ["HINT_BUDGET_S", "feasibility_map", "nearest_hint", "planner_hint", "reach_of"]
+__all__ = ["HINT_CONFIRMS", "feasibility_map", "nearest_hint", "planner_hint", "reach_of"]
 
-#: Time for the pipeline confirmations of one nearest-value search [s]: with the joint limits part of
-#: feasibility, the values nearest an infeasible one often fail the pipeline (each ~0.5 s at the preview rate).
-HINT_BUDGET_S = 4.0
+#: Scan points confirmed with the pipeline at most in one nearest-value search: with the joint limits part of
+#: feasibility the values nearest an infeasible one often fail the pipeline (each ~0.2 s at the preview rate);
+#: a count, not a time budget, so that the answer does not depend on the machine's load.
+HINT_CONFIRMS = 12
 
 
 def reach_of(robot: Any, params: HopParams) -> tuple[float, float] | None:
@@ -59,7 +61,9 @@ def nearest_hint(params: HopParams, key: str, low: float, high: float, step: flo
         except HopDesignerError:
             return False
 
-    value = nearest_feasible(params, key, low, high, step=step, check=check, confirm=confirm, budget_s=HINT_BUDGET_S)
+    value = nearest_feasible(
+        params, key, low, high, step=step, check=check, confirm=confirm, max_confirms=HINT_CONFIRMS, budget_s=math.inf
+    )
     if value is None:
         return ""
     return f"{SYMBOLS[key]} = {value:.{step_decimals(step)}f} {UNITS[key]}".strip()

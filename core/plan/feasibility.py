@@ -109,7 +109,7 @@ def nearest_feasible(
         check: Extra condition (besides the planner) every probe must meet, e.g. the robot's reach.
         confirm: A costlier condition (e.g. the full pipeline), checked on the planner-feasible scan
             points nearest the current value (``max_confirms`` at most), in the bisection and on the answer.
-        max_confirms: Scan points to confirm at most before giving up.
+        max_confirms: Scan points to confirm at most before giving up (the nearest ones, then ever further).
         budget_s: Time for the confirmations of the search [s]; past it, unconfirmed probes count as
             infeasible (failing designs can take ~0.5 s each). The answer itself is always confirmed.
 
@@ -139,7 +139,10 @@ def nearest_feasible(
 
     grid = np.linspace(lo, hi, samples)
     candidates = sorted((float(v) for v in grid if cheap(v)), key=lambda v: abs(v - current))
-    best = next((v for v in candidates[:max_confirms] if full(v)), None)
+    # Confirm the nearest few, then ever further ones (Fibonacci steps): a boundary far from the current value
+    # costs a few confirmations, not one per scan point; the bisection below then finds it.
+    probes = sorted({i for i in (0, 1, 2, 3, 5, 8, 13, 21, 34, 55, 89) if i < len(candidates)})[:max_confirms]
+    best = next((candidates[i] for i in probes if full(candidates[i])), None)
     if best is None:
         return None
     inside, outside = best, min(max(current, lo), hi)
