@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -35,6 +36,7 @@ if TYPE_CHECKING:
 
 __all__ = ["MIN_CLEARANCE_RATIO", "Design", "design_hop", "format_report", "verdict_of"]
 
+_REACH: weakref.WeakKeyDictionary[Any, dict[float, float | None]] = weakref.WeakKeyDictionary()
 #: CoM height over the soles kept below the straight leg's in flight [m], and the rate that checks it [Hz].
 REACH_MARGIN = 0.005
 REACH_RATE_HZ = 200.0
@@ -145,6 +147,17 @@ def verdict_line(warnings: tuple[str, ...], worst: WorstLimit | None) -> str:
     return verdict if not warnings else f"{verdict} ({len(warnings)}):"
 
 
+def _straight_leg(robot: Robot, com_x: float) -> float | None:
+    """The highest reachable CoM over the soles [m] at ``com_x`` [m], trunk upright (cached per robot model)."""
+    cache = _REACH.setdefault(robot.model, {})
+    if com_x not in cache:
+        try:
+            cache[com_x] = robot.reachable_com_z(com_x, 0.0)[1]
+        except HopDesignerError:
+            cache[com_x] = None
+    return cache[com_x]
+
+
 def _within_reach_in_flight(params: HopParams, plan: HopPlan, robot: Robot) -> HopPlan:
     """Raise a derived clearance until the legs reach the soles at the flight's apex (straight leg less REACH_MARGIN).
 
@@ -162,10 +175,10 @@ def _within_reach_in_flight(params: HopParams, plan: HopPlan, robot: Robot) -> H
         over = (s.com_z - s.foot_z)[flight]
         k = int(np.argmax(over))
         x = float((s.com_x - s.foot_x)[flight][k])
-        try:
-            z_max = robot.reachable_com_z(round(x, 3), 0.0)[1] - REACH_MARGIN
-        except HopDesignerError:
+        z_max = _straight_leg(robot, round(x, 3))
+        if z_max is None:
             return plan
+        z_max -= REACH_MARGIN
         excess = float(over[k]) - z_max
         h = plan.derived.swing_height
         if excess <= 0.0 or h >= plan.derived.apex:
