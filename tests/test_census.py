@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import re
 
+import numpy as np
 import pytest
 
 import robot
@@ -64,7 +65,9 @@ def test_the_full_census(name: str) -> None:
     if name == "compliant_biped":  # the figures of the README (issue 10 asks ≥ 90 % for both; see the README)
         assert result.count() - result.count("refused") >= 0.8 * planned
         assert result.count("feasible", bound=True) >= 0.4 * result.count(bound=True)
-    try:
-        r.inverse_kinematics(0.0, r.reachable_com_z(0.0, 0.0)[0])
-    except HopDesignerError:  # the reachable range's lower end must be reached by the IK
-        pytest.fail(f"{name}: the lowest reachable CoM height is not reached by the IK")
+    lo, hi = r.reachable_com_z(0.0, 0.0)
+    for z in np.linspace(lo + 1e-3, hi - 1e-3, 25):  # the sliders' range is what the IK reaches: no hole
+        try:
+            r.inverse_kinematics(0.0, float(z))
+        except HopDesignerError:
+            pytest.fail(f"{name}: the CoM height {z:.4f} m in the reachable range is not reached by the IK")
