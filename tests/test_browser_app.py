@@ -98,12 +98,17 @@ def test_z_d_through_its_number_box_changes_status_and_derived_values(app: App, 
     assert app.view is not None and app.view.params.z_d == pytest.approx(0.372)
     thumb = page.locator(f'[id="{_slider_id(page, "z_d [m]")}"] [role="slider"]')
     assert float(thumb.get_attribute("aria-valuenow")) == pytest.approx(0.372)
-    # Infeasible: the status says so with the nearest feasible value.
+    # Infeasible: the status says so with the nearest feasible value (at the identified δ₁, in place).
+    _set_number(page, "δ₁ [Hz]", "0.845")
+    _set_number(page, "v_m [m/s]", "0")
+    _set_number(page, "z_d [m]", "0.362")
+    _wait_text(page, "0.362 m")
+    assert app.wait_idle()
     _set_number(page, "z_d [m]", "0.3")
     _wait_text(page, "Status: Infeasible")
     _wait_text(page, "Nearest feasible: z_d = 0.349 m")
     _wait_text(page, "stale")
-    _set_number(page, "z_d [m]", "0.366")
+    _set_number(page, "z_d [m]", "0.362")
     _wait_text(page, "Status: Feasible")
 
 
@@ -161,15 +166,15 @@ def test_browser_latency_of_a_z_d_change(app: App, page: Any) -> None:
 
 
 def test_play_and_scrub(app: App, page: Any) -> None:
-    _set_number(page, "Time [s]", "2")
-    _wait_text(page, "at t = 2.00 s")
-    assert app.playback.t == pytest.approx(2.0)
+    _set_number(page, "Time [s]", "1")
+    _wait_text(page, "at t = 1.00 s")
+    assert app.playback.t == pytest.approx(1.0)
     page.get_by_role("button", name="Play").click()
     page.get_by_role("button", name="Pause").wait_for(timeout=5_000)
     time.sleep(0.6)
     page.get_by_role("button", name="Pause").click()
     page.get_by_role("button", name="Play").wait_for(timeout=5_000)
-    assert app.playback.t > 2.3
+    assert app.playback.t > 1.3
     _wait_text(page, f"at t = {app.playback.t:.2f} s")
 
 

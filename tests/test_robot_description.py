@@ -41,7 +41,7 @@ def _message(path: Path) -> str:
 
 
 def test_bundled_robots_and_load_by_name_path_or_folder(tmp_path: Path) -> None:
-    assert robot.available_robots() == ("compliant_biped", "talos")
+    assert robot.available_robots() == ("compliant_biped", "g1", "talos")
     by_name = robot.load("compliant_biped")
     by_path = robot.load(BASE)
     by_folder = robot.load(BASE.parent)
@@ -73,7 +73,7 @@ def test_unknown_robot_lists_the_bundled_ones() -> None:
         robot.load("nao")
     assert str(info.value) == (
         "robot description 'nao' not found: neither a robot.toml path nor a bundled robot; "
-        "bundled robots: compliant_biped, talos"
+        "bundled robots: compliant_biped, g1, talos"
     )
 
 
@@ -198,7 +198,7 @@ def test_missing_description_file(tmp_path: Path) -> None:
         robot.load(tmp_path / "robot.toml")
     assert str(info.value) == (
         f"robot description {str(tmp_path / 'robot.toml')!r} not found: neither a robot.toml path nor a bundled "
-        "robot; bundled robots: compliant_biped, talos"
+        "robot; bundled robots: compliant_biped, g1, talos"
     )
 
 

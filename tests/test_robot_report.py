@@ -37,9 +37,10 @@ def test_report_states_the_numbers(biped: robot.Robot) -> None:
     assert "total mass: 18.042 kg, 15 actuated joints" in text
     assert "reachable CoM z at x=0.0000 m, trunk upright: [0.2359, 0.4360] m (straight-leg CoM height 0.4360 m)" in text
     assert "reachable CoM z at x=0.0050 m, trunk upright: [0.2358, 0.4360] m" in text
-    q = biped.inverse_kinematics(0.005, 0.36)
+    z0 = float(biped.hop_preset["z0"])  # the robot's own default hop (robot.toml's [hop_preset]): 0.38 m
+    q = biped.inverse_kinematics(0.005, z0)
     assert (
-        f"posture at CoM (x=0.0050 m, z=0.3600 m), trunk upright: ankle={q[0]:.4f}, knee={q[1]:.4f}, hip={q[2]:.4f} rad"
+        f"posture at CoM (x=0.0050 m, z={z0:.4f} m), trunk upright: ankle={q[0]:.4f}, knee={q[1]:.4f}, hip={q[2]:.4f} rad"
         in text
     )
     assert "sole rectangle: x in [-0.085, 0.085] m, y in [-0.045, 0.045] m" in text
