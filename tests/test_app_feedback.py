@@ -64,7 +64,9 @@ def test_nearest_z0_above_the_reach_is_reachable_and_feasible(app: App) -> None:
 
 
 def test_nearest_delta_1_far_out_is_confirmed_by_the_pipeline(app: App) -> None:
-    _set(app, "delta_1", 2.5)
+    # The search confirms ~20 candidates with the whole pipeline, limits included: seconds, more on a busy machine.
+    app.controls.sliders["delta_1"].value = 2.5
+    assert app.wait_idle(90.0)
     assert app.status.state.level == "infeasible"
     key, value = _nearest(app)
     assert key == "delta_1"
