@@ -101,3 +101,16 @@ def test_unset_ramps_and_swing_from_the_command_line() -> None:
     assert HopParams.parse_assignment("t_startup=none") == ("t_startup", None)
     assert HopParams().replace(t_startup=0.5).replace(t_startup=None).t_startup is None
     assert HopParams.from_dict({"swing_height": None}).swing_height is None
+
+
+@pytest.mark.parametrize("name", ["default", "paper-model"])
+def test_the_ramps_ask_no_joint_for_more_speed_than_the_hops(biped: robot.Robot, name: str) -> None:
+    d = design_hop(design_params(biped, name), biped, rate_hz=200.0)
+    s = d.plan.sample(200.0)
+    ramps = s.phase == 1  # the start-up (the landing's quintic follows its support part, phase 4 both)
+    landing = (s.phase == 4) & (
+        s.t > max(p.t_end for p in d.plan.phases if p.kind == "flight") + 0.5 * d.plan.derived.T_s
+    )
+    hops = (s.phase == 2) | (s.phase == 3)
+    v = np.abs(d.refs.joint_velocities)
+    assert np.all(v[ramps | landing].max(axis=0) <= v[hops].max(axis=0) + 1e-9)
