@@ -166,15 +166,15 @@ def test_browser_latency_of_a_z_d_change(app: App, page: Any) -> None:
 
 
 def test_play_and_scrub(app: App, page: Any) -> None:
-    _set_number(page, "Time [s]", "1")
-    _wait_text(page, "at t = 1.00 s")
-    assert app.playback.t == pytest.approx(1.0)
+    _set_number(page, "Time [s]", "0.2")  # early: the default motion lasts 2.7 s and the playback loops
+    _wait_text(page, "at t = 0.20 s")
+    assert app.playback.t == pytest.approx(0.2)
     page.get_by_role("button", name="Play").click()
     page.get_by_role("button", name="Pause").wait_for(timeout=5_000)
     time.sleep(0.6)
     page.get_by_role("button", name="Pause").click()
     page.get_by_role("button", name="Play").wait_for(timeout=5_000)
-    assert app.playback.t > 1.3
+    assert app.playback.t > 0.5
     _wait_text(page, f"at t = {app.playback.t:.2f} s")
 
 
