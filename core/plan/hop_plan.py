@@ -31,6 +31,9 @@ class Derived:
         derive: Which parameter was derived.
         given: The given (ignored) value of the derived parameter.
         duration: Length of the whole motion [s].
+        t_startup: Duration of the start-up [s] (derived unless given).
+        t_landing: Duration of the landing quintic [s] (derived unless given).
+        swing_height: Foot clearance at mid-flight [m] (derived unless given).
     """
 
     omega: float
@@ -45,6 +48,9 @@ class Derived:
     derive: str
     given: float
     duration: float
+    t_startup: float
+    t_landing: float
+    swing_height: float
 
     @property
     def note(self) -> str:
@@ -106,6 +112,9 @@ class HopPlan:
         phases: The phase table.
         trajectory: The piecewise analytic CoM and foot trajectory.
         warnings: Non-fatal findings (small ZMP margins, growing speed).
+        L_y_knots: The designated pitch angular momentum about the CoM that sampling uses, as (time [s],
+            L_y [kg·m²/s]) knots (linear between knots): the given ``params.L_y``, or the profile that
+            :func:`core.refs.angular_momentum.design_angular_momentum` designed (:func:`core.plan.planner.with_L_y`).
     """
 
     params: HopParams
@@ -114,6 +123,7 @@ class HopPlan:
     phases: tuple[PhaseInfo, ...]
     trajectory: PiecewiseTrajectory
     warnings: tuple[str, ...]
+    L_y_knots: tuple[tuple[float, float], ...] = ()
 
     @property
     def duration(self) -> float:
