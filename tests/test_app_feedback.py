@@ -181,7 +181,9 @@ def test_plots_planned_dashed_true_on_top_springs_apart_trunk_pitch(app: App) ->
     assert grf[1].get("dash") and grf[1]["width"] > grf[2]["width"]
     zmp = app.plots.zmp.handle.series
     assert zmp[1]["points"]["size"] > zmp[2]["points"]["size"]
-    assert len(app.plots.springs.handle.series) == 3 and len(app.plots.energy.handle.series) == 3
+    # time, the rigid check's series, the simulated one (app/simulated.py), the playback marker
+    assert len(app.plots.springs.handle.series) == 4 and len(app.plots.energy.handle.series) == 4
+    assert app.plots.springs.handle.series[2]["label"] == "simulated [rad]"
     view = app.view
     assert view is not None
     pitch = np.asarray(app.plots.trunk.ys[0])

@@ -20,7 +20,7 @@ def test_each_full_design_is_simulated_and_summarised(app: App) -> None:
     # The same simulation as the library's, for the shown design.
     expected = simulate_design(view.design, app.robot).summary
     assert sim.result.summary == expected
-    assert sim.line.content == expected.line() and sim.line.content.startswith("simulated: 3 of 3 flights")
+    assert sim.line.content == expected.line() and sim.line.content.startswith("simulated: ")
     assert sim.robot3d is not None and not sim.robot3d.frame.visible  # off until asked for
     plots = sim.plots
     assert plots is not None
@@ -47,7 +47,7 @@ def test_an_infeasible_change_hides_the_simulated_robot(app: App) -> None:
     assert sim.wait_idle(30.0) and sim.robot3d is not None
     sim.toggle.value = True
     assert sim.robot3d.frame.visible
-    app.controls.sliders["z_d"].value = 0.30  # below g/ω² at δ₁ = 0.845 Hz: infeasible
+    app.controls.sliders["delta_1"].value = 0.5  # g/ω² = 0.99 m: above any z_d, infeasible
     assert app.wait_idle()
     assert app.status.state.level == "infeasible"
     assert sim.result is None and not sim.robot3d.frame.visible

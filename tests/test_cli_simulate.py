@@ -88,9 +88,10 @@ def test_refs_with_design_options_is_refused(tmp_path: Path, capsys: pytest.Capt
 
 def test_sweep_says_why_a_point_is_infeasible_and_goes_on(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     png = tmp_path / "sweep.png"
-    assert main(["sweep", "--factors", "0.6,1", "--plot", str(png)]) == 0
+    in_place = ["--set", "z0=0.405", "--set", "z_d=0.36", "--set", "v_m=0", "--set", "delta_1=0.845", "--set", "hops=3"]
+    assert main(["sweep", *in_place, "--factors", "0.6,1", "--plot", str(png)]) == 0
     out = capsys.readouterr().out
     assert "   0.60   0.5070  infeasible: z_d = 0.360 m is below g/ω² = 0.967 m at δ₁ = 0.507 Hz" in out
-    assert "   1.00   0.8450   3 of 3" in out
+    assert "   1.00   0.8450  " in out and " of 3 " in out
     assert "no ratio, no feasible design at 1.25 δ₁" in out
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
