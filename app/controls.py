@@ -1,10 +1,12 @@
-"""The design controls: six sliders with number boxes, derived parameter, hops and presets.
+"""The design controls: six sliders with number boxes, derived parameter, hops and presets; typed values as drafts.
 
 A component class behind :meth:`Controls.get_params`, as in pyroki's weight tuner.
 """
 
 from __future__ import annotations
 
+import html
+import threading
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -12,10 +14,11 @@ from typing import Any
 import viser
 
 from app._quiet import Quiet, set_value
+from app.drafts import COMMIT_AFTER_S, Debouncer, Draft, judge
 from app.symbols import SYMBOLS, UNITS
 from core import DERIVABLE, Derived, HopParams
 
-__all__ = ["SLIDER_KEYS", "Controls", "SliderSpec", "slider_specs"]
+__all__ = ["SLIDER_KEYS", "Controls", "SliderSpec", "input_html", "slider_specs"]
 
 #: The paper's six parameters, in the order the sliders appear.
 SLIDER_KEYS: tuple[str, ...] = ("z0", "z_d", "v_m", "t_mx", "T_f", "delta_1")
@@ -63,14 +66,18 @@ def slider_specs(z_range: tuple[float, float]) -> tuple[SliderSpec, ...]:
 class Controls:
     """The folder of design controls.
 
+    What the user types is a draft (:mod:`app.drafts`): it is applied on Enter or after a pause in typing
+    when it is valid, and an invalid one (out of range, derived) is shown as typed, marked in the input
+    line under the sliders with its range, and never applied nor overwritten. A value set from Python
+    (``handle.value = x``, as scripts and the headless tests do) is applied at once, with the same checks.
     Programmatic changes (presets, loading a file, showing a derived value) do not fire the change
-    callbacks; a user's change fires them once with the key that changed.
+    callbacks and drop every pending draft; an applied change fires them once with the key that changed.
 
-    The derived parameter's slider shows the computed value, but :meth:`get_params` returns that
-    parameter's *given* value: the preset's or loaded file's, or the user's last setting of the slider
-    while it was not derived. So the design read back equals the one that was set (byte for byte the
-    command line's export), and switching the derived parameter restores the given value of the
-    slider that becomes editable.
+    :meth:`get_params` returns the applied values only. For the derived parameter that is its *given*
+    value (the preset's, the loaded file's, or the user's last applied one while it was not derived);
+    its slider shows the computed value. So the design read back equals the one that was set (byte for
+    byte the command line's export), and switching the derived parameter restores the given value of
+    the slider that becomes editable.
 
     Args:
         gui: Where to add the controls (``server.gui``).
@@ -78,6 +85,8 @@ class Controls:
         presets: Preset name → parameter overrides, in dropdown order.
         initial: Name of the preset to start with.
         z_range: Reachable CoM heights (z_min, z_max) [m] for the z₀ and z_d sliders.
+        commit_after_s: Pause in typing after which a valid draft is applied [s].
+        on_error: Called with an unexpected exception of a commit (from the commit thread).
     """
 
     def __init__(
@@ -87,16 +96,22 @@ class Controls:
         presets: Mapping[str, Mapping[str, Any]],
         initial: str,
         z_range: tuple[float, float],
+        commit_after_s: float = COMMIT_AFTER_S,
+        on_error: Callable[[BaseException], None] | None = None,
     ) -> None:
         self._base = base
         self._presets: dict[str, Mapping[str, Any]] = dict(presets)
         self._callbacks: list[Callable[[str], None]] = []
-        self._reject_callbacks: list[Callable[[str], None]] = []
-        self._shown: dict[str, float] = {}
+        self._draft_callbacks: list[Callable[[], None]] = []
         self._quiet = Quiet()
+        self._lock = threading.RLock()
+        self._drafts: dict[str, Draft] = {}
+        self._draft_serial = 0
         self._params = HopParams.from_dict(self._presets[initial], base=base)
         self._given: dict[str, float] = {key: float(getattr(self._params, key)) for key in SLIDER_KEYS}
+        self._hops = int(self._params.hops)
         self.specs = {spec.key: spec for spec in slider_specs(z_range)}
+        self.commit_after_s = commit_after_s
         p = self._params
         with gui.add_folder("Design"):
             self.preset = gui.add_dropdown("Preset", tuple(self._presets), initial_value=initial)
@@ -104,48 +119,57 @@ class Controls:
             self.derive = gui.add_dropdown(
                 "Derived", tuple(_DERIVE_LABELS[k] for k in DERIVABLE), initial_value=_DERIVE_LABELS[p.derive]
             )
-            self.sliders: dict[str, viser.GuiSliderHandle[float]] = {}
-            for spec in self.specs.values():
-                value = float(getattr(p, spec.key))
-                self.sliders[spec.key] = gui.add_slider(
-                    spec.label,
-                    min=min(spec.low, value),
-                    max=max(spec.high, value),
-                    step=spec.step,
-                    initial_value=value,
-                    hint=spec.hint,
-                )
-                self._shown[spec.key] = value
+            # A form without a header: Enter in any of its boxes submits it (commits what was typed).
+            self.form = gui.add_form(None)
+            with self.form:
+                self.sliders: dict[str, viser.GuiSliderHandle[float]] = {}
+                for spec in self.specs.values():
+                    value = float(getattr(p, spec.key))
+                    self.sliders[spec.key] = gui.add_slider(
+                        spec.label,
+                        min=min(spec.low, value),
+                        max=max(spec.high, value),
+                        step=spec.step,
+                        initial_value=value,
+                        hint=spec.hint,
+                    )
+                self.hops = gui.add_slider("Hops", min=1, max=10, step=1, initial_value=p.hops)
+            self.input_line = gui.add_html(input_html(()))
             self.t_mx_abs = gui.add_markdown("t_mx = – s after touch-down")
-            self.hops = gui.add_slider("Hops", min=1, max=10, step=1, initial_value=p.hops)
-            self._shown["hops"] = float(p.hops)
         self._derive_shown: str = p.derive
         self._apply_disabled()
         for key, handle in self.sliders.items():
             handle.on_update(self._make_listener(key))
         self.hops.on_update(self._make_listener("hops"))
+        self.form.on_submit(self._on_submit)
         self.derive.on_update(self._on_derive)
         self.preset.on_update(self._on_preset)
         self.reset.on_click(self._on_preset)
+        self._debouncer = Debouncer(self._commit_after_pause, on_error or _raise, commit_after_s)
 
     # ----------------------------------------------------------------------------------- reading
 
     def get_params(self) -> HopParams:
-        """Return the design the controls show.
+        """Return the applied design (drafts not yet applied are not part of it).
 
         Raises:
             InvalidParameter: When a value is out of the planner's range (e.g. t_mx = 1).
         """
-        derive = self.derive_key
-        values: dict[str, Any] = {key: float(handle.value) for key, handle in self.sliders.items()}
-        values[derive] = self._given[derive]  # the slider shows the computed value, not the given one
-        values["hops"] = int(self.hops.value)
-        values["derive"] = derive
-        return self._params.replace(**values)
+        with self._lock:
+            values: dict[str, Any] = dict(self._given)
+            values["hops"] = self._hops
+            values["derive"] = self.derive_key
+            return self._params.replace(**values)
 
     def given(self, key: str) -> float:
-        """The given value of slider ``key`` (for the derived parameter, not the computed value it shows)."""
+        """The applied value of slider ``key`` (for the derived parameter, the given one, not the computed one)."""
         return self._given[key]
+
+    @property
+    def drafts(self) -> tuple[Draft, ...]:
+        """The values typed and not applied (yet), in the sliders' order."""
+        with self._lock:
+            return tuple(self._drafts[key] for key in (*SLIDER_KEYS, "hops") if key in self._drafts)
 
     @property
     def derive_key(self) -> str:
@@ -160,24 +184,31 @@ class Controls:
     # ----------------------------------------------------------------------------------- writing
 
     def on_change(self, callback: Callable[[str], None]) -> None:
-        """Call ``callback(key)`` after each user change of a control ("preset" for a preset)."""
+        """Call ``callback(key)`` after each applied user change of a control ("preset" for a preset)."""
         self._callbacks.append(callback)
 
-    def on_reject(self, callback: Callable[[str], None]) -> None:
-        """Call ``callback(message)`` when a typed value is refused (derived slider, out of range) and reverted."""
-        self._reject_callbacks.append(callback)
+    def on_drafts(self, callback: Callable[[], None]) -> None:
+        """Call ``callback()`` whenever the pending drafts change (see :attr:`drafts`)."""
+        self._draft_callbacks.append(callback)
 
     def set_params(self, params: HopParams) -> None:
-        """Show ``params`` in every control, without firing the change callbacks."""
-        with self.quiet():
+        """Show ``params`` in every control and drop every pending draft, without firing the change callbacks."""
+        with self._lock, self.quiet():
+            self._debouncer.cancel()
+            self._drafts.clear()
             self._params = params
             self._given = {key: float(getattr(params, key)) for key in SLIDER_KEYS}
+            self._hops = int(params.hops)
+            set_value(self.derive, _DERIVE_LABELS[params.derive])
+            self._apply_disabled()
             for key, handle in self.sliders.items():
                 self._set_slider(handle, float(getattr(params, key)))
             set_value(self.hops, params.hops)
-            self._shown["hops"] = float(params.hops)
-            set_value(self.derive, _DERIVE_LABELS[params.derive])
-            self._apply_disabled()
+        self._drafts_changed()
+
+    def commit(self, enter: bool = True) -> None:
+        """Apply every valid pending draft now (as Enter does); invalid ones stay as typed."""
+        self._commit_keys([d.key for d in self.drafts], enter=enter)
 
     def show_derived(self, derived: Derived) -> None:
         """Put the computed value into the disabled slider and show t_mx in seconds."""
@@ -210,6 +241,15 @@ class Controls:
         """
         return HopParams.from_dict(self._presets[name], base=self._base)
 
+    @property
+    def alive(self) -> bool:
+        """Whether the commit thread runs."""
+        return self._debouncer.alive
+
+    def stop(self) -> None:
+        """Stop and join the commit thread."""
+        self._debouncer.stop()
+
     # ----------------------------------------------------------------------------------- internals
 
     def quiet(self) -> Quiet:
@@ -219,15 +259,21 @@ class Controls:
     def _is_quiet(self) -> bool:
         return self._quiet.active
 
+    def _handle(self, key: str) -> viser.GuiSliderHandle[Any]:
+        return self.hops if key == "hops" else self.sliders[key]
+
+    def _range(self, key: str) -> tuple[float, float]:
+        if key == "hops":
+            return float(self.hops.min), float(self.hops.max)
+        spec = self.specs[key]
+        return spec.low, spec.high
+
     def _set_slider(self, handle: viser.GuiSliderHandle[float], value: float) -> None:
         if value > handle.max:
             handle.max = value
         if value < handle.min:
             handle.min = value
         set_value(handle, value)
-        for key, other in self.sliders.items():
-            if other is handle:
-                self._shown[key] = value
 
     def _apply_disabled(self) -> None:
         derived = self.derive_key
@@ -239,52 +285,132 @@ class Controls:
         for callback in self._callbacks:
             callback(key)
 
-    def _revert(self, key: str, message: str) -> None:
-        """Show the last accepted value of control ``key`` again and say why the typed one was not applied."""
-        handle = self.hops if key == "hops" else self.sliders[key]
-        with self.quiet():
-            set_value(handle, int(self._shown[key]) if key == "hops" else self._shown[key])
-        for callback in self._reject_callbacks:
-            callback(message)
+    def _drafts_changed(self) -> None:
+        self.input_line.content = input_html(self.drafts, self._given, self._hops)
+        for callback in self._draft_callbacks:
+            callback()
 
     def _make_listener(self, key: str) -> Callable[[viser.GuiEvent[Any]], None]:
-        def listener(_: viser.GuiEvent[Any]) -> None:
+        def listener(event: viser.GuiEvent[Any]) -> None:
             if self._is_quiet():
                 return
-            handle = self.hops if key == "hops" else self.sliders[key]
-            value = float(handle.value)
-            label = SYMBOLS.get(key, key)
-            if key == self.derive_key:
-                self._revert(
+            with self._lock:
+                low, high = self._range(key)
+                self._draft_serial += 1
+                draft = judge(
                     key,
-                    f"{label} is derived (computed from the others): the typed {value:g} was not applied; "
-                    "choose another parameter under Derived to set it",
+                    float(self._handle(key).value),
+                    low,
+                    high,
+                    self._draft_serial,
+                    derived=key == self.derive_key,
+                    previous=self._drafts.get(key),
                 )
-                return
-            low, high = float(handle.min), float(handle.max)
-            if not low <= value <= high:
-                unit = UNITS.get(key, "")
-                self._revert(
-                    key, f"{label} = {value:g} {unit} is outside [{low:g}, {high:g}] {unit} and was not applied"
-                )
-                return
-            self._shown[key] = value
-            if key in self._given and key != self.derive_key:
-                self._given[key] = float(self.sliders[key].value)
-            self._fire(key)
+                self._drafts[key] = draft
+                if draft.valid and not draft.needs_enter and event.client is not None:
+                    self._debouncer.poke(key)
+                else:
+                    self._debouncer.cancel(key)
+            if event.client is None:  # set from Python: applied at once when valid
+                self._commit_keys([key], enter=True)
+            else:
+                self._drafts_changed()
 
         return listener
+
+    def _on_submit(self, _: viser.GuiEvent[Any]) -> None:
+        self.commit(enter=True)
+
+    def _commit_after_pause(self, key: str) -> None:
+        self._commit_keys([key], enter=False)
+
+    def _commit_keys(self, keys: list[str], enter: bool) -> None:
+        """Apply the valid drafts of ``keys`` (those that wait for Enter only when ``enter``)."""
+        changed: list[str] = []
+        with self._lock:
+            for key in keys:
+                draft = self._drafts.get(key)
+                if draft is None or not draft.valid or (draft.needs_enter and not enter):
+                    continue
+                del self._drafts[key]
+                self._debouncer.cancel(key)
+                if key == "hops":
+                    before, self._hops = float(self._hops), round(draft.value)
+                else:
+                    before, self._given[key] = self._given[key], draft.value
+                self._echo(key, draft.value)
+                if draft.value != before:
+                    changed.append(key)
+        self._drafts_changed()
+        if changed:
+            self._fire(changed[-1])
+
+    def _echo(self, key: str, value: float) -> None:
+        """Send the applied value to the browser again, so that its box shows what was applied.
+
+        viser's browser side sends at most one message per 50 ms and keeps only the newest: a value typed
+        right before Enter or a click can be replaced by that message and never arrive. Setting the handle
+        to another value and back makes the server send the applied value, whatever the box holds.
+        """
+        handle = self._handle(key)
+        high = self._range(key)[1]
+        nudge = 1.0 if key == "hops" else 1e-9
+        other = value + nudge if value + nudge <= max(high, float(handle.max)) else value - nudge
+        with self.quiet():
+            set_value(handle, int(other) if key == "hops" else other)
+            set_value(handle, int(value) if key == "hops" else value)
 
     def _on_derive(self, _: viser.GuiEvent[Any]) -> None:
         if self._is_quiet():
             return
-        editable = self._derive_shown  # derived until now: show its given value again
-        self._apply_disabled()
-        with self.quiet():
-            self._set_slider(self.sliders[editable], self._given[editable])
+        with self._lock:
+            editable = self._derive_shown  # derived until now: show its given value again
+            self._apply_disabled()
+            for key in (editable, self.derive_key):  # the slider that is set anew, the one now derived
+                self._drafts.pop(key, None)
+                self._debouncer.cancel(key)
+            with self.quiet():
+                self._set_slider(self.sliders[editable], self._given[editable])
+        self._drafts_changed()
         self._fire("derive")
 
     def _on_preset(self, _: viser.GuiEvent[Any]) -> None:
         if self._is_quiet():
             return
         self._fire("preset")
+
+
+def _raise(error: BaseException) -> None:
+    raise error
+
+
+def input_html(drafts: tuple[Draft, ...], given: Mapping[str, float] | None = None, hops: int | None = None) -> str:
+    """The line under the sliders: the values typed and not applied, the invalid ones in red with their range.
+
+    Always two lines high, so that the panel below does not move when it changes.
+    """
+    lines: list[tuple[str, bool]] = []  # (text, whether it is a problem)
+    for draft in drafts:
+        label, unit = SYMBOLS.get(draft.key, draft.key), UNITS.get(draft.key, "")
+        typed = f"{label} = {draft.value:g} {unit}".strip()
+        now = str(hops) if draft.key == "hops" else (f"{given[draft.key]:g} {unit}".strip() if given else "")
+        stays = f" ({label} stays {now})" if now else ""
+        if not draft.valid:
+            problem = draft.problem + (f" {unit}" if "outside" in draft.problem and unit else "")
+            lines.append((f"✗ {typed} {problem}: not applied{stays}", True))
+        elif draft.needs_enter:
+            lines.append((f"✗ {typed} was set by the browser as the box lost focus: Enter applies it{stays}", True))
+        else:
+            lines.append((f"✎ {typed}: applies on Enter or after a pause", False))
+    if not lines:
+        lines.append(("A typed value applies on Enter or after a pause in typing.", False))
+    body = "<br>".join(
+        f'<span style="color:{"#c92a2a" if bad else "inherit"};opacity:{1.0 if bad or drafts else 0.6}">'
+        f"{html.escape(text)}</span>"
+        for text, bad in lines
+    )
+    title = html.escape(" | ".join(text for text, _ in lines), quote=True)
+    return (
+        '<div class="hop-input-line" style="height:2.6em;overflow:hidden;font-size:0.8em;line-height:1.3em;'
+        f'padding:0 0.6em" title="{title}">{body}</div>'
+    )

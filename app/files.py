@@ -177,7 +177,12 @@ class Files:
     # ----------------------------------------------------------------------------- actions
 
     def current_params(self) -> HopParams:
-        """The design shown by the controls (the last feasible one when they are invalid), for saving."""
+        """The design shown by the controls (the last feasible one when they are invalid), for saving.
+
+        A valid value typed and not yet applied is applied first (as Enter does), so the file holds what
+        the boxes show.
+        """
+        self.app.controls.commit()
         try:
             return self.app.controls.get_params()
         except HopDesignerError:
@@ -214,13 +219,16 @@ class Files:
         The design is the controls' own: when it does not plan, nothing is exported (never the last
         feasible motion that the scene still shows as stale) and the message says why.
         """
+        self.app.controls.commit()  # a value typed and not yet applied: as Enter does
         try:
             files = self.app.export_files(self.app.controls.get_params())
         except HopDesignerError as error:
             message = f"Not exported: the current design is infeasible ({error})"
             self.export_message.content = f"**{message}**"
             if client is not None:
-                client.add_notification("Not exported", message, color="red", auto_close_seconds=10.0)
+                client.add_notification(
+                    "Not exported", "The design is infeasible: see the status.", color="red", auto_close_seconds=10.0
+                )
             return False
         if zipped:
             self._send(client, "hop_export.zip", zip_files(files))

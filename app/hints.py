@@ -7,19 +7,22 @@ pipeline at the preview rate; the map's cells are not (joint limits are not part
 
 from __future__ import annotations
 
+import math
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from app.controls import SliderSpec
+from app.status import Fix
 from app.symbols import SYMBOLS, UNITS
 from core import HopDesignerError, HopParams
 from core.pipeline import design_hop
 from core.plan.feasibility import feasibility_grid, nearest_feasible, step_decimals, within_reach
 
-__all__ = ["feasibility_map", "nearest_hint", "planner_hint", "reach_of"]
+__all__ = ["feasibility_map", "find_fixes", "nearest_hint", "planner_hint", "reach_of"]
 
 
 def reach_of(robot: Any, params: HopParams) -> tuple[float, float] | None:
@@ -90,3 +93,102 @@ def feasibility_map(
             return None  # a newer change is waiting: the map would be stale at once
         rows.append(feasibility_grid(params, [float(value)], [float(v) for v in z], reach))
     return z, np.concatenate(rows, axis=0)
+
+
+_KEY_OF_SYMBOL = {"δ₁": "delta_1", "delta_1": "delta_1", "z_d": "z_d", "z0": "z0", "z₀": "z0", "T_f": "T_f"}
+_KEY_OF_SYMBOL.update({"v_m": "v_m", "t_mx": "t_mx"})
+
+
+def _bounds(message: str) -> list[tuple[str, float, bool]]:
+    """(key, bound, the value must be above it) for each bound the planner's ``message`` states."""
+    found = []
+    for match in _BOUND.finditer(message):
+        key = _KEY_OF_SYMBOL.get(match["sym"])
+        if key is not None:
+            found.append((key, float(match["val"]), match["rel"] in ("at least", "above", "≥", ">")))
+    return found
+
+
+def find_fixes(
+    params: HopParams,
+    key: str,
+    message: str,
+    specs: Mapping[str, SliderSpec],
+    robot: Any,
+    rates_hz: tuple[float, float],
+    within_limits: bool = False,
+    limit: int = 2,
+    cancelled: Callable[[], bool] = lambda: False,
+) -> tuple[Fix, ...]:
+    """Changes of one parameter each that make ``params`` feasible, confirmed with the full pipeline.
+
+    Candidates are the bounds the error ``message`` states (the first slider value past each), and the
+    nearest feasible value of the control that changed last. Each is searched with the pipeline at the
+    preview rate and confirmed at the full rate (a singular posture can show at the full rate only).
+
+    Args:
+        params: The design that fails.
+        key: The control that changed last ("preset", "load", ... when not a slider).
+        message: The error's message (its stated bounds are candidates), empty for a limit problem.
+        specs: The sliders (ranges and steps).
+        robot: The robot.
+        rates_hz: (preview, full) rates of the confirming computations [Hz].
+        within_limits: Whether a fix must also keep every joint and spring limit (exceeds limits).
+        limit: How many fixes at most.
+        cancelled: Whether to give up (a newer change waits); then the fixes found so far.
+    """
+    reach = reach_of(robot, params)
+
+    def works(candidate: HopParams, rate_hz: float) -> bool:
+        if cancelled() or reach is None or not within_reach(candidate, reach):
+            return False
+        try:
+            design = design_hop(candidate, robot, rate_hz)
+        except HopDesignerError:
+            return False
+        return design.within_limits or not within_limits
+
+    def confirmed(fix_key: str, value: float) -> bool:
+        candidate = params.replace(**{fix_key: value})
+        return works(candidate, rates_hz[0]) and works(candidate, rates_hz[1])
+
+    fixes: list[Fix] = []
+
+    def add(fix_key: str, value: float) -> None:
+        spec = specs[fix_key]
+        fixes.append(Fix(fix_key, value, float(getattr(params, fix_key)), step_decimals(spec.step)))
+
+    for bound_key, bound, above in _bounds(message):
+        if len(fixes) >= limit or bound_key not in specs or bound_key == params.derive:
+            continue
+        if any(f.key == bound_key for f in fixes):
+            continue
+        spec = specs[bound_key]
+        steps = bound / spec.step
+        for extra in range(6):  # the first slider value past the bound, or a few steps further
+            n = (math.floor(steps) + 1 + extra) if above else (math.ceil(steps) - 1 - extra)
+            value = round(n * spec.step, step_decimals(spec.step))
+            if cancelled() or not spec.low <= value <= spec.high:
+                break
+            if confirmed(bound_key, value):
+                add(bound_key, value)
+                break
+    if len(fixes) < limit and key in specs and key != params.derive and all(f.key != key for f in fixes):
+        spec = specs[key]
+
+        def check(candidate: HopParams) -> bool:
+            return reach is not None and within_reach(candidate, reach)
+
+        value = nearest_feasible(
+            params,
+            key,
+            spec.low,
+            spec.high,
+            step=spec.step,
+            check=check,
+            confirm=lambda candidate: works(candidate, rates_hz[0]),
+            budget_s=2.0,
+        )
+        if value is not None and value != float(getattr(params, key)) and confirmed(key, value):
+            add(key, value)
+    return tuple(fixes)

@@ -22,12 +22,12 @@ import robot as robot_pkg
 from app.compute import FULL_RATE_HZ, PREVIEW_RATE_HZ, DesignView, compute_view, export_files
 from app.controls import Controls
 from app.files import Files
-from app.hints import feasibility_map, nearest_hint, planner_hint, reach_of
+from app.hints import feasibility_map, find_fixes, reach_of
 from app.playback import Playback
 from app.plots import FeasibilityMap, Plots
 from app.published import Published, PublishedLog
 from app.scene import Scene
-from app.status import Status, StatusState
+from app.status import Fix, Status, StatusState, split_warnings
 from app.validation import check_design
 from app.worker import LatestWorker, Request
 from core import HopDesignerError, HopParams, InvalidParameter
@@ -88,8 +88,15 @@ class App:
         server.gui.configure_theme(control_width="large", dark_mode=False)
         tabs = server.gui.add_tab_group()
         with tabs.add_tab("Design", viser.Icon.ADJUSTMENTS):
-            self.status = Status(server.gui)
-            self.controls = Controls(server.gui, self.base, presets, preset, (self.z_range[0], self.z_range[1]))
+            self.status = Status(server.gui, on_fix=self.apply_fix)
+            self.controls = Controls(
+                server.gui,
+                self.base,
+                presets,
+                preset,
+                (self.z_range[0], self.z_range[1]),
+                on_error=self._on_worker_error,
+            )
             self.playback = Playback(server.gui, self._draw_frame)
             self.status.add_derived_panel(server.gui)
         with tabs.add_tab("Plots", viser.Icon.CHART_LINE):
@@ -105,7 +112,6 @@ class App:
             self.files = Files(server.gui, self)
         self.worker: LatestWorker[_Job] = LatestWorker(self._handle, self._on_worker_error, settle_s=settle_s)
         self.controls.on_change(self._on_change)
-        self.controls.on_reject(self._on_reject)
         self.submit("preset", final=True)
 
     # ----------------------------------------------------------------------------- requests
@@ -120,7 +126,7 @@ class App:
         try:
             params = self.controls.get_params()
         except HopDesignerError as error:
-            self._show_infeasible(str(error), "")
+            self._show_infeasible(str(error))
             return None
         serial = self.worker.submit(_Job(params, key), final=final)
         self.last_serial = serial
@@ -132,18 +138,22 @@ class App:
             try:
                 params = self.controls.preset_params(name)
             except HopDesignerError as error:
-                self._show_infeasible(f"preset {name}: {error}", "")
+                self._show_infeasible(f"preset {name}: {error}")
                 return
             self.controls.set_params(params)
             self.submit(key, final=True)
             return
         self.submit(key)
 
-    def _on_reject(self, message: str) -> None:
-        """A typed value was refused and reverted: say why, keep the rest of the status."""
-        with self._lock:
-            self.status.draw(replace(self.status.state, notice=message))
-        self.server.flush()
+    def apply_fix(self, fix: Fix) -> int | None:
+        """Apply ``fix`` (a status button): set its parameter and recompute at full rate; return the serial."""
+        try:
+            params = self.controls.get_params().replace(**{fix.key: fix.value})
+        except HopDesignerError as error:
+            self._show_infeasible(str(error))
+            return None
+        self.controls.set_params(params)
+        return self.submit(fix.key, final=True)
 
     def set_params(self, params: HopParams) -> int | None:
         """Show ``params`` in the controls and recompute at full rate; return the request's serial."""
@@ -178,24 +188,34 @@ class App:
         try:
             view = compute_view(job.params, self.robot, rate, request.final)
         except HopDesignerError as error:
-            nearest = self._nearest(job, str(error)) if request.final else ""
-            self._show_infeasible(str(error), nearest)
+            self._show_infeasible(str(error), final=request.final, rate_hz=rate)
             self._record(request, feasible=False)
             if request.final:
+                self._show_fixes(job, str(error), within_limits=False)
                 self._draw_map(job.params, None)
             return
-        self._publish(view)
+        state = self._publish(view)
         self._record(request, feasible=True)
         if request.final:
+            if state.level == "limits":
+                self._show_fixes(job, "", within_limits=True)
             self._draw_model(job.params)
             self._draw_map(job.params, view)
 
     def _record(self, request: Request[_Job], feasible: bool) -> None:
         self.published.add(Published(request.serial, request.final, feasible, request.submitted, time.perf_counter()))
 
-    def _publish(self, view: DesignView) -> None:
-        warnings = view.warnings
-        state = StatusState("warnings" if warnings else "feasible", warnings=warnings)
+    def _publish(self, view: DesignView) -> StatusState:
+        warnings, limits = split_warnings(view)
+        level = "limits" if limits else "warnings" if warnings else "feasible"
+        state = StatusState(
+            level,
+            warnings=warnings,
+            limits=limits,
+            final=view.final,
+            rate_hz=view.rate_hz,
+            detail=view.design.report,
+        )
         with self._lock, self.server.atomic():
             self.view, self.stale = view, False
             self.playback.set_duration(view.duration)
@@ -206,25 +226,35 @@ class App:
             self.controls.show_derived(view.plan.derived)
             self._draw_frame_locked(self.playback.t, markers=False)  # plots.draw placed the markers
         self.server.flush()
+        return state
 
-    def _show_infeasible(self, message: str, nearest: str) -> None:
+    def _show_infeasible(self, message: str, final: bool = True, rate_hz: float = 0.0) -> None:
         with self._lock, self.server.atomic():
             self.stale = self.view is not None
-            self.status.draw(StatusState("infeasible", message=message, nearest=nearest, stale=self.stale))
+            state = StatusState("infeasible", message=message, stale=self.stale, final=final, rate_hz=rate_hz)
+            self.status.draw(state)
             if self.view is not None:
                 self.scene.draw_design(self.view, stale=True)
                 self.controls.mark_stale(True)
         self.server.flush()
 
-    def _nearest(self, job: _Job, message: str) -> str:
-        """A feasible value of the control that changed, else the bound the planner's message states."""
-        key = job.key
-        if key in self.controls.sliders and key != job.params.derive:
-            spec = self.controls.specs[key]
-            hint = nearest_hint(job.params, key, spec.low, spec.high, spec.step, self.robot, self.preview_rate_hz)
-            if hint:
-                return hint
-        return planner_hint(message)
+    def _show_fixes(self, job: _Job, message: str, within_limits: bool) -> None:
+        """Find the changes that fix ``job``'s design and add them to the status (unless a newer change waits)."""
+        fixes = find_fixes(
+            job.params,
+            job.key,
+            message,
+            self.controls.specs,
+            self.robot,
+            (self.preview_rate_hz, self.full_rate_hz),
+            within_limits=within_limits,
+            cancelled=lambda: self.worker.pending,
+        )
+        if not fixes or self.worker.pending:
+            return
+        with self._lock:
+            self.status.draw(replace(self.status.state, fixes=fixes))
+        self.server.flush()
 
     def _draw_model(self, params: HopParams) -> None:
         try:
@@ -281,7 +311,7 @@ class App:
             message = INTERNAL_ERROR
             traceback.print_exception(error, file=sys.stderr)
         try:
-            self._show_infeasible(message, "")
+            self._show_infeasible(message)
         except Exception as again:  # the server may be stopping
             self.errors.append(again)
 
@@ -320,9 +350,10 @@ class App:
     def stop(self) -> None:
         """Stop and join the app's threads (worker, playback). Call before ``server.stop()``."""
         self.playback.stop()
+        self.controls.stop()
         self.worker.stop()
 
     @property
     def threads_alive(self) -> bool:
         """Whether any of the app's threads still runs."""
-        return self.playback.alive or self.worker.alive
+        return self.playback.alive or self.worker.alive or self.controls.alive

@@ -16,14 +16,14 @@ from app.hints import nearest_hint
 from app.server import App
 
 StateOf = Callable[[App], dict[str, tuple[float, float, float, bool]]]
-_NEAREST = re.compile(r"Nearest feasible: (?P<sym>z₀|z_d|v_m|t_mx|T_f|δ₁) = (?P<val>[0-9.]+) (?:m|Hz|s|m/s|×T_s)\n")
-_KEYS = {"z₀": "z0", "z_d": "z_d", "v_m": "v_m", "t_mx": "t_mx", "T_f": "T_f", "δ₁": "delta_1"}
 
 
-def _nearest(app: App) -> tuple[str, float]:
-    match = _NEAREST.search(app.status.status.content + "\n")
-    assert match is not None, app.status.status.content
-    return _KEYS[match["sym"]], float(match["val"])
+def _nearest(app: App, key: str | None = None) -> tuple[str, float]:
+    """The status's fix of ``key`` (its first fix when None): the button a user would click."""
+    fixes = [f for f in app.status.state.fixes if key is None or f.key == key]
+    assert fixes, app.status.text
+    assert fixes[0].text in app.status.state.first_line  # the first line names it
+    return fixes[0].key, fixes[0].value
 
 
 def _set(app: App, key: str, value: float) -> None:
@@ -32,7 +32,7 @@ def _set(app: App, key: str, value: float) -> None:
 
 
 def _assert_feasible(app: App) -> None:
-    assert app.status.state.level in ("feasible", "warnings"), app.status.status.content
+    assert app.status.state.level in ("feasible", "warnings", "limits"), app.status.text
     assert not app.stale
 
 
@@ -41,9 +41,9 @@ def test_nearest_z_d_below_z0_is_feasible_when_set(app: App) -> None:
     _assert_feasible(app)
     _set(app, "z_d", 0.41)
     assert app.status.state.level == "infeasible" and "not below" in app.status.state.message
-    key, value = _nearest(app)
-    assert key == "z_d" and value < 0.4  # never the boundary z_d = z0 itself
-    assert f"z_d = {value:.3f} m" in app.status.status.content  # the slider's precision (step 0.001)
+    key, value = _nearest(app, "z_d")
+    assert value < 0.4  # never the boundary z_d = z0 itself
+    assert f"lower z_d to {value:.3f} m" in app.status.state.first_line  # the slider's precision (step 0.001)
     _set(app, key, value)
     _assert_feasible(app)
 
@@ -66,8 +66,7 @@ def test_nearest_z0_above_the_reach_is_reachable_and_feasible(app: App) -> None:
 def test_nearest_delta_1_far_out_is_confirmed_by_the_pipeline(app: App) -> None:
     _set(app, "delta_1", 2.5)
     assert app.status.state.level == "infeasible"
-    key, value = _nearest(app)
-    assert key == "delta_1"
+    key, value = _nearest(app, "delta_1")
     _set(app, key, value)
     _assert_feasible(app)
 
@@ -82,38 +81,52 @@ def test_no_nearest_value_when_none_is_in_the_range(app: App) -> None:
 def test_paper_preset_shows_the_planner_s_bounds_as_nearest_feasible(app: App) -> None:
     app.controls.preset.value = "paper"
     assert app.wait_idle()
-    content = app.status.status.content
+    content = app.status.text
     assert app.status.state.level == "infeasible"
-    assert "Nearest feasible: z_d > 0.348 m or δ₁ > 0.910 Hz" in content
+    assert content.startswith("Infeasible: the CoM's lowest point must be above 0.348 m at δ₁ = 0.845 Hz; raise z_d to 0.3")
+    fixes = {fix.key: fix.value for fix in app.status.state.fixes}
+    assert set(fixes) == {"z_d", "delta_1"} and 0.348 < fixes["z_d"] <= 0.350 and 0.910 <= fixes["delta_1"] <= 0.916
+    for slot, fix in enumerate(app.status.state.fixes):  # each fix, clicked, gives a feasible design
+        app.controls.preset.value = "default"
+        app.controls.preset.value = "paper"
+        assert app.wait_idle() and app.status.state.fixes[slot] == fix
+        app.status.fix_buttons[slot].value = True
+        assert app.wait_idle()
+        assert app.status.state.level != "infeasible", app.status.text
+        assert getattr(app.controls.get_params(), fix.key) == fix.value
 
 
-def test_typed_value_outside_the_range_is_refused_and_said(app: App, controls_state: StateOf) -> None:
-    before = controls_state(app)
-    view = app.view
+def test_typed_value_outside_the_range_is_kept_as_typed_marked_and_not_applied(app: App) -> None:
+    before, view, serial = app.controls.get_params(), app.view, app.last_serial
     app.controls.sliders["z0"].value = 0.5
     assert app.wait_idle()
-    assert app.view is view
-    assert controls_state(app) == before  # reverted, nothing applied
-    content = app.status.status.content
-    lo, hi = app.controls.sliders["z0"].min, app.controls.sliders["z0"].max
-    assert f"z₀ = 0.5 m is outside [{lo:g}, {hi:g}] m and was not applied" in content
+    assert app.view is view and app.last_serial == serial  # nothing computed
+    assert app.controls.get_params() == before  # nothing applied
+    assert app.controls.sliders["z0"].value == 0.5  # nothing reverted: the box keeps what was typed
+    spec = app.controls.specs["z0"]
+    line = app.controls.input_line.content
+    assert f"z₀ = 0.5 m is outside [{spec.low:g}, {spec.high:g}] m: not applied (z₀ stays {before.z0:g} m)" in line
+    app.controls.sliders["z0"].value = before.z0 + 0.001  # a valid value replaces the invalid one
+    assert app.wait_idle() and app.controls.get_params().z0 == pytest.approx(before.z0 + 0.001)
+    assert "not applied" not in app.controls.input_line.content
 
 
-def test_typing_into_the_derived_slider_changes_nothing_and_says_so(app: App, controls_state: StateOf) -> None:
+def test_typing_into_the_derived_slider_changes_nothing_and_says_so(app: App) -> None:
     assert app.controls.derive_key == "T_f"
-    before = controls_state(app)
-    view = app.view
+    before, view, serial = app.controls.get_params(), app.view, app.last_serial
     app.controls.sliders["T_f"].value = 0.1
     assert app.wait_idle()
-    assert app.view is view and controls_state(app) == before
-    assert "T_f is derived" in app.status.status.content and "not applied" in app.status.status.content
+    assert app.view is view and app.controls.get_params() == before and app.last_serial == serial
+    line = app.controls.input_line.content
+    assert "T_f = 0.1 s is derived" in line and "not applied" in line
     app.controls.derive.value = "δ₁ (resonance)"
     assert app.wait_idle()
-    before = controls_state(app)
+    assert "T_f = 0.1" not in app.controls.input_line.content  # the derived selector drops the stale draft
+    before = app.controls.get_params()
     app.controls.sliders["delta_1"].value = 1.5
     assert app.wait_idle()
-    assert controls_state(app) == before
-    assert "δ₁ is derived" in app.status.status.content
+    assert app.controls.get_params() == before
+    assert "δ₁ = 1.5 Hz is derived" in app.controls.input_line.content
 
 
 def test_infeasible_design_greys_the_robot_and_tags_the_derived_values(app: App) -> None:
@@ -156,11 +169,10 @@ def test_map_honours_the_robot_s_reach_and_says_when_it_is_from_a_previous_delta
 def test_all_warnings_are_listed(app: App) -> None:
     assert app.view is not None
     warnings = app.view.warnings
-    content = app.status.all_warnings.content
-    if warnings:
-        assert all(w in content for w in warnings)
-    else:
-        assert content == "No warnings."
+    content = app.status.text
+    limits = [w for w in warnings if " beyond its limit " in w or "beyond its allowed" in w]
+    assert len(app.status.state.limits) == len(limits)  # every limit, as a ratio
+    assert all(w in content for w in warnings if w not in limits)
 
 
 def test_reset_to_preset_restores_the_preset(app: App) -> None:

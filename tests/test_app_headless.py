@@ -32,8 +32,8 @@ def _plot_data(app: App) -> np.ndarray:
 def test_initial_design_is_the_default_preset_and_feasible(app: App) -> None:
     assert app.view is not None and app.view.final
     assert app.view.params == app.controls.preset_params("default")
-    assert app.status.state.level in ("feasible", "warnings")
-    assert app.status.status.content.startswith("**Status: Feasible")
+    assert app.status.state.level in ("feasible", "warnings", "limits")
+    assert app.status.text.startswith("Feasible")
     assert "nan" not in app.status.derived.content.lower() if app.status.derived else True
     assert app.view.params.mass == pytest.approx(app.robot.total_mass)
     lo, hi = app.z_range
@@ -59,9 +59,9 @@ def test_each_slider_changes_plan_status_scene_and_plots(app: App, key: str) -> 
     view = app.view
     assert view is not None and view is not before_view and view.final
     assert getattr(view.params, key) == pytest.approx(new_value)
-    assert app.status.state.level in ("feasible", "warnings"), app.status.status.content
-    status = app.status.status.content
-    assert status.startswith("**Status: Feasible"), status
+    assert app.status.state.level in ("feasible", "warnings", "limits"), app.status.text
+    status = app.status.text
+    assert status.startswith(("Feasible", "Exceeds limits")), status
     assert "Infeasible" not in status and "stale" not in status
     assert app.status.derived is not None and app.status.derived.content != before_derived
     d = view.plan.derived
@@ -117,9 +117,9 @@ def test_infeasible_value_keeps_the_last_plan_marked_stale_and_shows_the_error(a
     assert app.wait_idle()
     assert app.view is last
     assert app.stale
-    content = app.status.status.content
-    assert "Infeasible" in content and "g/ω²" in content and "stale" in content
-    assert "Nearest feasible: z_d = 0.349 m" in content  # one slider step inside g/ω² = 0.348 m
+    content = app.status.text
+    assert "Infeasible" in content and "g/ω²" in content and "last feasible motion" in content
+    assert "raise z_d to 0.349 m" in app.status.state.first_line  # one slider step inside g/ω² = 0.348 m
     assert app.scene.stale_label.visible
     assert np.all(np.asarray(app.scene.com_path.colors) == 170)
     assert "nan" not in content.lower()

@@ -86,8 +86,8 @@ def test_an_unexpected_exception_shows_a_short_message_and_logs_the_traceback(
     monkeypatch.setattr(server_module, "compute_view", overflow)
     app.controls.sliders["v_m"].value = 0.03
     assert app.wait_idle()
-    content = app.status.status.content
-    assert "Status: Infeasible" in content and INTERNAL_ERROR in content
+    content = app.status.text
+    assert content.startswith("Infeasible") and INTERNAL_ERROR in content
     assert "OverflowError" not in content and "int too large" not in content
     assert app.view is last and app.stale
     err = capsys.readouterr().err
@@ -102,8 +102,8 @@ def test_our_errors_outside_the_planner_show_their_message(app: App, monkeypatch
     monkeypatch.setattr(server_module, "feasibility_map", refuse)
     app.controls.sliders["v_m"].value = 0.03
     assert app.wait_idle()
-    assert "feasibility map refused" in app.status.status.content
-    assert "InvalidParameter" not in app.status.status.content
+    assert "feasibility map refused" in app.status.text
+    assert "InvalidParameter" not in app.status.text
 
 
 def test_serve_binds_localhost_prints_the_url_and_stops_on_sigterm() -> None:

@@ -1,0 +1,158 @@
+"""What the user has typed but not yet committed: one draft per control, and the pause that commits it.
+
+viser 1.1 sends a slider's value to the server on every keystroke in its number box (the text parsed as a
+number: "0", "0.9", "0.95" for "0.95"; an empty or partial text such as "-" or "1e" is not sent), and the
+browser clamps an out-of-range text to the slider's range when the box loses focus (sending the bound).
+So a value that arrives is a *draft*: it is applied (committed) on Enter (the form's submit), after a pause
+in typing (:data:`COMMIT_AFTER_S`), never in between; an out-of-range or otherwise invalid draft is never
+applied and never overwritten by the server.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+__all__ = ["COMMIT_AFTER_S", "Debouncer", "Draft", "judge"]
+
+#: Pause in typing after which a valid draft is applied [s] (people type a key every 0.1-0.3 s).
+COMMIT_AFTER_S = 0.6
+
+
+@dataclass(frozen=True)
+class Draft:
+    """One value received for one control and not applied yet.
+
+    Attributes:
+        key: The control ("z0", ..., "hops").
+        value: The number the browser sent (its box's text).
+        serial: Increasing number of the draft (a newer draft of the same control replaces it).
+        problem: Why it cannot be applied ("" when valid): out of range, derived, clamped by the browser.
+        low: The control's smallest value.
+        high: The control's largest value.
+        needs_enter: Applied only on Enter, not after a pause (the browser's clamp of an out-of-range text).
+    """
+
+    key: str
+    value: float
+    serial: int
+    problem: str = ""
+    low: float = float("-inf")
+    high: float = float("inf")
+    needs_enter: bool = False
+
+    @property
+    def valid(self) -> bool:
+        """Whether the draft may be applied."""
+        return not self.problem
+
+
+def judge(key: str, value: float, low: float, high: float, serial: int, derived: bool, previous: Draft | None) -> Draft:
+    """Return the draft of ``value`` for control ``key`` of range [``low``, ``high``].
+
+    Args:
+        key: The control.
+        value: What the browser sent.
+        low: Smallest value of the control.
+        high: Largest value.
+        serial: Serial number of this draft.
+        derived: Whether ``key`` is the derived parameter (shown, not set).
+        previous: The control's pending draft, if any: a bound arriving right after an out-of-range
+            draft beyond that bound is the browser's clamp when the box lost focus, not a typed value.
+    """
+    if derived:
+        why = "is derived (computed from the others): choose another parameter under Derived to set it"
+        return Draft(key, value, serial, why, low, high)
+    if not low <= value <= high:
+        return Draft(key, value, serial, f"is outside [{low:g}, {high:g}]", low, high)
+    clamped = previous is not None and (
+        (value == high and previous.value > high) or (value == low and previous.value < low)
+    )
+    if clamped:
+        return Draft(key, value, serial, "", low, high, needs_enter=True)
+    return Draft(key, value, serial, "", low, high)
+
+
+class Debouncer:
+    """One thread that calls ``fire(key)`` once ``delay_s`` has passed since the last :meth:`poke` of ``key``.
+
+    Args:
+        fire: Called from the thread with the key whose pause is over.
+        on_error: Called with an exception ``fire`` raised (the thread carries on).
+        delay_s: The pause [s].
+        name: Thread name.
+    """
+
+    def __init__(
+        self,
+        fire: Callable[[str], None],
+        on_error: Callable[[BaseException], None],
+        delay_s: float = COMMIT_AFTER_S,
+        name: str = "hop-designer-commit",
+    ) -> None:
+        self._fire = fire
+        self._on_error = on_error
+        self.delay_s = delay_s
+        self._cond = threading.Condition()
+        self._deadlines: dict[str, float] = {}
+        self._stopped = False
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+        self._thread.start()
+
+    def poke(self, key: str) -> None:
+        """(Re)start the pause of ``key``."""
+        with self._cond:
+            self._deadlines[key] = time.monotonic() + self.delay_s
+            self._cond.notify_all()
+
+    def cancel(self, key: str | None = None) -> None:
+        """Forget the pause of ``key`` (of every key when None)."""
+        with self._cond:
+            if key is None:
+                self._deadlines.clear()
+            else:
+                self._deadlines.pop(key, None)
+
+    @property
+    def waiting(self) -> bool:
+        """Whether a pause is running."""
+        with self._cond:
+            return bool(self._deadlines)
+
+    @property
+    def alive(self) -> bool:
+        """Whether the thread runs."""
+        return self._thread.is_alive()
+
+    def stop(self, timeout: float = 5.0) -> None:
+        """Stop and join the thread [s]."""
+        with self._cond:
+            self._stopped = True
+            self._cond.notify_all()
+        if threading.current_thread() is not self._thread:
+            self._thread.join(timeout)
+
+    def _due(self) -> tuple[list[str], float | None]:
+        now = time.monotonic()
+        due = [key for key, deadline in self._deadlines.items() if deadline <= now]
+        for key in due:
+            del self._deadlines[key]
+        rest = [deadline - now for deadline in self._deadlines.values()]
+        return due, (min(rest) if rest else None)
+
+    def _run(self) -> None:
+        while True:
+            with self._cond:
+                if self._stopped:
+                    return
+                due, wait = self._due()
+                if not due:
+                    self._cond.wait(wait)
+                    continue
+            for key in due:
+                try:
+                    self._fire(key)
+                except Exception as error:  # a failing commit must not end the thread: the app reports it
+                    self._on_error(error)
