@@ -23,6 +23,7 @@ if TYPE_CHECKING:
     import robot as robot_pkg
     from app.compute import DesignView
     from app.controls import Controls
+    from app.scene import Scene
 
 __all__ = ["DESIGN_FORMAT", "Files", "design_json", "parse_design", "zip_files"]
 
@@ -86,6 +87,8 @@ class FilesHost(Protocol):
     base: HopParams
     controls: Controls
     view: DesignView | None
+    camera: tuple[tuple[float, float, float], tuple[float, float, float]]
+    scene: Scene
 
     def check_design(self, params: HopParams) -> HopParams:
         """Refuse a design the sliders cannot hold (raises InvalidParameter)."""
@@ -244,7 +247,7 @@ class Files:
             self.replay_message.content = "Nothing to replay yet."
             return False
         self.replay_message.content = "Recording the replay…"
-        content = replay_html(view, self.app.robot)
+        content = replay_html(view, self.app.robot, camera=self.app.camera, see_through=self.app.scene.see_through)
         self._send(client, "hop_replay.html", content)
         self.replay_message.content = f"Replay: {len(content) / 1e6:.1f} MB, {view.duration:.2f} s of motion."
         return True

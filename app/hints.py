@@ -179,7 +179,7 @@ def find_fixes(
         def check(candidate: HopParams) -> bool:
             return reach is not None and within_reach(candidate, reach)
 
-        value = nearest_feasible(
+        nearest = nearest_feasible(
             params,
             key,
             spec.low,
@@ -187,8 +187,8 @@ def find_fixes(
             step=spec.step,
             check=check,
             confirm=lambda candidate: works(candidate, rates_hz[0]),
-            budget_s=2.0,
+            budget_s=0.6 if within_limits else 2.0,
         )
-        if value is not None and value != float(getattr(params, key)) and confirmed(key, value):
-            add(key, value)
+        if nearest is not None and nearest != float(getattr(params, key)) and confirmed(key, nearest):
+            add(key, nearest)
     return tuple(fixes)

@@ -1,4 +1,4 @@
-"""Playback of the motion: play/pause, a time slider to scrub, speed 0.1×–2×, loop, the current phase.
+"""Playback of the motion: play/pause, a time slider to scrub, speed 0.1×–2×, loop, the current phase; the view.
 
 One thread per app (not per browser tab) advances the time and calls ``on_frame(t)``; it is stopped and
 joined by :meth:`Playback.stop`.
@@ -26,9 +26,22 @@ class Playback:
         on_frame: Called with the playback time [s] to draw a frame (from the playback thread, or from
             the thread that scrubs).
         fps: Frames per second of the animation [Hz].
+        views: Names of the camera views, one button each.
+        on_view: Called with the name of the view a user picks.
+        on_see_through: Called with the see-through checkbox's new value.
+        see_through: Whether the robot starts translucent.
     """
 
-    def __init__(self, gui: viser.GuiApi, on_frame: Callable[[float], None], fps: float = 30.0) -> None:
+    def __init__(
+        self,
+        gui: viser.GuiApi,
+        on_frame: Callable[[float], None],
+        fps: float = 30.0,
+        views: tuple[str, ...] = (),
+        on_view: Callable[[str], None] | None = None,
+        on_see_through: Callable[[bool], None] | None = None,
+        see_through: bool = True,
+    ) -> None:
         self._on_frame = on_frame
         self._dt = 1.0 / fps
         self._lock = threading.Lock()
@@ -44,6 +57,16 @@ class Playback:
             self.speed = gui.add_slider("Speed [×]", min=0.1, max=2.0, step=0.1, initial_value=1.0)
             self.loop = gui.add_checkbox("Loop", initial_value=True)
             self.phase = gui.add_markdown("Phase: rest")
+            self.view = gui.add_button_group("Camera", views) if views else None
+            self.see_through = gui.add_checkbox(
+                "See-through robot",
+                initial_value=see_through,
+                hint="Translucent robot: the CoM path, the ZMP and the footprints under it stay visible",
+            )
+        if self.view is not None and on_view is not None:
+            self.view.on_click(lambda event: on_view(str(event.target.value)))
+        if on_see_through is not None:
+            self.see_through.on_update(lambda _: on_see_through(bool(self.see_through.value)))
         self.play.on_click(self._on_play)
         self.time.on_update(self._on_scrub)
         self._thread = threading.Thread(target=self._run, name="hop-designer-playback", daemon=True)

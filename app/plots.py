@@ -139,6 +139,7 @@ class Plots:
     """
 
     def __init__(self, gui: viser.GuiApi, sagittal_labels: Sequence[str] = ("ankle q1", "knee q2", "hip q3")) -> None:
+        self.clock = gui.add_html(_clock_html(0.0, "rest"))
         self.com = _chart(gui, "CoM", (("com_x [m]", "#d62728"), ("com_z [m]", "#1f77b4")), "m")
         self.zmp = _chart(
             gui,
@@ -181,11 +182,20 @@ class Plots:
         pitch = np.degrees(np.asarray(view.refs.base, dtype=float)[:, 2])
         self.trunk.set_data(t, (pitch[np.minimum(idx, len(pitch) - 1)],), marker_t)
 
-    def draw_marker(self, marker_t: float) -> None:
-        """Move the playback marker of every chart to ``marker_t`` [s]."""
+    def draw_marker(self, marker_t: float, phase: str = "") -> None:
+        """Move the playback marker of every chart to ``marker_t`` [s], and say it (with the ``phase``) above them."""
         self.marker_t = marker_t
         for chart in self.charts:
             chart.draw_marker(marker_t)
+        if phase:
+            self.clock.content = _clock_html(marker_t, phase)
+
+
+def _clock_html(t: float, phase: str) -> str:
+    """The line above the charts: where their marker is (the playback's time and phase)."""
+    return (
+        f'<div class="hop-plot-clock" style="padding:0 0.6em">Marker (grey line) at <b>t = {t:.2f} s</b>, {phase}</div>'
+    )
 
 
 def _decimation(n: int) -> NDArray[np.int64]:

@@ -12,24 +12,35 @@ from typing import Any
 import viser
 
 from app.compute import DesignView
-from app.scene import Scene
+from app.scene import Scene, camera_pose
 
 __all__ = ["replay_html"]
 
 
-def replay_html(view: DesignView, robot: Any, fps: float = 30.0) -> bytes:
+Camera = tuple[tuple[float, float, float], tuple[float, float, float]]
+
+
+def replay_html(
+    view: DesignView, robot: Any, fps: float = 30.0, camera: Camera | None = None, see_through: bool = False
+) -> bytes:
     """Return a self-contained HTML file (UTF-8) that plays ``view`` offline.
 
     Args:
         view: The design to replay.
         robot: The robot (its URDF is copied, the live one keeps its configuration).
         fps: Frames per second of the recording [Hz].
+        camera: The camera's (position, look_at) [m] the replay opens with (the app's); the side-front
+            view of the motion when None.
+        see_through: Whether the robot is translucent (as in the app).
     """
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     try:
-        server.initial_camera.position = (0.6, -1.6, 0.8)
-        server.initial_camera.look_at = (0.35, 0.0, 0.3)
         scene = Scene(server, robot, copy.deepcopy(robot.urdf))
+        if camera is None:
+            x = view.samples.com_x
+            camera = camera_pose("Side-front", (float(min(x)), float(max(x))), scene.height)
+        server.initial_camera.position, server.initial_camera.look_at = camera
+        scene.set_see_through(see_through, None)
         scene.draw_design(view, stale=False)
         scene.draw_frame(view, 0)
         serializer = server.get_scene_serializer()

@@ -17,7 +17,7 @@ from viser.extras import ViserUrdf
 from app.compute import DesignView
 from core import PHASES
 
-__all__ = ["PHASE_COLORS", "STALE_COLOR", "Scene", "sole_offsets_y"]
+__all__ = ["PHASE_COLORS", "STALE_COLOR", "VIEWS", "Scene", "camera_pose", "sole_offsets_y"]
 
 #: RGB per phase name: support and flight clearly apart.
 PHASE_COLORS: dict[str, tuple[int, int, int]] = {
@@ -55,6 +55,34 @@ def _head_above_base(robot: Any, urdf: Any) -> float:
     return max(0.05, top)
 
 
+#: The camera views: direction from the target to the camera (x forward, y left, z up), unnormalised.
+VIEWS: dict[str, tuple[float, float, float]] = {
+    "Side-front": (0.45, -1.0, 0.22),
+    "Side": (0.0, -1.0, 0.05),
+    "Front": (1.0, 0.0, 0.1),
+}
+
+
+def camera_pose(
+    view_name: str, x_range: tuple[float, float], height: float
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """The camera (position, look_at) [m] of view ``view_name`` framing a robot of ``height`` [m] over ``x_range``.
+
+    Close enough that the robot fills about two thirds of the view's height: a 2 cm flight is then
+    plainly visible (about 3 % of the view).
+    """
+    direction = np.asarray(VIEWS[view_name], dtype=float)
+    direction /= np.linalg.norm(direction)
+    x_lo, x_hi = x_range
+    target = np.array([0.5 * (x_lo + x_hi), 0.0, 0.5 * height])
+    distance = 1.5 * height + 0.6 * (x_hi - x_lo)
+    position = target + distance * direction
+    return (
+        (float(position[0]), float(position[1]), float(position[2])),
+        (float(target[0]), float(target[1]), float(target[2])),
+    )
+
+
 def _solid(segments: NDArray[np.float64], rgb: tuple[int, int, int]) -> NDArray[np.uint8]:
     """Per-point colours (N, 2, 3) of one colour for ``segments`` (N, 2, 3)."""
     return np.broadcast_to(np.asarray(rgb, dtype=np.uint8), segments.shape).copy()
@@ -90,8 +118,16 @@ class Scene:
             server, urdf, root_node_name="/robot/stale", mesh_color_override=(0.62, 0.62, 0.62, 0.35)
         )
         self.urdf_stale.show_visual = False
+        # The same robot in translucent blue (see-through), so that the CoM path, the ZMP and the
+        # footprints under and inside it stay visible.
+        self.urdf_glass = ViserUrdf(
+            server, urdf, root_node_name="/robot/glass", mesh_color_override=(0.35, 0.55, 0.9, 0.35)
+        )
+        self.urdf_glass.show_visual = False
         self.stale = False
+        self.see_through = False
         self._head = _head_above_base(robot, urdf)
+        self.height = float(robot.q_nominal[2]) + self._head  # top of the standing robot above the ground [m]
         self._urdf_model = urdf
         self.sole_y = sole_offsets_y(robot)
         self.sole_x = tuple(robot.sole_x)
@@ -120,6 +156,7 @@ class Scene:
             "/plan/stale", "STALE: last feasible motion", position=(0, 0, head + 2.5 * _LABEL_LIFT), visible=False
         )
         self.frame_index = -1
+        self.phase_name = "rest"
 
     # ------------------------------------------------------------------------------ per design
 
@@ -180,14 +217,30 @@ class Scene:
         self.stale_label.visible = stale
         if stale != self.stale:
             self.stale = stale
-            self.urdf.show_visual = not stale
-            self.urdf_stale.show_visual = stale
-            if self.frame_index >= 0:
-                self.draw_robot(view, min(self.frame_index, len(view.samples) - 1))
+            self._show_robot(view)
         self.com.color = STALE_COLOR if stale else _COM
         self.zmp.color = STALE_COLOR if stale else _ZMP_PLANNED
         self.zmp_true.color = STALE_COLOR if stale else _ZMP_TRUE
         self.grf.colors = np.asarray(STALE_COLOR if stale else PHASE_COLORS["support"], dtype=np.uint8)
+
+    def set_see_through(self, see_through: bool, view: DesignView | None) -> None:
+        """Show the robot translucent (True) or opaque; ``view`` poses it at the current frame."""
+        self.see_through = see_through
+        self._show_robot(view)
+
+    @property
+    def active_urdf(self) -> ViserUrdf:
+        """The robot shown: grey when stale, else translucent when see-through, else opaque."""
+        if self.stale:
+            return self.urdf_stale
+        return self.urdf_glass if self.see_through else self.urdf
+
+    def _show_robot(self, view: DesignView | None) -> None:
+        active = self.active_urdf
+        for urdf in (self.urdf, self.urdf_stale, self.urdf_glass):
+            urdf.show_visual = urdf is active
+        if view is not None and self.frame_index >= 0:
+            self.draw_robot(view, min(self.frame_index, len(view.samples) - 1))
 
     # ------------------------------------------------------------------------------ per frame
 
@@ -206,7 +259,7 @@ class Scene:
         q = np.asarray(view.refs.q[index])
         self.base.position = q[:3]
         self.base.wxyz = (q[6], q[3], q[4], q[5])  # Pinocchio stores the quaternion as (x, y, z, w)
-        (self.urdf_stale if self.stale else self.urdf).update_cfg(self.robot.urdf_cfg(q))
+        self.active_urdf.update_cfg(self.robot.urdf_cfg(q))
 
     def draw_com(self, view: DesignView, index: int) -> None:
         """The current CoM, and its projection on the ground."""
@@ -263,7 +316,8 @@ class Scene:
         name = PHASES[int(s.phase[index])]
         hop = int(s.hop[index])
         text = f"{name} {hop}" if name in ("support", "flight") else name
-        self.phase_label.text = text
+        self.phase_name = text
+        self.phase_label.text = f"{text} · t = {float(s.t[index]):.2f} s"
         base_z = float(np.asarray(view.refs.q[index])[2])
         self.phase_label.position = (float(s.com_x[index]), 0.0, base_z + self._head + _LABEL_LIFT)
 

@@ -16,6 +16,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import Any
 
+import numpy as np
 import viser
 
 import robot as robot_pkg
@@ -26,7 +27,7 @@ from app.hints import feasibility_map, find_fixes, reach_of
 from app.playback import Playback
 from app.plots import FeasibilityMap, Plots
 from app.published import Published, PublishedLog
-from app.scene import Scene
+from app.scene import VIEWS, Scene, camera_pose
 from app.status import Fix, Status, StatusState, split_warnings
 from app.validation import check_design
 from app.worker import LatestWorker, Request
@@ -55,7 +56,7 @@ class App:
         server: The server (e.g. ``viser.ViserServer(host="127.0.0.1", port=0)`` in tests).
         robot_name: Robot description name or path (``robot.load``).
         preset: Initial preset name.
-        settle_s: Quiet time after a drag preview before the full-rate pass [s].
+        settle_s: Quiet time after a preview before the full-rate pass [s] (changes arrive as commits).
         preview_rate_hz: Reference rate while dragging [Hz].
         full_rate_hz: Reference rate on release and for export [Hz].
     """
@@ -65,7 +66,7 @@ class App:
         server: viser.ViserServer,
         robot_name: str = DEFAULT_ROBOT,
         preset: str = "default",
-        settle_s: float = 0.25,
+        settle_s: float = 0.02,
         preview_rate_hz: float = PREVIEW_RATE_HZ,
         full_rate_hz: float = FULL_RATE_HZ,
     ) -> None:
@@ -97,7 +98,13 @@ class App:
                 (self.z_range[0], self.z_range[1]),
                 on_error=self._on_worker_error,
             )
-            self.playback = Playback(server.gui, self._draw_frame)
+            self.playback = Playback(
+                server.gui,
+                self._draw_frame,
+                views=tuple(VIEWS),
+                on_view=self.set_view,
+                on_see_through=self.set_see_through,
+            )
             self.status.add_derived_panel(server.gui)
         with tabs.add_tab("Plots", viser.Icon.CHART_LINE):
             self.plots = Plots(server.gui)
@@ -105,6 +112,7 @@ class App:
             self.feasibility = FeasibilityMap(server.gui)
         self.tabs = tabs
         self.scene = Scene(server, self.robot, self.robot.urdf)
+        self.scene.set_see_through(bool(self.playback.see_through.value), None)
         server.scene.configure_default_lights(cast_shadow=False)  # shadows double the browser's frame time
         self._frame_camera()
         self.files_tab = tabs.add_tab("Files", viser.Icon.FILE)
@@ -216,15 +224,22 @@ class App:
             rate_hz=view.rate_hz,
             detail=view.design.report,
         )
-        with self._lock, self.server.atomic():
-            self.view, self.stale = view, False
-            self.playback.set_duration(view.duration)
-            self.scene.draw_design(view, stale=False)
-            self.plots.draw(view, self.playback.t)
-            self.status.draw(state)
-            self.status.draw_derived(view)
-            self.controls.show_derived(view.plan.derived)
-            self._draw_frame_locked(self.playback.t, markers=False)  # plots.draw placed the markers
+        with self._lock:
+            # What a user reads first goes first: the status and the derived values, then the 3D view and
+            # the charts (the browser takes longest over those).
+            with self.server.atomic():
+                self.status.draw(state)
+                self.status.draw_derived(view)
+                self.controls.show_derived(view.plan.derived)
+            self.server.flush()
+            if not view.final:
+                return state  # the motion, its scene and its charts follow with the full-rate pass
+            with self.server.atomic():
+                self.view, self.stale = view, False
+                self.playback.set_duration(view.duration)
+                self.scene.draw_design(view, stale=False)
+                self.plots.draw(view, self.playback.t)
+                self._draw_frame_locked(self.playback.t)
         self.server.flush()
         return state
 
@@ -316,11 +331,29 @@ class App:
             self.errors.append(again)
 
     def _frame_camera(self) -> None:
-        """Frame the standing robot closely: 1.2 m away from the front-left, at hip height."""
-        hip = float(self.robot.q_nominal[2])  # the floating base (pelvis) at the nominal posture [m]
+        """Start every browser framed on the standing robot from the side-front (see :func:`camera_pose`)."""
         x = float(self.base.x0)
-        self.server.initial_camera.look_at = (x, 0.0, 0.8 * hip)
-        self.server.initial_camera.position = (x + 0.85, 0.85, hip)
+        self.camera = camera_pose("Side-front", (x, x), self.scene.height)
+        self.server.initial_camera.position, self.server.initial_camera.look_at = self.camera
+
+    def set_view(self, name: str) -> None:
+        """Move every browser's camera to view ``name`` ("Side", "Front", "Side-front") of the current motion."""
+        view = self.view
+        if view is not None:
+            x = np.asarray(view.samples.com_x, dtype=float)
+            x_range = (float(x.min()), float(x.max()))
+        else:
+            x_range = (float(self.base.x0), float(self.base.x0))
+        self.camera = camera_pose(name, x_range, self.scene.height)
+        self.server.initial_camera.position, self.server.initial_camera.look_at = self.camera
+        for client in self.server.get_clients().values():
+            with client.atomic():
+                client.camera.position, client.camera.look_at = self.camera
+
+    def set_see_through(self, see_through: bool) -> None:
+        """Show the robot translucent (so the CoM path, ZMP and footprints stay visible) or opaque."""
+        with self._lock, self.server.atomic():
+            self.scene.set_see_through(see_through, self.view)
 
     # ----------------------------------------------------------------------------- drawing
 
@@ -328,22 +361,21 @@ class App:
         with self._lock:
             self._draw_frame_locked(t)
 
-    def _draw_frame_locked(self, t: float, markers: bool = True) -> None:
+    def _draw_frame_locked(self, t: float) -> None:
+        """Draw the frame at ``t`` [s]: one sample, one time for the 3D view, the panel and every plot's marker.
+
+        All in one atomic update, so that the browser shows them together (one clock).
+        """
         view = self.view
         if view is None:
             return
         index = view.index_at(t)
         with self.server.atomic():
             self.scene.draw_frame(view, index)
-            s = view.samples
-            phase = self.scene.phase_label.text
-            self.playback.phase.content = f"Phase: **{phase}** at t = {s.t[index]:.2f} s of {view.duration:.2f} s"
-            now = time.perf_counter()
-            if markers and (not self.playback.playing or now - self._last_marker > 0.2):
-                self._last_marker = now
-                self.plots.draw_marker(float(s.t[index]))
-
-    _last_marker = 0.0
+            t_k = float(view.samples.t[index])
+            phase = self.scene.phase_name
+            self.playback.phase.content = f"Phase: **{phase}** at t = {t_k:.2f} s of {view.duration:.2f} s"
+            self.plots.draw_marker(t_k, phase)
 
     # ----------------------------------------------------------------------------- lifetime
 

@@ -14,6 +14,7 @@ import math
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import viser
 
@@ -238,7 +239,7 @@ class Status:
         on_fix: Called with the fix a user clicks (to apply it).
     """
 
-    def __init__(self, gui: viser.GuiApi, on_fix: Callable[[Fix], None] | None = None) -> None:
+    def __init__(self, gui: viser.GuiApi, on_fix: Callable[[Fix], object] | None = None) -> None:
         self._on_fix = on_fix
         with gui.add_folder("Status"):
             self.line = gui.add_html(_line_html(None))
@@ -251,7 +252,7 @@ class Status:
         self.derived: viser.GuiMarkdownHandle | None = None
         self._derived_table = ""
         for slot, button in enumerate(self.fix_buttons):
-            button.on_click(lambda _, slot=slot: self._clicked(slot))
+            button.on_click(self._make_click(slot))
 
     def add_derived_panel(self, gui: viser.GuiApi) -> None:
         """Add the derived-values panel (placed apart from the status, below the controls)."""
@@ -275,6 +276,12 @@ class Status:
         if self.derived is not None and self._derived_table:
             tag = "**(last feasible design)**\n\n" if state.stale else ""
             self.derived.content = tag + self._derived_table
+
+    def _make_click(self, slot: int) -> Callable[[viser.GuiEvent[Any]], None]:
+        def clicked(_: viser.GuiEvent[Any]) -> None:
+            self._clicked(slot)
+
+        return clicked
 
     def _clicked(self, slot: int) -> None:
         fixes = self.state.fixes

@@ -1,14 +1,16 @@
-"""Latency of the web app: a slider change until the scene and the plots are sent (server), and shown (browser).
+"""Latency of the web app: a committed value until the new status and derived values are sent (server), shown (browser).
 
 Server side: a real ViserServer on a free local port, a 5-hop design, 200 changes of z_d set from Python
-(as a browser's slider event would), each timed from the assignment until the worker has drawn the
-scene, the plots and the status and flushed them (drag previews with 50 Hz references, the mode of a drag),
-then 20 releases (full 1 kHz pass after the settle time, settle time excluded).
+(applied at once, as a committed value is), each timed from the assignment until the worker has drawn the
+scene, the plots and the status and flushed them (the 50 Hz preview that comes first), then 20 full
+1 kHz passes.
 
-Browser side (``--browser``): Debian's Chromium through Playwright; the time from typing a value into z_d's
-number box until the new derived value is on the page, measured in the page (performance.now).
+Browser side (``--browser``, 50 changes by default): Debian's Chromium through Playwright; a value typed into
+z_d's number box and committed with Enter, timed in the page (performance.now) from the Enter keydown until
+the new value is in the derived-values table, which is drawn in the same update as the new status. Target:
+median ≤ 150 ms, p95 ≤ 300 ms.
 
-Usage: ``.venv/bin/python bench/bench_app_latency.py [--changes 200] [--browser]``
+Usage: ``.venv/bin/python bench/bench_app_latency.py [--changes 200] [--browser] [--browser-changes 50]``
 """
 
 from __future__ import annotations
@@ -17,12 +19,12 @@ import argparse
 import statistics
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import viser
 
 from app._chromium import CHROMIUM, chromium_context
+from app._page import commit_latency
 from app._quiet import set_value
 from app.server import App
 
@@ -45,7 +47,7 @@ def server_side(app: App, changes: int) -> tuple[list[float], list[float]]:
         set_value(handle, round(float(value), 4))
         record = app.wait_published(app.last_serial, final=False)
         if record is None or not record.feasible:
-            raise RuntimeError(f"z_d = {value:.4f} m was not drawn: {app.status.status.content}")
+            raise RuntimeError(f"z_d = {value:.4f} m was not drawn: {app.status.text}")
         preview.append(record.done - start)
     assert app.wait_idle()
     final = []
@@ -60,23 +62,18 @@ def server_side(app: App, changes: int) -> tuple[list[float], list[float]]:
 
 
 def browser_side(app: App, changes: int) -> list[float]:
-    """Return browser-side latencies [s] of ``changes`` z_d changes typed into the number box."""
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-    from test_browser_app import measure_change
-
+    """Return browser-side latencies [s] of ``changes`` z_d values typed and committed with Enter."""
     out = []
     with chromium_context(1400, 900) as context:
         page = context.new_page()
         page.goto(f"http://127.0.0.1:{app.server.get_port()}")
-        label = page.locator("label", has_text="z_d [m]").first
-        label.wait_for(timeout=20_000)
-        uuid = str(label.get_attribute("for"))
+        page.locator("label", has_text="z_d [m]").first.wait_for(timeout=20_000)
         time.sleep(3.0)  # software WebGL warm-up
+        commit_latency(page, "z_d [m]", "0.360", "0.360 m")  # the first interaction is slow (WebGL warm-up)
         for k in range(changes):
             value = f"{0.361 + 0.001 * (k % 9):.3f}"
             assert app.wait_idle()
-            out.append(measure_change(page, uuid, value, f"{value} m") / 1000.0)
-        context.close()
+            out.append(commit_latency(page, "z_d [m]", value, f"{value} m") / 1000.0)
     return out
 
 
@@ -85,7 +82,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--changes", type=int, default=200)
     parser.add_argument("--browser", action="store_true", help="also measure in Chromium (Playwright)")
-    parser.add_argument("--browser-changes", type=int, default=20)
+    parser.add_argument("--browser-changes", type=int, default=50)
     args = parser.parse_args()
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     app = App(server)
@@ -102,7 +99,7 @@ def main() -> int:
                 print(f"browser: {CHROMIUM} is missing", file=sys.stderr)
                 return 1
             latencies = browser_side(app, args.browser_changes)
-            print(_summary("browser (typed value to derived value shown, software WebGL)", latencies))
+            print(_summary("browser (Enter to new status and derived values shown, software WebGL)", latencies))
             print(f"browser median {statistics.median(latencies) * 1000:.0f} ms")
     finally:
         app.stop()

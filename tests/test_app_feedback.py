@@ -83,7 +83,9 @@ def test_paper_preset_shows_the_planner_s_bounds_as_nearest_feasible(app: App) -
     assert app.wait_idle()
     content = app.status.text
     assert app.status.state.level == "infeasible"
-    assert content.startswith("Infeasible: the CoM's lowest point must be above 0.348 m at δ₁ = 0.845 Hz; raise z_d to 0.3")
+    assert content.startswith(
+        "Infeasible: the CoM's lowest point must be above 0.348 m at δ₁ = 0.845 Hz; raise z_d to 0.3"
+    )
     fixes = {fix.key: fix.value for fix in app.status.state.fixes}
     assert set(fixes) == {"z_d", "delta_1"} and 0.348 < fixes["z_d"] <= 0.350 and 0.910 <= fixes["delta_1"] <= 0.916
     for slot, fix in enumerate(app.status.state.fixes):  # each fix, clicked, gives a feasible design

@@ -1,0 +1,82 @@
+"""What a person does on the app's page, in Playwright terms (shared by the browser tests, the benchmark, screenshots).
+
+Selectors as checked on this machine: a slider's label has ``for=UUID``, its Mantine root ``id=UUID``,
+the thumb is ``[role=slider]`` with ``aria-valuenow``, its number box the ``input`` beside it.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+__all__ = ["commit_latency", "number_box", "slider_id", "thumb_value", "type_into", "wait_text"]
+
+
+def slider_id(page: Any, label: str) -> str:
+    """The UUID of the slider labelled ``label``."""
+    uuid = page.locator("label", has_text=label).first.get_attribute("for")
+    if not uuid:
+        raise LookupError(f"no slider labelled {label!r} on the page")
+    return str(uuid)
+
+
+def number_box(page: Any, label: str) -> Any:
+    """The number box beside slider ``label``."""
+    return page.locator(f'[id="{slider_id(page, label)}"] ~ div input.mantine-NumberInput-input')
+
+
+def thumb_value(page: Any, label: str) -> float:
+    """The value the slider's thumb shows (``aria-valuenow``)."""
+    return float(page.locator(f'[id="{slider_id(page, label)}"] [role="slider"]').get_attribute("aria-valuenow"))
+
+
+def type_into(page: Any, label: str, text: str, delay_ms: float = 120.0, enter: bool = True) -> None:
+    """Select the box's text and type ``text`` key by key (``delay_ms`` apart), then Enter (a person's pace).
+
+    A person's Enter comes a moment after the last key: the 80 ms before it also keep clear of viser's
+    50 ms message throttle, which keeps only the newest of two messages sent within 50 ms.
+    """
+    box = number_box(page, label)
+    box.click()
+    page.keyboard.press("Control+A")
+    page.keyboard.type(text, delay=delay_ms)
+    if enter:
+        time.sleep(0.08)
+        page.keyboard.press("Enter")
+
+
+def wait_text(page: Any, text: str, timeout_ms: float = 10_000) -> None:
+    """Wait until ``text`` is in the page's visible text."""
+    page.wait_for_function("(t) => document.body.innerText.includes(t)", arg=text, timeout=timeout_ms, polling="raf")
+
+
+#: Installed before a change: resolves with the time [ms] from the next Enter keydown to ``text`` in a table cell.
+_COMMIT_LATENCY_JS = """([text]) => { window.__hopLatency = new Promise((resolve) => {
+  let start = null;
+  const onKey = (e) => { if (e.key === "Enter" && start === null) start = performance.now(); };
+  document.addEventListener("keydown", onKey, {capture: true});
+  const seen = () => [...document.querySelectorAll("td")].some((td) => td.textContent.trim() === text);
+  const observer = new MutationObserver(() => {
+    if (start !== null && seen()) {
+      observer.disconnect(); document.removeEventListener("keydown", onKey, {capture: true});
+      resolve(performance.now() - start);
+    }
+  });
+  observer.observe(document.body, {subtree: true, childList: true, characterData: true});
+}); }"""
+
+
+def commit_latency(page: Any, label: str, value: str, cell_text: str) -> float:
+    """Type ``value`` into slider ``label``'s box, press Enter, and return the time [ms] until it shows.
+
+    Measured in the page: from the Enter keydown to ``cell_text`` in a table cell (the derived values
+    table, drawn in the same update as the new status).
+    """
+    page.evaluate(_COMMIT_LATENCY_JS, [cell_text])
+    box = number_box(page, label)
+    box.click()
+    page.keyboard.press("Control+A")
+    page.keyboard.type(value, delay=0)
+    time.sleep(0.08)
+    page.keyboard.press("Enter")
+    return float(page.evaluate("() => window.__hopLatency"))

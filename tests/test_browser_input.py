@@ -1,0 +1,269 @@
+"""Typing into the app as a person does, in Debian's Chromium: key by key, in and out of range, fast and slow.
+
+What is checked each time: the box shows what was typed, the slider, the applied design, the computed
+design, the saved file and the exported refs.json hold the same value, and nothing was applied (nor
+computed) for a partial or invalid text. Skipped without /usr/bin/chromium unless CI is set.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import threading
+import time
+import zipfile
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+import viser
+
+from app._chromium import CHROMIUM, chromium_context
+from app._page import number_box, slider_id, thumb_value, type_into, wait_text
+from app.server import App
+
+pytestmark = pytest.mark.browser
+
+if not CHROMIUM.exists():
+    if os.environ.get("CI"):
+        pytest.fail(f"{CHROMIUM} is missing: install Debian's chromium (apt-get install -y chromium)", pytrace=False)
+    pytest.skip(f"{CHROMIUM} is missing (apt-get install -y chromium)", allow_module_level=True)
+
+if not os.environ.get("CI"):
+    pytest.importorskip("playwright.sync_api")
+
+LABELS = {"z0": "z₀ [m]", "z_d": "z_d [m]", "v_m": "v_m [m/s]", "t_mx": "t_mx [×T_s]", "T_f": "T_f [s]"}
+LABELS.update({"delta_1": "δ₁ [Hz]", "hops": "Hops"})
+
+
+class Recorder:
+    """Every change the app applies (key, applied value), as the controls report it."""
+
+    def __init__(self, app: App) -> None:
+        self.app = app
+        self.applied: list[tuple[str, float]] = []
+        self._lock = threading.Lock()
+        app.controls.on_change(self._on_change)
+
+    def _on_change(self, key: str) -> None:
+        params = self.app.controls.get_params()
+        with self._lock:
+            self.applied.append((key, float(getattr(params, key)) if hasattr(params, key) else float("nan")))
+
+    def take(self) -> list[tuple[str, float]]:
+        with self._lock:
+            taken, self.applied = self.applied, []
+            return taken
+
+
+@pytest.fixture(scope="module")
+def app() -> Iterator[App]:
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    application = App(server)
+    assert application.wait_idle(20.0)
+    yield application
+    application.stop()
+    server.stop()
+
+
+@pytest.fixture(scope="module")
+def recorder(app: App) -> Recorder:
+    return Recorder(app)
+
+
+@pytest.fixture(scope="module")
+def page(app: App) -> Iterator[Any]:
+    with chromium_context(1400, 1000, accept_downloads=True) as context:
+        page = context.new_page()
+        page.goto(f"http://127.0.0.1:{app.server.get_port()}")
+        page.locator("label", has_text="z_d [m]").first.wait_for(timeout=20_000)
+        yield page
+
+
+def settle(app: App, timeout: float = 20.0) -> None:
+    """Wait until every valid draft is applied (or waits for Enter) and every computation is drawn."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        pending = [d for d in app.controls.drafts if d.valid and not d.needs_enter]
+        if not pending and app.wait_idle(timeout):
+            time.sleep(0.15)  # the last messages reach the page
+            if not [d for d in app.controls.drafts if d.valid and not d.needs_enter] and app.wait_idle(timeout):
+                return
+        time.sleep(0.05)
+    raise AssertionError(f"not settled: drafts {app.controls.drafts}")
+
+
+def assert_agree(app: App, page: Any, key: str, typed: str) -> None:
+    """Box, slider, applied design and computed design all hold ``typed``."""
+    value = float(typed)
+    label = LABELS[key]
+    page.wait_for_function(
+        "([el, v]) => Number(el.value) === v", arg=[number_box(page, label).element_handle(), value], timeout=5_000
+    )
+    assert number_box(page, label).input_value() == typed
+    assert thumb_value(page, label) == pytest.approx(value)
+    params = app.controls.get_params()
+    assert float(getattr(params, key)) == pytest.approx(value, abs=1e-12)
+    if app.status.state.level != "infeasible":
+        assert app.view is not None and float(getattr(app.view.params, key)) == pytest.approx(value, abs=1e-12)
+
+
+def choose(page: Any, label: str, option: str) -> None:
+    """Pick ``option`` in the dropdown ``label`` as a person does (click, then click the option)."""
+    page.locator(f'[id="{slider_id(page, label)}"]').click()
+    page.get_by_role("option", name=option).click()
+
+
+def test_each_box_typed_key_by_key_applies_only_what_was_committed(app: App, page: Any, recorder: Recorder) -> None:
+    settle(app)
+    recorder.take()
+    # In range, key by key at 120 ms, then Enter: in-between values ("0", "0.3" for "0.33") are not applied.
+    cases = [("z0", "0.37"), ("z_d", "0.355"), ("delta_1", "0.9"), ("v_m", "0.002"), ("v_m", "0")]
+    cases += [("t_mx", "0.45"), ("hops", "2")]
+    for key, typed in cases:
+        type_into(page, LABELS[key], typed, delay_ms=120)
+        settle(app)
+        assert recorder.take() == [(key, float(typed))], key  # applied once, the whole value
+        assert_agree(app, page, key, typed)
+    # T_f is derived by default: make z_d derived through the browser's dropdown, then type T_f.
+    choose(page, "Derived", "z_d (lowest CoM)")
+    settle(app)
+    assert app.controls.derive_key == "z_d"
+    recorder.take()
+    type_into(page, LABELS["T_f"], "0.045", delay_ms=120)
+    settle(app)
+    assert recorder.take() == [("T_f", 0.045)]
+    assert_agree(app, page, "T_f", "0.045")
+    choose(page, "Derived", "T_f (flight time)")
+    settle(app)
+    recorder.take()
+
+
+def test_a_pause_applies_and_slow_typing_applies_only_the_whole_value(app: App, page: Any, recorder: Recorder) -> None:
+    settle(app)
+    recorder.take()
+    type_into(page, LABELS["z_d"], "0.352", delay_ms=300, enter=False)  # slow, no Enter: the pause applies it
+    settle(app)
+    assert recorder.take() == [("z_d", 0.352)]
+    assert_agree(app, page, "z_d", "0.352")
+    type_into(page, LABELS["z_d"], "0.361", delay_ms=60)  # fast (60 ms a key), Enter at once
+    settle(app)
+    assert recorder.take() == [("z_d", 0.361)]
+    assert_agree(app, page, "z_d", "0.361")
+
+
+def test_out_of_range_text_stays_as_typed_marked_and_is_never_applied(app: App, page: Any, recorder: Recorder) -> None:
+    settle(app)
+    recorder.take()
+    before, serial = app.controls.get_params(), app.last_serial
+    type_into(page, LABELS["delta_1"], "5", delay_ms=120)  # Enter on an out-of-range value
+    time.sleep(app.controls.commit_after_s + 0.3)  # and a pause
+    settle(app)
+    box = number_box(page, LABELS["delta_1"])
+    assert box.input_value() == "5"  # left as typed
+    wait_text(page, "δ₁ = 5 Hz is outside [0.3, 3] Hz: not applied (δ₁ stays 0.9 Hz)")
+    assert recorder.take() == [] and app.last_serial == serial and app.controls.get_params() == before
+    # Leaving the box: the browser clamps the text to 3; that is not applied either, until Enter.
+    page.keyboard.press("Tab")
+    page.wait_for_function("(el) => el.value === '3'", arg=box.element_handle(), timeout=5_000)
+    time.sleep(app.controls.commit_after_s + 0.3)
+    settle(app)
+    wait_text(page, "set by the browser as the box lost focus")
+    assert recorder.take() == [] and app.controls.get_params() == before
+    # A valid value replaces it.
+    type_into(page, LABELS["delta_1"], "0.88", delay_ms=120)
+    settle(app)
+    assert recorder.take() == [("delta_1", 0.88)]
+    assert_agree(app, page, "delta_1", "0.88")
+    wait_text(page, "A typed value applies on Enter or after a pause in typing.")
+
+
+def test_no_change_is_dropped_after_reset_preset_and_load(
+    app: App, page: Any, recorder: Recorder, tmp_path: Path
+) -> None:
+    settle(app)
+    type_into(page, LABELS["v_m"], "0.05")
+    settle(app)
+    assert_agree(app, page, "v_m", "0.05")
+    for _ in range(2):  # reset puts v_m back to 0; the next value typed is applied, every time
+        page.get_by_role("button", name="Reset to preset").click()
+        settle(app)
+        assert app.controls.get_params().v_m == 0.0 and number_box(page, LABELS["v_m"]).input_value() == "0"
+        recorder.take()
+        type_into(page, LABELS["v_m"], "0.05")
+        settle(app)
+        assert recorder.take() == [("v_m", 0.05)]
+        assert_agree(app, page, "v_m", "0.05")
+    page.get_by_role("button", name="Reset to preset").click()
+    choose(page, "Preset", "paper")
+    settle(app)
+    choose(page, "Preset", "default")
+    settle(app)
+    type_into(page, LABELS["z_d"], "0.355")
+    settle(app)
+    assert_agree(app, page, "z_d", "0.355")
+    # Load a design file, then type into a box it set.
+    design = tmp_path / "loaded.json"
+    design.write_text(json.dumps({"params": {**app.controls.get_params().to_dict(), "z_d": 0.365, "v_m": 0.0}}))
+    page.get_by_role("tab", name="Files").click()
+    button_id = page.get_by_role("button", name="Load design").get_attribute("id")
+    page.locator(f'[id="file_upload_{button_id}"]').set_input_files(str(design))
+    wait_text(page, "Loaded loaded.json")
+    settle(app)
+    page.get_by_role("tab", name="Design").click()
+    assert number_box(page, LABELS["z_d"]).input_value() == "0.365"
+    recorder.take()
+    type_into(page, LABELS["z_d"], "0.358")
+    settle(app)
+    assert recorder.take() == [("z_d", 0.358)]
+    assert_agree(app, page, "z_d", "0.358")
+
+
+def test_saved_design_and_exported_refs_hold_what_was_typed(app: App, page: Any) -> None:
+    settle(app)
+    type_into(page, LABELS["z_d"], "0.362")
+    type_into(page, LABELS["v_m"], "0.003", enter=False)  # not yet applied when Save is clicked
+    page.get_by_role("tab", name="Files").click()
+    with page.expect_download(timeout=30_000) as info:
+        page.get_by_role("button", name="Save design").click()
+    saved = json.loads(Path(info.value.path()).read_text())["params"]
+    assert (saved["z_d"], saved["v_m"]) == (0.362, 0.003)
+    settle(app)
+    with page.expect_download(timeout=60_000) as info:
+        page.get_by_role("button", name="Export zip (refs.csv, plan.csv, refs.json)").click()
+    with zipfile.ZipFile(io.BytesIO(Path(info.value.path()).read_bytes())) as archive:
+        exported = json.loads(archive.read("refs.json"))["parameters"]
+    assert (exported["z_d"], exported["v_m"]) == (0.362, 0.003)
+    page.get_by_role("tab", name="Design").click()
+    assert_agree(app, page, "z_d", "0.362")
+    assert_agree(app, page, "v_m", "0.003")
+
+
+def _layout(page: Any) -> tuple[float, float]:
+    """The y of the z₀ slider's label and of the Design folder's first dropdown [px]."""
+    z0 = page.locator("label", has_text="z₀ [m]").first.bounding_box()
+    preset = page.locator("label", has_text="Preset").first.bounding_box()
+    return round(z0["y"], 1), round(preset["y"], 1)
+
+
+def test_status_first_line_names_verdict_reason_and_fix_and_the_layout_stays(app: App, page: Any) -> None:
+    settle(app)
+    type_into(page, LABELS["v_m"], "0")
+    type_into(page, LABELS["z_d"], "0.36")
+    settle(app)
+    before = _layout(page)
+    type_into(page, LABELS["z_d"], "0.3")
+    settle(app)
+    line = page.locator(".hop-status-line")
+    text = line.inner_text()
+    assert text.startswith("Infeasible: the CoM's lowest point must be above 0.348 m at δ₁ = 0.845 Hz"), text
+    assert "raise z_d to 0.349 m" in text
+    assert _layout(page) == before  # the panel did not move
+    fix = page.get_by_role("button", name="Apply: raise z_d to 0.349 m")
+    fix.click()
+    settle(app)
+    assert_agree(app, page, "z_d", "0.349")
+    assert not line.inner_text().startswith("Infeasible")
+    assert _layout(page) == before
