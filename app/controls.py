@@ -18,7 +18,7 @@ from app.drafts import COMMIT_AFTER_S, Debouncer, Draft, judge
 from app.symbols import SYMBOLS, UNITS
 from core import DERIVABLE, Derived, HopParams
 
-__all__ = ["SLIDER_KEYS", "Controls", "SliderSpec", "input_html", "slider_specs"]
+__all__ = ["SLIDER_KEYS", "Controls", "SliderSpec", "input_html", "input_text", "slider_specs"]
 
 #: The paper's six parameters, in the order the sliders appear.
 SLIDER_KEYS: tuple[str, ...] = ("z0", "z_d", "v_m", "t_mx", "T_f", "delta_1")
@@ -107,6 +107,8 @@ class Controls:
         self._lock = threading.RLock()
         self._drafts: dict[str, Draft] = {}
         self._draft_serial = 0
+        self._shown: dict[str, float] = {}  # what each slider shows (the computed value for the derived one)
+        self._notice = ""  # why the last committed text was not applied, until the next text
         self._params = HopParams.from_dict(self._presets[initial], base=base)
         self._given: dict[str, float] = {key: float(getattr(self._params, key)) for key in SLIDER_KEYS}
         self._hops = int(self._params.hops)
@@ -196,6 +198,7 @@ class Controls:
         with self._lock, self.quiet():
             self._debouncer.cancel()
             self._drafts.clear()
+            self._notice = ""
             self._params = params
             self._given = {key: float(getattr(params, key)) for key in SLIDER_KEYS}
             self._hops = int(params.hops)
@@ -269,6 +272,9 @@ class Controls:
         return spec.low, spec.high
 
     def _set_slider(self, handle: viser.GuiSliderHandle[float], value: float) -> None:
+        for key, other in self.sliders.items():
+            if other is handle:
+                self._shown[key] = value
         if value > handle.max:
             handle.max = value
         if value < handle.min:
@@ -286,7 +292,10 @@ class Controls:
             callback(key)
 
     def _drafts_changed(self) -> None:
-        self.input_line.content = input_html(self.drafts, self._given, self._hops)
+        drafts = self.drafts
+        if drafts:
+            self._notice = ""
+        self.input_line.content = input_html(drafts, self._given, self._hops, self._notice)
         for callback in self._draft_callbacks:
             callback()
 
@@ -307,7 +316,7 @@ class Controls:
                     previous=self._drafts.get(key),
                 )
                 self._drafts[key] = draft
-                if draft.valid and not draft.needs_enter and event.client is not None:
+                if ((draft.valid and not draft.needs_enter) or draft.derived) and event.client is not None:
                     self._debouncer.poke(key)
                 else:
                     self._debouncer.cancel(key)
@@ -330,6 +339,13 @@ class Controls:
         with self._lock:
             for key in keys:
                 draft = self._drafts.get(key)
+                if draft is not None and draft.derived:
+                    # The derived slider's box shows a computed value, it is not an input: once the text
+                    # is committed, the box shows that value again and the line says why.
+                    del self._drafts[key]
+                    self._echo(key, float(self._shown.get(key, self._given[key])))
+                    self._notice = input_text(draft, self._given, self._hops)
+                    continue
                 if draft is None or not draft.valid or (draft.needs_enter and not enter):
                     continue
                 del self._drafts[key]
@@ -365,6 +381,7 @@ class Controls:
             return
         with self._lock:
             editable = self._derive_shown  # derived until now: show its given value again
+            self._notice = ""
             self._apply_disabled()
             for key in (editable, self.derive_key):  # the slider that is set anew, the one now derived
                 self._drafts.pop(key, None)
@@ -384,24 +401,30 @@ def _raise(error: BaseException) -> None:
     raise error
 
 
-def input_html(drafts: tuple[Draft, ...], given: Mapping[str, float] | None = None, hops: int | None = None) -> str:
+def input_text(draft: Draft, given: Mapping[str, float] | None = None, hops: int | None = None) -> str:
+    """What the input line says of ``draft``: "✗ …" for a value that is not applied, "✎ …" for one pending."""
+    label, unit = SYMBOLS.get(draft.key, draft.key), UNITS.get(draft.key, "")
+    typed = f"{label} = {draft.value:g} {unit}".strip()
+    now = str(hops) if draft.key == "hops" else (f"{given[draft.key]:g} {unit}".strip() if given else "")
+    stays = f" ({label} stays {now})" if now and not draft.derived else ""
+    if not draft.valid:
+        problem = draft.problem + (f" {unit}" if "outside" in draft.problem and unit else "")
+        return f"✗ {typed} {problem}: not applied{stays}"
+    if draft.needs_enter:
+        return f"✗ {typed} was set by the browser as the box lost focus: Enter applies it{stays}"
+    return f"✎ {typed}: applies on Enter or after a pause"
+
+
+def input_html(
+    drafts: tuple[Draft, ...], given: Mapping[str, float] | None = None, hops: int | None = None, notice: str = ""
+) -> str:
     """The line under the sliders: the values typed and not applied, the invalid ones in red with their range.
 
     Always two lines high, so that the panel below does not move when it changes.
     """
-    lines: list[tuple[str, bool]] = []  # (text, whether it is a problem)
-    for draft in drafts:
-        label, unit = SYMBOLS.get(draft.key, draft.key), UNITS.get(draft.key, "")
-        typed = f"{label} = {draft.value:g} {unit}".strip()
-        now = str(hops) if draft.key == "hops" else (f"{given[draft.key]:g} {unit}".strip() if given else "")
-        stays = f" ({label} stays {now})" if now else ""
-        if not draft.valid:
-            problem = draft.problem + (f" {unit}" if "outside" in draft.problem and unit else "")
-            lines.append((f"✗ {typed} {problem}: not applied{stays}", True))
-        elif draft.needs_enter:
-            lines.append((f"✗ {typed} was set by the browser as the box lost focus: Enter applies it{stays}", True))
-        else:
-            lines.append((f"✎ {typed}: applies on Enter or after a pause", False))
+    lines = [(input_text(d, given, hops), not d.valid or d.needs_enter) for d in drafts]
+    if not lines and notice:
+        lines.append((notice, True))
     if not lines:
         lines.append(("A typed value applies on Enter or after a pause in typing.", False))
     body = "<br>".join(

@@ -44,6 +44,11 @@ class Draft:
     needs_enter: bool = False
 
     @property
+    def derived(self) -> bool:
+        """Whether the draft was typed into the derived parameter's box (a shown value, not an input)."""
+        return self.problem.startswith("is derived")
+
+    @property
     def valid(self) -> bool:
         """Whether the draft may be applied."""
         return not self.problem

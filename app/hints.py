@@ -187,7 +187,7 @@ def find_fixes(
             step=spec.step,
             check=check,
             confirm=lambda candidate: works(candidate, rates_hz[0]),
-            budget_s=0.6 if within_limits else 2.0,
+            budget_s=0.6 if within_limits else 4.0,
         )
         if nearest is not None and nearest != float(getattr(params, key)) and confirmed(key, nearest):
             add(key, nearest)

@@ -132,15 +132,16 @@ def test_typing_into_the_derived_slider_changes_nothing_and_says_so(app: App) ->
 
 
 def test_infeasible_design_greys_the_robot_and_tags_the_derived_values(app: App) -> None:
-    assert app.scene.urdf.show_visual and not app.scene.urdf_stale.show_visual
+    scene = app.scene
+    assert scene.active_urdf.show_visual and not scene.urdf_stale.show_visual
     _set(app, "z_d", 0.30)
     assert app.stale
-    assert not app.scene.urdf.show_visual and app.scene.urdf_stale.show_visual
+    assert scene.urdf_stale.show_visual and not scene.urdf.show_visual and not scene.urdf_glass.show_visual
     assert app.status.derived is not None and "(last feasible design)" in app.status.derived.content
     assert app.controls.t_mx_abs.content.endswith("(last feasible design)")
     assert tuple(app.scene.com.color) == (170, 170, 170)
     _set(app, "z_d", 0.36)
-    assert not app.stale and app.scene.urdf.show_visual and not app.scene.urdf_stale.show_visual
+    assert not app.stale and scene.active_urdf.show_visual and not scene.urdf_stale.show_visual
     assert "(last feasible design)" not in app.status.derived.content
     assert "last feasible" not in app.controls.t_mx_abs.content
 

@@ -218,3 +218,24 @@ def test_robot_follows_the_joint_references_with_its_floating_base(app: App) -> 
     assert poses["flight"][2] > poses["support"][2]  # the base is higher in flight than early in support
     assert app.status.derived is not None and "touch-down force" in app.status.derived.content
     assert "–" not in app.status.derived.content.split("touch-down force")[1].split("\n")[0]
+
+
+def test_see_through_toggle_and_camera_views(app: App) -> None:
+    scene = app.scene
+    app.playback.see_through.value = False
+    assert scene.active_urdf is scene.urdf and scene.urdf.show_visual and not scene.urdf_glass.show_visual
+    app.playback.see_through.value = True
+    assert scene.active_urdf is scene.urdf_glass and scene.urdf_glass.show_visual and not scene.urdf.show_visual
+    start = app.camera
+    assert np.allclose(app.server.initial_camera.position, start[0])
+    height = app.scene.height
+    distance = float(np.linalg.norm(np.subtract(start[0], start[1])))
+    assert distance < 2.0 * height  # close: the robot fills most of the view, a 2 cm flight shows
+    app.set_view("Side")
+    position, look_at = app.camera
+    assert position[1] < -0.5 and abs(position[0] - look_at[0]) < 1e-9  # looking along +y at the sagittal plane
+    app.set_view("Front")
+    position, look_at = app.camera
+    assert position[0] > look_at[0] + 0.5 and abs(position[1]) < 1e-9
+    app.set_view("Side-front")
+    assert np.allclose(np.ravel(app.camera), np.ravel(start), atol=0.05)  # the in-place hop barely moves in x

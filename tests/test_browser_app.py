@@ -18,12 +18,13 @@ import pytest
 import viser
 
 from app._chromium import CHROMIUM, chromium_context
+from app._page import commit_latency
+from app._screenshots import take_screenshots
 from app.server import App
 
 pytestmark = pytest.mark.browser
 
 ROOT = Path(__file__).resolve().parents[1]
-SCREENSHOT = ROOT / "static" / "app.png"
 SLIDER_LABELS = ("z₀ [m]", "z_d [m]", "v_m [m/s]", "t_mx [×T_s]", "T_f [s]", "δ₁ [Hz]")
 
 if not CHROMIUM.exists():
@@ -76,6 +77,7 @@ def _wait_text(page: Any, text: str, timeout_ms: float = 10_000) -> None:
 def _set_number(page: Any, label: str, value: str) -> None:
     box = _number_box(page, label)
     box.fill(value)
+    time.sleep(0.08)  # a person's Enter comes a moment later (and clear of viser's 50 ms message throttle)
     box.press("Enter")
 
 
@@ -86,7 +88,7 @@ def test_six_sliders_are_found_by_their_labels(page: Any) -> None:
         assert thumb.count() == 1
         assert float(thumb.get_attribute("aria-valuenow")) >= 0.0, label
         assert _number_box(page, label).count() == 1
-    _wait_text(page, "Status: Feasible")
+    _wait_text(page, "Feasible")
 
 
 def test_z_d_through_its_number_box_changes_status_and_derived_values(app: App, page: Any) -> None:
@@ -98,13 +100,16 @@ def test_z_d_through_its_number_box_changes_status_and_derived_values(app: App, 
     assert app.view is not None and app.view.params.z_d == pytest.approx(0.372)
     thumb = page.locator(f'[id="{_slider_id(page, "z_d [m]")}"] [role="slider"]')
     assert float(thumb.get_attribute("aria-valuenow")) == pytest.approx(0.372)
-    # Infeasible: the status says so with the nearest feasible value.
+    # Infeasible: the status says so with the fix, and the scene keeps the last feasible motion.
     _set_number(page, "z_d [m]", "0.3")
-    _wait_text(page, "Status: Infeasible")
-    _wait_text(page, "Nearest feasible: z_d = 0.349 m")
-    _wait_text(page, "stale")
+    _wait_text(page, "Infeasible: the CoM's lowest point must be above 0.348 m")
+    _wait_text(page, "raise z_d to 0.349 m")
+    _wait_text(page, "last feasible motion")
     _set_number(page, "z_d [m]", "0.366")
-    _wait_text(page, "Status: Feasible")
+    page.wait_for_function(
+        "() => document.querySelector('.hop-status-line').innerText.match(/^(Feasible|Exceeds limits)/)",
+        timeout=10_000,
+    )
 
 
 def test_the_derived_slider_s_number_box_changes_nothing_and_says_so(app: App, page: Any) -> None:
@@ -118,7 +123,7 @@ def test_the_derived_slider_s_number_box_changes_nothing_and_says_so(app: App, p
         return  # the browser refuses the typing itself
     box.fill("0.1")
     box.press("Enter")
-    _wait_text(page, "T_f is derived")
+    _wait_text(page, "T_f = 0.1 s is derived")
     assert app.wait_idle()
     assert app.view is view  # nothing recomputed
     page.wait_for_function(
@@ -131,30 +136,12 @@ def test_the_derived_slider_s_number_box_changes_nothing_and_says_so(app: App, p
     assert float(box.input_value()) == pytest.approx(float(shown), abs=1e-3), box.input_value()
 
 
-#: In-page measurement: set the number box, then time until ``text`` shows (performance.now, [ms]).
-LATENCY_JS = """([uuid, value, text]) => new Promise((resolve) => {
-  const box = document.querySelector(`[id="${uuid}"] ~ div input.mantine-NumberInput-input`);
-  const start = performance.now();
-  const observer = new MutationObserver(() => {
-    if (document.body.innerText.includes(text)) { observer.disconnect(); resolve(performance.now() - start); }
-  });
-  observer.observe(document.body, {subtree: true, childList: true, characterData: true});
-  Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, "value").set.call(box, value);
-  box.dispatchEvent(new Event("input", {bubbles: true}));
-})"""
-
-
-def measure_change(page: Any, uuid: str, value: str, text: str) -> float:
-    """Browser-side latency [ms] from typing ``value`` into a slider's number box to ``text`` on screen."""
-    return float(page.evaluate(LATENCY_JS, [uuid, value, text]))
-
-
 def test_browser_latency_of_a_z_d_change(app: App, page: Any) -> None:
-    """Enter in the number box to the new derived value on screen, median of 8 changes [ms]."""
+    """Enter in the number box to the new derived value on screen, median of 8 changes [ms] (the bench runs 50)."""
     latencies = []
     for value in ("0.361", "0.366", "0.371", "0.362", "0.367", "0.373", "0.363", "0.368"):
         assert app.wait_idle()
-        latencies.append(measure_change(page, _slider_id(page, "z_d [m]"), value, f"{value} m"))
+        latencies.append(commit_latency(page, "z_d [m]", value, f"{value} m"))
     median = statistics.median(latencies)
     print(f"\nbrowser latency: median {median:.0f} ms, max {max(latencies):.0f} ms over {len(latencies)} changes")
     assert median < 1000.0
@@ -244,22 +231,54 @@ def test_downloaded_html_replay_renders_offline_from_file(app: App, page: Any, t
     assert not errors, errors
 
 
-def test_screenshot_for_the_readme(app: App, page: Any) -> None:
-    app.controls.select_preset("default")
-    app.set_params(app.controls.preset_params("default"))  # the default design, whatever the tests above did
-    assert app.wait_idle()
+def test_screenshots_for_the_readme_are_taken_into_a_temporary_folder(app: App, page: Any, tmp_path: Path) -> None:
+    from PIL import Image
+
+    app_png, status_png = take_screenshots(app, page, tmp_path)  # `make screenshots` writes them to static/
+    assert app_png.stat().st_size > 20_000 and status_png.stat().st_size > 5_000
+    with Image.open(status_png) as image:
+        assert image.width > 200 and image.height > 100
+
+
+def _clocks(page: Any) -> dict[str, str]:
+    """The times the page shows at one instant: 3D label, playback panel, charts' marker line [s]."""
+    return dict(
+        page.evaluate(
+            """() => {
+  const pick = (re) => { for (const el of document.querySelectorAll('body *')) {
+      if (el.children.length === 0) { const m = (el.textContent || '').match(re); if (m) return m[1]; } }
+    return null; };
+  const panel = [...document.querySelectorAll('p, div')].map((e) => e.textContent || '')
+    .find((t) => /^Phase: .* at t = [0-9.]+ s of/.test(t));
+  const clock = document.querySelector('.hop-plot-clock');
+  return {
+    label: pick(/^(?:rest|startup|start-up|landing|support \\d+|flight \\d+) · t = ([0-9.]+) s$/),
+    panel: panel ? panel.match(/at t = ([0-9.]+) s of/)[1] : null,
+    plots: clock ? clock.textContent.match(/t = ([0-9.]+) s/)[1] : null,
+  };
+}"""
+        )
+    )
+
+
+def test_one_clock_for_the_3d_label_the_panel_and_the_plots(app: App, page: Any) -> None:
     page.get_by_role("tab", name="Design").click()
-    _wait_text(page, "Status: Feasible")
-    # The software-WebGL and upload notices would cover the scene: hide them for the picture.
-    page.add_style_tag(content=".mantine-Notification-root { display: none !important; }")
-    view = app.view
-    assert view is not None
-    flight = [p for p in view.plan.phases if p.kind == "flight"]
-    support = [p for p in view.plan.phases if p.kind == "support"]
-    t = support[1].t_start + 0.3 * (support[1].t_end - support[1].t_start) if len(support) > 1 else flight[0].t_start
-    _set_number(page, "Time [s]", f"{t:.2f}")
-    _wait_text(page, f"at t = {t:.2f} s")
-    time.sleep(1.5)  # software WebGL
-    SCREENSHOT.parent.mkdir(exist_ok=True)
-    page.screenshot(path=str(SCREENSHOT))
-    assert SCREENSHOT.stat().st_size > 20_000
+    for t in ("1.20", "2.35"):  # scrubbing, then paused
+        _set_number(page, "Time [s]", t)
+        _wait_text(page, f"at t = {t} s")
+        time.sleep(0.3)
+        assert _clocks(page) == {"label": t, "panel": t, "plots": t}
+    page.get_by_role("button", name="Play").click()
+    page.get_by_role("button", name="Pause").wait_for(timeout=5_000)
+    frame = 1.0 / 30.0
+    for _ in range(4):  # while playing: all three within one frame of each other
+        time.sleep(0.4)
+        clocks = _clocks(page)
+        values = [float(v) for v in clocks.values() if v is not None]
+        assert len(values) == 3, clocks
+        assert max(values) - min(values) <= frame + 0.011, clocks  # 0.01 s: the shown rounding
+    page.get_by_role("button", name="Pause").click()
+    page.get_by_role("button", name="Play").wait_for(timeout=5_000)
+    time.sleep(0.3)
+    clocks = _clocks(page)
+    assert clocks["label"] == clocks["panel"] == clocks["plots"], clocks
