@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: install app test lint typecheck pytest bench clean
+.PHONY: install app test lint typecheck pytest bench screenshots clean
 
 $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
@@ -32,6 +32,10 @@ test: lint typecheck pytest
 
 bench: install
 	for script in bench/bench_*.py; do echo "== $$script"; $(BIN)/python $$script || exit 1; done
+
+# The README's pictures of the web app (static/app.png, static/status_infeasible.png); tests never write there.
+screenshots: install
+	$(BIN)/python -m app._screenshots --out static
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis

@@ -57,7 +57,7 @@ def parse_design(content: bytes, base: HopParams) -> HopParams:
 
 
 #: The chirp plot's amplitude axis: joint deflection per unit of the excitation signal (linear).
-_AMPLITUDE_LABEL = "|H| [rad per unit excitation]"
+_AMPLITUDE_LABEL = "|H| [rad per unit]"
 _COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
 
 
@@ -138,7 +138,7 @@ class Files:
                 series=(up.Series(label="f [Hz]"), up.Series(label="|H|", stroke="#1f77b4")),
                 title="Deflection amplitude vs frequency",
                 scales={"x": {"time": False}, "y": {"auto": True}},
-                axes=({"label": "f [Hz]"}, {"label": _AMPLITUDE_LABEL, "size": 70}),
+                axes=({"label": "f [Hz]"}, {"label": _AMPLITUDE_LABEL, "size": 84}),
                 aspect=1.4,
                 visible=False,
             )

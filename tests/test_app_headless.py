@@ -239,3 +239,11 @@ def test_see_through_toggle_and_camera_views(app: App) -> None:
     assert position[0] > look_at[0] + 0.5 and abs(position[1]) < 1e-9
     app.set_view("Side-front")
     assert np.allclose(np.ravel(app.camera), np.ravel(start), atol=0.05)  # the in-place hop barely moves in x
+
+
+def test_the_derived_note_uses_the_gui_s_symbols(app: App) -> None:
+    app.controls.derive.value = "δ₁ (resonance)"
+    assert app.wait_idle()
+    assert app.status.derived is not None
+    content = app.status.derived.content
+    assert "δ₁ = " in content and "is derived" in content and "delta_1" not in content
