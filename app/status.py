@@ -227,7 +227,7 @@ class StatusState:
         """Which computation the line reports (the preview's is said as such)."""
         rate = f" at {self.rate_hz:g} Hz" if self.rate_hz else ""
         if self.stale:
-            return "the scene shows the last feasible motion (grey)"
+            return "the scene shows the last feasible motion, in grey"
         return ("full check" if self.final else "preview, full check follows") + rate
 
 
