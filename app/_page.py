@@ -33,15 +33,16 @@ def thumb_value(page: Any, label: str) -> float:
 def type_into(page: Any, label: str, text: str, delay_ms: float = 120.0, enter: bool = True) -> None:
     """Select the box's text and type ``text`` key by key (``delay_ms`` apart), then Enter (a person's pace).
 
-    A person's Enter comes a moment after the last key: the 80 ms before it also keep clear of viser's
-    50 ms message throttle, which keeps only the newest of two messages sent within 50 ms.
+    A person's Enter comes a moment after the last key: the 150 ms before it also keep clear of viser's
+    50 ms message throttle, which keeps only the newest of two messages sent within 50 ms (a busy page runs
+    the throttle's timer late, after the key events).
     """
     box = number_box(page, label)
     box.click()
     page.keyboard.press("Control+A")
     page.keyboard.type(text, delay=delay_ms)
     if enter:
-        time.sleep(0.08)
+        time.sleep(0.15)
         page.keyboard.press("Enter")
 
 
@@ -63,6 +64,7 @@ _COMMIT_LATENCY_JS = """([text]) => { window.__hopLatency = new Promise((resolve
     }
   });
   observer.observe(document.body, {subtree: true, childList: true, characterData: true});
+  setTimeout(() => { observer.disconnect(); resolve(-1); }, 15000);
 }); }"""
 
 
@@ -77,6 +79,9 @@ def commit_latency(page: Any, label: str, value: str, cell_text: str) -> float:
     box.click()
     page.keyboard.press("Control+A")
     page.keyboard.type(value, delay=0)
-    time.sleep(0.08)
+    time.sleep(0.15)
     page.keyboard.press("Enter")
-    return float(page.evaluate("() => window.__hopLatency"))
+    latency = float(page.evaluate("() => window.__hopLatency"))
+    if latency < 0:
+        raise TimeoutError(f"{cell_text!r} did not show within 15 s of Enter in {label}'s box")
+    return latency

@@ -77,7 +77,7 @@ def _wait_text(page: Any, text: str, timeout_ms: float = 10_000) -> None:
 def _set_number(page: Any, label: str, value: str) -> None:
     box = _number_box(page, label)
     box.fill(value)
-    time.sleep(0.08)  # a person's Enter comes a moment later (and clear of viser's 50 ms message throttle)
+    time.sleep(0.15)  # a person's Enter comes a moment later (and clear of viser's 50 ms message throttle)
     box.press("Enter")
 
 
