@@ -199,8 +199,11 @@ def find_fixes(
             spec.high,
             step=spec.step,
             check=check,
-            confirm=lambda candidate: works(candidate, rates_hz[0]),
-            budget_s=0.6 if within_limits else 4.0,
+            # both rates in the search itself: near the boundary a value that passes at the preview rate is often
+            # singular at the full rate, and the answer must hold at both
+            confirm=lambda candidate: works(candidate, rates_hz[0]) and works(candidate, rates_hz[1]),
+            max_confirms=HINT_CONFIRMS,
+            budget_s=math.inf,  # a count, not a time budget: the answer does not depend on the machine's load
         )
         if nearest is not None and nearest != float(getattr(params, key)) and confirmed(key, nearest):
             add(key, nearest)

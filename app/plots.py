@@ -216,13 +216,6 @@ class Plots:
         if phase:
             self.clock.content = _clock_html(marker_t, phase)
 
-
-def _clock_html(t: float, phase: str) -> str:
-    """The line above the charts: where their marker is (the playback's time and phase)."""
-    return (
-        f'<div class="hop-plot-clock" style="padding:0 0.6em">Marker (grey line) at <b>t = {t:.2f} s</b>, {phase}</div>'
-    )
-
     def draw_simulated(self, view: DesignView | None, simulated: SimulationResult | None) -> None:
         """Replace the simulated series of the four charts by ``simulated`` of ``view`` (NaN when either is None).
 
@@ -238,6 +231,13 @@ def _clock_html(t: float, phase: str) -> str:
             return
         for chart, series in zip(charts, _simulated_series(view, simulated, idx), strict=True):
             chart.set_data(chart.t, (*chart.ys[:-1], series), self.marker_t)
+
+
+def _clock_html(t: float, phase: str) -> str:
+    """The line above the charts: where their marker is (the playback's time and phase)."""
+    return (
+        f'<div class="hop-plot-clock" style="padding:0 0.6em">Marker (grey line) at <b>t = {t:.2f} s</b>, {phase}</div>'
+    )
 
 
 def _simulated_series(
