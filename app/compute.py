@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 
 from core import HopParams, HopPlan, PlanSamples
 from core.dynamics.rigid import DynamicsCheck
-from core.export import render_export
+from core.export import render_checked_export
 from core.pipeline import Design, design_hop
 from core.refs.joint_refs import JointReferences
 
@@ -126,10 +126,11 @@ def export_files(params: HopParams, robot: Any, rate_hz: float, shown: DesignVie
     The ``shown`` view is reused when it is that very design, final, at that rate: no recomputation.
 
     Raises:
-        HopDesignerError: When the design is infeasible or its references fail.
+        HopDesignerError: When the design is infeasible, its references fail, or the exported motion
+            fails its independent check (:class:`core.export_check.UnsafeMotion`).
     """
     if shown is not None and shown.final and shown.rate_hz == rate_hz and shown.params == params:
         design = shown.design
     else:
         design = compute_view(params, robot, rate_hz, final=True).design
-    return dict(render_export(design.plan, design.refs, design.dynamics, robot))
+    return dict(render_checked_export(design.plan, design.refs, design.dynamics, robot))

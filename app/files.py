@@ -16,6 +16,7 @@ import viser.uplot as up
 from app.replay import replay_html
 from app.status import fmt
 from core import HopDesignerError, HopParams, InvalidParameter
+from core.plan.params import read_design_json
 from core.resonance.chirp_log import read_chirp_log
 from core.resonance.identify import IdentificationResult, identify_resonance
 
@@ -39,16 +40,7 @@ def parse_design(content: bytes, base: HopParams) -> HopParams:
     Raises:
         InvalidParameter: When the file is not UTF-8 JSON, not an object, has unknown keys or bad values.
     """
-    if len(content) > _MAX_UPLOAD:
-        raise InvalidParameter(f"design file of {len(content)} bytes is larger than {_MAX_UPLOAD} bytes")
-    try:
-        data = json.loads(content.decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise InvalidParameter(f"design file is not valid JSON: {error}") from None
-    if isinstance(data, dict) and "params" in data:
-        data = data["params"]
-    if not isinstance(data, dict):
-        raise InvalidParameter(f"design file must hold a JSON object of parameters, got {type(data).__name__}")
+    data = read_design_json(content, "")
     try:
         return HopParams.from_dict(data, base=base)
     except (TypeError, IndexError) as error:  # e.g. a list where a number belongs, caught by dataclasses.replace

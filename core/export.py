@@ -18,10 +18,13 @@ the command line offer the same bytes for the same design.
 
 from __future__ import annotations
 
+import ctypes
 import dataclasses
+import hashlib
 import json
 import math
 import os
+import shutil
 import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -47,6 +50,7 @@ __all__ = [
     "ExportData",
     "ExportError",
     "load_export",
+    "render_checked_export",
     "render_export",
     "tool_version",
     "write_export",
@@ -222,36 +226,165 @@ def render_export(
         + [_numbers(dyn.deflection[:, i]) for i in range(len(dyn.compliant_names))],
     )
     meta = _plain(_meta(plan, refs, dyn, robot, tool_version() if version is None else version))
+    meta["sha256"] = {
+        "refs.csv": hashlib.sha256(refs_csv).hexdigest(),
+        "plan.csv": hashlib.sha256(plan_csv).hexdigest(),
+    }
     refs_json = (json.dumps(meta, indent=2, ensure_ascii=False, allow_nan=False) + "\n").encode()
     return {"refs.csv": refs_csv, "plan.csv": plan_csv, "refs.json": refs_json}
+
+
+def render_checked_export(
+    plan: HopPlan, refs: JointReferences, dyn: DynamicsCheck, robot: Robot, *, strict: bool = False
+) -> dict[str, bytes]:
+    """Render the export and check the motion it holds on its own (:func:`core.export_check.verify_export`).
+
+    Raises:
+        UnsafeMotion: The rendered files fail the independent check (with ``strict``: or exceed a limit).
+    """
+    from core.export_check import verify_export
+
+    files = render_export(plan, refs, dyn, robot)
+    verify_export(refs, dyn, robot, files, strict=strict)
+    return files
+
+
+#: Prefix of the temporary folders an export is written to, beside the target directory.
+TEMP_PREFIX = ".hop-export-"
+
+
+def _libc_exchange() -> Any:
+    """Return glibc's renameat2, or None where it does not exist."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.renameat2
+    except (OSError, AttributeError):
+        return None
+
+
+_RENAMEAT2 = _libc_exchange()
+_AT_FDCWD, _RENAME_EXCHANGE = -100, 2
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two directories atomically (Linux renameat2); False where the system cannot."""
+    if _RENAMEAT2 is None:
+        return False
+    if _RENAMEAT2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return True
+    errno = ctypes.get_errno()
+    if errno in (22, 38, 95):  # EINVAL, ENOSYS, EOPNOTSUPP: not on this file system
+        return False
+    raise OSError(errno, os.strerror(errno), str(b))
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _stale_folders(target: Path) -> list[Path]:
+    """Temporary folders of earlier exports into ``target`` whose process is gone."""
+    found = []
+    for folder in (target.parent, target):
+        prefix = f".{target.name}{TEMP_PREFIX}" if folder == target.parent else TEMP_PREFIX
+        if not folder.is_dir():
+            continue
+        for entry in folder.iterdir():
+            if not entry.name.startswith(prefix) or not entry.is_dir() or entry.is_symlink():
+                continue
+            pid = entry.name[len(prefix) :].split("-", 1)[0]
+            if not (pid.isdigit() and _alive(int(pid)) and int(pid) != os.getpid()):
+                found.append(entry)
+    return found
+
+
+def _recover(target: Path) -> None:
+    """Remove stale temporary folders; a target lost between two renames gets its previous set back."""
+    for stale in _stale_folders(target):
+        if stale.name.endswith("-old") and not target.exists():
+            os.replace(stale, target)
+        else:
+            shutil.rmtree(stale, ignore_errors=True)
+
+
+def _fill(scratch: Path, target: Path, files: Mapping[str, bytes]) -> None:
+    """Write ``files`` into ``scratch`` (synced), and link the target's other files beside them."""
+    if target.is_dir():
+        for entry in target.iterdir():
+            if entry.name in files or entry.name.startswith(TEMP_PREFIX):
+                continue
+            if entry.is_dir() and not entry.is_symlink():
+                raise ExportError(
+                    f"cannot write the export into {target}: it holds the folder {entry.name}; "
+                    "export into a directory of its own (new, or holding only files)"
+                )
+            try:
+                os.link(entry, scratch / entry.name, follow_symlinks=False)
+            except OSError:
+                shutil.copy2(entry, scratch / entry.name, follow_symlinks=False)
+    for name, content in files.items():
+        with open(scratch / name, "wb") as handle:
+            handle.write(content)
+            handle.flush()
+            os.fsync(handle.fileno())
 
 
 def write_export(out_dir: str | os.PathLike[str], files: Mapping[str, bytes]) -> list[Path]:
     """Write the files into ``out_dir`` (created if needed), all of them or none.
 
-    They are written to a temporary directory beside ``out_dir`` first, then moved in.
+    The files are written into a temporary folder beside ``out_dir`` (``.<name>.hop-export-<pid>-…``,
+    together with links to the directory's other files), synced, then swapped in for ``out_dir`` in
+    one atomic rename (Linux ``renameat2(RENAME_EXCHANGE)``; elsewhere two renames, and a target lost
+    between them is restored by the next export). A failed or killed export leaves the previous set
+    as it was; temporary folders of killed exports are removed by the next export into the same place.
 
     Raises:
         ExportError: The directory cannot be created or written.
     """
-    target = Path(out_dir)
+    target = Path(out_dir).absolute()
     try:
-        target.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(prefix=".hop-export-", dir=target) as scratch:
-            for name, content in files.items():
-                (Path(scratch) / name).write_bytes(content)
-            for name in files:
-                os.replace(Path(scratch) / name, target / name)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        _recover(target)
+        scratch = Path(tempfile.mkdtemp(prefix=f".{target.name}{TEMP_PREFIX}{os.getpid()}-", dir=target.parent))
+        try:
+            _fill(scratch, target, files)
+            if not target.exists():
+                os.rename(scratch, target)
+            elif _exchange(scratch, target):
+                shutil.rmtree(scratch)
+            else:
+                old = scratch.with_name(scratch.name + "-old")
+                os.rename(target, old)
+                os.rename(scratch, target)
+                shutil.rmtree(old)
+        finally:
+            if scratch.exists():
+                shutil.rmtree(scratch, ignore_errors=True)
     except OSError as error:
-        raise ExportError(f"cannot write the export into {target}: {error}") from None
-    return [target / name for name in files]
+        raise ExportError(f"cannot write the export into {out_dir}: {error}") from None
+    return [Path(out_dir) / name for name in files]
 
 
-def _read_csv(path: Path) -> tuple[list[str], list[list[str]]]:
+def _read_csv(path: Path, digest: str | None) -> tuple[list[str], list[list[str]]]:
     try:
-        lines = path.read_text().splitlines()
+        content = path.read_bytes()
     except OSError as error:
         raise ExportError(f"cannot read {path}: {error}") from None
+    if digest is not None and hashlib.sha256(content).hexdigest() != digest:
+        raise ExportError(
+            f"{path} does not match the SHA-256 recorded in refs.json: the files are not one export "
+            "(export again into a directory of its own)"
+        )
+    try:
+        lines = content.decode("utf-8").splitlines()
+    except UnicodeDecodeError as error:
+        raise ExportError(f"{path} is not UTF-8 text: {error}") from None
     if not lines:
         raise ExportError(f"{path} is empty")
     header = lines[0].split(",")
@@ -265,6 +398,20 @@ def _read_csv(path: Path) -> tuple[list[str], list[list[str]]]:
     return header, columns
 
 
+def _read_meta(root: Path) -> dict[str, Any]:
+    """refs.json, with the SHA-256 of both CSV files."""
+    try:
+        meta = json.loads((root / "refs.json").read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as error:
+        raise ExportError(f"cannot read {root / 'refs.json'}: {error}") from None
+    digests = meta.get("sha256") if isinstance(meta, dict) else None
+    if not (isinstance(digests, dict) and all(isinstance(digests.get(n), str) for n in ("refs.csv", "plan.csv"))):
+        raise ExportError(
+            f"{root / 'refs.json'} records no SHA-256 of refs.csv and plan.csv: not an export of this tool"
+        )
+    return meta
+
+
 def _floats(path: Path, name: str, fields: list[str]) -> FloatArray:
     try:
         return np.array([float(f) if f else math.nan for f in fields], dtype=float)
@@ -276,10 +423,12 @@ def load_export(directory: str | os.PathLike[str]) -> ExportData:
     """Read an export directory back into arrays (bit-identical to what was written).
 
     Raises:
-        ExportError: A file is missing or malformed.
+        ExportError: A file is missing or malformed, or the CSV files are not the ones refs.json
+            records (SHA-256), or their row counts differ from refs.json's.
     """
     root = Path(directory)
-    header, columns = _read_csv(root / "refs.csv")
+    meta = _read_meta(root)
+    header, columns = _read_csv(root / "refs.csv", meta["sha256"]["refs.csv"])
     if header[0] != "time" or (len(header) - 1) % 2:
         raise ExportError(f"{root / 'refs.csv'}: expected time, the joints, then <joint>_vel, got {header[:3]}...")
     n = (len(header) - 1) // 2
@@ -287,14 +436,14 @@ def load_export(directory: str | os.PathLike[str]) -> ExportData:
     if tuple(h.removesuffix("_vel") for h in header[1 + n :]) != names:
         raise ExportError(f"{root / 'refs.csv'}: the velocity columns do not repeat the joint names with _vel")
     data = [_floats(root / "refs.csv", h, c) for h, c in zip(header, columns, strict=True)]
-    plan_header, plan_columns = _read_csv(root / "plan.csv")
+    plan_header, plan_columns = _read_csv(root / "plan.csv", meta["sha256"]["plan.csv"])
     if plan_header[:2] != ["time", "phase"]:
         raise ExportError(f"{root / 'plan.csv'}: expected time, phase first, got {plan_header[:2]}")
     plan = {h: _floats(root / "plan.csv", h, c) for h, c in zip(plan_header, plan_columns, strict=True) if h != "phase"}
-    try:
-        meta = json.loads((root / "refs.json").read_text())
-    except (OSError, json.JSONDecodeError) as error:
-        raise ExportError(f"cannot read {root / 'refs.json'}: {error}") from None
+    if meta.get("samples") != len(data[0]) or len(plan_columns[1]) != len(data[0]):
+        raise ExportError(
+            f"{root}: refs.csv has {len(data[0])} rows, plan.csv {len(plan_columns[1])}, refs.json says {meta.get('samples')}"
+        )
     return ExportData(
         time=data[0],
         joint_names=names,

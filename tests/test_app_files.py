@@ -107,7 +107,7 @@ def test_bad_design_files_change_nothing(
         "type.json": (json.dumps({"z0": "high"}).encode(), "z0 must be a number, got 'high'"),
         "hops_type.json": (json.dumps({"hops": 2.5}).encode(), "hops must be a whole number"),
         "knots.json": (json.dumps({"L_y": [[1.0]]}).encode(), "L_y must be a list of [time [s], L_y [kg·m²/s]] pairs"),
-        "binary.json": (b"\xff\xfe\x00", "not valid JSON"),
+        "binary.json": (b"\xff\xfe\x00", "design file is not UTF-8 text"),
         "z0.json": (json.dumps({"z0": 5.0}).encode(), "z₀ = 5 m is outside the slider's range [0.236, 0.436] m"),
         "hops.json": (json.dumps({"hops": 100000}).encode(), f"hops = 100000 must lie between 1 and {MAX_HOPS}"),
         "hops_slider.json": (json.dumps({"hops": 50}).encode(), "hops = 50 is outside the slider's range [1, 10]"),

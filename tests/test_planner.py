@@ -324,7 +324,7 @@ def test_infeasible_designs_name_the_broken_condition(changes: dict[str, float],
         ({"v_m": "fast"}, "v_m must be a number, got 'fast'"),
         ({"derive": "x0"}, "derive = 'x0' is not one of T_f, z_d, delta_1"),
         ({"sole_x": (0.1, -0.1)}, "sole_x = (0.100, -0.100) m: the back edge must lie behind the front"),
-        ({"t_startup": 0.0}, "t_startup = 0.000 s must be positive"),
+        ({"t_startup": 0.0}, "t_startup = 0 s is shorter than 0.1 s, the shortest start-up or landing a leg can drive"),
         ({"L_y": ((0.0, 0.0), (0.0, 1.0))}, "L_y knot times must increase strictly, got [0.0, 0.0]"),
         ({"L_y": [[0, 1], [0.5]]}, "L_y must be a list of [time [s], L_y [kg·m²/s]] pairs, got [[0, 1], [0.5]]"),
         ({"sole_x": 0.1}, "sole_x must be (back, front) [m], got 0.1"),
@@ -355,7 +355,7 @@ def test_parameter_files_and_assignments() -> None:
         HopParams.parse_assignment("speed=3")
     with pytest.raises(InvalidParameter, match=r"^expected KEY=VALUE, got 'z0'$"):
         HopParams.parse_assignment("z0")
-    with pytest.raises(InvalidParameter, match=r"^z0 must be a number, got 'high'$"):
+    with pytest.raises(InvalidParameter, match=r"^z0 must be a decimal number such as 0.4 or 1e-3, got 'high'$"):
         HopParams.parse_assignment("z0=high")
 
 

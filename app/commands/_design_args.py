@@ -3,18 +3,24 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 from typing import Any
 
 import robot
 from core.pipeline import Design, design_hop
-from core.plan.params import PARAMETER_KEYS
+from core.plan.params import MAX_DESIGN_BYTES, PARAMETER_KEYS, parse_real, read_design_json
 from core.plan.robot_presets import design_params
 from core.refs.joint_refs import METHODS
 from robot.errors import InvalidParameter
 
 __all__ = ["add_design_arguments", "design_from_args"]
+
+
+def _rate(text: str) -> float:
+    try:
+        return parse_real(text, "rate")
+    except InvalidParameter as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
 
 
 def add_design_arguments(parser: argparse.ArgumentParser) -> None:
@@ -34,7 +40,7 @@ def add_design_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--robot", default="compliant_biped", metavar="DESCRIPTION", help="robot name or robot.toml")
     parser.add_argument(
-        "--rate", type=float, default=1000.0, metavar="HZ", help="reference rate [Hz] (default 1000, at least 50)"
+        "--rate", type=_rate, default=1000.0, metavar="HZ", help="reference rate [Hz] (default 1000, at least 50)"
     )
     parser.add_argument("--method", choices=METHODS, default="feedback", help="joint integration (default feedback)")
     parser.add_argument(
@@ -46,16 +52,13 @@ def add_design_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _read_params(path: Path) -> dict[str, Any]:
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        size = path.stat().st_size
+        if size > MAX_DESIGN_BYTES:
+            raise InvalidParameter(f"parameter file {path} is {size} bytes, more than {MAX_DESIGN_BYTES} bytes")
+        content = path.read_bytes()
     except OSError as error:
         raise InvalidParameter(f"cannot read the parameter file {path}: {error.strerror}") from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise InvalidParameter(f"parameter file {path} is not valid JSON: {error}") from None
-    if isinstance(data, dict) and isinstance(data.get("params"), dict):
-        data = data["params"]
-    if not isinstance(data, dict):
-        raise InvalidParameter(f"parameter file {path} must hold a JSON object of parameters")
-    return data
+    return read_design_json(content, str(path))
 
 
 def design_from_args(args: argparse.Namespace) -> tuple[robot.Robot, Design]:

@@ -10,6 +10,8 @@ from __future__ import annotations
 import argparse
 
 from app.commands._design_args import add_design_arguments, design_from_args
+from core.export import render_export
+from core.export_check import verify_export
 
 __all__ = ["HELP", "NAME", "add_arguments", "run"]
 
@@ -30,6 +32,13 @@ def run(args: argparse.Namespace) -> int:
     r, design = design_from_args(args)
     print(f"robot {r.name}: {r.total_mass:.3f} kg, soles x [{r.sole_x[0]:.3f}, {r.sole_x[1]:.3f}] m")
     print(design.report)
+    files = render_export(design.plan, design.refs, design.dynamics, r)
+    motion = verify_export(design.refs, design.dynamics, r, files, strict=args.strict)
+    print(
+        f"independent motion check: passed (largest step {motion.step_ratio_max:.3f} of velocity limit × dt, "
+        f"velocity column within {100 * motion.velocity_mismatch_max:.2g} % of the limit, FK CoM "
+        f"{motion.com_error_max:.1e} m and soles {motion.sole_error_max:.1e} m from the plan)"
+    )
     if args.drift:
         from core.refs.joint_refs import compute_joint_references
 

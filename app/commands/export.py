@@ -1,6 +1,7 @@
 """``hop-designer export``: write refs.csv, plan.csv and refs.json of a design for the servo units.
 
-Everything is computed before a file is written: a refused design (exit 2) writes no file at all.
+Everything is computed, and the motion in the files checked on its own (:mod:`core.export_check`),
+before a file is written: a refused design (exit 2) writes no file at all.
 """
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ import argparse
 from pathlib import Path
 
 from app.commands._design_args import add_design_arguments, design_from_args
-from core.export import render_export, write_export
+from core.export import render_checked_export, write_export
 
 __all__ = ["HELP", "NAME", "add_arguments", "run"]
 
@@ -26,7 +27,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Compute the design, then write its three files; 0 on success."""
     r, design = design_from_args(args)
-    files = render_export(design.plan, design.refs, design.dynamics, r)
+    files = render_checked_export(design.plan, design.refs, design.dynamics, r, strict=args.strict)
     for path in write_export(args.out, files):
         print(path)
     if design.warnings:

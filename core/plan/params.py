@@ -9,18 +9,47 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import json
 import math
 import numbers
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal, cast
 
 from robot.errors import InvalidParameter
 
-__all__ = ["DERIVABLE", "MAX_HOPS", "PARAMETER_KEYS", "HopParams"]
+__all__ = [
+    "DERIVABLE",
+    "MAX_DESIGN_BYTES",
+    "MAX_HOPS",
+    "MAX_NESTING",
+    "MAX_NUMBER_LENGTH",
+    "MIN_FLIGHT",
+    "MIN_TRANSITION",
+    "PARAMETER_KEYS",
+    "HopParams",
+    "parse_real",
+    "parse_whole",
+    "read_design_json",
+]
 
 #: Most flight phases of one motion (a bound that keeps every plan and its 1 kHz references a few MB).
 MAX_HOPS = 100
+
+#: Shortest start-up and landing [s]: the legs take the robot from rest to the bottom of a hop (and
+#: back) in this time at least; shorter asks for accelerations no servo-driven leg delivers.
+MIN_TRANSITION = 0.1
+#: Shortest given flight time [s] (a derived one is the planner's).
+MIN_FLIGHT = 0.005
+#: Longest number spelling accepted on the command line, in design files and messages [characters].
+MAX_NUMBER_LENGTH = 64
+#: Largest design file (JSON) [bytes].
+MAX_DESIGN_BYTES = 1_000_000
+#: Deepest nesting of arrays and objects in a design file (L_y knots need 3).
+MAX_NESTING = 8
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+_WHOLE = re.compile(r"[+-]?[0-9]+")
 
 #: The coupled parameters that the planner can compute from the other two.
 DERIVABLE: tuple[str, ...] = ("T_f", "z_d", "delta_1")
@@ -99,8 +128,14 @@ class HopParams:
         _positive("T_f", self.T_f, "s", skip=self.derive == "T_f")
         _positive("g", self.g, "m/s²")
         _positive("mass", self.mass, "kg")
-        _positive("t_startup", self.t_startup, "s")
-        _positive("t_landing", self.t_landing, "s")
+        for name in ("t_startup", "t_landing"):
+            if getattr(self, name) < MIN_TRANSITION:
+                raise InvalidParameter(
+                    f"{name} = {getattr(self, name):.4g} s is shorter than {MIN_TRANSITION:g} s, the shortest "
+                    "start-up or landing a leg can drive"
+                )
+        if self.derive != "T_f" and self.T_f < MIN_FLIGHT:
+            raise InvalidParameter(f"T_f = {self.T_f:.4g} s is shorter than the shortest flight {MIN_FLIGHT:g} s")
         if not 0.0 < self.t_mx < 1.0:
             raise InvalidParameter(f"t_mx = {self.t_mx:.3f} must lie strictly between 0 and 1 (a fraction of T_s)")
         for name in ("t_rest", "swing_height", "zmp_margin"):
@@ -182,21 +217,15 @@ class HopParams:
         if key == "derive":
             return key, raw
         if key == "hops":
-            try:
-                return key, int(raw)
-            except ValueError as error:
-                raise InvalidParameter(f"hops must be a whole number, got {raw!r}") from error
+            return key, parse_whole(raw, "hops")
         if key in ("sole_x", "L_y"):
-            import json
-
+            if len(raw) > 100 * MAX_NUMBER_LENGTH:
+                raise InvalidParameter(f"{key} is {len(raw)} characters long, more than {100 * MAX_NUMBER_LENGTH}")
             try:
-                return key, json.loads(raw)
-            except json.JSONDecodeError as error:
-                raise InvalidParameter(f"{key} must be JSON, got {raw!r}") from error
-        try:
-            return key, float(raw)
-        except ValueError as error:
-            raise InvalidParameter(f"{key} must be a number, got {raw!r}") from error
+                return key, json.loads(raw, parse_int=lambda t: parse_whole(t, key), parse_constant=_no_constant)
+            except (json.JSONDecodeError, RecursionError) as error:
+                raise InvalidParameter(f"{key} must be JSON, got {raw[:40]!r}: {error}") from None
+        return key, parse_real(raw, key)
 
 
 #: Bounds that no hop of a legged robot leaves: they keep every closed form finite (no overflow, no
@@ -233,3 +262,99 @@ def _real(name: str, value: object) -> float:
 def _positive(name: str, value: float, unit: str, *, skip: bool = False) -> None:
     if not skip and value <= 0.0:
         raise InvalidParameter(f"{name} = {value:.3f} {unit} must be positive")
+
+
+def _no_constant(text: str) -> float:
+    raise InvalidParameter(f"{text} is not a number JSON allows (give a finite decimal number)")
+
+
+def _shown(text: str) -> str:
+    return repr(text) if len(text) <= 40 else f"{text[:20]!r}... ({len(text)} characters)"
+
+
+def parse_real(text: str, name: str) -> float:
+    """Parse a decimal number as written in JSON or C (``0.4``, ``-1e-3``, ``.5``), nothing Python-only.
+
+    ``0_4``, ``nan``, ``inf``, ``0x1p-2`` and spellings longer than :data:`MAX_NUMBER_LENGTH` are refused.
+
+    Args:
+        text: The spelling.
+        name: What the number is, for the message.
+
+    Raises:
+        InvalidParameter: Naming the value and what is accepted.
+    """
+    text = text.strip()
+    if len(text) > MAX_NUMBER_LENGTH:
+        raise InvalidParameter(f"{name} = {_shown(text)} is longer than {MAX_NUMBER_LENGTH} characters")
+    if text.lower().lstrip("+-") in ("nan", "inf", "infinity"):
+        raise InvalidParameter(f"{name} = {text} is not a finite number")
+    if not _NUMBER.fullmatch(text):
+        raise InvalidParameter(f"{name} must be a decimal number such as 0.4 or 1e-3, got {_shown(text)}")
+    value = float(text)
+    if not math.isfinite(value):
+        raise InvalidParameter(f"{name} = {text} is too large to be a finite number")
+    return value
+
+
+def parse_whole(text: str, name: str) -> int:
+    """Parse a whole number of at most :data:`MAX_NUMBER_LENGTH` digits (no ``1_000``, no ``1.0``).
+
+    Raises:
+        InvalidParameter: Naming the value.
+    """
+    text = text.strip()
+    if len(text) > MAX_NUMBER_LENGTH:
+        raise InvalidParameter(f"{name} = {_shown(text)} is longer than {MAX_NUMBER_LENGTH} characters")
+    if not _WHOLE.fullmatch(text):
+        raise InvalidParameter(f"{name} must be a whole number, got {_shown(text)}")
+    return int(text)
+
+
+def _depth(value: object) -> int:
+    """Nesting depth of parsed JSON (iterative, so any depth is measured without recursion)."""
+    deepest, stack = 0, [(value, 0)]
+    while stack:
+        item, level = stack.pop()
+        if isinstance(item, dict | list):
+            deepest = max(deepest, level + 1)
+            if deepest > MAX_NESTING:
+                return deepest
+            stack.extend((child, level + 1) for child in (item.values() if isinstance(item, dict) else item))
+    return deepest
+
+
+def read_design_json(content: bytes, source: str) -> dict[str, Any]:
+    """Parse a design file: UTF-8 JSON (a BOM allowed) of the parameters, or ``{"params": {...}}``.
+
+    Bounded: at most :data:`MAX_DESIGN_BYTES` bytes and :data:`MAX_NESTING` levels; numbers as JSON
+    spells them (``NaN``, ``Infinity`` refused), whole numbers of at most :data:`MAX_NUMBER_LENGTH` digits.
+
+    Args:
+        content: The file's bytes.
+        source: The file's name, for the messages.
+
+    Raises:
+        InvalidParameter: Naming the file and what is wrong.
+    """
+    what = f"design file {source}" if source else "design file"
+    if len(content) > MAX_DESIGN_BYTES:
+        raise InvalidParameter(f"{what} is {len(content)} bytes, more than {MAX_DESIGN_BYTES} bytes")
+    try:
+        text = content.decode("utf-8-sig")
+        data = json.loads(text, parse_int=lambda t: parse_whole(t, "a whole number"), parse_constant=_no_constant)
+    except UnicodeDecodeError as error:
+        raise InvalidParameter(f"{what} is not UTF-8 text: {error}") from None
+    except json.JSONDecodeError as error:
+        raise InvalidParameter(f"{what} is not valid JSON: {error}") from None
+    except RecursionError:
+        raise InvalidParameter(f"{what} nests deeper than {MAX_NESTING} levels") from None
+    except InvalidParameter as error:
+        raise InvalidParameter(f"design file {source}: {error}") from None
+    if _depth(data) > MAX_NESTING:
+        raise InvalidParameter(f"{what} nests deeper than {MAX_NESTING} levels")
+    if isinstance(data, dict) and "params" in data:
+        data = data["params"]
+    if not isinstance(data, dict):
+        raise InvalidParameter(f"{what} must hold a JSON object of parameters, got {type(data).__name__}")
+    return data

@@ -42,12 +42,15 @@ if TYPE_CHECKING:
     from robot import Robot
 
 __all__ = [
+    "MAX_RATE_HZ",
+    "MAX_REFERENCE_SAMPLES",
     "METHODS",
     "MIN_RATE_HZ",
     "SINGULAR_CONDITION",
     "SINGULAR_MARGIN",
     "JointReferences",
     "LimitViolation",
+    "check_rate",
     "compute_joint_references",
     "condition_numbers",
     "evaluate",
@@ -66,6 +69,11 @@ ACCURACY_LIMIT = 1e-7
 #: Lowest export rate [Hz]: below it a flight (~0.1 s) has a handful of samples, the phase changes and the
 #: touch-down fall between samples, and the multistep predictor misses by far more than one Newton step fixes.
 MIN_RATE_HZ = 50.0
+#: Highest export rate [Hz] (servo units take 1 kHz; 10 kHz resolves any hop's phases finely).
+MAX_RATE_HZ = 10_000.0
+#: Most samples of one set of joint references: about 5 kB each (references, true dynamics, export
+#: text), so that no command needs more than 2 GB.
+MAX_REFERENCE_SAMPLES = 200_000
 _RESTART_SAMPLES = 3  # samples after a phase change with an extra Newton step (kink in v)
 _MASS_TOLERANCE = 1e-6  # [kg] between the plan's mass and the robot's
 
@@ -179,6 +187,33 @@ def _predictor_misses(s: PlanSamples) -> NDArray[np.bool_]:
     return extra
 
 
+def check_rate(rate_hz: float, duration: float) -> None:
+    """Refuse a rate that is not finite, outside [MIN_RATE_HZ, MAX_RATE_HZ], or too many samples for the motion.
+
+    Args:
+        rate_hz: Reference rate [Hz].
+        duration: The motion's duration [s].
+
+    Raises:
+        InvalidParameter: Naming the rate and the bound it breaks.
+    """
+    if not math.isfinite(rate_hz):
+        raise InvalidParameter(f"rate = {rate_hz} Hz is not a finite number (give e.g. 1000, servo units take 1000 Hz)")
+    if not MIN_RATE_HZ <= rate_hz <= MAX_RATE_HZ:
+        side = "below the minimum" if rate_hz < MIN_RATE_HZ else "above the maximum"
+        bound = MIN_RATE_HZ if rate_hz < MIN_RATE_HZ else MAX_RATE_HZ
+        raise InvalidParameter(
+            f"rate = {rate_hz:g} Hz is {side} {bound:g} Hz of the joint references (servo units take 1000 Hz, the default)"
+        )
+    samples = math.floor(duration * rate_hz) + 1
+    if samples > MAX_REFERENCE_SAMPLES:
+        raise InvalidParameter(
+            f"{duration:.3f} s at {rate_hz:g} Hz is {samples} samples, more than the {MAX_REFERENCE_SAMPLES} the "
+            f"joint references allow (about 5 kB each, 2 GB in all); lower the rate to at most "
+            f"{math.floor((MAX_REFERENCE_SAMPLES - 1) / duration):g} Hz or plan fewer hops"
+        )
+
+
 def compute_joint_references(
     plan: HopPlan, robot: Robot, rate_hz: float = 1000.0, method: Method = "feedback"
 ) -> JointReferences:
@@ -204,11 +239,7 @@ def compute_joint_references(
     """
     if method not in METHODS:
         raise InvalidParameter(f"method = {method!r} is not one of {', '.join(METHODS)}")
-    if not (math.isfinite(rate_hz) and rate_hz >= MIN_RATE_HZ):
-        raise InvalidParameter(
-            f"rate = {rate_hz:g} Hz is below the minimum {MIN_RATE_HZ:g} Hz of the joint references "
-            "(servo units take 1000 Hz, the default)"
-        )
+    check_rate(rate_hz, plan.derived.duration)
     sm = sagittal_model(robot)
     if abs(plan.params.mass - sm.mass) > _MASS_TOLERANCE:
         raise InvalidParameter(
