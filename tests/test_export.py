@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import json
 import hashlib
+import json
 import math
 from importlib.metadata import version
 from pathlib import Path
@@ -98,7 +98,7 @@ def test_write_is_all_or_nothing(tmp_path: Path, files: dict[str, bytes]) -> Non
 def test_loader_refuses_a_malformed_file(tmp_path: Path, files: dict[str, bytes]) -> None:
     write_export(tmp_path, files)
     (tmp_path / "refs.csv").write_text("time,a,a_vel\n0.0,1.0\n")
-    with pytest.raises(ExportError, match="refs.csv does not match the SHA-256 recorded in refs.json"):
+    with pytest.raises(ExportError, match=r"refs\.csv does not match the SHA-256 recorded in refs\.json"):
         load_export(tmp_path)
     meta = json.loads((tmp_path / "refs.json").read_text())
     meta["sha256"]["refs.csv"] = hashlib.sha256((tmp_path / "refs.csv").read_bytes()).hexdigest()
