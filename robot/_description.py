@@ -7,6 +7,7 @@ checked against the URDF by :mod:`robot._robot`, which knows the model. Every pr
 
 from __future__ import annotations
 
+import math
 import tomllib
 from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, distribution
@@ -15,12 +16,22 @@ from typing import Any
 
 from robot.errors import RobotDescriptionError
 
-__all__ = ["LegDescription", "RobotDescription", "SoleOffset", "package_share_dir", "parse_description"]
+__all__ = [
+    "MAX_DESCRIPTION_BYTES",
+    "LegDescription",
+    "RobotDescription",
+    "SoleOffset",
+    "check_roles",
+    "package_share_dir",
+    "parse_description",
+]
 
 #: Packages a description may take its URDF from, and where they keep their files.
 PACKAGES = {"example-robot-data": "cmeel.prefix/share"}
 SIDES = ("left", "right")
 SAGITTAL_ROLES = ("ankle_pitch", "knee_pitch", "hip_pitch")
+#: Largest robot.toml accepted [bytes].
+MAX_DESCRIPTION_BYTES = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -77,6 +88,7 @@ class RobotDescription:
     nominal_joints: dict[str, float] = field(default_factory=dict)
     total_mass: float | None = None
     hop_preset: dict[str, float | int | str] = field(default_factory=dict)
+    package: str | None = None
 
 
 def package_share_dir(package: str, where: str) -> Path:
@@ -98,6 +110,11 @@ def package_share_dir(package: str, where: str) -> Path:
     return Path(str(dist.locate_file(PACKAGES[package])))
 
 
+def _short(value: object) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:60] + f"... ({len(text)} characters)"
+
+
 class _Reader:
     """Typed access to the TOML tables, with errors that name the file and the field."""
 
@@ -117,7 +134,9 @@ class _Reader:
         if kind is float and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
         if not isinstance(value, kind) or (isinstance(value, bool) and kind is not bool):
-            raise self.fail(full, f"expected a {kind.__name__}, got {value!r}")
+            raise self.fail(full, f"expected a {kind.__name__}, got {_short(value)}")
+        if kind is float and not math.isfinite(value):
+            raise self.fail(full, f"expected a finite number, got {value!r}")
         return value
 
     def pair(self, table: dict[str, Any], key: str, prefix: str) -> tuple[float, float]:
@@ -128,8 +147,10 @@ class _Reader:
 
     def floats(self, table: dict[str, Any], key: str, prefix: str, n: int) -> tuple[float, ...]:
         value = self.get(table, key, prefix, list)
-        if len(value) != n or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value):
-            raise self.fail(f"{prefix}{key}", f"expected {n} numbers, got {value!r}")
+        if len(value) != n or not all(
+            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in value
+        ):
+            raise self.fail(f"{prefix}{key}", f"expected {n} finite numbers, got {_short(value)}")
         return tuple(float(v) for v in value)
 
 
@@ -176,7 +197,11 @@ def _compliant(reader: _Reader, doc: dict[str, Any]) -> tuple[tuple[str, float, 
 def _preset_value(reader: _Reader, table: dict[str, Any], key: str) -> float | int | str:
     value = table[key]
     if isinstance(value, bool) or not isinstance(value, int | float | str):
-        raise reader.fail(f"hop_preset.{key}", f"expected a number or a string, got {value!r}")
+        raise reader.fail(f"hop_preset.{key}", f"expected a number or a string, got {_short(value)}")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise reader.fail(f"hop_preset.{key}", f"expected a finite number, got {value!r}")
+    if isinstance(value, int) and abs(value) > 10**9:
+        raise reader.fail(f"hop_preset.{key}", f"{value} is too large (at most 1e9)")
     return value
 
 
@@ -188,10 +213,63 @@ def _urdf(reader: _Reader, doc: dict[str, Any]) -> tuple[Path, Path | None]:
         package_dir = None
     else:
         package_dir = package_share_dir(package, f"{reader.path}: field 'package'")
-        path = package_dir / package / urdf
+        path = (package_dir / package / urdf).resolve()
+        if not path.is_relative_to((package_dir / package).resolve()):
+            raise reader.fail(
+                "urdf", f"{urdf!r} resolves to {path}, outside the package's data {package_dir / package}"
+            )
+    if path.suffix.lower() != ".urdf":
+        raise reader.fail("urdf", f"{urdf!r} is not a .urdf file")
     if not path.is_file():
         raise reader.fail("urdf", f"file not found: {path}")
     return path, package_dir
+
+
+def _read_toml(path: Path) -> dict[str, Any]:
+    """The TOML document: at most MAX_DESCRIPTION_BYTES, UTF-8 (a BOM allowed), bounded nesting."""
+    size = path.stat().st_size
+    if size > MAX_DESCRIPTION_BYTES:
+        raise RobotDescriptionError(
+            f"{path}: {size} bytes, more than the {MAX_DESCRIPTION_BYTES} a robot.toml may have"
+        )
+    try:
+        return tomllib.loads(path.read_bytes().decode("utf-8-sig"))
+    except UnicodeDecodeError as error:
+        raise RobotDescriptionError(f"{path}: not UTF-8 text: {error}") from None
+    except tomllib.TOMLDecodeError as error:
+        raise RobotDescriptionError(f"{path}: malformed TOML: {error}") from None
+    except RecursionError:
+        raise RobotDescriptionError(f"{path}: malformed TOML: arrays or tables nested too deeply") from None
+
+
+def check_roles(desc: RobotDescription) -> None:
+    """Refuse a joint named in two roles (two sagittal roles, the trunk, or a spring listed twice).
+
+    A sagittal joint may also be compliant (the ankle and knee springs); anything else is one role per joint.
+
+    Raises:
+        RobotDescriptionError: Naming the field and the joint's other role.
+    """
+
+    def fail(key: str, message: str) -> RobotDescriptionError:
+        return RobotDescriptionError(f"{desc.path}: field {key!r}: {message}")
+
+    roles: dict[str, str] = {}
+    for leg in desc.legs:
+        for role in SAGITTAL_ROLES:
+            name, key = getattr(leg, role), f"legs.{leg.side}.{role}"
+            if roles.setdefault(name, key) != key:
+                raise fail(key, f"joint {name!r} is already {roles[name]}; each joint has one role")
+    trunk = desc.trunk_pitch_joint
+    if trunk is not None and trunk in roles:
+        raise fail("trunk.pitch_joint", f"joint {trunk!r} is already {roles[trunk]}; each joint has one role")
+    seen: dict[str, int] = {}
+    for i, (joint, _, _) in enumerate(desc.compliant):
+        if joint in seen:
+            raise fail(f"compliant[{i}].joint", f"joint {joint!r} is already compliant[{seen[joint]}]")
+        if joint == trunk:
+            raise fail(f"compliant[{i}].joint", f"joint {joint!r} is the trunk pitch joint, which is held rigid")
+        seen[joint] = i
 
 
 def parse_description(path: Path) -> RobotDescription:
@@ -209,10 +287,7 @@ def parse_description(path: Path) -> RobotDescription:
     if not path.is_file():
         raise RobotDescriptionError(f"{path}: robot description not found")
     reader = _Reader(path)
-    try:
-        doc = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as error:
-        raise RobotDescriptionError(f"{path}: malformed TOML: {error}") from None
+    doc = _read_toml(path)
     name = reader.get(doc, "name", "", str, required=False) or path.parent.name
     urdf_path, package_dir = _urdf(reader, doc)
     legs = (_leg(reader, doc, "left"), _leg(reader, doc, "right"))
@@ -226,6 +301,9 @@ def parse_description(path: Path) -> RobotDescription:
     preset = reader.get(doc, "hop_preset", "", dict, required=False) or {}
     hop_preset = {k: _preset_value(reader, preset, k) for k in preset}
     total_mass = reader.get(doc, "total_mass", "", float, required=False)
+    if total_mass is not None and not total_mass > 0.0:
+        raise reader.fail("total_mass", f"must be > 0 [kg], got {total_mass}")
+    compliant = _compliant(reader, doc)
     return RobotDescription(
         path=path,
         name=name,
@@ -235,9 +313,10 @@ def parse_description(path: Path) -> RobotDescription:
         trunk_pitch_joint=trunk_pitch,
         sole_x=reader.pair(sole, "x", "sole."),
         sole_y=reader.pair(sole, "y", "sole."),
-        compliant=_compliant(reader, doc),
+        compliant=compliant,
         nominal_sagittal=(sagittal[0], sagittal[1], sagittal[2]),
         nominal_joints=nominal_joints,
         total_mass=total_mass,
         hop_preset=hop_preset,
+        package=reader.get(doc, "package", "", str, required=False),
     )

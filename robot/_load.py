@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from robot._description import SAGITTAL_ROLES, LegDescription, RobotDescription, parse_description
+from robot._description import SAGITTAL_ROLES, LegDescription, RobotDescription, check_roles, parse_description
 from robot._robot import CompliantJoint, Leg, Robot, SagittalJoint
+from robot._urdf_check import allowed_roots, build_model_checked, check_urdf
 from robot.errors import RobotDescriptionError
 
 __all__ = ["ROBOTS_DIR", "available_robots", "load", "resolve_description"]
@@ -116,10 +118,10 @@ def _leg(model: pin.Model, data: pin.Data, desc: RobotDescription, leg: LegDescr
 
 
 def _build_model(desc: RobotDescription) -> pin.Model:
-    try:
-        model = pin.buildModelFromUrdf(str(desc.urdf_path), pin.JointModelFreeFlyer())
-    except (RuntimeError, ValueError) as error:
-        raise _fail(desc, "urdf", f"Pinocchio cannot read {desc.urdf_path}: {error}") from None
+    roots = allowed_roots(desc.path, desc.urdf_path, desc.package_dir, desc.package)
+    where = f"{desc.path}: field 'urdf'"
+    check_urdf(desc.urdf_path, desc.package_dir, roots, where)
+    model = build_model_checked(desc.urdf_path, where)
     for jid in range(2, model.njoints):
         if model.joints[jid].nq != 1 or model.joints[jid].nv != 1:
             raise _fail(
@@ -180,6 +182,7 @@ def load(name_or_path: str | Path = "compliant_biped") -> Robot:
     model = _build_model(desc)
     data = model.createData()
     legs = (_leg(model, data, desc, desc.legs[0]), _leg(model, data, desc, desc.legs[1]))
+    check_roles(desc)
     data = model.createData()  # the sole frames may have been added
     q_zero = pin.neutral(model)
     pin.computeJointJacobians(model, data, q_zero)
@@ -203,6 +206,8 @@ def load(name_or_path: str | Path = "compliant_biped") -> Robot:
         _joint_id(model, desc, f"compliant[{i}].joint", joint)
         compliant.append(CompliantJoint(joint, stiffness, deflection))
     total_mass = float(pin.computeTotalMass(model))
+    if not (math.isfinite(total_mass) and total_mass > 0.0):
+        raise _fail(desc, "urdf", f"{desc.urdf_path.name} weighs {total_mass:g} kg in all (its links need mass)")
     if desc.total_mass is not None and abs(total_mass - desc.total_mass) > MASS_TOLERANCE:
         raise _fail(desc, "total_mass", f"{desc.total_mass:.6g} kg documented but the URDF weighs {total_mass:.6g} kg")
     q_nominal = _nominal(model, desc, legs)
@@ -239,6 +244,7 @@ def load(name_or_path: str | Path = "compliant_biped") -> Robot:
         hop_preset=dict(desc.hop_preset),
         package_dir=desc.package_dir,
         data=data,
+        resource_roots=allowed_roots(desc.path, desc.urdf_path, desc.package_dir, desc.package),
     )
     q_nominal[:] = robot.configuration(desc.nominal_sagittal)
     _check_soles_coplanar(robot, desc)

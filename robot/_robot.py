@@ -12,6 +12,7 @@ import pinocchio as pin
 import yourdfpy
 
 from robot import _kinematics
+from robot._urdf_check import resolve_resource
 
 __all__ = ["CompliantJoint", "Leg", "Robot", "SagittalJoint"]
 
@@ -105,6 +106,8 @@ class Robot:
         effort_limit: (n,) [N m].
         hop_preset: The robot's default hop parameters (planner keys), possibly empty.
         package_dir: Where ``package://`` URIs of the URDF resolve, or None.
+        data: A Pinocchio data of ``model``.
+        resource_roots: The folders the URDF's files may come from (the robot's folder or its package's data).
     """
 
     name: str
@@ -128,16 +131,17 @@ class Robot:
     hop_preset: dict[str, float | int | str] = field(repr=False)
     package_dir: Path | None = field(repr=False)
     data: pin.Data = field(repr=False, compare=False)
+    resource_roots: tuple[Path, ...] = field(default=(), repr=False, compare=False)
 
     @cached_property
     def urdf(self) -> yourdfpy.URDF:
         """The yourdfpy URDF for the viewer, meshes loaded (loaded on first access)."""
         share = self.package_dir
+        roots = self.resource_roots or (self.description_path.parent.resolve(),)
 
         def resolve(fname: str) -> str:
-            if fname.startswith("package://") and share is not None:
-                return str(share / fname[len("package://") :])
-            return str(yourdfpy.filename_handler_magic(fname, dir=str(self.urdf_path.parent)))
+            # Only files inside the robot's folder or its package's data (checked at load, and again here).
+            return str(resolve_resource(fname, self.urdf_path.parent, share, roots))
 
         return yourdfpy.URDF.load(
             str(self.urdf_path),
