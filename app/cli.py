@@ -15,6 +15,7 @@ import sys
 import traceback
 from collections.abc import Sequence
 from types import ModuleType
+from typing import NoReturn
 
 from robot.errors import HopDesignerError
 
@@ -30,13 +31,21 @@ def _load(name: str) -> ModuleType:
     return importlib.import_module(f"app.commands.{name}")
 
 
+class _OneLineParser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line on stderr and exit status 2 (no usage block)."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print ``<prog>: <message> (see --help)`` and exit with status 2."""
+        self.exit(2, f"{self.prog}: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Build the argument parser with every registered subcommand."""
-    parser = argparse.ArgumentParser(
+    parser = _OneLineParser(
         prog="hop-designer",
         description="Design, check and export hopping motions at the resonance frequency.",
     )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_OneLineParser)
     for name in COMMANDS:
         module = _load(name)
         command_parser = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)

@@ -17,7 +17,7 @@ from app.replay import replay_html
 from app.status import fmt
 from core import HopDesignerError, HopParams, InvalidParameter
 from core.plan.params import read_design_json
-from core.resonance.chirp_log import read_chirp_log
+from core.resonance.chirp_log import MAX_LOG_BYTES, read_chirp_log
 from core.resonance.identify import IdentificationResult, identify_resonance
 
 if TYPE_CHECKING:
@@ -30,7 +30,6 @@ __all__ = ["DESIGN_FORMAT", "Files", "design_json", "parse_design", "zip_files"]
 #: Version tag written in saved design files.
 DESIGN_FORMAT = "hop-designer-design/1"
 _MAX_UPLOAD = 1_000_000  # bytes
-_MAX_LOG = 50_000_000  # bytes
 _MAX_POINTS = 800
 
 
@@ -245,8 +244,8 @@ class Files:
 
     def identify(self, name: str, content: bytes) -> bool:
         """Identify δ₁ from an uploaded chirp log; show it and its amplitude plot. Return success."""
-        if len(content) > _MAX_LOG:
-            self.identified_text.content = f"**Not identified:** {name} is larger than {_MAX_LOG} bytes"
+        if len(content) > MAX_LOG_BYTES:
+            self.identified_text.content = f"**Not identified:** {name} is larger than {MAX_LOG_BYTES} bytes"
             return False
         try:
             with tempfile.TemporaryDirectory() as tmp:

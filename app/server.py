@@ -28,7 +28,7 @@ from app.plots import FeasibilityMap, Plots
 from app.published import Published, PublishedLog
 from app.scene import Scene
 from app.status import Status, StatusState
-from app.validation import check_design
+from app.validation import MessageGuard, check_design
 from app.worker import LatestWorker, Request
 from core import HopDesignerError, HopParams, InvalidParameter
 from core.plan.robot_presets import for_robot, robot_presets
@@ -85,6 +85,7 @@ class App:
         self.last_serial = -1
         self.errors: list[BaseException] = []
 
+        self.guard = MessageGuard(server.gui).install()  # every client message checked before it applies
         server.gui.configure_theme(control_width="large", dark_mode=False)
         tabs = server.gui.add_tab_group()
         with tabs.add_tab("Design", viser.Icon.ADJUSTMENTS):

@@ -110,6 +110,14 @@ def package_share_dir(package: str, where: str) -> Path:
     return Path(str(dist.locate_file(PACKAGES[package])))
 
 
+def _finite(value: float) -> bool:
+    """Whether a TOML number is a finite float (an integer too large for a float is not)."""
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:
+        return False
+
+
 def _short(value: object) -> str:
     text = repr(value)
     return text if len(text) <= 80 else text[:60] + f"... ({len(text)} characters)"
@@ -131,12 +139,12 @@ class _Reader:
                 raise self.fail(full, "missing")
             return None
         value = table[key]
-        if kind is float and isinstance(value, int) and not isinstance(value, bool):
+        if kind is float and isinstance(value, int | float) and not isinstance(value, bool):
+            if not _finite(value):
+                raise self.fail(full, f"expected a finite number, got {_short(value)}")
             value = float(value)
         if not isinstance(value, kind) or (isinstance(value, bool) and kind is not bool):
             raise self.fail(full, f"expected a {kind.__name__}, got {_short(value)}")
-        if kind is float and not math.isfinite(value):
-            raise self.fail(full, f"expected a finite number, got {value!r}")
         return value
 
     def pair(self, table: dict[str, Any], key: str, prefix: str) -> tuple[float, float]:
@@ -148,7 +156,7 @@ class _Reader:
     def floats(self, table: dict[str, Any], key: str, prefix: str, n: int) -> tuple[float, ...]:
         value = self.get(table, key, prefix, list)
         if len(value) != n or not all(
-            isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in value
+            isinstance(v, int | float) and not isinstance(v, bool) and _finite(v) for v in value
         ):
             raise self.fail(f"{prefix}{key}", f"expected {n} finite numbers, got {_short(value)}")
         return tuple(float(v) for v in value)
@@ -198,10 +206,8 @@ def _preset_value(reader: _Reader, table: dict[str, Any], key: str) -> float | i
     value = table[key]
     if isinstance(value, bool) or not isinstance(value, int | float | str):
         raise reader.fail(f"hop_preset.{key}", f"expected a number or a string, got {_short(value)}")
-    if isinstance(value, float) and not math.isfinite(value):
-        raise reader.fail(f"hop_preset.{key}", f"expected a finite number, got {value!r}")
-    if isinstance(value, int) and abs(value) > 10**9:
-        raise reader.fail(f"hop_preset.{key}", f"{value} is too large (at most 1e9)")
+    if isinstance(value, int | float) and not (_finite(value) and abs(value) <= 1e9):
+        raise reader.fail(f"hop_preset.{key}", f"expected a finite number of at most 1e9, got {_short(value)}")
     return value
 
 

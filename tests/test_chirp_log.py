@@ -86,7 +86,7 @@ def test_too_few_samples(tmp_path: Path) -> None:
 
 def test_not_a_number_and_missing_file(tmp_path: Path) -> None:
     path = _csv(tmp_path, "time,frequency,knee_deflection\n0,1,abc\n")
-    with pytest.raises(LogError, match=r"holds a value that is not a number: could not convert string to float: 'abc'"):
+    with pytest.raises(LogError, match=r"line 2, column 'knee_deflection': 'abc' is not a decimal number"):
         read_chirp_log(path)
     with pytest.raises(LogError, match=r"cannot read log '.*nope.csv': No such file or directory"):
         read_chirp_log(tmp_path / "nope.csv")

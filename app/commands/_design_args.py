@@ -3,24 +3,45 @@
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import robot
 from core.pipeline import Design, design_hop
-from core.plan.params import MAX_DESIGN_BYTES, PARAMETER_KEYS, parse_real, read_design_json
+from core.plan.params import MAX_DESIGN_BYTES, PARAMETER_KEYS, parse_real, parse_whole, read_design_json
 from core.plan.robot_presets import design_params
 from core.refs.joint_refs import METHODS
 from robot.errors import InvalidParameter
 
-__all__ = ["add_design_arguments", "design_from_args"]
+__all__ = ["add_design_arguments", "design_from_args", "real", "whole"]
 
 
-def _rate(text: str) -> float:
-    try:
-        return parse_real(text, "rate")
-    except InvalidParameter as error:
-        raise argparse.ArgumentTypeError(str(error)) from None
+def real(name: str) -> Callable[[str], float]:
+    """An argparse type: a decimal number as JSON spells it (no ``1_0``, ``nan``, ``inf``), named ``name``."""
+
+    def parse(text: str) -> float:
+        try:
+            return parse_real(text, name)
+        except InvalidParameter as error:
+            raise argparse.ArgumentTypeError(str(error)) from None
+
+    return parse
+
+
+def whole(name: str) -> Callable[[str], int]:
+    """An argparse type: a whole number of at most 64 digits (no ``1_0``), named ``name``."""
+
+    def parse(text: str) -> int:
+        try:
+            return parse_whole(text, name)
+        except InvalidParameter as error:
+            raise argparse.ArgumentTypeError(str(error)) from None
+
+    return parse
+
+
+_rate = real("rate")
 
 
 def add_design_arguments(parser: argparse.ArgumentParser) -> None:

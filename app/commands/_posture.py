@@ -6,6 +6,7 @@ import argparse
 import math
 
 import robot
+from app.commands._design_args import real
 from core import InvalidParameter, preset
 from core.plan.robot_presets import robot_presets
 
@@ -18,10 +19,10 @@ def add_posture_arguments(parser: argparse.ArgumentParser) -> None:
         "--preset", default="default", help="design whose z0 and x0 give the posture (default: the default design)"
     )
     parser.add_argument(
-        "--z0", type=float, default=None, help="CoM height over the soles [m] (default: the design's z0)"
+        "--z0", type=real("z0"), default=None, help="CoM height over the soles [m] (default: the design's z0)"
     )
     parser.add_argument(
-        "--com-x", type=float, default=None, help="CoM x over the sole centre [m] (default: the design's x0)"
+        "--com-x", type=real("com-x"), default=None, help="CoM x over the sole centre [m] (default: the design's x0)"
     )
 
 

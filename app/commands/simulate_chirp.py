@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 import robot
+from app.commands._design_args import real, whole
 from app.commands._posture import add_posture_arguments, designer_posture
 from core.resonance.chirp_log import write_chirp_log
 from core.resonance.chirp_sim import ChirpExperiment, simulate_chirp
@@ -21,17 +22,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, help="log CSV to write")
     parser.add_argument("--robot", default="compliant_biped", help="robot name or robot.toml path")
     add_posture_arguments(parser)
-    parser.add_argument("--duration", type=float, default=d.duration, help=f"sweep duration [s] ({d.duration:g})")
-    parser.add_argument("--f-start", type=float, default=d.f_start, help=f"start frequency [Hz] ({d.f_start:g})")
-    parser.add_argument("--f-stop", type=float, default=d.f_stop, help=f"end frequency [Hz] ({d.f_stop:g})")
+    parser.add_argument(
+        "--duration", type=real("duration"), default=d.duration, help=f"sweep duration [s] ({d.duration:g})"
+    )
+    parser.add_argument(
+        "--f-start", type=real("f-start"), default=d.f_start, help=f"start frequency [Hz] ({d.f_start:g})"
+    )
+    parser.add_argument("--f-stop", type=real("f-stop"), default=d.f_stop, help=f"end frequency [Hz] ({d.f_stop:g})")
     parser.add_argument("--sweep", choices=("logarithmic", "linear"), default=d.sweep, help="sweep law")
     parser.add_argument(
-        "--amplitude", type=float, default=d.amplitude, help=f"platform acceleration [m/s²] ({d.amplitude:g})"
+        "--amplitude",
+        type=real("amplitude"),
+        default=d.amplitude,
+        help=f"platform acceleration [m/s²] ({d.amplitude:g})",
     )
-    parser.add_argument("--noise", type=float, default=d.noise, help=f"deflection noise std [rad] ({d.noise:g})")
-    parser.add_argument("--damping", type=float, default=d.damping, help=f"modal damping ratio ({d.damping:g})")
-    parser.add_argument("--sample-rate", type=float, default=d.sample_rate, help="logging rate [Hz]")
-    parser.add_argument("--seed", type=int, default=d.seed, help="noise seed")
+    parser.add_argument(
+        "--noise", type=real("noise"), default=d.noise, help=f"deflection noise std [rad] ({d.noise:g})"
+    )
+    parser.add_argument(
+        "--damping", type=real("damping"), default=d.damping, help=f"modal damping ratio ({d.damping:g})"
+    )
+    parser.add_argument("--sample-rate", type=real("sample-rate"), default=d.sample_rate, help="logging rate [Hz]")
+    parser.add_argument("--seed", type=whole("seed"), default=d.seed, help="noise seed")
     parser.add_argument(
         "--simulator",
         choices=("full", "linear"),

@@ -13,7 +13,7 @@ Every refusal raises :class:`robot.errors.LogError` with the offending value and
 
 from __future__ import annotations
 
-import csv
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,6 +25,8 @@ from robot.errors import LogError
 
 __all__ = [
     "DEFLECTION_SUFFIX",
+    "MAX_LOG_BYTES",
+    "MAX_LOG_SAMPLES",
     "MIN_SAMPLES",
     "ChirpLog",
     "read_chirp_log",
@@ -36,6 +38,14 @@ DEFLECTION_SUFFIX = "_deflection"
 
 #: Fewest samples a log must hold to be identified.
 MIN_SAMPLES = 64
+
+#: Largest chirp log accepted [bytes] (a 30 s log at 1 kHz with four joints is about 2 MB).
+MAX_LOG_BYTES = 64_000_000
+#: Most rows a chirp log may have (the identification then stays below 2 GB).
+MAX_LOG_SAMPLES = 1_000_000
+#: Anything but the characters of decimal numbers, commas and white space, in the body of a log.
+_NOT_NUMERIC = re.compile(r"[^0-9eE+\-., \t\n]")
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 
 #: Largest allowed deviation of a time step from the median step, relative to the median.
 _TIME_STEP_TOLERANCE = 0.01
@@ -143,6 +153,67 @@ def _check_time(time: NDArray[np.float64]) -> None:
         )
 
 
+def _decode(path: Path) -> str:
+    """The log's text: at most MAX_LOG_BYTES, UTF-8 with or without a BOM, no NUL byte."""
+    try:
+        size = path.stat().st_size
+        if size > MAX_LOG_BYTES:
+            raise LogError(f"log '{path}' is {size} bytes, more than the {MAX_LOG_BYTES} bytes a chirp log may have")
+        content = path.read_bytes()
+    except OSError as error:
+        raise LogError(f"cannot read log '{path}': {error.strerror}") from None
+    if b"\x00" in content:
+        raise LogError(f"log '{path}' is not text (it holds NUL bytes: binary, or UTF-16); save it as UTF-8 CSV")
+    try:
+        return content.decode("utf-8-sig")
+    except UnicodeDecodeError as error:
+        raise LogError(f"log '{path}' is not UTF-8 text ({error}); save it as UTF-8 CSV") from None
+
+
+def _first_bad_cell(body: list[str], header: list[str]) -> str:
+    """Where the first field that is not a decimal number is, and what it is."""
+    for number, line in enumerate(body, start=2):
+        for name, cell in zip(header, line.split(","), strict=False):
+            text = cell.strip()
+            if not _NUMBER.fullmatch(text):
+                if text.lower().lstrip("+-") in ("nan", "inf", "infinity"):
+                    return f"column '{name}' holds a NaN or infinite value at line {number}"
+                shown = text if len(text) <= 40 else text[:40] + f"... ({len(text)} characters)"
+                return f"line {number}, column '{name}': {shown!r} is not a decimal number"
+    return "a value is not a number"
+
+
+def _read_table(path: Path) -> tuple[list[str], NDArray[np.float64]]:
+    """Header and the (N, C) table of a chirp log; every refusal a LogError."""
+    lines = _decode(path).splitlines()
+    if not lines:
+        raise LogError(f"log '{path}' is empty")
+    header = [name.strip() for name in lines[0].split(",")]
+    duplicated = sorted({name for name in header if header.count(name) > 1})
+    if duplicated:
+        raise LogError(f"log '{path}' has the column(s) {duplicated} more than once; each column must be unique")
+    joints = [name for name in header if name.endswith(DEFLECTION_SUFFIX)]
+    missing = [name for name in ("time", "frequency") if name not in header]
+    if not joints:
+        missing.append(f"<joint>{DEFLECTION_SUFFIX}")
+    if missing:
+        shown = header if len(header) <= 20 else [*header[:20], "..."]
+        raise LogError(f"log '{path}' lacks column(s) {missing}; it has {shown}")
+    body = [line for line in lines[1:] if line.strip()]
+    if len(body) > MAX_LOG_SAMPLES:
+        raise LogError(f"log '{path}' has {len(body)} rows, more than the {MAX_LOG_SAMPLES} a chirp log may have")
+    widths = {line.count(",") + 1 for line in body}
+    if widths - {len(header)}:
+        raise LogError(f"log '{path}' has rows of {sorted(widths)} values for {len(header)} columns")
+    if _NOT_NUMERIC.search("\n".join(body)):
+        raise LogError(f"log '{path}': {_first_bad_cell(body, header)}")
+    try:
+        table = np.array([line.split(",") for line in body], dtype=float).reshape(len(body), len(header))
+    except ValueError:
+        raise LogError(f"log '{path}': {_first_bad_cell(body, header)}") from None
+    return header, table
+
+
 def read_chirp_log(path: str | Path) -> ChirpLog:
     """Read and validate a chirp log CSV.
 
@@ -153,34 +224,13 @@ def read_chirp_log(path: str | Path) -> ChirpLog:
         The validated log.
 
     Raises:
-        LogError: The file is missing or unreadable, columns are missing, a value is not a number,
-            or the content fails the checks of :class:`ChirpLog`.
+        LogError: The file is missing, unreadable, larger than :data:`MAX_LOG_BYTES`, not UTF-8
+            text (a BOM is allowed), has a duplicated or missing column, a value that is not a
+            decimal number, more than :data:`MAX_LOG_SAMPLES` rows, or fails the checks of :class:`ChirpLog`.
     """
     path = Path(path)
-    try:
-        with path.open(newline="") as stream:
-            rows = list(csv.reader(stream))
-    except OSError as error:
-        raise LogError(f"cannot read log '{path}': {error.strerror}") from error
-    if not rows:
-        raise LogError(f"log '{path}' is empty")
-    header = [name.strip() for name in rows[0]]
+    header, table = _read_table(path)
     joints = [name[: -len(DEFLECTION_SUFFIX)] for name in header if name.endswith(DEFLECTION_SUFFIX)]
-    missing = [name for name in ("time", "frequency") if name not in header]
-    if not joints:
-        missing.append(f"<joint>{DEFLECTION_SUFFIX}")
-    if missing:
-        raise LogError(f"log '{path}' lacks column(s) {missing}; it has {header}")
-    body = [row for row in rows[1:] if row]
-    try:
-        table = np.array([[float(cell) for cell in row] for row in body], dtype=float)
-    except ValueError as error:
-        raise LogError(f"log '{path}' holds a value that is not a number: {error}") from error
-    if table.size == 0:
-        table = np.zeros((0, len(header)))
-    if table.ndim != 2 or table.shape[1] != len(header):
-        widths = sorted({len(row) for row in body})
-        raise LogError(f"log '{path}' has rows of {widths} values for {len(header)} columns")
     column = {name: table[:, i] for i, name in enumerate(header)}
     return ChirpLog(
         time=column["time"],

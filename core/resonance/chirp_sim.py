@@ -28,7 +28,7 @@ import scipy.linalg
 from numpy.typing import NDArray
 from scipy import signal
 
-from core.resonance.chirp_log import ChirpLog
+from core.resonance.chirp_log import MAX_LOG_SAMPLES, ChirpLog
 from core.resonance.clamped import ClampedDynamics
 from core.resonance.model import ReducedModel, reduced_model
 from robot.errors import InvalidParameter
@@ -83,6 +83,12 @@ class ChirpExperiment:
             raise InvalidParameter(
                 "chirp band must satisfy 0 < f_start, 0 < f_stop and f_start != f_stop, "
                 f"got {self.f_start} Hz to {self.f_stop} Hz"
+            )
+        samples = self.duration * self.sample_rate
+        if not samples <= MAX_LOG_SAMPLES:
+            raise InvalidParameter(
+                f"{self.duration:g} s at {self.sample_rate:g} Hz is {samples:.4g} samples, more than the "
+                f"{MAX_LOG_SAMPLES} a chirp log may have; shorten the sweep or lower the sample rate"
             )
         top = max(self.f_start, self.f_stop)
         if not top < 0.5 * self.sample_rate:

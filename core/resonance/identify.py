@@ -250,6 +250,10 @@ def _find_modes(response: FrequencyResponse, oversample: int) -> list[_Mode]:
     failures: list[str] = []
     for peak in peaks:
         mode, reasons = _fit_at(response, int(peak), oversample)
+        if mode is not None and not response.band[0] <= mode.shared.frequency <= response.band[1]:
+            # Only modes inside the swept band are reported: a fit outside it is an extrapolation.
+            failures.append(f"the fit near {f[peak]:.4g} Hz lands at {mode.shared.frequency:.4g} Hz, outside the sweep")
+            continue
         if mode is not None:
             if not modes or f[peak] > 1.5 * modes[0].shared.frequency:
                 modes.append(mode)

@@ -153,10 +153,15 @@ def frequency_response(log: ChirpLog, oversample: int = OVERSAMPLE) -> Frequency
     if not band[1] > band[0]:
         raise LogError(f"the frequency column is constant at {band[0]:.6g} Hz: no sweep to identify from")
     inside = (f >= band[0]) & (f <= band[1]) & (f > 0.0)
-    if np.count_nonzero(inside) < 8 or not np.any(pxx[inside] > 0.0):
+    if not np.any(pxx[inside] > 0.0):
+        raise LogError(
+            f"the {method} holds no power in the swept band {band[0]:.6g}-{band[1]:.6g} Hz "
+            f"(it is {'constant' if np.ptp(x) == 0.0 else 'outside the band'}): nothing excited the robot"
+        )
+    if np.count_nonzero(inside) < 8:
         raise LogError(
             f"the swept band {band[0]:.6g}-{band[1]:.6g} Hz holds {np.count_nonzero(inside)} frequency "
-            "bins with excitation power; at least 8 are needed"
+            "bins; at least 8 are needed (log longer, or sweep wider)"
         )
     keep = inside & (pxx > 1e-6 * np.max(pxx[inside]))
     response = pxy[keep] / pxx[keep][:, None]
