@@ -173,14 +173,18 @@ def build_model_checked(urdf_path: Path, where: str) -> pin.Model:
         try:
             os.dup2(captured.fileno(), 2)
             try:
-                model = pin.buildModelFromUrdf(str(urdf_path), pin.JointModelFreeFlyer())
+                model: pin.Model | None = pin.buildModelFromUrdf(str(urdf_path), pin.JointModelFreeFlyer())
+                failure = ""
             except (RuntimeError, ValueError) as error:
-                raise RobotDescriptionError(f"{where}: Pinocchio cannot read {urdf_path}: {error}") from None
+                model, failure = None, str(error)
         finally:
             os.dup2(saved, 2)
             os.close(saved)
         captured.seek(0)
-        report = captured.read(4000).decode("utf-8", "replace").strip()
+        report = " / ".join(line.strip() for line in captured.read(4000).decode("utf-8", "replace").splitlines()[:3])
+    if model is None:
+        detail = f" ({report})" if report else ""
+        raise RobotDescriptionError(f"{where}: Pinocchio cannot read {urdf_path}: {failure}{detail}")
     for jid in range(1, model.njoints):
         inertia = model.inertias[jid]
         tensor = np.asarray(inertia.inertia)
@@ -190,7 +194,17 @@ def build_model_checked(urdf_path: Path, where: str) -> pin.Model:
                 f"{where}: body of joint {model.names[jid]!r} in {urdf_path} has mass {inertia.mass} kg and inertia "
                 f"{tensor.tolist()} kg m² (finite, symmetric, mass ≥ 0 needed)"
             )
+    for jid in range(2, model.njoints):
+        iq, iv = model.joints[jid].idx_q, model.joints[jid].idx_v
+        low, high = float(model.lowerPositionLimit[iq]), float(model.upperPositionLimit[iq])
+        speed, effort = float(model.velocityLimit[iv]), float(model.effortLimit[iv])
+        if not (math.isfinite(low) and math.isfinite(high) and low <= high):
+            raise RobotDescriptionError(f"{where}: joint {model.names[jid]!r}: position limits [{low}, {high}] rad")
+        if not (math.isfinite(speed) and speed > 0.0 and math.isfinite(effort) and effort > 0.0):
+            raise RobotDescriptionError(
+                f"{where}: joint {model.names[jid]!r}: velocity limit {speed} rad/s and effort {effort} N m "
+                "must be finite and positive"
+            )
     if report:
-        first = " / ".join(line.strip() for line in report.splitlines()[:3])
-        raise RobotDescriptionError(f"{where}: the URDF parser reports a problem in {urdf_path}: {first}")
+        raise RobotDescriptionError(f"{where}: the URDF parser reports a problem in {urdf_path}: {report}")
     return model

@@ -1,0 +1,142 @@
+"""One client cannot break the shared design: malformed, out-of-option and oversized websocket messages.
+
+Two real websocket clients on a real server: client A sends garbage, values outside a dropdown's
+options, non-finite numbers, property changes a browser never sends and a message over the size
+limit; client B keeps editing. B's design must keep working and the design must not change for A.
+"""
+
+from __future__ import annotations
+
+import resource
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from typing import Any
+
+import msgspec
+import pytest
+import viser
+from websockets.sync.client import ClientConnection, connect
+from websockets.typing import Subprotocol
+
+from app.server import App
+from app.validation import MAX_MESSAGE_BYTES, bounded_server
+
+
+def _wait(condition: Any, timeout: float = 20.0) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        time.sleep(0.02)
+    return False
+
+
+CAMERA = {
+    "type": "ViewerCameraMessage",
+    "wxyz": (1.0, 0.0, 0.0, 0.0),
+    "position": (1.0, 1.0, 0.5),
+    "fov": 1.0,
+    "near": 0.01,
+    "far": 100.0,
+    "image_height": 600,
+    "image_width": 800,
+    "look_at": (0.0, 0.0, 0.4),
+    "up_direction": (0.0, 0.0, 1.0),
+}
+
+
+@pytest.fixture
+def guarded_app() -> Iterator[App]:
+    server = bounded_server("127.0.0.1", 0, verbose=False)
+    application = App(server, settle_s=0.05)
+    assert application.wait_idle(20.0)
+    yield application
+    application.stop()
+    server.stop()
+
+
+def _client(app: App) -> ClientConnection:
+    ws = connect(
+        f"ws://127.0.0.1:{app.server.get_port()}",
+        subprotocols=[Subprotocol(f"viser-v{viser.__version__}")],
+        max_size=None,
+    )
+    ws.recv(timeout=10.0)
+    ws.send(msgspec.msgpack.encode(CAMERA))
+    return ws
+
+
+def _update(handle: Any, updates: dict[str, Any]) -> bytes:
+    return msgspec.msgpack.encode({"type": "GuiUpdateMessage", "uuid": handle._impl.uuid, "updates": updates})
+
+
+def test_a_bad_client_cannot_break_the_design_another_one_edits(guarded_app: App) -> None:
+    app = guarded_app
+    c = app.controls
+    a, b = _client(app), _client(app)
+    try:
+        assert _wait(lambda: len(app.server.get_clients()) == 2)
+        z_d = c.sliders["z_d"]
+        before_derive, before_preset = c.derive.value, c.preset.value
+        bad = [
+            _update(c.derive, {"value": "bogus"}),  # not among the options: made every later change raise KeyError
+            _update(c.preset, {"value": "no-such-preset"}),
+            _update(c.derive, {"value": 3}),
+            _update(z_d, {"value": float("nan")}),
+            _update(z_d, {"value": "abc"}),
+            _update(z_d, {"min": -100.0, "max": 100.0}),
+            _update(c.hops, {"value": 2**62}),
+            b"\x93\xff\x00 not msgpack",
+            msgspec.msgpack.encode({"type": "GuiUpdateMessage", "uuid": "nope", "updates": {"value": 1}}),
+        ]
+        for value, half in ((0.362, bad[::2]), (0.37, bad[1::2])):
+            for message in half:  # A's messages interleaved with B's edit
+                a.send(message)
+                b.send(_update(z_d, {"value": value - 0.004}))
+            b.send(_update(z_d, {"value": value}))
+            assert _wait(lambda v=value: app.wait_idle(0.1) and app.view is not None and app.view.params.z_d == v)
+            assert c.derive.value == before_derive and c.preset.value == before_preset
+            assert app.status.state.level in ("feasible", "warnings"), app.status.status.content
+        assert (c.derive.value, c.preset.value, float(z_d.min) < 0.3) == (before_derive, before_preset, True)
+        assert z_d.min > -1.0 and int(c.hops.value) <= 10
+        assert app.guard.dropped >= len(bad) - 2  # the unknown uuid and the garbage never reach the guard's checks
+        assert not app.errors
+    finally:
+        a.close()
+        b.close()
+
+
+#: A client in its own process (so that its 20 MB buffer does not count as the server's memory).
+_BIG_CLIENT = """
+import sys, time, viser
+from websockets.exceptions import ConnectionClosed
+from websockets.sync.client import connect
+from websockets.typing import Subprotocol
+ws = connect(sys.argv[1], subprotocols=[Subprotocol(f"viser-v{viser.__version__}")], max_size=None)
+try:
+    ws.send(b"\\x00" * (20 * 1024 * 1024))
+    deadline = time.monotonic() + 10.0
+    while time.monotonic() < deadline:
+        ws.recv(timeout=10.0)
+except ConnectionClosed as closed:
+    print(closed.rcvd.code if closed.rcvd is not None else "none")
+"""
+
+
+def test_an_oversized_message_is_refused_without_growing_memory(guarded_app: App) -> None:
+    app = guarded_app
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # [kB]
+    url = f"ws://127.0.0.1:{app.server.get_port()}"
+    done = subprocess.run([sys.executable, "-c", _BIG_CLIENT, url], capture_output=True, text=True, timeout=60)
+    assert done.stdout.strip() == "1009", done.stdout + done.stderr  # closed: "message too big"
+    grown = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - peak
+    assert grown < 5_000, f"the server's peak memory grew by {grown} kB"  # 20 MB once grew it by 85 MB
+    assert MAX_MESSAGE_BYTES < 20 * 1024 * 1024
+    other = _client(app)  # the server carries on
+    try:
+        other.send(_update(app.controls.sliders["z_d"], {"value": 0.366}))
+        assert _wait(lambda: app.wait_idle(0.1) and app.view is not None and app.view.params.z_d == 0.366)
+    finally:
+        other.close()
