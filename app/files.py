@@ -29,7 +29,6 @@ __all__ = ["DESIGN_FORMAT", "Files", "design_json", "parse_design", "zip_files"]
 
 #: Version tag written in saved design files.
 DESIGN_FORMAT = "hop-designer-design/1"
-_MAX_UPLOAD = 1_000_000  # bytes
 _MAX_POINTS = 800
 
 

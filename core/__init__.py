@@ -3,12 +3,22 @@
 The stages of the chain, one subpackage each: :mod:`core.plan` (parameters to CoM/ZMP/foot trajectory),
 :mod:`core.refs` (joint references from the momentum), :mod:`core.dynamics` (what the references ask of the
 robot), :mod:`core.resonance` (δ₁ from the model or a chirp log); :mod:`core.pipeline` runs the chain in one
-call and :mod:`core.export` writes the files for the servo units. The error hierarchy lives in
+call, :mod:`core.export` writes the files for the servo units and :mod:`core.export_check` checks the
+motion in them on its own before they are written. The error hierarchy lives in
 :mod:`robot.errors`, below both, and is re-exported here.
 """
 
 from core.dynamics import DynamicsCheck, check_dynamics
-from core.export import EXPORT_FILES, ExportData, ExportError, load_export, render_export, write_export
+from core.export import (
+    EXPORT_FILES,
+    ExportData,
+    ExportError,
+    load_export,
+    render_checked_export,
+    render_export,
+    write_export,
+)
+from core.export_check import MotionCheck, UnsafeMotion, check_motion, verify_export
 from core.pipeline import Design, design_hop, format_report
 from core.plan import (
     DERIVABLE,
@@ -81,6 +91,7 @@ __all__ = [
     "LimitViolation",
     "LogError",
     "ModeEstimate",
+    "MotionCheck",
     "PhaseInfo",
     "PlanSamples",
     "ReducedModel",
@@ -90,7 +101,9 @@ __all__ = [
     "SimulationError",
     "SingularPosture",
     "UnreachableTarget",
+    "UnsafeMotion",
     "check_dynamics",
+    "check_motion",
     "compute_joint_references",
     "design_hop",
     "design_params",
@@ -102,11 +115,13 @@ __all__ = [
     "preset",
     "read_chirp_log",
     "reduced_model",
+    "render_checked_export",
     "render_export",
     "resonance_frequencies",
     "robot_presets",
     "simulate_chirp",
     "simulate_chirp_linear",
+    "verify_export",
     "write_chirp_log",
     "write_export",
 ]

@@ -249,7 +249,8 @@ def check_motion(refs: JointReferences, dyn: DynamicsCheck, robot: Robot, files:
         failures.append(
             f"{names[j]}'s velocity column does not match its positions at t = {time[k]:.4g} s: the step's mean "
             f"velocity is {(positions[k + 1, j] - positions[k, j]) / dt:.4g} rad/s, the column reads "
-            f"{velocities[k, j]:.4g} and {velocities[k + 1, j]:.4g} rad/s"
+            f"{velocities[k, j]:.4g} and {velocities[k + 1, j]:.4g} rad/s (at {refs.rate_hz:g} Hz the samples are too "
+            "coarse for this motion: raise --rate)"
         )
     com_error, sole_error = _fk_errors(robot, np.asarray(refs.q)[:, :7], positions, plan)
     if not com_error <= POSITION_TOLERANCE:

@@ -424,8 +424,8 @@ def test_a_bom_is_read_and_a_huge_log_refused_by_its_size(tmp_path: Path) -> Non
     assert read_chirp_log(path).joint_names == read_chirp_log(EXAMPLE_LOG).joint_names
     huge = tmp_path / "huge.csv"
     with huge.open("wb") as handle:
-        handle.truncate(64_000_001)  # sparse: refused by its size before a byte is read
-    with pytest.raises(LogError, match=r"is 64000001 bytes, more than the 64000000 bytes a chirp log may have"):
+        handle.truncate(100_000_001)  # sparse: refused by its size before a byte is read
+    with pytest.raises(LogError, match=r"is 100000001 bytes, more than the 100000000 bytes a chirp log may have"):
         read_chirp_log(huge)
 
 
@@ -506,3 +506,18 @@ def test_client_values_are_checked_against_the_control() -> None:
         assert len(logged) == 1 and guard.dropped == 2
     finally:
         server.stop()
+
+
+@pytest.mark.slow
+def test_random_designs_and_files_never_crash() -> None:
+    """A shorter run of bench/fuzz_inputs.py (the README's counts come from the full one)."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
+    import fuzz_inputs
+
+    designs = fuzz_inputs.fuzz_designs(1000, seed=7)
+    files = fuzz_inputs.fuzz_files(150, seed=7)
+    assert designs["designs"] == 1000 and designs["feasible (planned and checked)"] > 50, designs
+    assert designs["crash"] == 0 and designs["feasible failing the independent check"] == 0, designs
+    assert files["crash"] == 0 and files["exit 2"] > 50, files

@@ -82,6 +82,20 @@ def _collect(
     return out
 
 
+def _fastest(t: FloatArray, positions: FloatArray, velocities: FloatArray) -> FloatArray:
+    """Per sample, the sampled velocity or the mean velocity of a step beside it, whichever is faster [rad/s].
+
+    A velocity peak between two samples shows in the step: |Δq|/Δt above the limit means the joint
+    exceeded it in between, even when both sampled velocities are within it.
+    """
+    if len(t) < 2:
+        return velocities
+    mean = np.diff(positions, axis=0) / np.diff(t)[:, None]
+    candidates = np.stack([velocities, np.vstack([mean[:1], mean]), np.vstack([mean, mean[-1:]])])
+    pick = np.argmax(np.abs(candidates), axis=0)
+    return np.take_along_axis(candidates, pick[None], axis=0)[0]
+
+
 def find_limit_violations(
     robot: Robot, t: FloatArray, positions: FloatArray, velocities: FloatArray
 ) -> tuple[LimitViolation, ...]:
@@ -91,7 +105,8 @@ def find_limit_violations(
         robot: The robot, whose ``lower``, ``upper`` [rad] and ``velocity_limit`` [rad/s] apply.
         t: (N,) sample times [s].
         positions: (N, n_joints) joint positions [rad], ``robot.joint_names`` order.
-        velocities: (N, n_joints) joint velocities [rad/s].
+        velocities: (N, n_joints) joint velocities [rad/s]; a step whose mean velocity |Δq|/Δt
+            exceeds the limit counts too (the joint exceeded it between the samples).
     """
     names = tuple(robot.joint_names)
     lower, upper = np.asarray(robot.lower, dtype=float), np.asarray(robot.upper, dtype=float)
@@ -101,9 +116,11 @@ def find_limit_violations(
     def position_limit(k: int, j: int) -> float:
         return float(lower[j] if below[k, j] > above[k, j] else upper[j])
 
+    fastest = _fastest(t, positions, velocities)
+
     def velocity_limit(k: int, j: int) -> float:
-        return float(np.sign(velocities[k, j]) * speed[j])
+        return float(np.sign(fastest[k, j]) * speed[j])
 
     found = _collect(names, t, positions, np.maximum(below, above), position_limit, "position")
-    found += _collect(names, t, velocities, np.abs(velocities) - speed, velocity_limit, "velocity")
+    found += _collect(names, t, fastest, np.abs(fastest) - speed, velocity_limit, "velocity")
     return tuple(sorted(found, key=lambda v: (v.time, v.joint, v.kind)))

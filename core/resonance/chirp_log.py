@@ -39,8 +39,8 @@ DEFLECTION_SUFFIX = "_deflection"
 #: Fewest samples a log must hold to be identified.
 MIN_SAMPLES = 64
 
-#: Largest chirp log accepted [bytes] (a 30 s log at 1 kHz with four joints is about 2 MB).
-MAX_LOG_BYTES = 64_000_000
+#: Largest chirp log accepted [bytes] (a 30 s log at 1 kHz with four joints is about 2 MB; 1 million rows about 75 MB).
+MAX_LOG_BYTES = 100_000_000
 #: Most rows a chirp log may have (the identification then stays below 2 GB).
 MAX_LOG_SAMPLES = 1_000_000
 #: Anything but the characters of decimal numbers, commas and white space, in the body of a log.
