@@ -233,10 +233,17 @@ def test_convergence_error_quotes_the_accuracy_bound(biped: robot.Robot, monkeyp
         compute_joint_references(plan, biped, 250.0)
 
 
-@pytest.mark.parametrize("rate", [49.9, 10.0, 0.0, -5.0, float("nan"), float("inf")])
+@pytest.mark.parametrize("rate", [49.9, 10.0, 0.0, -5.0])
 def test_rates_below_the_minimum_are_refused(biped: robot.Robot, rate: float) -> None:
     plan = plan_hop(for_robot(HopParams(hops=1), biped))
     with pytest.raises(InvalidParameter, match=rf"rate = {rate:g} Hz is below the minimum 50 Hz"):
+        compute_joint_references(plan, biped, rate)
+
+
+@pytest.mark.parametrize("rate", [float("nan"), float("inf")])
+def test_non_finite_rates_are_named_as_such(biped: robot.Robot, rate: float) -> None:
+    plan = plan_hop(for_robot(HopParams(hops=1), biped))
+    with pytest.raises(InvalidParameter, match=rf"^rate = {rate} Hz is not a finite number"):
         compute_joint_references(plan, biped, rate)
 
 
