@@ -348,6 +348,10 @@ def write_export(out_dir: str | os.PathLike[str], files: Mapping[str, bytes]) ->
         ExportError: The directory cannot be created or written.
     """
     target = Path(out_dir).absolute()
+    if target.exists() and (not target.is_dir() or target.is_symlink()):
+        raise ExportError(f"cannot write the export into {out_dir}: it exists and is not a directory")
+    if target in (Path.cwd(), *Path.cwd().parents):
+        raise ExportError(f"cannot write the export into {out_dir}: it is the current directory; name a folder for it")
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         _recover(target)

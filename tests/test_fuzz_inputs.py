@@ -521,3 +521,15 @@ def test_random_designs_and_files_never_crash() -> None:
     assert designs["designs"] == 1000 and designs["feasible (planned and checked)"] > 50, designs
     assert designs["crash"] == 0 and designs["feasible failing the independent check"] == 0, designs
     assert files["crash"] == 0 and files["exit 2"] > 50, files
+
+
+def test_an_export_refuses_a_file_or_the_current_directory_as_target(
+    tmp_path: Path, files: dict[str, bytes], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    (tmp_path / "plain").write_text("mine")
+    with pytest.raises(ExportError, match=r"plain: it exists and is not a directory$"):
+        write_export(tmp_path / "plain", files)
+    assert (tmp_path / "plain").read_text() == "mine"
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ExportError, match=r"it is the current directory; name a folder for it$"):
+        write_export(".", files)
