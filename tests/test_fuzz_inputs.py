@@ -533,3 +533,8 @@ def test_an_export_refuses_a_file_or_the_current_directory_as_target(
     monkeypatch.chdir(tmp_path)
     with pytest.raises(ExportError, match=r"it is the current directory; name a folder for it$"):
         write_export(".", files)
+
+
+def test_l_y_profiles_are_bounded() -> None:
+    with pytest.raises(InvalidParameter, match=r"^L_y has 4000 knots, more than 1000$"):
+        HopParams(L_y=tuple((float(i), 0.0) for i in range(4000)))

@@ -23,6 +23,7 @@ __all__ = [
     "DERIVABLE",
     "MAX_DESIGN_BYTES",
     "MAX_HOPS",
+    "MAX_LY_KNOTS",
     "MAX_NESTING",
     "MAX_NUMBER_LENGTH",
     "MIN_FLIGHT",
@@ -42,6 +43,8 @@ MAX_HOPS = 100
 MIN_TRANSITION = 0.1
 #: Shortest given flight time [s] (a derived one is the planner's).
 MIN_FLIGHT = 0.005
+#: Most knots of a designated L_y profile.
+MAX_LY_KNOTS = 1000
 #: Longest number spelling accepted on the command line, in design files and messages [characters].
 MAX_NUMBER_LENGTH = 64
 #: Largest design file (JSON) [bytes].
@@ -159,6 +162,8 @@ class HopParams:
             isinstance(k, tuple | list) and len(k) == 2 for k in self.L_y
         ):
             raise InvalidParameter(f"L_y must be a list of [time [s], L_y [kg·m²/s]] pairs, got {self.L_y!r}")
+        if len(self.L_y) > MAX_LY_KNOTS:
+            raise InvalidParameter(f"L_y has {len(self.L_y)} knots, more than {MAX_LY_KNOTS}")
         knots = tuple((_real("L_y time", k[0]), _real("L_y value", k[1])) for k in self.L_y)
         times = [k[0] for k in knots]
         if any(b <= a for a, b in itertools.pairwise(times)):
