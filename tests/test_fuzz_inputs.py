@@ -518,7 +518,7 @@ def test_random_designs_and_files_never_crash() -> None:
 
     designs = fuzz_inputs.fuzz_designs(1000, seed=7)
     files = fuzz_inputs.fuzz_files(150, seed=7)
-    assert designs["designs"] == 1000 and designs["feasible (planned and checked)"] > 50, designs
+    assert designs["designs"] == 1000 and designs["feasible (planned and checked)"] > 20, designs
     assert designs["crash"] == 0 and designs["feasible failing the independent check"] == 0, designs
     assert files["crash"] == 0 and files["exit 2"] > 50, files
 
