@@ -89,6 +89,10 @@ def test_simulate_chirp_full_model_end_to_end(tmp_path: Path, capsys: pytest.Cap
 
 
 def test_non_finite_posture_is_refused_in_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["simulate-chirp", "--out", str(tmp_path / "x.csv"), "--z0", "nan"]) == 2
-    assert capsys.readouterr().err.strip() == "hop-designer simulate-chirp: --z0 = nan is not finite"
+    with pytest.raises(SystemExit) as exit_:  # refused by the option's own type, before the command runs
+        main(["simulate-chirp", "--out", str(tmp_path / "x.csv"), "--z0", "nan"])
+    assert exit_.value.code == 2
+    assert capsys.readouterr().err.strip() == (
+        "hop-designer simulate-chirp: argument --z0: z0 = nan is not a finite number (see hop-designer simulate-chirp --help)"
+    )
     assert not (tmp_path / "x.csv").exists()
