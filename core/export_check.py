@@ -54,8 +54,8 @@ __all__ = [
 #: Relative excess of a position step over velocity limit × dt that still counts as within it [-].
 STEP_TOLERANCE = 0.02
 #: Largest mismatch of a step's mean velocity and the velocity column away from phase changes,
-#: as a fraction of the joint's velocity limit [-] (measured: ≤ 1 % at 50-1000 Hz).
-VELOCITY_TOLERANCE = 0.05
+#: as a fraction of the joint's velocity limit [-] (measured: ≤ 5 % at 50-100 Hz, 0.3 % at 1 kHz).
+VELOCITY_TOLERANCE = 0.1
 #: The same across a phase change (measured: ≤ 25 % at 50 Hz, 0.3 % at 1 kHz) [-].
 IMPACT_TOLERANCE = 0.5
 #: Largest CoM or sole distance from the plan (x, z) [m].

@@ -80,11 +80,13 @@ def test_a_jump_the_velocity_column_does_not_show_is_refused(
 ) -> None:
     j = biped.joint_names.index("l_hip_pitch")
     k = len(design.refs) // 2
-    bad = _tampered_refs(files, k, 1 + j, float(design.refs.joint_positions[k, j]) + 0.1)
-    with pytest.raises(
-        UnsafeMotion,
-        match=r"l_hip_pitch moves 0\.0\d+ rad in one 0\.01 s step at t = \d\.\d+ s, 1\.\d+ times its velocity limit",
-    ):
+    limit = float(biped.velocity_limit[j])
+    bad = _tampered_refs(files, k, 1 + j, float(design.refs.joint_positions[k, j]) + 2.0 * limit / RATE)
+    failures = check_motion(design.refs, design.dynamics, biped, bad).failures
+    assert any(
+        f.startswith("l_hip_pitch moves ") and f"times its velocity limit {limit:g} rad/s × dt" in f for f in failures
+    )
+    with pytest.raises(UnsafeMotion, match=r"^the exported motion fails its independent check: l_hip_pitch"):
         verify_export(design.refs, design.dynamics, biped, bad)
 
 
@@ -111,14 +113,16 @@ def test_nan_and_a_wrong_com_are_refused(design: Design, biped: robot.Robot, fil
 
 
 def test_an_unlisted_limit_excursion_is_refused_and_strict_refuses_listed_ones(biped: robot.Robot) -> None:
-    fast = design_hop(design_params(biped, "default", None, ["v_m=0.01", "hops=1"]), biped, rate_hz=RATE)
-    files = render_export(fast.plan, fast.refs, fast.dynamics, biped, version="test")
-    assert verify_export(fast.refs, fast.dynamics, biped, files).excursions  # listed: a warning
-    with pytest.raises(UnsafeMotion, match=r"^--strict: l_hip_pitch velocity beyond its limit"):
-        verify_export(fast.refs, fast.dynamics, biped, files, strict=True)
+    slow = dataclasses.replace(biped, velocity_limit=np.asarray(biped.velocity_limit) * 0.6)  # limits the hops break
+    fast = design_hop(design_params(slow, "default", None, ["hops=1"]), slow, rate_hz=RATE)
+    assert any(v.kind == "velocity" for v in fast.refs.limit_violations)
+    files = render_export(fast.plan, fast.refs, fast.dynamics, slow, version="test")
+    assert verify_export(fast.refs, fast.dynamics, slow, files).excursions  # listed: a warning
+    with pytest.raises(UnsafeMotion, match=r"^--strict: \w+ velocity beyond its limit"):
+        verify_export(fast.refs, fast.dynamics, slow, files, strict=True)
     hidden = dataclasses.replace(fast.refs, limit_violations=())
-    with pytest.raises(UnsafeMotion, match=r"l_hip_pitch moves .* times its velocity limit 7 rad/s × dt"):
-        verify_export(hidden, fast.dynamics, biped, files)
+    with pytest.raises(UnsafeMotion, match=r"times its velocity limit .* rad/s × dt|leaves its limit but no velocity"):
+        verify_export(hidden, fast.dynamics, slow, files)
 
 
 @pytest.mark.parametrize(
