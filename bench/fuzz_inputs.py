@@ -69,9 +69,9 @@ NEAR = st.fixed_dictionaries(
         "derive": st.sampled_from(["T_f", "T_f", "T_f", "z_d", "delta_1"]),
         "x0": _near(-0.02, 0.02),
         "t_rest": _near(0.0, 1.0),
-        "t_startup": _near(0.3, 2.0),
-        "t_landing": _near(0.3, 2.0),
-        "swing_height": _near(0.0, 0.02),
+        "t_startup": st.one_of(st.none(), st.none(), _near(0.3, 2.0)),
+        "t_landing": st.one_of(st.none(), st.none(), _near(0.3, 2.0)),
+        "swing_height": st.one_of(st.none(), st.none(), _near(0.0, 0.02)),
     },
     optional={"L_y": st.lists(st.tuples(st.floats(0, 10), st.floats(-0.5, 0.5)), max_size=3)},
 )
@@ -81,6 +81,8 @@ NEAR = st.fixed_dictionaries(
 def designs(draw: st.DrawFn) -> dict[str, Any]:
     """A design near the feasible region; one in eight with one field replaced by a wild value."""
     values = draw(NEAR)
+    if "L_y" in values:
+        values["L_y_mode"] = "given"  # designated knots (the default mode designs L_y itself)
     if draw(st.integers(0, 7)) == 0:
         values[draw(st.sampled_from(sorted(values)))] = draw(WILD)
     return values
