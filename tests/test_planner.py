@@ -325,7 +325,7 @@ def test_infeasible_designs_name_the_broken_condition(changes: dict[str, float],
         ({"v_m": "fast"}, "v_m must be a number, got 'fast'"),
         ({"derive": "x0"}, "derive = 'x0' is not one of T_f, z_d, delta_1"),
         ({"sole_x": (0.1, -0.1)}, "sole_x = (0.100, -0.100) m: the back edge must lie behind the front"),
-        ({"t_startup": 0.0}, "t_startup = 0 s is shorter than 0.1 s, the shortest start-up or landing a leg can drive"),
+        ({"t_startup": 0.0}, "t_startup = 0.000 s must be positive"),
         ({"L_y": ((0.0, 0.0), (0.0, 1.0))}, "L_y knot times must increase strictly, got [0.0, 0.0]"),
         (
             {"L_y": ((0.0, 0.0),)},

@@ -40,7 +40,7 @@ __all__ = [
 #: Most flight phases of one motion (a bound that keeps every plan and its 1 kHz references a few MB).
 MAX_HOPS = 100
 
-#: Shortest start-up and landing [s]: the legs take the robot from rest to the bottom of a hop (and
+#: Shortest start-up and landing a user may give [s]: the legs take the robot from rest to the bottom of a hop (and
 #: back) in this time at least; shorter asks for accelerations no servo-driven leg delivers.
 MIN_TRANSITION = 0.1
 #: Shortest given flight time [s] (a derived one is the planner's).
@@ -149,13 +149,8 @@ class HopParams:
         _positive("T_f", self.T_f, "s", skip=self.derive == "T_f")
         _positive("g", self.g, "m/s²")
         _positive("mass", self.mass, "kg")
-        for name in ("t_startup", "t_landing"):
-            value = getattr(self, name)
-            if value is not None and value < MIN_TRANSITION:
-                raise InvalidParameter(
-                    f"{name} = {value:.4g} s is shorter than {MIN_TRANSITION:g} s, the shortest "
-                    "start-up or landing a leg can drive"
-                )
+        _positive("t_startup", self.t_startup, "s", skip=self.t_startup is None)
+        _positive("t_landing", self.t_landing, "s", skip=self.t_landing is None)
         if self.derive != "T_f" and self.T_f < MIN_FLIGHT:
             raise InvalidParameter(f"T_f = {self.T_f:.4g} s is shorter than the shortest flight {MIN_FLIGHT:g} s")
         if not 0.0 < self.t_mx < 1.0:
@@ -229,6 +224,13 @@ class HopParams:
                 changes["L_y"] = tuple(tuple(k) for k in changes["L_y"])
             except TypeError as error:
                 raise InvalidParameter(f"L_y must be a list of [time, value] pairs, got {changes['L_y']!r}") from error
+        for name in ("t_startup", "t_landing"):  # a user's value (the planner's own search may go lower)
+            value = changes.get(name)
+            if isinstance(value, int | float) and not isinstance(value, bool) and value < MIN_TRANSITION:
+                raise InvalidParameter(
+                    f"{name} = {value:.4g} s is shorter than {MIN_TRANSITION:g} s, the shortest "
+                    "start-up or landing a leg can drive"
+                )
         return dataclasses.replace(base if base is not None else cls(), **changes)
 
     @classmethod
