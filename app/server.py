@@ -16,18 +16,20 @@ from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import Any
 
+import numpy as np
 import viser
 
 import robot as robot_pkg
 from app.compute import FULL_RATE_HZ, PREVIEW_RATE_HZ, DesignView, compute_view, export_files
 from app.controls import Controls
 from app.files import Files
-from app.hints import feasibility_map, nearest_hint, planner_hint, reach_of
+from app.hints import feasibility_map, find_fixes, reach_of
 from app.playback import Playback
 from app.plots import FeasibilityMap, Plots
 from app.published import Published, PublishedLog
-from app.scene import Scene
-from app.status import Status, StatusState
+from app.scene import VIEWS, Scene, camera_pose
+from app.simulated import Simulation
+from app.status import Fix, Status, StatusState, split_warnings
 from app.validation import MessageGuard, check_design
 from app.worker import LatestWorker, Request
 from core import HopDesignerError, HopParams, InvalidParameter
@@ -55,7 +57,7 @@ class App:
         server: The server (e.g. ``viser.ViserServer(host="127.0.0.1", port=0)`` in tests).
         robot_name: Robot description name or path (``robot.load``).
         preset: Initial preset name.
-        settle_s: Quiet time after a drag preview before the full-rate pass [s].
+        settle_s: Quiet time after a preview before the full-rate pass [s] (changes arrive as commits).
         preview_rate_hz: Reference rate while dragging [Hz].
         full_rate_hz: Reference rate on release and for export [Hz].
     """
@@ -65,7 +67,7 @@ class App:
         server: viser.ViserServer,
         robot_name: str = DEFAULT_ROBOT,
         preset: str = "default",
-        settle_s: float = 0.25,
+        settle_s: float = 0.02,
         preview_rate_hz: float = PREVIEW_RATE_HZ,
         full_rate_hz: float = FULL_RATE_HZ,
     ) -> None:
@@ -89,16 +91,33 @@ class App:
         server.gui.configure_theme(control_width="large", dark_mode=False)
         tabs = server.gui.add_tab_group()
         with tabs.add_tab("Design", viser.Icon.ADJUSTMENTS):
-            self.status = Status(server.gui)
-            self.controls = Controls(server.gui, self.base, presets, preset, (self.z_range[0], self.z_range[1]))
-            self.playback = Playback(server.gui, self._draw_frame)
+            self.status = Status(server.gui, on_fix=self.apply_fix)
+            self.simulation = Simulation(server.gui, self.robot, self._lock, server.flush)
+            self.controls = Controls(
+                server.gui,
+                self.base,
+                presets,
+                preset,
+                (self.z_range[0], self.z_range[1]),
+                on_error=self._on_worker_error,
+            )
+            self.playback = Playback(
+                server.gui,
+                self._draw_frame,
+                views=tuple(VIEWS),
+                on_view=self.set_view,
+                on_see_through=self.set_see_through,
+            )
             self.status.add_derived_panel(server.gui)
         with tabs.add_tab("Plots", viser.Icon.CHART_LINE):
             self.plots = Plots(server.gui)
+            self.simulation.add_plots(self.plots)
         with tabs.add_tab("Map", viser.Icon.MAP):
             self.feasibility = FeasibilityMap(server.gui)
         self.tabs = tabs
         self.scene = Scene(server, self.robot, self.robot.urdf)
+        self.simulation.add_scene(server, self.robot.urdf)
+        self.scene.set_see_through(bool(self.playback.see_through.value), None)
         server.scene.configure_default_lights(cast_shadow=False)  # shadows double the browser's frame time
         self._frame_camera()
         self.files_tab = tabs.add_tab("Files", viser.Icon.FILE)
@@ -106,7 +125,6 @@ class App:
             self.files = Files(server.gui, self)
         self.worker: LatestWorker[_Job] = LatestWorker(self._handle, self._on_worker_error, settle_s=settle_s)
         self.controls.on_change(self._on_change)
-        self.controls.on_reject(self._on_reject)
         self.submit("preset", final=True)
 
     # ----------------------------------------------------------------------------- requests
@@ -121,7 +139,7 @@ class App:
         try:
             params = self.controls.get_params()
         except HopDesignerError as error:
-            self._show_infeasible(str(error), "")
+            self._show_infeasible(str(error))
             return None
         serial = self.worker.submit(_Job(params, key), final=final)
         self.last_serial = serial
@@ -133,18 +151,22 @@ class App:
             try:
                 params = self.controls.preset_params(name)
             except HopDesignerError as error:
-                self._show_infeasible(f"preset {name}: {error}", "")
+                self._show_infeasible(f"preset {name}: {error}")
                 return
             self.controls.set_params(params)
             self.submit(key, final=True)
             return
         self.submit(key)
 
-    def _on_reject(self, message: str) -> None:
-        """A typed value was refused and reverted: say why, keep the rest of the status."""
-        with self._lock:
-            self.status.draw(replace(self.status.state, notice=message))
-        self.server.flush()
+    def apply_fix(self, fix: Fix) -> int | None:
+        """Apply ``fix`` (a status button): set its parameter and recompute at full rate; return the serial."""
+        try:
+            params = self.controls.get_params().replace(**{fix.key: fix.value})
+        except HopDesignerError as error:
+            self._show_infeasible(str(error))
+            return None
+        self.controls.set_params(params)
+        return self.submit(fix.key, final=True)
 
     def set_params(self, params: HopParams) -> int | None:
         """Show ``params`` in the controls and recompute at full rate; return the request's serial."""
@@ -179,53 +201,84 @@ class App:
         try:
             view = compute_view(job.params, self.robot, rate, request.final)
         except HopDesignerError as error:
-            nearest = self._nearest(job, str(error)) if request.final else ""
-            self._show_infeasible(str(error), nearest)
+            self._show_infeasible(str(error), final=request.final, rate_hz=rate)
             self._record(request, feasible=False)
             if request.final:
+                self._show_fixes(job, str(error), within_limits=False)
                 self._draw_map(job.params, None)
             return
-        self._publish(view)
+        state = self._publish(view)
         self._record(request, feasible=True)
         if request.final:
+            if state.level == "limits":
+                self._show_fixes(job, "", within_limits=True)
             self._draw_model(job.params)
             self._draw_map(job.params, view)
 
     def _record(self, request: Request[_Job], feasible: bool) -> None:
         self.published.add(Published(request.serial, request.final, feasible, request.submitted, time.perf_counter()))
 
-    def _publish(self, view: DesignView) -> None:
-        warnings = view.warnings
-        state = StatusState("warnings" if warnings else "feasible", warnings=warnings)
-        with self._lock, self.server.atomic():
-            self.view, self.stale = view, False
-            self.playback.set_duration(view.duration)
-            self.scene.draw_design(view, stale=False)
-            self.plots.draw(view, self.playback.t)
-            self.status.draw(state)
-            self.status.draw_derived(view)
-            self.controls.show_derived(view.plan.derived)
-            self._draw_frame_locked(self.playback.t, markers=False)  # plots.draw placed the markers
+    def _publish(self, view: DesignView) -> StatusState:
+        warnings, limits = split_warnings(view)
+        level = "limits" if limits else "warnings" if warnings else "feasible"
+        state = StatusState(
+            level,
+            warnings=warnings,
+            limits=limits,
+            final=view.final,
+            rate_hz=view.rate_hz,
+            detail=view.design.report,
+        )
+        with self._lock:
+            # What a user reads first goes first: the status and the derived values, then the 3D view and
+            # the charts (the browser takes longest over those).
+            with self.server.atomic():
+                self.status.draw(state)
+                self.status.draw_derived(view)
+                self.controls.show_derived(view.plan.derived)
+            self.server.flush()
+            if view.final:  # the motion, its scene and its charts follow with the full-rate pass
+                with self.server.atomic():
+                    self.view, self.stale = view, False
+                    self.playback.set_duration(view.duration)
+                    self.scene.draw_design(view, stale=False)
+                    self.plots.draw(view, self.playback.t)
+                    self._draw_frame_locked(self.playback.t)
         self.server.flush()
+        if view.final:  # the elastic robot, simulated off the drag path (its own latest-wins thread)
+            self.simulation.submit(view)
+        else:
+            self.simulation.clear("simulated when the slider is released")
+        return state
 
-    def _show_infeasible(self, message: str, nearest: str) -> None:
+    def _show_infeasible(self, message: str, final: bool = True, rate_hz: float = 0.0) -> None:
+        self.simulation.clear("infeasible design")
         with self._lock, self.server.atomic():
             self.stale = self.view is not None
-            self.status.draw(StatusState("infeasible", message=message, nearest=nearest, stale=self.stale))
+            state = StatusState("infeasible", message=message, stale=self.stale, final=final, rate_hz=rate_hz)
+            self.status.draw(state)
             if self.view is not None:
                 self.scene.draw_design(self.view, stale=True)
                 self.controls.mark_stale(True)
         self.server.flush()
 
-    def _nearest(self, job: _Job, message: str) -> str:
-        """A feasible value of the control that changed, else the bound the planner's message states."""
-        key = job.key
-        if key in self.controls.sliders and key != job.params.derive:
-            spec = self.controls.specs[key]
-            hint = nearest_hint(job.params, key, spec.low, spec.high, spec.step, self.robot, self.preview_rate_hz)
-            if hint:
-                return hint
-        return planner_hint(message)
+    def _show_fixes(self, job: _Job, message: str, within_limits: bool) -> None:
+        """Find the changes that fix ``job``'s design and add them to the status (unless a newer change waits)."""
+        fixes = find_fixes(
+            job.params,
+            job.key,
+            message,
+            self.controls.specs,
+            self.robot,
+            (self.preview_rate_hz, self.full_rate_hz),
+            within_limits=within_limits,
+            cancelled=lambda: self.worker.pending,
+        )
+        if not fixes or self.worker.pending:
+            return
+        with self._lock:
+            self.status.draw(replace(self.status.state, fixes=fixes))
+        self.server.flush()
 
     def _draw_model(self, params: HopParams) -> None:
         try:
@@ -282,16 +335,34 @@ class App:
             message = INTERNAL_ERROR
             traceback.print_exception(error, file=sys.stderr)
         try:
-            self._show_infeasible(message, "")
+            self._show_infeasible(message)
         except Exception as again:  # the server may be stopping
             self.errors.append(again)
 
     def _frame_camera(self) -> None:
-        """Frame the standing robot closely: 1.2 m away from the front-left, at hip height."""
-        hip = float(self.robot.q_nominal[2])  # the floating base (pelvis) at the nominal posture [m]
+        """Start every browser framed on the standing robot from the side-front (see :func:`camera_pose`)."""
         x = float(self.base.x0)
-        self.server.initial_camera.look_at = (x, 0.0, 0.8 * hip)
-        self.server.initial_camera.position = (x + 0.85, 0.85, hip)
+        self.camera = camera_pose("Side-front", (x, x), self.scene.height)
+        self.server.initial_camera.position, self.server.initial_camera.look_at = self.camera
+
+    def set_view(self, name: str) -> None:
+        """Move every browser's camera to view ``name`` ("Side", "Front", "Side-front") of the current motion."""
+        view = self.view
+        if view is not None:
+            x = np.asarray(view.samples.com_x, dtype=float)
+            x_range = (float(x.min()), float(x.max()))
+        else:
+            x_range = (float(self.base.x0), float(self.base.x0))
+        self.camera = camera_pose(name, x_range, self.scene.height)
+        self.server.initial_camera.position, self.server.initial_camera.look_at = self.camera
+        for client in self.server.get_clients().values():
+            with client.atomic():
+                client.camera.position, client.camera.look_at = self.camera
+
+    def set_see_through(self, see_through: bool) -> None:
+        """Show the robot translucent (so the CoM path, ZMP and footprints stay visible) or opaque."""
+        with self._lock, self.server.atomic():
+            self.scene.set_see_through(see_through, self.view)
 
     # ----------------------------------------------------------------------------- drawing
 
@@ -299,31 +370,33 @@ class App:
         with self._lock:
             self._draw_frame_locked(t)
 
-    def _draw_frame_locked(self, t: float, markers: bool = True) -> None:
+    def _draw_frame_locked(self, t: float) -> None:
+        """Draw the frame at ``t`` [s]: one sample, one time for the 3D view, the panel and every plot's marker.
+
+        All in one atomic update, so that the browser shows them together (one clock).
+        """
         view = self.view
         if view is None:
             return
         index = view.index_at(t)
         with self.server.atomic():
             self.scene.draw_frame(view, index)
-            s = view.samples
-            phase = self.scene.phase_label.text
-            self.playback.phase.content = f"Phase: **{phase}** at t = {s.t[index]:.2f} s of {view.duration:.2f} s"
-            now = time.perf_counter()
-            if markers and (not self.playback.playing or now - self._last_marker > 0.2):
-                self._last_marker = now
-                self.plots.draw_marker(float(s.t[index]))
-
-    _last_marker = 0.0
+            t_k = float(view.samples.t[index])
+            phase = self.scene.phase_name
+            self.playback.phase.content = f"Phase: **{phase}** at t = {t_k:.2f} s of {view.duration:.2f} s"
+            self.plots.draw_marker(t_k, phase)
+            self.simulation.draw_frame(t_k)
 
     # ----------------------------------------------------------------------------- lifetime
 
     def stop(self) -> None:
         """Stop and join the app's threads (worker, playback). Call before ``server.stop()``."""
         self.playback.stop()
+        self.controls.stop()
         self.worker.stop()
+        self.simulation.stop()
 
     @property
     def threads_alive(self) -> bool:
         """Whether any of the app's threads still runs."""
-        return self.playback.alive or self.worker.alive
+        return self.playback.alive or self.worker.alive or self.controls.alive or self.simulation.alive

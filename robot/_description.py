@@ -14,6 +14,7 @@ from importlib.metadata import PackageNotFoundError, distribution
 from pathlib import Path
 from typing import Any
 
+from robot._simulation import SimulationSettings, parse_simulation
 from robot.errors import RobotDescriptionError
 
 __all__ = [
@@ -73,6 +74,7 @@ class RobotDescription:
         nominal_joints: Other joints' nominal values [rad]; unlisted joints are 0.
         total_mass: Documented total mass [kg] checked against the URDF, or None.
         hop_preset: Default hop parameters of this robot (planner keys), possibly empty.
+        simulation: The optional ``[simulation]`` table (:mod:`robot._simulation`), defaults when absent.
     """
 
     path: Path
@@ -89,6 +91,7 @@ class RobotDescription:
     total_mass: float | None = None
     hop_preset: dict[str, float | int | str] = field(default_factory=dict)
     package: str | None = None
+    simulation: SimulationSettings = field(default_factory=SimulationSettings)
 
 
 def package_share_dir(package: str, where: str) -> Path:
@@ -325,4 +328,5 @@ def parse_description(path: Path) -> RobotDescription:
         total_mass=total_mass,
         hop_preset=hop_preset,
         package=reader.get(doc, "package", "", str, required=False),
+        simulation=parse_simulation(path, doc),
     )

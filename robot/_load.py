@@ -10,6 +10,7 @@ import pinocchio as pin
 
 from robot._description import SAGITTAL_ROLES, LegDescription, RobotDescription, check_roles, parse_description
 from robot._robot import CompliantJoint, Leg, Robot, SagittalJoint
+from robot._simulation import SimulationSettings
 from robot._urdf_check import allowed_roots, build_model_checked, check_urdf
 from robot.errors import RobotDescriptionError
 
@@ -165,6 +166,19 @@ def _check_soles_coplanar(robot: Robot, desc: RobotDescription) -> None:
         )
 
 
+def _simulation_settings(
+    model: pin.Model, desc: RobotDescription, compliant: list[CompliantJoint]
+) -> SimulationSettings:
+    """The ``[simulation]`` settings, their torque limits checked against the servo (non-compliant) joints."""
+    settings = desc.simulation
+    springs = {c.name for c in compliant}
+    for joint in settings.torque_limits:
+        _joint_id(model, desc, f"simulation.torque_limits.{joint}", joint)
+        if joint in springs:
+            raise _fail(desc, f"simulation.torque_limits.{joint}", "is a compliant joint (springs are not limited)")
+    return settings
+
+
 def load(name_or_path: str | Path = "compliant_biped") -> Robot:
     """Load a biped from its description.
 
@@ -245,6 +259,7 @@ def load(name_or_path: str | Path = "compliant_biped") -> Robot:
         package_dir=desc.package_dir,
         data=data,
         resource_roots=allowed_roots(desc.path, desc.urdf_path, desc.package_dir, desc.package),
+        simulation=_simulation_settings(model, desc, compliant),
     )
     q_nominal[:] = robot.configuration(desc.nominal_sagittal)
     _check_soles_coplanar(robot, desc)

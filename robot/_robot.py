@@ -12,6 +12,7 @@ import pinocchio as pin
 import yourdfpy
 
 from robot import _kinematics
+from robot._simulation import SimulationSettings
 from robot._urdf_check import resolve_resource
 
 __all__ = ["CompliantJoint", "Leg", "Robot", "SagittalJoint"]
@@ -108,6 +109,7 @@ class Robot:
         package_dir: Where ``package://`` URIs of the URDF resolve, or None.
         data: A Pinocchio data of ``model``.
         resource_roots: The folders the URDF's files may come from (the robot's folder or its package's data).
+        simulation: Parameters of the elastic-robot simulator (``[simulation]`` of robot.toml, or the defaults).
     """
 
     name: str
@@ -132,6 +134,7 @@ class Robot:
     package_dir: Path | None = field(repr=False)
     data: pin.Data = field(repr=False, compare=False)
     resource_roots: tuple[Path, ...] = field(default=(), repr=False, compare=False)
+    simulation: SimulationSettings = field(default_factory=SimulationSettings, repr=False)
 
     @cached_property
     def urdf(self) -> yourdfpy.URDF:

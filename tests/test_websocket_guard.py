@@ -98,7 +98,7 @@ def test_a_bad_client_cannot_break_the_design_another_one_edits(guarded_app: App
             b.send(_update(z_d, {"value": value}))
             assert _wait(lambda v=value: app.wait_idle(0.1) and app.view is not None and app.view.params.z_d == v)
             assert c.derive.value == before_derive and c.preset.value == before_preset
-            assert app.status.state.level in ("feasible", "warnings"), app.status.status.content
+            assert app.status.state.level in ("feasible", "warnings", "limits"), app.status.state
         assert (c.derive.value, c.preset.value, float(z_d.min) < 0.3) == (before_derive, before_preset, True)
         assert z_d.min > -1.0 and int(c.hops.value) <= 10
         assert app.guard.dropped >= len(bad) - 2  # the unknown uuid and the garbage never reach the guard's checks
