@@ -17,7 +17,8 @@ from app.replay import replay_html
 from app.simulated import Simulation
 from app.status import fmt
 from core import HopDesignerError, HopParams, InvalidParameter
-from core.resonance.chirp_log import read_chirp_log
+from core.plan.params import read_design_json
+from core.resonance.chirp_log import MAX_LOG_BYTES, read_chirp_log
 from core.resonance.identify import IdentificationResult, identify_resonance
 
 if TYPE_CHECKING:
@@ -30,8 +31,6 @@ __all__ = ["DESIGN_FORMAT", "Files", "design_json", "parse_design", "zip_files"]
 
 #: Version tag written in saved design files.
 DESIGN_FORMAT = "hop-designer-design/1"
-_MAX_UPLOAD = 1_000_000  # bytes
-_MAX_LOG = 50_000_000  # bytes
 _MAX_POINTS = 800
 
 
@@ -41,16 +40,7 @@ def parse_design(content: bytes, base: HopParams) -> HopParams:
     Raises:
         InvalidParameter: When the file is not UTF-8 JSON, not an object, has unknown keys or bad values.
     """
-    if len(content) > _MAX_UPLOAD:
-        raise InvalidParameter(f"design file of {len(content)} bytes is larger than {_MAX_UPLOAD} bytes")
-    try:
-        data = json.loads(content.decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise InvalidParameter(f"design file is not valid JSON: {error}") from None
-    if isinstance(data, dict) and "params" in data:
-        data = data["params"]
-    if not isinstance(data, dict):
-        raise InvalidParameter(f"design file must hold a JSON object of parameters, got {type(data).__name__}")
+    data = read_design_json(content, "")
     try:
         return HopParams.from_dict(data, base=base)
     except (TypeError, IndexError) as error:  # e.g. a list where a number belongs, caught by dataclasses.replace
@@ -275,8 +265,8 @@ class Files:
 
     def identify(self, name: str, content: bytes) -> bool:
         """Identify δ₁ from an uploaded chirp log; show it and its amplitude plot. Return success."""
-        if len(content) > _MAX_LOG:
-            self.identified_text.content = f"**Not identified:** {name} is larger than {_MAX_LOG} bytes"
+        if len(content) > MAX_LOG_BYTES:
+            self.identified_text.content = f"**Not identified:** {name} is larger than {MAX_LOG_BYTES} bytes"
             return False
         try:
             with tempfile.TemporaryDirectory() as tmp:

@@ -361,7 +361,7 @@ def test_parameter_files_and_assignments() -> None:
         HopParams.parse_assignment("speed=3")
     with pytest.raises(InvalidParameter, match=r"^expected KEY=VALUE, got 'z0'$"):
         HopParams.parse_assignment("z0")
-    with pytest.raises(InvalidParameter, match=r"^z0 must be a number, got 'high'$"):
+    with pytest.raises(InvalidParameter, match=r"^z0 must be a decimal number such as 0.4 or 1e-3, got 'high'$"):
         HopParams.parse_assignment("z0=high")
 
 
