@@ -102,7 +102,7 @@ def test_a_bad_client_cannot_break_the_design_another_one_edits(guarded_app: App
         assert (c.derive.value, c.preset.value, float(z_d.min) < 0.3) == (before_derive, before_preset, True)
         assert z_d.min > -1.0 and int(c.hops.value) <= 10
         assert app.guard.dropped >= len(bad) - 2  # the unknown uuid and the garbage never reach the guard's checks
-        assert not [e for e in app.errors if isinstance(e, KeyError | ValueError | TypeError)], app.errors
+        assert not app.errors, app.errors
     finally:
         a.close()
         b.close()
