@@ -31,11 +31,21 @@ def reach_of(robot: Any, params: HopParams) -> tuple[float, float] | None:
     return lo, hi
 
 
-def nearest_hint(params: HopParams, key: str, low: float, high: float, step: float, robot: Any, rate_hz: float) -> str:
+def nearest_hint(
+    params: HopParams,
+    key: str,
+    low: float,
+    high: float,
+    step: float,
+    robot: Any,
+    rate_hz: float,
+    budget_s: float = 1.0,
+) -> str:
     """The nearest feasible value of ``key`` in the slider's [low, high] with the others kept, as a status line.
 
     The value is on the slider's ``step`` lattice, inside the feasible side, within the robot's reach, and
-    confirmed with :func:`core.pipeline.design_hop` at ``rate_hz``; empty when there is none in the range.
+    confirmed with :func:`core.pipeline.design_hop` at ``rate_hz``; empty when there is none in the range
+    (or none was confirmed within ``budget_s`` [s] of search, see :func:`core.plan.feasibility.nearest_feasible`).
     """
     reach = reach_of(robot, params)
 
@@ -49,7 +59,7 @@ def nearest_hint(params: HopParams, key: str, low: float, high: float, step: flo
             return False
         return True
 
-    value = nearest_feasible(params, key, low, high, step=step, check=check, confirm=confirm)
+    value = nearest_feasible(params, key, low, high, step=step, check=check, confirm=confirm, budget_s=budget_s)
     if value is None:
         return ""
     return f"{SYMBOLS[key]} = {value:.{step_decimals(step)}f} {UNITS[key]}".strip()

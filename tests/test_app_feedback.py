@@ -64,11 +64,22 @@ def test_nearest_z0_above_the_reach_is_reachable_and_feasible(app: App) -> None:
 
 
 def test_nearest_delta_1_far_out_is_confirmed_by_the_pipeline(app: App) -> None:
+    # From δ₁ = 2.5 Hz the planner accepts 1.56 Hz and below, the pipeline only 0.93 Hz and below (the hops rise
+    # out of reach): fourteen failed confirmations come first. They take about 1 s, the app's search budget, so
+    # the app may say nothing on a loaded machine; the hint with time to spare must find the pipeline's value.
     _set(app, "delta_1", 2.5)
     assert app.status.state.level == "infeasible"
-    key, value = _nearest(app)
-    assert key == "delta_1"
-    _set(app, key, value)
+    assert app.view is not None
+    spec = app.controls.specs["delta_1"]
+    params = app.controls.get_params()
+    hint = nearest_hint(
+        params, "delta_1", spec.low, spec.high, spec.step, app.robot, app.preview_rate_hz, budget_s=60.0
+    )
+    match = re.fullmatch(r"δ₁ = ([0-9.]+) Hz", hint)
+    assert match is not None, hint
+    value = float(match[1])
+    assert 0.9 < value < 0.975  # below the first planner-feasible values the pipeline refuses
+    _set(app, "delta_1", value)
     _assert_feasible(app)
 
 

@@ -10,7 +10,6 @@ not part of it unless that extra check includes them.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable, Sequence
 
@@ -77,8 +76,8 @@ def feasibility_grid(
 
 
 def step_decimals(step: float) -> int:
-    """Decimals that show a multiple of ``step`` exactly (0.001 → 3, 0.01 → 2, 0.5 → 1)."""
-    return max(0, math.ceil(-math.log10(step) - 1e-9)) if step < 1 else 0
+    """Decimals that show a multiple of ``step`` exactly (0.001 → 3, 0.01 → 2, 0.5 → 1, 0.25 → 2)."""
+    return next((d for d in range(16) if abs(round(step, d) - step) <= 1e-9 * step), 16)
 
 
 def nearest_feasible(
@@ -155,9 +154,14 @@ def nearest_feasible(
             else:
                 outside = mid
     direction = 1.0 if best >= inside else -1.0  # from the boundary into the feasible side
-    start = round(inside + direction * step, digits)
+
+    def on_lattice(value: float) -> float:
+        """The multiple of ``step`` nearest to ``value``, shown with the step's decimals."""
+        return round(round(value / step) * step, digits)
+
+    start = on_lattice(inside + direction * step)  # at least half a step inside the boundary
     lattice = first + [round(start + direction * k * step, digits) for k in range(6)]
-    lattice.append(round(best, digits))
+    lattice.append(on_lattice(best))
     for value in lattice:
         if full(value, search=False):
             return value

@@ -1,0 +1,118 @@
+"""The feasibility map and the nearest feasible value: what the planner accepts, within the robot's reach.
+
+Each cell is checked against the planner called directly and the reach compared by hand; the nearest value
+against the boundary the closed form states (z_d > g/ω²).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from core import HopDesignerError, HopParams, plan_hop, preset
+from core.plan.feasibility import feasibility_grid, is_feasible, nearest_feasible, step_decimals, within_reach
+
+DEFAULT = preset("default")  # z0 0.405 m, z_d 0.36 m, δ₁ 0.845 Hz, T_f derived
+Z_STAR = DEFAULT.g / (2.0 * math.pi * DEFAULT.delta_1) ** 2  # 0.348 m: z_d must lie above it
+REACH = (0.33, 0.42)  # [m], narrower than the grid below on both sides
+
+
+def _plans(params: HopParams) -> bool:
+    try:
+        plan_hop(params)
+    except HopDesignerError:
+        return False
+    return True
+
+
+@pytest.mark.parametrize(
+    ("z0", "z_d", "derive", "inside"),
+    [
+        (0.40, 0.36, "T_f", True),
+        (0.42, 0.33, "T_f", True),  # both bounds are inclusive
+        (0.4201, 0.36, "T_f", False),  # z₀ above the reach
+        (0.40, 0.3299, "T_f", False),  # z_d below it
+        (0.40, 0.4201, "T_f", False),  # z_d above it
+        (0.3299, 0.30, "T_f", False),  # z₀ below it
+        (0.40, 0.50, "z_d", True),  # a derived z_d is not the given one: not checked
+    ],
+)
+def test_within_reach_checks_the_given_heights_against_both_bounds(
+    z0: float, z_d: float, derive: str, inside: bool
+) -> None:
+    params = DEFAULT.replace(z0=z0, z_d=z_d, derive=derive)
+    assert within_reach(params, REACH) is inside
+    assert within_reach(params, None)
+
+
+def test_is_feasible_is_the_planner_and_the_reach() -> None:
+    assert is_feasible(DEFAULT) and is_feasible(DEFAULT, REACH)
+    assert not is_feasible(DEFAULT.replace(z_d=0.34))  # below g/ω²: the planner refuses
+    assert not is_feasible(DEFAULT, (0.20, 0.40))  # plans, but z₀ = 0.405 m is above the reach
+    assert not is_feasible(DEFAULT, (0.37, 0.44))  # plans, but z_d = 0.36 m is below it
+
+
+def test_grid_cells_are_the_planner_s_answer_within_the_reach() -> None:
+    z = np.linspace(0.30, 0.44, 8)
+    grid = feasibility_grid(DEFAULT.replace(derive="delta_1"), z, z, REACH)
+    assert grid.shape == (8, 8) and grid.dtype == bool
+    unlimited = feasibility_grid(DEFAULT, z, z)
+    for i, z0 in enumerate(z):
+        for j, z_d in enumerate(z):
+            plans = z_d < z0 and _plans(DEFAULT.replace(z0=z0, z_d=z_d, derive="T_f"))
+            reachable = REACH[0] <= z0 <= REACH[1] and REACH[0] <= z_d <= REACH[1]
+            assert unlimited[i, j] == plans, (z0, z_d)
+            assert grid[i, j] == (plans and reachable), (z0, z_d)
+    # Not vacuous: the planner alone accepts pairs above the reach's top and below its bottom.
+    above, below = z > REACH[1], z < REACH[0]
+    assert unlimited[above, :].any() and not grid[above, :].any()
+    assert unlimited[:, below].any() or unlimited[below, :].any() or Z_STAR > REACH[0]
+    assert grid.any()
+
+
+@pytest.mark.parametrize(
+    ("step", "digits"), [(0.001, 3), (0.01, 2), (0.5, 1), (0.25, 2), (1e-4, 4), (1.0, 0), (5.0, 0)]
+)
+def test_step_decimals_show_a_multiple_of_the_step_exactly(step: float, digits: int) -> None:
+    assert step_decimals(step) == digits
+
+
+def test_nearest_z_d_is_one_step_above_g_over_omega_squared() -> None:
+    value = nearest_feasible(DEFAULT.replace(z_d=0.30), "z_d", 0.236, 0.436, step=0.001)
+    assert value == 0.349  # g/ω² = 0.348 m: the first value of the 0.001 lattice that plans, one step inside
+    assert Z_STAR < value - 0.5 * 0.001 and not is_feasible(DEFAULT.replace(z_d=value - 0.002))
+    assert is_feasible(DEFAULT.replace(z_d=value))
+
+
+def test_nearest_of_a_feasible_value_is_itself_and_of_a_value_beyond_the_range_its_end() -> None:
+    assert nearest_feasible(DEFAULT, "z_d", 0.30, 0.40, step=0.001) == 0.36
+    assert nearest_feasible(DEFAULT.replace(z_d=0.30), "z_d", 0.35, 0.40, step=0.001) == 0.35  # clipped to lo
+
+
+def test_nearest_is_none_when_nothing_in_the_range_plans() -> None:
+    assert nearest_feasible(DEFAULT.replace(z_d=0.30), "z_d", 0.30, 0.345, step=0.001) is None
+
+
+def test_nearest_honours_the_extra_check_and_the_confirmation() -> None:
+    start = DEFAULT.replace(z_d=0.30)
+    assert nearest_feasible(start, "z_d", 0.236, 0.436, step=0.001, check=lambda p: p.z_d >= 0.36) == 0.361
+    assert nearest_feasible(start, "z_d", 0.236, 0.436, step=0.001, confirm=lambda p: p.z_d >= 0.355) == 0.356
+    assert nearest_feasible(start, "z_d", 0.236, 0.436, step=0.001, confirm=lambda p: False) is None
+    confirmed: list[float] = []
+
+    def confirm(p: HopParams) -> bool:
+        confirmed.append(p.z_d)
+        return True
+
+    value = nearest_feasible(start, "z_d", 0.236, 0.436, step=0.001, confirm=confirm)
+    assert value == 0.349 and confirmed[-1] == value  # the answer itself is confirmed
+    assert all(is_feasible(start.replace(z_d=z)) for z in confirmed)  # only planner-feasible values are confirmed
+
+
+def test_nearest_delta_1_is_on_the_lattice_and_plans() -> None:
+    start = DEFAULT.replace(delta_1=0.70)  # g/ω² = 0.507 m: above z_d
+    value = nearest_feasible(start, "delta_1", 0.3, 3.0, step=0.005)
+    assert value is not None and round(value / 0.005) * 0.005 == pytest.approx(value, abs=1e-12)
+    assert is_feasible(start.replace(delta_1=value)) and not is_feasible(start.replace(delta_1=value - 0.01))
