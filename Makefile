@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: install app test lint typecheck pytest bench clean
+.PHONY: install app test lint typecheck pytest bench mutate clean
 
 $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
@@ -30,8 +30,14 @@ pytest: install
 
 test: lint typecheck pytest
 
+# Mutation testing of the modules listed under [tool.mutmut] in pyproject.toml (slow: minutes per module on 2
+# cores); the score and the survivors are in the README's "Testing" section. `mutmut show NAME` shows a mutant.
+mutate: install
+	$(BIN)/mutmut run --max-children 2
+	$(BIN)/mutmut results
+
 bench: install
 	for script in bench/bench_*.py; do echo "== $$script"; $(BIN)/python $$script || exit 1; done
 
 clean:
-	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis
+	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis mutants

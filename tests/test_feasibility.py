@@ -7,10 +7,12 @@ against the boundary the closed form states (z_d > g/ω²).
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
+import core.plan.feasibility
 from core import HopDesignerError, HopParams, plan_hop, preset
 from core.plan.feasibility import feasibility_grid, is_feasible, nearest_feasible, step_decimals, within_reach
 
@@ -56,9 +58,10 @@ def test_is_feasible_is_the_planner_and_the_reach() -> None:
 
 def test_grid_cells_are_the_planner_s_answer_within_the_reach() -> None:
     z = np.linspace(0.30, 0.44, 8)
-    grid = feasibility_grid(DEFAULT.replace(derive="delta_1"), z, z, REACH)
+    heights = [float(v) for v in z]
+    grid = feasibility_grid(DEFAULT.replace(derive="delta_1"), heights, heights, REACH)
     assert grid.shape == (8, 8) and grid.dtype == bool
-    unlimited = feasibility_grid(DEFAULT, z, z)
+    unlimited = feasibility_grid(DEFAULT, heights, heights)
     for i, z0 in enumerate(z):
         for j, z_d in enumerate(z):
             plans = z_d < z0 and _plans(DEFAULT.replace(z0=z0, z_d=z_d, derive="T_f"))
@@ -116,3 +119,50 @@ def test_nearest_delta_1_is_on_the_lattice_and_plans() -> None:
     value = nearest_feasible(start, "delta_1", 0.3, 3.0, step=0.005)
     assert value is not None and round(value / 0.005) * 0.005 == pytest.approx(value, abs=1e-12)
     assert is_feasible(start.replace(delta_1=value)) and not is_feasible(start.replace(delta_1=value - 0.01))
+
+
+def test_nearest_stays_inside_the_range_even_when_the_lattice_value_beyond_it_plans() -> None:
+    # Feasible z_d lie in (0.34804, 0.405) m: the ranges below hold feasible values but no feasible 0.001 step.
+    assert nearest_feasible(DEFAULT.replace(z_d=0.30), "z_d", 0.30, 0.3488, step=0.001) is None
+    assert nearest_feasible(DEFAULT.replace(z_d=0.43), "z_d", 0.4042, 0.436, step=0.001) is None
+    assert nearest_feasible(DEFAULT.replace(z_d=0.30), "z_d", 0.30, 0.3495, step=0.001) == 0.349
+
+
+def test_nearest_from_above_goes_down_to_the_nearest_side_past_a_gap() -> None:
+    # z_d = 0.42 m is above z0 = 0.405 m; feasible below z0 except in (0.37, 0.39) m: the nearest is 0.404 m.
+    start = DEFAULT.replace(z_d=0.42)
+    gap = lambda p: not 0.37 < p.z_d < 0.39  # noqa: E731
+    assert nearest_feasible(start, "z_d", 0.236, 0.436, step=0.001, check=gap) == 0.404
+    assert nearest_feasible(start, "z_d", 0.236, 0.436, step=0.001) == 0.404
+
+
+def test_nearest_skips_a_refused_lattice_value_and_keeps_the_default_step() -> None:
+    start = DEFAULT.replace(z_d=0.30)
+    not_0_349 = lambda p: abs(p.z_d - 0.349) > 1e-9  # noqa: E731
+    assert nearest_feasible(start, "z_d", 0.236, 0.436, step=0.001, check=not_0_349) == 0.35
+    assert nearest_feasible(start, "z_d", 0.236, 0.436) == 0.3481  # the default step, 1e-4
+
+
+def test_nearest_of_a_range_holding_invalid_values_never_raises() -> None:
+    # z_d < 0 is refused by HopParams itself: such probes are infeasible, not errors.
+    assert nearest_feasible(DEFAULT.replace(z_d=0.30), "z_d", -0.2, 0.436, step=0.001, confirm=lambda p: True) == 0.349
+
+
+def test_past_the_budget_the_search_stops_and_the_answer_is_still_confirmed(monkeypatch: pytest.MonkeyPatch) -> None:
+    clock = [0.0]
+    monkeypatch.setattr(core.plan.feasibility, "time", SimpleNamespace(perf_counter=lambda: clock[0]))
+
+    confirmed: list[float] = []
+
+    def slow_confirm(p: HopParams) -> bool:  # every confirmation takes a second
+        confirmed.append(p.z_d)
+        clock[0] += 1.0
+        return True
+
+    # 0.5 s: the nearest planner-feasible scan point (0.3493 m) is confirmed, then the time is up: every bisection
+    # probe counts as infeasible, so the boundary found is the scan point itself. One step above it, 0.350 m, is
+    # still confirmed (after the deadline) and returned; with time to spare the answer is 0.349 m.
+    value = nearest_feasible(
+        DEFAULT.replace(z_d=0.30), "z_d", 0.236, 0.436, step=0.001, confirm=slow_confirm, budget_s=0.5
+    )
+    assert value == 0.35 and confirmed == [pytest.approx(0.236 + 34 * 0.2 / 60), 0.35]

@@ -38,6 +38,12 @@ def test_inside_every_limit_nothing_is_reported(biped: robot.Robot) -> None:
     speed = np.tile(np.asarray(biped.velocity_limit), (len(t), 1))
     assert find_limit_violations(biped, t, at, -speed) == ()
     assert find_limit_violations(biped, t, np.tile(np.asarray(biped.lower), (len(t), 1)) - 1e-10, speed) == ()
+    knee = biped.joint_names.index("l_knee_pitch")
+    assert biped.lower[knee] == 0.0
+    q[:, knee] = -1e-9  # exactly the rounding slack below the knee's lower limit 0: still not beyond it
+    assert find_limit_violations(biped, t, q, v) == ()
+    q[:, knee] = -2e-9
+    assert len(find_limit_violations(biped, t, q, v)) == 1
 
 
 def test_above_the_upper_position_limit_is_one_stretch_with_its_worst_sample(biped: robot.Robot) -> None:
