@@ -42,9 +42,16 @@ class Design:
 
     @property
     def within_limits(self) -> bool:
-        """Whether no joint limit is broken and every spring stays within its allowed deflection."""
+        """Whether the motion stays within the robot's limits.
+
+        No joint limit broken, every spring within its allowed deflection, the true ZMP in the support polygon.
+        """
         d = self.dynamics
-        return not self.refs.limit_violations and bool(np.all(d.max_abs_deflection <= d.max_deflection_allowed))
+        return (
+            not self.refs.limit_violations
+            and bool(np.all(d.max_abs_deflection <= d.max_deflection_allowed))
+            and d.zmp_inside
+        )
 
 
 def format_report(plan: HopPlan, refs: JointReferences, dyn: DynamicsCheck, warnings: tuple[str, ...]) -> str:
@@ -86,7 +93,8 @@ def design_hop(
         robot: The robot.
         rate_hz: Reference rate [Hz].
         method: Integration method of :func:`core.refs.joint_refs.compute_joint_references`.
-        strict: Refuse joint limit violations and springs beyond their allowed deflection.
+        strict: Refuse joint limit violations, springs beyond their allowed deflection and a true ZMP
+            outside the support polygon.
 
     Raises:
         InfeasibleHop: The planner's conditions fail (including a designated L_y that is not 0 at rest
@@ -102,6 +110,8 @@ def design_hop(
     warnings = tuple(plan.warnings) + tuple(str(v) for v in refs.limit_violations) + tuple(dyn.warnings)
     design = Design(params, plan, refs, dyn, warnings, format_report(plan, refs, dyn, warnings))
     if strict and not design.within_limits:
-        problems = [str(v) for v in refs.limit_violations] + [w for w in dyn.warnings if "beyond its allowed" in w]
+        problems = [str(v) for v in refs.limit_violations] + [
+            w for w in dyn.warnings if "beyond its allowed" in w or w.startswith("the true ZMP leaves")
+        ]
         raise JointLimitExceeded(f"{problems[0]} ({len(problems)} limit problem(s) in all; see `hop-designer check`)")
     return design

@@ -137,11 +137,17 @@ def test_deflection_convention_agrees_with_the_resonance_simulation(
 def test_touchdown_force_is_the_first_support_sample_after_each_flight(
     default: tuple[HopPlan, JointReferences, DynamicsCheck],
 ) -> None:
-    plan, _, dyn = default
-    k = np.flatnonzero(dyn.in_contact[1:] & ~dyn.in_contact[:-1]) + 1
-    assert len(dyn.touchdown_forces) == len(k) == plan.params.hops
-    assert dyn.touchdown_force == pytest.approx(dyn.grf_z_true[k].max())
-    assert dyn.touchdown_force > biped_weight(plan)
+    # Independent of the check's own index arithmetic: the touch-downs are the ends of the plan's flight phases,
+    # and there the springs take the support dynamics at z = z0, GRF_z = m(z'' + g) = m ω² z0.
+    plan, refs, dyn = default
+    flights = [p for p in plan.phases if p.kind == "flight"]
+    assert len(flights) == plan.params.hops == len(dyn.touchdown_forces)
+    for flight, force in zip(flights, dyn.touchdown_forces, strict=True):
+        k = int(np.searchsorted(dyn.t, flight.t_end - 1e-9))  # the first sample of the next support phase
+        assert dyn.in_contact[k] and not dyn.in_contact[k - 1] and dyn.t[k] - flight.t_end < 1.0 / refs.rate_hz
+        assert force == dyn.grf_z_true[k]
+        assert force == pytest.approx(plan.params.mass * plan.derived.omega**2 * plan.params.z0, rel=2e-3)
+    assert dyn.touchdown_force == max(dyn.touchdown_forces) > 1.1 * biped_weight(plan)
 
 
 def biped_weight(plan: HopPlan) -> float:

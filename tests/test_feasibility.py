@@ -75,8 +75,17 @@ def test_grid_cells_are_the_planner_s_answer_within_the_reach() -> None:
     assert grid.any()
 
 
+def test_grid_cells_do_not_depend_on_the_order_of_the_heights_or_on_an_invalid_one() -> None:
+    z = [0.44, 0.40, -0.1, 0.38, 0.36]  # descending, with a height HopParams refuses (z_d < 0)
+    grid = feasibility_grid(DEFAULT, [0.40, -0.1, 0.42], z)
+    expected = [[0.0 < z_d < z0 and _plans(DEFAULT.replace(z0=z0, z_d=z_d)) for z_d in z] for z0 in (0.40, -0.1, 0.42)]
+    assert grid.tolist() == expected
+    assert grid[0].any() and grid[2].any()
+
+
 @pytest.mark.parametrize(
-    ("step", "digits"), [(0.001, 3), (0.01, 2), (0.5, 1), (0.25, 2), (1e-4, 4), (1.0, 0), (5.0, 0)]
+    ("step", "digits"),
+    [(0.001, 3), (0.01, 2), (0.5, 1), (0.25, 2), (1e-4, 4), (1e-6, 6), (1.0, 0), (5.0, 0), (1e-20, 16)],
 )
 def test_step_decimals_show_a_multiple_of_the_step_exactly(step: float, digits: int) -> None:
     assert step_decimals(step) == digits

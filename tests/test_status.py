@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
+from typing import Any
 
 import pytest
 import viser
@@ -37,6 +38,34 @@ def status(server: viser.ViserServer) -> Status:
 def view() -> DesignView:
     biped = robot.load("compliant_biped")
     return compute_view(for_robot(preset("default").replace(hops=2), biped), biped, 100.0, final=True)
+
+
+class RecordingGui:
+    """The server's GUI, recording the folders added (label and options)."""
+
+    def __init__(self, gui: viser.GuiApi) -> None:
+        self.gui = gui
+        self.folders: list[tuple[str, dict[str, Any]]] = []
+
+    def add_folder(self, label: str, **options: Any) -> Any:
+        self.folders.append((label, options))
+        return self.gui.add_folder(label, **options)
+
+    def add_markdown(self, content: str) -> viser.GuiMarkdownHandle:
+        return self.gui.add_markdown(content)
+
+
+def test_a_new_panel_says_computing_in_its_folders(server: viser.ViserServer) -> None:
+    gui = RecordingGui(server.gui)
+    panel = Status(gui)  # type: ignore[arg-type]
+    assert gui.folders == [("Status", {}), ("All warnings", {"expand_by_default": False})]
+    assert panel.status.content == "**Computing…**" and panel.all_warnings.content == "No warnings."
+    assert panel.state == StatusState("feasible") and panel.derived is None
+    panel.add_derived_panel(gui)  # type: ignore[arg-type]
+    assert gui.folders[-1] == ("Derived values", {})
+    assert panel.derived is not None and panel.derived.content == ""
+    panel.draw(StatusState("feasible"))  # no derived values yet: the panel stays empty
+    assert panel.derived.content == ""
 
 
 @pytest.mark.parametrize(
@@ -138,6 +167,8 @@ def test_derived_values_are_the_plan_s_with_units_and_tagged_while_stale(status:
     ):
         assert f"| {label} | {value} |" in table, label
     assert table.startswith("| quantity | value |\n|---|---|\n| ω | ")
+    rows = table.split("\n\n")[0].splitlines()
+    assert len(rows) == 2 + 9 + 3 + 3 and all(r.startswith("| ") and r.endswith(" |") for r in rows[2:])
     assert table.endswith(f"\n\n{d.note}")
     assert "nan" not in table.lower()
     status.draw(StatusState("infeasible", message="m", stale=True))

@@ -40,7 +40,8 @@ def add_design_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--strict",
         action="store_true",
-        help="refuse (exit 2) joint position/velocity limit violations and springs beyond their allowed deflection",
+        help="refuse (exit 2) joint position/velocity limit violations, springs beyond their allowed deflection and a "
+        "true ZMP outside the support polygon",
     )
 
 

@@ -2,7 +2,7 @@
 
 Exit status 0 when the design is feasible (warnings are printed, limit violations included), 2 when
 it is refused: an infeasible plan, an unreachable or singular posture, or with ``--strict`` a joint
-limit violation or a spring beyond its allowed deflection (one line on stderr).
+limit violation, a spring beyond its allowed deflection or a true ZMP outside the sole (one line on stderr).
 """
 
 from __future__ import annotations
