@@ -54,7 +54,7 @@ def test_identification_recovers_the_model_delta1_within_1_percent(
         result = identify_resonance(simulate_chirp_linear(scaled, experiment))
         error = result.delta1.frequency / delta1 - 1.0
         assert abs(error) < 0.01, (sweep, duration, result.delta1)
-        assert abs(result.delta1.frequency - delta1) < 5 * result.delta1.uncertainty + 1e-4  # σ itself: test_identify_uncertainty
+        assert abs(result.delta1.frequency - delta1) < 5 * result.delta1.uncertainty + 1e-4  # σ: test_identify_u…
         assert 0.0 < result.delta1.damping_ratio < 0.3
 
 
