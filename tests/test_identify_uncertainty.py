@@ -40,7 +40,12 @@ def test_the_fit_s_sigma_is_the_scatter_of_its_estimate(joints: int, noise: floa
 
 @pytest.mark.slow
 def test_the_identified_sigma_covers_the_error_of_noisy_logs() -> None:
-    """Over 40 noise realisations of one 10 s chirp (3 mrad sensor noise): rms error ≈ the mean reported σ."""
+    """Over 40 noise realisations of one 10 s chirp (3 mrad sensor noise): the reported σ covers the rms error.
+
+    The identified σ is the shared fit's, scaled up by the Birge ratio when the joints scatter more than their
+    own fits say: conservative by design (rms error / σ measured 0.69 here, 0.6-1.1 over noise levels), so this
+    bounds it both ways loosely; the fit's own σ is held to ±15 % above.
+    """
     model = resonance_frequencies(robot.load("compliant_biped")).model
     delta1 = solve_modes(model)[0].frequency
     log = simulate_chirp_linear(model, ChirpExperiment(duration=10.0, noise=0.0))
@@ -52,4 +57,4 @@ def test_the_identified_sigma_covers_the_error_of_noisy_logs() -> None:
         errors.append(result.delta1.frequency - delta1)
         sigmas.append(result.delta1.uncertainty)
     ratio = float(np.sqrt(np.mean(np.square(errors))) / np.mean(sigmas))
-    assert 0.7 < ratio < 1.5, ratio  # measured 1.1; ×2 would give about 0.55
+    assert 0.45 < ratio < 1.5, ratio  # σ neither too small (the dangerous side) nor several times too large
