@@ -1,0 +1,99 @@
+# mypy: disable-error-code="misc"
+# (viser declares GUI handles' value setter apart from the getter; mypy reads `handle.value = x` as read-only.)
+"""Headless tests of the controls a user reaches for after the sliders: "Use model δ₁", the hops slider, playback
+looping and stopping at the end. (A chirp log uploaded through the GUI's button: test_browser_app.py, since viser
+takes uploads only from a client.)
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+
+from app.server import App
+from core.resonance.model import resonance_frequencies
+
+
+def _until(condition: Callable[[], bool], timeout: float = 20.0) -> bool:
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.01)
+    return True
+
+
+def test_use_model_delta_1_puts_the_model_s_value_at_the_current_z0_into_the_slider(app: App) -> None:
+    params = app.controls.get_params()
+    model = resonance_frequencies(app.robot, z0=params.z0, com_x=params.x0)  # independent of the app
+    assert app.files.model.content == (
+        f"Model δ₁ = {model.delta1:.3f} Hz, δ₂ = {model.delta2:.3f} Hz (feet clamped, z₀ = {params.z0:.3f} m)"
+    )
+    assert abs(model.delta1 - params.delta_1) > 0.05  # the default's δ₁ (0.845 Hz) is not the model's
+    app.files.use_model.value = True  # the button's click
+    assert app.wait_idle()
+    assert app.controls.sliders["delta_1"].value == pytest.approx(round(model.delta1, 4))
+    assert app.controls.get_params() == params.replace(delta_1=round(model.delta1, 4))
+    assert app.view is not None and (app.stale or app.view.params.delta_1 == pytest.approx(round(model.delta1, 4)))
+
+
+def test_use_model_delta_1_while_delta_1_is_derived_makes_t_f_derived(app: App) -> None:
+    app.controls.derive.value = "δ₁ (resonance)"
+    assert app.wait_idle() and app.controls.derive_key == "delta_1"
+    app.files.use_model.value = True
+    assert app.wait_idle()
+    params = app.controls.get_params()
+    assert params.derive == "T_f" and app.controls.derive_key == "T_f"
+    assert params.delta_1 == pytest.approx(round(float(app.files.model_delta1 or 0.0), 4))
+
+
+@pytest.mark.parametrize("hops", [1, 5])
+def test_the_hops_slider_changes_the_number_of_flights(app: App, hops: int) -> None:
+    before = app.view
+    assert before is not None and before.params.hops == 3
+    app.controls.hops.value = hops
+    assert app.wait_idle()
+    view = app.view
+    assert view is not None and view is not before and view.params.hops == hops
+    assert sum(p.kind == "flight" for p in view.plan.phases) == hops
+    assert np.asarray(app.scene.footprints.points).shape == (4 * 2 * (hops + 1), 2, 3)
+    assert app.status.derived is not None
+    assert f"| X_zmp hop {hops} |" in app.status.derived.content
+    assert f"| X_zmp hop {hops + 1} |" not in app.status.derived.content
+    assert app.playback.duration == pytest.approx(view.duration)
+    assert (view.duration > before.duration) == (hops > 3)
+
+
+def test_playback_loops_back_to_the_start_when_loop_is_on(app: App) -> None:
+    playback = app.playback
+    assert playback.loop.value  # on by default
+    playback.speed.value = 2.0
+    playback.seek(playback.duration - 0.2)
+    playback.play.value = True
+    assert _until(lambda: playback.t < 1.0)  # wrapped past the end to the start
+    assert playback.playing
+    assert _until(lambda: playback.t > 0.3)  # and goes on from there
+    playback.play.value = True
+    assert not playback.playing and playback.play.label == "Play"
+
+
+def test_playback_stops_at_the_end_when_loop_is_off_and_play_starts_again_from_zero(app: App) -> None:
+    playback = app.playback
+    playback.loop.value = False
+    playback.speed.value = 2.0
+    playback.seek(playback.duration - 0.2)
+    playback.play.value = True
+    assert playback.playing and playback.play.label == "Pause"
+    assert _until(lambda: not playback.playing and playback.play.label == "Play")
+    assert playback.t == playback.duration
+    assert playback.time.value == pytest.approx(round(playback.duration, 2))
+    assert f"of {playback.duration:.2f} s" in playback.phase.content and "rest" in playback.phase.content
+    time.sleep(0.2)
+    assert playback.t == playback.duration  # stays at the end
+    playback.play.value = True  # from the end, play starts over
+    assert _until(lambda: 0.0 < playback.t < 1.0)
+    playback.play.value = True
+    assert not playback.playing
