@@ -6,6 +6,7 @@ and the plots' styles (a real ViserServer on port 0, the GUI driven from Python)
 
 from __future__ import annotations
 
+import json
 import re
 from collections.abc import Callable
 
@@ -14,6 +15,7 @@ import pytest
 
 from app.hints import nearest_hint
 from app.server import App
+from core.plan.feasibility import feasibility_grid
 
 StateOf = Callable[[App], dict[str, tuple[float, float, float, bool]]]
 _NEAREST = re.compile(r"Nearest feasible: (?P<sym>z₀|z_d|v_m|t_mx|T_f|δ₁) = (?P<val>[0-9.]+) (?:m|Hz|s|m/s|×T_s)\n")
@@ -152,26 +154,37 @@ def test_map_marks_an_infeasible_current_design_where_it_is(app: App) -> None:
     assert "infeasible" in app.feasibility.note.content and "Joint limits" in app.feasibility.note.content
 
 
-def test_map_honours_the_robot_s_reach_and_says_when_it_is_from_a_previous_delta_1(app: App) -> None:
-    assert app.view is not None
-    z_min, z_max = app.robot.reachable_com_z(com_x=app.view.params.x0)
+def test_map_honours_the_robot_s_reach_at_x0_and_says_when_it_is_from_a_previous_delta_1(app: App) -> None:
+    # At x0 = 3 cm the robot reaches CoM heights up to 0.4347 m, below the map's top row (0.436 m, the reach at
+    # x = 0), where the planner alone accepts five pairs: the map must show them infeasible.
+    assert app.files.load_design("x0.json", json.dumps({"x0": 0.03}).encode())
+    assert app.wait_idle()
+    assert app.view is not None and app.view.params.x0 == 0.03
+    z_min, z_max = app.robot.reachable_com_z(com_x=0.03)
     z = app.feasibility.z0
-    grid = app.feasibility.feasible
-    outside = (z < z_min) | (z > z_max)
-    assert not grid[outside, :].any() and not grid[:, outside].any()
-    assert grid.any()
+    heights = [float(v) for v in z]
+    planner = feasibility_grid(app.view.params.replace(derive="T_f"), heights, heights)  # no reach
+    reachable = (z >= z_min) & (z <= z_max)
+    assert (planner & ~(reachable[:, None] & reachable[None, :])).sum() == 5
+    np.testing.assert_array_equal(app.feasibility.feasible, planner & reachable[:, None] & reachable[None, :])
     app.feasibility.mark_current((0.4, 0.36), feasible=True, delta_1=0.9)
     assert "previous δ₁" in app.feasibility.note.content
 
 
-def test_all_warnings_are_listed(app: App) -> None:
+def test_all_warnings_are_listed_and_the_status_shows_the_first_two(app: App) -> None:
+    _set(app, "v_m", 0.05)  # the hips need 32 rad/s of their 7: a list of limit violations
     assert app.view is not None
     warnings = app.view.warnings
-    content = app.status.all_warnings.content
-    if warnings:
-        assert all(w in content for w in warnings)
-    else:
-        assert content == "No warnings."
+    assert len(warnings) > 2
+    assert app.status.all_warnings.content == "\n".join(f"{k + 1}. {w}" for k, w in enumerate(warnings))
+    content = app.status.status.content
+    assert content.startswith("**Status: Feasible with warnings**")
+    assert f"- {warnings[0]}" in content and f"- {warnings[1]}" in content and warnings[2] not in content
+    assert f"… and {len(warnings) - 2} more warning(s): open *All warnings* below" in content
+    _set(app, "v_m", 0.0)
+    assert app.status.all_warnings.content == (
+        "No warnings." if not app.view.warnings else "\n".join(f"{k + 1}. {w}" for k, w in enumerate(app.view.warnings))
+    )
 
 
 def test_reset_to_preset_restores_the_preset(app: App) -> None:

@@ -19,6 +19,7 @@ from app.files import design_json, parse_design
 from app.server import App
 from core import HopParams, InvalidParameter
 from core.plan.params import MAX_HOPS
+from core.resonance.model import resonance_frequencies
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPORTED = ("plan.csv", "refs.csv", "refs.json")
@@ -152,7 +153,9 @@ def test_save_and_load_design_round_trip(app: App) -> None:
 
 
 def test_resonance_model_and_identification_into_the_slider(app: App) -> None:
-    assert "Model δ₁ =" in app.files.model.content
+    params = app.controls.get_params()
+    model = resonance_frequencies(app.robot, z0=params.z0, com_x=params.x0)
+    assert app.files.model.content.startswith(f"Model δ₁ = {model.delta1:.3f} Hz, δ₂ = {model.delta2:.3f} Hz")
     log = (ROOT / "static" / "example_chirp_log.csv").read_bytes()
     assert app.files.identify("example_chirp_log.csv", log)
     result = app.files.identified

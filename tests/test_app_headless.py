@@ -16,6 +16,7 @@ import pytest
 from app.controls import SLIDER_KEYS
 from app.server import App
 from app.status import fmt
+from core.plan.feasibility import feasibility_grid
 
 # A feasible change of the default design for every slider (T_f is changed with z_d derived).
 CHANGES = {"z0": +0.004, "z_d": +0.004, "v_m": +0.02, "t_mx": +0.05, "T_f": -0.005, "delta_1": +0.01}
@@ -34,7 +35,8 @@ def test_initial_design_is_the_default_preset_and_feasible(app: App) -> None:
     assert app.view.params == app.controls.preset_params("default")
     assert app.status.state.level in ("feasible", "warnings")
     assert app.status.status.content.startswith("**Status: Feasible")
-    assert "nan" not in app.status.derived.content.lower() if app.status.derived else True
+    assert app.status.derived is not None and "| T_s | " in app.status.derived.content
+    assert "nan" not in app.status.derived.content.lower()
     assert app.view.params.mass == pytest.approx(app.robot.total_mass)
     lo, hi = app.z_range
     assert app.controls.sliders["z0"].min == pytest.approx(lo, abs=1e-3)
@@ -196,6 +198,15 @@ def test_scene_shows_footprints_of_every_hop_and_the_support_polygon(app: App) -
 def test_feasibility_map_marks_the_current_design(app: App) -> None:
     grid = app.feasibility.feasible
     assert grid.shape == (14, 14) and grid.any() and not grid.all()
+    # Cell by cell, the planner's answer at the design's δ₁ with T_f derived, within the reach at x0 (a pair is
+    # feasible only with z_d above g/ω² = 0.348 m and below z₀).
+    assert app.view is not None
+    z = [float(v) for v in app.feasibility.z0]
+    reach = app.robot.reachable_com_z(com_x=app.view.params.x0)
+    expected = feasibility_grid(app.view.params.replace(derive="T_f"), z, z, (float(reach[0]), float(reach[1])))
+    np.testing.assert_array_equal(grid, expected)
+    z_star = app.view.plan.derived.z_star
+    assert not grid[:, np.asarray(z) <= z_star].any() and not np.triu(grid).any()
     data = app.feasibility.handle.data
     current = np.asarray(data[3])
     assert np.count_nonzero(np.isfinite(current)) == 1

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import json
 import os
-import statistics
 import threading
 import time
 from collections.abc import Iterator
@@ -114,8 +113,9 @@ def test_the_derived_slider_s_number_box_changes_nothing_and_says_so(app: App, p
     thumb = page.locator(f'[id="{_slider_id(page, "T_f [s]")}"] [role="slider"]')
     before = float(thumb.get_attribute("aria-valuenow"))
     view = app.view
-    if box.is_disabled() or box.get_attribute("readonly") is not None:
-        return  # the browser refuses the typing itself
+    # viser 1.1 leaves the number box beside a disabled slider editable (README): typing must be refused by the
+    # app. Should a later viser disable the box, this fails and the test must be rewritten for that case.
+    assert not box.is_disabled() and box.get_attribute("readonly") is None
     box.fill("0.1")
     box.press("Enter")
     _wait_text(page, "T_f is derived")
@@ -145,19 +145,11 @@ LATENCY_JS = """([uuid, value, text]) => new Promise((resolve) => {
 
 
 def measure_change(page: Any, uuid: str, value: str, text: str) -> float:
-    """Browser-side latency [ms] from typing ``value`` into a slider's number box to ``text`` on screen."""
+    """Browser-side latency [ms] from typing ``value`` into a slider's number box to ``text`` on screen.
+
+    Used by bench/bench_app_latency.py (timings are measured there, not asserted in tests).
+    """
     return float(page.evaluate(LATENCY_JS, [uuid, value, text]))
-
-
-def test_browser_latency_of_a_z_d_change(app: App, page: Any) -> None:
-    """Enter in the number box to the new derived value on screen, median of 8 changes [ms]."""
-    latencies = []
-    for value in ("0.361", "0.366", "0.371", "0.362", "0.367", "0.373", "0.363", "0.368"):
-        assert app.wait_idle()
-        latencies.append(measure_change(page, _slider_id(page, "z_d [m]"), value, f"{value} m"))
-    median = statistics.median(latencies)
-    print(f"\nbrowser latency: median {median:.0f} ms, max {max(latencies):.0f} ms over {len(latencies)} changes")
-    assert median < 1000.0
 
 
 def test_play_and_scrub(app: App, page: Any) -> None:
@@ -219,6 +211,35 @@ def test_download_export_and_design_then_upload_a_design(app: App, page: Any, tm
     assert app.controls.get_params().v_m == pytest.approx(0.01)
 
 
+def test_upload_a_chirp_log_then_use_the_identified_and_the_model_delta_1(app: App, page: Any) -> None:
+    from core.resonance.chirp_log import read_chirp_log
+    from core.resonance.identify import identify_resonance
+
+    log = ROOT / "static" / "example_chirp_log.csv"
+    expected = identify_resonance(read_chirp_log(log)).delta1.frequency
+    page.get_by_role("tab", name="Files").click()
+    button_id = page.get_by_role("button", name="Identify δ₁ from a chirp log").get_attribute("id")
+    page.locator(f'[id="file_upload_{button_id}"]').set_input_files(str(log))
+    _wait_text(page, f"Identified δ₁ = {expected:.4f} ± ", timeout_ms=30_000)
+    page.get_by_role("button", name="Use identified δ₁").click()
+    delta_1 = page.locator(f'[id="{_slider_id(page, "δ₁ [Hz]")}"] [role="slider"]')
+    page.wait_for_function(
+        "([e, v]) => Math.abs(Number(e.getAttribute('aria-valuenow')) - v) < 1e-9",
+        arg=[delta_1.element_handle(), round(expected, 4)],
+        timeout=10_000,
+    )
+    assert app.wait_idle() and app.controls.get_params().delta_1 == pytest.approx(round(expected, 4))
+    model = app.files.model_delta1
+    assert model is not None and abs(model - expected) > 1e-3
+    page.get_by_role("button", name="Use model δ₁").click()
+    page.wait_for_function(
+        "([e, v]) => Math.abs(Number(e.getAttribute('aria-valuenow')) - v) < 1e-9",
+        arg=[delta_1.element_handle(), round(model, 4)],
+        timeout=10_000,
+    )
+    assert app.wait_idle() and app.controls.get_params().delta_1 == pytest.approx(round(model, 4))
+
+
 def test_downloaded_html_replay_renders_offline_from_file(app: App, page: Any, tmp_path: Path) -> None:
     from PIL import Image
 
@@ -236,7 +257,11 @@ def test_downloaded_html_replay_renders_offline_from_file(app: App, page: Any, t
     canvas.wait_for(timeout=30_000)
     time.sleep(4.0)  # software WebGL draws the first frames
     shot = tmp_path / "replay.png"
-    canvas.screenshot(path=str(shot))
+    box = canvas.bounding_box()
+    assert box is not None and box["width"] > 100 and box["height"] > 100
+    # A page screenshot of the canvas' box: an element screenshot waits for the element to be "stable" over two
+    # animation frames, which a replay that plays under software WebGL on a loaded machine may never be.
+    offline.screenshot(path=str(shot), clip=box)
     offline.close()
     with Image.open(shot) as image:
         colors = image.convert("RGB").getcolors(maxcolors=1 << 20)

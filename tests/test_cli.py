@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 
 import pytest
 
@@ -36,9 +37,15 @@ def test_an_unexpected_failure_is_one_line_with_status_3(
     assert "Traceback" in capsys.readouterr().err
 
 
-def test_no_subcommand_serves_and_help_lists_every_command(capsys: pytest.CaptureFixture[str]) -> None:
-    with pytest.raises(SystemExit):
+def test_help_lists_every_command_and_names_serve_the_default(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # That `hop-designer` alone serves: tests/test_serve.py.
+    monkeypatch.setenv("COLUMNS", "200")  # one line per command
+    with pytest.raises(SystemExit) as exit_:
         cli.main(["--help"])
+    assert exit_.value.code == 0
     out = capsys.readouterr().out
     for name in ("serve", "check", "export", "resonance", "identify", "simulate-chirp"):
-        assert name in out
+        assert re.search(rf"^    {name}\s+\S", out, re.MULTILINE), name
+    assert "Serve the web hop designer (the default when no command is given)." in out
