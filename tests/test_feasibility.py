@@ -145,6 +145,17 @@ def test_nearest_from_above_goes_down_to_the_nearest_side_past_a_gap() -> None:
     assert nearest_feasible(start, "z_d", 0.236, 0.436, step=0.001) == 0.404
 
 
+def test_nearest_from_a_scan_point_just_inside_the_boundary_goes_to_the_feasible_side() -> None:
+    # 16 scan points over [0.4, 0.436] m: the one nearest z_d = 0.43 m that plans, 0.4048 m, lies within half a
+    # step of the boundary (z_d < z0 = 0.405 m), so the bisection never moves off it; the answer is still below.
+    assert nearest_feasible(DEFAULT.replace(z_d=0.43), "z_d", 0.4, 0.436, samples=16, step=0.001) == 0.404
+
+
+def test_nearest_with_only_invalid_values_besides_the_refused_ones_is_none() -> None:
+    below = lambda p: p.z_d < 0.30  # noqa: E731  (HopParams refuses z_d < 0, the planner anything below 0.348 m)
+    assert nearest_feasible(DEFAULT.replace(z_d=0.30), "z_d", -0.2, 0.436, step=0.001, check=below) is None
+
+
 def test_nearest_skips_a_refused_lattice_value_and_keeps_the_default_step() -> None:
     start = DEFAULT.replace(z_d=0.30)
     not_0_349 = lambda p: abs(p.z_d - 0.349) > 1e-9  # noqa: E731

@@ -153,7 +153,7 @@ def nearest_feasible(
                 inside = mid
             else:
                 outside = mid
-    direction = 1.0 if best >= inside else -1.0  # from the boundary into the feasible side
+    direction = 1.0 if inside > outside else -1.0  # from the boundary into the feasible side (towards inside)
 
     def on_lattice(value: float) -> float:
         """The multiple of ``step`` nearest to ``value``, shown with the step's decimals."""
