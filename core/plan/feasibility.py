@@ -80,6 +80,22 @@ def step_decimals(step: float) -> int:
     return next((d for d in range(16) if abs(round(step, d) - step) <= 1e-9 * step), 16)
 
 
+def _bisect(full: Callable[[float], bool], inside: float, outside: float, tolerance: float) -> tuple[float, float]:
+    """Narrow (feasible ``inside``, infeasible ``outside``) down to ``tolerance`` apart."""
+    while abs(outside - inside) > tolerance:
+        mid = 0.5 * (inside + outside)
+        if full(mid):
+            inside = mid
+        else:
+            outside = mid
+    return inside, outside
+
+
+def _on_lattice(value: float, step: float, digits: int) -> float:
+    """The multiple of ``step`` nearest to ``value``, rounded to the step's decimals."""
+    return round(round(value / step) * step, digits)
+
+
 def nearest_feasible(
     params: HopParams,
     key: str,
@@ -141,27 +157,13 @@ def nearest_feasible(
     best = next((v for v in candidates[:max_confirms] if full(v)), None)
     if best is None:
         return None
-    inside, outside = best, min(max(current, lo), hi)
-    first: list[float] = []
-    if full(outside):
-        inside = outside  # the current value clipped to the range is feasible
-        first.append(round(outside, digits))
-    else:
-        while abs(outside - inside) > 0.5 * step:
-            mid = 0.5 * (inside + outside)
-            if full(mid):
-                inside = mid
-            else:
-                outside = mid
+    outside = min(max(current, lo), hi)
+    first = [round(outside, digits)] if full(outside) else []  # the current value clipped to the range
+    inside, outside = (outside, outside) if first else _bisect(full, best, outside, 0.5 * step)
     direction = 1.0 if inside > outside else -1.0  # from the boundary into the feasible side (towards inside)
-
-    def on_lattice(value: float) -> float:
-        """The multiple of ``step`` nearest to ``value``, shown with the step's decimals."""
-        return round(round(value / step) * step, digits)
-
-    start = on_lattice(inside + direction * step)  # at least half a step inside the boundary
+    start = _on_lattice(inside + direction * step, step, digits)  # at least half a step inside the boundary
     lattice = first + [round(start + direction * k * step, digits) for k in range(6)]
-    lattice.append(on_lattice(best))
+    lattice.append(_on_lattice(best, step, digits))
     for value in lattice:
         if full(value, search=False):
             return value
