@@ -186,3 +186,20 @@ def test_past_the_budget_the_search_stops_and_the_answer_is_still_confirmed(monk
         DEFAULT.replace(z_d=0.30), "z_d", 0.236, 0.436, step=0.001, confirm=slow_confirm, budget_s=0.5
     )
     assert value == 0.35 and confirmed == [pytest.approx(0.236 + 34 * 0.2 / 60), 0.35]
+
+
+def test_the_default_budget_is_one_second(monkeypatch: pytest.MonkeyPatch) -> None:
+    clock = [0.0]
+    monkeypatch.setattr(core.plan.feasibility, "time", SimpleNamespace(perf_counter=lambda: clock[0]))
+    confirmed: list[float] = []
+
+    def slow_confirm(p: HopParams) -> bool:  # every confirmation takes a second
+        confirmed.append(p.z_d)
+        clock[0] += 1.0
+        return True
+
+    # At 0 s the scan point, at 1 s (not past the 1 s budget) one bisection probe, then only the answer.
+    assert (
+        nearest_feasible(DEFAULT.replace(z_d=0.30), "z_d", 0.236, 0.436, step=0.001, confirm=slow_confirm) is not None
+    )
+    assert len(confirmed) == 3
