@@ -66,22 +66,13 @@ def test_nearest_z0_above_the_reach_is_reachable_and_feasible(app: App) -> None:
 
 
 def test_nearest_delta_1_far_out_is_confirmed_by_the_pipeline(app: App) -> None:
-    # From δ₁ = 2.5 Hz the planner accepts 1.56 Hz and below, the pipeline only 0.93 Hz and below (the hops rise
-    # out of reach): fourteen failed confirmations come first. They take about 1 s, the app's search budget, so
-    # the app may say nothing on a loaded machine; the hint with time to spare must find the pipeline's value.
-    _set(app, "delta_1", 2.5)
+    # The search confirms ~20 candidates with the whole pipeline, limits included: seconds, more on a busy machine.
+    app.controls.sliders["delta_1"].value = 2.5
+    assert app.wait_idle(90.0)
     assert app.status.state.level == "infeasible"
-    assert app.view is not None
-    spec = app.controls.specs["delta_1"]
-    params = app.controls.get_params()
-    hint = nearest_hint(
-        params, "delta_1", spec.low, spec.high, spec.step, app.robot, app.preview_rate_hz, budget_s=60.0
-    )
-    match = re.fullmatch(r"δ₁ = ([0-9.]+) Hz", hint)
-    assert match is not None, hint
-    value = float(match[1])
-    assert 0.9 < value < 0.975  # below the first planner-feasible values the pipeline refuses
-    _set(app, "delta_1", value)
+    key, value = _nearest(app)
+    assert key == "delta_1"
+    _set(app, key, value)
     _assert_feasible(app)
 
 
@@ -131,6 +122,7 @@ def test_typing_into_the_derived_slider_changes_nothing_and_says_so(app: App, co
 
 def test_infeasible_design_greys_the_robot_and_tags_the_derived_values(app: App) -> None:
     assert app.scene.urdf.show_visual and not app.scene.urdf_stale.show_visual
+    _set(app, "delta_1", 0.845)  # the identified δ₁: z_d = 0.30 m has no bottom there
     _set(app, "z_d", 0.30)
     assert app.stale
     assert not app.scene.urdf.show_visual and app.scene.urdf_stale.show_visual
@@ -144,6 +136,7 @@ def test_infeasible_design_greys_the_robot_and_tags_the_derived_values(app: App)
 
 
 def test_map_marks_an_infeasible_current_design_where_it_is(app: App) -> None:
+    _set(app, "delta_1", 0.845)
     _set(app, "z_d", 0.30)
     data = app.feasibility.handle.data
     assert np.all(np.isnan(np.asarray(data[3])))  # no feasible current marker
@@ -172,7 +165,8 @@ def test_map_honours_the_robot_s_reach_at_x0_and_says_when_it_is_from_a_previous
 
 
 def test_all_warnings_are_listed_and_the_status_shows_the_first_two(app: App) -> None:
-    _set(app, "v_m", 0.05)  # the hips need 32 rad/s of their 7: a list of limit violations
+    z0 = app.controls.get_params().z0
+    _set(app, "z0", 0.40)  # the hips and knees beyond their speed limits: a list of limit violations
     assert app.view is not None
     warnings = app.view.warnings
     assert len(warnings) > 2
@@ -181,7 +175,7 @@ def test_all_warnings_are_listed_and_the_status_shows_the_first_two(app: App) ->
     assert content.startswith("**Status: Feasible with warnings**")
     assert f"- {warnings[0]}" in content and f"- {warnings[1]}" in content and warnings[2] not in content
     assert f"… and {len(warnings) - 2} more warning(s): open *All warnings* below" in content
-    _set(app, "v_m", 0.0)
+    _set(app, "z0", z0)
     assert app.status.all_warnings.content == (
         "No warnings." if not app.view.warnings else "\n".join(f"{k + 1}. {w}" for k, w in enumerate(app.view.warnings))
     )

@@ -27,12 +27,14 @@ def _until(condition: Callable[[], bool], timeout: float = 20.0) -> bool:
 
 
 def test_use_model_delta_1_puts_the_model_s_value_at_the_current_z0_into_the_slider(app: App) -> None:
+    app.controls.sliders["delta_1"].value = 0.9  # away from the model's value
+    assert app.wait_idle()
     params = app.controls.get_params()
     model = resonance_frequencies(app.robot, z0=params.z0, com_x=params.x0)  # independent of the app
     assert app.files.model.content == (
         f"Model δ₁ = {model.delta1:.3f} Hz, δ₂ = {model.delta2:.3f} Hz (feet clamped, z₀ = {params.z0:.3f} m)"
     )
-    assert abs(model.delta1 - params.delta_1) > 0.05  # the default's δ₁ (0.845 Hz) is not the model's
+    assert abs(model.delta1 - params.delta_1) > 0.05
     app.files.use_model.value = True  # the button's click
     assert app.wait_idle()
     assert app.controls.sliders["delta_1"].value == pytest.approx(round(model.delta1, 4))

@@ -8,6 +8,7 @@ the expected numbers come from the motion itself: the peak deflection, and the t
 from __future__ import annotations
 
 import dataclasses
+import json
 import re
 import shutil
 from collections.abc import Callable
@@ -18,7 +19,7 @@ import pytest
 
 import robot
 from app.cli import main
-from core import JointLimitExceeded, plan_hop, preset
+from core import HopParams, JointLimitExceeded, plan_hop
 from core.dynamics.rigid import DEFLECTION_WARNING, DynamicsCheck, check_dynamics
 from core.pipeline import design_hop
 from core.plan.planner import HopPlan
@@ -27,6 +28,10 @@ from core.refs.joint_refs import JointReferences, compute_joint_references
 
 ROOT = Path(__file__).resolve().parents[1]
 L_Y_KNOTS = ((1.55, 0.0), (1.65, 0.5), (1.75, 0.0))  # [s], [kg m²/s]: in hop 1's support; the trunk pitches
+#: One hop in place at δ₁ = 0.845 Hz with 1 s ramps (fixed here: the presets may change), L_y as designated.
+HOP = {"z0": 0.405, "z_d": 0.36, "v_m": 0.0, "T_f": 0.05, "delta_1": 0.845, "hops": 1, "t_startup": 1.0,
+       "t_landing": 1.0, "swing_height": 0.005}  # fmt: skip
+PITCHING = {**HOP, "L_y": [list(k) for k in L_Y_KNOTS], "L_y_mode": "given"}
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +42,7 @@ def biped() -> robot.Robot:
 @pytest.fixture(scope="module")
 def pitching(biped: robot.Robot) -> tuple[HopPlan, JointReferences, DynamicsCheck]:
     """One hop with a designated L_y: the true ZMP moves ±27 mm about the planned one (the sole centre)."""
-    plan = plan_hop(for_robot(preset("default").replace(hops=1, L_y=L_Y_KNOTS), biped))
+    plan = plan_hop(for_robot(HopParams.from_dict(PITCHING), biped))
     refs = compute_joint_references(plan, biped, 200.0)
     return plan, refs, check_dynamics(plan, refs, biped)
 
@@ -113,18 +118,20 @@ def test_check_lists_a_spring_beyond_its_limit_and_strict_refuses_it(
     robot_copy: Callable[[str, str], str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     description = robot_copy("max_deflection = 0.19984", "max_deflection = 0.01")  # 0.57°: the knees bend 0.96°
-    fast = ["--robot", description, "--set", "hops=1", "--rate", "200"]
+    design = tmp_path / "design.json"
+    design.write_text(json.dumps(HOP))
+    fast = ["--robot", description, "--params", str(design), "--rate", "200"]
     assert main(["check", *fast]) == 0
     out = capsys.readouterr().out
-    assert "feasible with 2 warning(s):" in out
-    assert "  - l_knee_pitch spring deflects 0.96°, beyond its allowed 0.57°" in out
-    assert "  - r_knee_pitch spring deflects 0.96°, beyond its allowed 0.57°" in out
+    # With the trunk held upright (L_y designed) the ankles deflect 4.16°, the knees 1.07°: all four beyond 0.57°.
+    for line in ("l_ankle_pitch spring deflects 4.16°", "l_knee_pitch spring deflects 1.07°"):
+        assert f"  - {line}, beyond its allowed 0.57°\n" in out, out
+    assert "exceeds limits: l_ankle_pitch deflection " in out
     out_dir = tmp_path / "out"
     assert main(["export", "--out", str(out_dir), *fast, "--strict"]) == 2
-    assert capsys.readouterr().err == (
-        "hop-designer export: l_knee_pitch spring deflects 0.96°, beyond its allowed 0.57° "
-        "(2 limit problem(s) in all; see `hop-designer check`)\n"
-    )
+    err = capsys.readouterr().err
+    assert err.startswith("hop-designer export: exceeds limits: l_ankle_pitch deflection ")
+    assert err.endswith(" (4 limit problem(s) in all; see `hop-designer check`)\n") and err.count("\n") == 1
     assert not out_dir.exists()
 
 
@@ -134,22 +141,26 @@ def test_check_lists_a_true_zmp_outside_the_sole_and_strict_refuses_it(
     # A 5 cm sole: the plan's ZMP (the centre) keeps its 10 mm margin, the true one swings 27 mm either way.
     description = robot_copy("x = [-0.085, 0.085]", "x = [-0.025, 0.025]")
     design = tmp_path / "design.json"
-    design.write_text('{"hops": 1, "L_y": [[1.55, 0.0], [1.65, 0.5], [1.75, 0.0]]}')
+    design.write_text(json.dumps(PITCHING))
     fast = ["--robot", description, "--params", str(design), "--rate", "200"]
     assert main(["check", *fast]) == 0
     out = capsys.readouterr().out
     assert "true dynamics: ZMP OUTSIDE the support polygon (margin min -0.0023 m)" in out
-    assert "feasible with 1 warning(s):\n  - the true ZMP leaves the support polygon by 0.0023 m at t = " in out
-    with pytest.raises(JointLimitExceeded, match=r"^the true ZMP leaves the support polygon by 0\.0023 m at t = "):
+    assert "\n  - the true ZMP leaves the support polygon by 0.0023 m at t = " in out
+    with pytest.raises(
+        JointLimitExceeded, match=r"^exceeds limits: the true ZMP leaves the support polygon by 0\.0023 m at t = "
+    ):
         design_hop(
-            for_robot(preset("default").replace(hops=1, L_y=L_Y_KNOTS), robot.load(description)),
+            HopParams.from_dict(PITCHING),
             robot.load(description),
             200.0,
             strict=True,
         )
     assert main(["export", "--out", str(tmp_path / "out"), *fast, "--strict"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("hop-designer export: the true ZMP leaves the support polygon by 0.0023 m at t = ")
+    assert err.startswith(
+        "hop-designer export: exceeds limits: the true ZMP leaves the support polygon by 0.0023 m at t = "
+    )
     assert err.endswith(" s (1 limit problem(s) in all; see `hop-designer check`)\n")
     assert not (tmp_path / "out").exists()
     assert biped.sole_x == (-0.085, 0.085)  # the bundled robot is untouched

@@ -13,10 +13,11 @@ import numpy as np
 import pytest
 
 import core.plan.feasibility
-from core import HopDesignerError, HopParams, plan_hop, preset
+from core import HopDesignerError, HopParams, plan_hop
 from core.plan.feasibility import feasibility_grid, is_feasible, nearest_feasible, step_decimals, within_reach
 
-DEFAULT = preset("default")  # z0 0.405 m, z_d 0.36 m, δ₁ 0.845 Hz, T_f derived
+# The former default design, fixed here (the presets may change): z0 0.405 m, z_d 0.36 m, δ₁ 0.845 Hz, T_f derived.
+DEFAULT = HopParams(z0=0.405, z_d=0.36, v_m=0.0, t_mx=0.5, T_f=0.05, delta_1=0.845, hops=3)
 Z_STAR = DEFAULT.g / (2.0 * math.pi * DEFAULT.delta_1) ** 2  # 0.348 m: z_d must lie above it
 REACH = (0.33, 0.42)  # [m], narrower than the grid below on both sides
 

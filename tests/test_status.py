@@ -16,7 +16,7 @@ import viser
 import robot
 from app.compute import DesignView, compute_view
 from app.status import Status, StatusState, fmt
-from core import preset
+from core import HopParams
 from core.plan.robot_presets import for_robot
 
 
@@ -37,7 +37,9 @@ def status(server: viser.ViserServer) -> Status:
 @pytest.fixture(scope="module")
 def view() -> DesignView:
     biped = robot.load("compliant_biped")
-    return compute_view(for_robot(preset("default").replace(hops=2), biped), biped, 100.0, final=True)
+    # A hop in place (X_zmp at the sole centre) at δ₁ = 0.845 Hz: g/ω² = 0.348 m.
+    params = HopParams(z0=0.405, z_d=0.36, v_m=0.0, t_mx=0.5, T_f=0.05, delta_1=0.845, hops=2)
+    return compute_view(for_robot(params, biped), biped, 100.0, final=True)
 
 
 class RecordingGui:
