@@ -284,7 +284,18 @@ def test_sweep_of_feasible_designs_meets_the_accuracy(
     """
     lo, hi = max(_Z_STAR + 0.002, z0 - 0.06), z0 - 0.01
     z_d = lo + depth * (hi - lo)
-    params = HopParams(z0=z0, z_d=z_d, v_m=v_m, t_mx=t_mx, swing_height=swing, hops=hops, t_rest=0.1)
+    params = HopParams(
+        z0=z0,
+        z_d=z_d,
+        v_m=v_m,
+        t_mx=t_mx,
+        swing_height=swing,
+        hops=hops,
+        t_rest=0.1,
+        t_startup=1.0,
+        t_landing=1.0,
+        L_y_mode="given",  # L_y = 0 with the 1 s ramps: the ranges above were scanned for these
+    )
     try:
         plan = plan_hop(for_robot(params, biped))
     except InfeasibleHop:
