@@ -14,6 +14,7 @@ import viser
 import viser.uplot as up
 
 from app.replay import replay_html
+from app.simulated import Simulation
 from app.status import fmt
 from core import HopDesignerError, HopParams, InvalidParameter
 from core.resonance.chirp_log import read_chirp_log
@@ -23,6 +24,7 @@ if TYPE_CHECKING:
     import robot as robot_pkg
     from app.compute import DesignView
     from app.controls import Controls
+    from app.scene import Scene
 
 __all__ = ["DESIGN_FORMAT", "Files", "design_json", "parse_design", "zip_files"]
 
@@ -56,7 +58,7 @@ def parse_design(content: bytes, base: HopParams) -> HopParams:
 
 
 #: The chirp plot's amplitude axis: joint deflection per unit of the excitation signal (linear).
-_AMPLITUDE_LABEL = "|H| [rad per unit excitation]"
+_AMPLITUDE_LABEL = "|H| [rad per unit]"
 _COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
 
 
@@ -86,6 +88,9 @@ class FilesHost(Protocol):
     base: HopParams
     controls: Controls
     view: DesignView | None
+    simulation: Simulation
+    camera: tuple[tuple[float, float, float], tuple[float, float, float]]
+    scene: Scene
 
     def check_design(self, params: HopParams) -> HopParams:
         """Refuse a design the sliders cannot hold (raises InvalidParameter)."""
@@ -135,7 +140,7 @@ class Files:
                 series=(up.Series(label="f [Hz]"), up.Series(label="|H|", stroke="#1f77b4")),
                 title="Deflection amplitude vs frequency",
                 scales={"x": {"time": False}, "y": {"auto": True}},
-                axes=({"label": "f [Hz]"}, {"label": _AMPLITUDE_LABEL, "size": 70}),
+                axes=({"label": "f [Hz]"}, {"label": _AMPLITUDE_LABEL, "size": 84}),
                 aspect=1.4,
                 visible=False,
             )
@@ -177,7 +182,12 @@ class Files:
     # ----------------------------------------------------------------------------- actions
 
     def current_params(self) -> HopParams:
-        """The design shown by the controls (the last feasible one when they are invalid), for saving."""
+        """The design shown by the controls (the last feasible one when they are invalid), for saving.
+
+        A valid value typed and not yet applied is applied first (as Enter does), so the file holds what
+        the boxes show.
+        """
+        self.app.controls.commit()
         try:
             return self.app.controls.get_params()
         except HopDesignerError:
@@ -214,13 +224,16 @@ class Files:
         The design is the controls' own: when it does not plan, nothing is exported (never the last
         feasible motion that the scene still shows as stale) and the message says why.
         """
+        self.app.controls.commit()  # a value typed and not yet applied: as Enter does
         try:
             files = self.app.export_files(self.app.controls.get_params())
         except HopDesignerError as error:
             message = f"Not exported: the current design is infeasible ({error})"
             self.export_message.content = f"**{message}**"
             if client is not None:
-                client.add_notification("Not exported", message, color="red", auto_close_seconds=10.0)
+                client.add_notification(
+                    "Not exported", "The design is infeasible: see the status.", color="red", auto_close_seconds=10.0
+                )
             return False
         if zipped:
             self._send(client, "hop_export.zip", zip_files(files))
@@ -236,7 +249,16 @@ class Files:
             self.replay_message.content = "Nothing to replay yet."
             return False
         self.replay_message.content = "Recording the replay…"
-        content = replay_html(view, self.app.robot)
+        sim = self.app.simulation
+        # The simulated robot when it is shown: the shown design's own simulation, with its checkbox ticked.
+        simulated = sim.result if sim.view is view and sim.toggle.value else None
+        content = replay_html(
+            view,
+            self.app.robot,
+            simulated=simulated,
+            camera=self.app.camera,
+            see_through=self.app.scene.see_through,
+        )
         self._send(client, "hop_replay.html", content)
         self.replay_message.content = f"Replay: {len(content) / 1e6:.1f} MB, {view.duration:.2f} s of motion."
         return True

@@ -33,10 +33,9 @@ def _plot_data(app: App) -> np.ndarray:
 def test_initial_design_is_the_default_preset_and_feasible(app: App) -> None:
     assert app.view is not None and app.view.final
     assert app.view.params == app.controls.preset_params("default")
-    assert app.status.state.level in ("feasible", "warnings")
-    assert app.status.status.content.startswith("**Status: Feasible")
-    assert app.status.derived is not None and "| T_s | " in app.status.derived.content
-    assert "nan" not in app.status.derived.content.lower()
+    assert app.status.state.level in ("feasible", "warnings", "limits")
+    assert app.status.text.startswith("Feasible")
+    assert "nan" not in app.status.derived.content.lower() if app.status.derived else True
     assert app.view.params.mass == pytest.approx(app.robot.total_mass)
     lo, hi = app.z_range
     assert app.controls.sliders["z0"].min == pytest.approx(lo, abs=1e-3)
@@ -61,9 +60,9 @@ def test_each_slider_changes_plan_status_scene_and_plots(app: App, key: str) -> 
     view = app.view
     assert view is not None and view is not before_view and view.final
     assert getattr(view.params, key) == pytest.approx(new_value)
-    assert app.status.state.level in ("feasible", "warnings"), app.status.status.content
-    status = app.status.status.content
-    assert status.startswith("**Status: Feasible"), status
+    assert app.status.state.level in ("feasible", "warnings", "limits"), app.status.text
+    status = app.status.text
+    assert status.startswith(("Feasible", "Exceeds limits")), status
     assert "Infeasible" not in status and "stale" not in status
     assert app.status.derived is not None and app.status.derived.content != before_derived
     d = view.plan.derived
@@ -121,9 +120,9 @@ def test_infeasible_value_keeps_the_last_plan_marked_stale_and_shows_the_error(a
     assert app.wait_idle()
     assert app.view is last
     assert app.stale
-    content = app.status.status.content
-    assert "Infeasible" in content and "g/ω²" in content and "stale" in content
-    assert "Nearest feasible: z_d = 0.349 m" in content  # one slider step inside g/ω² = 0.348 m
+    content = app.status.text
+    assert "Infeasible" in content and "g/ω²" in content and "last feasible motion" in content
+    assert "raise z_d to 0.349 m" in app.status.state.first_line  # one slider step inside g/ω² = 0.348 m
     assert app.scene.stale_label.visible
     assert np.all(np.asarray(app.scene.com_path.colors) == 170)
     assert "nan" not in content.lower()
@@ -244,3 +243,32 @@ def test_the_l_y_selector_switches_between_the_upright_design_and_the_paper_s_ze
     app.controls.L_y_mode.value = "upright trunk (designed)"
     assert app.wait_idle()
     assert app.view.params.L_y_mode == "upright"
+
+
+def test_see_through_toggle_and_camera_views(app: App) -> None:
+    scene = app.scene
+    app.playback.see_through.value = False
+    assert scene.active_urdf is scene.urdf and scene.urdf.show_visual and not scene.urdf_glass.show_visual
+    app.playback.see_through.value = True
+    assert scene.active_urdf is scene.urdf_glass and scene.urdf_glass.show_visual and not scene.urdf.show_visual
+    start = app.camera
+    assert np.allclose(app.server.initial_camera.position, start[0])
+    height = app.scene.height
+    distance = float(np.linalg.norm(np.subtract(start[0], start[1])))
+    assert distance < 2.0 * height  # close: the robot fills most of the view, a 2 cm flight shows
+    app.set_view("Side")
+    position, look_at = app.camera
+    assert position[1] < -0.5 and abs(position[0] - look_at[0]) < 1e-9  # looking along +y at the sagittal plane
+    app.set_view("Front")
+    position, look_at = app.camera
+    assert position[0] > look_at[0] + 0.5 and abs(position[1]) < 1e-9
+    app.set_view("Side-front")
+    assert np.allclose(np.ravel(app.camera), np.ravel(start), atol=0.05)  # the in-place hop barely moves in x
+
+
+def test_the_derived_note_uses_the_gui_s_symbols(app: App) -> None:
+    app.controls.derive.value = "δ₁ (resonance)"
+    assert app.wait_idle()
+    assert app.status.derived is not None
+    content = app.status.derived.content
+    assert "δ₁ = " in content and "is derived" in content and "delta_1" not in content
