@@ -1,6 +1,6 @@
 # mypy: disable-error-code="misc"
 # (viser declares GUI handles' value setter apart from the getter; mypy reads `handle.value = x` as read-only.)
-"""Headless tests of the controls a user reaches for after the sliders: "Use model δ₁", the hops slider, playback
+"""Headless tests of the controls a user reaches for after the sliders: the hops slider, playback
 looping and stopping at the end. (A chirp log uploaded through the GUI's button: test_browser_app.py, since viser
 takes uploads only from a client.)
 """
@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 
 from app.server import App
-from core.resonance.model import resonance_frequencies
 
 
 def _until(condition: Callable[[], bool], timeout: float = 20.0) -> bool:
@@ -24,32 +23,6 @@ def _until(condition: Callable[[], bool], timeout: float = 20.0) -> bool:
             return False
         time.sleep(0.01)
     return True
-
-
-def test_use_model_delta_1_puts_the_model_s_value_at_the_current_z0_into_the_slider(app: App) -> None:
-    app.controls.sliders["delta_1"].value = 0.9  # away from the model's value
-    assert app.wait_idle()
-    params = app.controls.get_params()
-    model = resonance_frequencies(app.robot, z0=params.z0, com_x=params.x0)  # independent of the app
-    assert app.files.model.content == (
-        f"Model δ₁ = {model.delta1:.3f} Hz, δ₂ = {model.delta2:.3f} Hz (feet clamped, z₀ = {params.z0:.3f} m)"
-    )
-    assert abs(model.delta1 - params.delta_1) > 0.05
-    app.files.use_model.value = True  # the button's click
-    assert app.wait_idle()
-    assert app.controls.sliders["delta_1"].value == pytest.approx(round(model.delta1, 4))
-    assert app.controls.get_params() == params.replace(delta_1=round(model.delta1, 4))
-    assert app.view is not None and (app.stale or app.view.params.delta_1 == pytest.approx(round(model.delta1, 4)))
-
-
-def test_use_model_delta_1_while_delta_1_is_derived_makes_t_f_derived(app: App) -> None:
-    app.controls.derive.value = "δ₁ (resonance)"
-    assert app.wait_idle() and app.controls.derive_key == "delta_1"
-    app.files.use_model.value = True
-    assert app.wait_idle()
-    params = app.controls.get_params()
-    assert params.derive == "T_f" and app.controls.derive_key == "T_f"
-    assert params.delta_1 == pytest.approx(round(float(app.files.model_delta1 or 0.0), 4))
 
 
 @pytest.mark.parametrize("hops", [1, 5])

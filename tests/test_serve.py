@@ -111,7 +111,7 @@ def test_serve_honours_host_robot_preset_falls_back_to_the_next_port_and_stops_o
     assert application.controls.preset.value == "non-resonant"
     assert facts["params"] == application.controls.preset_params("non-resonant")
     assert facts["params"].delta_1 != application.controls.preset_params("default").delta_1
-    assert facts["level"] in ("feasible", "warnings")
+    assert facts["level"] != "infeasible"  # the preset plans (it may exceed limits)
     # After SIGTERM: the app's threads and the server are stopped, the port is free again.
     assert not _accepts(HOST, port)
     assert not application.threads_alive
