@@ -210,7 +210,8 @@ def design_hop(
         robot: The robot.
         rate_hz: Reference rate [Hz].
         method: Integration method of :func:`core.refs.joint_refs.compute_joint_references`.
-        strict: Refuse joint limit violations and springs beyond their allowed deflection.
+        strict: Refuse joint limit violations, springs beyond their allowed deflection and a true ZMP
+            outside the support polygon.
 
     Raises:
         InfeasibleHop: The planner's conditions fail (including a designated L_y that is not 0 at rest
@@ -240,9 +241,11 @@ def design_hop(
     report = format_report(plan, refs, dyn, warnings, worst, clearances, trunk)
     verdict = verdict_of(warnings, worst)
     design = Design(params, plan, refs, dyn, warnings, report, verdict, worst, clearances, trunk, params.L_y_mode, am)
-    if strict and worst is not None:
-        problems = [str(v) for v in refs.limit_violations] + [w for w in dyn.warnings if "beyond its" in w]
+    outside = [w for w in dyn.warnings if w.startswith("the true ZMP leaves")]  # the robot would tip over
+    if strict and (worst is not None or outside):
+        problems = [str(v) for v in refs.limit_violations] + [w for w in dyn.warnings if "beyond its" in w] + outside
         raise JointLimitExceeded(
-            f"exceeds limits: {worst} ({max(len(problems), 1)} limit problem(s) in all; see `hop-designer check`)"
+            f"exceeds limits: {worst if worst is not None else outside[0]} ({max(len(problems), 1)} limit problem(s) "
+            "in all; see `hop-designer check`)"
         )
     return design

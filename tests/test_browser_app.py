@@ -124,8 +124,9 @@ def test_the_derived_slider_s_number_box_changes_nothing_and_says_so(app: App, p
     thumb = page.locator(f'[id="{_slider_id(page, "T_f [s]")}"] [role="slider"]')
     before = float(thumb.get_attribute("aria-valuenow"))
     view = app.view
-    if box.is_disabled() or box.get_attribute("readonly") is not None:
-        return  # the browser refuses the typing itself
+    # viser 1.1 leaves the number box beside a disabled slider editable (README): typing must be refused by the
+    # app. Should a later viser disable the box, this fails and the test must be rewritten for that case.
+    assert not box.is_disabled() and box.get_attribute("readonly") is None
     box.fill("0.1")
     box.press("Enter")
     _wait_text(page, "T_f = 0.1 s is derived")
@@ -209,6 +210,35 @@ def test_download_export_and_design_then_upload_a_design(app: App, page: Any, tm
     page.locator(f'[id="file_upload_{button_id}"]').set_input_files(str(bad))
     _wait_text(page, "Not loaded: bad.json")
     assert app.controls.get_params().v_m == pytest.approx(0.01)
+
+
+def test_upload_a_chirp_log_then_use_the_identified_and_the_model_delta_1(app: App, page: Any) -> None:
+    from core.resonance.chirp_log import read_chirp_log
+    from core.resonance.identify import identify_resonance
+
+    log = ROOT / "static" / "example_chirp_log.csv"
+    expected = identify_resonance(read_chirp_log(log)).delta1.frequency
+    page.get_by_role("tab", name="Files").click()
+    button_id = page.get_by_role("button", name="Identify δ₁ from a chirp log").get_attribute("id")
+    page.locator(f'[id="file_upload_{button_id}"]').set_input_files(str(log))
+    _wait_text(page, f"Identified δ₁ = {expected:.4f} ± ", timeout_ms=30_000)
+    page.get_by_role("button", name="Use identified δ₁").click()
+    delta_1 = page.locator(f'[id="{_slider_id(page, "δ₁ [Hz]")}"] [role="slider"]')
+    page.wait_for_function(
+        "([e, v]) => Math.abs(Number(e.getAttribute('aria-valuenow')) - v) < 1e-9",
+        arg=[delta_1.element_handle(), round(expected, 4)],
+        timeout=10_000,
+    )
+    assert app.wait_idle() and app.controls.get_params().delta_1 == pytest.approx(round(expected, 4))
+    model = app.files.model_delta1
+    assert model is not None and abs(model - expected) > 1e-3
+    page.get_by_role("button", name="Use model δ₁").click()
+    page.wait_for_function(
+        "([e, v]) => Math.abs(Number(e.getAttribute('aria-valuenow')) - v) < 1e-9",
+        arg=[delta_1.element_handle(), round(model, 4)],
+        timeout=10_000,
+    )
+    assert app.wait_idle() and app.controls.get_params().delta_1 == pytest.approx(round(model, 4))
 
 
 def test_downloaded_html_replay_renders_offline_from_file(app: App, page: Any, tmp_path: Path) -> None:

@@ -10,7 +10,6 @@ not part of it unless that extra check includes them.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable, Sequence
 
@@ -77,8 +76,24 @@ def feasibility_grid(
 
 
 def step_decimals(step: float) -> int:
-    """Decimals that show a multiple of ``step`` exactly (0.001 → 3, 0.01 → 2, 0.5 → 1)."""
-    return max(0, math.ceil(-math.log10(step) - 1e-9)) if step < 1 else 0
+    """Decimals that show a multiple of ``step`` exactly (0.001 → 3, 0.01 → 2, 0.5 → 1, 0.25 → 2)."""
+    return next((d for d in range(16) if abs(round(step, d) - step) <= 1e-9 * step), 16)
+
+
+def _bisect(full: Callable[[float], bool], inside: float, outside: float, tolerance: float) -> tuple[float, float]:
+    """Narrow (feasible ``inside``, infeasible ``outside``) down to ``tolerance`` apart."""
+    while abs(outside - inside) > tolerance:
+        mid = 0.5 * (inside + outside)
+        if full(mid):
+            inside = mid
+        else:
+            outside = mid
+    return inside, outside
+
+
+def _on_lattice(value: float, step: float, digits: int) -> float:
+    """The multiple of ``step`` nearest to ``value``, rounded to the step's decimals."""
+    return round(round(value / step) * step, digits)
 
 
 def nearest_feasible(
@@ -145,22 +160,13 @@ def nearest_feasible(
     best = next((candidates[i] for i in probes if full(candidates[i])), None)
     if best is None:
         return None
-    inside, outside = best, min(max(current, lo), hi)
-    first: list[float] = []
-    if full(outside):
-        inside = outside  # the current value clipped to the range is feasible
-        first.append(round(outside, digits))
-    else:
-        while abs(outside - inside) > 0.5 * step:
-            mid = 0.5 * (inside + outside)
-            if full(mid):
-                inside = mid
-            else:
-                outside = mid
-    direction = 1.0 if best >= inside else -1.0  # from the boundary into the feasible side
-    start = round(inside + direction * step, digits)
+    outside = min(max(current, lo), hi)
+    first = [round(outside, digits)] if full(outside) else []  # the current value clipped to the range
+    inside, outside = (outside, outside) if first else _bisect(full, best, outside, 0.5 * step)
+    direction = 1.0 if inside > outside else -1.0  # from the boundary into the feasible side (towards inside)
+    start = _on_lattice(inside + direction * step, step, digits)  # at least half a step inside the boundary
     lattice = first + [round(start + direction * k * step, digits) for k in range(6)]
-    lattice.append(round(best, digits))
+    lattice.append(_on_lattice(best, step, digits))
     for value in lattice:
         if full(value, search=False):
             return value
