@@ -127,6 +127,8 @@ except ConnectionClosed as closed:
 
 def test_an_oversized_message_is_refused_without_growing_memory(guarded_app: App) -> None:
     app = guarded_app
+    # The app's own work (the design's fixes, its MuJoCo simulation) done first: only the message may grow the peak.
+    assert app.wait_idle(20.0) and app.simulation.wait_idle(60.0)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # [kB]
     url = f"ws://127.0.0.1:{app.server.get_port()}"
     done = subprocess.run([sys.executable, "-c", _BIG_CLIENT, url], capture_output=True, text=True, timeout=60)
