@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import json
 import os
-import statistics
 import threading
 import time
 from collections.abc import Iterator
@@ -142,15 +141,13 @@ def test_the_derived_slider_s_number_box_changes_nothing_and_says_so(app: App, p
     assert float(box.input_value()) == pytest.approx(float(shown), abs=1e-3), box.input_value()
 
 
-def test_browser_latency_of_a_z_d_change(app: App, page: Any) -> None:
-    """Enter in the number box to the new derived value on screen, median of 8 changes [ms] (the bench runs 50)."""
-    latencies = []
-    for value in ("0.361", "0.366", "0.371", "0.362", "0.367", "0.373", "0.363", "0.368"):
+def test_each_committed_z_d_shows_in_the_derived_values(app: App, page: Any) -> None:
+    """Enter in the number box puts each new value into the derived values on screen (timings: bench/)."""
+    for value in ("0.361", "0.366", "0.371", "0.362"):
         assert app.wait_idle()
-        latencies.append(commit_latency(page, "z_d [m]", value, f"{value} m"))
-    median = statistics.median(latencies)
-    print(f"\nbrowser latency: median {median:.0f} ms, max {max(latencies):.0f} ms over {len(latencies)} changes")
-    assert median < 1000.0
+        latency = commit_latency(page, "z_d [m]", value, f"{value} m")  # raises when the value never shows
+        assert app.wait_idle() and app.view is not None and app.view.params.z_d == pytest.approx(float(value))
+        print(f"z_d = {value} m on the page {latency:.0f} ms after Enter")
 
 
 def test_play_and_scrub(app: App, page: Any) -> None:
@@ -292,7 +289,9 @@ def _plots_time(page: Any) -> str:
 def test_one_clock_for_the_3d_label_the_panel_and_the_plots(app: App, page: Any) -> None:
     """The panel and the charts' marker line read in the page; the 3D label is WebGL text, read from its handle."""
     page.get_by_role("tab", name="Design").click()
-    for t in ("1.20", "2.35", "3.10"):  # scrubbing, then paused at each
+    assert app.view is not None
+    times = [f"{share * app.view.duration:.2f}" for share in (0.3, 0.6, 0.9)]  # within any design's motion
+    for t in times:  # scrubbing, then paused at each
         _set_number(page, "Time [s]", t)
         _wait_text(page, f"at t = {t} s")
         time.sleep(0.3)
@@ -305,5 +304,5 @@ def test_one_clock_for_the_3d_label_the_panel_and_the_plots(app: App, page: Any)
     page.get_by_role("button", name="Play").wait_for(timeout=5_000)
     time.sleep(0.5)
     t = _panel_time(page)
-    assert t != "3.10"  # it played (and may have looped)
+    assert t != times[-1]  # it played (and may have looped)
     assert _plots_time(page) == t and app.scene.phase_label.text.endswith(f"· t = {t} s")

@@ -184,18 +184,21 @@ def test_no_change_is_dropped_after_reset_preset_and_load(
     app: App, page: Any, recorder: Recorder, tmp_path: Path
 ) -> None:
     settle(app)
-    type_into(page, LABELS["v_m"], "0.05")
+    preset_v_m = f"{app.controls.preset_params(app.controls.preset.value).v_m:g}"  # what a reset puts back
+    other = "0" if preset_v_m != "0" else "0.05"
+    type_into(page, LABELS["v_m"], other)
     settle(app)
-    assert_agree(app, page, "v_m", "0.05")
-    for _ in range(2):  # reset puts v_m back to 0; the next value typed is applied, every time
+    assert_agree(app, page, "v_m", other)
+    for _ in range(2):  # reset puts v_m back to the preset's; the next value typed is applied, every time
         page.get_by_role("button", name="Reset to preset").click()
         settle(app)
-        assert app.controls.get_params().v_m == 0.0 and number_box(page, LABELS["v_m"]).input_value() == "0"
+        assert app.controls.get_params().v_m == float(preset_v_m)
+        assert number_box(page, LABELS["v_m"]).input_value() == preset_v_m
         recorder.take()
-        type_into(page, LABELS["v_m"], "0.05")
+        type_into(page, LABELS["v_m"], other)
         settle(app)
-        assert recorder.take() == [("v_m", 0.05)]
-        assert_agree(app, page, "v_m", "0.05")
+        assert recorder.take() == [("v_m", float(other))]
+        assert_agree(app, page, "v_m", other)
     page.get_by_role("button", name="Reset to preset").click()
     choose(page, "Preset", "paper")
     settle(app)
@@ -250,6 +253,7 @@ def _layout(page: Any) -> tuple[float, float]:
 
 def test_status_first_line_names_verdict_reason_and_fix_and_the_layout_stays(app: App, page: Any) -> None:
     settle(app)
+    type_into(page, LABELS["delta_1"], "0.845")  # the identified δ₁, in place: z_d = 0.30 m has no bottom there
     type_into(page, LABELS["v_m"], "0")
     type_into(page, LABELS["z_d"], "0.36")
     settle(app)

@@ -53,9 +53,10 @@ def test_simulating_the_export_is_simulating_the_design(
 ) -> None:
     """The export's refs.csv and its motor columns in plan.csv carry everything the simulation needs."""
     assert main(["export", "--preset", "default", "--out", str(tmp_path / "refs")]) == 0
-    assert main(["simulate", "--refs", str(tmp_path / "refs"), "--motor", kind, "--out", str(tmp_path)]) == 0
+    # The results into a folder of their own: a folder is swapped in whole, so one holding the export is refused.
+    assert main(["simulate", "--refs", str(tmp_path / "refs"), "--motor", kind, "--out", str(tmp_path / "sim")]) == 0
     capsys.readouterr()
-    meta = json.loads((tmp_path / "sim.json").read_text())
+    meta = json.loads((tmp_path / "sim" / "sim.json").read_text())
     expected = json.loads(json.dumps(_simulated(kind).summary.to_dict()))
     assert meta["summary"] == expected  # bit for bit: the export holds the design's references exactly
 

@@ -51,7 +51,7 @@ def test_above_the_upper_position_limit_is_one_stretch_with_its_worst_sample(bip
     j = biped.joint_names.index("l_knee_pitch")
     upper = float(biped.upper[j])
     q[3:6, j] = upper + np.array([0.01, 0.03, 0.02])
-    (found,) = find_limit_violations(biped, t, q, v)
+    (found,) = _positions(find_limit_violations(biped, t, q, v))
     assert found == LimitViolation(
         joint="l_knee_pitch", time=t[4], value=upper + 0.03, limit=upper, kind="position", start=t[3], end=t[5]
     )
@@ -66,7 +66,7 @@ def test_below_the_lower_position_limit_names_the_lower_limit(biped: robot.Robot
     j = biped.joint_names.index("r_hip_pitch")
     lower = float(biped.lower[j])
     q[7, j] = lower - 0.2
-    (found,) = find_limit_violations(biped, t, q, v)
+    (found,) = _positions(find_limit_violations(biped, t, q, v))
     assert (found.joint, found.kind, found.limit, found.value) == ("r_hip_pitch", "position", lower, lower - 0.2)
     assert found.time == found.start == found.end == t[7]
 
@@ -89,17 +89,37 @@ def test_separate_stretches_and_joints_are_reported_apart_in_time_order(biped: r
     q[5, hip] = biped.lower[hip] - 0.1
     v[5, hip] = 2.0 * biped.velocity_limit[hip]
     found = find_limit_violations(biped, t, q, v)
-    assert [(f.joint, f.kind, f.start, f.end) for f in found] == [
+    assert [(f.joint, f.kind, f.start, f.end) for f in _positions(found)] == [
         ("l_knee_pitch", "position", t[1], t[2]),
         ("l_hip_pitch", "position", t[5], t[5]),
-        ("l_hip_pitch", "velocity", t[5], t[5]),
         ("l_knee_pitch", "position", t[8], t[8]),
     ]
+    hip_speed = [f for f in found if f.joint == "l_hip_pitch" and f.kind == "velocity"]
+    assert [(f.start, f.end) for f in hip_speed] == [(t[4], t[6])]  # the sampled 2× and the steps into and out of it
+
+
+def _positions(found: tuple[LimitViolation, ...]) -> list[LimitViolation]:
+    """The position violations (a synthetic jump to a limit also breaks the speed limit between the samples)."""
+    return [f for f in found if f.kind == "position"]
+
+
+def _speeds_by_loop(t: np.ndarray, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Per sample and joint, the fastest of the sampled velocity and the mean velocities of the steps beside it."""
+    out = v.copy()
+    for k in range(len(t)):
+        for j in range(q.shape[1]):
+            for a, b in ((k - 1, k), (k, k + 1)):
+                if 0 <= a and b < len(t):
+                    step = (q[b, j] - q[a, j]) / (t[b] - t[a])
+                    if abs(step) > abs(out[k, j]):
+                        out[k, j] = step
+    return out
 
 
 def _by_loop(biped: robot.Robot, t: np.ndarray, q: np.ndarray, v: np.ndarray) -> set[tuple[str, str, float, float]]:
     """(joint, kind, start, end) of every stretch beyond a limit, sample by sample."""
     out = set()
+    v = _speeds_by_loop(t, q, v)
     for j, name in enumerate(biped.joint_names):
         for kind, beyond in (
             ("position", [q[k, j] > biped.upper[j] + 1e-9 or q[k, j] < biped.lower[j] - 1e-9 for k in range(len(t))]),
@@ -137,7 +157,7 @@ def test_property_every_stretch_beyond_a_limit_is_found_as_a_plain_loop_finds_it
     for f in found:  # the worst sample of its stretch, and the limit it breaks
         j = biped.joint_names.index(f.joint)
         inside = (t >= f.start) & (t <= f.end)
-        values = q[inside, j] if f.kind == "position" else v[inside, j]
+        values = q[inside, j] if f.kind == "position" else _speeds_by_loop(t, q, v)[inside, j]
         bound = (upper[j], lower[j]) if f.kind == "position" else (speed[j], -speed[j])
         excess = np.maximum(values - bound[0], bound[1] - values)
         assert f.value == values[np.argmax(excess)]
