@@ -17,8 +17,9 @@ from dataclasses import dataclass
 
 __all__ = ["COMMIT_AFTER_S", "Debouncer", "Draft", "judge"]
 
-#: Pause in typing after which a valid draft is applied [s] (people type a key every 0.1-0.3 s).
-COMMIT_AFTER_S = 0.6
+#: Pause in typing after which a valid draft is applied [s]. People type a key every 0.1-0.3 s, but the browser
+#: sends only keys that change the parsed number ("0.00" of "0.002" is one 0), so a few keys can pass unseen.
+COMMIT_AFTER_S = 1.0
 
 
 @dataclass(frozen=True)

@@ -92,7 +92,6 @@ class App:
         tabs = server.gui.add_tab_group()
         with tabs.add_tab("Design", viser.Icon.ADJUSTMENTS):
             self.status = Status(server.gui, on_fix=self.apply_fix)
-            self.simulation = Simulation(server.gui, self.robot, self._lock, server.flush)
             self.controls = Controls(
                 server.gui,
                 self.base,
@@ -109,6 +108,8 @@ class App:
                 on_see_through=self.set_see_through,
             )
             self.status.add_derived_panel(server.gui)
+            # Last in the tab: its summary line changes length, and nothing below it may move.
+            self.simulation = Simulation(server.gui, self.robot, self._lock, server.flush)
         with tabs.add_tab("Plots", viser.Icon.CHART_LINE):
             self.plots = Plots(server.gui)
             self.simulation.add_plots(self.plots)

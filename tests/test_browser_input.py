@@ -113,7 +113,7 @@ def assert_agree(app: App, page: Any, key: str, typed: str) -> None:
 def choose(page: Any, label: str, option: str) -> None:
     """Pick ``option`` in the dropdown ``label`` as a person does (click, then click the option)."""
     page.locator(f'[id="{slider_id(page, label)}"]').click()
-    page.get_by_role("option", name=option).click()
+    page.get_by_role("option", name=option, exact=True).click()
 
 
 def test_each_box_typed_key_by_key_applies_only_what_was_committed(app: App, page: Any, recorder: Recorder) -> None:
