@@ -42,9 +42,11 @@ def _design(preset: str = "default") -> Design:
     return design_hop(design_params(r, preset), r)
 
 
-#: A hop in place at the identified δ₁ = 0.845 Hz, 5 mm swing (the `default` preset before issue 10): its bounces
-#: after the touch-downs are the same at both steps of the step-halving test, so every figure can be compared.
-IN_PLACE = ("z0=0.405", "z_d=0.36", "v_m=0", "delta_1=0.845", "hops=3", "swing_height=0.005")
+#: A hop in place at the identified δ₁ = 0.845 Hz, 5 mm swing, 35 mm down to z_d: it lands without bouncing, so
+#: every figure of the step-halving test is a smooth function of the motion. (From 45 mm down, z_d = 0.36, each
+#: touch-down is followed by a 0.1-mm bounce whose lift-off hangs on micro-newtons: CoM departure and drift then
+#: change by 2.4 % and 2.9 % from 0.5 to 0.25 ms, and by 0.3 % from 0.25 to 0.125 ms.)
+IN_PLACE = ("z0=0.405", "z_d=0.37", "v_m=0", "delta_1=0.845", "hops=3", "swing_height=0.005")
 
 
 @cache
@@ -260,29 +262,39 @@ def test_stiff_springs_follow_the_plan() -> None:
 
 
 def test_halving_the_time_step_changes_no_summary_figure_by_more_than_2_percent() -> None:
-    """0.5 ms against 0.25 ms: 2 % of each figure, or an absolute floor where the figure itself is small.
+    """0.5 ms against 0.25 ms on the in-place hop (:data:`IN_PLACE`): every figure within 2 % of itself.
 
-    Measured on the in-place hop (:data:`IN_PLACE`, main after issue 10): the same 5 flights (3 planned, 2
-    bounces), peak deflection 1.4 %, peak energy 0.2 %, peak ground force 2.5 %, CoM departure 2.4 % of about
-    1 cm, final CoM 0.3 mm, slip 5 % of a fraction of a millimetre, clearance 1.4 % (the bounces' 0.1 mm:
-    2e-5 m): the floors are 0.5 mrad, 1 mm (0.1 mm for the clearance) and 15 N.
+    Measured (main after issue 10): peak deflection 0.9 %, energy 0.3 %, ground forces 0.5 % (5 ms means,
+    :mod:`core.dynamics.sim_summary`), clearance 1.9 %, CoM departure 0.4 %, final CoM 0.4 %, event times
+    0.25 ms. Three figures are not compared relative to themselves, each for its reason:
+
+    * instants (lift-offs, touch-downs, the time of the largest departure) are measured from an arbitrary
+      origin, so they are held to 2 % of the scale that matters, the shortest simulated flight (~40 ms → 0.8 ms);
+    * the final CoM's y is 0 up to rounding (the motion is sagittal and symmetric): floor 1 µm;
+    * slip: no sole slides (friction 1.0, |f_x/f_z| < 0.05); what it measures is the soft contact's creep under
+      load, about 0.3 mm, whose 5 % step dependence is 20 µm: floor 0.05 mm, far below a slip that matters.
     """
     d, r = _in_place(), _robot()
     coarse, fine = (simulate_design(d, r, "link", timestep=dt).summary for dt in (0.0005, 0.00025))
-    assert len(coarse.flights) == len(fine.flights)
+    assert len(coarse.flights) == len(fine.flights) == len(coarse.planned_flights)  # no bounce
+    shortest = min(b - a for a, b in fine.flights)
     figures = {  # name: (coarse, fine, absolute floor)
-        "peak deflection [rad]": (coarse.peak_deflection, fine.peak_deflection, 5e-4),
+        "peak deflection [rad]": (coarse.peak_deflection, fine.peak_deflection, 0.0),
         "peak energy [J]": (coarse.peak_energy, fine.peak_energy, 0.0),
-        "peak ground force [N]": (coarse.peak_grf, fine.peak_grf, 15.0),
-        "touch-down forces [N]": (coarse.touchdown_forces, fine.touchdown_forces, 15.0),
-        "clearance [m]": (coarse.clearance, fine.clearance, 1e-4),
-        "flight times [s]": (coarse.flights, fine.flights, 0.0),
-        "CoM departure [m]": (coarse.com_departure, fine.com_departure, 1e-3),
-        "final CoM [m]": (coarse.final_com, fine.final_com, 1e-3),
-        "slip [m]": (coarse.slip, fine.slip, 1e-3),
+        "peak ground force [N]": (coarse.peak_grf, fine.peak_grf, 0.0),
+        "touch-down forces [N]": (coarse.touchdown_forces, fine.touchdown_forces, 0.0),
+        "clearance [m]": (coarse.clearance, fine.clearance, 0.0),
+        "CoM departure [m]": (coarse.com_departure, fine.com_departure, 0.0),
+        "final CoM x, z [m]": (coarse.final_com[0::2], fine.final_com[0::2], 0.0),
+        "drift [m]": (coarse.drift, fine.drift, 0.0),
+        "final CoM y [m]": (coarse.final_com[1], fine.final_com[1], 1e-6),
+        "slip [m]": (coarse.slip, fine.slip, 5e-5),
+        "flight times [s]": (coarse.flights, fine.flights, 0.02 * shortest),
+        "CoM departure time [s]": (coarse.com_departure_time, fine.com_departure_time, 0.02 * shortest),
     }
     for name, (a, b, floor) in figures.items():
-        np.testing.assert_allclose(np.array(a), np.array(b), rtol=0.02, atol=floor, err_msg=name)
+        rtol = 0.0 if name.endswith("times [s]") or name.endswith("time [s]") else 0.02
+        np.testing.assert_allclose(np.array(a), np.array(b), rtol=rtol, atol=floor, err_msg=name)
 
 
 def test_the_bundled_robot_documents_the_default_settings() -> None:

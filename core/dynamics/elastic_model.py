@@ -63,6 +63,7 @@ class ElasticModel:
         sensor_corners: (n_soles,) first sensordata index of each sole's 4 corner positions (x, y, z each).
         sensor_com: Sensordata index of the CoM (x, y, z).
         timestep: Integration step [s].
+        contact_timeconst: Time constant of the soft contact [s] (the settings').
     """
 
     model: mujoco.MjModel = field(repr=False)
@@ -78,6 +79,7 @@ class ElasticModel:
     sensor_corners: tuple[int, ...]
     sensor_com: int
     timestep: float
+    contact_timeconst: float
 
     @property
     def n_ctrl(self) -> int:
@@ -261,4 +263,5 @@ def build_elastic_model(
         sensor_corners=tuple(int(adr[n_legs + 4 * i]) for i in range(n_legs)),
         sensor_com=int(adr[n_legs * 5]),
         timestep=timestep,
+        contact_timeconst=settings.contact_timeconst,
     )

@@ -3,10 +3,19 @@
 Everything is computed at every simulation step:
 
 * a foot is on the ground while the floor pushes it up by more than 1 N; a **flight** is a stretch with
-  neither foot on the ground, lasting at least :data:`MIN_FLIGHT` (shorter ones are contact chatter);
+  neither foot on the ground, lasting at least :data:`MIN_FLIGHT` (shorter ones are contact chatter); a
+  flight begins where the robot first left the ground: a touch shorter than :data:`MIN_CONTACT` just after
+  that does not move its lift-off (a sole's edge brushing the floor: a few newtons for a step, which would
+  otherwise move the lift-off by a millisecond or more depending on the step);
   the planned flights are the plan's flight phases;
 * **clearance** of a flight: the highest the lowest sole corner of either foot gets during it [m];
-* **touch-down force**: the largest vertical ground force within :data:`TOUCHDOWN_WINDOW` after a touch-down;
+* **ground forces** (peak and touch-down) are taken on the vertical ground force averaged over the contact's
+  time constant (``contact_timeconst`` of the settings, 5 ms by default; a centred moving mean): the soft
+  contact resolves nothing faster, and the impact's first steps, faster than that, are numerical (their height
+  grows as the step shrinks, 290 → 298 → 305 → 308 N at 0.5 → 0.0625 ms on a bouncing hop, where the
+  5 ms mean stays within 0.5 %); a force plate or a load cell low-passed at ~1/(2π·5 ms) ≈ 30 Hz reads the same;
+* **touch-down force**: the largest (averaged) vertical ground force within :data:`TOUCHDOWN_WINDOW` after a
+  touch-down;
 * **slip**: the largest horizontal travel of a sole centre from where it was when that contact began [m];
 * **CoM departure**: the largest distance of the simulated CoM (x, z) from the planned one [m];
 * **fall**: the CoM below :data:`FALL_HEIGHT` × the lowest planned CoM height, or the root link tilted by
@@ -28,18 +37,22 @@ if TYPE_CHECKING:
 __all__ = [
     "FALL_HEIGHT",
     "FALL_TILT",
+    "MIN_CONTACT",
     "MIN_FLIGHT",
     "SUMMARY_UNITS",
     "TOUCHDOWN_WINDOW",
     "FullRate",
     "PlannedMotion",
     "SimulationSummary",
+    "mean_force",
     "summarize",
 ]
 
 FloatArray = NDArray[np.float64]
 #: Shortest stretch without contact that counts as a flight [s].
 MIN_FLIGHT = 0.01
+#: A touch shorter than this just after a lift-off is a sole's edge brushing the floor, not a landing [s].
+MIN_CONTACT = 0.002
 #: Window after a touch-down in which its force peak is taken [s].
 TOUCHDOWN_WINDOW = 0.1
 #: The robot has fallen when its CoM is below this share of the lowest planned CoM height [-] ...
@@ -52,7 +65,8 @@ SUMMARY_UNITS: dict[str, str] = {
     "timestep": "s", "planned_flights": "s (lift-off, touch-down)", "flights": "s (lift-off, touch-down)",
     "clearance": "m per simulated flight", "peak_deflection": "rad (|link − motor|) per spring",
     "max_deflection_allowed": "rad per spring", "stiffness": "N m/rad per spring", "peak_energy": "J (all springs)",
-    "peak_grf": "N (vertical, both feet)", "touchdown_forces": "N per simulated touch-down", "slip": "m",
+    "peak_grf": "N (vertical, both feet, mean over force_window)", "force_window": "s",
+    "touchdown_forces": "N per simulated touch-down (mean over force_window)", "slip": "m",
     "com_departure": "m (|CoM x, z − planned|)", "com_departure_time": "s", "fall_time": "s",
     "final_com": "m (x, y, z)", "planned_final_com": "m (x, z)",
 }  # fmt: skip
@@ -104,6 +118,7 @@ class SimulationSummary:
     max_deflection_allowed: tuple[float, ...]
     peak_energy: float
     peak_grf: float
+    force_window: float
     touchdown_forces: tuple[float, ...]
     slip: float
     com_departure: float
@@ -163,7 +178,8 @@ class SimulationSummary:
                 f"  planned [s]:   {planned}",
                 f"foot clearance per flight [mm]: {clearance}",
                 f"springs (peak |deflection|): {springs}",
-                f"peak elastic energy {self.peak_energy:.3f} J, peak ground force {self.peak_grf:.1f} N, "
+                f"peak elastic energy {self.peak_energy:.3f} J, peak ground force {self.peak_grf:.1f} N "
+                f"({1000 * self.force_window:g} ms mean), "
                 f"touch-down forces [N]: {touchdowns}",
                 f"slip {1000 * self.slip:.1f} mm, CoM departure from the plan {1000 * self.com_departure:.1f} mm "
                 f"(t = {self.com_departure_time:.3f} s), final CoM x {self.final_com[0]:+.4f} m "
@@ -188,8 +204,24 @@ def _runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
     return list(zip(edges[0::2].tolist(), edges[1::2].tolist(), strict=True))
 
 
-def _flights(t: FloatArray, airborne: NDArray[np.bool_], min_duration: float) -> list[tuple[int, int]]:
-    return [(a, b) for a, b in _runs(airborne) if t[min(b, len(t) - 1)] - t[a] >= min_duration]
+def _flights(
+    t: FloatArray, airborne: NDArray[np.bool_], min_duration: float, min_contact: float = 0.0
+) -> list[tuple[int, int]]:
+    """Index runs (start, stop) of ``airborne`` lasting ``min_duration`` [s].
+
+    A flight starts where the robot first left the ground: an airborne stretch just before it, separated from
+    it by a touch shorter than ``min_contact`` [s], is part of it.
+    """
+    runs = _runs(airborne)
+    flights = []
+    for i, (a, b) in enumerate(runs):
+        if t[min(b, len(t) - 1)] - t[a] < min_duration:
+            continue
+        j = i
+        while j > 0 and t[runs[j][0]] - t[runs[j - 1][1]] < min_contact:
+            j -= 1
+        flights.append((runs[j][0], b))
+    return flights
 
 
 def _slip(full: FullRate) -> float:
@@ -202,12 +234,31 @@ def _slip(full: FullRate) -> float:
     return worst
 
 
+def mean_force(grf_z: FloatArray, timestep: float, window: float) -> FloatArray:
+    """``grf_z`` [N] averaged over ``window`` [s] (centred moving mean, the ends over the samples there)."""
+    n = max(1, round(window / timestep))
+    if n == 1 or len(grf_z) == 0:
+        return grf_z
+    ones = np.ones(n)
+    return np.convolve(grf_z, ones, mode="same") / np.convolve(np.ones_like(grf_z), ones, mode="same")
+
+
 def summarize(
-    robot: Robot, full: FullRate, planned: PlannedMotion, motor_kind: str, timestep: float, stiffness: tuple[float, ...]
+    robot: Robot,
+    full: FullRate,
+    planned: PlannedMotion,
+    motor_kind: str,
+    timestep: float,
+    stiffness: tuple[float, ...],
+    force_window: float,
 ) -> SimulationSummary:
-    """Summarise the full-rate signals of a simulation against ``planned`` (see the module docstring)."""
+    """Summarise the full-rate signals of a simulation against ``planned`` (see the module docstring).
+
+    ``force_window`` [s] is the averaging window of the ground forces (the contact's time constant).
+    """
     t = full.t
-    flights = _flights(t, ~np.any(full.contact, axis=1), MIN_FLIGHT)
+    grf_z = mean_force(full.grf_z, timestep, force_window)
+    flights = _flights(t, ~np.any(full.contact, axis=1), MIN_FLIGHT, MIN_CONTACT)
     planned_flights = _flights(planned.t, ~planned.in_contact, 0.0)
     lowest = np.min(full.corners[:, :, :, 2], axis=(1, 2))
     com_plan = np.column_stack([np.interp(t, planned.t, planned.com[:, i]) for i in range(2)])
@@ -231,8 +282,9 @@ def summarize(
         peak_deflection=tuple(float(p) for p in peak),
         max_deflection_allowed=tuple(c.max_deflection for c in robot.compliant),
         peak_energy=float(np.max(np.sum(full.energy, axis=1), initial=0.0)),
-        peak_grf=float(np.max(full.grf_z, initial=0.0)),
-        touchdown_forces=tuple(float(np.max(full.grf_z[b : b + window])) for _, b in flights if b < len(t)),
+        peak_grf=float(np.max(grf_z, initial=0.0)),
+        force_window=force_window,
+        touchdown_forces=tuple(float(np.max(grf_z[b : b + window])) for _, b in flights if b < len(t)),
         slip=_slip(full),
         com_departure=float(departure[k]),
         com_departure_time=float(t[k]),

@@ -298,7 +298,9 @@ def _result(
         energy=energy,
         base_tilt=np.arccos(np.clip(rotation_zz, -1.0, 1.0)),
     )
-    summary = summarize(robot, full, planned, motors.kind, em.timestep, tuple(float(k) for k in em.stiffness))
+    summary = summarize(
+        robot, full, planned, motors.kind, em.timestep, tuple(float(k) for k in em.stiffness), em.contact_timeconst
+    )
     index = np.clip(np.round(motors.t / em.timestep).astype(np.intp), 0, len(times) - 1)
     x, y, z, w = q[index, 3], q[index, 4], q[index, 5], q[index, 6]
     pitch = np.arcsin(np.clip(2.0 * (w * y - z * x), -1.0, 1.0))
