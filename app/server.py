@@ -214,7 +214,18 @@ class App:
             if state.level == "limits":
                 self._show_fixes(job, "", within_limits=True)
             self._draw_model(job.params)
+            self._await_simulation()
             self._draw_map(job.params, view)
+
+    def _await_simulation(self, timeout: float = 10.0) -> None:
+        """Let the simulation of the shown design finish first (the map's 196 planner calls would share the CPU).
+
+        Returns at once when a newer change is waiting (the map is skipped then anyway) or after ``timeout`` [s].
+        """
+        deadline = time.perf_counter() + timeout
+        while not self.simulation.wait_idle(0.01):
+            if self.worker.pending or time.perf_counter() > deadline:
+                return
 
     def _record(self, request: Request[_Job], feasible: bool) -> None:
         self.published.add(Published(request.serial, request.final, feasible, request.submitted, time.perf_counter()))

@@ -118,6 +118,25 @@ def test_bad_inputs_are_refused_with_their_values() -> None:
         motor_references(_design().refs, _design().dynamics, r, "motor")
 
 
+def test_a_diverging_simulation_is_refused_and_a_smaller_step_runs_it() -> None:
+    """MuJoCo resets an unstable state and goes on (its states stay finite): the simulator still refuses it.
+
+    Stiff, strongly damped springs (1000×, 63 N m s/rad) standing still: explicit damping at 0.5 ms is unstable.
+    """
+    d, r = _design(), _robot()
+    motors = motor_references(d.refs, d.dynamics, r, "link")
+    held, planned = _hold(motors.positions[0], motors.rest_deflection, d.refs.q[0], 0.05)
+    damped = dataclasses.replace(r.simulation, spring_damping=63.0)
+    with pytest.raises(
+        SimulationError,
+        match=r"diverged \(MuJoCo met a non-finite or huge acceleration between t = 0 and 0.05 s\) at a step of "
+        r"0.0005 s; use a smaller one",
+    ):
+        simulate(r, held, planned, stiffness_scale=1000.0, settings=damped)
+    res = simulate(r, held, planned, stiffness_scale=1000.0, settings=damped, timestep=0.000025)
+    assert res.grf_z[-1] == pytest.approx(r.total_mass * G, rel=0.01) and not res.summary.fell
+
+
 def test_simulation_settings_are_read_and_checked(tmp_path: Path) -> None:
     source = _robot().description_path
     text = source.read_text().replace(

@@ -246,15 +246,27 @@ def _rollout(
     rollout records after each step the new state and the sensors of the state the step started from:
     sensors[k] belong to t_k, states[k] to t_(k+1); one step more than needed gives both at t_0 ... t_(n-1).
     The solver's warm start is carried from chunk to chunk, so chunking changes nothing.
+
+    Raises:
+        SimulationError: MuJoCo met an unstable acceleration in a chunk (it then resets the state and goes
+            on, so the states alone would not show it).
     """
     states, sensors = [], []
     state, warmstart = state0, None
+    unstable = data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)]
     for start in range(0, len(ctrl), CHUNK_STEPS):
         if cancel is not None and cancel():
             raise SimulationCancelled("the simulation was cancelled")
+        unstable.number = 0
         chunk_states, chunk_sensors = mujoco.rollout.rollout(
             em.model, data, state, ctrl[start : start + CHUNK_STEPS], initial_warmstart=warmstart
         )
+        if unstable.number > 0:  # MuJoCo resets a diverging state and goes on: its states stay finite
+            t0, t1 = start * em.timestep, (min(start + CHUNK_STEPS, len(ctrl)) - 1) * em.timestep
+            raise SimulationError(
+                f"the simulation diverged (MuJoCo met a non-finite or huge acceleration between t = {t0:g} and "
+                f"{t1:g} s) at a step of {em.timestep:g} s; use a smaller one"
+            )
         states.append(chunk_states[0])
         sensors.append(chunk_sensors[0])
         state, warmstart = chunk_states[0, -1], data.qacc_warmstart.copy()
