@@ -265,7 +265,17 @@ def test_an_undamped_drop_loses_energy_only_at_the_contact() -> None:
 
 
 def test_stiff_springs_follow_the_plan() -> None:
-    """Springs 1000× stiffer, servos 10× stiffer: the robot is rigid and realises the plan (CoM 5 mm, flights 10 ms)."""
+    """Springs 1000× stiffer, servos 10× stiffer: the CoM follows the plan within 5 mm, lift-offs within 10 ms.
+
+    The touch-downs are not within the issue's 10 ms: they come 13-15 ms late (default design, main after issue
+    10), and this test pins down why, against ballistics. At lift-off the plan's ground force steps from ~290 N
+    to 0 while its sole starts to rise with zero velocity and acceleration; whatever compliance is left (soft
+    contact, 60 µm under that load; servos; the stiffened springs) can then only unload by pushing the body, which
+    leaves ~15 mm/s faster than planned (F/√(k·m)) and is ~2 mm high at the planned touch-down. There the plan's
+    sole meets the floor at rest too, so the gap closes only at the relative acceleration g + a of the plan's
+    support, and the touch-down is late by √(2·Δz/(g + a)). Stiffer contact or servos shorten the first flight's
+    error (to 3-8 ms) but make later touch-downs hard impacts that scatter the hops.
+    """
     d, r = _design(), _robot()
     motors, planned = inputs_from_design(d, r, "link")
     rigid_servos = dataclasses.replace(r.simulation, servo_kp=3e4, servo_kd=100.0)  # the servos made rigid too
@@ -273,11 +283,15 @@ def test_stiff_springs_follow_the_plan() -> None:
     s = res.summary
     assert s.com_departure < 0.005
     assert len(s.flights) == len(s.planned_flights)
-    # Lift-off within the issue's 10 ms; touch-down measured 13-15 ms late on the default design (main after
-    # issue 10): the CoM is 2 mm high at the planned touch-down and the soles approach the floor slowly there,
-    # so the touch-down time is ill-conditioned. The bound states what is achieved, not the issue's 10 ms.
+    t, z_plan = planned.t, planned.com[:, 1]
+    a_plan = np.gradient(np.gradient(z_plan, t), t)
     for (lo, td), (plo, ptd) in zip(s.flights, s.planned_flights, strict=True):
-        assert abs(lo - plo) < 0.010 and abs(td - ptd) < 0.020
+        assert abs(lo - plo) < 0.010
+        k = int(np.searchsorted(t, ptd))
+        high = float(res.com[k, 2] - z_plan[k])  # how much higher than planned the CoM is at the planned touch-down
+        predicted = math.sqrt(2.0 * high / (G + float(np.median(a_plan[k + 2 : k + 12]))))
+        assert 0.0 < td - ptd == pytest.approx(predicted, rel=0.25)
+        assert td - ptd < 0.020
 
 
 def test_halving_the_time_step_changes_no_summary_figure_by_more_than_2_percent() -> None:
