@@ -330,6 +330,19 @@ def test_halving_the_time_step_changes_no_summary_figure_by_more_than_2_percent(
         np.testing.assert_allclose(np.array(a), np.array(b), rtol=rtol, atol=floor, err_msg=name)
 
 
+def test_ground_force_peaks_are_5_ms_means() -> None:
+    """A constant force stays; a one-step spike is spread over the window; a shorter run over what there is."""
+    from core.dynamics.sim_summary import mean_force
+
+    dt, window = 0.0005, 0.005
+    force = np.full(100, 180.0)
+    np.testing.assert_allclose(mean_force(force, dt, window), 180.0)
+    force[50] += 500.0
+    assert np.max(mean_force(force, dt, window)) == pytest.approx(180.0 + 500.0 * dt / window)
+    np.testing.assert_allclose(mean_force(np.array([0.0, 30.0, 0.0]), dt, window), [15.0, 10.0, 15.0])
+    assert simulate_design(_in_place(), _robot()).summary.force_window == _robot().simulation.contact_timeconst
+
+
 def test_the_bundled_robot_documents_the_default_settings() -> None:
     """robot/compliant_biped/robot.toml writes out every default of [simulation]: the comments cannot drift."""
     assert _robot().simulation == robot.SimulationSettings()

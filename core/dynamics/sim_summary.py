@@ -236,8 +236,8 @@ def _slip(full: FullRate) -> float:
 
 def mean_force(grf_z: FloatArray, timestep: float, window: float) -> FloatArray:
     """``grf_z`` [N] averaged over ``window`` [s] (centred moving mean, the ends over the samples there)."""
-    n = max(1, round(window / timestep))
-    if n == 1 or len(grf_z) == 0:
+    n = min(max(1, round(window / timestep)), len(grf_z))  # np.convolve's "same" is as long as the longer input
+    if n <= 1:
         return grf_z
     ones = np.ones(n)
     return np.convolve(grf_z, ones, mode="same") / np.convolve(np.ones_like(grf_z), ones, mode="same")
