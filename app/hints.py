@@ -94,10 +94,12 @@ def feasibility_map(
     size: int,
     cancelled: Callable[[], bool],
     reach: tuple[float, float] | None = None,
-) -> tuple[NDArray[np.float64], NDArray[np.bool_]] | None:
-    """The (z₀, z_d) grid over ``z_range`` [m] (size × size) and which pairs plan within ``reach`` [m].
+    within_limits: Callable[[HopParams], bool] | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]] | None:
+    """The (z₀, z_d) grid over ``z_range`` [m] (size × size), which pairs plan, which pass ``within_limits`` too.
 
-    Returns None once ``cancelled()``.
+    A pair plans when the planner accepts it within ``reach`` [m]; ``within_limits`` (None: no check) is then
+    asked of each planned pair. Returns None once ``cancelled()``.
     """
     z = np.linspace(z_range[0], z_range[1], size)
     rows = []
@@ -105,7 +107,14 @@ def feasibility_map(
         if cancelled():
             return None  # a newer change is waiting: the map would be stale at once
         rows.append(feasibility_grid(params, [float(value)], [float(v) for v in z], reach))
-    return z, np.concatenate(rows, axis=0)
+    grid = np.concatenate(rows, axis=0)
+    within = grid.copy()
+    if within_limits is not None:
+        for i, j in zip(*np.nonzero(grid), strict=True):
+            if cancelled():
+                return None
+            within[i, j] = within_limits(params.replace(z0=float(z[i]), z_d=float(z[j]), derive="T_f"))
+    return z, grid, within
 
 
 _KEY_OF_SYMBOL = {"δ₁": "delta_1", "delta_1": "delta_1", "z_d": "z_d", "z0": "z0", "z₀": "z0", "T_f": "T_f"}

@@ -266,8 +266,9 @@ def _decimation(n: int) -> NDArray[np.int64]:
 class FeasibilityMap:
     """A scatter chart of feasible and infeasible (z₀, z_d) pairs with the current design marked.
 
-    A cell is feasible when the planner accepts it (T_f derived, the map's δ₁) and its z₀ and z_d are
-    reachable CoM heights of the robot at x0; joint limits and the true dynamics are not part of it.
+    A cell is feasible when the planner accepts it (T_f derived, the map's δ₁), its z₀ and z_d are
+    reachable CoM heights of the robot at x0, and (when the caller checks it) its ankle, knee and hip speeds
+    in support with the trunk upright stay within their limits; a cell that plans but breaks those is amber.
     The current design is marked where it is, feasible (gold) or not (red); the note says when the map
     is for another δ₁ than the current design's (a newer change is still being mapped).
 
@@ -284,6 +285,12 @@ class FeasibilityMap:
             up.Series(
                 label="infeasible z_d", stroke="#d62728", width=0, points={"show": True, "size": 7, "fill": "#f4b6b6"}
             ),
+            up.Series(
+                label="plans, exceeds speed limits",
+                stroke="#b8860b",
+                width=0,
+                points={"show": True, "size": 7, "fill": "#ffbf00"},
+            ),
             up.Series(label="current", stroke="#000", width=0, points={"show": True, "size": 14, "fill": "#ffd700"}),
             up.Series(
                 label="current (infeasible)",
@@ -294,7 +301,7 @@ class FeasibilityMap:
         )
         empty = np.zeros(2)
         self.handle = gui.add_uplot(
-            data=(empty,) * 5,
+            data=(empty,) * 6,
             series=series,
             title="Feasibility map (T_f derived, current δ₁)",
             scales=_X_SCALE,
@@ -303,6 +310,7 @@ class FeasibilityMap:
         )
         self.note = gui.add_markdown(_MAP_NOTE)
         self.feasible = np.zeros((0, 0), dtype=bool)
+        self.within_limits = np.zeros((0, 0), dtype=bool)
         self.z0: Array = np.zeros(0)
         self.z_d: Array = np.zeros(0)
         self.delta_1: float | None = None
@@ -315,9 +323,21 @@ class FeasibilityMap:
         self.current, self.current_feasible, self.current_delta_1 = current, feasible, delta_1
         self._send()
 
-    def draw(self, z0: Array, z_d: Array, feasible: NDArray[np.bool_], delta_1: float) -> None:
-        """Draw the grid ``feasible`` (len(z0), len(z_d)) computed for δ₁ = ``delta_1`` [Hz]."""
+    def draw(
+        self,
+        z0: Array,
+        z_d: Array,
+        feasible: NDArray[np.bool_],
+        delta_1: float,
+        within_limits: NDArray[np.bool_] | None = None,
+    ) -> None:
+        """Draw the grid ``feasible`` (len(z0), len(z_d)) computed for δ₁ = ``delta_1`` [Hz].
+
+        ``within_limits`` (same shape) marks the planned cells whose joint speeds stay within their limits
+        (None: all of them); the others are drawn amber.
+        """
         self.z0, self.z_d, self.feasible, self.delta_1 = np.asarray(z0), np.asarray(z_d), feasible, delta_1
+        self.within_limits = feasible.copy() if within_limits is None else feasible & within_limits
         pad = 0.01
         self.handle.scales = {
             "x": {"time": False, "auto": False, "range": (float(self.z0.min()) - pad, float(self.z0.max()) + pad)},
@@ -338,8 +358,9 @@ class FeasibilityMap:
         xs, ys = np.meshgrid(self.z0, self.z_d, indexing="ij")
         x = np.append(xs.ravel(), self.current[0])
         y = np.append(ys.ravel(), np.nan)
-        ok = np.append(self.feasible.ravel(), False)
+        ok = np.append(self.within_limits.ravel(), False)
         bad = np.append(~self.feasible.ravel(), False)
+        amber = np.append((self.feasible & ~self.within_limits).ravel(), False)
         order = np.argsort(x, kind="stable")
         cur = np.full(len(x), np.nan)
         cur_bad = np.full(len(x), np.nan)
@@ -348,6 +369,7 @@ class FeasibilityMap:
             x[order],
             np.where(ok, y, np.nan)[order],
             np.where(bad, y, np.nan)[order],
+            np.where(amber, y, np.nan)[order],
             cur[order],
             cur_bad[order],
         )
@@ -365,6 +387,8 @@ class FeasibilityMap:
 
 
 _MAP_NOTE = (
-    "*Green: the planner accepts the pair (T_f derived, the map's δ₁, other values as set) and z₀, z_d are "
-    "reachable CoM heights of the robot at x0. Joint limits and the true dynamics are not included.*"
+    "*Green: the planner accepts the pair (T_f derived, the map's δ₁, other values as set), z₀ and z_d are "
+    "reachable CoM heights of the robot at x0, and the ankle, knee and hip stay within their speed limits in "
+    "support with the trunk upright. Amber: it plans, but those joint speeds exceed their limits. Red: infeasible. "
+    "The trunk's turn in flight, the torques and the true dynamics are checked by the full design only.*"
 )

@@ -33,7 +33,9 @@ from app.status import Fix, Status, StatusState, split_warnings
 from app.validation import MessageGuard, check_design
 from app.worker import LatestWorker, Request
 from core import HopDesignerError, HopParams, InvalidParameter
+from core.plan.planner import plan_hop
 from core.plan.robot_presets import for_robot, robot_presets
+from core.refs.angular_momentum import upright_within_limits
 from core.resonance.model import resonance_frequencies
 
 __all__ = ["DEFAULT_ROBOT", "INTERNAL_ERROR", "App", "Published"]
@@ -320,12 +322,24 @@ class App:
             return
         reach = reach_of(self.robot, params)
         grid = feasibility_map(
-            map_params, (self.z_range[0], self.z_range[1]), _MAP_SIZE, lambda: self.worker.pending, reach
+            map_params,
+            (self.z_range[0], self.z_range[1]),
+            _MAP_SIZE,
+            lambda: self.worker.pending,
+            reach,
+            self._within_limits,
         )
         if grid is None:
             return
         with self._lock:
-            self.feasibility.draw(grid[0], grid[0], grid[1], delta_1)
+            self.feasibility.draw(grid[0], grid[0], grid[1], delta_1, grid[2])
+
+    def _within_limits(self, params: HopParams) -> bool:
+        """The map's limit check of a cell: the joint speeds in support with the trunk upright (see the note)."""
+        try:
+            return upright_within_limits(plan_hop(for_robot(params, self.robot)), self.robot)
+        except HopDesignerError:
+            return False
 
     def _on_worker_error(self, error: BaseException) -> None:
         """Show our errors' messages; for anything else a short notice, the traceback on stderr."""

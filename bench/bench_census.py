@@ -37,6 +37,13 @@ def _table(result: object) -> None:
         f"{result.count(bound=True, forward=True)}); clean among them {clean_in_bound} "
         f"({100 * clean_in_bound / max(bound, 1):.0f} %)"
     )
+    physics = result.count(bound=True, physics=True)
+    clean_physics = result.count("feasible", bound=True, physics=True)
+    print(
+        f"  within both bounds (and the L_y program keeps the trunk within 5°/10° and the speeds within limits): "
+        f"{physics} (forward {result.count(bound=True, physics=True, forward=True)}); clean among them "
+        f"{clean_physics} ({100 * clean_physics / max(physics, 1):.0f} %)"
+    )
     for reason, n in result.reasons.most_common(4):
         print(f"  refused {n}: {reason} …")
     worst: dict[str, int] = {}

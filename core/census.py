@@ -5,7 +5,10 @@ The grid (issue 10) on the default robot: δ₁ 0.845-1.12 Hz, z₀ 0.34-0.42 m,
 height (relative to the default robot's 0.436 m), speeds with its square root and δ₁ with its inverse square
 root (a pendulum's scaling). The bound for "clean": designs whose legs, with the trunk held upright along the
 planned CoM in support, keep the ankle, knee and hip within their speed limits
-(:func:`core.refs.angular_momentum.upright_support_speeds`), computed from the robot's own limits.
+(:func:`core.refs.angular_momentum.upright_support_speeds`), computed from the robot's own limits. A second,
+physical bound: the designs for which the L_y program finds a profile that keeps the trunk within its bounds
+with the ZMP in the sole and the joints within their speed limits (the upright-support bound ignores that the
+trunk must turn where L_y is continuous at lift-off and constant in flight).
 """
 
 from __future__ import annotations
@@ -50,12 +53,16 @@ class CensusRow:
         outcome: "unplanned", "refused", "exceeds limits", "feasible with warnings" or "feasible".
         reason: The first line of the refusal or the worst limit (empty when feasible).
         within_bound: Whether the upright-trunk support speeds stay within the limits (None when unplanned).
+        physics_bound: Whether the designed L_y's program keeps the trunk within its bounds and the joints within
+            their speed limits (:attr:`core.refs.angular_momentum.AngularMomentumDesign.within_bounds`; None
+            when the design is refused or unplanned).
     """
 
     params: HopParams
     outcome: str
     reason: str
     within_bound: bool | None
+    physics_bound: bool | None = None
 
 
 @dataclass(frozen=True)
@@ -72,8 +79,15 @@ class Census:
     rows: tuple[CensusRow, ...]
     reasons: Counter[str] = field(default_factory=Counter)
 
-    def count(self, outcome: str | None = None, *, forward: bool | None = None, bound: bool | None = None) -> int:
-        """How many rows have ``outcome`` (None: any planned one), optionally forward only and within the bound."""
+    def count(
+        self,
+        outcome: str | None = None,
+        *,
+        forward: bool | None = None,
+        bound: bool | None = None,
+        physics: bool | None = None,
+    ) -> int:
+        """How many rows have ``outcome`` (None: any planned one), optionally forward only and within the bounds."""
         n = 0
         for r in self.rows:
             if outcome is None and r.outcome == "unplanned":
@@ -83,6 +97,8 @@ class Census:
             if forward is not None and (r.params.v_m > 0.0) != forward:
                 continue
             if bound is not None and r.within_bound is not bound:
+                continue
+            if physics is not None and r.physics_bound is not physics:
                 continue
             n += 1
         return n
@@ -132,5 +148,6 @@ def census(robot: Robot, designs: list[HopParams], rate_hz: float = 200.0) -> Ce
             rows.append(CensusRow(params, "refused", str(error), bound))
             continue
         reason = str(design.worst_limit) if design.worst_limit is not None else "; ".join(design.warnings[:1])
-        rows.append(CensusRow(params, design.verdict, reason, bound))
+        am = design.angular_momentum
+        rows.append(CensusRow(params, design.verdict, reason, bound, None if am is None else am.within_bounds))
     return Census(robot.name, tuple(rows), reasons)

@@ -40,6 +40,8 @@ _REACH: weakref.WeakKeyDictionary[Any, dict[float, float | None]] = weakref.Weak
 #: CoM height over the soles kept below the straight leg's in flight [m], and the rate that checks it [Hz].
 REACH_MARGIN = 0.005
 REACH_RATE_HZ = 200.0
+#: Spacing of the cached straight-leg heights, interpolated in between [m].
+REACH_STEP = 0.01
 #: Least clearance of a flight, as a share of the CoM's rise, below which a warning says so [-].
 MIN_CLEARANCE_RATIO = 0.5
 
@@ -148,14 +150,27 @@ def verdict_line(warnings: tuple[str, ...], worst: WorstLimit | None) -> str:
 
 
 def _straight_leg(robot: Robot, com_x: float) -> float | None:
-    """The highest reachable CoM over the soles [m] at ``com_x`` [m], trunk upright (cached per robot model)."""
+    """The highest reachable CoM over the soles [m] at ``com_x`` [m], trunk upright.
+
+    Interpolated linearly between the heights at the two nearest multiples of :data:`REACH_STEP` (cached per
+    robot model; the curvature of the straight-leg height, about 1/height, keeps the interpolation within
+    0.1 mm); None when either is out of reach.
+    """
     cache = _REACH.setdefault(robot.model, {})
-    if com_x not in cache:
-        try:
-            cache[com_x] = robot.reachable_com_z(com_x, 0.0)[1]
-        except HopDesignerError:
-            cache[com_x] = None
-    return cache[com_x]
+    lo = float(np.floor(com_x / REACH_STEP))
+    heights = []
+    for k in (lo, lo + 1.0):
+        if k not in cache:
+            try:
+                cache[k] = robot.reachable_com_z(k * REACH_STEP, 0.0)[1]
+            except HopDesignerError:
+                cache[k] = None
+        heights.append(cache[k])
+    a, b = heights
+    if a is None or b is None:
+        return None
+    w = com_x / REACH_STEP - lo
+    return (1.0 - w) * a + w * b
 
 
 def _within_reach_in_flight(params: HopParams, plan: HopPlan, robot: Robot) -> HopPlan:
@@ -175,7 +190,7 @@ def _within_reach_in_flight(params: HopParams, plan: HopPlan, robot: Robot) -> H
         over = (s.com_z - s.foot_z)[flight]
         k = int(np.argmax(over))
         x = float((s.com_x - s.foot_x)[flight][k])
-        z_max = _straight_leg(robot, round(x, 3))
+        z_max = _straight_leg(robot, x)
         if z_max is None:
             return plan
         z_max -= REACH_MARGIN

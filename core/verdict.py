@@ -172,7 +172,6 @@ def trunk_pitch(plan: HopPlan, refs: JointReferences) -> TrunkPitch:
     contact = refs.in_contact
     s_t = refs.t
     touch = [ph.t_end for ph in plan.phases if ph.kind == "flight"]
-    at = np.clip(np.searchsorted(s_t, touch), 0, len(s_t) - 1)
     support = (float(np.min(pitch[contact])), float(np.max(pitch[contact]))) if contact.any() else (0.0, 0.0)
     flight = (float(np.min(pitch[~contact])), float(np.max(pitch[~contact]))) if (~contact).any() else (0.0, 0.0)
-    return TrunkPitch(support, flight, tuple(float(pitch[k]) for k in at))
+    return TrunkPitch(support, flight, tuple(float(x) for x in np.interp(touch, s_t, pitch)))  # at each instant

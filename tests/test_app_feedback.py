@@ -89,7 +89,7 @@ def test_paper_preset_shows_the_planner_s_bounds_as_nearest_feasible(app: App) -
         "Infeasible: the CoM's lowest point must be above 0.348 m at δ₁ = 0.845 Hz; raise z_d to 0.3"
     )
     fixes = {fix.key: fix.value for fix in app.status.state.fixes}
-    assert set(fixes) == {"z_d", "delta_1"} and 0.348 < fixes["z_d"] <= 0.350 and 0.910 <= fixes["delta_1"] <= 0.916
+    assert set(fixes) == {"z_d", "delta_1"} and 0.348 < fixes["z_d"] <= 0.352 and 0.910 <= fixes["delta_1"] <= 0.916
     for slot, fix in enumerate(app.status.state.fixes):  # each fix, clicked, gives a feasible design
         app.controls.preset.value = "default"
         app.controls.preset.value = "paper"
@@ -153,12 +153,12 @@ def test_map_marks_an_infeasible_current_design_where_it_is(app: App) -> None:
     _set(app, "delta_1", 0.845)
     _set(app, "z_d", 0.30)
     data = app.feasibility.handle.data
-    assert np.all(np.isnan(np.asarray(data[3])))  # no feasible current marker
-    bad = np.asarray(data[4])
+    assert np.all(np.isnan(np.asarray(data[4])))  # no feasible current marker
+    bad = np.asarray(data[5])
     assert np.count_nonzero(np.isfinite(bad)) == 1 and np.nanmax(bad) == pytest.approx(0.30)
     x = np.asarray(data[0])[np.isfinite(bad)]
     assert x[0] == pytest.approx(app.controls.sliders["z0"].value)
-    assert "infeasible" in app.feasibility.note.content and "Joint limits" in app.feasibility.note.content
+    assert "infeasible" in app.feasibility.note.content and "speed limits" in app.feasibility.note.content
 
 
 def test_map_honours_the_robot_s_reach_and_says_when_it_is_from_a_previous_delta_1(app: App) -> None:

@@ -16,7 +16,10 @@ import pytest
 from app.controls import SLIDER_KEYS
 from app.server import App
 from app.status import fmt
+from core import HopDesignerError
 from core.plan.feasibility import feasibility_grid
+from core.plan.planner import plan_hop
+from core.refs.angular_momentum import upright_support_speeds
 
 # A feasible change of the default design for every slider (T_f is changed with z_d derived).
 CHANGES = {"z0": +0.004, "z_d": +0.004, "v_m": +0.02, "t_mx": +0.05, "T_f": -0.005, "delta_1": +0.01}
@@ -209,10 +212,32 @@ def test_feasibility_map_marks_the_current_design(app: App) -> None:
     z_star = app.view.plan.derived.z_star
     assert not grid[:, np.asarray(z) <= z_star].any() and not np.triu(grid).any()
     data = app.feasibility.handle.data
-    current = np.asarray(data[3])
+    current = np.asarray(data[4])
     assert np.count_nonzero(np.isfinite(current)) == 1
     assert app.view is not None
     assert np.nanmax(current) == pytest.approx(app.view.plan.derived.z_d)
+
+
+def test_the_map_marks_the_cells_whose_joint_speeds_break_their_limits(app: App) -> None:
+    assert app.view is not None
+    grid, within = app.feasibility.feasible, app.feasibility.within_limits
+    assert not (within & ~grid).any()  # only a planned cell can be within the limits
+    z = np.asarray(app.feasibility.z0)
+    names, leg = list(app.robot.joint_names), app.robot.legs[0]
+    limits = np.array(
+        [app.robot.velocity_limit[names.index(j)] for j in (leg.ankle_pitch, leg.knee_pitch, leg.hip_pitch)]
+    )
+    cells = list(zip(*np.nonzero(grid), strict=True))
+    for i, j in cells[:: max(len(cells) // 8, 1)]:  # a spread of cells, each recomputed from the speeds themselves
+        params = app.view.params.replace(z0=float(z[i]), z_d=float(z[j]), derive="T_f")
+        try:
+            speeds = upright_support_speeds(plan_hop(params), app.robot, 50.0)
+        except HopDesignerError:  # e.g. a rest posture at the top of the reach: no motion, no speeds
+            assert not within[i, j]
+            continue
+        assert within[i, j] == bool(np.all(speeds <= limits + 1e-9)), (z[i], z[j], speeds)
+    amber = np.asarray(app.feasibility.handle.data[3])
+    assert np.count_nonzero(np.isfinite(amber)) == np.count_nonzero(grid & ~within)
 
 
 def test_robot_follows_the_joint_references_with_its_floating_base(app: App) -> None:

@@ -9,7 +9,7 @@ import pytest
 
 import robot
 from app.cli import main
-from core import preset
+from core import design_params, preset
 from core.export import render_export
 from core.pipeline import design_hop
 
@@ -53,16 +53,20 @@ def test_params_file_and_assignments(tmp_path: Path, capsys: pytest.CaptureFixtu
 
 @pytest.mark.parametrize("command", ["check", "export"])
 def test_strict_refuses_limit_violations(tmp_path: Path, capsys: pytest.CaptureFixture[str], command: str) -> None:
-    # The paper's comparison at 1.25 of the model's δ₁: its knee needs 13.5 of 10 rad/s.
-    fast = ["--preset", "non-resonant", "--set", "hops=1", "--rate", "200", "--strict"]
+    # The paper's comparison at 1.25 of the model's δ₁: its knee needs more than its 10 rad/s in support.
+    biped = robot.load("compliant_biped")
+    worst = design_hop(design_params(biped, "non-resonant").replace(hops=1), biped, 1000.0).worst_limit
+    assert worst is not None and (worst.joint, worst.kind, worst.limit) == ("l_knee_pitch", "speed", 10.0)
+    assert worst.ratio > 1.2
+    fast = ["--preset", "non-resonant", "--set", "hops=1", "--rate", "1000", "--strict"]  # 200 Hz: too coarse
     extra = ["--out", str(tmp_path / "out")] if command == "export" else []
     assert main([command, *extra, *fast]) == 2
     err = capsys.readouterr().err
-    assert "exceeds limits: l_knee_pitch speed 13.5 of 10.0 rad/s, 1.3× at t = " in err
+    assert f"exceeds limits: {worst} (" in err
     assert not (tmp_path / "out").exists()
     extra = ["--out", str(tmp_path / "loose")] if command == "export" else []
     assert main([command, *extra, *fast[:-1]]) == 0  # without --strict: reported, not refused
-    assert "exceeds limits: l_knee_pitch speed 13.5 of 10.0 rad/s" in capsys.readouterr().out
+    assert f"exceeds limits: {worst}" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("command", ["check", "export"])

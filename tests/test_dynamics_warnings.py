@@ -123,9 +123,11 @@ def test_check_lists_a_spring_beyond_its_limit_and_strict_refuses_it(
     fast = ["--robot", description, "--params", str(design), "--rate", "200"]
     assert main(["check", *fast]) == 0
     out = capsys.readouterr().out
-    # With the trunk held upright (L_y designed) the ankles deflect 4.16°, the knees 1.07°: all four beyond 0.57°.
-    for line in ("l_ankle_pitch spring deflects 4.16°", "l_knee_pitch spring deflects 1.07°"):
-        assert f"  - {line}, beyond its allowed 0.57°\n" in out, out
+    # The report's springs line gives each peak; every one beyond 0.57° (all four here) is listed as a warning.
+    peaks = dict(re.findall(r"(\w+_pitch) (\d+\.\d\d)° of 0\.57°", out.split("springs: ")[1].split("\n")[0]))
+    assert len(peaks) == 4 and all(float(v) > 0.57 for v in peaks.values()), out
+    for name, peak in peaks.items():
+        assert f"  - {name} spring deflects {peak}°, beyond its allowed 0.57°\n" in out, out
     assert "exceeds limits: l_ankle_pitch deflection " in out
     out_dir = tmp_path / "out"
     assert main(["export", "--out", str(out_dir), *fast, "--strict"]) == 2

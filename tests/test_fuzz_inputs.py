@@ -34,7 +34,7 @@ from core.refs.joint_refs import MAX_RATE_HZ, check_rate
 from core.resonance.chirp_log import read_chirp_log
 from robot._load import ROBOTS_DIR
 
-RATE = 100.0
+RATE = 200.0  # the soles are picked up within 20 ms: 100 Hz samples are too coarse for the check
 EXAMPLE_LOG = Path(__file__).resolve().parents[1] / "static" / "example_chirp_log.csv"
 
 
@@ -114,7 +114,8 @@ def test_nan_and_a_wrong_com_are_refused(design: Design, biped: robot.Robot, fil
 
 def test_an_unlisted_limit_excursion_is_refused_and_strict_refuses_listed_ones(biped: robot.Robot) -> None:
     slow = dataclasses.replace(biped, velocity_limit=np.asarray(biped.velocity_limit) * 0.6)  # limits the hops break
-    fast = design_hop(design_params(slow, "default", None, ["hops=1"]), slow, rate_hz=RATE)
+    # 1 kHz: against limits 0.6× as fast, 200 Hz samples would be too coarse for the check's 10 % of the limit.
+    fast = design_hop(design_params(slow, "default", None, ["hops=1"]), slow, rate_hz=1000.0)
     assert any(v.kind == "velocity" for v in fast.refs.limit_violations)
     files = render_export(fast.plan, fast.refs, fast.dynamics, slow, version="test")
     assert verify_export(fast.refs, fast.dynamics, slow, files).excursions  # listed: a warning

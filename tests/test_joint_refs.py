@@ -207,10 +207,10 @@ def test_an_unreachable_swing_names_swing_height(biped: robot.Robot) -> None:
     with pytest.raises(UnreachableTarget) as error:
         compute_joint_references(unbounded_swing(biped, 10.0), biped)
     assert str(error.value) == (
-        "the plan asks for a CoM height over the sole of 0.1363 m at t = 1.927 s (flight; down to -9.5888 m at "
+        "the plan asks for a CoM height over the sole of 0.2018 m at t = 1.925 s (flight; down to -9.5900 m at "
         "t = 1.952 s), outside compliant_biped's reachable range [0.2359, 0.4360] m within its joint limits; the "
-        "joint references fail from t = 1.928 s (last good posture at t = 1.926 s: ankle -41.4°, knee 113.0°, "
-        "hip -133.2°): lower swing_height (now 10.0000 m, the soles' rise in flight) to at most ≈0.1736 m"
+        "joint references fail from t = 1.926 s (last good posture at t = 1.924 s: ankle -34.8°, knee 84.4°, "
+        "hip -80.3°): lower swing_height (now 10.0000 m, the soles' rise in flight) to at most ≈0.1736 m"
     )
     with pytest.raises(UnreachableTarget, match=r"\(flight; .* lower swing_height \(now 1\.0000 m.* ≈0\.1736 m$"):
         compute_joint_references(unbounded_swing(biped, 1.0), biped)

@@ -64,7 +64,7 @@ def test_every_dynamic_segment_matches_scipy_integration(params: HopParams) -> N
         rel = np.max(np.abs(numeric - analytic), axis=0) / scale
         assert np.all(rel <= 1e-9), (i, rel)
         checked += 1
-    assert checked == 2 * 4 + 1  # 4 supports, 4 flights, the landing's compression
+    assert checked == 4 + 3 * 4 + 1  # 4 supports, 4 flights of 3 segments (pick-up, follow, set-down), the landing
 
 
 def _boundary_jumps(plan: HopPlan) -> list[tuple[int, int, np.ndarray, np.ndarray, np.ndarray]]:

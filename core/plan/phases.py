@@ -23,11 +23,13 @@ from core.plan.support import (
     v_m_for_touchdown_speed,
     x0_for_zmp,
 )
-from core.plan.trajectory import Segment, hyperbolic, polynomial, quintic, swing_bump
+from core.plan.trajectory import Segment, hyperbolic, polynomial, quintic, shifted, swing_bump
 
 __all__ = [
     "FLIGHT",
     "LANDING",
+    "PICKUP_MIN",
+    "PICKUP_SHARE",
     "REST",
     "STARTUP",
     "SUPPORT",
@@ -42,6 +44,11 @@ __all__ = [
 ]
 
 REST, STARTUP, SUPPORT, FLIGHT, LANDING = range(len(PHASES))
+#: Share of a flight over which the soles are picked up, and set down, by a quintic [-], at least PICKUP_MIN [s]
+#: (and at most 0.3 of the flight): short enough that the legs keep their length, long enough for the hips'
+#: and knees' torques.
+PICKUP_SHARE = 0.15
+PICKUP_MIN = 0.02
 
 
 @dataclass
@@ -186,21 +193,55 @@ def add_flight(
     vd: VerticalDesign,
     clearance: float,
 ) -> float:
-    """The ballistic flight after support phase ``k`` (its ``rows``, ``duration``); return the next foothold [m]."""
+    """The ballistic flight after support phase ``k`` (its ``rows``, ``duration``); return the next foothold [m].
+
+    The soles swing forward by a quintic and rise with the body (:func:`_foot_heights`): three segments of
+    the one flight phase.
+    """
     omega, T_f = vd.omega, vd.T_f
     end_x, end_vx, _ = state(rows[0], duration, omega)
     end_z, end_vz, _ = state(rows[1], duration, omega)
     next_foot = end_x + end_vx * T_f - nxt.x0
-    flight_rows = np.vstack(
+    whole = np.vstack(
         [
             polynomial(end_x, end_vx),
             polynomial(end_z, end_vz, -0.5 * vd.g),
             quintic(foot, 0.0, 0.0, next_foot, 0.0, 0.0, T_f),
-            swing_bump(clearance, T_f),
         ]
     )
-    tl.add(FLIGHT, T_f, flight_rows, k + 1, contact=False)
+    end_z_td, _, _ = state(whole[1], T_f, omega)
+    for t0, length, foot_z in _foot_heights(end_vz - (end_z_td - end_z) / T_f, vd.g, T_f, clearance):
+        tl.add(FLIGHT, length, np.vstack([*(shifted(r, t0) for r in whole), foot_z]), k + 1, contact=False)
     return next_foot
+
+
+def _foot_heights(rise_speed: float, g: float, T: float, clearance: float) -> list[tuple[float, float, np.ndarray]]:
+    """The soles' height in flight: (start [s], duration [s], row) of the pick-up, the follow and the set-down.
+
+    The soles follow κ·F(τ), F = rise_speed·τ − g·τ²/2 the CoM's rise over the chord from lift-off to
+    touch-down [m], κ = ``clearance`` / F(T/2) (the clearance at mid-flight [m]): the legs keep their
+    length, so that they carry little momentum of their own. A quintic picks the soles up from rest
+    (zero velocity and acceleration) over the first :data:`PICKUP_SHARE` of the flight (at least
+    :data:`PICKUP_MIN`, at most 0.3 of it) and sets them down
+    over the last, meeting κ·F with its position, velocity and acceleration: C² at lift-off and touch-down.
+    Without a rise (F(T/2) ≤ 0) the soles follow the bump h·64·s³(1 − s)³.
+    """
+    mid = rise_speed * T / 2.0 - g * T**2 / 8.0
+    if mid <= 0.0:
+        return [(0.0, T, swing_bump(clearance, T))]
+    kappa = clearance / mid
+    tau = min(max(PICKUP_SHARE * T, PICKUP_MIN), 0.3 * T)
+
+    def follow(t: float) -> tuple[float, float, float]:
+        return kappa * (rise_speed * t - 0.5 * g * t**2), kappa * (rise_speed - g * t), -kappa * g
+
+    a, b = follow(tau), follow(T - tau)
+    middle = shifted(polynomial(0.0, kappa * rise_speed, -0.5 * kappa * g), tau)
+    return [
+        (0.0, tau, quintic(0.0, 0.0, 0.0, *a, tau)),
+        (tau, T - 2.0 * tau, middle),
+        (T - tau, tau, quintic(*b, 0.0, 0.0, 0.0, tau)),
+    ]
 
 
 def add_landing(

@@ -52,7 +52,7 @@ from core.plan.phases import (
 from core.plan.ramps import longest_ramp, ramp_durations, swing_height
 from core.plan.samples import PHASES, angular_momentum_profile
 from core.plan.support import VerticalDesign, derive_vertical, horizontal_design, speed_ratio, x0_for_zmp
-from core.plan.trajectory import PiecewiseTrajectory
+from core.plan.trajectory import PiecewiseTrajectory, Segment
 from robot.errors import InfeasibleHop
 
 __all__ = ["Derived", "HopPlan", "HopSummary", "PhaseInfo", "plan_hop", "with_L_y"]
@@ -116,9 +116,21 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
             raise
         current = t_startup if error.duration == "t_startup" else t_landing
         raise InfeasibleHop(str(error) + _ramp_advice(p, error.duration, current, longest_ramp(vd))) from None
-    phases = tuple(PhaseInfo(PHASES[s.phase], s.t_start, s.t_end, s.hop) for s in tl.segments)
+    phases = _phases(tl.segments)
     derived = _derived(p, vd, t_mx, trajectory.duration, (t_startup, t_landing, clearance))
     return HopPlan(p, derived, tuple(summaries), phases, trajectory, warnings, p.L_y)
+
+
+def _phases(segments: list[Segment]) -> tuple[PhaseInfo, ...]:
+    """The phase table: one row per segment, the segments of one flight (pick-up, follow, set-down) as one."""
+    out: list[PhaseInfo] = []
+    for seg in segments:
+        last = out[-1] if out else None
+        if last is not None and seg.phase == FLIGHT and last.kind == PHASES[FLIGHT] and last.hop == seg.hop:
+            out[-1] = PhaseInfo(last.kind, last.t_start, seg.t_end, last.hop)
+        else:
+            out.append(PhaseInfo(PHASES[seg.phase], seg.t_start, seg.t_end, seg.hop))
+    return tuple(out)
 
 
 def with_L_y(plan: HopPlan, knots: tuple[tuple[float, float], ...]) -> HopPlan:

@@ -33,7 +33,7 @@ RAMP_FRACTION = 0.9
 #: Longest derived start-up or landing [s].
 RAMP_MAX = 1.0
 #: Derived foot clearance in flight, as a share of the CoM's rise (the apex) [-]; at least 0.5.
-CLEARANCE_RATIO = 0.6
+CLEARANCE_RATIO = 1.25
 _S = np.linspace(1e-3, 1.0 - 1e-3, 400)
 _P = 10 * _S**3 - 15 * _S**4 + 6 * _S**5
 _H = 0.5 * _S**3 * (1 - _S) ** 2

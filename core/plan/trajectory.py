@@ -10,12 +10,22 @@ evaluate all four signals at once.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["N_COEFFS", "PiecewiseTrajectory", "Segment", "hyperbolic", "polynomial", "quintic", "swing_bump"]
+__all__ = [
+    "N_COEFFS",
+    "PiecewiseTrajectory",
+    "Segment",
+    "hyperbolic",
+    "polynomial",
+    "quintic",
+    "shifted",
+    "swing_bump",
+]
 
 #: Coefficients per signal: τ⁰ … τ⁷, cosh(ωτ), sinh(ωτ).
 N_COEFFS = 10
@@ -47,6 +57,15 @@ def quintic(p0: float, v0: float, a0: float, p1: float, v1: float, a1: float, T:
     c4 = (-30.0 * d + (14.0 * v1 + 16.0 * v0) * T + (3.0 * a0 - 2.0 * a1) * T**2) / (2.0 * T**4)
     c5 = (12.0 * d - 6.0 * (v1 + v0) * T + (a1 - a0) * T**2) / (2.0 * T**5)
     return polynomial(p0, v0, 0.5 * a0, c3, c4, c5)
+
+
+def shifted(row: FloatArray, t0: float) -> FloatArray:
+    """The polynomial row re-expanded about τ = t0 [s]: p'(τ) = p(τ + t0) (no cosh/sinh terms)."""
+    c = row[: _DEGREE + 1]
+    out = np.zeros(N_COEFFS)
+    for j in range(_DEGREE + 1):
+        out[j] = sum(c[k] * math.comb(k, j) * t0 ** (k - j) for k in range(j, _DEGREE + 1))
+    return out
 
 
 def swing_bump(height: float, T: float) -> FloatArray:

@@ -5,18 +5,19 @@ upright:
 
 1. **Upright pass.** Along the plan, at :data:`DESIGN_RATE_HZ`, the sagittal model follows the CoM and the
    soles with the trunk (base) pitch held at its nominal value: the 6×6 system of the joint references
-   with the L_y row replaced by θ̇ = 0. The momentum of that motion is L_up(t), and g(t) = (K⁻¹)₂₂/m
-   is how fast the trunk turns per unit of L_y away from it (θ̇ ≈ g·(L_y − L_up)) [1/(kg·m²)].
-2. **Flights.** Nothing applies a moment in flight, so L_y is a constant c_k there. Around flight k it
-   blends from L_up to c_k and back: L_y = L_up + w·(c_k − L_up), w a quintic smoothstep from 0 to 1
-   over the last :data:`BLEND_S` of the support before lift-off, 1 in flight, back to 0 over the first
-   :data:`BLEND_S` after touch-down. c_k = ∫g·w·L_up / ∫g·w makes the trunk's turn over the window
-   vanish, so it comes back upright: the same pitch at every touch-down, no drift.
-3. **Rest** is L_y = 0 (L_up is 0 there: nothing moves).
+   with the L_y row replaced by θ̇ = 0. The momentum of that motion is L_up(t); g(t) = (K⁻¹)₂₂/m is how fast
+   the trunk turns per unit of L_y away from it (θ̇ ≈ g·(L_y − L_up)) [1/(kg·m²)], and the column (K⁻¹)ⱼ₂
+   how each joint's speed moves with it.
+2. **The program.** :func:`core.refs.trunk_program.solve_trunk` finds the L_y that keeps the trunk's
+   worst deviation least (as a share of 5° in support, 10° in flight), with L_y = 0 at rest, constant in
+   every flight, the same pitch at every touch-down and upright at both ends, its L̇_y within what the ZMP's
+   room in the sole allows, and the ankle, knee and hip within their speed limits.
+3. **Correction.** The designed L_y is integrated as the joint references will (the feedback integrator);
+   what the linear model missed (pitch and joint speeds) enters the program again, :data:`CORRECTIONS` times.
 
 The profile is returned as knots (time [s], L_y [kg·m²/s]) at the design rate, with exact knots at every
-phase boundary (constant over each flight, 0 over each rest); the joint references then integrate it
-like any designated L_y and the true-dynamics check sees its L̇_y in the ZMP.
+flight's and rest's ends; the joint references then integrate it like any designated L_y and the
+true-dynamics check sees its L̇_y in the ZMP.
 """
 
 from __future__ import annotations
@@ -29,36 +30,44 @@ import pinocchio as pin
 from numpy.typing import NDArray
 from scipy.linalg.lapack import dgesv
 
-from core.plan.samples import PHASES
+from core.plan.samples import PHASES, angular_momentum_profile
 from core.refs.integration import integrate
 from core.refs.joint_refs import initial_configuration
 from core.refs.sagittal import SagittalModel, sagittal_model
+from core.refs.trunk_program import SPEED_SHARE, TARGET_SHARE, TrunkProblem, TrunkSolution, solve_trunk
 
 if TYPE_CHECKING:
     from core.plan.planner import HopPlan
     from robot import Robot
 
 __all__ = [
+    "CORRECTIONS",
     "DESIGN_RATE_HZ",
     "FLIGHT_BOUND",
+    "MAP_RATE_HZ",
     "SUPPORT_BOUND",
     "AngularMomentumDesign",
     "design_angular_momentum",
     "upright_support_speeds",
+    "upright_within_limits",
 ]
 
 FloatArray = NDArray[np.float64]
-#: Rate of the upright pass and of the knots [Hz].
+#: Rate of the upright pass and of the knots [Hz], and of the feasibility map's limit check [Hz].
 DESIGN_RATE_HZ = 100.0
+MAP_RATE_HZ = 50.0
 #: Largest trunk deviation from its nominal pitch in support and in flight [rad] (5° and 10°).
 SUPPORT_BOUND = np.radians(5.0)
 FLIGHT_BOUND = np.radians(10.0)
 #: Room kept for the true ZMP beyond the design's zmp_margin [m]: what the linear model and the knots miss.
 ZMP_RESERVE = 0.005
-#: Trunk pitch rate at lift-off and touch-down [rad/s] that weighs as much as a deviation at its bound: L_y is
-#: continuous there, so the trunk turns at (c − L_up)/I whatever the blend, and the hips carry that rate.
-RATE_SCALE = 8.0
-_FLIGHT, _REST = PHASES.index("flight"), PHASES.index("rest")
+#: Rounds of the correction by the integrated motion [-], and its integration rate over the design rate [-].
+CORRECTIONS = 3
+CHECK_FACTOR = 2
+#: Change of the model's errors between rounds below which the correction stops [rad], [rad/s].
+CONVERGED_PITCH = np.radians(0.05)
+CONVERGED_SPEED = 0.1
+_REST = PHASES.index("rest")
 
 
 @dataclass(frozen=True)
@@ -69,23 +78,41 @@ class AngularMomentumDesign:
         knots: (time [s], L_y [kg·m²/s]) knots, linear in between.
         flight_values: The constant L_y of each flight [kg·m²/s].
         upright: (N, 2) time [s] and L_up [kg·m²/s] of the upright pass.
-        blend: The blend time before lift-off and after touch-down [s].
-        pitch_cost: The linear model's worst trunk deviation as a share of its bound (≤ 1: within) [-].
+        pitch_cost: The model's worst trunk deviation as a share of its bound (≤ 1: within; inf: no
+            profile the ZMP allows, L_y = 0 instead) [-].
+        speed_excess: The joints' model speed beyond 95 % of their limits, as a share of them (0: within) [-].
     """
 
     knots: tuple[tuple[float, float], ...]
     flight_values: tuple[float, ...]
     upright: FloatArray
-    blend: float
     pitch_cost: float
+    speed_excess: float
+
+    @property
+    def within_bounds(self) -> bool:
+        """Whether the program found a profile with the trunk within its bounds and the joints within their limits.
+
+        What physics allows this plan's motion (the linear model, corrected by the integrated motion): when
+        False, no L_y profile keeps the trunk within 5° in support and 10° in flight with the ZMP in the sole
+        and the joint speeds within their limits.
+        """
+        return self.pitch_cost * TARGET_SHARE <= 1.0 and (1.0 + self.speed_excess) * SPEED_SHARE <= 1.0
 
 
 def _upright_pass(
-    sm: SagittalModel, H: FloatArray, X: FloatArray, q0: FloatArray, dt: float, speeds: list[FloatArray] | None = None
+    sm: SagittalModel,
+    H: FloatArray,
+    X: FloatArray,
+    q0: FloatArray,
+    dt: float,
+    speeds: list[FloatArray] | None = None,
+    columns: list[FloatArray] | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Follow the CoM and soles with the base pitch held; return L_up/m (N,) [m²/s] and g·m = (K⁻¹)₂₂ (N,).
 
-    ``speeds``, when given, receives the reduced velocities (N, 6) of that upright motion.
+    ``speeds``, when given, receives the reduced velocities (N, 6) of that upright motion; ``columns`` the
+    reduced velocities per unit of L_y/m, (K⁻¹)[:, 2] (N, 6) [rad/m² or 1/m].
 
     The feedback integrator of :mod:`core.refs.integration` with θ̇ = 0 in place of the L_y row: per sample a
     second-order prediction, one Newton step on the CoM and sole errors, the velocity solved at the prediction.
@@ -129,182 +156,143 @@ def _upright_pass(
         speeds.append(V)
     L = np.einsum("ij,ij->i", Kl, V)
     Ks[:, 2] = Kl
-    g = np.asarray(np.linalg.inv(Ks)[:, 2, 2], dtype=np.float64)
-    return L, g
-
-
-def _smoothstep(s: FloatArray) -> FloatArray:
-    s = np.clip(s, 0.0, 1.0)
-    return s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
-
-
-def _smoothstep_rate(t: FloatArray, t_a: float, t_b: float) -> FloatArray:
-    """d/dt of the quintic smoothstep from t_a to t_b [1/s] (integrates to 1 over [t_a, t_b])."""
-    if t_b <= t_a:
-        return np.zeros_like(t)
-    u = np.clip((t - t_a) / (t_b - t_a), 0.0, 1.0)
-    return 30.0 * u**2 * (1.0 - u) ** 2 / (t_b - t_a)
+    inverse = np.linalg.inv(Ks)
+    if columns is not None:
+        columns.append(np.asarray(inverse[:, :, 2], dtype=np.float64))
+    return L, np.asarray(inverse[:, 2, 2], dtype=np.float64)
 
 
 @dataclass(frozen=True)
-class _Window:
-    """One flight's window: samples, blend weights, and θ(t) − θ_s = A + c·B of the linear model [rad]."""
+class _Inputs:
+    """The correction's inputs.
 
-    sel: NDArray[np.intp]
-    w: FloatArray
-    A: FloatArray
-    B: FloatArray
-    in_flight: NDArray[np.bool_]
-    ends: FloatArray  # (2, 2): (L_up [kg·m²/s], θ̇ per unit L_y [1/(kg·m²)]) at lift-off and touch-down
+    The program's sample times [s]; the integrator's along the plan at :data:`CHECK_FACTOR` × the design
+    rate (times, targets H and X, the start q0); the joints' columns of the reduced coordinates.
+    """
+
+    t: FloatArray
+    t_check: FloatArray
+    H: FloatArray
+    X: FloatArray
+    q0: FloatArray
+    sag: list[int]
 
 
-def _window(t: FloatArray, L_up: FloatArray, rate: FloatArray, lo: float, td: float, tau: float, dt: float) -> _Window:
-    sel = np.flatnonzero((t >= lo - tau) & (t <= td + tau))
-    tt = t[sel]
-    w = np.ones(sel.size)
-    before, after = tt < lo, tt > td
-    w[before] = _smoothstep((tt[before] - (lo - tau)) / tau)
-    w[after] = _smoothstep((td + tau - tt[after]) / tau)
-    r = rate[sel] * w  # θ̇ per unit of (c − L_up) [1/(kg·m²)]
-    A = np.concatenate(([0.0], np.cumsum(0.5 * ((-r * L_up[sel])[1:] + (-r * L_up[sel])[:-1]) * dt)))
-    B = np.concatenate(([0.0], np.cumsum(0.5 * (r[1:] + r[:-1]) * dt)))
-    flight = np.flatnonzero(~(before | after))
-    ends = (
-        np.array([[L_up[sel][i], rate[sel][i]] for i in (flight[0], flight[-1])]) if flight.size else np.zeros((2, 2))
+def _targets(plan: HopPlan, rate_hz: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Sample times [s] and the integrator's targets H (velocities) and X (positions) of the plan at ``rate_hz``."""
+    s = plan.sample(rate_hz)
+    zeros = np.zeros(len(s))
+    H = np.column_stack((s.com_vx, s.com_vz, zeros, s.foot_vx, s.foot_vz, zeros))
+    X = np.column_stack((s.com_x, s.com_z, zeros, s.foot_x, s.foot_z, zeros))
+    return s.t, H, X
+
+
+def _masks(
+    plan: HopPlan, t: FloatArray, phase: NDArray[np.integer], in_contact: NDArray[np.bool_]
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+    """Rest and flight masks for the program: each widened by the samples either side of its exact knots."""
+    rest = phase == _REST
+    near = rest.copy()
+    near[:-1] |= rest[1:]
+    near[1:] |= rest[:-1]
+    flight = ~in_contact
+    for ph in plan.phases:  # a flight shorter than a sample: the sample before it carries its constant
+        if ph.kind == "flight" and not np.any((t >= ph.t_start) & (t <= ph.t_end)):
+            flight[max(int(np.searchsorted(t, ph.t_start)) - 1, 0)] = True
+    return near, flight
+
+
+def _between(t: FloatArray, times: FloatArray, dt: float) -> tuple[NDArray[np.intp], FloatArray]:
+    """For each of ``times`` [s]: the sample k after it and where it lies between k − 1 (0) and k (1) [-]."""
+    k = np.clip(np.searchsorted(t, times), 1, len(t) - 1)
+    return k, np.clip((times - t[k - 1]) / dt, 0.0, 1.0) if times.size else np.zeros(0)
+
+
+def _problem(plan: HopPlan, robot: Robot, sm: SagittalModel, rate_hz: float) -> tuple[TrunkProblem, _Inputs]:
+    """The linear program's data along ``plan`` (:mod:`core.refs.trunk_program`) and the correction's inputs."""
+    s = plan.sample(rate_hz)
+    dt = 1.0 / rate_hz
+    t, H, X = _targets(plan, rate_hz)
+    q0 = initial_configuration(robot, sm, X[0])
+    speeds: list[FloatArray] = []
+    cols: list[FloatArray] = []
+    L_m, g_m = _upright_pass(sm, H, X, q0, dt, speeds, cols)
+    rest, flight = _masks(plan, t, s.phase, s.in_contact)
+    back, front = plan.params.sole_x
+    with np.errstate(invalid="ignore"):
+        zmp = s.zmp_x - s.foot_x
+        budget = np.minimum(zmp - back, front - zmp) - plan.params.zmp_margin - ZMP_RESERVE
+    names = list(robot.joint_names)
+    leg = robot.legs[0]
+    limit = np.array([robot.velocity_limit[names.index(j)] for j in (leg.ankle_pitch, leg.knee_pitch, leg.hip_pitch)])
+    sag = list(sm.sag_columns)
+    touch = np.array([ph.t_end for ph in plan.phases if ph.kind == "flight"])
+    k, weights = _between(t, touch, dt)
+    edges = np.array([x for ph in plan.phases if ph.kind == "flight" for x in (ph.t_start, ph.t_end)])
+    edge_k, edge_weights = _between(t, edges, dt)
+    problem = TrunkProblem(
+        dt=dt,
+        L_up=np.where(rest, 0.0, L_m),
+        g=g_m,
+        bound=np.where(flight, float(FLIGHT_BOUND), float(SUPPORT_BOUND)),
+        rest=rest,
+        flight=flight,
+        loaded=s.in_contact,
+        touchdowns=k,
+        touchdown_weights=weights,
+        edges=edge_k,
+        edge_weights=edge_weights,
+        zmp_room=np.where(s.in_contact, (s.com_az + plan.params.g) * np.nan_to_num(budget), 0.0),
+        v_up=speeds[0][:, sag],
+        col=cols[0][:, sag],
+        limit=limit,
     )
-    return _Window(sel, w, A, B, ~(before | after), ends)
+    t_check, H_check, X_check = _targets(plan, CHECK_FACTOR * rate_hz)
+    return problem, _Inputs(t, t_check, H_check, X_check, q0, sag)
 
 
-def _best_offsets(win: _Window, L_up: FloatArray) -> tuple[float, float, float]:
-    """Return (c, θ_s, cost): the flight's L_y and the window's starting pitch that balance the trunk's deviation.
+def _model_errors(
+    sm: SagittalModel, plan: HopPlan, p: TrunkProblem, inputs: _Inputs, sol: TrunkSolution
+) -> tuple[FloatArray, FloatArray]:
+    """Integrate the solution as the joint references will; return the pitch and joint-speed errors of the model.
 
-    The cost is the largest deviation's share of its bound (SUPPORT_BOUND in support, FLIGHT_BOUND in
-    flight), or the trunk's rate at lift-off or touch-down over RATE_SCALE when larger. For each c on a grid the best θ_s is where a rising and a falling
-    piece of the (convex, piecewise linear) cost cross.
+    The integration runs at :data:`CHECK_FACTOR` × the design rate (its own step error then stays well below
+    the design's), and its pitch [rad] and joint speeds [rad/s] are read at the program's samples.
     """
-    r = win.B[-1]
-    centre = float(-win.A[-1] / r) if r > 0.0 else 0.0
-    span = 2.0 * float(np.max(np.abs(L_up[win.sel]), initial=1e-9))
-    c = centre + np.linspace(-span, span, 161)
-    rel = win.A[None, :] + c[:, None] * win.B[None, :]
-    sup, fl = rel[:, ~win.in_flight], rel[:, win.in_flight]
-    S, F = SUPPORT_BOUND, FLIGHT_BOUND
-    hi = np.stack([sup.max(axis=1), fl.max(axis=1, initial=-np.inf)], axis=1)  # rising: (θ + hi)/bound
-    lo = np.stack([sup.min(axis=1), fl.min(axis=1, initial=np.inf)], axis=1)  # falling: −(θ + lo)/bound
-    bound = np.array([S, F])
-    # (θ + h)/b1 = −(θ + l)/b2  →  θ = −(h·b2 + l·b1)/(b1 + b2), for every rising/falling pair.
-    with np.errstate(invalid="ignore"):  # a window without flight samples: ±inf pairs, dropped below
-        thetas = -(hi[:, :, None] * bound[None, None, :] + lo[:, None, :] * bound[None, :, None]) / (
-            bound[None, :, None] + bound[None, None, :]
-        )
-    thetas = np.where(np.isfinite(thetas), thetas, 0.0).reshape(len(c), 4)
-    cost = np.max(
-        np.maximum((thetas[:, :, None] + hi[:, None, :]) / bound, -(thetas[:, :, None] + lo[:, None, :]) / bound),
-        axis=2,
-    )
-    turning = np.max(np.abs(c[:, None] - win.ends[None, :, 0]) * win.ends[None, :, 1], axis=1) / RATE_SCALE
-    cost = np.maximum(cost, turning[:, None])
-    i, j = np.unravel_index(int(np.argmin(cost)), cost.shape)
-    return float(c[i]), float(thetas[i, j]), float(cost[i, j])
+    knots = _knots(plan, inputs.t, np.where(p.rest, 0.0, sol.l_y))
+    H = inputs.H.copy()
+    H[:, 2] = angular_momentum_profile(knots, inputs.t_check)[0]
+    extra = np.zeros(len(inputs.t_check), dtype=bool)
+    Q, V, _, _, done = integrate(sm, H, inputs.X, inputs.q0, p.dt / CHECK_FACTOR, True, extra)
+    t_done = inputs.t_check[:done]
+    reached = inputs.t <= t_done[-1]
+    e = np.zeros_like(sol.theta)
+    dv = np.zeros_like(p.v_up)
+    e[reached] = np.interp(inputs.t[reached], t_done, Q[:done, 2]) - sol.theta[reached]
+    model_v = p.v_up + p.col * (sol.l_y - p.L_up)[:, None]
+    for j, column in enumerate(inputs.sag):
+        dv[reached, j] = np.interp(inputs.t[reached], t_done, V[:done, column]) - model_v[reached, j]
+    return e, dv
 
 
-def _excess(
-    t: FloatArray,
-    L_up: FloatArray,
-    rate: FloatArray,
-    flights: list[tuple[float, float]],
-    tau: float,
-    dt: float,
-    span: tuple[float, float],
-) -> tuple[FloatArray, list[float], float, list[tuple[float, float, float]]]:
-    """E = L_y − L_up over the motion (N,), the flights' L_y, the worst pitch cost and the slow turns.
-
-    A slow turn (t_a, t_b, θ_b) brings the trunk to the pitch θ_b [rad] between two windows (and from rest
-    to the first, from the last back to upright at rest).
-    """
-    E = np.zeros_like(t)
-    values, worst, turns = [], 0.0, []
-    theta_prev, t_prev = 0.0, span[0]
-    previous: tuple[FloatArray, float, float, float] | None = None
-    scale = 1e-3 * float(np.max(np.abs(L_up), initial=1e-9))
-    for lo, td in flights:
-        win = _window(t, L_up, rate, lo, td, tau, dt)
-        here = L_up[win.sel]
-        if previous is not None and previous[0].shape == here.shape and np.max(np.abs(previous[0] - here)) < scale:
-            c, theta_s, cost = previous[1:]  # the same window as the last (periodic hops): the same design
-        else:
-            c, theta_s, cost = _best_offsets(win, L_up)
-        previous = (here, c, theta_s, cost)
-        # The slow turn from the previous window's end (or from rest) to this window's start pitch.
-        E += (theta_s - theta_prev) * _smoothstep_rate(t, t_prev, lo - tau) / np.where(rate > 0.0, rate, np.inf)
-        E[win.sel] += win.w * (c - L_up[win.sel])
-        turns.append((t_prev, lo - tau, theta_s))
-        values.append(c)
-        worst = max(worst, cost)
-        theta_prev, t_prev = theta_s + float(win.A[-1] + c * win.B[-1]), td + tau
-    E += (0.0 - theta_prev) * _smoothstep_rate(t, t_prev, span[1]) / np.where(rate > 0.0, rate, np.inf)
-    turns.append((t_prev, span[1], 0.0))
-    return E, values, worst, turns
-
-
-def _correct_drift(
-    sm: SagittalModel,
-    H: FloatArray,
-    X: FloatArray,
-    q0: FloatArray,
-    dt: float,
-    t: FloatArray,
-    L: FloatArray,
-    rate: FloatArray,
-    turns: list[tuple[float, float, float]],
-) -> FloatArray:
-    """Correct each slow turn by what the linear model missed; return the correction of L_y (N,) [kg·m²/s].
-
-    The designed L_y is integrated as the joint references will (the feedback integrator); a slow turn
-    that ends δ away from its pitch is given δ more, less what earlier corrections already shift.
-    """
-    Hl = H.copy()
-    Hl[:, 2] = L / sm.mass
-    extra = np.zeros(len(t), dtype=bool)
-    Q, _, _, _, done = integrate(sm, Hl, X, q0, dt, True, extra)
-    pitch = Q[:done, 2]
-    correction, shifted = np.zeros_like(t), 0.0
-    safe = np.where(rate > 0.0, rate, np.inf)
-    for t_a, t_b, target in turns:
-        k = min(int(np.searchsorted(t, t_b)), done - 1)
-        delta = target - (float(pitch[k]) + shifted)
-        correction += delta * _smoothstep_rate(t, t_a, t_b) / safe
-        shifted += delta
-    return correction
-
-
-def _blend(
-    t: FloatArray,
-    L_up: FloatArray,
-    rate: FloatArray,
-    flight: tuple[float, float],
-    dt: float,
-    T_s: float,
-    force: FloatArray,
-    budget: FloatArray,
-) -> float:
-    """The blend time [s]: the least pitch cost on the first flight's window whose L̇_y keeps the ZMP in its budget.
-
-    The ZMP moves by L̇_y/F (F the vertical ground force); ``budget`` is the room [m] each sample's planned
-    ZMP leaves to the sole's edges (less the margin). Without a blend in the budget, the least excess.
-    """
-    best: tuple[float, float, float] | None = None
-    for tau in np.arange(0.03, min(0.45 * T_s, 0.2) + 1e-9, 0.01):
-        win = _window(t, L_up, rate, flight[0], flight[1], float(tau), dt)
-        c, _, cost = _best_offsets(win, L_up)
-        support = ~win.in_flight
-        L = L_up[win.sel] + win.w * (c - L_up[win.sel])
-        L_dot = np.gradient(L, dt)[support]
-        over = float(np.max(np.abs(L_dot) / force[win.sel][support] - budget[win.sel][support], initial=0.0))
-        key = (max(over, 0.0), cost, float(tau))
-        if best is None or key < best:
-            best = key
-    return best[2] if best is not None else 0.05
+def _knots(plan: HopPlan, t: FloatArray, L: FloatArray) -> tuple[tuple[float, float], ...]:
+    """Knots (t [s], L_y [kg·m²/s]): the samples, and exact knots at every flight's and rest's ends."""
+    boundary: dict[float, float] = {}
+    for ph in plan.phases:
+        if ph.kind == "flight":
+            inside = np.flatnonzero((t >= ph.t_start) & (t <= ph.t_end))
+            k = int(inside[0]) if inside.size else int(np.searchsorted(t, ph.t_start))
+            value = float(L[min(k, len(L) - 1)])
+            boundary[ph.t_start] = boundary[ph.t_end] = value
+        elif ph.kind == "rest":
+            boundary[ph.t_start] = boundary[ph.t_end] = 0.0
+    merged = dict(zip(t.tolist(), L.tolist(), strict=True))
+    for ph in plan.phases:  # no sample strictly inside a flight: the flight's knots say it all
+        if ph.kind == "flight":
+            for time in [x for x in merged if ph.t_start < x < ph.t_end]:
+                del merged[time]
+    merged.update(boundary)
+    return tuple(sorted(merged.items()))
 
 
 def upright_support_speeds(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN_RATE_HZ) -> FloatArray:
@@ -324,45 +312,54 @@ def upright_support_speeds(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN_
     return np.asarray(np.max(np.abs(sm.q_sag(out[0][support])), axis=0), dtype=np.float64)
 
 
+def _corrected(
+    sm: SagittalModel,
+    plan: HopPlan,
+    problem: TrunkProblem,
+    inputs: _Inputs,
+    sol: TrunkSolution,
+    rounds: int = CORRECTIONS,
+) -> TrunkSolution:
+    """Solve again with what the integrated motion showed the model missed, until that stops changing."""
+    e_prev, dv_prev = np.zeros_like(problem.L_up), np.zeros_like(problem.v_up)
+    for _ in range(rounds):
+        e, dv = _model_errors(sm, plan, problem, inputs, sol)
+        if np.max(np.abs(e - e_prev)) < CONVERGED_PITCH and np.max(np.abs(dv - dv_prev)) < CONVERGED_SPEED:
+            break  # the last solution was solved with these errors already
+        sol = solve_trunk(problem, e, dv) or sol
+        e_prev, dv_prev = e, dv
+    return sol
+
+
+def upright_within_limits(plan: HopPlan, robot: Robot, rate_hz: float = MAP_RATE_HZ) -> bool:
+    """Whether the ankle, knee and hip stay within their speed limits in support with the trunk held upright.
+
+    The census's bound and the feasibility map's limit check: a design outside it breaks a limit whatever
+    L_y does in support (the trunk's turn at lift-off and in flight can only add to it).
+    """
+    names = list(robot.joint_names)
+    leg = robot.legs[0]
+    limits = np.array([robot.velocity_limit[names.index(j)] for j in (leg.ankle_pitch, leg.knee_pitch, leg.hip_pitch)])
+    return bool(np.all(upright_support_speeds(plan, robot, rate_hz) <= limits + 1e-9))
+
+
 def design_angular_momentum(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN_RATE_HZ) -> AngularMomentumDesign:
     """Design the L_y profile that keeps the trunk upright along ``plan`` on ``robot`` (module docstring)."""
     sm = sagittal_model(robot)
-    s = plan.sample(rate_hz)
-    dt = 1.0 / rate_hz
-    zeros = np.zeros(len(s))
-    H = np.column_stack((s.com_vx, s.com_vz, zeros, s.foot_vx, s.foot_vz, zeros))
-    X = np.column_stack((s.com_x, s.com_z, zeros, s.foot_x, s.foot_z, zeros))
-    q0 = initial_configuration(robot, sm, X[0])
-    L_m, g_m = _upright_pass(sm, H, X, q0, dt)
-    rest = s.phase == _REST
-    L_up = np.where(rest, 0.0, sm.mass * L_m)
-    rate = g_m / sm.mass  # θ̇ per unit of L_y − L_up [1/(kg·m²)]
-    t = s.t
-    flights = [(ph.t_start, ph.t_end) for ph in plan.phases if ph.kind == "flight"]
-    moving = [ph for ph in plan.phases if ph.kind != "rest"]
-    span = (moving[0].t_start, moving[-1].t_end)
-    force = sm.mass * (s.com_az + plan.params.g)
-    back, front = plan.params.sole_x
-    with np.errstate(invalid="ignore"):
-        zmp = s.zmp_x - s.foot_x
-        budget = np.minimum(zmp - back, front - zmp) - plan.params.zmp_margin - ZMP_RESERVE
-    tau = _blend(t, L_up, rate, flights[0], dt, plan.derived.T_s, force, budget) if flights else 0.05
-    E, values, cost, turns = _excess(t, L_up, rate, flights, tau, dt, span)
-    E += _correct_drift(sm, H, X, q0, dt, t, np.where(rest, 0.0, L_up + E), rate, turns)
-    design = np.where(rest, 0.0, L_up + E)
-    boundary = [(lo, c) for (lo, _), c in zip(flights, values, strict=True)]
-    boundary += [(td, c) for (_, td), c in zip(flights, values, strict=True)]
-    boundary += [(ph.t_start, 0.0) for ph in plan.phases if ph.kind == "rest"]
-    boundary += [(ph.t_end, 0.0) for ph in plan.phases if ph.kind == "rest"]
-    in_flight = np.zeros(len(s), dtype=bool)
-    for lo, td in flights:
-        in_flight |= (t >= lo) & (t <= td)
-    merged = dict(zip(t[~in_flight].tolist(), design[~in_flight].tolist(), strict=True))
-    merged.update(dict(boundary))
+    problem, inputs = _problem(plan, robot, sm, rate_hz)
+    sol = solve_trunk(problem)
+    if sol is not None:  # a preview below the design rate: one round of the correction
+        sol = _corrected(sm, plan, problem, inputs, sol, CORRECTIONS if rate_hz >= DESIGN_RATE_HZ else 1)
+    if sol is None:  # no profile the ZMP allows: the paper's L_y = 0, and the pitch cost says so
+        sol = TrunkSolution(np.zeros_like(problem.L_up), np.zeros_like(problem.L_up), np.inf, np.inf)
+    L = np.where(problem.rest, 0.0, sm.mass * sol.l_y)
+    knots = _knots(plan, inputs.t, L)
+    flights = [ph for ph in plan.phases if ph.kind == "flight"]
+    values = tuple(dict(knots)[ph.t_start] for ph in flights)
     return AngularMomentumDesign(
-        knots=tuple(sorted(merged.items())),
-        flight_values=tuple(values),
-        upright=np.column_stack((t, L_up)),
-        blend=tau,
-        pitch_cost=cost,
+        knots=knots,
+        flight_values=values,
+        upright=np.column_stack((inputs.t, sm.mass * problem.L_up)),
+        pitch_cost=sol.cost,
+        speed_excess=sol.speed_excess,
     )

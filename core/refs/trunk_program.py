@@ -1,0 +1,287 @@
+"""The L_y profile as a linear program: the least trunk deviation that the ZMP, the joint speeds and physics allow.
+
+Along the plan, at the design rate, the linear model of :mod:`core.refs.angular_momentum` says how the trunk
+pitch θ [rad] follows a designated L_y: θ̇ = g·(L_y − L_up) (L_up the momentum of the motion with the trunk
+held upright, g [1/(kg·m²)] how fast the trunk turns per unit of L_y away from it), and how each joint's speed
+moves with it: v = v_up + col·(L_y − L_up). Over the samples' l = L_y/m [m²/s] and θ, :func:`solve_trunk`
+minimises ``s + SPEED_WEIGHT·σ`` subject to
+
+- physics: l = 0 at rest, one constant per flight (and on the samples either side of it, so that the knots
+  between them are constant too), θ integrated by the trapezoidal rule from 0 at the start to 0 at the end;
+- periodicity: the same θ at every touch-down;
+- the trunk: |θ + e| ≤ s·TARGET_SHARE·bound (5° in support, 10° in flight; e the correction of the model's
+  error);
+- the ZMP: |Δl|/Δt ≤ (z̈ + g)·budget on every interval with the feet down, ``budget`` the room [m] the planned
+  ZMP leaves to the sole's edges less the margin (the ZMP moves by L̇_y/F);
+- the joints: |v + dv| ≤ (1 + σ)·SPEED_SHARE·limit for ankle, knee and hip (dv the model's error).
+
+HiGHS (``scipy.optimize.linprog``) solves it in a few milliseconds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+from scipy.optimize import linprog
+
+__all__ = ["SPEED_SHARE", "SPEED_WEIGHT", "TARGET_SHARE", "TrunkProblem", "TrunkSolution", "solve_trunk"]
+
+FloatArray = NDArray[np.float64]
+#: Share of each joint's speed limit the design aims at, keeping room for what the linear model misses [-].
+SPEED_SHARE = 0.95
+#: Share of the trunk's bounds the design aims at, keeping room for what the correction misses [-].
+TARGET_SHARE = 0.96
+#: Weight of the joints' speed excess against the trunk's deviation (a limit outranks a bound) [-].
+SPEED_WEIGHT = 10.0
+#: A sample's joint-speed rows enter the program once a speed comes within this share of its cap [-], and the
+#: rounds of adding the rows of samples whose speeds the optimum breaks [-].
+WATCH_SHARE = 0.5
+WATCH_ROUNDS = 6
+
+
+@dataclass(frozen=True)
+class TrunkProblem:
+    """The linear program's data, per sample of the plan at the design rate.
+
+    Attributes:
+        dt: Sample step [s].
+        L_up: Upright momentum per unit mass [m²/s] (0 at rest).
+        g: Trunk rate per unit of l − L_up [1/m²].
+        bound: The trunk's bound per sample [rad].
+        rest: Samples at rest.
+        flight: Samples in flight.
+        loaded: Samples with the feet down.
+        touchdowns: Index k of the sample after each touch-down (at or after it).
+        touchdown_weights: Where each touch-down lies between samples k − 1 (0) and k (1) [-].
+        edges: Index k of the sample after each lift-off and touch-down, where the pitch is bounded as in
+            support (interpolated between k − 1 and k: the trunk turns fastest there).
+        edge_weights: Where each lies between samples k − 1 (0) and k (1) [-].
+        zmp_room: (z̈ + g)·budget per sample [m²/s²]: the largest |l̇| the ZMP allows (support only).
+        v_up: (N, J) upright joint speeds [rad/s].
+        col: (N, J) joint speed per unit of l − L_up [rad/m²].
+        limit: (J,) the joints' speed limits [rad/s].
+    """
+
+    dt: float
+    L_up: FloatArray
+    g: FloatArray
+    bound: FloatArray
+    rest: NDArray[np.bool_]
+    flight: NDArray[np.bool_]
+    loaded: NDArray[np.bool_]
+    touchdowns: NDArray[np.intp]
+    touchdown_weights: FloatArray
+    edges: NDArray[np.intp]
+    edge_weights: FloatArray
+    zmp_room: FloatArray
+    v_up: FloatArray
+    col: FloatArray
+    limit: FloatArray
+
+
+@dataclass(frozen=True)
+class TrunkSolution:
+    """The program's optimum.
+
+    Attributes:
+        l_y: L_y/m per sample [m²/s].
+        theta: The model's trunk pitch per sample (before the correction e) [rad].
+        cost: s, the worst deviation as a share of TARGET_SHARE of its bound [-].
+        speed_excess: σ, the joints' speed beyond SPEED_SHARE of their limits, as a share of them [-].
+    """
+
+    l_y: FloatArray
+    theta: FloatArray
+    cost: float
+    speed_excess: float
+
+
+def _equalities(p: TrunkProblem, n: int, periodic: bool, e: FloatArray) -> tuple[sp.csr_matrix, FloatArray]:
+    """Rows of the physics and periodicity equalities over x = (l, θ, s, σ); e corrects the pitch [rad]."""
+    k = np.arange(n - 1)
+    h = 0.5 * p.dt
+    # θ[k+1] − θ[k] − h·(g[k]·l[k] + g[k+1]·l[k+1]) = −h·(g[k]·L_up[k] + g[k+1]·L_up[k+1])
+    rows = [np.repeat(k, 4)]
+    cols = [np.column_stack((n + k + 1, n + k, k, k + 1)).ravel()]
+    vals = [np.column_stack((np.ones(n - 1), -np.ones(n - 1), -h * p.g[:-1], -h * p.g[1:])).ravel()]
+    rhs = [-h * (p.g[:-1] * p.L_up[:-1] + p.g[1:] * p.L_up[1:])]
+    r = n - 1
+    rest = np.flatnonzero(p.rest)
+    rows.append(r + np.arange(rest.size))
+    cols.append(rest)
+    vals.append(np.ones(rest.size))
+    rhs.append(np.zeros(rest.size))
+    r += rest.size
+    pairs = np.flatnonzero(p.flight[:-1] | p.flight[1:])
+    rows.append(np.repeat(r + np.arange(pairs.size), 2))
+    cols.append(np.column_stack((pairs, pairs + 1)).ravel())
+    vals.append(np.tile([1.0, -1.0], pairs.size))
+    rhs.append(np.zeros(pairs.size))
+    r += pairs.size
+    ends = [n, 2 * n - 1]
+    rows.append(r + np.arange(2))
+    cols.append(np.array(ends))
+    vals.append(np.ones(2))
+    rhs.append(-e[[0, n - 1]])
+    r += 2
+    if periodic and p.touchdowns.size > 1:  # θ + e at every touch-down instant, interpolated, as at the first
+        k, a = p.touchdowns, p.touchdown_weights
+        at = (1.0 - a) * e[k - 1] + a * e[k]
+        m = k.size - 1
+        rows.append(np.repeat(r + np.arange(m), 4))
+        cols.append(np.column_stack((n + k[1:] - 1, n + k[1:], np.full(m, n + k[0] - 1), np.full(m, n + k[0]))).ravel())
+        vals.append(np.column_stack((1.0 - a[1:], a[1:], np.full(m, a[0] - 1.0), np.full(m, -a[0]))).ravel())
+        rhs.append(at[0] - at[1:])
+        r += m
+    A = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(r, 2 * n + 2))
+    return A, np.concatenate(rhs)
+
+
+def _inequalities(
+    p: TrunkProblem, n: int, e: FloatArray, dv: FloatArray, watched: NDArray[np.bool_]
+) -> tuple[sp.csr_matrix, FloatArray]:
+    """Rows of the trunk, ZMP and joint-speed inequalities over x = (l, θ, s, σ); speeds at ``watched`` samples."""
+    R: list[NDArray[np.intp]] = []
+    C: list[NDArray[np.intp]] = []
+    V: list[FloatArray] = []
+    rhs: list[FloatArray] = []
+    r = 0
+
+    def add(rows: NDArray[np.intp], cols: NDArray[np.intp], vals: FloatArray, b: FloatArray) -> None:
+        nonlocal r
+        R.append(r + rows)
+        C.append(cols)
+        V.append(vals)
+        rhs.append(b)
+        r += b.size
+
+    idx = np.arange(n)
+    pitch_cols = np.column_stack((n + idx, np.full(n, 2 * n))).ravel()
+    for sign in (1.0, -1.0):  # ±(θ + e) ≤ s·TARGET_SHARE·bound
+        add(
+            np.repeat(idx, 2),
+            pitch_cols,
+            np.column_stack((np.full(n, sign), -TARGET_SHARE * p.bound)).ravel(),
+            -sign * e,
+        )
+    k, a = p.edges, p.edge_weights
+    at = (1.0 - a) * e[k - 1] + a * e[k]
+    support = TARGET_SHARE * float(np.min(p.bound)) if p.bound.size else 0.0
+    edge_cols = np.column_stack((n + k - 1, n + k, np.full(k.size, 2 * n))).ravel()
+    for sign in (1.0, -1.0):  # ±(θ + e) ≤ s·TARGET_SHARE·support bound at the lift-off and touch-down instants
+        vals = np.column_stack((sign * (1.0 - a), sign * a, np.full(k.size, -support))).ravel()
+        add(np.repeat(np.arange(k.size), 3), edge_cols, vals, -sign * at)
+    k = np.flatnonzero(p.loaded[:-1] & p.loaded[1:])
+    room = p.dt * np.maximum(p.zmp_room[k], 0.0)
+    zmp_cols = np.column_stack((k + 1, k)).ravel()
+    for sign in (1.0, -1.0):  # ±(l[k+1] − l[k]) ≤ Δt·room
+        add(np.repeat(np.arange(k.size), 2), zmp_cols, np.tile([sign, -sign], k.size), room)
+    moving = np.flatnonzero(watched & ~p.rest)
+    cap = SPEED_SHARE * p.limit
+    speed_rows = np.repeat(np.arange(moving.size), 2)
+    speed_cols = np.column_stack((moving, np.full(moving.size, 2 * n + 1))).ravel()
+    for j in range(p.col.shape[1]):
+        base = p.v_up[moving, j] + dv[moving, j] - p.col[moving, j] * p.L_up[moving]
+        for sign in (1.0, -1.0):  # ±(base + col·l) ≤ cap·(1 + σ)
+            vals = np.column_stack((sign * p.col[moving, j], np.full(moving.size, -cap[j]))).ravel()
+            add(speed_rows, speed_cols, vals, cap[j] - sign * base)
+    A = sp.csr_matrix((np.concatenate(V), (np.concatenate(R), np.concatenate(C))), shape=(r, 2 * n + 2))
+    return A, np.concatenate(rhs)
+
+
+def _window(p: TrunkProblem) -> slice:
+    """The samples from the last before the motion to the first after it (rest elsewhere: l = 0, θ constant)."""
+    moving = np.flatnonzero(~p.rest)
+    if moving.size == 0:
+        return slice(0, p.L_up.size)
+    return slice(max(int(moving[0]) - 1, 0), min(int(moving[-1]) + 2, p.L_up.size))
+
+
+def _sliced(p: TrunkProblem, w: slice) -> TrunkProblem:
+    a = w.start
+    return TrunkProblem(
+        p.dt,
+        p.L_up[w],
+        p.g[w],
+        p.bound[w],
+        p.rest[w],
+        p.flight[w],
+        p.loaded[w],
+        p.touchdowns - a,
+        p.touchdown_weights,
+        p.edges - a,
+        p.edge_weights,
+        p.zmp_room[w],
+        p.v_up[w],
+        p.col[w],
+        p.limit,
+    )
+
+
+def _speeds(p: TrunkProblem, dv: FloatArray, l_y: FloatArray) -> FloatArray:
+    """The model's joint speeds (N, J) [rad/s] along ``l_y``."""
+    return p.v_up + dv + p.col * (l_y - p.L_up)[:, None]
+
+
+def _solve(p: TrunkProblem, e: FloatArray, dv: FloatArray, watched: NDArray[np.bool_]) -> FloatArray | None:
+    """One HiGHS solve; the optimal x = (l, θ, s, σ), or None."""
+    n = p.L_up.size
+    A_ub, b_ub = _inequalities(p, n, e, dv, watched)
+    c = np.zeros(2 * n + 2)
+    c[2 * n], c[2 * n + 1] = 1.0, SPEED_WEIGHT
+    bounds = np.full((2 * n + 2, 2), np.inf)
+    bounds[:, 0] = -np.inf
+    bounds[2 * n :, 0] = 0.0
+    for periodic in (True, False):
+        A_eq, b_eq = _equalities(p, n, periodic, e)
+        res = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs")
+        if res.status == 0:
+            return np.asarray(res.x, dtype=np.float64)
+    return None
+
+
+def solve_trunk(p: TrunkProblem, e: FloatArray | None = None, dv: FloatArray | None = None) -> TrunkSolution | None:
+    """Solve the program (module docstring); None when it has no solution (not even without periodicity).
+
+    Only the moving samples enter it (rest keeps l = 0 and the pitch), and the joint-speed rows only where a
+    speed comes within :data:`WATCH_SHARE` of its cap: rows for more samples are added, and the program
+    solved again, until the optimum keeps every speed (cutting planes; the optimum is the full program's).
+
+    Args:
+        p: The data.
+        e: Correction of the model's pitch per sample [rad] (what the integrated motion showed), default 0.
+        dv: Correction of the model's joint speeds (N, J) [rad/s], default 0.
+    """
+    N = p.L_up.size
+    e = np.zeros(N) if e is None else e
+    dv = np.zeros_like(p.v_up) if dv is None else dv
+    w = _window(p)
+    q, e_w, dv_w = _sliced(p, w), e[w], dv[w]
+    n = q.L_up.size
+    cap = SPEED_SHARE * p.limit
+    watched = np.any(np.abs(q.v_up + dv_w) >= WATCH_SHARE * cap, axis=1)
+    x = _solve(q, e_w, dv_w, watched)
+    for _ in range(WATCH_ROUNDS):
+        if x is None:
+            return None
+        over = np.any(np.abs(_speeds(q, dv_w, x[:n])) > cap * (1.0 + x[2 * n + 1]) + 1e-9, axis=1) & ~q.rest
+        if not np.any(over & ~watched):
+            break
+        grown = over.copy()  # the violators and their neighbours
+        grown[1:] |= over[:-1]
+        grown[:-1] |= over[1:]
+        watched |= grown
+        x = _solve(q, e_w, dv_w, watched)
+    if x is None:
+        return None
+    moving = ~q.rest
+    excess = float(np.max(np.abs(_speeds(q, dv_w, x[:n]))[moving] / cap - 1.0, initial=0.0))
+    l_y, theta = np.zeros(N), np.empty(N)
+    l_y[w] = x[:n]
+    theta[w] = x[n : 2 * n]
+    theta[: w.start] = theta[w.start]
+    theta[w.stop :] = theta[w.stop - 1]
+    return TrunkSolution(l_y, theta, float(x[2 * n]), max(float(x[2 * n + 1]), excess))

@@ -1,0 +1,85 @@
+"""The L_y program (issue 10): its optimum keeps every constraint it states, the cutting planes give the full
+program's optimum, and its prediction is what the joint references then do."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import robot
+from core import design_hop, design_params
+from core.plan.planner import plan_hop, with_L_y
+from core.refs import angular_momentum as am
+from core.refs import trunk_program as tp
+from core.refs.joint_refs import compute_joint_references
+from core.refs.sagittal import sagittal_model
+
+
+@pytest.fixture(scope="module")
+def biped() -> robot.Robot:
+    return robot.load("compliant_biped")
+
+
+@pytest.fixture(scope="module", params=["default", "paper-model"])
+def problem(request: pytest.FixtureRequest, biped: robot.Robot):  # type: ignore[no-untyped-def]
+    plan = plan_hop(design_params(biped, request.param))
+    sm = sagittal_model(biped)
+    prob, inputs = am._problem(plan, biped, sm, am.DESIGN_RATE_HZ)
+    return plan, sm, prob, inputs
+
+
+def test_the_optimum_keeps_every_constraint_it_states(problem) -> None:  # type: ignore[no-untyped-def]
+    _, _, p, _ = problem
+    sol = tp.solve_trunk(p)
+    assert sol is not None and np.isfinite(sol.cost)
+    assert np.all(sol.l_y[p.rest] == 0.0)  # nothing moves at rest
+    flight_pairs = np.flatnonzero(p.flight[:-1] | p.flight[1:])
+    np.testing.assert_allclose(sol.l_y[flight_pairs], sol.l_y[flight_pairs + 1], atol=1e-9)  # constant in flight
+    loaded = np.flatnonzero(p.loaded[:-1] & p.loaded[1:])
+    l_dot = np.abs(np.diff(sol.l_y))[loaded] / p.dt
+    assert np.all(l_dot <= np.maximum(p.zmp_room[loaded], 0.0) + 1e-7)  # the ZMP stays in its room
+    # θ integrates g·(l − L_up) by the trapezoidal rule from 0, back to 0, the same at every touch-down.
+    rate = p.g * (sol.l_y - p.L_up)
+    theta = np.concatenate(([0.0], np.cumsum(0.5 * p.dt * (rate[1:] + rate[:-1]))))
+    np.testing.assert_allclose(sol.theta, theta, atol=1e-7)
+    k, a = p.touchdowns, p.touchdown_weights
+    at = (1.0 - a) * sol.theta[k - 1] + a * sol.theta[k]
+    np.testing.assert_allclose(at, at[0], atol=1e-7)
+    assert np.all(np.abs(sol.theta) <= sol.cost * tp.TARGET_SHARE * p.bound + 1e-7)
+    speeds = np.abs(p.v_up + p.col * (sol.l_y - p.L_up)[:, None])[~p.rest]
+    assert np.all(speeds <= tp.SPEED_SHARE * p.limit * (1.0 + sol.speed_excess) + 1e-6)
+
+
+def test_the_cutting_planes_give_the_full_program_s_optimum(problem, monkeypatch: pytest.MonkeyPatch) -> None:  # type: ignore[no-untyped-def]
+    _, _, p, _ = problem
+    slow = dataclasses.replace(p, limit=p.limit * 0.45)  # limits that bind: speed rows must enter
+    cut = tp.solve_trunk(slow)
+    monkeypatch.setattr(tp, "WATCH_SHARE", 0.0)  # every sample's speed rows from the start
+    full = tp.solve_trunk(slow)
+    assert cut is not None and full is not None and full.speed_excess > 0.0
+    assert cut.cost + tp.SPEED_WEIGHT * cut.speed_excess == pytest.approx(
+        full.cost + tp.SPEED_WEIGHT * full.speed_excess, abs=1e-6
+    )
+
+
+def test_the_corrected_prediction_is_what_the_joint_references_do(problem, biped: robot.Robot) -> None:  # type: ignore[no-untyped-def]
+    plan, sm, p, inputs = problem
+    sol = tp.solve_trunk(p)
+    assert sol is not None
+    sol = am._corrected(sm, plan, p, inputs, sol)
+    e, _ = am._model_errors(sm, plan, p, inputs, sol)
+    predicted = sol.theta + e
+    knots = am._knots(plan, inputs.t, np.where(p.rest, 0.0, sm.mass * sol.l_y))
+    refs = compute_joint_references(with_L_y(plan, knots), biped, am.CHECK_FACTOR * am.DESIGN_RATE_HZ)
+    actual = np.interp(inputs.t, refs.t, refs.base[:, 2])
+    assert np.max(np.abs(actual - predicted)) < np.radians(0.1)  # an independent integration of the same knots
+
+
+def test_a_design_s_zmp_shift_stays_inside_the_sole_with_the_stated_margin(biped: robot.Robot) -> None:
+    d = design_hop(design_params(biped, "default"), biped, rate_hz=200.0)
+    assert d.angular_momentum is not None and d.angular_momentum.within_bounds
+    assert d.dynamics.zmp_inside
+    # The margin the program keeps, less what 200 Hz samples hide.
+    assert d.dynamics.zmp_margin_min >= d.params.zmp_margin - 1e-3
