@@ -189,6 +189,8 @@ def _newton(robot: Robot, target: np.ndarray, q0: np.ndarray, free: list[int]) -
             if np.linalg.norm(t_err) < np.linalg.norm(err) or alpha < 1e-4:
                 break
             alpha *= 0.5
+        if alpha < 1e-4 and np.linalg.norm(t_err) >= np.linalg.norm(err):
+            break  # the line search found no decrease: the target is out of reach from here
         q, value, jac, err = trial, t_value, t_jac, t_err
     return q, value, bool(np.max(np.abs(err)) <= 1e-10)
 
@@ -210,7 +212,7 @@ def _within(robot: Robot, q_sag: np.ndarray, slack: float = 1e-12) -> bool:
 
 
 def inverse_kinematics(
-    robot: Robot, com_x: float, com_z: float, trunk_pitch: float = 0.0, q_init: Any = None
+    robot: Robot, com_x: float, com_z: float, trunk_pitch: float = 0.0, q_init: Any = None, explain: bool = True
 ) -> np.ndarray:
     """Return q_sag (3,) [rad] with the CoM at (com_x, com_z) [m] and the base at ``trunk_pitch`` [rad]."""
     target = np.array([com_x, com_z, trunk_pitch], dtype=float)
@@ -220,6 +222,11 @@ def inverse_kinematics(
     q, _value, ok = _newton(robot, target, q0, [0, 1, 2])
     if ok and _within(robot, q):
         return q
+    if not explain:
+        raise UnreachableTarget(
+            f"CoM target (x={com_x:.4f} m, z={com_z:.4f} m, trunk pitch={trunk_pitch:.4f} rad) is out of reach "
+            f"of {robot.name}"
+        )
     try:
         z_min, z_max = reachable_com_z(robot, com_x, trunk_pitch)
         reach = f"reachable CoM z at that x and pitch: [{z_min:.4f}, {z_max:.4f}] m"

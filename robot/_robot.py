@@ -181,7 +181,7 @@ class Robot:
         return _kinematics.support_velocity_map(self, q_sag)
 
     def inverse_kinematics(
-        self, com_x: float, com_z: float, trunk_pitch: float = 0.0, q_init: Any = None
+        self, com_x: float, com_z: float, trunk_pitch: float = 0.0, q_init: Any = None, explain: bool = True
     ) -> np.ndarray:
         """Return (ankle, knee, hip) [rad] that put the CoM at (com_x, com_z) [m] in the sole frame.
 
@@ -190,12 +190,13 @@ class Robot:
             com_z: CoM height above the sole [m].
             trunk_pitch: Base pitch [rad] in the sole frame.
             q_init: Newton start (3,) [rad]; the nominal posture when None.
+            explain: Whether a refusal's message computes the reachable range (a scan of the knee: slow).
 
         Raises:
             UnreachableTarget: No posture within the joint limits; the message gives the
-                reachable z range at that x and pitch.
+                reachable z range at that x and pitch (when ``explain``).
         """
-        return _kinematics.inverse_kinematics(self, com_x, com_z, trunk_pitch, q_init)
+        return _kinematics.inverse_kinematics(self, com_x, com_z, trunk_pitch, q_init, explain)
 
     def reachable_com_z(self, com_x: float = 0.0, trunk_pitch: float = 0.0) -> tuple[float, float]:
         """Return (z_min, z_max) [m] of the CoM height within the joint limits at that x and pitch.

@@ -19,7 +19,7 @@ from app.status import fmt
 from core import HopDesignerError
 from core.plan.feasibility import feasibility_grid
 from core.plan.planner import plan_hop
-from core.refs.angular_momentum import upright_support_speeds
+from core.refs.angular_momentum import MAP_RATE_HZ, upright_support_speeds
 
 # A feasible change of the default design for every slider (T_f is changed with z_d derived).
 CHANGES = {"z0": +0.004, "z_d": +0.004, "v_m": +0.02, "t_mx": +0.05, "T_f": -0.005, "delta_1": +0.01}
@@ -231,7 +231,7 @@ def test_the_map_marks_the_cells_whose_joint_speeds_break_their_limits(app: App)
     for i, j in cells[:: max(len(cells) // 8, 1)]:  # a spread of cells, each recomputed from the speeds themselves
         params = app.view.params.replace(z0=float(z[i]), z_d=float(z[j]), derive="T_f")
         try:
-            speeds = upright_support_speeds(plan_hop(params), app.robot, 50.0)
+            speeds = upright_support_speeds(plan_hop(params), app.robot, MAP_RATE_HZ)
         except HopDesignerError:  # e.g. a rest posture at the top of the reach: no motion, no speeds
             assert not within[i, j]
             continue

@@ -59,12 +59,18 @@ def quintic(p0: float, v0: float, a0: float, p1: float, v1: float, a1: float, T:
     return polynomial(p0, v0, 0.5 * a0, c3, c4, c5)
 
 
+_ORDERS = np.arange(_DEGREE + 1)
+_SHIFT = _ORDERS[None, :] - _ORDERS[:, None]  # k − j
+_BINOMIAL = np.array([[math.comb(k, j) if k >= j else 0 for k in _ORDERS] for j in _ORDERS], dtype=np.float64)
+
+
 def shifted(row: FloatArray, t0: float) -> FloatArray:
-    """The polynomial row re-expanded about τ = t0 [s]: p'(τ) = p(τ + t0) (no cosh/sinh terms)."""
-    c = row[: _DEGREE + 1]
+    """The polynomial row re-expanded about τ = t0 [s]: p'(τ) = p(τ + t0) (no cosh/sinh terms).
+
+    c'_j = Σ_{k ≥ j} C(k, j)·t0^(k − j)·c_k.
+    """
     out = np.zeros(N_COEFFS)
-    for j in range(_DEGREE + 1):
-        out[j] = sum(c[k] * math.comb(k, j) * t0 ** (k - j) for k in range(j, _DEGREE + 1))
+    out[: _DEGREE + 1] = (_BINOMIAL * float(t0) ** np.clip(_SHIFT, 0, None)) @ row[: _DEGREE + 1]
     return out
 
 

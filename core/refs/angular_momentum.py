@@ -55,7 +55,9 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 #: Rate of the upright pass and of the knots [Hz], and of the feasibility map's limit check [Hz].
 DESIGN_RATE_HZ = 100.0
-MAP_RATE_HZ = 50.0
+MAP_RATE_HZ = 25.0
+#: Grid of the rest CoM over the sole [m] whose postures the speed bound shares between designs.
+REST_GRID = 0.002
 #: Largest trunk deviation from its nominal pitch in support and in flight [rad] (5° and 10°).
 SUPPORT_BOUND = np.radians(5.0)
 FLIGHT_BOUND = np.radians(10.0)
@@ -307,7 +309,9 @@ def upright_support_speeds(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN_
     H = np.column_stack((s.com_vx, s.com_vz, zeros, s.foot_vx, s.foot_vz, zeros))
     X = np.column_stack((s.com_x, s.com_z, zeros, s.foot_x, s.foot_z, zeros))
     out: list[FloatArray] = []
-    _upright_pass(sm, H, X, initial_configuration(robot, sm, X[0]), 1.0 / rate_hz, out)
+    start = X[0].copy()  # the rest posture of the CoM to REST_GRID over the sole: shared by nearby designs (the
+    start[0] = start[3] + round((start[0] - start[3]) / REST_GRID) * REST_GRID  # integrator's Newton step
+    _upright_pass(sm, H, X, initial_configuration(robot, sm, start, explain=False), 1.0 / rate_hz, out)  # at once)
     support = s.in_contact
     return np.asarray(np.max(np.abs(sm.q_sag(out[0][support])), axis=0), dtype=np.float64)
 

@@ -23,8 +23,9 @@ the sagittal plane.
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -55,6 +56,12 @@ __all__ = [
     "condition_numbers",
     "evaluate",
 ]
+
+#: Rest postures (sagittal joint angles [rad]) per robot model and CoM over the sole (x, z) [m].
+_REST_POSTURES: weakref.WeakKeyDictionary[Any, dict[tuple[float, float], NDArray[np.float64]]] = (
+    weakref.WeakKeyDictionary()
+)
+_REST_CACHE_SIZE = 256
 
 FloatArray = NDArray[np.float64]
 Method = Literal["feedback", "trapezoidal"]
@@ -168,9 +175,22 @@ def _check_converged(
         raise failure(plan, robot, sm, s, Q, X, k, None, reason)
 
 
-def initial_configuration(robot: Robot, sm: SagittalModel, X0: FloatArray) -> FloatArray:
-    """Return q_red at t = 0 from the robot's inverse kinematics at rest (soles flat on the foothold)."""
-    q_sag = robot.inverse_kinematics(X0[0] - X0[3], X0[1] - X0[4], trunk_pitch=0.0)
+def initial_configuration(robot: Robot, sm: SagittalModel, X0: FloatArray, explain: bool = True) -> FloatArray:
+    """Return q_red at t = 0 from the robot's inverse kinematics at rest (soles flat on the foothold).
+
+    The rest posture of a CoM over the sole is cached per robot model (the designs of a map row, a census
+    and the L_y design share it). ``explain``: whether a refusal states the reachable range (slow).
+    """
+    key = (float(X0[0] - X0[3]), float(X0[1] - X0[4]))
+    cache = _REST_POSTURES.setdefault(robot.model, {})
+    if key not in cache:
+        if len(cache) >= _REST_CACHE_SIZE:
+            cache.clear()
+        near = min(cache, key=lambda k: (k[0] - key[0]) ** 2 + (k[1] - key[1]) ** 2, default=None)
+        start = None if near is None else cache[near]  # Newton from the nearest known posture: a few steps
+        solved = robot.inverse_kinematics(*key, trunk_pitch=0.0, q_init=start, explain=explain)
+        cache[key] = np.asarray(solved, dtype=np.float64)
+    q_sag = cache[key].copy()
     q = robot.configuration(q_sag)
     pitch = 2.0 * math.atan2(q[4], q[6])
     return sm.q_red((q[0] + X0[3], q[2] + X0[4], pitch), q_sag)
