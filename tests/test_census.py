@@ -62,9 +62,11 @@ def test_the_full_census(name: str) -> None:
     _check_rows(result)
     planned = result.count()
     assert planned > 0
-    if name == "compliant_biped":  # the figures of the README (issue 10 asks ≥ 90 % for both; see the README)
-        assert result.count() - result.count("refused") >= 0.8 * planned
-        assert result.count("feasible", bound=True) >= 0.4 * result.count(bound=True)
+    assert result.count() - result.count("refused") >= 0.9 * planned  # ≥ 90 % produce references, every robot
+    if name == "compliant_biped":  # the figures of the README (issue 10 asks ≥ 90 % of the upright bound)
+        assert result.count("feasible", bound=True) >= 0.55 * result.count(bound=True)
+        both = result.count(bound=True, physics=True)
+        assert both > 0 and result.count("feasible", bound=True, physics=True) >= 0.9 * both
     lo, hi = r.reachable_com_z(0.0, 0.0)
     for z in np.linspace(lo + 1e-3, hi - 1e-3, 25):  # the sliders' range is what the IK reaches: no hole
         try:
