@@ -37,11 +37,11 @@ def test_the_soles_leave_and_meet_the_ground_at_rest_and_rise_with_the_body(
     for ph in flights:
         T = ph.t_end - ph.t_start
         ends = np.array([ph.t_start, ph.t_end])
-        pos, vel, acc, _ = plan.trajectory.evaluate(np.array([ph.t_start + 1e-9, ph.t_end - 1e-9]))
+        _, vel, acc, _ = plan.trajectory.evaluate(np.array([ph.t_start + 1e-9, ph.t_end - 1e-9]))
         np.testing.assert_allclose(vel[:, 2:], 0.0, atol=1e-5)  # soles at rest at lift-off and touch-down [m/s]
         np.testing.assert_allclose(acc[:, 3], 0.0, atol=1e-2)  # and without a jerk of the sole's height [m/s²]
         tt = np.linspace(ends[0], ends[1], 201)
-        p, v, a, _ = plan.trajectory.evaluate(tt)
+        p, v, _, _ = plan.trajectory.evaluate(tt)
         assert np.all(p[:, 3] >= -1e-12)  # never below the ground
         # The CoM's rise over the chord from lift-off to touch-down at mid-flight, times the clearance ratio.
         z_lo, z_td = p[0, 1], p[-1, 1]
