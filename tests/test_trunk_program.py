@@ -40,6 +40,9 @@ def test_the_optimum_keeps_every_constraint_it_states(problem) -> None:  # type:
     loaded = np.flatnonzero(p.loaded[:-1] & p.loaded[1:])
     l_dot = np.abs(np.diff(sol.l_y))[loaded] / p.dt
     assert np.all(l_dot <= np.maximum(p.zmp_room[loaded], 0.0) + 1e-7)  # the ZMP stays in its room
+    k = np.flatnonzero(p.loaded[:-2] & p.loaded[1:-1] & p.loaded[2:]) + 1
+    bend = np.abs(sol.l_y[k - 1] - 2.0 * sol.l_y[k] + sol.l_y[k + 1])
+    assert np.all(bend <= p.dt**2 * 2.0 * np.maximum(p.zmp_room[k], 0.0) / tp.ZMP_SLEW_S + 1e-7)  # and moves gradually
     # θ integrates g·(l − L_up) by the trapezoidal rule from 0, back to 0, the same at every touch-down.
     rate = p.g * (sol.l_y - p.L_up)
     theta = np.concatenate(([0.0], np.cumsum(0.5 * p.dt * (rate[1:] + rate[:-1]))))

@@ -12,7 +12,8 @@ minimises ``s + SPEED_WEIGHT·σ`` subject to
 - the trunk: |θ + e| ≤ s·TARGET_SHARE·bound (5° in support, 10° in flight; e the correction of the model's
   error);
 - the ZMP: |Δl|/Δt ≤ (z̈ + g)·budget on every interval with the feet down, ``budget`` the room [m] the planned
-  ZMP leaves to the sole's edges less the margin (the ZMP moves by L̇_y/F);
+  ZMP leaves to the sole's edges less the margin (the ZMP moves by L̇_y/F), and it crosses that room in no less
+  than :data:`ZMP_SLEW_S` (|Δ²l| bounded);
 - the joints: |v + dv| ≤ (1 + σ)·SPEED_SHARE·limit for ankle, knee and hip (dv the model's error).
 
 HiGHS (``scipy.optimize.linprog``) solves it in a few milliseconds.
@@ -36,6 +37,9 @@ SPEED_SHARE = 0.95
 TARGET_SHARE = 0.96
 #: Weight of the joints' speed excess against the trunk's deviation (a limit outranks a bound) [-].
 SPEED_WEIGHT = 10.0
+#: Shortest time in which the ZMP may cross its whole room in support [s]: L̇_y changes gradually, so that the
+#: joint velocities have no kinks between samples (the export check reads them at 200 Hz).
+ZMP_SLEW_S = 0.03
 #: A sample's joint-speed rows enter the program once a speed comes within this share of its cap [-], and the
 #: rounds of adding the rows of samples whose speeds the optimum breaks [-].
 WATCH_SHARE = 0.5
@@ -174,6 +178,11 @@ def _inequalities(
     for sign in (1.0, -1.0):  # ±(θ + e) ≤ s·TARGET_SHARE·support bound at the lift-off and touch-down instants
         vals = np.column_stack((sign * (1.0 - a), sign * a, np.full(k.size, -support))).ravel()
         add(np.repeat(np.arange(k.size), 3), edge_cols, vals, -sign * at)
+    k = np.flatnonzero(p.loaded[:-2] & p.loaded[1:-1] & p.loaded[2:]) + 1
+    slew = p.dt**2 * 2.0 * np.maximum(p.zmp_room[k], 0.0) / ZMP_SLEW_S
+    bend_cols = np.column_stack((k - 1, k, k + 1)).ravel()
+    for sign in (1.0, -1.0):  # ±(l[k−1] − 2·l[k] + l[k+1]) ≤ Δt²·2·room/ZMP_SLEW_S: the ZMP does not jump
+        add(np.repeat(np.arange(k.size), 3), bend_cols, np.tile([sign, -2.0 * sign, sign], k.size), slew)
     k = np.flatnonzero(p.loaded[:-1] & p.loaded[1:])
     room = p.dt * np.maximum(p.zmp_room[k], 0.0)
     zmp_cols = np.column_stack((k + 1, k)).ravel()
