@@ -274,11 +274,6 @@ def _lowest_sole_corner(q: np.ndarray) -> float:
     return min(float(data.oMf[leg.sole_frame_id].act(c)[2]) for leg in r.legs for c in corners)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="main 3a69c59 (L_y: the ZMP crosses its room in >= 30 ms): the stiff robot's first touch-down is 12.4 ms "
-    "late (11.4 ms predicted), it then bounces: 5 flights for 3, CoM 79 mm from the plan (see the docstring)",
-)
 def test_stiff_springs_follow_the_plan() -> None:
     """Springs 1000× stiffer, servos 10× stiffer: the CoM follows the plan within 5 mm, lift-offs within 10 ms.
 

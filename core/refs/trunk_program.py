@@ -39,7 +39,7 @@ TARGET_SHARE = 0.96
 SPEED_WEIGHT = 10.0
 #: Shortest time in which the ZMP may cross its whole room in support [s]: L̇_y changes gradually, so that the
 #: joint velocities have no kinks between samples (the export check reads them at 200 Hz).
-ZMP_SLEW_S = 0.03
+ZMP_SLEW_S = 0.015
 #: A sample's joint-speed rows enter the program once a speed comes within this share of its cap [-], and the
 #: rounds of adding the rows of samples whose speeds the optimum breaks [-].
 WATCH_SHARE = 0.5
