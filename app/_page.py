@@ -9,7 +9,7 @@ from __future__ import annotations
 import time
 from typing import Any
 
-__all__ = ["commit_latency", "number_box", "slider_id", "thumb_value", "type_into", "wait_text"]
+__all__ = ["commit_latencies", "commit_latency", "number_box", "slider_id", "thumb_value", "type_into", "wait_text"]
 
 
 def slider_id(page: Any, label: str) -> str:
@@ -51,28 +51,37 @@ def wait_text(page: Any, text: str, timeout_ms: float = 10_000) -> None:
     page.wait_for_function("(t) => document.body.innerText.includes(t)", arg=text, timeout=timeout_ms, polling="raf")
 
 
-#: Installed before a change: resolves with the time [ms] from the next Enter keydown to ``text`` in a table cell.
+#: Installed before a change: resolves with the times [ms] from the next Enter keydown to ``text`` in a table cell
+#: (the derived values), and to that with the status line reporting the full check (not a preview).
 _COMMIT_LATENCY_JS = """([text]) => { window.__hopLatency = new Promise((resolve) => {
-  let start = null;
+  let start = null, shown = null;
   const onKey = (e) => { if (e.key === "Enter" && start === null) start = performance.now(); };
   document.addEventListener("keydown", onKey, {capture: true});
   const seen = () => [...document.querySelectorAll("td")].some((td) => td.textContent.trim() === text);
+  const full = () => {
+    const line = document.querySelector(".hop-status-line");
+    return line !== null && line.textContent.includes("(full check at ") && !document.body.innerText.includes("(preview)");
+  };
+  const done = (result) => {
+    observer.disconnect(); document.removeEventListener("keydown", onKey, {capture: true}); resolve(result);
+  };
   const observer = new MutationObserver(() => {
-    if (start !== null && seen()) {
-      observer.disconnect(); document.removeEventListener("keydown", onKey, {capture: true});
-      resolve(performance.now() - start);
-    }
+    if (start === null || !seen()) return;
+    const now = performance.now();
+    if (shown === null) shown = now - start;
+    if (full()) done([shown, now - start]);
   });
   observer.observe(document.body, {subtree: true, childList: true, characterData: true});
-  setTimeout(() => { observer.disconnect(); resolve(-1); }, 15000);
+  setTimeout(() => done([-1, -1]), 15000);
 }); }"""
 
 
-def commit_latency(page: Any, label: str, value: str, cell_text: str) -> float:
-    """Type ``value`` into slider ``label``'s box, press Enter, and return the time [ms] until it shows.
+def commit_latencies(page: Any, label: str, value: str, cell_text: str) -> tuple[float, float]:
+    """Type ``value`` into slider ``label``'s box, press Enter; return the times [ms] until it shows, and its verdict.
 
-    Measured in the page: from the Enter keydown to ``cell_text`` in a table cell (the derived values
-    table, drawn in the same update as the new status).
+    Measured in the page from the Enter keydown: until ``cell_text`` is in a table cell (the derived values
+    table, drawn in the same update as the status), and until then with the status line reporting the
+    full check at the full rate (the design's verdict; the same time when no preview comes first).
     """
     page.evaluate(_COMMIT_LATENCY_JS, [cell_text])
     box = number_box(page, label)
@@ -81,7 +90,12 @@ def commit_latency(page: Any, label: str, value: str, cell_text: str) -> float:
     page.keyboard.type(value, delay=0)
     time.sleep(0.15)
     page.keyboard.press("Enter")
-    latency = float(page.evaluate("() => window.__hopLatency"))
-    if latency < 0:
-        raise TimeoutError(f"{cell_text!r} did not show within 15 s of Enter in {label}'s box")
-    return latency
+    shown, verdict = (float(x) for x in page.evaluate("() => window.__hopLatency"))
+    if shown < 0 or verdict < 0:
+        raise TimeoutError(f"{cell_text!r} and the full check did not show within 15 s of Enter in {label}'s box")
+    return shown, verdict
+
+
+def commit_latency(page: Any, label: str, value: str, cell_text: str) -> float:
+    """The time [ms] from Enter in slider ``label``'s box to the new value and the full check's status on the page."""
+    return commit_latencies(page, label, value, cell_text)[1]

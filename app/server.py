@@ -20,6 +20,7 @@ import numpy as np
 import viser
 
 import robot as robot_pkg
+from app._form_echo import commit_without_echo
 from app.compute import FULL_RATE_HZ, PREVIEW_RATE_HZ, DesignView, compute_view, export_files
 from app.controls import Controls
 from app.files import Files
@@ -40,6 +41,8 @@ __all__ = ["DEFAULT_ROBOT", "INTERNAL_ERROR", "App", "Published"]
 
 DEFAULT_ROBOT = "compliant_biped"
 _MAP_SIZE = 14
+#: Pause after sending the status, before the scene and charts are drawn [s]: the event loop sends it meanwhile.
+_SEND_FIRST_S = 0.005
 #: What the status says of an unexpected exception (its traceback goes to stderr).
 INTERNAL_ERROR = "internal error: the computation failed unexpectedly (details in the server's log)"
 
@@ -100,6 +103,7 @@ class App:
                 (self.z_range[0], self.z_range[1]),
                 on_error=self._on_worker_error,
             )
+            commit_without_echo(server.gui, self.controls.form, self.controls.commit, self._on_worker_error)
             self.playback = Playback(
                 server.gui,
                 self._draw_frame,
@@ -157,7 +161,9 @@ class App:
             self.controls.set_params(params)
             self.submit(key, final=True)
             return
-        self.submit(key)
+        # A change arrives committed (Enter, a pause in typing, a value set from Python): the full-rate pass at
+        # once, so that the first status shown is the design's verdict (no 50 Hz preview whose reason may differ).
+        self.submit(key, final=True)
 
     def apply_fix(self, fix: Fix) -> int | None:
         """Apply ``fix`` (a status button): set its parameter and recompute at full rate; return the serial."""
@@ -239,6 +245,9 @@ class App:
                 self.controls.show_derived(view.plan.derived)
             self.server.flush()
             if view.final:  # the motion, its scene and its charts follow with the full-rate pass
+                # viser holds every message back while an atomic block is open: let the status go out first
+                # (the browser draws a batch without 3D content at once, one with scene updates at its next frame).
+                time.sleep(_SEND_FIRST_S)
                 with self.server.atomic():
                     self.view, self.stale = view, False
                     self.playback.set_duration(view.duration)

@@ -3,8 +3,9 @@
 The verdict is one of three: *feasible* (perhaps with warnings that are not limits), *exceeds limits*
 (the motion plans, but a joint or spring limit breaks; the violations as ratios of their limits, worst
 first, in amber) and *infeasible* (the planner or the references refuse it). The panel keeps its height
-whatever it says: the first line is a box of fixed height, the two fix buttons are always there (disabled
-when there is nothing to fix), the detail is a collapsed folder below.
+whatever it says: the first line is a box of fixed height, the first fix button is always there (disabled
+when there is nothing to fix), the second shows only for a second fix, an empty box of its height in its
+place otherwise, and the detail is a collapsed folder below.
 """
 
 from __future__ import annotations
@@ -37,6 +38,11 @@ __all__ = [
 AMBER = "#b35c00"
 _COLORS = {"feasible": "#2b8a3e", "warnings": "#2b8a3e", "limits": AMBER, "infeasible": "#c92a2a"}
 _FIX_SLOTS = 2
+#: An empty box as high as a viser button (its box: 0.5em below a 2em button of the "sm" font size).
+_BUTTON_SPACE = (
+    '<div class="hop-fix-space" style="padding-bottom:0.5em"><div style="height:2em;'
+    'font-size:var(--mantine-font-size-sm)"></div></div>'
+)
 
 
 def fmt(value: float | None, unit: str = "", digits: int = 3) -> str:
@@ -244,8 +250,11 @@ class Status:
         with gui.add_folder("Status"):
             self.line = gui.add_html(_line_html(None))
             self.fix_buttons = [
-                gui.add_button("No change needed", disabled=True, icon=viser.Icon.WAND) for _ in range(_FIX_SLOTS)
+                gui.add_button("No change needed", disabled=True, icon=viser.Icon.WAND, visible=slot == 0)
+                for slot in range(_FIX_SLOTS)
             ]
+            # Where a fix button is hidden (no second fix), an empty box of a button's height keeps its place.
+            self.fix_spacers = [gui.add_html(_BUTTON_SPACE, visible=slot > 0) for slot in range(1, _FIX_SLOTS)]
             with gui.add_folder("Details", expand_by_default=False):
                 self.details = gui.add_html("")
         self.state = StatusState("feasible", final=False)
@@ -270,8 +279,11 @@ class Status:
         self.line.content = _line_html(state)
         for slot, button in enumerate(self.fix_buttons):
             fix = state.fixes[slot] if slot < len(state.fixes) else None
-            button.label = f"Apply: {fix.text}" if fix is not None else ("–" if slot else "No change needed")
+            button.label = f"Apply: {fix.text}" if fix is not None else "No change needed"
             button.disabled = fix is None
+            if slot:  # a second button only for a second fix; its place is kept either way
+                button.visible = fix is not None
+                self.fix_spacers[slot - 1].visible = fix is None
         self.details.content = _details_html(state)
         if self.derived is not None and self._derived_table:
             tag = "**(last feasible design)**\n\n" if state.stale else ""

@@ -1,21 +1,24 @@
 """Latency of the web app: a committed value until the new status and derived values are sent (server), shown (browser).
 
-Server side: a real ViserServer on a free local port, a 5-hop design, 200 changes of z_d set from Python
-(applied at once, as a committed value is), each timed from the assignment until the worker has drawn the
-scene, the plots and the status and flushed them (the 50 Hz preview that comes first), then 20 full
-1 kHz passes.
+Server side: a real ViserServer on a free local port, a 5-hop design, 50 changes of z_d set from Python
+(applied at once, as a committed value is), each timed from the assignment until the worker has computed the
+design at the full rate (1 kHz, the design's verdict) and sent the status, the derived values, the scene and
+the plots. Also the 50 Hz computation alone (what a preview would cost), for comparison.
 
 Browser side (``--browser``, 50 changes by default): Debian's Chromium through Playwright; a value typed into
 z_d's number box and committed with Enter, timed in the page (performance.now) from the Enter keydown until
-the new value is in the derived-values table, which is drawn in the same update as the new status. Target:
-median ≤ 150 ms, p95 ≤ 300 ms.
+the new value is in the derived-values table (drawn in the same update as the new status), and until then
+with the status line reporting the full check at 1 kHz (the verdict; the same update when no preview comes
+first, as in the app). Target: median ≤ 150 ms, p95 ≤ 300 ms. The z_d values repeat every 9 changes: the
+first round meets every cache cold.
 
-Usage: ``.venv/bin/python bench/bench_app_latency.py [--changes 200] [--browser] [--browser-changes 50]``
+Usage: ``.venv/bin/python bench/bench_app_latency.py [--changes 50] [--browser] [--browser-changes 50]``
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import time
@@ -24,8 +27,9 @@ import numpy as np
 import viser
 
 from app._chromium import CHROMIUM, chromium_context
-from app._page import commit_latency
+from app._page import commit_latencies
 from app._quiet import set_value
+from app.compute import compute_view
 from app.server import App
 
 
@@ -37,50 +41,61 @@ def _summary(name: str, values_s: list[float]) -> str:
     )
 
 
+def _load() -> str:
+    """The load averages (1, 5, 15 min), as ``uptime`` prints them."""
+    try:
+        return ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:
+        return "unknown"
+
+
 def server_side(app: App, changes: int) -> tuple[list[float], list[float]]:
-    """Return the preview latencies of ``changes`` slider changes and 20 final (release) latencies [s]."""
+    """Return the latencies [s] of ``changes`` committed z_d values (to the full pass sent), and of 50 Hz passes."""
     handle = app.controls.sliders["z_d"]
     values = 0.362 + 0.006 * (0.5 + 0.5 * np.sin(np.arange(changes)))
-    preview = []
+    full = []
     for value in values:
         start = time.perf_counter()
         set_value(handle, round(float(value), 4))
-        record = app.wait_published(app.last_serial, final=False)
+        record = app.wait_published(app.last_serial, final=True)
         if record is None or not record.feasible:
             raise RuntimeError(f"z_d = {value:.4f} m was not drawn: {app.status.text}")
-        preview.append(record.done - start)
-    assert app.wait_idle()
-    final = []
-    for value in values[:20]:
-        set_value(handle, round(float(value) + 1e-4, 4))
-        record = app.wait_published(app.last_serial, final=True)
-        if record is None:
-            raise RuntimeError("no final pass")
-        final.append(record.done - record.submitted)
+        full.append(record.done - start)
         assert app.wait_idle()
-    return preview, final
+    params = app.controls.get_params()
+    preview = []
+    for value in values[:20]:
+        start = time.perf_counter()
+        compute_view(params.replace(z_d=round(float(value) + 1e-4, 4)), app.robot, app.preview_rate_hz, final=False)
+        preview.append(time.perf_counter() - start)
+    return full, preview
 
 
-def browser_side(app: App, changes: int) -> list[float]:
-    """Return browser-side latencies [s] of ``changes`` z_d values typed and committed with Enter."""
-    out = []
+def browser_side(app: App, changes: int) -> tuple[list[float], list[float]]:
+    """Return the browser-side latencies [s] of ``changes`` z_d values typed and committed with Enter.
+
+    Two lists: until the new derived values show, and until they show with the full check's status.
+    """
+    shown, verdict = [], []
     with chromium_context(1400, 900) as context:
         page = context.new_page()
         page.goto(f"http://127.0.0.1:{app.server.get_port()}")
         page.locator("label", has_text="z_d [m]").first.wait_for(timeout=20_000)
         time.sleep(3.0)  # software WebGL warm-up
-        commit_latency(page, "z_d [m]", "0.360", "0.360 m")  # the first interaction is slow (WebGL warm-up)
+        commit_latencies(page, "z_d [m]", "0.360", "0.360 m")  # the first interaction is slow (WebGL warm-up)
         for k in range(changes):
             value = f"{0.361 + 0.001 * (k % 9):.3f}"
             assert app.wait_idle()
-            out.append(commit_latency(page, "z_d [m]", value, f"{value} m") / 1000.0)
-    return out
+            first, full = commit_latencies(page, "z_d [m]", value, f"{value} m")
+            shown.append(first / 1000.0)
+            verdict.append(full / 1000.0)
+    return shown, verdict
 
 
 def main() -> int:
     """Run the benchmark and print the figures."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--changes", type=int, default=200)
+    parser.add_argument("--changes", type=int, default=50)
     parser.add_argument("--browser", action="store_true", help="also measure in Chromium (Playwright)")
     parser.add_argument("--browser-changes", type=int, default=50)
     args = parser.parse_args()
@@ -90,17 +105,18 @@ def main() -> int:
         set_value(app.controls.sliders["z_d"], 0.362)
         set_value(app.controls.hops, 5)
         assert app.wait_idle()
-        preview, final = server_side(app, args.changes)
-        print(f"design: 5 hops, {app.view.duration if app.view else 0:.2f} s of motion")
-        print(_summary(f"server, drag preview ({app.preview_rate_hz:g} Hz references)", preview))
-        print(_summary(f"server, release ({app.full_rate_hz:g} Hz references)", final))
+        full, preview = server_side(app, args.changes)
+        print(f"design: 5 hops, {app.view.duration if app.view else 0:.2f} s of motion; load average {_load()}")
+        print(_summary(f"server, commit to the full pass sent ({app.full_rate_hz:g} Hz references)", full))
+        print(_summary(f"server, a {app.preview_rate_hz:g} Hz computation alone (not shown by the app)", preview))
         if args.browser:
             if not CHROMIUM.exists():
                 print(f"browser: {CHROMIUM} is missing", file=sys.stderr)
                 return 1
-            latencies = browser_side(app, args.browser_changes)
-            print(_summary("browser (Enter to new status and derived values shown, software WebGL)", latencies))
-            print(f"browser median {statistics.median(latencies) * 1000:.0f} ms")
+            shown, verdict = browser_side(app, args.browser_changes)
+            print(_summary("browser, Enter to the new derived values and status shown", shown))
+            print(_summary("browser, Enter to the full check's status and derived values shown (the verdict)", verdict))
+            print(f"browser median {statistics.median(verdict) * 1000:.0f} ms; load average {_load()}")
     finally:
         app.stop()
         server.stop()

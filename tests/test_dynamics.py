@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -13,7 +14,7 @@ from core.pipeline import design_hop
 from core.plan.planner import HopPlan
 from core.plan.robot_presets import design_params, for_robot
 from core.refs.joint_refs import JointReferences, compute_joint_references
-from core.refs.sagittal import sagittal_model, to_full_acceleration
+from core.refs.sagittal import planar_rates, sagittal_model, to_full_acceleration
 from core.resonance.clamped import ClampedDynamics
 from core.resonance.model import reduced_model
 
@@ -190,6 +191,29 @@ def test_drift_terms_are_the_derivative_of_k_along_v(name: str) -> None:
         K_dot_v = (K_at(q + eps * v) - K_at(q - eps * v)) @ v / (2.0 * eps)
         a = _accelerations(sm, q[None], v[None], h[None])[0]
         np.testing.assert_allclose(K_at(q) @ a, h - K_dot_v, rtol=0.0, atol=1e-7)
+
+
+@pytest.mark.parametrize("name", ["compliant_biped", "talos"])
+def test_vectorised_momentum_rates_are_pinocchio_s(name: str) -> None:
+    # K and K̇·v of the planar chain against Pinocchio's centroidal map, sole Jacobian, momentum time variation
+    # and sole classical acceleration at a = 0, sample by sample; then the accelerations of both paths.
+    r = robot.load(name)
+    sm = sagittal_model(r)
+    assert sm.chain is not None
+    rng = np.random.default_rng(7)
+    q = np.array([0.0, 0.45, 0.0, 0.0, 0.0, 0.0]) + rng.uniform(-0.6, 0.6, (40, 6))
+    v, h = rng.normal(size=(40, 6)), rng.normal(size=(40, 6))
+    K, drift = planar_rates(sm.chain, q, v)
+    data, fid, lwa, zero = sm.model.createData(), sm.sole_frames[0], pin.LOCAL_WORLD_ALIGNED, np.zeros(6)
+    for k in range(len(q)):
+        pin.computeCentroidalMap(sm.model, data, q[k])
+        K_pin = np.vstack((data.Ag[0:5:2], pin.getFrameJacobian(sm.model, data, fid, lwa)[0:5:2]))
+        momentum = pin.computeCentroidalMomentumTimeVariation(sm.model, data, q[k], v[k], zero).vector[0:5:2]
+        sole = pin.getFrameClassicalAcceleration(sm.model, data, fid, lwa).vector[0:5:2]
+        np.testing.assert_allclose(K[k], K_pin, rtol=0.0, atol=1e-14)
+        np.testing.assert_allclose(drift[k], np.concatenate((momentum, sole)), rtol=0.0, atol=1e-13)
+    by_pinocchio = _accelerations(dataclasses.replace(sm, chain=None), q, v, h)
+    np.testing.assert_allclose(_accelerations(sm, q, v, h), by_pinocchio, rtol=1e-9, atol=1e-9)
 
 
 @pytest.mark.parametrize("name", ["compliant_biped", "talos"])

@@ -142,3 +142,31 @@ def test_an_oversized_message_is_refused_without_growing_memory(guarded_app: App
         assert _wait(lambda: app.wait_idle(0.1) and app.view is not None and app.view.params.z_d == 0.366)
     finally:
         other.close()
+
+
+def test_enter_applies_the_typed_value_and_echoes_no_submit(guarded_app: App, monkeypatch: pytest.MonkeyPatch) -> None:
+    # viser would broadcast the submit back to every browser, whose client then holds everything after it
+    # behind a 3D redraw (0.2-0.8 s in software WebGL): the app's form commits without that echo.
+    app = guarded_app
+    c = app.controls
+    monkeypatch.setattr(c._debouncer, "delay_s", 60.0)  # only Enter can apply the draft within the test
+    interface = app.server.gui._websock_interface
+    original, queued = interface.queue_message, []
+
+    def recording(message: Any) -> None:
+        queued.append(type(message).__name__)
+        original(message)
+
+    monkeypatch.setattr(interface, "queue_message", recording)
+    ws = _client(app)
+    try:
+        value = round(c.given("z_d") + 0.003, 3)
+        ws.send(_update(c.sliders["z_d"], {"value": value}))
+        assert _wait(lambda: bool(c.drafts))  # typed, not applied
+        assert c.given("z_d") != value
+        ws.send(msgspec.msgpack.encode({"type": "GuiFormSubmitMessage", "uuid": c.form._impl.uuid}))
+        assert _wait(lambda: c.given("z_d") == value)
+        assert app.wait_idle() and app.view is not None and app.view.params.z_d == value
+        assert "GuiFormSubmitMessage" not in queued and "GuiUpdateMessage" in queued
+    finally:
+        ws.close()

@@ -31,7 +31,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from core.refs.integration import forward_kinematics
-from core.refs.sagittal import SagittalModel, sagittal_model, to_full_acceleration
+from core.refs.sagittal import SagittalModel, planar_rates, sagittal_model, to_full_acceleration
 from robot.errors import InvalidParameter
 
 if TYPE_CHECKING:
@@ -116,8 +116,13 @@ def _accelerations(sm: SagittalModel, Q: FloatArray, V: FloatArray, Hdot: FloatA
     across the phase boundaries where the planned accelerations jump (no differencing in time). K̇·v
     is the velocity-product (drift) term, exact from Pinocchio: the centroidal momentum's time
     variation at a = 0 (rows ḟ_x, ḟ_z, L̇_y) and the sole's classical acceleration at a = 0 (rows
-    a_x, a_z, ω̇_y, world-aligned). The systems are solved together at the end.
+    a_x, a_z, ω̇_y, world-aligned). The systems are solved together at the end. For a planar pitch chain
+    K and K̇·v come vectorised (:func:`core.refs.sagittal.planar_rates`, the same figures to rounding),
+    else from Pinocchio sample by sample.
     """
+    if sm.chain is not None:
+        Ks, drift_v = planar_rates(sm.chain, Q, V)
+        return np.linalg.solve(Ks, (Hdot - drift_v)[..., None])[..., 0].astype(np.float64, copy=False)
     model, data, fid = sm.model, sm.data, sm.sole_frames[0]
     ccm, jacobian, lwa = pin.computeCentroidalMap, pin.getFrameJacobian, pin.LOCAL_WORLD_ALIGNED
     drift, classical = pin.computeCentroidalMomentumTimeVariation, pin.getFrameClassicalAcceleration

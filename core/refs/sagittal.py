@@ -19,6 +19,7 @@ and velocities of the robot's own free-flyer model, vectorised.
 
 from __future__ import annotations
 
+import math
 import weakref
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -32,7 +33,15 @@ from robot.errors import RobotDescriptionError
 if TYPE_CHECKING:
     from robot import Robot
 
-__all__ = ["PlanarChain", "SagittalModel", "planar_kinematics", "sagittal_model", "to_full", "to_full_acceleration"]
+__all__ = [
+    "PlanarChain",
+    "SagittalModel",
+    "planar_kinematics",
+    "planar_rates",
+    "sagittal_model",
+    "to_full",
+    "to_full_acceleration",
+]
 
 FloatArray = NDArray[np.float64]
 _PITCH_TOLERANCE = 1e-9  # [rad] off-pitch rotation allowed in the base's rest orientation
@@ -93,8 +102,9 @@ class PlanarChain:
     Per joint j ≥ 1 (model order, parents first): ``parent[j]``, its placement in the parent
     (``x[j]``, ``z[j]`` [m], pitch ``angle[j]`` [rad]), and its motion: the (PX, PZ, RY) root takes
     q[0:3]; every other joint rotates by ``scaling[j]·q[q_index[j]] + offset[j]`` about y (a revolute
-    y joint has scaling 1 and offset 0; a mimic joint its own). Per body: mass and CoM (x, z) in its
-    joint frame. Per frame of ``frames``: its parent joint and placement (x, z, pitch).
+    y joint has scaling 1 and offset 0; a mimic joint its own). Per body: mass, CoM (x, z) in its
+    joint frame and rotational inertia about the y axis through its CoM. Per frame of ``frames``: its
+    parent joint and placement (x, z, pitch).
     """
 
     parent: tuple[int, ...]
@@ -108,6 +118,7 @@ class PlanarChain:
     com_x: tuple[float, ...]
     com_z: tuple[float, ...]
     frames: tuple[tuple[int, float, float, float], ...]
+    inertia_yy: tuple[float, ...] = ()
 
 
 def _pitch_of(rotation: FloatArray) -> float | None:
@@ -170,6 +181,7 @@ def _planar_chain(model: pin.Model, frame_ids: tuple[int, ...], revolute_y: set[
         com_x=tuple(float(inertias[j].lever[0]) for j in range(model.njoints)),
         com_z=tuple(float(inertias[j].lever[2]) for j in range(model.njoints)),
         frames=tuple(frames),
+        inertia_yy=tuple(float(inertias[j].inertia[1, 1]) for j in range(model.njoints)),
     )
 
 
@@ -220,6 +232,90 @@ def planar_kinematics(chain: PlanarChain, q: FloatArray) -> tuple[FloatArray, Fl
         frames[:, k, 0] = px[j] + c * fx + s * fz
         frames[:, k, 1] = pz[j] - s * fx + c * fz
     return np.column_stack((com_x / total, com_z / total)), frames
+
+
+def _turned(theta: FloatArray, x: float | FloatArray, z: float | FloatArray) -> FloatArray:
+    """(N, 2) the vector (x, z) of a frame pitched by ``theta`` (N,) [rad], in world axes."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.stack((c * x + s * z, -s * x + c * z), axis=-1)
+
+
+def _moving_point(
+    p: FloatArray, jv: FloatArray, w: FloatArray, jw: FloatArray, a: FloatArray, d: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Position, velocity Jacobian and drift acceleration of the point at ``d`` (N, 2) from a frame.
+
+    The frame is at ``p`` (N, 2) with velocity Jacobian ``jv`` (N, 2, nv), pitch rate ``w`` (N,) of
+    Jacobian ``jw`` (nv,), and acceleration at zero joint acceleration ``a`` (N, 2). A vector (x, z)
+    fixed in a frame turning at θ̇ moves at θ̇·(z, −x), and accelerates by θ̇²·(−x, −z) at θ̈ = 0.
+    """
+    v_turn = np.stack((d[:, 1], -d[:, 0]), axis=1)[:, :, None] * jw[None, None, :]
+    return p + d, jv + v_turn, a - (w * w)[:, None] * d
+
+
+def planar_rates(chain: PlanarChain, q: FloatArray, v: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The momentum equation's matrix and its velocity-product term of a planar pitch chain, vectorised.
+
+    What :func:`core.dynamics.rigid` reads from Pinocchio per sample (``computeCentroidalMap``,
+    ``getFrameJacobian``, ``computeCentroidalMomentumTimeVariation`` and ``getFrameClassicalAcceleration``
+    at zero acceleration), computed for every sample at once (checked against Pinocchio in the tests).
+
+    Args:
+        chain: The chain (``SagittalModel.chain``); momenta are per unit of the chain's mass.
+        q: (N, nq) configurations.
+        v: (N, nv) velocities.
+
+    Returns:
+        K (N, 6, nv): the rows (p_x, p_z, L_y) of the momentum at the CoM (world axes) and the first
+        frame's velocity rows (x, z, pitch rate) in world axes; and the drift K̇·v (N, 6): the same
+        rows' time derivatives at zero joint acceleration.
+    """
+    q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+    n, nv = v.shape
+    zeros = np.zeros((n, 2))
+    P, TH, JV, JW, W, A = [zeros], [np.zeros(n)], [np.zeros((n, 2, nv))], [np.zeros(nv)], [np.zeros(n)], [zeros]
+    for j in range(1, len(chain.parent)):
+        p, i = chain.parent[j], chain.q_index[j]
+        pos, jv, acc = _moving_point(P[p], JV[p], W[p], JW[p], A[p], _turned(TH[p], chain.x[j], chain.z[j]))
+        jw = JW[p].copy()
+        theta = TH[p] + chain.angle[j]
+        if j == 1:  # (PX, PZ, RY) on the universe: translate along the (fixed) axes, then pitch
+            c, s = math.cos(chain.angle[j]), math.sin(chain.angle[j])
+            pos = pos + _turned(np.full(n, chain.angle[j]), q[:, i], q[:, i + 1])
+            jv = jv.copy()
+            jv[:, 0, i] += c
+            jv[:, 0, i + 1] += s
+            jv[:, 1, i] -= s
+            jv[:, 1, i + 1] += c
+            theta = theta + q[:, i + 2]
+            jw[i + 2] += 1.0
+        else:
+            theta = theta + chain.scaling[j] * q[:, i] + chain.offset[j]
+            jw[i] += chain.scaling[j]
+        P.append(pos)
+        TH.append(theta)
+        JV.append(jv)
+        JW.append(jw)
+        W.append(v @ jw)
+        A.append(acc)
+    bodies = [j for j in range(len(chain.parent)) if chain.mass[j] != 0.0]
+    points = {j: _moving_point(P[j], JV[j], W[j], JW[j], A[j], _turned(TH[j], chain.com_x[j], chain.com_z[j]))
+              for j in bodies}  # fmt: skip
+    total = sum(chain.mass[j] for j in bodies)
+    com = sum(chain.mass[j] * points[j][0] for j in bodies) / total
+    K, drift = np.zeros((n, 6, nv)), np.zeros((n, 6))
+    for j in bodies:
+        m, (r, jr, ar) = chain.mass[j], points[j]
+        K[:, 0:2] += m * jr
+        drift[:, 0:2] += m * ar
+        arm = r - com  # (r − c) × m·ṙ about y: arm_z·ṙ_x − arm_x·ṙ_z
+        K[:, 2] += m * (arm[:, 1, None] * jr[:, 0] - arm[:, 0, None] * jr[:, 1]) + chain.inertia_yy[j] * JW[j]
+        drift[:, 2] += m * (arm[:, 1] * ar[:, 0] - arm[:, 0] * ar[:, 1])
+    j, fx, fz, _ = chain.frames[0]
+    r, jr, ar = _moving_point(P[j], JV[j], W[j], JW[j], A[j], _turned(TH[j], fx, fz))
+    K[:, 3:5], K[:, 5] = jr, JW[j]
+    drift[:, 3:5] = ar
+    return K, drift
 
 
 def _root_joint() -> pin.JointModelComposite:
