@@ -222,6 +222,20 @@ class Controls:
         """Apply every valid pending draft now (as Enter does); invalid ones stay as typed."""
         self._commit_keys([d.key for d in self.drafts], enter=enter)
 
+    def commit_typed(self) -> None:
+        """Enter in the form: judge what every box holds now, then apply the valid drafts (:meth:`commit`).
+
+        viser sets a control's value as its message arrives but runs the value callbacks in a thread pool,
+        so the value typed right before Enter may not be a draft yet when Enter is handled; it is judged here.
+        """
+        with self._lock:
+            for key in (*SLIDER_KEYS, "hops"):
+                value = float(self._handle(key).value)
+                pending = self._drafts.get(key)
+                if (pending.value if pending is not None else self._applied(key)) != value:
+                    self._drafts[key] = self._judge(key, value)
+        self.commit(enter=True)
+
     def show_derived(self, derived: Derived) -> None:
         """Put the computed value into the disabled slider and show t_mx in seconds."""
         with self.quiet():
@@ -308,22 +322,30 @@ class Controls:
         for callback in self._draft_callbacks:
             callback()
 
+    def _applied(self, key: str) -> float:
+        """What control ``key`` holds applied: its given value, the computed one for the derived parameter."""
+        if key == "hops":
+            return float(self._hops)
+        if key == self.derive_key:
+            return float(self._shown.get(key, self._given[key]))
+        return self._given[key]
+
+    def _judge(self, key: str, value: float) -> Draft:
+        """The draft of ``value`` typed into control ``key`` (call with the lock held)."""
+        low, high = self._range(key)
+        self._draft_serial += 1
+        derived = key == self.derive_key
+        return judge(key, value, low, high, self._draft_serial, derived=derived, previous=self._drafts.get(key))
+
     def _make_listener(self, key: str) -> Callable[[viser.GuiEvent[Any]], None]:
         def listener(event: viser.GuiEvent[Any]) -> None:
             if self._is_quiet():
                 return
             with self._lock:
-                low, high = self._range(key)
-                self._draft_serial += 1
-                draft = judge(
-                    key,
-                    float(self._handle(key).value),
-                    low,
-                    high,
-                    self._draft_serial,
-                    derived=key == self.derive_key,
-                    previous=self._drafts.get(key),
-                )
+                value = float(self._handle(key).value)
+                if event.client is not None and key not in self._drafts and value == self._applied(key):
+                    return  # the box holds the applied value (Enter applied it before this callback ran)
+                draft = self._judge(key, value)
                 self._drafts[key] = draft
                 if ((draft.valid and not draft.needs_enter) or draft.derived) and event.client is not None:
                     self._debouncer.poke(key)

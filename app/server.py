@@ -103,7 +103,7 @@ class App:
                 (self.z_range[0], self.z_range[1]),
                 on_error=self._on_worker_error,
             )
-            commit_without_echo(server.gui, self.controls.form, self.controls.commit, self._on_worker_error)
+            commit_without_echo(server.gui, self.controls.form, self.controls.commit_typed, self._on_worker_error)
             self.playback = Playback(
                 server.gui,
                 self._draw_frame,

@@ -35,9 +35,10 @@ from app.server import App
 
 def _summary(name: str, values_s: list[float]) -> str:
     ms = np.asarray(values_s) * 1000.0
+    lost = int(np.count_nonzero(~np.isfinite(ms)))
     return (
         f"{name}: median {np.median(ms):.1f} ms, p95 {np.percentile(ms, 95):.1f} ms, "
-        f"max {ms.max():.1f} ms over {len(ms)} changes"
+        f"max {ms.max():.1f} ms over {len(ms)} changes" + (f" ({lost} never shown within 15 s)" if lost else "")
     )
 
 
@@ -86,7 +87,11 @@ def browser_side(app: App, changes: int) -> tuple[list[float], list[float]]:
         for k in range(changes):
             value = f"{0.361 + 0.001 * (k % 9):.3f}"
             assert app.wait_idle()
-            first, full = commit_latencies(page, "z_d [m]", value, f"{value} m")
+            try:
+                first, full = commit_latencies(page, "z_d [m]", value, f"{value} m")
+            except TimeoutError as error:  # counted as never shown (infinite), and said
+                print(f"change {k}: {error}", file=sys.stderr)
+                first = full = float("inf")
             shown.append(first / 1000.0)
             verdict.append(full / 1000.0)
     return shown, verdict
