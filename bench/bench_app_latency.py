@@ -83,7 +83,10 @@ def browser_side(app: App, changes: int) -> tuple[list[float], list[float]]:
         page.goto(f"http://127.0.0.1:{app.server.get_port()}")
         page.locator("label", has_text="z_d [m]").first.wait_for(timeout=20_000)
         time.sleep(3.0)  # software WebGL warm-up
-        commit_latencies(page, "z_d [m]", "0.360", "0.360 m")  # the first interaction is slow (WebGL warm-up)
+        try:  # the first interaction is slow (WebGL warm-up); not counted
+            commit_latencies(page, "z_d [m]", "0.360", "0.360 m")
+        except TimeoutError as error:
+            print(f"warm-up: {error}", file=sys.stderr)
         for k in range(changes):
             value = f"{0.361 + 0.001 * (k % 9):.3f}"
             assert app.wait_idle()

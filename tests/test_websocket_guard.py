@@ -170,3 +170,19 @@ def test_enter_applies_the_typed_value_and_echoes_no_submit(guarded_app: App, mo
         assert "GuiFormSubmitMessage" not in queued and "GuiUpdateMessage" in queued
     finally:
         ws.close()
+
+
+def test_enter_applies_a_value_whose_callback_has_not_run_yet(guarded_app: App) -> None:
+    # viser sets a control's value as its message arrives and runs the value callbacks in a thread pool: when
+    # Enter is handled first, the box's value is not a draft yet. What viser does on arrival, without the callback:
+    app = guarded_app
+    c = app.controls
+    value = round(c.given("z_d") - 0.002, 3)
+    c.sliders["z_d"]._impl.value = value
+    assert not c.drafts
+    c.commit_typed()
+    assert c.given("z_d") == value and not c.drafts
+    assert app.wait_idle() and app.view is not None and app.view.params.z_d == value
+    c.sliders["z_d"]._impl.value = 5.0  # out of range: a draft that stays as typed, not applied
+    c.commit_typed()
+    assert c.given("z_d") == value and [d.key for d in c.drafts if not d.valid] == ["z_d"]
