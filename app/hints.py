@@ -160,15 +160,18 @@ def find_fixes(
         cancelled: Whether to give up (a newer change waits); then the fixes found so far.
     """
     reach = reach_of(robot, params)
+    known: dict[tuple[HopParams, float], bool] = {}  # each candidate is designed once per rate
 
     def works(candidate: HopParams, rate_hz: float) -> bool:
         if cancelled() or reach is None or not within_reach(candidate, reach):
             return False
-        try:
-            design = design_hop(candidate, robot, rate_hz)
-        except HopDesignerError:
-            return False
-        return design.within_limits or not within_limits
+        if (candidate, rate_hz) not in known:
+            try:
+                design = design_hop(candidate, robot, rate_hz)
+                known[candidate, rate_hz] = design.within_limits or not within_limits
+            except HopDesignerError:
+                known[candidate, rate_hz] = False
+        return known[candidate, rate_hz]
 
     def confirmed(fix_key: str, value: float) -> bool:
         candidate = params.replace(**{fix_key: value})
