@@ -209,7 +209,7 @@ class StatusState:
         if self.level == "limits" and self.limits:
             more = f" (+{len(self.limits) - 1} more)" if len(self.limits) > 1 else ""
             return str(self.limits[0]) + more
-        if self.level == "warnings":
+        if self.level == "warnings" and self.warnings:
             more = f" (+{len(self.warnings) - 1} more)" if len(self.warnings) > 1 else ""
             return self.warnings[0] + more
         return ""

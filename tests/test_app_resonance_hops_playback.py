@@ -1,6 +1,6 @@
 # mypy: disable-error-code="misc"
 # (viser declares GUI handles' value setter apart from the getter; mypy reads `handle.value = x` as read-only.)
-"""Headless tests of the controls a user reaches for after the sliders: the hops slider, playback
+"""Headless tests of the controls a user reaches for after the sliders: "Use model δ₁", the hops slider, playback
 looping and stopping at the end. (A chirp log uploaded through the GUI's button: test_browser_app.py, since viser
 takes uploads only from a client.)
 """
@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from app.server import App
+from core.resonance.model import resonance_frequencies
 
 
 def _until(condition: Callable[[], bool], timeout: float = 20.0) -> bool:
@@ -23,6 +24,39 @@ def _until(condition: Callable[[], bool], timeout: float = 20.0) -> bool:
             return False
         time.sleep(0.01)
     return True
+
+
+def test_use_model_delta_1_puts_the_model_s_value_at_the_current_z0_into_the_slider(app: App) -> None:
+    app.controls.sliders["delta_1"].value = 0.9  # away from the model's value
+    assert app.wait_idle()
+    params = app.controls.get_params()
+    assert params.delta_1 == 0.9 and params.derive != "delta_1"
+    model = resonance_frequencies(app.robot, z0=params.z0, com_x=params.x0)  # independent of the app
+    assert app.files.model.content == (
+        f"Model δ₁ = {model.delta1:.3f} Hz, δ₂ = {model.delta2:.3f} Hz (feet clamped, z₀ = {params.z0:.3f} m)"
+    )
+    assert abs(model.delta1 - params.delta_1) > 0.05  # the click must change something to be seen
+    app.files.use_model.value = True  # the button's click
+    assert app.wait_idle()
+    expected = params.replace(delta_1=round(model.delta1, 4))
+    assert app.controls.sliders["delta_1"].value == pytest.approx(expected.delta_1, abs=1e-12)
+    assert app.controls.get_params() == expected  # only δ₁ changed
+    assert app.view is not None and app.view.params.delta_1 == pytest.approx(expected.delta_1, abs=1e-12)
+
+
+def test_use_model_delta_1_while_delta_1_is_derived_makes_t_f_derived(app: App) -> None:
+    app.controls.derive.value = "δ₁ (resonance)"
+    assert app.wait_idle() and app.controls.derive_key == "delta_1"
+    before = app.controls.get_params()
+    model = resonance_frequencies(app.robot, z0=before.z0, com_x=before.x0)
+    app.files.use_model.value = True
+    assert app.wait_idle()
+    params = app.controls.get_params()
+    assert params.derive == "T_f" and app.controls.derive_key == "T_f"
+    assert app.controls.derive.value == "T_f (flight time)"
+    assert params.delta_1 == pytest.approx(round(model.delta1, 4), abs=1e-12)
+    assert app.files.model_delta1 == pytest.approx(model.delta1, rel=1e-12)
+    assert (params.z0, params.z_d) == (before.z0, before.z_d)  # the heights stay; T_f now follows from them
 
 
 @pytest.mark.parametrize("hops", [1, 5])
