@@ -9,9 +9,13 @@ from typing import Any
 import pytest
 import viser
 from hypothesis import settings
+from shared import running_app
 
 import robot
 from app.server import App
+from core.export import render_export
+from core.pipeline import Design, design_hop
+from core.plan.robot_presets import design_params
 
 # Hypothesis: deterministic in CI (derandomized: the same examples on every run, no example database, so a
 # red CI is reproducible and nothing is written into the checkout); random locally, with its database in the
@@ -34,15 +38,23 @@ def biped() -> robot.Robot:
     return robot.load("compliant_biped")
 
 
+@pytest.fixture(scope="module")
+def one_hop(biped: robot.Robot) -> Design:
+    """One hop of the default design on the default robot at 100 Hz (plan, references, dynamics)."""
+    return design_hop(design_params(biped, "default", None, ["hops=1"]), biped, rate_hz=100.0)
+
+
+@pytest.fixture(scope="module")
+def one_hop_files(one_hop: Design, biped: robot.Robot) -> dict[str, bytes]:
+    """The export files of :func:`one_hop` (rendered, not checked; version "test")."""
+    return render_export(one_hop.plan, one_hop.refs, one_hop.dynamics, biped, version="test")
+
+
 @pytest.fixture
 def app() -> Iterator[App]:
     """The web app on a real ViserServer on a free local port, its first design drawn (stopped after)."""
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    application = App(server, settle_s=0.05)
-    assert application.wait_idle(20.0)
-    yield application
-    application.stop()
-    server.stop()
+    with running_app(settle_s=0.05) as application:
+        yield application
 
 
 ControlsState = dict[str, tuple[float, float, float, bool]]

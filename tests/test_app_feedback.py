@@ -91,9 +91,10 @@ def test_paper_preset_shows_the_planner_s_bounds_as_nearest_feasible(app: App) -
     fixes = {fix.key: fix.value for fix in app.status.state.fixes}
     assert set(fixes) == {"z_d", "delta_1"} and 0.348 < fixes["z_d"] <= 0.350 and 0.910 <= fixes["delta_1"] <= 0.916
     for slot, fix in enumerate(app.status.state.fixes):  # each fix, clicked, gives a feasible design
-        app.controls.preset.value = "default"
-        app.controls.preset.value = "paper"
-        assert app.wait_idle() and app.status.state.fixes[slot] == fix
+        if slot:  # back to the paper's design (the first fix was applied), its fixes searched again
+            app.controls.preset.value = "default"
+            app.controls.preset.value = "paper"
+            assert app.wait_idle() and app.status.state.fixes[slot] == fix
         app.status.fix_buttons[slot].value = True
         assert app.wait_idle()
         assert app.status.state.level != "infeasible", app.status.text

@@ -12,9 +12,9 @@ import threading
 import time
 from pathlib import Path
 
-import msgspec
 import pytest
 import viser
+from shared import CAMERA_MESSAGE, wait_until
 from websockets.sync.client import connect
 from websockets.typing import Subprotocol
 
@@ -24,32 +24,6 @@ from app.server import INTERNAL_ERROR, App
 from core import InvalidParameter
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _wait(condition: object, timeout: float = 10.0) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if callable(condition) and condition():
-            return True
-        time.sleep(0.02)
-    return False
-
-
-#: What a browser sends first: its camera (viser counts a client as connected from then on).
-CAMERA_MESSAGE = msgspec.msgpack.encode(
-    {
-        "type": "ViewerCameraMessage",
-        "wxyz": (1.0, 0.0, 0.0, 0.0),
-        "position": (1.0, 1.0, 0.5),
-        "fov": 1.0,
-        "near": 0.01,
-        "far": 100.0,
-        "image_height": 600,
-        "image_width": 800,
-        "look_at": (0.0, 0.0, 0.4),
-        "up_direction": (0.0, 0.0, 1.0),
-    }
-)
 
 
 def test_a_client_connects_and_closes_and_stop_leaves_no_thread() -> None:
@@ -64,15 +38,17 @@ def test_a_client_connects_and_closes_and_stop_leaves_no_thread() -> None:
         ) as ws:
             ws.recv(timeout=10.0)  # the server sends the GUI and the scene
             ws.send(CAMERA_MESSAGE)
-            assert _wait(lambda: len(server.get_clients()) == 1)  # noqa: B023
+            assert wait_until(lambda: len(server.get_clients()) == 1)  # noqa: B023
             started |= set(threading.enumerate()) - before
-        assert _wait(lambda: len(server.get_clients()) == 0)  # noqa: B023
+        assert wait_until(lambda: len(server.get_clients()) == 0)  # noqa: B023
         application.stop()
         assert not application.threads_alive
         server.stop()
     names = {t.name for t in started}
     assert {"hop-designer-worker", "hop-designer-playback"} <= names, names  # the check is not vacuous
-    assert _wait(lambda: not (set(threading.enumerate()) - before), timeout=5.0), set(threading.enumerate()) - before
+    assert wait_until(lambda: not (set(threading.enumerate()) - before), timeout=5.0), (
+        set(threading.enumerate()) - before
+    )
 
 
 def test_an_unexpected_exception_shows_a_short_message_and_logs_the_traceback(

@@ -8,22 +8,13 @@ takes uploads only from a client.)
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 
 import numpy as np
 import pytest
+from shared import wait_until
 
 from app.server import App
 from core.resonance.model import resonance_frequencies
-
-
-def _until(condition: Callable[[], bool], timeout: float = 20.0) -> bool:
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(0.01)
-    return True
 
 
 def test_use_model_delta_1_puts_the_model_s_value_at_the_current_z0_into_the_slider(app: App) -> None:
@@ -82,9 +73,9 @@ def test_playback_loops_back_to_the_start_when_loop_is_on(app: App) -> None:
     playback.speed.value = 2.0
     playback.seek(playback.duration - 0.2)
     playback.play.value = True
-    assert _until(lambda: playback.t < 1.0)  # wrapped past the end to the start
+    assert wait_until(lambda: playback.t < 1.0)  # wrapped past the end to the start
     assert playback.playing
-    assert _until(lambda: playback.t > 0.3)  # and goes on from there
+    assert wait_until(lambda: playback.t > 0.3)  # and goes on from there
     playback.play.value = True
     assert not playback.playing and playback.play.label == "Play"
 
@@ -96,13 +87,13 @@ def test_playback_stops_at_the_end_when_loop_is_off_and_play_starts_again_from_z
     playback.seek(playback.duration - 0.2)
     playback.play.value = True
     assert playback.playing and playback.play.label == "Pause"
-    assert _until(lambda: not playback.playing and playback.play.label == "Play")
+    assert wait_until(lambda: not playback.playing and playback.play.label == "Play")
     assert playback.t == playback.duration
     assert playback.time.value == pytest.approx(round(playback.duration, 2))
     assert f"of {playback.duration:.2f} s" in playback.phase.content and "rest" in playback.phase.content
     time.sleep(0.2)
     assert playback.t == playback.duration  # stays at the end
     playback.play.value = True  # from the end, play starts over
-    assert _until(lambda: 0.0 < playback.t < 1.0)
+    assert wait_until(lambda: 0.0 < playback.t < 1.0)
     playback.play.value = True
     assert not playback.playing

@@ -6,7 +6,6 @@ Skipped when /usr/bin/chromium is missing, unless the environment variable CI is
 from __future__ import annotations
 
 import json
-import os
 import threading
 import time
 from collections.abc import Iterator
@@ -14,9 +13,9 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-import viser
+from shared import open_app_page, require_chromium, running_app
 
-from app._chromium import CHROMIUM, chromium_context
+from app._chromium import chromium_context
 from app._page import commit_latency
 from app._screenshots import take_screenshots
 from app.server import App
@@ -26,23 +25,13 @@ pytestmark = pytest.mark.browser
 ROOT = Path(__file__).resolve().parents[1]
 SLIDER_LABELS = ("z₀ [m]", "z_d [m]", "v_m [m/s]", "t_mx [×T_s]", "T_f [s]", "δ₁ [Hz]")
 
-if not CHROMIUM.exists():
-    if os.environ.get("CI"):
-        pytest.fail(f"{CHROMIUM} is missing: install Debian's chromium (apt-get install -y chromium)", pytrace=False)
-    pytest.skip(f"{CHROMIUM} is missing (apt-get install -y chromium)", allow_module_level=True)
-
-if not os.environ.get("CI"):
-    pytest.importorskip("playwright.sync_api")  # in CI a missing playwright fails at the first launch
+require_chromium()
 
 
 @pytest.fixture(scope="module")
 def app() -> Iterator[App]:
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    application = App(server)
-    assert application.wait_idle(20.0)
-    yield application
-    application.stop()
-    server.stop()
+    with running_app() as application:
+        yield application
 
 
 @pytest.fixture(scope="module")
@@ -53,10 +42,7 @@ def browser_context(app: App) -> Iterator[Any]:
 
 @pytest.fixture(scope="module")
 def page(app: App, browser_context: Any) -> Any:
-    page = browser_context.new_page()
-    page.goto(f"http://127.0.0.1:{app.server.get_port()}")
-    page.locator("label", has_text="z_d [m]").first.wait_for(timeout=20_000)
-    return page
+    return open_app_page(browser_context, app)
 
 
 def _slider_id(page: Any, label: str) -> str:
@@ -165,9 +151,7 @@ def test_play_and_scrub(app: App, page: Any) -> None:
 
 def test_several_tabs_share_the_design_and_leave_no_thread(app: App, page: Any, browser_context: Any) -> None:
     threads = threading.active_count()
-    other = browser_context.new_page()
-    other.goto(page.url)
-    other.locator("label", has_text="z_d [m]").first.wait_for(timeout=20_000)
+    other = open_app_page(browser_context, app)
     _set_number(other, "v_m [m/s]", "0.005")
     page.wait_for_function(  # the first tab sees the shared slider move
         "(u) => document.querySelector(`[id=\"${u}\"] [role=slider]`).getAttribute('aria-valuenow') === '0.005'",

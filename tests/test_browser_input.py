@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import io
 import json
-import os
 import threading
 import time
 import zipfile
@@ -18,21 +17,15 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-import viser
+from shared import open_app_page, require_chromium, running_app
 
-from app._chromium import CHROMIUM, chromium_context
+from app._chromium import chromium_context
 from app._page import number_box, slider_id, thumb_value, type_into, wait_text
 from app.server import App
 
 pytestmark = pytest.mark.browser
 
-if not CHROMIUM.exists():
-    if os.environ.get("CI"):
-        pytest.fail(f"{CHROMIUM} is missing: install Debian's chromium (apt-get install -y chromium)", pytrace=False)
-    pytest.skip(f"{CHROMIUM} is missing (apt-get install -y chromium)", allow_module_level=True)
-
-if not os.environ.get("CI"):
-    pytest.importorskip("playwright.sync_api")
+require_chromium()
 
 LABELS = {"z0": "z₀ [m]", "z_d": "z_d [m]", "v_m": "v_m [m/s]", "t_mx": "t_mx [×T_s]", "T_f": "T_f [s]"}
 LABELS.update({"delta_1": "δ₁ [Hz]", "hops": "Hops"})
@@ -60,12 +53,8 @@ class Recorder:
 
 @pytest.fixture(scope="module")
 def app() -> Iterator[App]:
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    application = App(server)
-    assert application.wait_idle(20.0)
-    yield application
-    application.stop()
-    server.stop()
+    with running_app() as application:
+        yield application
 
 
 @pytest.fixture(scope="module")
@@ -76,10 +65,7 @@ def recorder(app: App) -> Recorder:
 @pytest.fixture(scope="module")
 def page(app: App) -> Iterator[Any]:
     with chromium_context(1400, 1000, accept_downloads=True) as context:
-        page = context.new_page()
-        page.goto(f"http://127.0.0.1:{app.server.get_port()}")
-        page.locator("label", has_text="z_d [m]").first.wait_for(timeout=20_000)
-        yield page
+        yield open_app_page(context, app)
 
 
 def settle(app: App, timeout: float = 20.0) -> None:

@@ -1,6 +1,7 @@
 """Nothing wrong reaches the robot: every bad input of issue 13 refused with one clear message.
 
-One case per finding: the independent motion check, duration and rate bounds, all-or-none exports,
+One case per finding (the independent motion check of an export: ``tests/test_export_check.py``): duration and
+rate bounds, all-or-none exports,
 robot descriptions as physics and as files, bounded inputs (nesting, number size, file size, CSV
 encodings, duplicate columns, Python-only spellings), modes inside the sweep, and the server's
 checks of client messages, ports and hosts. The long random fuzz is ``bench/fuzz_inputs.py`` (and
@@ -9,14 +10,12 @@ checks of client messages, ports and hosts. The long random fuzz is ``bench/fuzz
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import json
 import os
 import shutil
 from pathlib import Path
 
-import numpy as np
 import pytest
 import viser
 
@@ -26,8 +25,7 @@ from app.cli import main
 from app.validation import MessageGuard, check_client_value
 from core import HopParams, InvalidParameter, LogError, RobotDescriptionError
 from core.export import ExportError, load_export, render_export, write_export
-from core.export_check import UnsafeMotion, check_motion, verify_export
-from core.pipeline import Design, design_hop
+from core.pipeline import design_hop
 from core.plan.params import MAX_NESTING, read_design_json
 from core.plan.robot_presets import design_params
 from core.refs.joint_refs import MAX_RATE_HZ, check_rate
@@ -36,16 +34,6 @@ from robot._load import ROBOTS_DIR
 
 RATE = 100.0
 EXAMPLE_LOG = Path(__file__).resolve().parents[1] / "static" / "example_chirp_log.csv"
-
-
-@pytest.fixture(scope="module")
-def design(biped: robot.Robot) -> Design:
-    return design_hop(design_params(biped, "default", None, ["hops=1"]), biped, rate_hz=RATE)
-
-
-@pytest.fixture(scope="module")
-def files(design: Design, biped: robot.Robot) -> dict[str, bytes]:
-    return render_export(design.plan, design.refs, design.dynamics, biped, version="test")
 
 
 def _run(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str]:
@@ -58,71 +46,7 @@ def _run(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str]
     return status, err.strip()
 
 
-def _tampered_refs(files: dict[str, bytes], row: int, column: int, value: float) -> dict[str, bytes]:
-    lines = files["refs.csv"].decode().splitlines()
-    fields = lines[row + 1].split(",")
-    fields[column] = repr(value)
-    lines[row + 1] = ",".join(fields)
-    return {**files, "refs.csv": ("\n".join(lines) + "\n").encode()}
-
-
-# --- 1. the independent motion check and the physical lower bounds -------------------------------
-
-
-def test_the_exported_motion_passes_its_own_check(design: Design, biped: robot.Robot, files: dict[str, bytes]) -> None:
-    result = verify_export(design.refs, design.dynamics, biped, files, strict=True)
-    assert result.failures == () and result.excursions == ()
-    assert result.step_ratio_max < 1.0 and result.com_error_max < 1e-9 and result.sole_error_max < 1e-9
-
-
-def test_a_jump_the_velocity_column_does_not_show_is_refused(
-    design: Design, biped: robot.Robot, files: dict[str, bytes]
-) -> None:
-    j = biped.joint_names.index("l_hip_pitch")
-    k = len(design.refs) // 2
-    limit = float(biped.velocity_limit[j])
-    bad = _tampered_refs(files, k, 1 + j, float(design.refs.joint_positions[k, j]) + 2.0 * limit / RATE)
-    failures = check_motion(design.refs, design.dynamics, biped, bad).failures
-    assert any(
-        f.startswith("l_hip_pitch moves ") and f"times its velocity limit {limit:g} rad/s × dt" in f for f in failures
-    )
-    with pytest.raises(UnsafeMotion, match=r"^the exported motion fails its independent check: l_hip_pitch"):
-        verify_export(design.refs, design.dynamics, biped, bad)
-
-
-def test_a_velocity_column_that_disagrees_with_the_positions_is_refused(
-    design: Design, biped: robot.Robot, files: dict[str, bytes]
-) -> None:
-    n = len(biped.joint_names)
-    j = biped.joint_names.index("l_knee_pitch")
-    phase = design.plan.sample(RATE).phase
-    steady = np.convolve(np.r_[0, np.diff(phase) != 0], np.ones(9), "same") == 0  # 4 samples from a phase change
-    k = int(np.argmax(np.where(steady, np.abs(design.refs.joint_velocities[:, j]), 0.0)))
-    bad = _tampered_refs(files, k, 1 + n + j, 0.0)
-    with pytest.raises(UnsafeMotion, match=r"l_knee_pitch's velocity column does not match its positions"):
-        verify_export(design.refs, design.dynamics, biped, bad)
-
-
-def test_nan_and_a_wrong_com_are_refused(design: Design, biped: robot.Robot, files: dict[str, bytes]) -> None:
-    with pytest.raises(UnsafeMotion, match=r"refs\.csv holds 1 non-finite number"):
-        verify_export(design.refs, design.dynamics, biped, _tampered_refs(files, 3, 2, float("nan")))
-    shifted = dataclasses.replace(design.refs, q=design.refs.q + np.r_[0.001, np.zeros(design.refs.q.shape[1] - 1)])
-    assert check_motion(shifted, design.dynamics, biped, files).com_error_max == pytest.approx(0.001, rel=1e-6)
-    with pytest.raises(UnsafeMotion, match=r"the CoM by forward kinematics is 0\.001 m from the plan"):
-        verify_export(shifted, design.dynamics, biped, files)
-
-
-def test_an_unlisted_limit_excursion_is_refused_and_strict_refuses_listed_ones(biped: robot.Robot) -> None:
-    slow = dataclasses.replace(biped, velocity_limit=np.asarray(biped.velocity_limit) * 0.6)  # limits the hops break
-    fast = design_hop(design_params(slow, "default", None, ["hops=1"]), slow, rate_hz=RATE)
-    assert any(v.kind == "velocity" for v in fast.refs.limit_violations)
-    files = render_export(fast.plan, fast.refs, fast.dynamics, slow, version="test")
-    assert verify_export(fast.refs, fast.dynamics, slow, files).excursions  # listed: a warning
-    with pytest.raises(UnsafeMotion, match=r"^--strict: \w+ velocity beyond its limit"):
-        verify_export(fast.refs, fast.dynamics, slow, files, strict=True)
-    hidden = dataclasses.replace(fast.refs, limit_violations=())
-    with pytest.raises(UnsafeMotion, match=r"times its velocity limit .* rad/s × dt|leaves its limit but no velocity"):
-        verify_export(hidden, fast.dynamics, slow, files)
+# --- 1. the physical lower bounds ---------------------------------------------------------------
 
 
 @pytest.mark.parametrize(
@@ -166,10 +90,10 @@ def test_rates_are_bounded_and_non_finite_ones_named(capsys: pytest.CaptureFixtu
 
 
 def test_a_failed_export_leaves_the_previous_set(
-    tmp_path: Path, files: dict[str, bytes], monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, one_hop_files: dict[str, bytes], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     out = tmp_path / "out"
-    write_export(out, files)
+    write_export(out, one_hop_files)
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     calls = []
     real_fsync = os.fsync
@@ -182,27 +106,27 @@ def test_a_failed_export_leaves_the_previous_set(
 
     monkeypatch.setattr(export_module.os, "fsync", failing_fsync)
     with pytest.raises(ExportError, match="No space left on device"):
-        write_export(out, {name: content + b"\n" for name, content in files.items()})
+        write_export(out, {name: content + b"\n" for name, content in one_hop_files.items()})
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     assert [p.name for p in tmp_path.iterdir()] == ["out"]  # no temporary folder left
 
 
 def test_stale_temporary_folders_are_removed_and_a_lost_target_restored(
-    tmp_path: Path, files: dict[str, bytes]
+    tmp_path: Path, one_hop_files: dict[str, bytes]
 ) -> None:
     out = tmp_path / "out"
     dead = 2**22 + 12345  # above Linux's pid_max default: no such process
     (tmp_path / f".out.hop-export-{dead}-abc").mkdir()
     (out / f".hop-export-{dead}").mkdir(parents=True)  # left inside by the previous version
-    write_export(out, files)
+    write_export(out, one_hop_files)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
     assert sorted(p.name for p in out.iterdir()) == ["plan.csv", "refs.csv", "refs.json"]
     # Killed between the two renames of the fallback: the old set waits in an "-old" folder.
     old = tmp_path / f".out.hop-export-{dead}-xyz-old"
     out.rename(old)
-    write_export(tmp_path / "other", files)  # a different target leaves it alone
+    write_export(tmp_path / "other", one_hop_files)  # a different target leaves it alone
     assert old.exists()
-    load_export(_recovered(tmp_path, files))
+    load_export(_recovered(tmp_path, one_hop_files))
 
 
 def _recovered(tmp_path: Path, files: dict[str, bytes]) -> Path:
@@ -211,21 +135,21 @@ def _recovered(tmp_path: Path, files: dict[str, bytes]) -> Path:
 
 
 def test_the_fallback_without_renameat2_is_all_or_none(
-    tmp_path: Path, files: dict[str, bytes], monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, one_hop_files: dict[str, bytes], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setattr(export_module, "_RENAMEAT2", None)
     out = tmp_path / "out"
     (tmp_path / "out").mkdir()
     (out / "notes.txt").write_text("mine")
-    write_export(out, files)
-    write_export(out, files)
+    write_export(out, one_hop_files)
+    write_export(out, one_hop_files)
     assert sorted(p.name for p in out.iterdir()) == ["notes.txt", "plan.csv", "refs.csv", "refs.json"]
     assert (out / "notes.txt").read_text() == "mine"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
 
 
-def test_load_export_refuses_a_mixed_set(tmp_path: Path, files: dict[str, bytes], biped: robot.Robot) -> None:
-    write_export(tmp_path / "a", files)
+def test_load_export_refuses_a_mixed_set(tmp_path: Path, one_hop_files: dict[str, bytes], biped: robot.Robot) -> None:
+    write_export(tmp_path / "a", one_hop_files)
     other = design_hop(design_params(biped, "default", None, ["hops=2"]), biped, rate_hz=RATE)
     write_export(tmp_path / "b", render_export(other.plan, other.refs, other.dynamics, biped, version="test"))
     shutil.copy(tmp_path / "b" / "refs.csv", tmp_path / "a" / "refs.csv")
@@ -528,15 +452,15 @@ def test_random_designs_and_files_never_crash() -> None:
 
 
 def test_an_export_refuses_a_file_or_the_current_directory_as_target(
-    tmp_path: Path, files: dict[str, bytes], monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, one_hop_files: dict[str, bytes], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     (tmp_path / "plain").write_text("mine")
     with pytest.raises(ExportError, match=r"plain: it exists and is not a directory$"):
-        write_export(tmp_path / "plain", files)
+        write_export(tmp_path / "plain", one_hop_files)
     assert (tmp_path / "plain").read_text() == "mine"
     monkeypatch.chdir(tmp_path)
     with pytest.raises(ExportError, match=r"it is the current directory; name a folder for it$"):
-        write_export(".", files)
+        write_export(".", one_hop_files)
 
 
 def test_l_y_profiles_are_bounded() -> None:

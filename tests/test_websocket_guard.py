@@ -10,13 +10,13 @@ from __future__ import annotations
 import resource
 import subprocess
 import sys
-import time
 from collections.abc import Iterator
 from typing import Any
 
 import msgspec
 import pytest
 import viser
+from shared import CAMERA_MESSAGE, running_app, wait_until
 from websockets.sync.client import ClientConnection, connect
 from websockets.typing import Subprotocol
 
@@ -24,37 +24,10 @@ from app.server import App
 from app.validation import MAX_MESSAGE_BYTES, bounded_server
 
 
-def _wait(condition: Any, timeout: float = 20.0) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        time.sleep(0.02)
-    return False
-
-
-CAMERA = {
-    "type": "ViewerCameraMessage",
-    "wxyz": (1.0, 0.0, 0.0, 0.0),
-    "position": (1.0, 1.0, 0.5),
-    "fov": 1.0,
-    "near": 0.01,
-    "far": 100.0,
-    "image_height": 600,
-    "image_width": 800,
-    "look_at": (0.0, 0.0, 0.4),
-    "up_direction": (0.0, 0.0, 1.0),
-}
-
-
 @pytest.fixture
 def guarded_app() -> Iterator[App]:
-    server = bounded_server("127.0.0.1", 0, verbose=False)
-    application = App(server, settle_s=0.05)
-    assert application.wait_idle(20.0)
-    yield application
-    application.stop()
-    server.stop()
+    with running_app(bounded_server("127.0.0.1", 0, verbose=False), settle_s=0.05) as application:
+        yield application
 
 
 def _client(app: App) -> ClientConnection:
@@ -64,7 +37,7 @@ def _client(app: App) -> ClientConnection:
         max_size=None,
     )
     ws.recv(timeout=10.0)
-    ws.send(msgspec.msgpack.encode(CAMERA))
+    ws.send(CAMERA_MESSAGE)
     return ws
 
 
@@ -77,7 +50,7 @@ def test_a_bad_client_cannot_break_the_design_another_one_edits(guarded_app: App
     c = app.controls
     a, b = _client(app), _client(app)
     try:
-        assert _wait(lambda: len(app.server.get_clients()) == 2)
+        assert wait_until(lambda: len(app.server.get_clients()) == 2)
         z_d = c.sliders["z_d"]
         before_derive, before_preset = c.derive.value, c.preset.value
         bad = [
@@ -96,7 +69,7 @@ def test_a_bad_client_cannot_break_the_design_another_one_edits(guarded_app: App
                 a.send(message)
                 b.send(_update(z_d, {"value": value - 0.004}))
             b.send(_update(z_d, {"value": value}))
-            assert _wait(lambda v=value: app.wait_idle(0.1) and app.view is not None and app.view.params.z_d == v)
+            assert wait_until(lambda v=value: app.wait_idle(0.1) and app.view is not None and app.view.params.z_d == v)
             assert c.derive.value == before_derive and c.preset.value == before_preset
             assert app.status.state.level in ("feasible", "warnings", "limits"), app.status.state
         assert (c.derive.value, c.preset.value, float(z_d.min) < 0.3) == (before_derive, before_preset, True)
@@ -139,6 +112,6 @@ def test_an_oversized_message_is_refused_without_growing_memory(guarded_app: App
     other = _client(app)  # the server carries on
     try:
         other.send(_update(app.controls.sliders["z_d"], {"value": 0.366}))
-        assert _wait(lambda: app.wait_idle(0.1) and app.view is not None and app.view.params.z_d == 0.366)
+        assert wait_until(lambda: app.wait_idle(0.1) and app.view is not None and app.view.params.z_d == 0.366)
     finally:
         other.close()

@@ -1,0 +1,356 @@
+"""The independent check of an exported motion (core/export_check.py), on the rendered bytes: a clean export passes,
+each kind of wrong file is refused with its own message, listed limit excursions are warnings (refused with strict).
+
+Fast (one 1-hop one_hop at 100 Hz for the module): the selection `make mutate` runs against core/export_check.py.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import robot
+from core.export import render_export
+from core.export_check import (
+    POSITION_TOLERANCE,
+    VELOCITY_TOLERANCE,
+    MotionCheck,
+    UnsafeMotion,
+    check_motion,
+    verify_export,
+)
+from core.pipeline import Design, design_hop
+from core.plan.robot_presets import design_params
+from core.refs.joint_limits import LimitViolation
+
+RATE = 100.0
+
+
+def _tampered(
+    files: dict[str, bytes], row: int, column: int | str, value: float | str, name: str = "refs.csv"
+) -> dict[str, bytes]:
+    """``files`` with one field of ``name`` (data ``row``, ``column`` by index or header) replaced by ``value``."""
+    lines = files[name].decode().splitlines()
+    index = column if isinstance(column, int) else lines[0].split(",").index(column)
+    fields = lines[row + 1].split(",")
+    fields[index] = value if isinstance(value, str) else repr(value)
+    lines[row + 1] = ",".join(fields)
+    return {**files, name: ("\n".join(lines) + "\n").encode()}
+
+
+def _tampered_refs(files: dict[str, bytes], row: int, column: int, value: float) -> dict[str, bytes]:
+    return _tampered(files, row, column, value)
+
+
+def test_the_exported_motion_passes_its_own_check(
+    one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
+) -> None:
+    result = verify_export(one_hop.refs, one_hop.dynamics, biped, one_hop_files, strict=True)
+    assert result.failures == () and result.excursions == ()
+    assert result.step_ratio_max < 1.0 and result.com_error_max < 1e-9 and result.sole_error_max < 1e-9
+    # The largest step over velocity limit × dt, recomputed here from the references themselves.
+    steps = np.abs(np.diff(one_hop.refs.joint_positions, axis=0))
+    expected = np.max(steps / (np.asarray(biped.velocity_limit) / RATE))
+    assert result.step_ratio_max == pytest.approx(expected, rel=1e-9) and expected > 0.1
+    assert 0.0 < result.velocity_mismatch_max < VELOCITY_TOLERANCE
+
+
+def test_a_jump_the_velocity_column_does_not_show_is_refused(
+    one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
+) -> None:
+    j = biped.joint_names.index("l_hip_pitch")
+    k = len(one_hop.refs) // 2
+    limit = float(biped.velocity_limit[j])
+    bad = _tampered_refs(one_hop_files, k, 1 + j, float(one_hop.refs.joint_positions[k, j]) + 2.0 * limit / RATE)
+    failures = check_motion(one_hop.refs, one_hop.dynamics, biped, bad).failures
+    assert any(
+        f.startswith("l_hip_pitch moves ") and f"times its velocity limit {limit:g} rad/s × dt" in f for f in failures
+    )
+    with pytest.raises(UnsafeMotion, match=r"^the exported motion fails its independent check: l_hip_pitch"):
+        verify_export(one_hop.refs, one_hop.dynamics, biped, bad)
+
+
+def test_a_velocity_column_that_disagrees_with_the_positions_is_refused(
+    one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
+) -> None:
+    n = len(biped.joint_names)
+    j = biped.joint_names.index("l_knee_pitch")
+    phase = one_hop.plan.sample(RATE).phase
+    steady = np.convolve(np.r_[0, np.diff(phase) != 0], np.ones(9), "same") == 0  # 4 samples from a phase change
+    k = int(np.argmax(np.where(steady, np.abs(one_hop.refs.joint_velocities[:, j]), 0.0)))
+    bad = _tampered_refs(one_hop_files, k, 1 + n + j, 0.0)
+    with pytest.raises(UnsafeMotion, match=r"l_knee_pitch's velocity column does not match its positions"):
+        verify_export(one_hop.refs, one_hop.dynamics, biped, bad)
+
+
+def test_nan_and_a_wrong_com_are_refused(one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]) -> None:
+    with pytest.raises(UnsafeMotion, match=r"refs\.csv holds 1 non-finite number"):
+        verify_export(one_hop.refs, one_hop.dynamics, biped, _tampered_refs(one_hop_files, 3, 2, float("nan")))
+    shifted = dataclasses.replace(one_hop.refs, q=one_hop.refs.q + np.r_[0.001, np.zeros(one_hop.refs.q.shape[1] - 1)])
+    assert check_motion(shifted, one_hop.dynamics, biped, one_hop_files).com_error_max == pytest.approx(0.001, rel=1e-6)
+    with pytest.raises(UnsafeMotion, match=r"the CoM by forward kinematics is 0\.001 m from the plan"):
+        verify_export(shifted, one_hop.dynamics, biped, one_hop_files)
+
+
+def test_an_unlisted_limit_excursion_is_refused_and_strict_refuses_listed_ones(biped: robot.Robot) -> None:
+    slow = dataclasses.replace(biped, velocity_limit=np.asarray(biped.velocity_limit) * 0.6)  # limits the hops break
+    fast = design_hop(design_params(slow, "default", None, ["hops=1"]), slow, rate_hz=RATE)
+    assert any(v.kind == "velocity" for v in fast.refs.limit_violations)
+    one_hop_files = render_export(fast.plan, fast.refs, fast.dynamics, slow, version="test")
+    assert verify_export(fast.refs, fast.dynamics, slow, one_hop_files).excursions  # listed: a warning
+    with pytest.raises(UnsafeMotion, match=r"^--strict: \w+ velocity beyond its limit"):
+        verify_export(fast.refs, fast.dynamics, slow, one_hop_files, strict=True)
+    hidden = dataclasses.replace(fast.refs, limit_violations=())
+    with pytest.raises(UnsafeMotion, match=r"times its velocity limit .* rad/s × dt|leaves its limit but no velocity"):
+        verify_export(hidden, fast.dynamics, slow, one_hop_files)
+
+
+def _failures(one_hop: Design, biped: robot.Robot, files: dict[str, bytes]) -> tuple[str, ...]:
+    return check_motion(one_hop.refs, one_hop.dynamics, biped, files).failures
+
+
+def test_a_row_with_a_missing_field_cannot_be_read_back(
+    one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
+) -> None:
+    for name in ("refs.csv", "plan.csv"):
+        lines = one_hop_files[name].decode().splitlines()
+        lines[5] = lines[5].rsplit(",", 1)[0]
+        bad = {**one_hop_files, name: ("\n".join(lines) + "\n").encode()}
+        with pytest.raises(UnsafeMotion) as error:
+            verify_export(one_hop.refs, one_hop.dynamics, biped, bad)
+        assert str(error.value) == (
+            f"the export cannot be read back for its check: {name}: a row's field count differs from the header's"
+        )
+
+
+def test_a_wrong_header_is_named(one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]) -> None:
+    lines = one_hop_files["refs.csv"].decode().splitlines()
+    lines[0] = lines[0].replace("l_hip_roll,", "left_hip_roll,", 1)
+    bad = {**one_hop_files, "refs.csv": ("\n".join(lines) + "\n").encode()}
+    assert _failures(one_hop, biped, bad) == (
+        "refs.csv header ['time', 'l_hip_yaw', 'left_hip_roll']... is not time, the joints, <joint>_vel",
+    )
+
+
+def test_non_finite_plan_fields_are_refused_but_the_zmp_may_be_empty_in_flight(
+    one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
+) -> None:
+    phases = [line.split(",")[1] for line in one_hop_files["plan.csv"].decode().splitlines()[1:]]
+    flight = phases.index("flight")
+    assert _failures(one_hop, biped, _tampered(one_hop_files, flight, "zmp_x", "", "plan.csv")) == ()
+    assert _failures(one_hop, biped, _tampered(one_hop_files, flight, "zmp_x_true", "", "plan.csv")) == ()
+    assert _failures(one_hop, biped, _tampered(one_hop_files, flight, "zmp_x", "inf", "plan.csv")) == (
+        "plan.csv column zmp_x holds non-finite numbers",
+    )
+    assert _failures(one_hop, biped, _tampered(one_hop_files, 3, "grf_z", "", "plan.csv")) == (
+        "plan.csv column grf_z holds non-finite numbers",
+    )
+    assert _failures(one_hop, biped, _tampered(one_hop_files, 3, "grf_x", "-inf", "plan.csv")) == (
+        "plan.csv column grf_x holds non-finite numbers",
+    )
+
+
+def test_the_time_column_must_start_at_zero_with_the_rate_s_step(
+    one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
+) -> None:
+    message = "the time column is not uniform from 0 with step 0.01 s"
+    assert _failures(one_hop, biped, _tampered(one_hop_files, 0, 0, 1e-12)) == (message,)
+    k = 50
+    t = float(one_hop.refs.t[k])
+    assert _failures(one_hop, biped, _tampered(one_hop_files, k, 0, t + 1e-6)) == (message,)
+    # Within the tolerance (1e-9 of the motion's length, at least 1e-9 s): the same time.
+    duration = float(one_hop.refs.t[-1])
+    assert duration > 1.0
+    assert _failures(one_hop, biped, _tampered(one_hop_files, k, 0, t + 0.9e-9 * duration)) == ()
+    assert _failures(one_hop, biped, _tampered(one_hop_files, k, 0, t + 1.1e-9 * duration)) == (message,)
+
+
+def test_files_of_different_lengths_are_refused_before_any_other_check(
+    one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
+) -> None:
+    n = len(one_hop.refs)
+    short_plan = {**one_hop_files, "plan.csv": b"\n".join(one_hop_files["plan.csv"].split(b"\n")[:-2]) + b"\n"}
+    assert check_motion(one_hop.refs, one_hop.dynamics, biped, short_plan) == MotionCheck(
+        (f"refs.csv has {n} rows, plan.csv {n - 1}, the references {n}",), (), np.inf, np.inf, np.inf, np.inf
+    )
+    short_refs = {**one_hop_files, "refs.csv": b"\n".join(one_hop_files["refs.csv"].split(b"\n")[:-2]) + b"\n"}
+    assert check_motion(one_hop.refs, one_hop.dynamics, biped, short_refs).failures == (
+        f"refs.csv has {n - 1} rows, plan.csv {n}, the references {n}",
+    )
+    assert check_motion(
+        dataclasses.replace(one_hop.refs, t=one_hop.refs.t[:-1]), one_hop.dynamics, biped, one_hop_files
+    ).failures[-1] == (f"refs.csv has {n} rows, plan.csv {n}, the references {n - 1}")
+
+
+def test_a_sole_away_from_the_plan_is_refused_and_the_com_tolerance_is_10_micrometres(
+    one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
+) -> None:
+    foot = float(one_hop_files["plan.csv"].decode().splitlines()[11].split(",")[7])
+    bad = _tampered(one_hop_files, 10, "foot_x", foot + 0.002, "plan.csv")
+    result = check_motion(one_hop.refs, one_hop.dynamics, biped, bad)
+    assert result.sole_error_max == pytest.approx(0.002, rel=1e-6)
+    assert result.failures == ("a sole by forward kinematics is 0.002 m from the plan (at most 1e-05 m)",)
+    base = np.zeros(one_hop.refs.q.shape[1])
+    for shift, refused in ((0.8 * POSITION_TOLERANCE, False), (1.2 * POSITION_TOLERANCE, True)):
+        base[2] = shift  # the base (and so the CoM and the soles) raised
+        moved = dataclasses.replace(one_hop.refs, q=one_hop.refs.q + base)
+        result = check_motion(moved, one_hop.dynamics, biped, one_hop_files)
+        assert result.com_error_max == pytest.approx(shift, rel=1e-6)
+        assert result.sole_error_max == pytest.approx(shift, rel=1e-6)
+        assert bool(result.failures) is refused, result.failures
+
+
+def test_a_position_beyond_a_limit_must_be_listed(
+    one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
+) -> None:
+    j = biped.joint_names.index("l_knee_pitch")
+    peak = float(np.max(one_hop.refs.joint_positions[:, j]))
+    upper = np.asarray(biped.upper, dtype=float).copy()
+    upper[j] = peak - 0.01
+    narrow = dataclasses.replace(biped, upper=upper)
+    result = check_motion(one_hop.refs, one_hop.dynamics, narrow, one_hop_files)
+    assert result.excursions == ("l_knee_pitch position beyond its limit",)
+    assert result.failures == ("l_knee_pitch position leaves its limit but no position violation is listed",)
+    low = float(np.min(one_hop.refs.joint_positions[:, j]))
+    lower = np.asarray(biped.lower, dtype=float).copy()
+    lower[j] = low + 0.01
+    result = check_motion(one_hop.refs, one_hop.dynamics, dataclasses.replace(biped, lower=lower), one_hop_files)
+    assert result.excursions == ("l_knee_pitch position beyond its limit",)
+    upper = upper.copy()
+    upper[j] = peak  # exactly at the limit: within it
+    assert (
+        check_motion(one_hop.refs, one_hop.dynamics, dataclasses.replace(biped, upper=upper), one_hop_files).excursions
+        == ()
+    )
+    listed = dataclasses.replace(
+        one_hop.refs, limit_violations=(LimitViolation("l_knee_pitch", 0.5, peak, peak - 0.01, "position", 0.4, 0.6),)
+    )
+    result = check_motion(listed, one_hop.dynamics, narrow, one_hop_files)
+    assert result.failures == () and result.excursions == ("l_knee_pitch position beyond its limit",)
+    with pytest.raises(UnsafeMotion) as error:
+        verify_export(listed, one_hop.dynamics, narrow, one_hop_files, strict=True)
+    assert str(error.value) == (
+        "--strict: l_knee_pitch position beyond its limit (1 limit excursion(s) in all; see `hop-designer check`)"
+    )
+    # A listed velocity violation does not cover a position excursion.
+    other = dataclasses.replace(
+        listed, limit_violations=(dataclasses.replace(listed.limit_violations[0], kind="velocity"),)
+    )
+    assert check_motion(other, one_hop.dynamics, narrow, one_hop_files).failures == (
+        "l_knee_pitch position leaves its limit but no position violation is listed",
+    )
+
+
+def test_a_velocity_beyond_its_limit_is_an_excursion_at_the_limit_is_not(
+    one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
+) -> None:
+    j = biped.joint_names.index("l_knee_pitch")
+    written = np.array(
+        [
+            float(line.split(",")[1 + len(biped.joint_names) + j])
+            for line in one_hop_files["refs.csv"].decode().splitlines()[1:]
+        ]
+    )
+    peak = float(np.max(np.abs(written)))
+    limits = np.asarray(biped.velocity_limit, dtype=float).copy()
+    limits[j] = peak
+    assert (
+        "l_knee_pitch velocity beyond its limit"
+        not in check_motion(
+            one_hop.refs, one_hop.dynamics, dataclasses.replace(biped, velocity_limit=limits), one_hop_files
+        ).excursions
+    )
+    limits[j] = peak * 0.999
+    assert (
+        "l_knee_pitch velocity beyond its limit"
+        in check_motion(
+            one_hop.refs, one_hop.dynamics, dataclasses.replace(biped, velocity_limit=limits), one_hop_files
+        ).excursions
+    )
+
+
+def test_torques_beyond_the_effort_limit_need_a_warning_and_must_be_finite(
+    one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
+) -> None:
+    j = biped.joint_names.index("l_knee_pitch")
+    peak = float(np.max(np.abs(one_hop.dynamics.joint_torques[:, j])))
+    effort = np.asarray(biped.effort_limit, dtype=float).copy()
+    effort[j] = 10.0
+    assert peak > 10.0
+    weak = dataclasses.replace(biped, effort_limit=effort)
+    result = check_motion(one_hop.refs, one_hop.dynamics, weak, one_hop_files)
+    assert result.excursions == ("l_knee_pitch torque beyond its effort limit 10 N m",)
+    assert result.failures == ("l_knee_pitch needs more torque than its 10 N m but no warning says so",)
+    warned = dataclasses.replace(one_hop.dynamics, warnings=("l_knee_pitch needs 17.5 N m, beyond its 10 N m",))
+    result = check_motion(one_hop.refs, warned, weak, one_hop_files)
+    assert result.failures == () and result.excursions == ("l_knee_pitch torque beyond its effort limit 10 N m",)
+    effort[j] = peak  # exactly at the limit: within it
+    assert (
+        check_motion(
+            one_hop.refs, one_hop.dynamics, dataclasses.replace(biped, effort_limit=effort), one_hop_files
+        ).excursions
+        == ()
+    )
+    torques = np.array(one_hop.dynamics.joint_torques, dtype=float)
+    torques[7, 3] = np.nan
+    broken = dataclasses.replace(one_hop.dynamics, joint_torques=torques)
+    assert check_motion(one_hop.refs, broken, biped, one_hop_files).failures == (
+        "the joint torques of the true-dynamics check are not finite",
+    )
+
+
+def test_a_spring_beyond_its_allowed_deflection_is_an_excursion(
+    one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
+) -> None:
+    dyn = one_hop.dynamics
+    peak = np.array(dyn.max_abs_deflection, dtype=float)
+    allowed = np.array(dyn.max_deflection_allowed, dtype=float)
+    assert np.all(peak < allowed)
+    at_limit = dataclasses.replace(dyn, max_deflection_allowed=peak.copy())
+    assert check_motion(one_hop.refs, at_limit, biped, one_hop_files).excursions == ()
+    allowed[0] = 0.1
+    peak[2] = np.nan
+    bad = dataclasses.replace(dyn, max_deflection_allowed=allowed, max_abs_deflection=peak)
+    result = check_motion(one_hop.refs, bad, biped, one_hop_files)
+    assert result.failures == ()
+    assert result.excursions == (
+        f"l_ankle_pitch deflection {peak[0]:.4g} rad beyond its allowed 0.1 rad",
+        f"r_ankle_pitch deflection nan rad beyond its allowed {allowed[2]:.4g} rad",
+    )
+
+
+def test_the_refusal_names_the_first_problem_and_counts_them_all(
+    one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
+) -> None:
+    bad = _tampered(_tampered(one_hop_files, 3, 2, float("nan")), 4, "com_x", "", "plan.csv")
+    with pytest.raises(UnsafeMotion) as error:
+        verify_export(one_hop.refs, one_hop.dynamics, biped, bad)
+    assert str(error.value).startswith(
+        "the exported motion fails its independent check: refs.csv holds 1 non-finite number(s) ("
+    )
+    failures = _failures(one_hop, biped, bad)
+    assert failures[:2] == ("refs.csv holds 1 non-finite number(s)", "plan.csv column com_x holds non-finite numbers")
+    assert str(error.value).endswith(f" ({len(failures)} problem(s) in all)")
+
+
+def test_velocity_samples_off_at_a_phase_change_are_refused_within_the_wider_tolerance(
+    one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
+) -> None:
+    # Across a phase change the step's mean velocity must lie between its two sampled velocities, within half
+    # the velocity limit: both samples shifted by 0.3 of the limit pass, by 0.7 they do not.
+    n = len(biped.joint_names)
+    j = biped.joint_names.index("l_knee_pitch")
+    phase = one_hop.plan.sample(RATE).phase
+    k = int(np.flatnonzero(np.diff(phase) != 0)[0]) + 1  # the first sample after the first phase change
+    v = one_hop.refs.joint_velocities[:, j]
+    limit = float(biped.velocity_limit[j])
+    assert abs(v[k] - v[k - 1]) < 0.1 * limit  # a smooth change (rest to start-up)
+    for offset, refused in ((0.3 * limit, False), (0.7 * limit, True)):
+        bad = _tampered(
+            _tampered(one_hop_files, k - 1, 1 + n + j, float(v[k - 1]) + offset), k, 1 + n + j, float(v[k]) + offset
+        )
+        failures = _failures(one_hop, biped, bad)
+        mismatch = [f for f in failures if f.startswith("l_knee_pitch's velocity column does not match its positions")]
+        assert bool(mismatch) is refused, failures
