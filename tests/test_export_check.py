@@ -65,8 +65,14 @@ def test_a_jump_the_velocity_column_does_not_show_is_refused(
     limit = float(biped.velocity_limit[j])
     bad = _tampered_refs(one_hop_files, k, 1 + j, float(one_hop.refs.joint_positions[k, j]) + 2.0 * limit / RATE)
     failures = check_motion(one_hop.refs, one_hop.dynamics, biped, bad).failures
-    assert any(
-        f.startswith("l_hip_pitch moves ") and f"times its velocity limit {limit:g} rad/s × dt" in f for f in failures
+    written = one_hop.refs.joint_positions[:, j].copy()
+    written[k] += 2.0 * limit / RATE
+    steps = np.abs(np.diff(written))
+    worst = int(np.argmax(steps))
+    assert worst in (k - 1, k)
+    assert failures[0] == (
+        f"l_hip_pitch moves {steps[worst]:.4g} rad in one 0.01 s step at t = {one_hop.refs.t[worst]:.4g} s, "
+        f"{steps[worst] * RATE / limit:.3g} times its velocity limit {limit:g} rad/s × dt"
     )
     with pytest.raises(UnsafeMotion, match=r"^the exported motion fails its independent check: l_hip_pitch"):
         verify_export(one_hop.refs, one_hop.dynamics, biped, bad)
@@ -162,9 +168,9 @@ def test_the_time_column_must_start_at_zero_with_the_rate_s_step(
     assert _failures(one_hop, biped, _tampered(one_hop_files, k, 0, t + 1e-6)) == (message,)
     # Within the tolerance (1e-9 of the motion's length, at least 1e-9 s): the same time.
     duration = float(one_hop.refs.t[-1])
-    assert duration > 1.0
-    assert _failures(one_hop, biped, _tampered(one_hop_files, k, 0, t + 0.9e-9 * duration)) == ()
-    assert _failures(one_hop, biped, _tampered(one_hop_files, k, 0, t + 1.1e-9 * duration)) == (message,)
+    assert 1.0 < duration < 1.99  # (so that the tolerance is the motion's length, not the 1 s floor, nor 2 s)
+    assert _failures(one_hop, biped, _tampered(one_hop_files, k, 0, t + 0.998e-9 * duration)) == ()
+    assert _failures(one_hop, biped, _tampered(one_hop_files, k, 0, t + 1.002e-9 * duration)) == (message,)
 
 
 def test_files_of_different_lengths_are_refused_before_any_other_check(
@@ -354,3 +360,138 @@ def test_velocity_samples_off_at_a_phase_change_are_refused_within_the_wider_tol
         failures = _failures(one_hop, biped, bad)
         mismatch = [f for f in failures if f.startswith("l_knee_pitch's velocity column does not match its positions")]
         assert bool(mismatch) is refused, failures
+
+
+def test_a_step_within_2_percent_of_velocity_limit_times_dt_passes(
+    one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
+) -> None:
+    j = biped.joint_names.index("l_hip_pitch")
+    k = 10  # at rest: the neighbouring steps are zero
+    assert np.ptp(one_hop.refs.joint_positions[k - 1 : k + 2, j]) < 1e-9
+    limit = float(biped.velocity_limit[j])
+    for ratio, refused in ((1.01, False), (1.03, True)):
+        bad = _tampered(one_hop_files, k, 1 + j, float(one_hop.refs.joint_positions[k, j]) + ratio * limit / RATE)
+        moves = [f for f in _failures(one_hop, biped, bad) if f.startswith("l_hip_pitch moves ")]
+        assert bool(moves) is refused, moves
+
+
+def test_a_velocity_column_off_names_the_step_its_mean_and_both_samples(
+    one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
+) -> None:
+    n = len(biped.joint_names)
+    j = biped.joint_names.index("l_knee_pitch")
+    k = 20  # at rest, away from the ends and from any phase change
+    positions = one_hop.refs.joint_positions[:, j]
+    bad = _tampered(one_hop_files, k, 1 + n + j, 3.0)  # the velocity column says 3 rad/s where nothing moves
+    failures = [f for f in _failures(one_hop, biped, bad) if "velocity column" in f]
+    step = k - 1  # the first step whose quadrature reads the bad sample with weight 13/24
+    mean = (positions[step + 1] - positions[step]) * RATE
+    v = one_hop.refs.joint_velocities[:, j]
+    assert failures == [
+        f"l_knee_pitch's velocity column does not match its positions at t = {one_hop.refs.t[step]:.4g} s: the step's "
+        f"mean velocity is {mean:.4g} rad/s, the column reads {v[step]:.4g} and 3 rad/s (at 100 Hz the samples are "
+        "too coarse for this motion: raise --rate)"
+    ]
+
+
+def test_header_only_and_two_row_files_are_refused_by_their_lengths(
+    one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
+) -> None:
+    n = len(one_hop.refs)
+    lines = one_hop_files["refs.csv"].split(b"\n")
+    header_only = {**one_hop_files, "refs.csv": lines[0] + b"\n"}
+    assert _failures(one_hop, biped, header_only) == (
+        "the time column is not uniform from 0 with step 0.01 s",
+        f"refs.csv has 0 rows, plan.csv {n}, the references {n}",
+    )
+    two_rows = {**one_hop_files, "refs.csv": b"\n".join(lines[:3]) + b"\n"}  # two samples, 0 and 0.01 s: uniform
+    assert _failures(one_hop, biped, two_rows) == (f"refs.csv has 2 rows, plan.csv {n}, the references {n}",)
+
+
+def test_a_position_at_its_lower_limit_is_within_it(
+    one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
+) -> None:
+    lower = np.min(one_hop.refs.joint_positions, axis=0)
+    upper = np.max(one_hop.refs.joint_positions, axis=0)
+    tight = dataclasses.replace(biped, lower=lower, upper=upper)  # every joint touches both its limits
+    assert check_motion(one_hop.refs, one_hop.dynamics, tight, one_hop_files).excursions == ()
+
+
+def test_each_joint_s_torque_is_held_against_its_own_effort_limit(
+    one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
+) -> None:
+    peaks = np.max(np.abs(one_hop.dynamics.joint_torques), axis=0)
+    assert peaks.min() < 1.0 < peaks.max()  # some joints carry (almost) nothing, some a lot
+    exact = dataclasses.replace(biped, effort_limit=peaks)  # every joint at exactly its own peak
+    assert check_motion(one_hop.refs, one_hop.dynamics, exact, one_hop_files).excursions == ()
+
+
+def test_springs_and_their_deflections_must_pair_up(
+    one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
+) -> None:
+    dyn = dataclasses.replace(one_hop.dynamics, compliant_names=one_hop.dynamics.compliant_names[:-1])
+    with pytest.raises(UnsafeMotion, match=r"^the export cannot be read back for its check: zip"):
+        verify_export(one_hop.refs, dyn, biped, one_hop_files)
+
+
+def _every_joint(
+    files: dict[str, bytes], positions: np.ndarray, velocities: np.ndarray, phases: list[str]
+) -> dict[str, bytes]:
+    """``files`` with every joint's position and velocity column replaced, and plan.csv's phase column."""
+    refs = files["refs.csv"].decode().splitlines()
+    n = (len(refs[0].split(",")) - 1) // 2
+    for r in range(len(refs) - 1):
+        fields = refs[r + 1].split(",")
+        fields[1 : 1 + n] = [repr(float(positions[r]))] * n
+        fields[1 + n :] = [repr(float(velocities[r]))] * n
+        refs[r + 1] = ",".join(fields)
+    plan = files["plan.csv"].decode().splitlines()
+    for r in range(len(plan) - 1):
+        fields = plan[r + 1].split(",")
+        fields[1] = phases[r]
+        plan[r + 1] = ",".join(fields)
+    return {**files, "refs.csv": ("\n".join(refs) + "\n").encode(), "plan.csv": ("\n".join(plan) + "\n").encode()}
+
+
+def test_the_velocity_quadrature_is_exact_for_a_cubic(
+    one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
+) -> None:
+    t = np.asarray(one_hop.refs.t)
+    files = _every_joint(one_hop_files, 0.1 * t**3 - 0.2 * t**2, 0.3 * t**2 - 0.4 * t, ["support"] * len(t))
+    slow = dataclasses.replace(biped, velocity_limit=np.ones(len(biped.joint_names)))
+    result = check_motion(one_hop.refs, one_hop.dynamics, slow, files)
+    assert result.velocity_mismatch_max < 1e-9  # dt·(v₀+v₁)/2 − dt·(v₋₁ − v₀ − v₁ + v₂)/24 integrates a quadratic v
+    assert not [f for f in result.failures if "velocity column" in f]
+
+
+def test_a_kink_at_a_phase_change_is_masked_two_steps_either_side_and_bounded_there(
+    one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
+) -> None:
+    # Every joint moves at -1.5 rad/s, then (between samples c and c+1, where the phase changes) at +1.5 rad/s.
+    # Beside the kink the 4-point quadrature is off by |Δv|/24 = 0.125 of the 1 rad/s limit (steps c-1 and c+1):
+    # masked (two steps either side of the change), they pass; elsewhere the linear motion is exact.
+    t = np.asarray(one_hop.refs.t)
+    c = 60
+    tk = t[c] + 0.5 / RATE
+    v1, v2 = -1.5, 1.5
+    positions = np.where(t <= tk, v1 * t, v1 * tk + v2 * (t - tk))
+    velocities = np.where(t <= tk, v1, v2)
+    phases = ["support" if r <= c else "flight" for r in range(len(t))]
+    slow = dataclasses.replace(biped, velocity_limit=np.ones(len(biped.joint_names)))
+
+    def column_failures(velocity: np.ndarray, phase: list[str]) -> list[str]:
+        files = _every_joint(one_hop_files, positions, velocity, phase)
+        return [f for f in _failures(one_hop, slow, files) if "velocity column" in f]
+
+    assert column_failures(velocities, phases) == []
+    masked = check_motion(
+        one_hop.refs, one_hop.dynamics, slow, _every_joint(one_hop_files, positions, velocities, phases)
+    )
+    assert masked.velocity_mismatch_max < 1e-9  # the unmasked steps are exact
+    assert column_failures(velocities, ["support"] * len(t))  # the same kink without a phase change is refused
+    # The step across the kink has a mean velocity of 0: with both its samples raised by 1.9 (so [0.4, 3.4] rad/s)
+    # that is 0.4 of the limit outside them, within the 0.5 allowed; raised by 2.1, 0.6 outside: refused.
+    for shift, refused in ((1.9, False), (2.1, True)):
+        shifted = velocities.copy()
+        shifted[[c, c + 1]] += shift
+        assert bool(column_failures(shifted, phases)) is refused, shift

@@ -180,6 +180,24 @@ def test_a_limit_of_zero_or_of_the_other_sign_is_infinitely_broken_and_ties_go_b
     ]
 
 
+def test_a_small_limit_on_the_same_side_is_a_ratio_and_a_value_of_zero_is_beyond_it() -> None:
+    view = _view(
+        violations=(
+            _violation("small", "position", 0.5, 0.4),  # 1.25× (the product of value and limit is below 1)
+            _violation("zero", "position", 0.0, 0.1),  # below a lower limit of 0.1 rad: not a ratio of it
+        )
+    )
+    assert [(r.what, r.ratio) for r in limit_ratios(view)] == [("zero position", math.inf), ("small position", 1.25)]
+
+
+def test_springs_and_their_deflections_must_pair_up() -> None:
+    view = _view(springs=(("a", 0.3, 0.2),))
+    dyn = cast(Any, view).dynamics
+    dyn.compliant_names = ("a", "b")  # one deflection short
+    with pytest.raises(ValueError, match="zip"):
+        limit_ratios(view)
+
+
 def test_equal_ratios_put_the_larger_distance_beyond_the_limit_first() -> None:
     view = _view(violations=(_violation("small", "velocity", 2.0, 1.0), _violation("big", "velocity", 20.0, 10.0)))
     assert [(r.what, r.ratio) for r in limit_ratios(view)] == [("big velocity", 2.0), ("small velocity", 2.0)]
@@ -440,6 +458,12 @@ def test_the_symbols_replace_whole_words_only_and_quotes_are_escaped_in_the_titl
 def test_two_fixes_fill_both_buttons_and_each_applies_its_own(status: Status, clicked: list[Fix]) -> None:
     fixes = (Fix("z_d", 0.349, 0.3), Fix("delta_1", 0.9, 1.2, digits=2))
     status.draw(StatusState("infeasible", message="m", fixes=fixes))
+    line = "Infeasible: m; raise z_d to 0.349 m or lower δ₁ to 0.90 Hz"
+    assert status.line.content == BOX.format(
+        title=line,
+        body=f'<b style="color:{RED}">Infeasible</b>: m; raise z_d to 0.349 m or lower δ₁ to 0.90 Hz'
+        + SOURCE.format(source="full check"),
+    )
     assert [(b.label, b.disabled) for b in status.fix_buttons] == [
         ("Apply: raise z_d to 0.349 m", False),
         ("Apply: lower δ₁ to 0.90 Hz", False),
@@ -451,6 +475,21 @@ def test_two_fixes_fill_both_buttons_and_each_applies_its_own(status: Status, cl
     assert [(b.label, b.disabled) for b in status.fix_buttons] == [("No change needed", True), ("–", True)]
     status.fix_buttons[0].value = True
     assert clicked == [fixes[1], fixes[0]]
+
+
+def _folder(server: viser.ViserServer, handle: Any) -> Any:
+    """The props of the folder that holds ``handle`` (viser keeps the GUI tree by container id)."""
+    folder: Any = server.gui._container_handle_from_uuid[handle._impl.parent_container_id]
+    return folder._impl.props
+
+
+def test_the_panel_s_folders_and_buttons(server: viser.ViserServer, status: Status) -> None:
+    status_folder, details = _folder(server, status.line), _folder(server, status.details)
+    assert (status_folder.label, status_folder.expand_by_default) == ("Status", True)
+    assert (details.label, details.expand_by_default) == ("Details", False)  # the detail starts collapsed
+    assert status.derived is not None and _folder(server, status.derived).label == "Derived values"
+    assert [_folder(server, b).label for b in status.fix_buttons] == ["Status", "Status"]
+    assert all("icon-tabler-wand" in cast(Any, b)._impl.props._icon_html for b in status.fix_buttons)
 
 
 def test_a_panel_without_a_fix_handler_ignores_the_click(server: viser.ViserServer) -> None:
