@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from shared import open_app_page, require_chromium, running_app
+from shared import open_app_page, require_chromium, running_app, wait_until
 
 from app._chromium import chromium_context
 from app._page import commit_latency
@@ -81,8 +81,8 @@ def test_z_d_through_its_number_box_changes_status_and_derived_values(app: App, 
     _wait_text(page, f"{app.view.plan.derived.z_d:.3f} m")
     _set_number(page, "z_d [m]", "0.372")
     _wait_text(page, "0.372 m")
-    assert app.wait_idle()
-    assert app.view is not None and app.view.params.z_d == pytest.approx(0.372)
+    # The text shows with the preview; the final pass follows it (wait_idle alone can fall between the two).
+    assert wait_until(lambda: app.wait_idle(0.1) and app.view is not None and abs(app.view.params.z_d - 0.372) < 1e-9)
     thumb = page.locator(f'[id="{_slider_id(page, "z_d [m]")}"] [role="slider"]')
     assert float(thumb.get_attribute("aria-valuenow")) == pytest.approx(0.372)
     # Infeasible (at the identified δ₁, in place): the status says so with the fix, and the scene keeps the
