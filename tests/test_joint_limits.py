@@ -162,3 +162,18 @@ def test_property_every_stretch_beyond_a_limit_is_found_as_a_plain_loop_finds_it
         excess = np.maximum(values - bound[0], bound[1] - values)
         assert f.value == values[np.argmax(excess)]
         assert f.limit == (bound[0] if f.value > bound[0] else bound[1])
+
+
+def test_a_step_faster_than_the_limit_between_two_samples_is_found_in_the_shortest_motion(biped: robot.Robot) -> None:
+    # Two samples, both sampled velocities zero, but the step between them is twice the knee's velocity limit.
+    t, q, v = _still(biped, n=2)
+    knee = biped.joint_names.index("l_knee_pitch")
+    q[1, knee] += 2.0 * float(biped.velocity_limit[knee]) / RATE
+    (violation,) = find_limit_violations(biped, t, q, v)
+    assert (violation.joint, violation.kind, violation.limit) == (
+        "l_knee_pitch",
+        "velocity",
+        biped.velocity_limit[knee],
+    )
+    assert violation.value == pytest.approx(2.0 * biped.velocity_limit[knee])
+    assert find_limit_violations(biped, t[:1], q[:1], v[:1]) == ()  # one sample: no step, its velocity only
