@@ -93,6 +93,7 @@ def test_z_d_through_its_number_box_changes_status_and_derived_values(app: App, 
     assert app.wait_idle()
     _set_number(page, "z_d [m]", "0.3")
     _wait_text(page, "Infeasible: the CoM's lowest point must be above 0.348 m")
+    assert app.wait_idle(60.0)  # the fixes follow the verdict once they are confirmed (seconds on a loaded machine)
     _wait_text(page, "raise z_d to 0.349 m")
     _wait_text(page, "last feasible motion")
     _set_number(page, "z_d [m]", "0.362")
