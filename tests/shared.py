@@ -45,13 +45,28 @@ def wait_until(condition: Callable[..., object], timeout: float = 20.0, poll_s: 
     return True
 
 
+#: How long a test waits by default for the app to be idle [s]. The app's own default (20 s) is exceeded by its
+#: search for confirmed fixes on this 2-core machine under load (load average 8); how long that takes is a figure
+#: for bench/, not something a test asserts. A hang still fails, after this long.
+IDLE_TIMEOUT_S = 120.0
+
+
 @contextmanager
 def running_app(server: viser.ViserServer | None = None, **options: Any) -> Iterator[App]:
-    """The web app on ``server`` (a new one on a free local port by default), its first design drawn; stopped after."""
+    """The web app on ``server`` (a new one on a free local port by default), its first design drawn; stopped after.
+
+    Its ``wait_idle()`` waits up to :data:`IDLE_TIMEOUT_S` unless given a timeout.
+    """
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False) if server is None else server
     application = App(server, **options)
+    wait = application.wait_idle
+
+    def wait_idle(timeout: float = IDLE_TIMEOUT_S) -> bool:
+        return wait(timeout)
+
+    setattr(application, "wait_idle", wait_idle)  # noqa: B010 (an instance attribute over the method, for mypy)
     try:
-        assert application.wait_idle(20.0)
+        assert application.wait_idle()
         yield application
     finally:
         application.stop()

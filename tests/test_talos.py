@@ -12,7 +12,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
-import viser
+from shared import running_app
 
 import robot
 from app.cli import main
@@ -27,12 +27,8 @@ def talos() -> robot.Robot:
 
 @pytest.fixture(scope="module")
 def talos_app() -> Iterator[App]:
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    application = App(server, robot_name="talos", settle_s=0.05)
-    assert application.wait_idle(60.0)
-    yield application
-    application.stop()
-    server.stop()
+    with running_app(robot_name="talos", settle_s=0.05) as application:
+        yield application
 
 
 def test_the_app_designs_for_talos_with_its_own_numbers(talos_app: App, talos: robot.Robot) -> None:
