@@ -40,8 +40,8 @@ def biped() -> robot.Robot:
 
 @pytest.fixture(scope="module")
 def one_hop(biped: robot.Robot) -> Design:
-    """One hop of the default design on the default robot at 100 Hz (plan, references, dynamics)."""
-    return design_hop(design_params(biped, "default", None, ["hops=1"]), biped, rate_hz=100.0)
+    """One hop of the default design on the default robot at 200 Hz (plan, references, dynamics; 100 Hz is too coarse)."""
+    return design_hop(design_params(biped, "default", None, ["hops=1"]), biped, rate_hz=200.0)
 
 
 @pytest.fixture(scope="module")

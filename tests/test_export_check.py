@@ -25,7 +25,7 @@ from core.pipeline import Design, design_hop
 from core.plan.robot_presets import design_params
 from core.refs.joint_limits import LimitViolation
 
-RATE = 100.0
+RATE = 200.0  # the rate of ``one_hop`` (conftest.py)
 
 
 def _tampered(
@@ -71,7 +71,7 @@ def test_a_jump_the_velocity_column_does_not_show_is_refused(
     worst = int(np.argmax(steps))
     assert worst in (k - 1, k)
     assert failures[0] == (
-        f"l_hip_pitch moves {steps[worst]:.4g} rad in one 0.01 s step at t = {one_hop.refs.t[worst]:.4g} s, "
+        f"l_hip_pitch moves {steps[worst]:.4g} rad in one {1 / RATE:g} s step at t = {one_hop.refs.t[worst]:.4g} s, "
         f"{steps[worst] * RATE / limit:.3g} times its velocity limit {limit:g} rad/s × dt"
     )
     with pytest.raises(UnsafeMotion, match=r"^the exported motion fails its independent check: l_hip_pitch"):
@@ -102,7 +102,8 @@ def test_nan_and_a_wrong_com_are_refused(one_hop: Design, biped: robot.Robot, on
 
 def test_an_unlisted_limit_excursion_is_refused_and_strict_refuses_listed_ones(biped: robot.Robot) -> None:
     slow = dataclasses.replace(biped, velocity_limit=np.asarray(biped.velocity_limit) * 0.6)  # limits the hops break
-    fast = design_hop(design_params(slow, "default", None, ["hops=1"]), slow, rate_hz=RATE)
+    # 1 kHz: against limits 0.6× as fast, 200 Hz samples would be too coarse for the check's 10 % of the limit.
+    fast = design_hop(design_params(slow, "default", None, ["hops=1"]), slow, rate_hz=1000.0)
     assert any(v.kind == "velocity" for v in fast.refs.limit_violations)
     one_hop_files = render_export(fast.plan, fast.refs, fast.dynamics, slow, version="test")
     assert verify_export(fast.refs, fast.dynamics, slow, one_hop_files).excursions  # listed: a warning
@@ -161,7 +162,7 @@ def test_non_finite_plan_fields_are_refused_but_the_zmp_may_be_empty_in_flight(
 def test_the_time_column_must_start_at_zero_with_the_rate_s_step(
     one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
 ) -> None:
-    message = "the time column is not uniform from 0 with step 0.01 s"
+    message = f"the time column is not uniform from 0 with step {1 / RATE:g} s"
     assert _failures(one_hop, biped, _tampered(one_hop_files, 0, 0, 1e-12)) == (message,)
     k = 50
     t = float(one_hop.refs.t[k])
@@ -389,7 +390,7 @@ def test_a_velocity_column_off_names_the_step_its_mean_and_both_samples(
     v = one_hop.refs.joint_velocities[:, j]
     assert failures == [
         f"l_knee_pitch's velocity column does not match its positions at t = {one_hop.refs.t[step]:.4g} s: the step's "
-        f"mean velocity is {mean:.4g} rad/s, the column reads {v[step]:.4g} and 3 rad/s (at 100 Hz the samples are "
+        f"mean velocity is {mean:.4g} rad/s, the column reads {v[step]:.4g} and 3 rad/s (at {RATE:g} Hz the samples are "
         "too coarse for this motion: raise --rate)"
     ]
 
@@ -401,10 +402,10 @@ def test_header_only_and_two_row_files_are_refused_by_their_lengths(
     lines = one_hop_files["refs.csv"].split(b"\n")
     header_only = {**one_hop_files, "refs.csv": lines[0] + b"\n"}
     assert _failures(one_hop, biped, header_only) == (
-        "the time column is not uniform from 0 with step 0.01 s",
+        f"the time column is not uniform from 0 with step {1 / RATE:g} s",
         f"refs.csv has 0 rows, plan.csv {n}, the references {n}",
     )
-    two_rows = {**one_hop_files, "refs.csv": b"\n".join(lines[:3]) + b"\n"}  # two samples, 0 and 0.01 s: uniform
+    two_rows = {**one_hop_files, "refs.csv": b"\n".join(lines[:3]) + b"\n"}  # two samples, 0 and 1/rate: uniform
     assert _failures(one_hop, biped, two_rows) == (f"refs.csv has 2 rows, plan.csv {n}, the references {n}",)
 
 

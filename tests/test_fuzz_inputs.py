@@ -32,7 +32,7 @@ from core.refs.joint_refs import MAX_RATE_HZ, check_rate
 from core.resonance.chirp_log import read_chirp_log
 from robot._load import ROBOTS_DIR
 
-RATE = 100.0
+RATE = 200.0  # the soles are picked up within 20 ms: 100 Hz samples are too coarse for the check
 EXAMPLE_LOG = Path(__file__).resolve().parents[1] / "static" / "example_chirp_log.csv"
 
 
