@@ -186,9 +186,8 @@ def initial_configuration(robot: Robot, sm: SagittalModel, X0: FloatArray, expla
     if key not in cache:
         if len(cache) >= _REST_CACHE_SIZE:
             cache.clear()
-        near = min(cache, key=lambda k: (k[0] - key[0]) ** 2 + (k[1] - key[1]) ** 2, default=None)
-        start = None if near is None else cache[near]  # Newton from the nearest known posture: a few steps
-        solved = robot.inverse_kinematics(*key, trunk_pitch=0.0, q_init=start, explain=explain)
+        # Newton from the nominal posture, as always: the same design gives the same bytes whatever came before.
+        solved = robot.inverse_kinematics(*key, trunk_pitch=0.0, explain=explain)
         cache[key] = np.asarray(solved, dtype=np.float64)
     q_sag = cache[key].copy()
     q = robot.configuration(q_sag)
