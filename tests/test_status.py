@@ -438,7 +438,11 @@ def test_an_infeasible_design_is_red_with_its_message_in_symbols_and_its_fixes_a
         f"Infeasible: {reason}; lower z_d to 0.39 m\nthe scene shows the last feasible motion, in grey\n"
         "z_d = 0.410 m is not below z₀ = 0.400 m: raise δ₁ or lower z_d"
     )
-    assert [(b.label, b.disabled) for b in status.fix_buttons] == [("Apply: lower z_d to 0.39 m", False), ("–", True)]
+    assert [(b.label, b.disabled) for b in status.fix_buttons] == [
+        ("Apply: lower z_d to 0.39 m", False),
+        ("No change needed", True),
+    ]
+    assert not status.fix_buttons[1].visible and status.fix_spacers[0].visible  # no second fix: its place kept
     status.fix_buttons[1].value = True  # the empty slot: nothing happens
     assert clicked == []
     status.fix_buttons[0].value = True  # a click
@@ -468,11 +472,16 @@ def test_two_fixes_fill_both_buttons_and_each_applies_its_own(status: Status, cl
         ("Apply: raise z_d to 0.349 m", False),
         ("Apply: lower δ₁ to 0.90 Hz", False),
     ]
+    assert status.fix_buttons[1].visible and not status.fix_spacers[0].visible  # a second fix: its button shows
     status.fix_buttons[1].value = True
     status.fix_buttons[0].value = True
     assert clicked == [fixes[1], fixes[0]]
     status.draw(StatusState("feasible"))  # the fixes are gone with the state that had them
-    assert [(b.label, b.disabled) for b in status.fix_buttons] == [("No change needed", True), ("–", True)]
+    assert [(b.label, b.disabled) for b in status.fix_buttons] == [
+        ("No change needed", True),
+        ("No change needed", True),
+    ]
+    assert not status.fix_buttons[1].visible and status.fix_spacers[0].visible
     status.fix_buttons[0].value = True
     assert clicked == [fixes[1], fixes[0]]
 
