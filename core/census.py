@@ -19,13 +19,11 @@ from collections import Counter
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from core.pipeline import design_hop
 from core.plan.params import HopParams
 from core.plan.planner import plan_hop
 from core.plan.robot_presets import for_robot
-from core.refs.angular_momentum import upright_support_speeds
+from core.refs.angular_momentum import DESIGN_RATE_HZ, upright_within_limits
 from robot.errors import HopDesignerError
 
 if TYPE_CHECKING:
@@ -120,19 +118,15 @@ def grid_for(robot: Robot, grid: tuple[tuple[float, ...], ...] = DEFAULT_GRID, h
     return out
 
 
-def _bound(params: HopParams, robot: Robot, limits: np.ndarray) -> bool | None:
+def _bound(params: HopParams, robot: Robot) -> bool | None:
     try:
-        speeds = upright_support_speeds(plan_hop(params), robot)
+        return upright_within_limits(plan_hop(params), robot, DESIGN_RATE_HZ)
     except HopDesignerError:
         return None
-    return bool(np.all(speeds <= limits + 1e-9))
 
 
 def census(robot: Robot, designs: list[HopParams], rate_hz: float = 200.0) -> Census:
     """Run every design through the pipeline at ``rate_hz`` [Hz] and sort the outcomes."""
-    names = list(robot.joint_names)
-    leg = robot.legs[0]
-    limits = np.array([robot.velocity_limit[names.index(j)] for j in (leg.ankle_pitch, leg.knee_pitch, leg.hip_pitch)])
     rows, reasons = [], Counter[str]()
     for params in designs:
         try:
@@ -140,7 +134,7 @@ def census(robot: Robot, designs: list[HopParams], rate_hz: float = 200.0) -> Ce
         except HopDesignerError as error:
             rows.append(CensusRow(params, "unplanned", str(error), None))
             continue
-        bound = _bound(params, robot, limits)
+        bound = _bound(params, robot)
         try:
             design = design_hop(params, robot, rate_hz)
         except HopDesignerError as error:

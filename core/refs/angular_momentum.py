@@ -48,6 +48,7 @@ __all__ = [
     "SUPPORT_BOUND",
     "AngularMomentumDesign",
     "design_angular_momentum",
+    "sagittal_speed_limits",
     "upright_support_speeds",
     "upright_within_limits",
 ]
@@ -224,9 +225,7 @@ def _problem(plan: HopPlan, robot: Robot, sm: SagittalModel, rate_hz: float) -> 
     with np.errstate(invalid="ignore"):
         zmp = s.zmp_x - s.foot_x
         budget = np.minimum(zmp - back, front - zmp) - plan.params.zmp_margin - ZMP_RESERVE
-    names = list(robot.joint_names)
-    leg = robot.legs[0]
-    limit = np.array([robot.velocity_limit[names.index(j)] for j in (leg.ankle_pitch, leg.knee_pitch, leg.hip_pitch)])
+    limit = sagittal_speed_limits(robot)
     sag = list(sm.sag_columns)
     touch = np.array([ph.t_end for ph in plan.phases if ph.kind == "flight"])
     k, weights = _between(t, touch, dt)
@@ -304,15 +303,12 @@ def upright_support_speeds(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN_
     these stay within the URDF's speed limits.
     """
     sm = sagittal_model(robot)
-    s = plan.sample(rate_hz)
-    zeros = np.zeros(len(s))
-    H = np.column_stack((s.com_vx, s.com_vz, zeros, s.foot_vx, s.foot_vz, zeros))
-    X = np.column_stack((s.com_x, s.com_z, zeros, s.foot_x, s.foot_z, zeros))
+    _, H, X = _targets(plan, rate_hz)
     out: list[FloatArray] = []
     start = X[0].copy()  # the rest posture of the CoM to REST_GRID over the sole: shared by nearby designs (the
     start[0] = start[3] + round((start[0] - start[3]) / REST_GRID) * REST_GRID  # integrator's Newton step
     _upright_pass(sm, H, X, initial_configuration(robot, sm, start, explain=False), 1.0 / rate_hz, out)  # at once)
-    support = s.in_contact
+    support = plan.sample(rate_hz).in_contact
     return np.asarray(np.max(np.abs(sm.q_sag(out[0][support])), axis=0), dtype=np.float64)
 
 
@@ -341,10 +337,15 @@ def upright_within_limits(plan: HopPlan, robot: Robot, rate_hz: float = MAP_RATE
     The census's bound and the feasibility map's limit check: a design outside it breaks a limit whatever
     L_y does in support (the trunk's turn at lift-off and in flight can only add to it).
     """
+    return bool(np.all(upright_support_speeds(plan, robot, rate_hz) <= sagittal_speed_limits(robot) + 1e-9))
+
+
+def sagittal_speed_limits(robot: Robot) -> FloatArray:
+    """The (ankle, knee, hip) speed limits (3,) [rad/s] of the robot's first leg (robot.toml / URDF)."""
     names = list(robot.joint_names)
     leg = robot.legs[0]
-    limits = np.array([robot.velocity_limit[names.index(j)] for j in (leg.ankle_pitch, leg.knee_pitch, leg.hip_pitch)])
-    return bool(np.all(upright_support_speeds(plan, robot, rate_hz) <= limits + 1e-9))
+    joints = (leg.ankle_pitch, leg.knee_pitch, leg.hip_pitch)
+    return np.array([robot.velocity_limit[names.index(j)] for j in joints], dtype=np.float64)
 
 
 def design_angular_momentum(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN_RATE_HZ) -> AngularMomentumDesign:
