@@ -10,13 +10,16 @@ limits (robot.toml / URDF). Also the time of each census (target ≤ 20 s on the
 
 from __future__ import annotations
 
+import os
 import statistics
 import sys
 import time
+from collections import Counter
 
 import robot
 from core import design_hop, design_params
 from core.census import census, grid_for
+from core.plan.ramps import SWINGS
 
 
 def _table(result: object) -> None:
@@ -44,6 +47,12 @@ def _table(result: object) -> None:
         f"{physics} (forward {result.count(bound=True, physics=True, forward=True)}); clean among them "
         f"{clean_physics} ({100 * clean_physics / max(physics, 1):.0f} %)"
     )
+    swings = Counter(row.swing for row in result.rows if row.swing is not None)
+    print(
+        "  swing (of core.plan.ramps.SWINGS, pick-up share, clearance ratio): "
+        + ", ".join(f"{i + 1} {SWINGS[i]}: {swings[i]}" for i in sorted(swings))
+        + f"; clean with a gentler one than the first: {sum(r.swing > 0 and r.outcome == 'feasible' for r in result.rows if r.swing is not None)}"
+    )
     for reason, n in result.reasons.most_common(4):
         print(f"  refused {n}: {reason} …")
     worst: dict[str, int] = {}
@@ -62,7 +71,10 @@ def main(names: list[str]) -> None:
         designs = grid_for(r)
         t0 = time.perf_counter()
         result = census(r, designs)
-        print(f"{r.name}: census of {len(designs)} designs at 200 Hz in {time.perf_counter() - t0:.1f} s")
+        print(
+            f"{r.name}: census of {len(designs)} designs at 200 Hz in {time.perf_counter() - t0:.1f} s "
+            f"(load average {os.getloadavg()[0]:.2f})"
+        )
         _table(result)
     r = robot.load("compliant_biped")
     params = design_params(r, "default").replace(hops=10)
@@ -74,7 +86,7 @@ def main(names: list[str]) -> None:
         times.append(time.perf_counter() - t0)
     print(
         f"design_hop, default preset, 10 hops at 1 kHz: median {1000 * statistics.median(times):.0f} ms, "
-        f"best {1000 * min(times):.0f} ms"
+        f"best {1000 * min(times):.0f} ms (load average {os.getloadavg()[0]:.2f})"
     )
 
 

@@ -54,6 +54,8 @@ class CensusRow:
         physics_bound: Whether the designed L_y's program keeps the trunk within its bounds and the joints within
             their speed limits (:attr:`core.refs.angular_momentum.AngularMomentumDesign.within_bounds`; None
             when the design is refused or unplanned).
+        swing: Which of :data:`core.plan.ramps.SWINGS` the design's flights use (:attr:`core.pipeline.Design.swing`;
+            None when the design is refused or unplanned).
     """
 
     params: HopParams
@@ -61,6 +63,7 @@ class CensusRow:
     reason: str
     within_bound: bool | None
     physics_bound: bool | None = None
+    swing: int | None = None
 
 
 @dataclass(frozen=True)
@@ -143,5 +146,6 @@ def census(robot: Robot, designs: list[HopParams], rate_hz: float = 200.0) -> Ce
             continue
         reason = str(design.worst_limit) if design.worst_limit is not None else "; ".join(design.warnings[:1])
         am = design.angular_momentum
-        rows.append(CensusRow(params, design.verdict, reason, bound, None if am is None else am.within_bounds))
+        physics = None if am is None else am.within_bounds
+        rows.append(CensusRow(params, design.verdict, reason, bound, physics, design.swing))
     return Census(robot.name, tuple(rows), reasons)

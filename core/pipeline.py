@@ -11,6 +11,7 @@ import numpy as np
 from core.dynamics.rigid import DynamicsCheck, check_dynamics
 from core.plan.params import HopParams
 from core.plan.planner import HopPlan, plan_hop, with_L_y
+from core.plan.ramps import SWINGS
 from core.plan.robot_presets import for_robot
 from core.refs.angular_momentum import (
     DESIGN_RATE_HZ,
@@ -63,6 +64,9 @@ class Design:
         trunk: The trunk pitch in support and flight and at every touch-down [deg].
         L_y_mode: "upright" (L_y designed for an upright trunk) or "given" (the parameters' knots; none: 0).
         angular_momentum: The designed L_y profile (``L_y_mode`` "upright"), else None.
+        swing: Which of :data:`core.plan.ramps.SWINGS` the flights use (0: the first; the pipeline takes a
+            gentler one where the first breaks a torque limit in flight), or -1 when ``swing_height`` or
+            ``swing_pickup`` is given.
     """
 
     params: HopParams
@@ -77,6 +81,7 @@ class Design:
     trunk: TrunkPitch
     L_y_mode: str
     angular_momentum: AngularMomentumDesign | None
+    swing: int = 0
 
     @property
     def within_limits(self) -> bool:
@@ -92,17 +97,23 @@ def format_report(
     worst: WorstLimit | None = None,
     clearances: tuple[FlightClearance, ...] = (),
     trunk: TrunkPitch | None = None,
+    swing: int = -1,
 ) -> str:
     """Return the feasibility report: derived values, accuracy, true dynamics, trunk and flights, then the verdict."""
     d = plan.derived
+    if swing < 0:
+        given = plan.params.swing_height is not None or plan.params.swing_pickup is not None
+        how = "given" if given else "derived"
+    else:
+        how = f"swing {swing + 1} of {len(SWINGS)}" + (", the first broke a torque limit in flight" if swing else "")
     lines = [
         f"derived: ω = {d.omega:.4f} rad/s, ż₀ = {d.zdot0:.4f} m/s, T_s = {d.T_s:.4f} s, T_f = {d.T_f:.4f} s, "
         f"z_d = {d.z_d:.4f} m, δ₁ = {d.delta_1:.4f} Hz, g/ω² = {d.z_star:.4f} m, apex = {d.apex * 1000:.2f} mm, "
         f"duration = {d.duration:.3f} s",
         f"  {d.note}",
         f"start-up {d.t_startup:.3f} s, landing {d.t_landing:.3f} s, swing height {1000 * d.swing_height:.1f} mm "
-        f"({'given' if plan.params.t_startup is not None else 'derived'} start-up, "
-        f"{'given' if plan.params.swing_height is not None else 'derived'} swing)",
+        f"picked up over {100 * d.swing_pickup:.0f} % of the flight "
+        f"({'given' if plan.params.t_startup is not None else 'derived'} start-up, {how})",
         "X_zmp per hop [m, sole frame]: " + ", ".join(f"{h.kind} {h.index}: {h.X_zmp_in_sole:+.4f}" for h in plan.hops),
         f"joint references ({refs.method}, {refs.rate_hz:g} Hz, {len(refs)} samples): CoM error max "
         f"{refs.com_error_max:.2e} m, support sole error max {refs.sole_error_max:.2e} m, swing error max "
@@ -173,14 +184,17 @@ def _straight_leg(robot: Robot, com_x: float) -> float | None:
     return (1.0 - w) * a + w * b
 
 
-def _within_reach_in_flight(params: HopParams, plan: HopPlan, robot: Robot) -> HopPlan:
+def _within_reach_in_flight(params: HopParams, plan: HopPlan, robot: Robot, given: bool | None = None) -> HopPlan:
     """Raise a derived clearance until the legs reach the soles at the flight's apex (straight leg less REACH_MARGIN).
 
     The derived clearance is a share of the CoM's rise; when the CoM then rises over the soles higher than the
     straight leg reaches, the soles rise more (up to the CoM's own rise), so that the leg never stretches beyond
-    its reach in flight. A given ``swing_height`` is kept as given.
+    its reach in flight. A given ``swing_height`` is kept as given (``given``: whether it is the user's; None:
+    whenever ``params`` holds one; the pipeline's own choice of a swing is not).
     """
-    if params.swing_height is not None or plan.derived.apex <= 0.0:
+    if given is None:
+        given = params.swing_height is not None
+    if given or plan.derived.apex <= 0.0:
         return plan
     for _ in range(3):
         s = plan.sample(REACH_RATE_HZ)
@@ -220,6 +234,12 @@ def design_hop(
 ) -> Design:
     """Plan, compute the joint references and check them with full dynamics.
 
+    The flights use the first swing of :data:`core.plan.ramps.SWINGS`; where that design's worst limit is a
+    joint torque inside a flight (the soles' pick-up accelerates the legs, and the body reacts through the
+    joints), the next, gentler swings are tried in order: the first that keeps every limit is taken, else the
+    one with the smallest worst ratio (:attr:`Design.swing` says which). A given ``swing_height`` or
+    ``swing_pickup`` is used as given.
+
     Args:
         params: The design; its mass and sole are replaced by the robot's.
         robot: The robot.
@@ -236,7 +256,61 @@ def design_hop(
         JointLimitExceeded: With ``strict``, the first violation and how many there are.
     """
     params = for_robot(params, robot)
+    chosen = params.swing_height is None and params.swing_pickup is None
     plan = _within_reach_in_flight(params, plan_hop(params), robot)
+    design = _design(params, plan, robot, rate_hz, method, 0 if chosen else -1)
+    if chosen:
+        design = _gentler_swing(design, params, robot, rate_hz, method)
+    outside = [w for w in design.dynamics.warnings if w.startswith("the true ZMP leaves")]  # the robot would tip over
+    worst = design.worst_limit
+    if strict and (worst is not None or outside):
+        problems = (
+            [str(v) for v in design.refs.limit_violations]
+            + [w for w in design.dynamics.warnings if "beyond its" in w]
+            + outside
+        )
+        raise JointLimitExceeded(
+            f"exceeds limits: {worst if worst is not None else outside[0]} ({max(len(problems), 1)} limit problem(s) "
+            "in all; see `hop-designer check`)"
+        )
+    return design
+
+
+def _torque_in_flight(design: Design) -> bool:
+    """Whether the design's worst limit is a joint torque inside a flight (not at its lift-off or touch-down)."""
+    w = design.worst_limit
+    if w is None or w.kind != "torque":
+        return False
+    return any(ph.kind == "flight" and ph.t_start < w.time < ph.t_end for ph in design.plan.phases)
+
+
+def _gentler_swing(first: Design, params: HopParams, robot: Robot, rate_hz: float, method: Method) -> Design:
+    """The first design along :data:`core.plan.ramps.SWINGS` that keeps the limits, from ``first`` (swing 0) on.
+
+    A next swing is tried only while the last one's worst limit is a torque inside a flight; when none keeps
+    the limits, the design with the smallest worst ratio.
+    """
+    best = last = first
+    apex = first.plan.derived.apex
+    for index, (share, ratio) in enumerate(SWINGS[1:], start=1):
+        if not _torque_in_flight(last):
+            break
+        try:
+            swung = params.replace(swing_pickup=share, swing_height=ratio * apex)
+            last = _design(
+                params, _within_reach_in_flight(swung, plan_hop(swung), robot, False), robot, rate_hz, method, index
+            )
+        except HopDesignerError:
+            break
+        if last.worst_limit is None:
+            return last
+        if best.worst_limit is not None and last.worst_limit.ratio < best.worst_limit.ratio:
+            best = last
+    return best
+
+
+def _design(params: HopParams, plan: HopPlan, robot: Robot, rate_hz: float, method: Method, swing: int) -> Design:
+    """:func:`design_hop` on one ``plan`` of ``params``: L_y, references, true dynamics, verdict and report."""
     am = None
     if params.L_y_mode == "upright":
         am = design_angular_momentum(plan, robot, min(DESIGN_RATE_HZ, rate_hz))
@@ -253,14 +327,8 @@ def design_hop(
     )
     worst, trunk = worst_limit(robot, refs, dyn), trunk_pitch(plan, refs)
     warnings += _trunk_warnings(trunk)
-    report = format_report(plan, refs, dyn, warnings, worst, clearances, trunk)
+    report = format_report(plan, refs, dyn, warnings, worst, clearances, trunk, swing)
     verdict = verdict_of(warnings, worst)
-    design = Design(params, plan, refs, dyn, warnings, report, verdict, worst, clearances, trunk, params.L_y_mode, am)
-    outside = [w for w in dyn.warnings if w.startswith("the true ZMP leaves")]  # the robot would tip over
-    if strict and (worst is not None or outside):
-        problems = [str(v) for v in refs.limit_violations] + [w for w in dyn.warnings if "beyond its" in w] + outside
-        raise JointLimitExceeded(
-            f"exceeds limits: {worst if worst is not None else outside[0]} ({max(len(problems), 1)} limit problem(s) "
-            "in all; see `hop-designer check`)"
-        )
-    return design
+    return Design(
+        params, plan, refs, dyn, warnings, report, verdict, worst, clearances, trunk, params.L_y_mode, am, swing
+    )

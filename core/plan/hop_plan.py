@@ -34,6 +34,8 @@ class Derived:
         t_startup: Duration of the start-up [s] (derived unless given).
         t_landing: Duration of the landing quintic [s] (derived unless given).
         swing_height: Foot clearance at mid-flight [m] (derived unless given).
+        swing_pickup: Share of the flight over which the soles are picked up, and set down [-] (derived unless
+            given; the quintic lasts at least :data:`core.plan.phases.PICKUP_MIN`).
     """
 
     omega: float
@@ -51,6 +53,7 @@ class Derived:
     t_startup: float
     t_landing: float
     swing_height: float
+    swing_pickup: float
 
     @property
     def note(self) -> str:

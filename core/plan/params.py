@@ -66,7 +66,7 @@ LyMode = Literal["upright", "given"]
 L_Y_MODES: tuple[str, ...] = ("upright", "given")
 
 #: Parameters whose None (the default) means "derived from the design"; ``--set KEY=none`` restores that.
-OPTIONAL: tuple[str, ...] = ("t_startup", "t_landing", "swing_height")
+OPTIONAL: tuple[str, ...] = ("t_startup", "t_landing", "swing_height", "swing_pickup")
 
 
 @dataclass(frozen=True)
@@ -98,7 +98,11 @@ class HopParams:
             derives it from the design (:func:`core.plan.ramps.ramp_duration`), a value overrides it.
         t_landing: Duration of the landing from the bottom of the last compression to rest [s]; None derives it.
         swing_height: Foot clearance at mid-flight [m]; None (the default) derives it from the flight's CoM
-            rise (:data:`core.plan.ramps.CLEARANCE_RATIO` of the apex), a value overrides it.
+            rise (:data:`core.plan.ramps.CLEARANCE_RATIO` of the apex, or a gentler swing that the pipeline
+            chooses from the robot's limits, :data:`core.plan.ramps.SWINGS`), a value overrides it.
+        swing_pickup: Share of the flight over which the soles are picked up from rest, and set down, by a
+            quintic [-], in (0, 0.5]; None (the default) derives it (:data:`core.plan.phases.PICKUP_SHARE`, or
+            the pipeline's gentler choice), a value overrides it. At least :data:`core.plan.phases.PICKUP_MIN`.
         L_y: Designated pitch angular momentum about the CoM, as (time [s], L_y [kg·m²/s]) knots,
             linearly interpolated and held constant outside; empty means L_y = 0. Used with
             ``L_y_mode = "given"`` only.
@@ -124,6 +128,7 @@ class HopParams:
     t_startup: float | None = None
     t_landing: float | None = None
     swing_height: float | None = None
+    swing_pickup: float | None = None
     L_y: tuple[tuple[float, float], ...] = field(default=())
     L_y_mode: LyMode = "upright"
 
@@ -131,7 +136,7 @@ class HopParams:
         """Validate types and ranges; raise :class:`InvalidParameter` naming the field."""
         for name in (
             "z0", "z_d", "v_m", "t_mx", "T_f", "delta_1", "x0", "g", "mass",
-            "zmp_margin", "t_rest", "t_startup", "t_landing", "swing_height",
+            "zmp_margin", "t_rest", "t_startup", "t_landing", "swing_height", "swing_pickup",
         ):  # fmt: skip
             if name in OPTIONAL and getattr(self, name) is None:
                 continue
@@ -153,6 +158,11 @@ class HopParams:
         _positive("t_landing", self.t_landing, "s", skip=self.t_landing is None)
         if self.derive != "T_f" and self.T_f < MIN_FLIGHT:
             raise InvalidParameter(f"T_f = {self.T_f:.4g} s is shorter than the shortest flight {MIN_FLIGHT:g} s")
+        if self.swing_pickup is not None and not 0.0 < self.swing_pickup <= 0.5:
+            raise InvalidParameter(
+                f"swing_pickup = {self.swing_pickup:.3f} must lie in (0, 0.5] (a share of the flight: the pick-up "
+                "and the set-down each take it)"
+            )
         if not 0.0 < self.t_mx < 1.0:
             raise InvalidParameter(f"t_mx = {self.t_mx:.3f} must lie strictly between 0 and 1 (a fraction of T_s)")
         for name in ("t_rest", "swing_height", "zmp_margin"):

@@ -45,8 +45,8 @@ __all__ = [
 
 REST, STARTUP, SUPPORT, FLIGHT, LANDING = range(len(PHASES))
 #: Share of a flight over which the soles are picked up, and set down, by a quintic [-], at least PICKUP_MIN [s]
-#: (and at most 0.3 of the flight): short enough that the legs keep their length, long enough for the hips'
-#: and knees' torques.
+#: (and at most 0.3 of the flight, or the share where that is larger): short enough that the legs keep their
+#: length, long enough for the hips' and knees' torques (a gentler swing: ``swing_pickup``, core.plan.ramps.SWINGS).
 PICKUP_SHARE = 0.15
 PICKUP_MIN = 0.02
 
@@ -192,11 +192,12 @@ def add_flight(
     nxt: HorizontalDesign,
     vd: VerticalDesign,
     clearance: float,
+    pickup: float = PICKUP_SHARE,
 ) -> float:
     """The ballistic flight after support phase ``k`` (its ``rows``, ``duration``); return the next foothold [m].
 
-    The soles swing forward by a quintic and rise with the body (:func:`_foot_heights`): three segments of
-    the one flight phase.
+    The soles swing forward by a quintic and rise with the body (:func:`_foot_heights`, picked up over the
+    share ``pickup`` of the flight): three segments of the one flight phase (two when ``pickup`` is 0.5).
     """
     omega, T_f = vd.omega, vd.T_f
     end_x, end_vx, _ = state(rows[0], duration, omega)
@@ -210,19 +211,21 @@ def add_flight(
         ]
     )
     end_z_td, _, _ = state(whole[1], T_f, omega)
-    for t0, length, foot_z in _foot_heights(end_vz - (end_z_td - end_z) / T_f, vd.g, T_f, clearance):
+    for t0, length, foot_z in _foot_heights(end_vz - (end_z_td - end_z) / T_f, vd.g, T_f, clearance, pickup):
         tl.add(FLIGHT, length, np.vstack([*(shifted(r, t0) for r in whole), foot_z]), k + 1, contact=False)
     return next_foot
 
 
-def _foot_heights(rise_speed: float, g: float, T: float, clearance: float) -> list[tuple[float, float, np.ndarray]]:
+def _foot_heights(
+    rise_speed: float, g: float, T: float, clearance: float, pickup: float = PICKUP_SHARE
+) -> list[tuple[float, float, np.ndarray]]:
     """The soles' height in flight: (start [s], duration [s], row) of the pick-up, the follow and the set-down.
 
     The soles follow κ·F(τ), F = rise_speed·τ − g·τ²/2 the CoM's rise over the chord from lift-off to
     touch-down [m], κ = ``clearance`` / F(T/2) (the clearance at mid-flight [m]): the legs keep their
     length, so that they carry little momentum of their own. A quintic picks the soles up from rest
-    (zero velocity and acceleration) over the first :data:`PICKUP_SHARE` of the flight (at least
-    :data:`PICKUP_MIN`, at most 0.3 of it) and sets them down
+    (zero velocity and acceleration) over the first share ``pickup`` of the flight (at least
+    :data:`PICKUP_MIN`, at most 0.3 of it or ``pickup`` where that is larger, so at most half) and sets them down
     over the last, meeting κ·F with its position, velocity and acceleration: C² at lift-off and touch-down.
     Without a rise (F(T/2) ≤ 0) the soles follow the bump h·64·s³(1 − s)³.
     """
@@ -230,7 +233,7 @@ def _foot_heights(rise_speed: float, g: float, T: float, clearance: float) -> li
     if mid <= 0.0:
         return [(0.0, T, swing_bump(clearance, T))]
     kappa = clearance / mid
-    tau = min(max(PICKUP_SHARE * T, PICKUP_MIN), 0.3 * T)
+    tau = min(max(pickup * T, PICKUP_MIN), max(0.3, pickup) * T)
 
     def follow(t: float) -> tuple[float, float, float]:
         return kappa * (rise_speed * t - 0.5 * g * t**2), kappa * (rise_speed - g * t), -kappa * g

@@ -49,7 +49,7 @@ from core.plan.phases import (
     add_support,
     chain_designs,
 )
-from core.plan.ramps import longest_ramp, ramp_durations, swing_height
+from core.plan.ramps import longest_ramp, ramp_durations, swing_height, swing_pickup
 from core.plan.samples import PHASES, angular_momentum_profile
 from core.plan.support import VerticalDesign, derive_vertical, horizontal_design, speed_ratio, x0_for_zmp
 from core.plan.trajectory import PiecewiseTrajectory, Segment
@@ -97,7 +97,7 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
     except InfeasibleHop as error:
         raise InfeasibleHop(str(error) + _hop1_zmp_hint(p, vd.T_s, vd.omega, t_mx)) from None
     t_startup, t_landing = ramp_durations(p, vd)
-    clearance = swing_height(p, vd)
+    clearance, pickup = swing_height(p, vd), swing_pickup(p)
     designs = chain_designs(first, p, vd, t_mx, t_landing)
     tl = Timeline()
     bottom = add_startup(tl, first, p, vd, t_startup)
@@ -106,7 +106,7 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
     for k in range(p.hops):
         summary, rows, duration = add_support(tl, k, designs[k], foot, bottom if k == 0 else None, vd, p.z0)
         summaries.append(summary)
-        foot = add_flight(tl, k, rows, duration, foot, designs[k + 1], vd, clearance)
+        foot = add_flight(tl, k, rows, duration, foot, designs[k + 1], vd, clearance, pickup)
     summaries.append(add_landing(tl, p.hops, designs[-1], foot, p, vd, t_landing))
     trajectory = PiecewiseTrajectory(tuple(tl.segments), vd.omega)
     try:
@@ -117,7 +117,7 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
         current = t_startup if error.duration == "t_startup" else t_landing
         raise InfeasibleHop(str(error) + _ramp_advice(p, error.duration, current, longest_ramp(vd))) from None
     phases = _phases(tl.segments)
-    derived = _derived(p, vd, t_mx, trajectory.duration, (t_startup, t_landing, clearance))
+    derived = _derived(p, vd, t_mx, trajectory.duration, (t_startup, t_landing, clearance, pickup))
     return HopPlan(p, derived, tuple(summaries), phases, trajectory, warnings, p.L_y)
 
 
@@ -144,7 +144,7 @@ def with_L_y(plan: HopPlan, knots: tuple[tuple[float, float], ...]) -> HopPlan:
 
 
 def _derived(
-    p: HopParams, vd: VerticalDesign, t_mx: float, duration: float, ramps: tuple[float, float, float]
+    p: HopParams, vd: VerticalDesign, t_mx: float, duration: float, ramps: tuple[float, float, float, float]
 ) -> Derived:
     given = {"T_f": p.T_f, "z_d": p.z_d, "delta_1": p.delta_1}[p.derive]
     return Derived(
@@ -163,6 +163,7 @@ def _derived(
         t_startup=ramps[0],
         t_landing=ramps[1],
         swing_height=ramps[2],
+        swing_pickup=ramps[3],
     )
 
 

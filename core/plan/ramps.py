@@ -13,7 +13,9 @@ the CoM never rises above z₀), at most :data:`RAMP_MAX`; when that is too shor
 CoM stays below the hops' highest point z₀ + apex (:func:`longest_ramp`).
 
 The feet rise in every flight by :data:`CLEARANCE_RATIO` of the CoM's rise (the apex) unless
-``swing_height`` is given.
+``swing_height`` is given, picked up over :data:`core.plan.phases.PICKUP_SHARE` of the flight unless
+``swing_pickup`` is given. :data:`SWINGS` lists the swings the pipeline tries, in order, where the first
+breaks a torque limit in flight (:func:`core.pipeline.design_hop`).
 """
 
 from __future__ import annotations
@@ -23,10 +25,20 @@ import math
 import numpy as np
 
 from core.plan.params import HopParams
+from core.plan.phases import PICKUP_SHARE
 from core.plan.support import VerticalDesign
 from robot.errors import InfeasibleHop
 
-__all__ = ["CLEARANCE_RATIO", "RAMP_FRACTION", "RAMP_MAX", "longest_ramp", "ramp_durations", "swing_height"]
+__all__ = [
+    "CLEARANCE_RATIO",
+    "RAMP_FRACTION",
+    "RAMP_MAX",
+    "SWINGS",
+    "longest_ramp",
+    "ramp_durations",
+    "swing_height",
+    "swing_pickup",
+]
 
 #: Share of the no-overshoot bound √(20·D/a_b) that a derived start-up or landing lasts [-].
 RAMP_FRACTION = 0.9
@@ -34,6 +46,14 @@ RAMP_FRACTION = 0.9
 RAMP_MAX = 1.0
 #: Derived foot clearance in flight, as a share of the CoM's rise (the apex) [-]; at least 0.5.
 CLEARANCE_RATIO = 1.25
+#: The flight swings that the pipeline tries in this order, as (pick-up share [-], clearance ratio κ [-]): the
+#: first keeps the legs at about their length (least momentum of their own: the light trunk of the default robot
+#: needs it); each next one picks the soles up over half the flight and lifts them less, so that the legs' and
+#: the body's accelerations in flight (the torques a heavy torso or waist carries) fall. The soles must gain
+#: the CoM's rise speed relative to it by mid-flight whatever the swing (g on average); lifting them κ × the rise
+#: concentrates that early, so a lower κ is gentler. The last clears 0.52 × the CoM's rise, above the least
+#: clearance 0.5 × (the margin: the clearance is measured on the sampled references).
+SWINGS: tuple[tuple[float, float], ...] = ((PICKUP_SHARE, CLEARANCE_RATIO), (0.5, 0.8), (0.5, 0.52))
 _S = np.linspace(1e-3, 1.0 - 1e-3, 400)
 _P = 10 * _S**3 - 15 * _S**4 + 6 * _S**5
 _H = 0.5 * _S**3 * (1 - _S) ** 2
@@ -100,3 +120,8 @@ def ramp_durations(p: HopParams, vd: VerticalDesign) -> tuple[float, float]:
 def swing_height(p: HopParams, vd: VerticalDesign) -> float:
     """Foot clearance at mid-flight [m]: the given one, or CLEARANCE_RATIO of the flight's CoM rise."""
     return CLEARANCE_RATIO * vd.apex if p.swing_height is None else p.swing_height
+
+
+def swing_pickup(p: HopParams) -> float:
+    """Share of the flight over which the soles are picked up and set down [-]: the given one, or PICKUP_SHARE."""
+    return PICKUP_SHARE if p.swing_pickup is None else p.swing_pickup
