@@ -12,6 +12,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from core.refs.joint_limits import fastest_velocities
+
 if TYPE_CHECKING:
     from core.dynamics.rigid import DynamicsCheck
     from core.plan.hop_plan import HopPlan
@@ -110,8 +112,9 @@ def _candidates(robot: Robot, refs: JointReferences, dyn: DynamicsCheck) -> list
     span = np.maximum(upper - lower, 1e-9)
     q = refs.joint_positions
     excess = np.maximum(lower - q, q - upper)
+    speeds = fastest_velocities(t, q, refs.joint_velocities)  # a peak between two samples shows in the step
     for arrays, limits, kind, unit in (
-        (refs.joint_velocities, np.asarray(robot.velocity_limit, dtype=float), "speed", "rad/s"),
+        (speeds, np.asarray(robot.velocity_limit, dtype=float), "speed", "rad/s"),
         (dyn.joint_torques, np.asarray(robot.effort_limit, dtype=float), "torque", "N m"),
     ):
         ratio = np.abs(arrays) / np.where(limits > 0.0, limits, np.inf)

@@ -177,3 +177,24 @@ def test_a_step_faster_than_the_limit_between_two_samples_is_found_in_the_shorte
     )
     assert violation.value == pytest.approx(2.0 * biped.velocity_limit[knee])
     assert find_limit_violations(biped, t[:1], q[:1], v[:1]) == ()  # one sample: no step, its velocity only
+
+
+def test_the_verdict_counts_a_step_faster_than_the_limit_as_an_exceeded_limit(biped: robot.Robot) -> None:
+    # The same step through the verdict: the design "exceeds limits" (not "feasible with warnings"), by 2×.
+    from types import SimpleNamespace
+
+    from core.verdict import worst_limit
+
+    t, q, v = _still(biped, n=3)
+    knee = biped.joint_names.index("l_knee_pitch")
+    q[2:, knee] += 2.0 * float(biped.velocity_limit[knee]) / RATE
+    refs = SimpleNamespace(t=t, joint_positions=q, joint_velocities=v)
+    dyn = SimpleNamespace(
+        joint_torques=np.zeros_like(q), compliant_names=(), max_abs_deflection=(), max_deflection_allowed=()
+    )
+    worst = worst_limit(biped, refs, dyn)  # type: ignore[arg-type]
+    assert worst is not None and (worst.joint, worst.kind) == ("l_knee_pitch", "speed")
+    assert worst.ratio == pytest.approx(2.0) and worst.time in (t[1], t[2])
+    assert (
+        worst_limit(biped, SimpleNamespace(t=t, joint_positions=_still(biped, 3)[1], joint_velocities=v), dyn) is None
+    )  # type: ignore[arg-type]

@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 if TYPE_CHECKING:
     from robot import Robot
 
-__all__ = ["LimitViolation", "find_limit_violations"]
+__all__ = ["LimitViolation", "fastest_velocities", "find_limit_violations"]
 
 FloatArray = NDArray[np.float64]
 _SLACK = 1e-9  # [rad], [rad/s]: rounding allowed at a limit
@@ -82,7 +82,7 @@ def _collect(
     return out
 
 
-def _fastest(t: FloatArray, positions: FloatArray, velocities: FloatArray) -> FloatArray:
+def fastest_velocities(t: FloatArray, positions: FloatArray, velocities: FloatArray) -> FloatArray:
     """Per sample, the sampled velocity or the mean velocity of a step beside it, whichever is faster [rad/s].
 
     A velocity peak between two samples shows in the step: |Δq|/Δt above the limit means the joint
@@ -116,7 +116,7 @@ def find_limit_violations(
     def position_limit(k: int, j: int) -> float:
         return float(lower[j] if below[k, j] > above[k, j] else upper[j])
 
-    fastest = _fastest(t, positions, velocities)
+    fastest = fastest_velocities(t, positions, velocities)
 
     def velocity_limit(k: int, j: int) -> float:
         return float(np.sign(fastest[k, j]) * speed[j])
