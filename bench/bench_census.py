@@ -11,6 +11,7 @@ limits (robot.toml / URDF). Also the time of each census (target ≤ 20 s on the
 from __future__ import annotations
 
 import os
+import re
 import statistics
 import sys
 import time
@@ -19,6 +20,7 @@ from collections import Counter
 import robot
 from core import design_hop, design_params
 from core.census import census, grid_for
+from core.plan.planner import plan_hop
 from core.plan.ramps import SWINGS
 
 
@@ -55,13 +57,25 @@ def _table(result: object) -> None:
     )
     for reason, n in result.reasons.most_common(4):
         print(f"  refused {n}: {reason} …")
-    worst: dict[str, int] = {}
+    worst: Counter[str] = Counter()
     for row in result.rows:
         if row.outcome == "exceeds limits":
-            key = " ".join(row.reason.split()[:2])
-            worst[key] = worst.get(key, 0) + 1
+            worst[f"{' '.join(row.reason.split()[:2])} ({_where(row)})"] += 1
     if worst:
-        print("  worst limits: " + ", ".join(f"{k} {n}" for k, n in sorted(worst.items(), key=lambda kv: -kv[1])[:4]))
+        print("  worst limits: " + ", ".join(f"{k} {n}" for k, n in worst.most_common(6)))
+
+
+def _where(row: object) -> str:
+    """Where a census row's worst limit lies: inside a flight, or elsewhere (support, lift-off, touch-down)."""
+    from core.census import CensusRow
+
+    assert isinstance(row, CensusRow)
+    match = re.search(r"at t = (\d+\.\d+) s$", row.reason)
+    if match is None:
+        return "position"
+    t = float(match.group(1))
+    flights = [ph for ph in plan_hop(row.params).phases if ph.kind == "flight"]
+    return "in flight" if any(ph.t_start < t < ph.t_end for ph in flights) else "elsewhere"
 
 
 def main(names: list[str]) -> None:
