@@ -182,19 +182,22 @@ def test_a_step_faster_than_the_limit_between_two_samples_is_found_in_the_shorte
 def test_the_verdict_counts_a_step_faster_than_the_limit_as_an_exceeded_limit(biped: robot.Robot) -> None:
     # The same step through the verdict: the design "exceeds limits" (not "feasible with warnings"), by 2×.
     from types import SimpleNamespace
+    from typing import Any, cast
 
     from core.verdict import worst_limit
 
     t, q, v = _still(biped, n=3)
     knee = biped.joint_names.index("l_knee_pitch")
     q[2:, knee] += 2.0 * float(biped.velocity_limit[knee]) / RATE
-    refs = SimpleNamespace(t=t, joint_positions=q, joint_velocities=v)
-    dyn = SimpleNamespace(
-        joint_torques=np.zeros_like(q), compliant_names=(), max_abs_deflection=(), max_deflection_allowed=()
+    refs: Any = SimpleNamespace(t=t, joint_positions=q, joint_velocities=v)
+    dyn = cast(
+        Any,
+        SimpleNamespace(
+            joint_torques=np.zeros_like(q), compliant_names=(), max_abs_deflection=(), max_deflection_allowed=()
+        ),
     )
-    worst = worst_limit(biped, refs, dyn)  # type: ignore[arg-type]
+    worst = worst_limit(biped, refs, dyn)
     assert worst is not None and (worst.joint, worst.kind) == ("l_knee_pitch", "speed")
     assert worst.ratio == pytest.approx(2.0) and worst.time in (t[1], t[2])
-    assert (
-        worst_limit(biped, SimpleNamespace(t=t, joint_positions=_still(biped, 3)[1], joint_velocities=v), dyn) is None
-    )  # type: ignore[arg-type]
+    still: Any = SimpleNamespace(t=t, joint_positions=_still(biped, 3)[1], joint_velocities=v)
+    assert worst_limit(biped, still, dyn) is None  # the same samples without the step: within every limit
