@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 
 import numpy as np
 import pinocchio as pin
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import least_squares
 
@@ -21,6 +22,7 @@ from core import (
     plan_hop,
     preset,
 )
+from core.pipeline import design_hop
 from core.plan.planner import HopPlan
 from core.plan.robot_presets import design_params, for_robot
 from core.plan.samples import PHASES
@@ -267,49 +269,56 @@ _DELTA_1 = HopParams().delta_1
 _Z_STAR = 9.81 / (2.0 * np.pi * _DELTA_1) ** 2
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=int(__import__("os").environ.get("SWEEP_N", 15)),
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)
 @given(
     # Where the planner's feasible designs are also the joint references' (scanned): higher z0 brings the
-    # start-up overshoot or the hops near the straight leg, faster v_m with L_y = 0 pitches the trunk over
-    # the hops into a singular M (hip ~100°); both are refused with a reason, outside this sweep.
-    # z_d is drawn between g/ω² (+2 mm) and z0 − 1 cm, at most 6 cm below z0: drawn as a depth below z0 it
-    # fell under g/ω² three times in four, and that filter tripped Hypothesis' health check.
+    # hops near the straight leg, faster v_m the trunk's bounds; both are refused with a reason, outside this
+    # sweep. z_d is drawn between g/ω² (+2 mm) and z0 − 1 cm, at most 6 cm below z0: drawn as a depth below
+    # z0 it fell under g/ω² three times in four, and that filter tripped Hypothesis' health check.
     z0=st.floats(_Z_STAR + 0.014, 0.40),
     depth=st.floats(0.0, 1.0),
     v_m=st.floats(0.0, 0.01),
     t_mx=st.floats(0.35, 0.65),
-    swing=st.floats(0.0, 0.02),
     hops=st.integers(1, 3),
 )
+@example(z0=0.390625, depth=0.0, v_m=0.009765625, t_mx=0.375, hops=2)  # found by Hypothesis (docstring)
+@example(z0=0.3671875, depth=0.0, v_m=0.0078125, t_mx=0.375, hops=3)  # refused: the knee at 18× its limit
 def test_sweep_of_feasible_designs_meets_the_accuracy(
-    biped: robot.Robot, z0: float, depth: float, v_m: float, t_mx: float, swing: float, hops: int
+    biped: robot.Robot, z0: float, depth: float, v_m: float, t_mx: float, hops: int
 ) -> None:
     """At the export rate (1 kHz), every sample: CoM ≤ 1e-5 m and support soles ≤ 1e-6 m by full-model FK.
 
     Only the planner may refuse a design (about 1 in 50 here: the landing's ZMP); whatever it plans in these
-    ranges must give joint references.
+    ranges must give joint references, with the designed L_y (the pipeline's default), unless the legs break a
+    speed limit with the trunk upright and no profile holds it within 45°, refused as such. Hypothesis found
+    z0 0.3906, z_d 0.3306, v_m 0.0098, t_mx 0.375, 2 hops, whose last flight throws the feet 0.2 m forward in
+    46 ms (to the plan's landing stance): with L_y = 0 the trunk, left to counter-rotate them, turned the hip to
+    92° (a singular M); the designed L_y turned it into a spin (the program's worst-case cost let the rest of
+    the motion go), which the program's stretch-wise cost and its 45° limit ended.
     """
     lo, hi = max(_Z_STAR + 0.002, z0 - 0.06), z0 - 0.01
     z_d = lo + depth * (hi - lo)
-    params = HopParams(
-        z0=z0,
-        z_d=z_d,
-        v_m=v_m,
-        t_mx=t_mx,
-        swing_height=swing,
-        hops=hops,
-        t_rest=0.1,
-        t_startup=1.0,
-        t_landing=1.0,
-        L_y_mode="given",  # L_y = 0 with the 1 s ramps: the ranges above were scanned for these
-    )
+    params = HopParams(z0=z0, z_d=z_d, v_m=v_m, t_mx=t_mx, hops=hops, t_rest=0.1)
     try:
-        plan = plan_hop(for_robot(params, biped))
+        plan_hop(for_robot(params, biped))
     except InfeasibleHop:
         assume(False)
         return
-    refs = compute_joint_references(plan, biped, 1000.0)  # any error fails the test
-    assert_accurate(plan, refs, biped)
+    try:
+        design = design_hop(params, biped, 1000.0)  # any other error fails the test
+    except InfeasibleHop as error:  # only where the legs, with the trunk upright, break a speed limit
+        found = re.search(
+            r"the best needs ([-+.\d]+)°.* turns at ([-+.\d]+) rad/s .*, ([.\d]+)× its ([.\d]+) rad/s", str(error)
+        )
+        assert found is not None, str(error)
+        pitch, speed, ratio, limit = (float(x) for x in found.groups())
+        assert abs(pitch) > 45.0 and ratio > 1.0 and abs(speed) / limit == pytest.approx(ratio, abs=0.05)
+        return
+    assert_accurate(design.plan, design.refs, biped)
 
 
 def test_any_biped_description_works_talos() -> None:

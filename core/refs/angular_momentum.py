@@ -35,6 +35,7 @@ from core.refs.integration import integrate
 from core.refs.joint_refs import initial_configuration
 from core.refs.sagittal import SagittalModel, sagittal_model
 from core.refs.trunk_program import SPEED_SHARE, TARGET_SHARE, TrunkProblem, TrunkSolution, solve_trunk
+from robot.errors import InfeasibleHop
 
 if TYPE_CHECKING:
     from core.plan.planner import HopPlan
@@ -46,6 +47,7 @@ __all__ = [
     "FLIGHT_BOUND",
     "MAP_RATE_HZ",
     "SUPPORT_BOUND",
+    "TRUNK_LIMIT",
     "AngularMomentumDesign",
     "design_angular_momentum",
     "sagittal_speed_limits",
@@ -70,7 +72,11 @@ CHECK_FACTOR = 2
 #: Change of the model's errors between rounds below which the correction stops [rad], [rad/s].
 CONVERGED_PITCH = np.radians(0.05)
 CONVERGED_SPEED = 0.1
+#: Largest trunk pitch of a designed profile [rad] (45°): the program's model, linear in the pitch about the
+#: upright posture, stops describing the motion beyond it; a design that needs more is refused.
+TRUNK_LIMIT = np.radians(45.0)
 _REST = PHASES.index("rest")
+_JOINTS = ("ankle", "knee", "hip")
 
 
 @dataclass(frozen=True)
@@ -326,8 +332,10 @@ def _corrected(
         e, dv = _model_errors(sm, plan, problem, inputs, sol)
         if np.max(np.abs(e - e_prev)) < CONVERGED_PITCH and np.max(np.abs(dv - dv_prev)) < CONVERGED_SPEED:
             break  # the last solution was solved with these errors already
-        sol = solve_trunk(problem, e, dv) or sol
-        e_prev, dv_prev = e, dv
+        better = solve_trunk(problem, e, dv)
+        if better is None or np.max(np.abs(better.theta + e)) > TRUNK_LIMIT:
+            break  # the model's errors grow with the pitch: keep the solution they came from
+        sol, e_prev, dv_prev = better, e, dv
     return sol
 
 
@@ -348,11 +356,33 @@ def sagittal_speed_limits(robot: Robot) -> FloatArray:
     return np.array([robot.velocity_limit[names.index(j)] for j in joints], dtype=np.float64)
 
 
+def _beyond_the_trunk(plan: HopPlan, p: TrunkProblem, t: FloatArray, sol: TrunkSolution) -> str:
+    """Why no profile holds the trunk within :data:`TRUNK_LIMIT`: the pitch it needs and the legs' fastest joint."""
+    k = int(np.argmax(np.abs(sol.theta)))
+    ratio = np.abs(p.v_up) / p.limit
+    i, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+    at = [ph for ph in plan.phases if ph.t_start <= t[i] <= ph.t_end]
+    where = f" ({at[0].kind} {at[0].hop})" if at and at[0].hop else ""
+    return (
+        f"no L_y profile holds the trunk within {np.degrees(TRUNK_LIMIT):.0f}° of upright: the best needs "
+        f"{np.degrees(sol.theta[k]):+.1f}° at t = {t[k]:.3f} s, while with the trunk upright the legs' "
+        f"{_JOINTS[j]} turns at {p.v_up[i, j]:+.1f} rad/s at t = {t[i]:.3f} s{where}, {ratio[i, j]:.1f}× its "
+        f"{p.limit[j]:.1f} rad/s limit"
+    )
+
+
 def design_angular_momentum(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN_RATE_HZ) -> AngularMomentumDesign:
-    """Design the L_y profile that keeps the trunk upright along ``plan`` on ``robot`` (module docstring)."""
+    """Design the L_y profile that keeps the trunk upright along ``plan`` on ``robot`` (module docstring).
+
+    Raises:
+        InfeasibleHop: The best profile needs the trunk beyond :data:`TRUNK_LIMIT` (the message gives the
+            pitch and the legs' fastest joint with the trunk upright, against its limit).
+    """
     sm = sagittal_model(robot)
     problem, inputs = _problem(plan, robot, sm, rate_hz)
     sol = solve_trunk(problem)
+    if sol is not None and np.max(np.abs(sol.theta)) > TRUNK_LIMIT:
+        raise InfeasibleHop(_beyond_the_trunk(plan, problem, inputs.t, sol))
     if sol is not None:  # a preview below the design rate: one round of the correction
         sol = _corrected(sm, plan, problem, inputs, sol, CORRECTIONS if rate_hz >= DESIGN_RATE_HZ else 1)
     if sol is None:  # no profile the ZMP allows: the paper's L_y = 0, and the pitch cost says so

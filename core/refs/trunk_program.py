@@ -4,7 +4,7 @@ Along the plan, at the design rate, the linear model of :mod:`core.refs.angular_
 pitch θ [rad] follows a designated L_y: θ̇ = g·(L_y − L_up) (L_up the momentum of the motion with the trunk
 held upright, g [1/(kg·m²)] how fast the trunk turns per unit of L_y away from it), and how each joint's speed
 moves with it: v = v_up + col·(L_y − L_up). Over the samples' l = L_y/m [m²/s] and θ, :func:`solve_trunk`
-minimises ``s + SPEED_WEIGHT·σ`` subject to
+minimises ``s + SPEED_WEIGHT·σ + LOCAL_WEIGHT·mean(s_j)`` subject to
 
 - physics: l = 0 at rest, one constant per flight (and on the samples either side of it, so that the knots
   between them are constant too), θ integrated by the trapezoidal rule from 0 at the start to 0 at the end;
@@ -15,6 +15,11 @@ minimises ``s + SPEED_WEIGHT·σ`` subject to
   ZMP leaves to the sole's edges less the margin (the ZMP moves by L̇_y/F), and it crosses that room in no less
   than :data:`ZMP_SLEW_S` (|Δ²l| bounded);
 - the joints: |v + dv| ≤ (1 + σ)·SPEED_SHARE·limit for ankle, knee and hip (dv the model's error).
+
+Beside the worst deviation s, every stretch of at most :data:`SEGMENT_S` (cut at lift-offs and touch-downs)
+has its own worst deviation s_j ≤ s, and their mean enters the cost with :data:`LOCAL_WEIGHT`: where the
+worst spot cannot be held (s > 1), the rest of the motion is still held as well as it can be, not let go up
+to s everywhere (which the model, linear in θ, could not follow).
 
 HiGHS (``scipy.optimize.linprog``) solves it in a few milliseconds.
 """
@@ -44,6 +49,9 @@ ZMP_SLEW_S = 0.015
 #: rounds of adding the rows of samples whose speeds the optimum breaks [-].
 WATCH_SHARE = 0.5
 WATCH_ROUNDS = 6
+#: Longest stretch with a worst deviation of its own [s], and the weight of their mean in the cost [-].
+SEGMENT_S = 0.1
+LOCAL_WEIGHT = 0.1
 
 
 @dataclass(frozen=True)
@@ -103,8 +111,21 @@ class TrunkSolution:
     speed_excess: float
 
 
-def _equalities(p: TrunkProblem, n: int, periodic: bool, e: FloatArray) -> tuple[sp.csr_matrix, FloatArray]:
-    """Rows of the physics and periodicity equalities over x = (l, θ, s, σ); e corrects the pitch [rad]."""
+def _segments(p: TrunkProblem) -> NDArray[np.intp]:
+    """Each sample's stretch: cut where the feet leave or meet the ground and every :data:`SEGMENT_S`."""
+    n = p.flight.size
+    if n == 0:
+        return np.zeros(0, dtype=np.intp)
+    cut = np.zeros(n, dtype=bool)
+    cut[1:] = p.flight[1:] != p.flight[:-1]
+    start = np.maximum.accumulate(np.where(cut | (np.arange(n) == 0), np.arange(n), 0))
+    per = max(round(SEGMENT_S / p.dt), 1)
+    cut |= (np.arange(n) - start) % per == 0
+    return np.cumsum(cut) - 1
+
+
+def _equalities(p: TrunkProblem, n: int, periodic: bool, e: FloatArray, width: int) -> tuple[sp.csr_matrix, FloatArray]:
+    """Rows of the physics and periodicity equalities over x = (l, θ, s, σ, s_j); e corrects the pitch [rad]."""
     k = np.arange(n - 1)
     h = 0.5 * p.dt
     # θ[k+1] − θ[k] − h·(g[k]·l[k] + g[k+1]·l[k+1]) = −h·(g[k]·L_up[k] + g[k+1]·L_up[k+1])
@@ -140,14 +161,14 @@ def _equalities(p: TrunkProblem, n: int, periodic: bool, e: FloatArray) -> tuple
         vals.append(np.column_stack((1.0 - a[1:], a[1:], np.full(m, a[0] - 1.0), np.full(m, -a[0]))).ravel())
         rhs.append(at[0] - at[1:])
         r += m
-    A = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(r, 2 * n + 2))
+    A = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(r, width))
     return A, np.concatenate(rhs)
 
 
 def _inequalities(
-    p: TrunkProblem, n: int, e: FloatArray, dv: FloatArray, watched: NDArray[np.bool_]
+    p: TrunkProblem, n: int, e: FloatArray, dv: FloatArray, watched: NDArray[np.bool_], seg: NDArray[np.intp]
 ) -> tuple[sp.csr_matrix, FloatArray]:
-    """Rows of the trunk, ZMP and joint-speed inequalities over x = (l, θ, s, σ); speeds at ``watched`` samples."""
+    """Rows of the trunk, ZMP and joint-speed inequalities over x = (l, θ, s, σ, s_j); speeds at ``watched``."""
     R: list[NDArray[np.intp]] = []
     C: list[NDArray[np.intp]] = []
     V: list[FloatArray] = []
@@ -163,8 +184,16 @@ def _inequalities(
         r += b.size
 
     idx = np.arange(n)
-    pitch_cols = np.column_stack((n + idx, np.full(n, 2 * n))).ravel()
-    for sign in (1.0, -1.0):  # ±(θ + e) ≤ s·TARGET_SHARE·bound
+    m = int(seg[-1]) + 1 if n else 0
+    local = 2 * n + 2 + seg
+    add(
+        np.repeat(np.arange(m), 2),
+        np.column_stack((2 * n + 2 + np.arange(m), np.full(m, 2 * n))).ravel(),
+        np.tile([1.0, -1.0], m),
+        np.zeros(m),
+    )  # s_j ≤ s
+    pitch_cols = np.column_stack((n + idx, local)).ravel()
+    for sign in (1.0, -1.0):  # ±(θ + e) ≤ s_j·TARGET_SHARE·bound
         add(
             np.repeat(idx, 2),
             pitch_cols,
@@ -174,8 +203,8 @@ def _inequalities(
     k, a = p.edges, p.edge_weights
     at = (1.0 - a) * e[k - 1] + a * e[k]
     support = TARGET_SHARE * float(np.min(p.bound)) if p.bound.size else 0.0
-    edge_cols = np.column_stack((n + k - 1, n + k, np.full(k.size, 2 * n))).ravel()
-    for sign in (1.0, -1.0):  # ±(θ + e) ≤ s·TARGET_SHARE·support bound at the lift-off and touch-down instants
+    edge_cols = np.column_stack((n + k - 1, n + k, local[k])).ravel()
+    for sign in (1.0, -1.0):  # ±(θ + e) ≤ s_j·TARGET_SHARE·support bound at the lift-off and touch-down instants
         vals = np.column_stack((sign * (1.0 - a), sign * a, np.full(k.size, -support))).ravel()
         add(np.repeat(np.arange(k.size), 3), edge_cols, vals, -sign * at)
     k = np.flatnonzero(p.loaded[:-2] & p.loaded[1:-1] & p.loaded[2:]) + 1
@@ -197,7 +226,7 @@ def _inequalities(
         for sign in (1.0, -1.0):  # ±(base + col·l) ≤ cap·(1 + σ)
             vals = np.column_stack((sign * p.col[moving, j], np.full(moving.size, -cap[j]))).ravel()
             add(speed_rows, speed_cols, vals, cap[j] - sign * base)
-    A = sp.csr_matrix((np.concatenate(V), (np.concatenate(R), np.concatenate(C))), shape=(r, 2 * n + 2))
+    A = sp.csr_matrix((np.concatenate(V), (np.concatenate(R), np.concatenate(C))), shape=(r, 2 * n + 2 + m))
     return A, np.concatenate(rhs)
 
 
@@ -236,16 +265,19 @@ def _speeds(p: TrunkProblem, dv: FloatArray, l_y: FloatArray) -> FloatArray:
 
 
 def _solve(p: TrunkProblem, e: FloatArray, dv: FloatArray, watched: NDArray[np.bool_]) -> FloatArray | None:
-    """One HiGHS solve; the optimal x = (l, θ, s, σ), or None."""
+    """One HiGHS solve; the optimal x = (l, θ, s, σ, s_j), or None."""
     n = p.L_up.size
-    A_ub, b_ub = _inequalities(p, n, e, dv, watched)
-    c = np.zeros(2 * n + 2)
+    seg = _segments(p)
+    width = 2 * n + 2 + (int(seg[-1]) + 1 if n else 0)
+    A_ub, b_ub = _inequalities(p, n, e, dv, watched, seg)
+    c = np.zeros(width)
     c[2 * n], c[2 * n + 1] = 1.0, SPEED_WEIGHT
-    bounds = np.full((2 * n + 2, 2), np.inf)
+    c[2 * n + 2 :] = LOCAL_WEIGHT / max(width - 2 * n - 2, 1)
+    bounds = np.full((width, 2), np.inf)
     bounds[:, 0] = -np.inf
     bounds[2 * n :, 0] = 0.0
     for periodic in (True, False):
-        A_eq, b_eq = _equalities(p, n, periodic, e)
+        A_eq, b_eq = _equalities(p, n, periodic, e, width)
         res = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs")
         if res.status == 0:
             return np.asarray(res.x, dtype=np.float64)
