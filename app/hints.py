@@ -131,6 +131,10 @@ def _bounds(message: str) -> list[tuple[str, float, bool]]:
     return found
 
 
+#: Steps past a stated bound that a fix tries, in order [-].
+_FURTHER = (0, 1, 2, 3, 5, 8, 13, 21)
+
+
 def find_fixes(
     params: HopParams,
     key: str,
@@ -190,7 +194,8 @@ def find_fixes(
             continue
         spec = specs[bound_key]
         steps = bound / spec.step
-        for extra in range(6):  # the first slider value past the bound, or a few steps further
+        for extra in _FURTHER:  # the first slider value past the bound, or steps further (just past it the
+            # motion can be too violent for the references, e.g. a CoM bottom barely above g/ω²)
             n = (math.floor(steps) + 1 + extra) if above else (math.ceil(steps) - 1 - extra)
             value = round(n * spec.step, step_decimals(spec.step))
             if cancelled() or not spec.low <= value <= spec.high:

@@ -136,19 +136,20 @@ class App:
 
     # ----------------------------------------------------------------------------- requests
 
-    def submit(self, key: str, final: bool = False) -> int | None:
+    def submit(self, key: str, final: bool = False, settle_s: float | None = None) -> int | None:
         """Read the controls and queue a recomputation; return its serial, None when refused at once.
 
         Args:
             key: The control that changed (for the nearest-feasible hint).
             final: Compute at full rate at once (no preview).
+            settle_s: Quiet time after the preview before the full-rate pass [s]; None: the worker's.
         """
         try:
             params = self.controls.get_params()
         except HopDesignerError as error:
             self._show_infeasible(str(error))
             return None
-        serial = self.worker.submit(_Job(params, key), final=final)
+        serial = self.worker.submit(_Job(params, key), final=final, settle_s=settle_s)
         self.last_serial = serial
         return serial
 
@@ -161,11 +162,18 @@ class App:
                 self._show_infeasible(f"preset {name}: {error}")
                 return
             self.controls.set_params(params)
-            self.submit(key, final=True)
+            self.commit(key)
             return
-        # A change arrives committed (Enter, a pause in typing, a value set from Python): the full-rate pass at
-        # once, so that the first status shown is the design's verdict (no 50 Hz preview whose reason may differ).
-        self.submit(key, final=True)
+        self.commit(key)
+
+    def commit(self, key: str) -> int | None:
+        """Recompute after a committed change: the preview at once, then the full-rate pass without waiting.
+
+        A change arrives committed (Enter, a pause in typing, a value set from Python, a preset, a fix, a load).
+        The preview (the drag rate) puts the new derived values and a status saying "preview at 50 Hz, full
+        check follows" on the page within a fraction of the full pass's time; the full check replaces it.
+        """
+        return self.submit(key, settle_s=0.0)
 
     def apply_fix(self, fix: Fix) -> int | None:
         """Apply ``fix`` (a status button): set its parameter and recompute at full rate; return the serial."""
@@ -175,12 +183,12 @@ class App:
             self._show_infeasible(str(error))
             return None
         self.controls.set_params(params)
-        return self.submit(fix.key, final=True)
+        return self.commit(fix.key)
 
     def set_params(self, params: HopParams) -> int | None:
         """Show ``params`` in the controls and recompute at full rate; return the request's serial."""
         self.controls.set_params(params)
-        return self.submit("load", final=True)
+        return self.commit("load")
 
     def wait_idle(self, timeout: float = 20.0) -> bool:
         """Block until every change has been computed and drawn, final pass included [s]."""
@@ -271,7 +279,7 @@ class App:
         if view.final:  # the elastic robot, simulated off the drag path (its own latest-wins thread)
             self.simulation.submit(view)
         else:
-            self.simulation.clear("simulated when the slider is released")
+            self.simulation.clear("simulated after the full check")
         return state
 
     def _show_infeasible(self, message: str, final: bool = True, rate_hz: float = 0.0) -> None:

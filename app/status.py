@@ -234,7 +234,7 @@ class StatusState:
         rate = f" at {self.rate_hz:g} Hz" if self.rate_hz else ""
         if self.stale:
             return "the scene shows the last feasible motion, in grey"
-        return ("full check" if self.final else "preview, full check follows") + rate
+        return "full check" + rate if self.final else "preview" + rate + ", full check follows"
 
 
 class Status:

@@ -2,8 +2,8 @@
 
 Each :meth:`LatestWorker.submit` replaces the pending request, so however fast the slider events
 arrive the worker computes only the newest one when it is free. After a *preview* request the
-worker waits ``settle_s`` for a newer one; if none comes (the slider was released) it runs the same
-request again as *final* (full rate).
+worker waits ``settle_s`` (or the request's own settle time) for a newer one; if none comes (the slider was
+released, or the value was committed) it runs the same request again as *final* (full rate).
 """
 
 from __future__ import annotations
@@ -28,12 +28,14 @@ class Request(Generic[T]):
         serial: Increasing number of the request (0-based).
         final: Whether to compute at full rate now (else a preview followed by a final after settling).
         submitted: ``time.perf_counter()`` at submission [s].
+        settle_s: Quiet time after this preview before its final pass [s]; None: the worker's.
     """
 
     payload: T
     serial: int
     final: bool
     submitted: float
+    settle_s: float | None = None
 
 
 class LatestWorker(Generic[T]):
@@ -66,12 +68,18 @@ class LatestWorker(Generic[T]):
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
         self._thread.start()
 
-    def submit(self, payload: T, final: bool = False) -> int:
-        """Replace the pending request with ``payload``; return its serial number."""
+    def submit(self, payload: T, final: bool = False, settle_s: float | None = None) -> int:
+        """Replace the pending request with ``payload``; return its serial number.
+
+        Args:
+            payload: What to compute.
+            final: Compute at full rate at once (no preview).
+            settle_s: Quiet time after the preview before the final pass [s]; None: the worker's.
+        """
         with self._cond:
             serial = self._serial
             self._serial += 1
-            self._pending = Request(payload, serial, final, time.perf_counter())
+            self._pending = Request(payload, serial, final, time.perf_counter(), settle_s)
             self._cond.notify_all()
             return serial
 
@@ -147,10 +155,11 @@ class LatestWorker(Generic[T]):
             self._run_one(request)
             if not request.final:
                 # Keep "busy" while settling so that wait_idle waits for the final pass too.
+                settle = self._settle_s if request.settle_s is None else request.settle_s
                 with self._cond:
                     self._busy = True
-                    if self._pending is None and not self._stopped:
-                        self._cond.wait(self._settle_s)
+                    if self._pending is None and not self._stopped and settle > 0.0:
+                        self._cond.wait(settle)
                     newer = self._pending is not None or self._stopped
                 if not newer:
                     final = Request(request.payload, request.serial, True, time.perf_counter())

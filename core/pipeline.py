@@ -29,7 +29,7 @@ from core.verdict import (
     trunk_pitch,
     worst_limit,
 )
-from robot.errors import HopDesignerError, JointLimitExceeded
+from robot.errors import HopDesignerError, InfeasibleHop, JointLimitExceeded, SingularPosture
 
 if TYPE_CHECKING:
     from robot import Robot
@@ -233,6 +233,8 @@ def design_hop(
             or that changes in flight, where the angular momentum about the CoM is conserved).
         UnreachableTarget: The rest posture is out of reach.
         SingularPosture: The momentum matrix loses rank (straight knee).
+        InfeasibleHop: Also when the designed L_y needs the trunk beyond 45° and the references fail on it
+            (the message says so, not the failure's advice).
         JointLimitExceeded: With ``strict``, the first violation and how many there are.
     """
     params = for_robot(params, robot)
@@ -241,7 +243,13 @@ def design_hop(
     if params.L_y_mode == "upright":
         am = design_angular_momentum(plan, robot, min(DESIGN_RATE_HZ, rate_hz))
         plan = with_L_y(plan, am.knots)
-    refs = compute_joint_references(plan, robot, rate_hz, method)
+    try:
+        refs = compute_joint_references(plan, robot, rate_hz, method)
+    except (SingularPosture, InfeasibleHop) as error:
+        if am is None or not am.beyond:
+            raise
+        # The trunk the profile needs is what fails, not the posture or the rate that the message advises.
+        raise InfeasibleHop(f"{am.beyond}; the joint references then fail: {str(error).split(';')[0]}") from error
     dyn = check_dynamics(plan, refs, robot)
     warnings = tuple(plan.warnings) + tuple(str(v) for v in refs.limit_violations) + tuple(dyn.warnings)
     clearances = flight_clearances(plan, refs)

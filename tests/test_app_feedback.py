@@ -89,7 +89,9 @@ def test_paper_preset_shows_the_planner_s_bounds_as_nearest_feasible(app: App) -
         "Infeasible: the CoM's lowest point must be above 0.348 m at δ₁ = 0.845 Hz; raise z_d to 0.3"
     )
     fixes = {fix.key: fix.value for fix in app.status.state.fixes}
-    assert set(fixes) == {"z_d", "delta_1"} and 0.348 < fixes["z_d"] <= 0.352 and 0.910 <= fixes["delta_1"] <= 0.916
+    # δ₁ just past 0.910 Hz gives a CoM bottom barely above g/ω²: the trunk would need 62° (refused), so the fix
+    # lies a few slider steps further.
+    assert set(fixes) == {"z_d", "delta_1"} and 0.348 < fixes["z_d"] <= 0.352 and 0.910 <= fixes["delta_1"] <= 0.935
     for slot, fix in enumerate(app.status.state.fixes):  # each fix, clicked, gives a feasible design
         if slot:  # back to the paper's design (the first fix was applied), its fixes searched again
             app.controls.preset.value = "default"

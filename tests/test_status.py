@@ -348,8 +348,8 @@ def test_the_first_line_is_verdict_reason_and_fixes() -> None:
     [
         (StatusState("feasible"), "full check"),
         (StatusState("feasible", rate_hz=1000.0), "full check at 1000 Hz"),
-        (StatusState("feasible", final=False, rate_hz=50.0), "preview, full check follows at 50 Hz"),
-        (StatusState("feasible", final=False, rate_hz=12.5), "preview, full check follows at 12.5 Hz"),
+        (StatusState("feasible", final=False, rate_hz=50.0), "preview at 50 Hz, full check follows"),
+        (StatusState("feasible", final=False, rate_hz=12.5), "preview at 12.5 Hz, full check follows"),
         (StatusState("infeasible", stale=True, rate_hz=50.0), "the scene shows the last feasible motion, in grey"),
     ],
 )
@@ -384,13 +384,13 @@ def test_warnings_are_green_and_listed_in_the_details(status: Status) -> None:
     assert status.line.content == BOX.format(
         title="Feasible with warnings: ZMP margin &lt;small&gt; (+1 more)",
         body=f'<b style="color:{GREEN}">Feasible with warnings</b>: ZMP margin &lt;small&gt; (+1 more)'
-        + SOURCE.format(source="preview, full check follows at 50 Hz"),
+        + SOURCE.format(source="preview at 50 Hz, full check follows"),
     )
     assert status.details.content == DETAILS.format(
         parts="<p><b>Warnings</b> (not limits):</p><ol><li>ZMP margin &lt;small&gt;</li><li>w2</li></ol>"
     )
     assert status.text == (
-        "Feasible with warnings: ZMP margin <small> (+1 more)\npreview, full check follows at 50 Hz\n"
+        "Feasible with warnings: ZMP margin <small> (+1 more)\npreview at 50 Hz, full check follows\n"
         "warning: ZMP margin <small>\nwarning: w2"
     )
 

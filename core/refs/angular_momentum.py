@@ -35,7 +35,6 @@ from core.refs.integration import integrate
 from core.refs.joint_refs import initial_configuration
 from core.refs.sagittal import SagittalModel, sagittal_model
 from core.refs.trunk_program import SPEED_SHARE, TARGET_SHARE, TrunkProblem, TrunkSolution, solve_trunk
-from robot.errors import InfeasibleHop
 
 if TYPE_CHECKING:
     from core.plan.planner import HopPlan
@@ -72,8 +71,8 @@ CHECK_FACTOR = 2
 #: Change of the model's errors between rounds below which the correction stops [rad], [rad/s].
 CONVERGED_PITCH = np.radians(0.05)
 CONVERGED_SPEED = 0.1
-#: Largest trunk pitch of a designed profile [rad] (45°): the program's model, linear in the pitch about the
-#: upright posture, stops describing the motion beyond it; a design that needs more is refused.
+#: Largest trunk pitch the program's model describes [rad] (45°): linear in the pitch about the upright posture,
+#: it stops describing the motion beyond; a profile that needs more says why (``AngularMomentumDesign.beyond``).
 TRUNK_LIMIT = np.radians(45.0)
 _REST = PHASES.index("rest")
 _JOINTS = ("ankle", "knee", "hip")
@@ -90,6 +89,8 @@ class AngularMomentumDesign:
         pitch_cost: The model's worst trunk deviation as a share of its bound (≤ 1: within; inf: no
             profile the ZMP allows, L_y = 0 instead) [-].
         speed_excess: The joints' model speed beyond 95 % of their limits, as a share of them (0: within) [-].
+        beyond: Why the profile needs the trunk beyond :data:`TRUNK_LIMIT` (the pitch, and the legs' fastest
+            joint with the trunk upright against its limit), or "" when it does not.
     """
 
     knots: tuple[tuple[float, float], ...]
@@ -97,6 +98,7 @@ class AngularMomentumDesign:
     upright: FloatArray
     pitch_cost: float
     speed_excess: float
+    beyond: str = ""
 
     @property
     def within_bounds(self) -> bool:
@@ -372,17 +374,13 @@ def _beyond_the_trunk(plan: HopPlan, p: TrunkProblem, t: FloatArray, sol: TrunkS
 
 
 def design_angular_momentum(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN_RATE_HZ) -> AngularMomentumDesign:
-    """Design the L_y profile that keeps the trunk upright along ``plan`` on ``robot`` (module docstring).
-
-    Raises:
-        InfeasibleHop: The best profile needs the trunk beyond :data:`TRUNK_LIMIT` (the message gives the
-            pitch and the legs' fastest joint with the trunk upright, against its limit).
-    """
+    """Design the L_y profile that keeps the trunk upright along ``plan`` on ``robot`` (module docstring)."""
     sm = sagittal_model(robot)
     problem, inputs = _problem(plan, robot, sm, rate_hz)
     sol = solve_trunk(problem)
+    beyond = ""
     if sol is not None and np.max(np.abs(sol.theta)) > TRUNK_LIMIT:
-        raise InfeasibleHop(_beyond_the_trunk(plan, problem, inputs.t, sol))
+        beyond = _beyond_the_trunk(plan, problem, inputs.t, sol)
     if sol is not None:  # a preview below the design rate: one round of the correction
         sol = _corrected(sm, plan, problem, inputs, sol, CORRECTIONS if rate_hz >= DESIGN_RATE_HZ else 1)
     if sol is None:  # no profile the ZMP allows: the paper's L_y = 0, and the pitch cost says so
@@ -397,4 +395,5 @@ def design_angular_momentum(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN
         upright=np.column_stack((inputs.t, sm.mass * problem.L_up)),
         pitch_cost=sol.cost,
         speed_excess=sol.speed_excess,
+        beyond=beyond,
     )
