@@ -237,6 +237,15 @@ class StatusState:
         return "full check" + rate if self.final else "preview" + rate + ", full check follows"
 
 
+def _no_fix_label(state: StatusState) -> str:
+    """What an empty fix button says: nothing to change, fixes still to come, or none found."""
+    if state.level == "feasible":
+        return "No change needed"
+    if not state.final:
+        return "Fixes follow the full check"
+    return "No one-parameter fix found"
+
+
 class Status:
     """The status and derived-values panels.
 
@@ -279,7 +288,7 @@ class Status:
         self.line.content = _line_html(state)
         for slot, button in enumerate(self.fix_buttons):
             fix = state.fixes[slot] if slot < len(state.fixes) else None
-            button.label = f"Apply: {fix.text}" if fix is not None else "No change needed"
+            button.label = f"Apply: {fix.text}" if fix is not None else _no_fix_label(state)
             button.disabled = fix is None
             if slot:  # a second button only for a second fix; its place is kept either way
                 button.visible = fix is not None

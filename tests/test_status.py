@@ -440,13 +440,30 @@ def test_an_infeasible_design_is_red_with_its_message_in_symbols_and_its_fixes_a
     )
     assert [(b.label, b.disabled) for b in status.fix_buttons] == [
         ("Apply: lower z_d to 0.39 m", False),
-        ("No change needed", True),
+        ("No one-parameter fix found", True),
     ]
     assert not status.fix_buttons[1].visible and status.fix_spacers[0].visible  # no second fix: its place kept
     status.fix_buttons[1].value = True  # the empty slot: nothing happens
     assert clicked == []
     status.fix_buttons[0].value = True  # a click
     assert clicked == [fix]
+
+
+@pytest.mark.parametrize(
+    ("state", "label"),
+    [
+        (StatusState("feasible"), "No change needed"),
+        (StatusState("warnings", warnings=("the trunk pitches 6.4° in support",)), "No one-parameter fix found"),
+        (
+            StatusState("limits", limits=(LimitRatio("l_knee_pitch velocity", 13.6, 10.0, "rad/s", 1.36, 2.1),)),
+            "No one-parameter fix found",
+        ),
+        (StatusState("infeasible", message="m", final=False, rate_hz=50.0), "Fixes follow the full check"),
+    ],
+)
+def test_an_empty_fix_button_says_why_it_is_empty(status: Status, state: StatusState, label: str) -> None:
+    status.draw(state)
+    assert [(b.label, b.disabled) for b in status.fix_buttons] == [(label, True)] * 2
 
 
 def test_the_symbols_replace_whole_words_only_and_quotes_are_escaped_in_the_title(status: Status) -> None:

@@ -4,7 +4,7 @@ Along the plan, at the design rate, the linear model of :mod:`core.refs.angular_
 pitch θ [rad] follows a designated L_y: θ̇ = g·(L_y − L_up) (L_up the momentum of the motion with the trunk
 held upright, g [1/(kg·m²)] how fast the trunk turns per unit of L_y away from it), and how each joint's speed
 moves with it: v = v_up + col·(L_y − L_up). Over the samples' l = L_y/m [m²/s] and θ, :func:`solve_trunk`
-minimises ``s + SPEED_WEIGHT·σ + LOCAL_WEIGHT·mean(s_j)`` subject to
+minimises ``s + SPEED_WEIGHT·σ + LOCAL_WEIGHT·mean(s_j) + SMOOTH_WEIGHT·Σ|Δl|`` subject to
 
 - physics: l = 0 at rest, one constant per flight (and on the samples either side of it, so that the knots
   between them are constant too), θ integrated by the trapezoidal rule from 0 at the start to 0 at the end;
@@ -19,7 +19,10 @@ minimises ``s + SPEED_WEIGHT·σ + LOCAL_WEIGHT·mean(s_j)`` subject to
 Beside the worst deviation s, every stretch of at most :data:`SEGMENT_S` (cut at lift-offs and touch-downs)
 has its own worst deviation s_j ≤ s, and their mean enters the cost with :data:`LOCAL_WEIGHT`: where the
 worst spot cannot be held (s > 1), the rest of the motion is still held as well as it can be, not let go up
-to s everywhere (which the model, linear in θ, could not follow).
+to s everywhere (which the model, linear in θ, could not follow). Of the profiles that remain equally good,
+the one with the least variation of l (the ZMP's least travel) is taken: left to the solver, the choice was
+arbitrary, and the elastic robot's simulation of the default design departed from the plan by 3 to 30 mm
+depending on it.
 
 HiGHS (``scipy.optimize.linprog``) solves it in a few milliseconds.
 """
@@ -52,6 +55,9 @@ WATCH_ROUNDS = 6
 #: Longest stretch with a worst deviation of its own [s], and the weight of their mean in the cost [-].
 SEGMENT_S = 0.1
 LOCAL_WEIGHT = 0.1
+#: Weight of l's total variation Σ|Δl| in the cost [1/(m²/s)]: of the profiles that hold the trunk as well,
+#: the one whose ZMP moves least (the program leaves many equally good, and the rest were arbitrary).
+SMOOTH_WEIGHT = 0.1
 
 
 @dataclass(frozen=True)
@@ -259,6 +265,16 @@ def _sliced(p: TrunkProblem, w: slice) -> TrunkProblem:
     )
 
 
+def _variation(n: int, width: int) -> sp.csr_matrix:
+    """Rows ±(l[k+1] − l[k]) − u_k ≤ 0, the u_k the last n − 1 of ``width`` columns (their sum: l's variation)."""
+    k = np.arange(max(n - 1, 0))
+    u = width - k.size + k
+    rows = np.repeat(np.arange(2 * k.size), 3)
+    cols = np.column_stack((k + 1, k, u, k + 1, k, u)).ravel()
+    vals = np.tile([1.0, -1.0, -1.0, -1.0, 1.0, -1.0], k.size)
+    return sp.csr_matrix((vals, (rows, cols)), shape=(2 * k.size, width))
+
+
 def _speeds(p: TrunkProblem, dv: FloatArray, l_y: FloatArray) -> FloatArray:
     """The model's joint speeds (N, J) [rad/s] along ``l_y``."""
     return p.v_up + dv + p.col * (l_y - p.L_up)[:, None]
@@ -269,10 +285,15 @@ def _solve(p: TrunkProblem, e: FloatArray, dv: FloatArray, watched: NDArray[np.b
     n = p.L_up.size
     seg = _segments(p)
     width = 2 * n + 2 + (int(seg[-1]) + 1 if n else 0)
+    local = width - 2 * n - 2
+    width += max(n - 1, 0)  # u_k ≥ |l[k+1] − l[k]|
     A_ub, b_ub = _inequalities(p, n, e, dv, watched, seg)
+    A_ub = sp.vstack((sp.hstack((A_ub, sp.csr_matrix((A_ub.shape[0], max(n - 1, 0))))), _variation(n, width)))
+    b_ub = np.concatenate((b_ub, np.zeros(2 * max(n - 1, 0))))
     c = np.zeros(width)
     c[2 * n], c[2 * n + 1] = 1.0, SPEED_WEIGHT
-    c[2 * n + 2 :] = LOCAL_WEIGHT / max(width - 2 * n - 2, 1)
+    c[2 * n + 2 : 2 * n + 2 + local] = LOCAL_WEIGHT / max(local, 1)
+    c[2 * n + 2 + local :] = SMOOTH_WEIGHT
     bounds = np.full((width, 2), np.inf)
     bounds[:, 0] = -np.inf
     bounds[2 * n :, 0] = 0.0
