@@ -3,13 +3,12 @@
 Server side: a real ViserServer on a free local port, a 5-hop design, 50 changes of z_d set from Python
 (applied at once, as a committed value is), each timed from the assignment until the worker has computed the
 design at the full rate (1 kHz, the design's verdict) and sent the status, the derived values, the scene and
-the plots. Also the 50 Hz computation alone (what a preview would cost), for comparison.
+the plots. Also the 50 Hz computation alone (the preview that a commit shows first), for comparison.
 
 Browser side (``--browser``, 50 changes by default): Debian's Chromium through Playwright; a value typed into
 z_d's number box and committed with Enter, timed in the page (performance.now) from the Enter keydown until
-the new value is in the derived-values table (drawn in the same update as the new status), and until then
-with the status line reporting the full check at 1 kHz (the verdict; the same update when no preview comes
-first, as in the app). Target: median ≤ 150 ms, p95 ≤ 300 ms. The z_d values repeat every 9 changes: the
+the new value is in the derived-values table (drawn in the same update as the new status: the 50 Hz
+preview's, said as such), and until then with the status line reporting the full check at 1 kHz (the verdict). Target: median ≤ 150 ms, p95 ≤ 300 ms. The z_d values repeat every 9 changes: the
 first round meets every cache cold.
 
 Usage: ``.venv/bin/python bench/bench_app_latency.py [--changes 50] [--browser] [--browser-changes 50]``
@@ -116,15 +115,22 @@ def main() -> int:
         full, preview = server_side(app, args.changes)
         print(f"design: 5 hops, {app.view.duration if app.view else 0:.2f} s of motion; load average {_load()}")
         print(_summary(f"server, commit to the full pass sent ({app.full_rate_hz:g} Hz references)", full))
-        print(_summary(f"server, a {app.preview_rate_hz:g} Hz computation alone (not shown by the app)", preview))
+        print(
+            _summary(
+                f"server, a {app.preview_rate_hz:g} Hz computation alone (the preview a commit shows first)", preview
+            )
+        )
         if args.browser:
             if not CHROMIUM.exists():
                 print(f"browser: {CHROMIUM} is missing", file=sys.stderr)
                 return 1
             shown, verdict = browser_side(app, args.browser_changes)
-            print(_summary("browser, Enter to the new derived values and status shown", shown))
+            print(_summary("browser, Enter to the new derived values and the preview's status shown", shown))
             print(_summary("browser, Enter to the full check's status and derived values shown (the verdict)", verdict))
-            print(f"browser median {statistics.median(verdict) * 1000:.0f} ms; load average {_load()}")
+            print(
+                f"browser median {statistics.median(shown) * 1000:.0f} ms (preview), "
+                f"{statistics.median(verdict) * 1000:.0f} ms (full check); load average {_load()}"
+            )
     finally:
         app.stop()
         server.stop()

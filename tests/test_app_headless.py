@@ -15,7 +15,7 @@ import pytest
 
 from app.controls import SLIDER_KEYS
 from app.server import App
-from app.status import fmt
+from app.status import StatusState, fmt
 from core import HopDesignerError
 from core.plan.feasibility import feasibility_grid
 from core.plan.planner import plan_hop
@@ -159,6 +159,26 @@ def test_a_drag_never_queues_stale_recomputations(app: App) -> None:
     assert handled < len(values) // 2
     assert app.view is not None and app.view.final
     assert app.view.params.z_d == pytest.approx(values[-1])
+
+
+def test_a_commit_shows_the_labelled_preview_first_then_the_full_check(
+    app: App, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    drawn: list[tuple[bool, str, str]] = []
+    draw = app.status.draw
+
+    def recording(state: StatusState) -> None:
+        drawn.append((state.final, state.source, state.first_line))
+        draw(state)
+
+    monkeypatch.setattr(app.status, "draw", recording)
+    assert app.view is not None
+    app.controls.sliders["z_d"].value = round(app.view.params.z_d + 0.002, 4)
+    assert app.wait_idle()
+    assert [final for final, _, _ in drawn] == [False, True]  # the preview, then the full check: nothing else
+    assert drawn[0][1] == f"preview at {app.preview_rate_hz:g} Hz, full check follows"
+    assert drawn[1][1] == f"full check at {app.full_rate_hz:g} Hz"
+    assert app.view.final and app.status.state.final
 
 
 def test_playback_scrub_and_play_move_the_scene(app: App) -> None:
