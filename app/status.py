@@ -234,7 +234,16 @@ class StatusState:
         rate = f" at {self.rate_hz:g} Hz" if self.rate_hz else ""
         if self.stale:
             return "the scene shows the last feasible motion, in grey"
-        return ("full check" if self.final else "preview, full check follows") + rate
+        return "full check" + rate if self.final else "preview" + rate + ", full check follows"
+
+
+def _no_fix_label(state: StatusState) -> str:
+    """What an empty fix button says: nothing to change, fixes still to come, or none found."""
+    if state.level == "feasible":
+        return "No change needed"
+    if not state.final:
+        return "Fixes follow the full check"
+    return "No one-parameter fix found"
 
 
 class Status:
@@ -279,7 +288,7 @@ class Status:
         self.line.content = _line_html(state)
         for slot, button in enumerate(self.fix_buttons):
             fix = state.fixes[slot] if slot < len(state.fixes) else None
-            button.label = f"Apply: {fix.text}" if fix is not None else "No change needed"
+            button.label = f"Apply: {fix.text}" if fix is not None else _no_fix_label(state)
             button.disabled = fix is None
             if slot:  # a second button only for a second fix; its place is kept either way
                 button.visible = fix is not None
