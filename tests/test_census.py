@@ -68,7 +68,7 @@ def test_the_full_census(name: str) -> None:
         both = result.count(bound=True, physics=True)
         assert both > 0 and result.count("feasible", bound=True, physics=True) >= 0.9 * both
         assert all(row.swing in (None, 0) for row in result.rows)  # the first swing suits every design
-    else:  # the heavy torsos: only a gentler swing makes a design clean (README: 22 on TALOS, 1 on G1)
+    else:  # the heavy torsos: only a gentler swing makes a design clean (README: 21 on TALOS, 1 on G1)
         clean = [row for row in result.rows if row.outcome == "feasible"]
         assert len(clean) >= (20 if name == "talos" else 1)
         assert all(row.swing is not None and row.swing > 0 for row in clean)
