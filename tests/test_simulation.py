@@ -23,7 +23,8 @@ from core.dynamics import (
     simulate,
     simulate_design,
 )
-from core.dynamics.simulator import SimulationCancelled
+from core.dynamics.rigid import DynamicsCheck
+from core.dynamics.simulator import SimulationCancelled, SimulationResult
 from core.pipeline import Design
 from robot._simulation import SIMULATION_FIELDS
 from robot.errors import InvalidParameter, RobotDescriptionError, SimulationError
@@ -264,28 +265,34 @@ def test_an_undamped_drop_loses_energy_only_at_the_contact() -> None:
     assert energy_arr[-1] < in_air[-1] - 0.05 * r.total_mass * G * 0.05  # the contact took more than 5 % of it
 
 
-def _lowest_sole_corner(q: np.ndarray) -> float:
-    """Height [m] of the lowest sole corner of either foot in the configuration ``q`` (Pinocchio)."""
+def _sole_corner_heights(q: np.ndarray) -> np.ndarray:
+    """Heights [m] of the four sole corners of each foot in the configuration ``q`` (Pinocchio), (n_legs·4,)."""
     r = _robot()
     data = r.model.createData()
     pin.framesForwardKinematics(r.model, data, q)
     (x0, x1), (y0, y1) = r.sole_x, r.sole_y
     corners = [np.array([x, y, 0.0]) for x in (x0, x1) for y in (y0, y1)]
-    return min(float(data.oMf[leg.sole_frame_id].act(c)[2]) for leg in r.legs for c in corners)
+    return np.array([float(data.oMf[leg.sole_frame_id].act(c)[2]) for leg in r.legs for c in corners])
+
+
+def _lowest_sole_corner(q: np.ndarray) -> float:
+    """Height [m] of the lowest sole corner of either foot in the configuration ``q`` (Pinocchio)."""
+    return float(np.min(_sole_corner_heights(q)))
 
 
 def test_stiff_springs_follow_the_plan() -> None:
     """Springs 1000× stiffer, servos 10× stiffer: the CoM follows the plan within 5 mm, lift-offs within 10 ms.
 
-    The touch-downs are not all within the issue's 10 ms: 15, 6 and 13 ms late (default design, main after issue
-    10), and this test pins down why, against ballistics. At lift-off the plan's ground force steps from ~290 N
-    to 0 while its sole starts to rise with zero velocity; whatever compliance is left (soft contact, 60 µm under
-    that load; servos; the stiffened springs) can then only unload by pushing the body, which leaves up to
-    ~15 mm/s faster than planned (F/√(k·m)) and arrives high. The plan's sole is set down at rest, so at the
-    planned touch-down the simulated sole still hangs 0.3-2 mm above the floor, and after it the plan's legs
-    shorten as if the floor pushed: the gap closes at g + a of the plan's support. Its solution of
-    gap + v·τ − ½(g + a)τ² = 0 predicts each touch-down within 25 %. Stiffer contact or servos shorten the
-    first flight's error (to 3-8 ms) but make later touch-downs hard impacts that scatter the hops.
+    The touch-downs are not all within the issue's 10 ms: 11, 10 and 11 ms late (default design, main of
+    2026-12-16), and this test pins down why, against ballistics. At lift-off the plan's ground force steps from
+    ~290 N to 0 while its sole starts to rise with zero velocity; whatever compliance is left (soft contact, 60 µm
+    under that load; servos; the stiffened springs) can then only unload by pushing the body, which leaves up to
+    ~10 mm/s faster than planned and arrives high. The plan's sole is set down at rest and without acceleration
+    (18 µm above the floor 2 ms before the touch-down, 1 mm 6 ms before), so at the planned touch-down the
+    simulated sole still hangs ~1 mm above the floor, and after it the plan's legs shorten as if the floor pushed:
+    the gap closes at g + a of the plan's support. Its solution of gap + v·τ − ½(g + a)τ² = 0 predicts each
+    touch-down within 25 %: about 11 ms per millimetre of height. What leaves the body fast on the upright-trunk
+    design is shown by :func:`test_stiff_springs_meet_the_issues_numbers_when_L_y_is_smooth`.
     """
     d, r = _design(), _robot()
     motors, planned = inputs_from_design(d, r, "link")
@@ -305,6 +312,75 @@ def test_stiff_springs_follow_the_plan() -> None:
         predicted = (v + math.sqrt(v * v + 2.0 * closing * gap)) / closing
         assert 0.0 < td - ptd == pytest.approx(predicted, rel=0.25)
         assert td - ptd < 0.020
+
+
+#: The stiff robot for the issue's validation: springs 1000× stiffer at their own damping ratio (c × √1000;
+#: with c = 2 N m s/rad the stiffened ankle's sway mode, 32 Hz, would ring at ζ = 0.004), servos 100× stiffer
+#: (3·10⁵ N m/rad, 300 N m s/rad), the robot's own 5 ms contact, a 25 µs step (the stiffened foot rings at
+#: ~1.4 kHz on its ankle spring). Stiffer contacts (2 ms, 1 ms) rock the stiff robot on its sole edges instead.
+STIFF_SCALE = 1000.0
+STIFF_STEP = 0.000025
+
+
+def _stiff_settings() -> robot.SimulationSettings:
+    s = _robot().simulation
+    return dataclasses.replace(
+        s, servo_kp=3e5, servo_kd=300.0, spring_damping=s.spring_damping * math.sqrt(STIFF_SCALE)
+    )
+
+
+def _corner_lift_before_first_lift_off(res: SimulationResult, planned: PlannedMotion) -> float:
+    """Highest any sole corner gets [m] while the plan is in support, from the start to the first lift-off."""
+    first = int(np.argmin(planned.in_contact))
+    return max(float(np.max(_sole_corner_heights(res.q[k]))) for k in range(first) if planned.in_contact[k])
+
+
+def test_stiff_springs_meet_the_issues_numbers_when_L_y_is_smooth() -> None:
+    """With L_y = 0 the stiff robot follows the plan: CoM within 5 mm, every flight within 10 ms of the plan.
+
+    The issue's check, on the default design with ``L_y_mode = "given"`` and no knots (L_y ≡ 0: the trunk turns
+    instead of being held upright). Its true ZMP moves smoothly, and the stiff robot leaves each support
+    1.6-3.1 mm/s faster than planned, lifts off within 7.4 ms and lands 1.9, 4.7 and 2.4 ms late (implicitfast:
+    within 3.4 and 6.5 ms; RK4 lands within 3.8 ms but lifts off 15-20 ms early).
+
+    The upright-trunk default design misses the 10 ms on its touch-downs (9.0, 5.6 and 10.7 ms late here), and
+    chaotically: Euler, implicitfast and RK4 at the same 25 µs step give its first flight 7.1, 0.1 and 9.9 mm/s
+    of extra speed, and 3, 5 and 4 flights for its 3. The cause is its plan, shown here against the plan's own
+    inverse dynamics: the designated L_y is piecewise linear, so L̇_y steps (−18.3 → −7.4 → 0 N m in the last
+    12 ms before the first lift-off): the true ZMP jumps by up to 93 mm from one 1 ms sample to the next
+    (L_y = 0: 0.12 mm), swings between −61 and +70 mm in the 120 ms before the first lift-off, and sits 15 mm
+    behind the toe edge (85 mm) for ~25 ms before it (smallest margin 12 mm; L_y = 0: 73 mm). A nearly rigid
+    robot cannot move its centre of pressure in a step: it overshoots to the edge (the simulated ZMP sits at
+    84.9 mm for the last 18 ms), the heel lifts 0.1 mm and the robot pitches about its toe, leaving ~5 mm/s
+    faster (0.1 mm / 0.17 m / 15 ms × 85 mm to the CoM); the sole-at-rest landing turns that into ~1 mm of
+    height and ~10 ms at the touch-down (:func:`test_stiff_springs_follow_the_plan`). Stiffer contacts (2 ms,
+    1 ms) make the rocking worse (the sole pitches ±1-3 mrad before the first lift-off), not better. So a stiff
+    robot can meet 10 ms on every flight only for a plan whose L̇_y is continuous; the simulator does, given one.
+    """
+    r = _robot()
+    smooth = design_hop(design_params(r, "default", None, ("L_y_mode=given",)), r)
+    motors, planned = inputs_from_design(smooth, r, "link")
+    res = simulate(r, motors, planned, timestep=STIFF_STEP, stiffness_scale=STIFF_SCALE, settings=_stiff_settings())
+    s = res.summary
+    assert s.com_departure < 0.005
+    assert len(s.flights) == len(s.planned_flights) == 3
+    for (lo, td), (plo, ptd) in zip(s.flights, s.planned_flights, strict=True):
+        assert abs(lo - plo) < 0.010
+        assert abs(td - ptd) < 0.010
+    assert _corner_lift_before_first_lift_off(res, planned) < 10e-6  # flat on the floor up to the first lift-off
+
+    upright = _design()
+
+    def largest_zmp_step(dyn: DynamicsCheck) -> float:  # [m], between two support samples
+        both = dyn.in_contact[1:] & dyn.in_contact[:-1]
+        return float(np.max(np.abs(np.diff(dyn.zmp_x_true))[both]))
+
+    assert largest_zmp_step(upright.dynamics) > 0.05  # the plan's true ZMP jumps by more than 5 cm in 1 ms
+    assert largest_zmp_step(smooth.dynamics) < 0.001
+    assert smooth.dynamics.zmp_margin_min > upright.dynamics.zmp_margin_min + 0.03
+    motors, planned = inputs_from_design(upright, r, "link")
+    res = simulate(r, motors, planned, timestep=STIFF_STEP, stiffness_scale=STIFF_SCALE, settings=_stiff_settings())
+    assert _corner_lift_before_first_lift_off(res, planned) > 50e-6  # the heel lifts before the robot leaves
 
 
 def test_halving_the_time_step_changes_no_summary_figure_by_more_than_2_percent() -> None:
