@@ -72,8 +72,8 @@ def bench_app() -> None:
     try:
         app.controls.hops.value = 5
         assert app.wait_idle(30.0) and app.simulation.wait_idle(30.0)
-        latencies = []
-        for k in range(5):
+        stored, shown = [], []
+        for k in range(7):
             slider = app.controls.sliders["z_d"]
             t0 = time.perf_counter()
             slider.value = round(float(slider.value) + (0.002 if k % 2 == 0 else -0.002), 4)  # one change: a release
@@ -82,11 +82,18 @@ def bench_app() -> None:
                 if view is not None and result is not None and view.params.z_d == slider.value:
                     break
                 time.sleep(0.002)
-            latencies.append(time.perf_counter() - t0)
+            stored.append(time.perf_counter() - t0)
+            # The status line, the overlaid plots and the translucent robot are set under the same lock, then
+            # flushed to the clients; the simulation worker is idle once that is done.
+            assert app.simulation.wait_idle(30.0)
+            assert app.simulation.line.content == result.summary.line()
+            shown.append(time.perf_counter() - t0)
             app.wait_idle(30.0)
         print(
-            f"app, 5 hops: slider change → simulated summary shown: median {statistics.median(latencies):.3f} s, "
-            f"max {max(latencies):.3f} s (settle {app.worker._settle_s:.2f} s included)"
+            f"app, 5 hops ({len(shown)} slider changes): slider change → simulation done: median "
+            f"{statistics.median(stored):.3f} s, max {max(stored):.3f} s; → status, plots and 3D robot drawn and "
+            f"flushed: median {statistics.median(shown):.3f} s, max {max(shown):.3f} s "
+            f"(settle {app.worker._settle_s:.2f} s included)"
         )
     finally:
         app.stop()
@@ -102,6 +109,7 @@ def main() -> None:
     bench_simulation(args.repeat)
     if args.app:
         bench_app()
+    print(f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}")
 
 
 if __name__ == "__main__":
