@@ -46,6 +46,7 @@ __all__ = [
     "FLIGHT_BOUND",
     "MAP_RATE_HZ",
     "SUPPORT_BOUND",
+    "TRUNK_LIMIT",
     "AngularMomentumDesign",
     "design_angular_momentum",
     "sagittal_speed_limits",
@@ -70,7 +71,11 @@ CHECK_FACTOR = 2
 #: Change of the model's errors between rounds below which the correction stops [rad], [rad/s].
 CONVERGED_PITCH = np.radians(0.05)
 CONVERGED_SPEED = 0.1
+#: Largest trunk pitch the program's model describes [rad] (45°): linear in the pitch about the upright posture,
+#: it stops describing the motion beyond; a profile that needs more says why (``AngularMomentumDesign.beyond``).
+TRUNK_LIMIT = np.radians(45.0)
 _REST = PHASES.index("rest")
+_JOINTS = ("ankle", "knee", "hip")
 
 
 @dataclass(frozen=True)
@@ -84,6 +89,8 @@ class AngularMomentumDesign:
         pitch_cost: The model's worst trunk deviation as a share of its bound (≤ 1: within; inf: no
             profile the ZMP allows, L_y = 0 instead) [-].
         speed_excess: The joints' model speed beyond 95 % of their limits, as a share of them (0: within) [-].
+        beyond: Why the profile needs the trunk beyond :data:`TRUNK_LIMIT` (the pitch, and the legs' fastest
+            joint with the trunk upright against its limit), or "" when it does not.
     """
 
     knots: tuple[tuple[float, float], ...]
@@ -91,6 +98,7 @@ class AngularMomentumDesign:
     upright: FloatArray
     pitch_cost: float
     speed_excess: float
+    beyond: str = ""
 
     @property
     def within_bounds(self) -> bool:
@@ -326,8 +334,10 @@ def _corrected(
         e, dv = _model_errors(sm, plan, problem, inputs, sol)
         if np.max(np.abs(e - e_prev)) < CONVERGED_PITCH and np.max(np.abs(dv - dv_prev)) < CONVERGED_SPEED:
             break  # the last solution was solved with these errors already
-        sol = solve_trunk(problem, e, dv) or sol
-        e_prev, dv_prev = e, dv
+        better = solve_trunk(problem, e, dv)
+        if better is None or np.max(np.abs(better.theta + e)) > TRUNK_LIMIT:
+            break  # the model's errors grow with the pitch: keep the solution they came from
+        sol, e_prev, dv_prev = better, e, dv
     return sol
 
 
@@ -348,11 +358,29 @@ def sagittal_speed_limits(robot: Robot) -> FloatArray:
     return np.array([robot.velocity_limit[names.index(j)] for j in joints], dtype=np.float64)
 
 
+def _beyond_the_trunk(plan: HopPlan, p: TrunkProblem, t: FloatArray, sol: TrunkSolution) -> str:
+    """Why no profile holds the trunk within :data:`TRUNK_LIMIT`: the pitch it needs and the legs' fastest joint."""
+    k = int(np.argmax(np.abs(sol.theta)))
+    ratio = np.abs(p.v_up) / p.limit
+    i, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+    at = [ph for ph in plan.phases if ph.t_start <= t[i] <= ph.t_end]
+    where = f" ({at[0].kind} {at[0].hop})" if at and at[0].hop else ""
+    return (
+        f"no L_y profile holds the trunk within {np.degrees(TRUNK_LIMIT):.0f}° of upright: the best needs "
+        f"{np.degrees(sol.theta[k]):+.1f}° at t = {t[k]:.3f} s, while with the trunk upright the legs' "
+        f"{_JOINTS[j]} turns at {p.v_up[i, j]:+.1f} rad/s at t = {t[i]:.3f} s{where}, {ratio[i, j]:.1f}× its "
+        f"{p.limit[j]:.1f} rad/s limit"
+    )
+
+
 def design_angular_momentum(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN_RATE_HZ) -> AngularMomentumDesign:
     """Design the L_y profile that keeps the trunk upright along ``plan`` on ``robot`` (module docstring)."""
     sm = sagittal_model(robot)
     problem, inputs = _problem(plan, robot, sm, rate_hz)
     sol = solve_trunk(problem)
+    beyond = ""
+    if sol is not None and np.max(np.abs(sol.theta)) > TRUNK_LIMIT:
+        beyond = _beyond_the_trunk(plan, problem, inputs.t, sol)
     if sol is not None:  # a preview below the design rate: one round of the correction
         sol = _corrected(sm, plan, problem, inputs, sol, CORRECTIONS if rate_hz >= DESIGN_RATE_HZ else 1)
     if sol is None:  # no profile the ZMP allows: the paper's L_y = 0, and the pitch cost says so
@@ -367,4 +395,5 @@ def design_angular_momentum(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN
         upright=np.column_stack((inputs.t, sm.mass * problem.L_up)),
         pitch_cost=sol.cost,
         speed_excess=sol.speed_excess,
+        beyond=beyond,
     )
