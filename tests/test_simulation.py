@@ -350,14 +350,16 @@ def test_stiff_springs_meet_the_issues_numbers_when_L_y_is_smooth() -> None:
     L̇_y steps (−18.5 N m for the last 30 ms before the first lift-off, then 0): the true ZMP jumps by up to
     93 mm from one 1 ms sample to the next (L_y = 0: 0.12 mm), swings between −60 and +70 mm in the 120 ms
     before the first lift-off, and sits 15 mm behind the toe edge (85 mm) for the last 30 ms before it
-    (smallest margin 14 mm; L_y = 0: 73 mm). A nearly rigid robot cannot move its centre of pressure in a
-    step: it overshoots to the edge (the simulated ZMP sits at 84.9 mm for the last 18 ms), the heel lifts
-    0.15 mm and the robot pitches about its toe, leaving ~5 mm/s faster (0.15 mm / 0.17 m / 15 ms × 85 mm to
-    the CoM) on top of the ~4 mm/s that the soft contact gives back when the plan's force steps from 290 N
-    to 0 at lift-off; the sole-at-rest landing turns that into ~1 mm of height and ~10 ms at the touch-down
-    (:func:`test_stiff_springs_follow_the_plan`). Stiffer contacts (2 ms, 1 ms) make the rocking worse (the
-    sole pitches ±1-3 mrad before the first lift-off), not better. So a stiff robot can meet 10 ms on every
-    flight only for a plan whose L̇_y is continuous; the simulator does, given one.
+    (smallest margin 14 mm; L_y = 0: 73 mm). The nearly rigid robot does not follow those jumps: its centre of
+    pressure runs past the plan's 70 mm to the toe edge and stays there (84.9 mm for the last 18 ms), the heel
+    lifts 0.15 mm and the robot pitches about its toe, leaving ~5 mm/s faster (0.15 mm / 0.17 m / 15 ms ×
+    85 mm to the CoM) on top of the ~4 mm/s that the soft contact gives back when the plan's force steps from
+    290 N to 0 at lift-off; the sole-at-rest landing turns that into 1-2 mm of height and 10-15 ms at the
+    touch-down (:func:`test_stiff_springs_follow_the_plan`). Stiffer contacts (2 ms, 1 ms) make the rocking
+    worse (the sole pitches ±1-3 mrad before the first lift-off), not better; a Gaussian-smoothed upright L_y
+    (σ 5 ms, blended into the flights' constants over 20 ms) still jumps the ZMP by 30 mm, moves it 24 mm off
+    the sole and lands 10-11 ms late. The stiff robot met 10 ms on every flight here only where the plan keeps
+    its ZMP near the sole centre without jumps; the simulator does, given such a plan.
     """
     r = _robot()
     smooth = design_hop(design_params(r, "default", None, ("L_y_mode=given",)), r)
