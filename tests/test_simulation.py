@@ -314,10 +314,11 @@ def test_stiff_springs_follow_the_plan() -> None:
         assert td - ptd < 0.020
 
 
-#: The stiff robot for the issue's validation: springs 1000× stiffer at their own damping ratio (c × √1000;
-#: with c = 2 N m s/rad the stiffened ankle's sway mode, 32 Hz, would ring at ζ = 0.004), servos 100× stiffer
-#: (3·10⁵ N m/rad, 300 N m s/rad), the robot's own 5 ms contact, a 25 µs step (the stiffened foot rings at
-#: ~1.4 kHz on its ankle spring). Stiffer contacts (2 ms, 1 ms) rock the stiff robot on its sole edges instead.
+#: The stiff robot for the issue's validation: springs 1000× stiffer at their own damping ratio (c × √1000; with
+#: c = 2 N m s/rad the stiff robot standing has a 389 Hz knee-and-ankle mode at ζ = 0.04, with c × √1000 at
+#: ζ = 0.22, from MuJoCo's linearisation), servos 100× stiffer (3·10⁵ N m/rad, 300 N m s/rad), the robot's own
+#: 5 ms contact, a 25 µs step (at 0.1 ms that damping diverges). Stiffer contacts (2 ms, 1 ms) rock the stiff
+#: robot on its sole edges instead.
 STIFF_SCALE = 1000.0
 STIFF_STEP = 0.000025
 
