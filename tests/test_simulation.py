@@ -284,16 +284,16 @@ def test_stiff_springs_follow_the_plan() -> None:
     """Springs 1000× stiffer, servos 10× stiffer, the upright-trunk design: lift-offs within 10 ms; the late
     touch-downs explained by ballistics.
 
-    The touch-downs are not all within the issue's 10 ms: 14.4, 9.1 and 10.1 ms late (default design, main of
-    2026-12-16 17:05; 11.3, 10.0, 10.9 ms the hour before), and this test pins down how, against ballistics. The
-    body leaves each support 9-17 mm/s faster than planned (why: the next test), and the plan's sole is set down
-    at rest and without acceleration (18 µm above the floor 2 ms before the touch-down, 1 mm 6 ms before), so at
-    the planned touch-down the simulated sole still hangs ~1-2 mm above the floor, and after it the plan's legs
-    shorten as if the floor pushed: the gap closes at g + a of the plan's support. Its solution of
-    gap + v·τ − ½(g + a)τ² = 0 predicts each touch-down within 25 %: about 11 ms per millimetre of height.
-    The CoM's departure is not asserted on this design (2.7 mm the hour before, 6.6 mm now: the stiff
-    upright-trunk run is chaotic, :func:`test_stiff_springs_meet_the_issues_numbers_when_L_y_is_smooth`);
-    the issue's 5 mm is asserted there.
+    The touch-downs are not all within the issue's 10 ms: 14.5, 14.5 and 14.8 ms late (default design, main
+    7e8ed39; 10-15 ms on the three mains of 2026-12-16, each with another L_y program), and this test pins down
+    how, against ballistics. The body leaves each support 13-17 mm/s faster than planned (why: the next test),
+    and the plan's sole is set down at rest and without acceleration (18 µm above the floor 2 ms before the
+    touch-down, 1 mm 6 ms before), so at the planned touch-down the simulated sole still hangs 1-2 mm above the
+    floor, and after it the plan's legs shorten as if the floor pushed: the gap closes at g + a of the plan's
+    support. Its solution of gap + v·τ − ½(g + a)τ² = 0 predicts each touch-down within 25 %: about 11 ms per
+    millimetre of height. The CoM's departure is not asserted on this design (4.0 mm on 7e8ed39, 6.6 mm and
+    2.7 mm on the mains before: the stiff upright-trunk run is chaotic,
+    :func:`test_stiff_springs_meet_the_issues_numbers_when_L_y_is_smooth`); the issue's 5 mm is asserted there.
     """
     d, r = _design(), _robot()
     motors, planned = inputs_from_design(d, r, "link")
@@ -340,27 +340,29 @@ def test_stiff_springs_meet_the_issues_numbers_when_L_y_is_smooth() -> None:
     """With L_y = 0 the stiff robot follows the plan: CoM within 5 mm, every flight within 10 ms of the plan.
 
     The issue's check, on the default design with ``L_y_mode = "given"`` and no knots (L_y ≡ 0: the trunk turns
-    instead of being held upright). Its true ZMP moves smoothly, and the stiff robot leaves each support
-    1.6-3.1 mm/s faster than planned, lifts off within 7.4 ms and lands 1.9, 4.7 and 2.4 ms late (implicitfast:
-    within 3.4 and 6.5 ms; RK4 lands within 3.8 ms but lifts off 15-20 ms early).
+    instead of being held upright; this design does not depend on the L_y program). Its true ZMP moves
+    smoothly, and the stiff robot leaves each support 1.6-3.1 mm/s faster than planned, lifts off within 7.4 ms
+    and lands 1.9, 4.7 and 2.4 ms late (implicitfast: within 3.4 and 6.5 ms; RK4 lands within 3.8 ms but lifts
+    off 15-20 ms early).
 
-    The upright-trunk default design misses the 10 ms on its touch-downs (11.4, 9.7 and 11.4 ms late here), and
-    chaotically: Euler, implicitfast and RK4 at the same 25 µs step give its first flight 12.7, 20.7 and
-    14.1 mm/s of extra speed, CoM departures of 5, 24 and 118 mm and 3, 3 and 4 flights for its 3. The cause is
-    its plan, shown here against the plan's own inverse dynamics: the designated L_y is piecewise linear, so
-    L̇_y steps (−18.5 N m for the last 30 ms before the first lift-off, then 0): the true ZMP jumps by up to
-    93 mm from one 1 ms sample to the next (L_y = 0: 0.12 mm), swings between −60 and +70 mm in the 120 ms
-    before the first lift-off, and sits 15 mm behind the toe edge (85 mm) for the last 30 ms before it
-    (smallest margin 14 mm; L_y = 0: 73 mm). The nearly rigid robot does not follow those jumps: its centre of
-    pressure runs past the plan's 70 mm to the toe edge and stays there (84.9 mm for the last 18 ms), the heel
-    lifts 0.15 mm and the robot pitches about its toe, leaving ~5 mm/s faster (0.15 mm / 0.17 m / 15 ms ×
-    85 mm to the CoM) on top of the ~4 mm/s that the soft contact gives back when the plan's force steps from
-    290 N to 0 at lift-off; the sole-at-rest landing turns that into 1-2 mm of height and 10-15 ms at the
-    touch-down (:func:`test_stiff_springs_follow_the_plan`). Stiffer contacts (2 ms, 1 ms) make the rocking
-    worse (the sole pitches ±1-3 mrad before the first lift-off), not better; a Gaussian-smoothed upright L_y
-    (σ 5 ms, blended into the flights' constants over 20 ms) still jumps the ZMP by 30 mm, moves it 24 mm off
-    the sole and lands 10-11 ms late. The stiff robot met 10 ms on every flight here only where the plan keeps
-    its ZMP near the sole centre without jumps; the simulator does, given such a plan.
+    The upright-trunk default design misses the 10 ms on its touch-downs (11.3, 11.5 and 10.8 ms late here on
+    main 7e8ed39), and chaotically: Euler, implicitfast and RK4 at the same 25 µs step give its first flight
+    9.7, 12.1 and 11.1 mm/s of extra speed, CoM departures of 5, 31 and 43 mm and 3, 4 and 4 flights for its 3.
+    The cause is its plan, shown here against the plan's own inverse dynamics: the designated L_y is piecewise
+    linear, so L̇_y steps (−1.5 → −18.3 → −18.5 N m in the last 30 ms before the first lift-off, then 0): the
+    true ZMP jumps by up to 70 mm from one 1 ms sample to the next (L_y = 0: 0.12 mm), swings between −61 and
+    +70 mm in the 120 ms before the first lift-off, and sits 15 mm behind the toe edge (85 mm) for the last
+    20 ms before it (smallest margin 15 mm; L_y = 0: 73 mm). The nearly rigid robot does not follow those
+    jumps: its centre of pressure runs past the plan's 70 mm to the toe edge and stays there (84.9 mm for the
+    last 14 ms), the heel lifts ~0.1 mm (79 µm; 151 and 96 µm on the mains before) and the robot pitches about
+    its toe, leaving ~5 mm/s faster (0.1 mm / 0.17 m / 15 ms × 85 mm to the CoM) on top of the ~4 mm/s that
+    the soft contact gives back when the plan's force steps from 290 N to 0 at lift-off; the sole-at-rest
+    landing turns that into 1-2 mm of height and 10-15 ms at the touch-down
+    (:func:`test_stiff_springs_follow_the_plan`). Stiffer contacts (2 ms, 1 ms) make the rocking worse (the
+    sole pitches ±1-3 mrad before the first lift-off), not better; a Gaussian-smoothed upright L_y (σ 5 ms,
+    blended into the flights' constants over 20 ms) still jumped the ZMP by 30 mm, moved it 24 mm off the sole
+    and landed 10-11 ms late. The stiff robot met 10 ms on every flight here only where the plan keeps its ZMP
+    near the sole centre without jumps; the simulator does, given such a plan.
     """
     r = _robot()
     smooth = design_hop(design_params(r, "default", None, ("L_y_mode=given",)), r)
