@@ -285,13 +285,13 @@ def test_stiff_springs_follow_the_plan() -> None:
     touch-downs explained by ballistics.
 
     The touch-downs are not all within the issue's 10 ms: 14.5, 14.5 and 14.8 ms late (default design, main
-    7e8ed39; 10-15 ms on the three mains of 2026-12-16, each with another L_y program), and this test pins down
+    15902f5; 10-15 ms on the three mains of 2026-12-16, each with another L_y program), and this test pins down
     how, against ballistics. The body leaves each support 13-17 mm/s faster than planned (why: the next test),
     and the plan's sole is set down at rest and without acceleration (18 µm above the floor 2 ms before the
     touch-down, 1 mm 6 ms before), so at the planned touch-down the simulated sole still hangs 1-2 mm above the
     floor, and after it the plan's legs shorten as if the floor pushed: the gap closes at g + a of the plan's
     support. Its solution of gap + v·τ − ½(g + a)τ² = 0 predicts each touch-down within 25 %: about 11 ms per
-    millimetre of height. The CoM's departure is not asserted on this design (4.0 mm on 7e8ed39, 6.6 mm and
+    millimetre of height. The CoM's departure is not asserted on this design (4.0 mm on 15902f5, 6.6 mm and
     2.7 mm on the mains before: the stiff upright-trunk run is chaotic,
     :func:`test_stiff_springs_meet_the_issues_numbers_when_L_y_is_smooth`); the issue's 5 mm is asserted there.
     """
@@ -346,7 +346,7 @@ def test_stiff_springs_meet_the_issues_numbers_when_L_y_is_smooth() -> None:
     off 15-20 ms early).
 
     The upright-trunk default design misses the 10 ms on its touch-downs (11.3, 11.5 and 10.8 ms late here on
-    main 7e8ed39), and chaotically: Euler, implicitfast and RK4 at the same 25 µs step give its first flight
+    main 15902f5), and chaotically: Euler, implicitfast and RK4 at the same 25 µs step give its first flight
     9.7, 12.1 and 11.1 mm/s of extra speed, CoM departures of 5, 31 and 43 mm and 3, 4 and 4 flights for its 3.
     The cause is its plan, shown here against the plan's own inverse dynamics: the designated L_y is piecewise
     linear, so L̇_y steps (−1.5 → −18.3 → −18.5 N m in the last 30 ms before the first lift-off, then 0): the
