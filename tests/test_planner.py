@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from core import PHASES, HopParams, InfeasibleHop, InvalidParameter, plan_hop, preset
+from core.plan.params import MIN_FLIGHT
 from core.plan.planner import HopPlan
 from core.plan.support import derive_vertical, speed_ratio, zmp_for_x0
 
@@ -428,6 +429,7 @@ def test_property_every_design_plans_cleanly_or_names_its_condition(
     derive=st.sampled_from(["T_f", "z_d", "delta_1"]),
 )
 @example(delta_1=1.0, z0=0.5, frac=0.03125, v_m=0.03125, t_mx=0.453125, hops=7, derive="T_f")  # ×2.18 per hop
+@example(delta_1=0.6953125, z0=0.53125, frac=0.96875, v_m=0.0, t_mx=0.5, hops=1, derive="z_d")  # T_f = 3.8 ms
 def test_property_designs_near_resonance_plan_and_round_trip(
     delta_1: float, z0: float, frac: float, v_m: float, t_mx: float, hops: int, derive: str
 ) -> None:
@@ -438,10 +440,12 @@ def test_property_designs_near_resonance_plan_and_round_trip(
         z0 = z_star * 1.02 + 0.05
     z_d = z_star + frac * (z0 - z_star)
     base = derive_vertical(z0, z_d, delta_1, 0.0, g, "T_f")
-    params = HopParams(
-        z0=z0, z_d=z_d, delta_1=delta_1, T_f=base.T_f, v_m=v_m, t_mx=t_mx, hops=hops, derive=derive,  # type: ignore[arg-type]
-        x0=0.0, sole_x=(-0.5, 0.5),
-    )  # fmt: skip
+    values = dict(z0=z0, z_d=z_d, delta_1=delta_1, T_f=base.T_f, v_m=v_m, t_mx=t_mx, hops=hops, derive=derive)
+    if derive != "T_f" and base.T_f < MIN_FLIGHT:  # z_d this close to z0: a flight too short to be given
+        with pytest.raises(InvalidParameter, match=rf"^T_f = {base.T_f:.4g} s is shorter than the shortest flight"):
+            HopParams(**values, x0=0.0, sole_x=(-0.5, 0.5))  # type: ignore[arg-type]
+        return
+    params = HopParams(**values, x0=0.0, sole_x=(-0.5, 0.5))  # type: ignore[arg-type]
     # The forward speed changes by this ratio per hop (t_mx ≠ ½); over the hops it compounds, so a t_mx close
     # to ½ is not enough for a gentle design when ωT_s is large (z_d near g/ω²): at δ₁ = 1 Hz, z₀ = 0.5 m,
     # z_d 3 % above g/ω², t_mx = 0.453 the ratio is ×2.18 and seven hops take 0.03 m/s to 19 m/s.
