@@ -25,8 +25,9 @@ lint: install
 typecheck: install
 	$(BIN)/mypy
 
+# Two workers (the machine's two cores), a test file to a worker (its app server and browser shared by its tests).
 pytest: install
-	$(BIN)/pytest
+	$(BIN)/pytest -n 2 --dist loadfile
 
 test: lint typecheck pytest
 
