@@ -47,7 +47,10 @@ def _mid_support_time(app: App) -> float:
 def take_screenshots(app: App, page: Any, out: Path) -> tuple[Path, Path]:
     """Take both pictures of ``app`` shown in ``page`` into folder ``out``; return their paths.
 
-    The app is put back on its default design first; the infeasible one is z_d = 0.30 m typed into its box.
+    The app is put back on its default design first; the infeasible one is δ₁ = 0.8 Hz typed into its box.
+
+    Raises:
+        RuntimeError: When that design is not infeasible (the picture would show something else).
     """
     out.mkdir(parents=True, exist_ok=True)
     app.controls.select_preset("default")
@@ -62,9 +65,11 @@ def take_screenshots(app: App, page: Any, out: Path) -> tuple[Path, Path]:
     time.sleep(1.5)  # software WebGL
     app_png = out / APP_PNG
     page.screenshot(path=str(app_png))
-    type_into(page, "z_d [m]", "0.3")
+    type_into(page, "δ₁ [Hz]", "0.8")  # g/ω² = 0.388 m, above z₀ = 0.38 m: the CoM has no bottom
     _settle(app)
-    wait_text(page, "Apply: raise z_d to")
+    if app.status.state.level != "infeasible":
+        raise RuntimeError(f"δ₁ = 0.8 Hz on the default design is not infeasible: {app.status.state.first_line}")
+    wait_text(page, "Apply: ")
     time.sleep(0.5)
     status_png = out / STATUS_PNG
     panel = page.locator(".hop-status-line").first
