@@ -78,12 +78,15 @@ def test_a_jump_the_velocity_column_does_not_show_is_refused(
         verify_export(one_hop.refs, one_hop.dynamics, biped, bad)
 
 
+def _knee_column(design: Design, biped: robot.Robot) -> tuple[int, int, np.ndarray]:
+    """The joint count, l_knee_pitch's index and the phase per sample at the export rate."""
+    return len(biped.joint_names), biped.joint_names.index("l_knee_pitch"), design.plan.sample(RATE).phase
+
+
 def test_a_velocity_column_that_disagrees_with_the_positions_is_refused(
     one_hop: Design, biped: robot.Robot, one_hop_files: dict[str, bytes]
 ) -> None:
-    n = len(biped.joint_names)
-    j = biped.joint_names.index("l_knee_pitch")
-    phase = one_hop.plan.sample(RATE).phase
+    n, j, phase = _knee_column(one_hop, biped)
     steady = np.convolve(np.r_[0, np.diff(phase) != 0], np.ones(9), "same") == 0  # 4 samples from a phase change
     k = int(np.argmax(np.where(steady, np.abs(one_hop.refs.joint_velocities[:, j]), 0.0)))
     bad = _tampered_refs(one_hop_files, k, 1 + n + j, 0.0)
@@ -347,9 +350,7 @@ def test_velocity_samples_off_at_a_phase_change_are_refused_within_the_wider_tol
 ) -> None:
     # Across a phase change the step's mean velocity must lie between its two sampled velocities, within half
     # the velocity limit: both samples shifted by 0.3 of the limit pass, by 0.7 they do not.
-    n = len(biped.joint_names)
-    j = biped.joint_names.index("l_knee_pitch")
-    phase = one_hop.plan.sample(RATE).phase
+    n, j, phase = _knee_column(one_hop, biped)
     k = int(np.flatnonzero(np.diff(phase) != 0)[0]) + 1  # the first sample after the first phase change
     v = one_hop.refs.joint_velocities[:, j]
     limit = float(biped.velocity_limit[j])

@@ -5,6 +5,8 @@ breaks a torque limit in flight)."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -19,18 +21,23 @@ from core.plan.robot_presets import design_params
 from robot.errors import HopDesignerError, InvalidParameter
 
 
+def _designs(max_hops: int) -> dict[str, st.SearchStrategy[Any]]:
+    """Ordinary hops of the default robot: δ₁ [Hz], z₀ [m], the stroke z₀ − z_d [m], v_m [m/s], hops."""
+    return {
+        "delta_1": st.floats(0.9, 1.3),
+        "z0": st.floats(0.36, 0.40),
+        "stroke": st.floats(0.02, 0.07),
+        "v_m": st.floats(0.0, 0.08),
+        "hops": st.integers(1, max_hops),
+    }
+
+
 def _flights(plan):  # type: ignore[no-untyped-def]
     return [p for p in plan.phases if p.kind == "flight"]
 
 
 @settings(max_examples=25, deadline=None)
-@given(
-    delta_1=st.floats(0.9, 1.3),
-    z0=st.floats(0.36, 0.40),
-    stroke=st.floats(0.02, 0.07),
-    v_m=st.floats(0.0, 0.08),
-    hops=st.integers(1, 4),
-)
+@given(**_designs(max_hops=4))
 def test_the_soles_leave_and_meet_the_ground_at_rest_and_rise_with_the_body(
     delta_1: float, z0: float, stroke: float, v_m: float, hops: int
 ) -> None:
@@ -72,14 +79,7 @@ def _swing_strategy() -> st.SearchStrategy[tuple[float, float]]:
 
 
 @settings(max_examples=40, deadline=None)
-@given(
-    delta_1=st.floats(0.9, 1.3),
-    z0=st.floats(0.36, 0.40),
-    stroke=st.floats(0.02, 0.07),
-    v_m=st.floats(0.0, 0.08),
-    hops=st.integers(1, 3),
-    swing=_swing_strategy(),
-)
+@given(**_designs(max_hops=3), swing=_swing_strategy())
 def test_every_swing_leaves_and_meets_the_ground_at_rest_and_clears_half_the_rise(
     delta_1: float, z0: float, stroke: float, v_m: float, hops: int, swing: tuple[float, float]
 ) -> None:
