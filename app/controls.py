@@ -14,7 +14,7 @@ from typing import Any
 import viser
 
 from app._quiet import Quiet, set_value
-from app.drafts import COMMIT_AFTER_S, Debouncer, Draft, judge
+from app.drafts import COMMIT_AFTER_S, Debouncer, Draft, judge, pause_s
 from app.symbols import SYMBOLS, UNITS
 from core import DERIVABLE, Derived, HopParams
 
@@ -86,7 +86,8 @@ class Controls:
         presets: Preset name → parameter overrides, in dropdown order.
         initial: Name of the preset to start with.
         z_range: Reachable CoM heights (z_min, z_max) [m] for the z₀ and z_d sliders.
-        commit_after_s: Pause in typing after which a valid draft is applied [s].
+        commit_after_s: Pause in typing after which a valid draft is applied [s]; twice that after a whole
+            number (:func:`app.drafts.pause_s`).
         on_error: Called with an unexpected exception of a commit (from the commit thread).
     """
 
@@ -348,7 +349,7 @@ class Controls:
                 draft = self._judge(key, value)
                 self._drafts[key] = draft
                 if ((draft.valid and not draft.needs_enter) or draft.derived) and event.client is not None:
-                    self._debouncer.poke(key)
+                    self._debouncer.poke(key, pause_s(value, key != "hops", self.commit_after_s))
                 else:
                     self._debouncer.cancel(key)
             if event.client is None:  # set from Python: applied at once when valid

@@ -4,7 +4,7 @@ viser 1.1 sends a slider's value to the server on every keystroke in its number 
 number: "0", "0.9", "0.95" for "0.95"; an empty or partial text such as "-" or "1e" is not sent), and the
 browser clamps an out-of-range text to the slider's range when the box loses focus (sending the bound).
 So a value that arrives is a *draft*: it is applied (committed) on Enter (the form's submit), after a pause
-in typing (:data:`COMMIT_AFTER_S`), never in between; an out-of-range or otherwise invalid draft is never
+in typing (:func:`pause_s`), never in between; an out-of-range or otherwise invalid draft is never
 applied and never overwritten by the server.
 """
 
@@ -15,11 +15,33 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-__all__ = ["COMMIT_AFTER_S", "Debouncer", "Draft", "judge"]
+__all__ = ["COMMIT_AFTER_S", "GRACE_S", "LATE_S", "Debouncer", "Draft", "judge", "pause_s"]
 
 #: Pause in typing after which a valid draft is applied [s]. People type a key every 0.1-0.3 s, but the browser
-#: sends only keys that change the parsed number ("0.00" of "0.002" is one 0), so a few keys can pass unseen.
+#: sends only keys that change the parsed number ("0.30" of "0.305" is one 0.3), so a few keys can pass unseen.
 COMMIT_AFTER_S = 1.0
+
+#: A wake-up this long past a pause's end means the process stalled (CPU or GIL) [s]: messages that arrived
+#: meanwhile may still wait in the event loop, so the pause is extended by :data:`GRACE_S` once.
+LATE_S = 0.1
+
+#: Extension of a pause that ended during a stall [s].
+GRACE_S = 0.3
+
+
+def pause_s(value: float, fractional: bool, base_s: float = COMMIT_AFTER_S) -> float:
+    """Return the pause [s] after which draft ``value`` is applied.
+
+    A whole number in a box that takes fractions waits twice ``base_s``: its next keys, "." and the zeros
+    after it ("0", "0.", "0.0", "0.00" of "0.002"), do not change the parsed number, so the browser sends none
+    of them, and a person at 0.3 s a key spends 1.2 s between the "0" and the "2".
+
+    Args:
+        value: The draft's number.
+        fractional: Whether the box takes fractions (False for the number of hops).
+        base_s: The pause after any other number [s].
+    """
+    return 2.0 * base_s if fractional and float(value).is_integer() else base_s
 
 
 @dataclass(frozen=True)
@@ -103,14 +125,16 @@ class Debouncer:
         self.delay_s = delay_s
         self._cond = threading.Condition()
         self._deadlines: dict[str, float] = {}
+        self._graced: set[str] = set()  # keys whose pause was extended after a stall
         self._stopped = False
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
         self._thread.start()
 
-    def poke(self, key: str) -> None:
-        """(Re)start the pause of ``key``."""
+    def poke(self, key: str, delay_s: float | None = None) -> None:
+        """(Re)start the pause of ``key``, of ``delay_s`` [s] (the debouncer's ``delay_s`` by default)."""
         with self._cond:
-            self._deadlines[key] = time.monotonic() + self.delay_s
+            self._deadlines[key] = time.monotonic() + (self.delay_s if delay_s is None else delay_s)
+            self._graced.discard(key)
             self._cond.notify_all()
 
     def cancel(self, key: str | None = None) -> None:
@@ -118,8 +142,10 @@ class Debouncer:
         with self._cond:
             if key is None:
                 self._deadlines.clear()
+                self._graced.clear()
             else:
                 self._deadlines.pop(key, None)
+                self._graced.discard(key)
 
     @property
     def waiting(self) -> bool:
@@ -142,9 +168,17 @@ class Debouncer:
 
     def _due(self) -> tuple[list[str], float | None]:
         now = time.monotonic()
-        due = [key for key, deadline in self._deadlines.items() if deadline <= now]
-        for key in due:
+        due = []
+        for key, deadline in list(self._deadlines.items()):
+            if deadline > now:
+                continue
+            if now - deadline > LATE_S and key not in self._graced:  # woke late: let queued messages in first
+                self._deadlines[key] = now + GRACE_S
+                self._graced.add(key)
+                continue
             del self._deadlines[key]
+            self._graced.discard(key)
+            due.append(key)
         rest = [deadline - now for deadline in self._deadlines.values()]
         return due, (min(rest) if rest else None)
 

@@ -138,6 +138,14 @@ def test_a_pause_applies_and_slow_typing_applies_only_the_whole_value(app: App, 
     settle(app)
     assert recorder.take() == [("z_d", 0.361)]
     assert_agree(app, page, "z_d", "0.361")
+    # Slow through keys the browser does not send: "0", then "0." "0.0" "0.00" unseen, then "0.002" 1.2 s later.
+    type_into(page, LABELS["v_m"], "0.05")
+    settle(app)
+    recorder.take()
+    type_into(page, LABELS["v_m"], "0.002", delay_ms=300, enter=False)
+    settle(app)
+    assert recorder.take() == [("v_m", 0.002)]
+    assert_agree(app, page, "v_m", "0.002")
 
 
 def test_out_of_range_text_stays_as_typed_marked_and_is_never_applied(app: App, page: Any, recorder: Recorder) -> None:

@@ -1,0 +1,85 @@
+"""The pause that applies a typed value: how long it is, and that a stalled process does not cut it short."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import pytest
+
+from app.drafts import COMMIT_AFTER_S, GRACE_S, LATE_S, Debouncer, pause_s
+
+
+class Fired:
+    """The keys a debouncer fired, with the time [s, monotonic] of each."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[str, float]] = []
+        self.event = threading.Event()
+
+    def __call__(self, key: str) -> None:
+        self.calls.append((key, time.monotonic()))
+        self.event.set()
+
+
+def _raise(error: BaseException) -> None:
+    raise error
+
+
+@pytest.mark.parametrize(
+    ("value", "fractional", "expected"),
+    [(0.0, True, 2 * COMMIT_AFTER_S), (1.0, True, 2 * COMMIT_AFTER_S), (0.002, True, COMMIT_AFTER_S),
+     (0.3, True, COMMIT_AFTER_S), (2.0, False, COMMIT_AFTER_S)],
+)  # fmt: skip
+def test_a_whole_number_waits_twice_as_long_in_a_box_that_takes_fractions(
+    value: float, fractional: bool, expected: float
+) -> None:
+    assert pause_s(value, fractional) == expected
+
+
+def test_a_pause_fires_once_after_its_delay() -> None:
+    fired = Fired()
+    debouncer = Debouncer(fired, _raise, delay_s=0.2)
+    try:
+        start = time.monotonic()
+        debouncer.poke("v_m")
+        time.sleep(0.1)
+        debouncer.poke("v_m")  # a newer key restarts the pause
+        assert fired.event.wait(2.0)
+        time.sleep(0.3)
+        assert [key for key, _ in fired.calls] == ["v_m"]
+        assert fired.calls[0][1] - start >= 0.3 - 0.01
+    finally:
+        debouncer.stop()
+
+
+def test_a_pause_that_ends_during_a_stall_lets_the_queued_key_in_first() -> None:
+    fired = Fired()
+    debouncer = Debouncer(fired, _raise, delay_s=0.2)
+    try:
+        debouncer.poke("v_m")
+        with debouncer._cond:  # the process stalls past the pause's end: the thread cannot wake
+            time.sleep(0.2 + LATE_S + 0.3)
+        time.sleep(0.05)  # the key that arrived meanwhile is handled a moment after the thread woke
+        assert not fired.calls, "fired at a stall's end, before the queued key"
+        second = time.monotonic()
+        debouncer.poke("v_m")
+        assert fired.event.wait(2.0)
+        assert len(fired.calls) == 1 and fired.calls[0][1] - second >= 0.2 - 0.01
+    finally:
+        debouncer.stop()
+
+
+def test_a_stalled_pause_is_extended_once_and_then_fires() -> None:
+    fired = Fired()
+    debouncer = Debouncer(fired, _raise, delay_s=0.1)
+    try:
+        debouncer.poke("z_d")
+        with debouncer._cond:
+            time.sleep(0.1 + LATE_S + 0.2)
+        woke = time.monotonic()
+        assert fired.event.wait(2.0)
+        assert [key for key, _ in fired.calls] == ["z_d"]
+        assert GRACE_S - 0.05 <= fired.calls[0][1] - woke <= GRACE_S + 0.5
+    finally:
+        debouncer.stop()
