@@ -23,7 +23,6 @@ from core.dynamics import (
     simulate,
     simulate_design,
 )
-from core.dynamics.rigid import DynamicsCheck
 from core.dynamics.simulator import SimulationCancelled, SimulationResult
 from core.pipeline import Design
 from robot._simulation import SIMULATION_FIELDS
@@ -285,7 +284,8 @@ def test_stiff_springs_follow_the_plan() -> None:
     touch-downs explained by ballistics.
 
     The touch-downs are not all within the issue's 10 ms: 14.5, 14.5 and 14.8 ms late (default design, main
-    15902f5; 10-15 ms on the three mains of 2026-12-16, each with another L_y program), and this test pins down
+    15902f5; 10-15 ms on the three mains of 2026-12-16, each with another L_y program; 14.3, 14.4 and 10.0 ms
+    with the rounded, C¹ L_y), and this test pins down
     how, against ballistics. The body leaves each support 13-17 mm/s faster than planned (why: the next test),
     and the plan's sole is set down at rest and without acceleration (18 µm above the floor 2 ms before the
     touch-down, 1 mm 6 ms before), so at the planned touch-down the simulated sole still hangs 1-2 mm above the
@@ -363,6 +363,13 @@ def test_stiff_springs_meet_the_issues_numbers_when_L_y_is_smooth() -> None:
     blended into the flights' constants over 20 ms) still jumped the ZMP by 30 mm, moved it 24 mm off the sole
     and landed 10-11 ms late. The stiff robot met 10 ms on every flight here only where the plan keeps its ZMP
     near the sole centre without jumps; the simulator does, given such a plan.
+
+    Since then the designed L_y is C¹ (:mod:`core.refs.rounded_profile`): inside each support its true ZMP
+    moves by at most 12 mm a millisecond, and it still steps at the lift-offs (41 mm), where the last rounding
+    is as short as the time from the program's last sample to the lift-off. Its CoP still sits near the toe
+    before each lift-off (smallest margin 15 mm), the heel still lifts (75 µm), and the stiff robot lands 11.3,
+    11.1 and 8.9 ms late (CoM 5.1 mm off; a 20 mm ZMP reserve instead of 5: 9.3, 11.3 and −3.2 ms, 6.3 mm): the
+    toe, not the jumps, is what is left.
     """
     r = _robot()
     smooth = design_hop(design_params(r, "default", None, ("L_y_mode=given",)), r)
@@ -378,12 +385,16 @@ def test_stiff_springs_meet_the_issues_numbers_when_L_y_is_smooth() -> None:
 
     upright = _design()
 
-    def largest_zmp_step(dyn: DynamicsCheck) -> float:  # [m], between two support samples
-        both = dyn.in_contact[1:] & dyn.in_contact[:-1]
+    def largest_zmp_step(d: Design, near_lift_off: bool) -> float:  # [m], between two support samples
+        dyn = d.dynamics
+        lift_offs = np.array([ph.t_start for ph in d.plan.phases if ph.kind == "flight"])
+        near = np.min(np.abs(dyn.t[:, None] - lift_offs[None, :]), axis=1) <= 0.005
+        both = dyn.in_contact[1:] & dyn.in_contact[:-1] & (near[1:] == near_lift_off)
         return float(np.max(np.abs(np.diff(dyn.zmp_x_true))[both]))
 
-    assert largest_zmp_step(upright.dynamics) > 0.05  # the plan's true ZMP jumps by more than 5 cm in 1 ms
-    assert largest_zmp_step(smooth.dynamics) < 0.001
+    assert largest_zmp_step(upright, near_lift_off=True) > 0.03  # the plan's true ZMP steps at its lift-offs
+    assert largest_zmp_step(upright, near_lift_off=False) < 0.015  # and moves without jumps elsewhere
+    assert max(largest_zmp_step(smooth, near) for near in (True, False)) < 0.001
     assert smooth.dynamics.zmp_margin_min > upright.dynamics.zmp_margin_min + 0.03
     motors, planned = inputs_from_design(upright, r, "link")
     res = simulate(r, motors, planned, timestep=STIFF_STEP, stiffness_scale=STIFF_SCALE, settings=_stiff_settings())
@@ -397,15 +408,18 @@ def test_halving_the_time_step_changes_no_summary_figure_by_more_than_2_percent(
     means, :mod:`core.dynamics.sim_summary`), clearance 1.4 %, CoM departure 1.2 %, drift 1.1 %, event times
     0.25 ms. Three figures are not compared relative to themselves, each for its reason:
 
-    * instants (lift-offs, touch-downs, the time of the largest departure) are measured from an arbitrary
-      origin, so they are held to 2 % of the scale that matters, the shortest simulated flight (~43 ms → 0.9 ms);
+    * instants (lift-offs, touch-downs) are measured from an arbitrary origin, so they are held to 2 % of the
+      scale that matters, the shortest simulated flight (~43 ms → 0.9 ms);
+    * the time of the largest departure is an argmax, held to what it means: at the coarse run's instant, the
+      fine run departs by at least 98 % of its largest departure;
     * the final CoM's y is 0 up to rounding (the motion is sagittal and symmetric): floor 1 µm;
     * slip: no sole slides (friction 1.0, |f_x/f_z| < 0.05); what it measures is the soft contact's creep under
       load, about 0.3 mm, which changes by 10-20 % (40-60 µm) with the step: floor 0.1 mm, a tenth of the
       millimetres a slip that matters would have.
     """
     d, r = _in_place(), _robot()
-    coarse, fine = (simulate_design(d, r, "link", timestep=dt).summary for dt in (0.0005, 0.00025))
+    coarse_run, fine_run = (simulate_design(d, r, "link", timestep=dt) for dt in (0.0005, 0.00025))
+    coarse, fine = coarse_run.summary, fine_run.summary
     assert len(coarse.flights) == len(fine.flights) == len(coarse.planned_flights)  # no bounce
     shortest = min(b - a for a, b in fine.flights)
     figures = {  # name: (coarse, fine, absolute floor)
@@ -420,11 +434,17 @@ def test_halving_the_time_step_changes_no_summary_figure_by_more_than_2_percent(
         "final CoM y [m]": (coarse.final_com[1], fine.final_com[1], 1e-6),
         "slip [m]": (coarse.slip, fine.slip, 1e-4),
         "flight times [s]": (coarse.flights, fine.flights, 0.02 * shortest),
-        "CoM departure time [s]": (coarse.com_departure_time, fine.com_departure_time, 0.02 * shortest),
     }
     for name, (a, b, floor) in figures.items():
-        rtol = 0.0 if name.endswith("times [s]") or name.endswith("time [s]") else 0.02
+        rtol = 0.0 if name.endswith("times [s]") else 0.02
         np.testing.assert_allclose(np.array(a), np.array(b), rtol=rtol, atol=floor, err_msg=name)
+    # The time of the largest departure is an argmax: where the departure has a flat top (here just after a
+    # touch-down), 0.1 % of change moves it by 5 ms. What must hold is that the coarse run's instant is one of
+    # the fine run's largest departures, within the 2 % of the figures.
+    _, planned = inputs_from_design(d, r, "link")
+    plan = np.column_stack([np.interp(fine_run.t, planned.t, planned.com[:, i]) for i in range(2)])
+    departure = np.linalg.norm(fine_run.com[:, [0, 2]] - plan, axis=1)
+    assert np.interp(coarse.com_departure_time, fine_run.t, departure) >= 0.98 * fine.com_departure
 
 
 def test_ground_force_peaks_are_5_ms_means() -> None:

@@ -97,7 +97,7 @@ def test_the_corrected_prediction_is_what_the_joint_references_do(problem, biped
     sol = am._corrected(sm, plan, p, inputs, sol)
     e, _ = am._model_errors(sm, plan, p, inputs, sol)
     predicted = sol.theta + e
-    knots = am._knots(plan, inputs.t, np.where(p.rest, 0.0, sm.mass * sol.l_y))
+    knots = am._designed_knots(plan, inputs.t, sol, p.rest, sm.mass)  # the corners rounded, as designed
     refs = compute_joint_references(with_L_y(plan, knots), biped, am.CHECK_FACTOR * am.DESIGN_RATE_HZ)
     actual = np.interp(inputs.t, refs.t, refs.base[:, 2])
     assert np.max(np.abs(actual - predicted)) < np.radians(0.1)  # an independent integration of the same knots

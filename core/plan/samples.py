@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Protocol
 
 import numpy as np
@@ -80,15 +81,24 @@ def angular_momentum_profile(knots: tuple[tuple[float, float], ...], t: FloatArr
     """Designated L_y [kg·m²/s] and its rate [N·m] at ``t`` [s]: linear between knots, constant outside, 0 without."""
     if not knots:
         return np.zeros_like(t), np.zeros_like(t)
-    kt = np.array([k[0] for k in knots])
-    kv = np.array([k[1] for k in knots])
+    kt, kv, slopes = _knot_arrays(knots)
     L_y = np.interp(t, kt, kv)
-    slopes = np.diff(kv) / np.diff(kt) if len(knots) > 1 else np.zeros(0)
     seg = np.searchsorted(kt, t, side="right") - 1
     inside = (seg >= 0) & (seg < len(knots) - 1)
     L_y_dot = np.zeros_like(t)
     L_y_dot[inside] = slopes[seg[inside]]
     return L_y, L_y_dot
+
+
+@lru_cache(maxsize=32)
+def _knot_arrays(knots: tuple[tuple[float, float], ...]) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The knots' times [s], values [kg·m²/s] and slopes [N·m], read-only (a designed profile has thousands)."""
+    table = np.asarray(knots, dtype=np.float64).reshape(-1, 2)
+    kt, kv = table[:, 0].copy(), table[:, 1].copy()
+    slopes = np.diff(kv) / np.diff(kt) if len(knots) > 1 else np.zeros(0)
+    for array in (kt, kv, slopes):
+        array.flags.writeable = False
+    return kt, kv, slopes
 
 
 class Sampleable(Protocol):

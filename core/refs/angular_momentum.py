@@ -15,9 +15,10 @@ upright:
 3. **Correction.** The designed L_y is integrated as the joint references will (the feedback integrator);
    what the linear model missed (pitch and joint speeds) enters the program again, :data:`CORRECTIONS` times.
 
-The profile is returned as knots (time [s], L_y [kg·m²/s]) at the design rate, with exact knots at every
-flight's and rest's ends; the joint references then integrate it like any designated L_y and the
-true-dynamics check sees its L̇_y in the ZMP.
+The profile is returned as knots (time [s], L_y [kg·m²/s]) :data:`KNOT_STEP_S` apart: the program's samples
+with their corners rounded (C¹, :mod:`core.refs.rounded_profile`, so that L̇_y and the ZMP do not jump), with
+exact knots at every flight's and rest's ends; the joint references then integrate it like any designated
+L_y and the true-dynamics check sees its L̇_y in the ZMP.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ from scipy.linalg.lapack import dgesv
 from core.plan.samples import PHASES, angular_momentum_profile
 from core.refs.integration import integrate
 from core.refs.joint_refs import initial_configuration
+from core.refs.rounded_profile import corner_radii, rounded_profile
 from core.refs.sagittal import SagittalModel, sagittal_model
 from core.refs.trunk_program import SPEED_SHARE, TARGET_SHARE, TrunkProblem, TrunkSolution, solve_trunk
 
@@ -55,9 +57,13 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
-#: Rate of the upright pass and of the knots [Hz], and of the feasibility map's limit check [Hz].
+#: Rate of the upright pass and of the program [Hz], and of the feasibility map's limit check [Hz].
 DESIGN_RATE_HZ = 100.0
 MAP_RATE_HZ = 25.0
+#: Longest step between the designed profile's knots [s]: the program's samples, their corners rounded
+#: (:mod:`core.refs.rounded_profile`), are laid down as knots this close, so that L̇_y, hence the ZMP, steps by
+#: little from one knot to the next.
+KNOT_STEP_S = 0.001
 #: Grid of the rest CoM over the sole [m] whose postures the speed bound shares between designs.
 REST_GRID = 0.002
 #: Largest trunk deviation from its nominal pitch in support and in flight [rad] (5° and 10°).
@@ -268,7 +274,7 @@ def _model_errors(
     The integration runs at :data:`CHECK_FACTOR` × the design rate (its own step error then stays well below
     the design's), and its pitch [rad] and joint speeds [rad/s] are read at the program's samples.
     """
-    knots = _knots(plan, inputs.t, np.where(p.rest, 0.0, sol.l_y))
+    knots = _designed_knots(plan, inputs.t, sol, p.rest, 1.0)
     H = inputs.H.copy()
     H[:, 2] = angular_momentum_profile(knots, inputs.t_check)[0]
     extra = np.zeros(len(inputs.t_check), dtype=bool)
@@ -284,24 +290,36 @@ def _model_errors(
     return e, dv
 
 
+def _designed_knots(
+    plan: HopPlan, t: FloatArray, sol: TrunkSolution, rest: NDArray[np.bool_], mass: float
+) -> tuple[tuple[float, float], ...]:
+    """The knots of the program's samples ``t`` [s] times ``mass`` [kg], corners rounded (C¹), :data:`KNOT_STEP_S` apart."""
+    per = 2 * max(int(np.ceil((t[1] - t[0]) / (2.0 * KNOT_STEP_S) - 1e-9)), 1) if t.size > 1 else 2
+    ends = np.array([x for ph in plan.phases if ph.kind in ("flight", "rest") for x in (ph.t_start, ph.t_end)])
+    times, values = rounded_profile(t, np.where(rest, 0.0, sol.l_y), corner_radii(t, ends), per)
+    return _knots(plan, times, mass * values)
+
+
 def _knots(plan: HopPlan, t: FloatArray, L: FloatArray) -> tuple[tuple[float, float], ...]:
     """Knots (t [s], L_y [kg·m²/s]): the samples, and exact knots at every flight's and rest's ends."""
     boundary: dict[float, float] = {}
+    keep = np.ones(t.size, dtype=bool)
     for ph in plan.phases:
         if ph.kind == "flight":
-            inside = np.flatnonzero((t >= ph.t_start) & (t <= ph.t_end))
-            k = int(inside[0]) if inside.size else int(np.searchsorted(t, ph.t_start))
+            inside = (t >= ph.t_start) & (t <= ph.t_end)
+            first = np.flatnonzero(inside)
+            k = int(first[0]) if first.size else int(np.searchsorted(t, ph.t_start))
             value = float(L[min(k, len(L) - 1)])
             boundary[ph.t_start] = boundary[ph.t_end] = value
+            keep &= ~((t > ph.t_start) & (t < ph.t_end))  # no sample strictly inside: its two knots say it all
         elif ph.kind == "rest":
             boundary[ph.t_start] = boundary[ph.t_end] = 0.0
-    merged = dict(zip(t.tolist(), L.tolist(), strict=True))
-    for ph in plan.phases:  # no sample strictly inside a flight: the flight's knots say it all
-        if ph.kind == "flight":
-            for time in [x for x in merged if ph.t_start < x < ph.t_end]:
-                del merged[time]
-    merged.update(boundary)
-    return tuple(sorted(merged.items()))
+    ends = np.array(list(boundary), dtype=np.float64)
+    keep &= ~np.isin(t, ends)  # an exact knot replaces a sample at its time
+    times = np.concatenate((t[keep], ends))
+    values = np.concatenate((L[keep], np.array(list(boundary.values()), dtype=np.float64)))
+    order = np.argsort(times, kind="stable")
+    return tuple(zip(times[order].tolist(), values[order].tolist(), strict=True))
 
 
 def upright_support_speeds(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN_RATE_HZ) -> FloatArray:
@@ -385,8 +403,7 @@ def design_angular_momentum(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN
         sol = _corrected(sm, plan, problem, inputs, sol, CORRECTIONS if rate_hz >= DESIGN_RATE_HZ else 1)
     if sol is None:  # no profile the ZMP allows: the paper's L_y = 0, and the pitch cost says so
         sol = TrunkSolution(np.zeros_like(problem.L_up), np.zeros_like(problem.L_up), np.inf, np.inf)
-    L = np.where(problem.rest, 0.0, sm.mass * sol.l_y)
-    knots = _knots(plan, inputs.t, L)
+    knots = _designed_knots(plan, inputs.t, sol, problem.rest, sm.mass)
     flights = [ph for ph in plan.phases if ph.kind == "flight"]
     values = tuple(dict(knots)[ph.t_start] for ph in flights)
     return AngularMomentumDesign(
