@@ -23,13 +23,17 @@ from core.pipeline import design_hop
 from core.plan.params import HopParams
 from core.plan.planner import plan_hop
 from core.plan.robot_presets import for_robot
-from core.refs.angular_momentum import DESIGN_RATE_HZ, upright_within_limits
+from core.refs.angular_momentum import upright_within_limits
 from robot.errors import HopDesignerError
 
 if TYPE_CHECKING:
     from robot import Robot
 
-__all__ = ["DEFAULT_GRID", "REFERENCE_HEIGHT", "Census", "CensusRow", "census", "grid_for"]
+__all__ = ["BOUND_RATE_HZ", "DEFAULT_GRID", "REFERENCE_HEIGHT", "Census", "CensusRow", "census", "grid_for"]
+
+#: Rate [Hz] of the upright pass that decides the bound: the export's default, since the knee's speed peaks
+#: sharply near a lift-off (at 100 Hz six designs looked 0.2-0.6 rad/s slower than at 1 kHz, and within the limit).
+BOUND_RATE_HZ = 1000.0
 
 #: The default robot's straight-leg CoM height [m], the grid's reference.
 REFERENCE_HEIGHT = 0.436
@@ -123,7 +127,7 @@ def grid_for(robot: Robot, grid: tuple[tuple[float, ...], ...] = DEFAULT_GRID, h
 
 def _bound(params: HopParams, robot: Robot) -> bool | None:
     try:
-        return upright_within_limits(plan_hop(params), robot, DESIGN_RATE_HZ)
+        return upright_within_limits(plan_hop(params), robot, BOUND_RATE_HZ)
     except HopDesignerError:
         return None
 
