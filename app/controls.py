@@ -386,7 +386,8 @@ class Controls:
                     before, self._hops = float(self._hops), round(draft.value)
                 else:
                     before, self._given[key] = self._given[key], draft.value
-                self._echo(key, draft.value)
+                if enter:  # after a pause the page may hold keys not sent yet: nothing is written to the box
+                    self._echo(key, draft.value)
                 if draft.value != before:
                     changed.append(key)
         self._drafts_changed()

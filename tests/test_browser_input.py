@@ -18,6 +18,7 @@ from typing import Any
 
 import pytest
 from shared import open_app_page, require_chromium, running_app
+from viser._messages import GuiUpdateMessage
 
 from app._chromium import chromium_context
 from app._page import number_box, slider_id, thumb_value, type_into, wait_text
@@ -146,6 +147,40 @@ def test_a_pause_applies_and_slow_typing_applies_only_the_whole_value(app: App, 
     settle(app)
     assert recorder.take() == [("v_m", 0.002)]
     assert_agree(app, page, "v_m", "0.002")
+
+
+def test_a_pause_applies_without_writing_to_the_box(
+    app: App, page: Any, recorder: Recorder, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A value applied after a pause is not sent back to the box: the page may still hold keys not sent yet.
+
+    A busy page (software WebGL's first frames take seconds) can hold the rest of "0.002" past the pause of
+    its "0": the server applies the 0, and a value sent back then reached the box after those keys and reset it
+    to 0, and the "0.002" was never sent (seen in a person-check on a fresh server). Enter still sends the
+    applied value back (viser's 50 ms throttle can drop the last key's message before Enter's).
+    """
+    type_into(page, LABELS["v_m"], "0.02")
+    settle(app)
+    recorder.take()
+    uuid = app.controls.sliders["v_m"]._impl.uuid
+    interface = app.server.gui._websock_interface
+    queue, sent = interface.queue_message, []
+
+    def spy(message: Any) -> None:
+        to_typist = getattr(message, "excluded_self_client", None) is None  # not viser's sync of the others
+        if isinstance(message, GuiUpdateMessage) and message.uuid == uuid and "value" in message.updates and to_typist:
+            sent.append(message.updates["value"])
+        queue(message)
+
+    monkeypatch.setattr(interface, "queue_message", spy)
+    type_into(page, LABELS["v_m"], "0.05", delay_ms=120, enter=False)
+    settle(app)
+    assert recorder.take() == [("v_m", 0.05)]
+    assert sent == []  # nothing written to the box it was typed into
+    assert_agree(app, page, "v_m", "0.05")
+    type_into(page, LABELS["v_m"], "0.04")  # Enter
+    settle(app)
+    assert recorder.take() == [("v_m", 0.04)] and sent[-1] == 0.04
 
 
 def test_out_of_range_text_stays_as_typed_marked_and_is_never_applied(app: App, page: Any, recorder: Recorder) -> None:
