@@ -25,9 +25,12 @@ lint: install
 typecheck: install
 	$(BIN)/mypy
 
-# Two workers (the machine's two cores), a test file to a worker (its app server and browser shared by its tests).
+# Two workers (the machine's two cores), a test file to a worker (its app server and browser shared by its tests);
+# then the browser tests on their own: they type at a person's pace, and a page or server starved of CPU by the
+# other worker's numerics stalls for seconds (a stall longer than the pause in typing applies an in-between value).
 pytest: install
-	$(BIN)/pytest -n 2 --dist loadfile
+	$(BIN)/pytest -n 2 --dist loadfile -m "not slow and not browser"
+	$(BIN)/pytest -m "browser and not slow"
 
 test: lint typecheck pytest
 

@@ -349,7 +349,7 @@ class Controls:
                 draft = self._judge(key, value)
                 self._drafts[key] = draft
                 if ((draft.valid and not draft.needs_enter) or draft.derived) and event.client is not None:
-                    self._debouncer.poke(key, pause_s(value, key != "hops", self.commit_after_s))
+                    self._debouncer.poke(key, pause_s(value, key != "hops", self._debouncer.delay_s))
                 else:
                     self._debouncer.cancel(key)
             if event.client is None:  # set from Python: applied at once when valid

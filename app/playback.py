@@ -1,7 +1,8 @@
 """Playback of the motion: play/pause, a time slider to scrub, speed 0.1×–2×, loop, the current phase; the view.
 
-One thread per app (not per browser tab) advances the time and calls ``on_frame(t)``; it is stopped and
-joined by :meth:`Playback.stop`.
+One thread per app (not per browser tab) advances the time at the wall clock's pace times the speed and calls
+``on_frame(t)`` up to ``fps`` times a second (a frame drawn late skips ahead: 1× stays real time on a busy
+machine); it is stopped and joined by :meth:`Playback.stop`.
 """
 
 from __future__ import annotations
@@ -130,15 +131,17 @@ class Playback:
         self.seek(float(self.time.value))
 
     def _run(self) -> None:
-        next_frame = time.perf_counter()
+        next_frame = last = time.perf_counter()
         while not self._stopped:
             if not self.playing:
                 self._wake.wait(0.5)
                 self._wake.clear()
-                next_frame = time.perf_counter()
+                next_frame = last = time.perf_counter()
                 continue
-            with self._lock:
-                self.t += self._dt * float(self.speed.value)
+            now = time.perf_counter()
+            with self._lock:  # the clock is the wall's: a frame drawn late skips ahead instead of slowing the motion
+                self.t += (now - last) * float(self.speed.value)
+                last = now
                 if self.t >= self.duration:
                     if self.loop.value:
                         self.t = 0.0

@@ -138,6 +138,7 @@ def test_each_committed_z_d_shows_in_the_derived_values(app: App, page: Any) -> 
 
 
 def test_play_and_scrub(app: App, page: Any) -> None:
+    assert app.wait_idle()  # no design of an earlier test still arriving
     _set_number(page, "Time [s]", "0.2")  # early: the default motion lasts 2.7 s and the playback loops
     _wait_text(page, "at t = 0.20 s")
     assert app.playback.t == pytest.approx(0.2)

@@ -138,8 +138,7 @@ def test_enter_applies_the_typed_value_and_echoes_no_submit(guarded_app: App, mo
         assert wait_until(lambda: bool(c.drafts))  # typed, not applied
         assert c.given("z_d") != value
         ws.send(msgspec.msgpack.encode({"type": "GuiFormSubmitMessage", "uuid": c.form._impl.uuid}))
-        assert wait_until(lambda: c.given("z_d") == value)
-        assert app.wait_idle() and app.view is not None and app.view.params.z_d == value
+        assert wait_until(lambda: app.wait_idle(0.1) and app.view is not None and app.view.params.z_d == value)
         assert "GuiFormSubmitMessage" not in queued and "GuiUpdateMessage" in queued
     finally:
         ws.close()
