@@ -52,6 +52,7 @@ class Playback:
         self.playing = False
         self.duration = 1.0
         self.t = 0.0
+        self._last = time.perf_counter()  # when the time was last moved on [s, perf_counter]
         with gui.add_folder("Playback"):
             self.play = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY)
             self.time = gui.add_slider("Time [s]", min=0.0, max=self.duration, step=0.01, initial_value=0.0)
@@ -85,10 +86,15 @@ class Playback:
             set_value(self.time, min(round(self.t, 2), self.time.max))
 
     def set_playing(self, playing: bool) -> None:
-        """Start or pause the animation."""
+        """Start or pause the animation (paused, the time is where the wall clock had it: a frame may be late)."""
         with self._lock:
+            now = time.perf_counter()
+            if self.playing and not playing:
+                self._advance(now)
             if playing and self.t >= self.duration - 1e-9 and not self.loop.value:
                 self.t = 0.0
+            if playing and not self.playing:
+                self._last = now
             self.playing = playing
         self.play.label = "Pause" if playing else "Play"
         self.play.icon = viser.Icon.PLAYER_PAUSE if playing else viser.Icon.PLAYER_PLAY
@@ -117,6 +123,14 @@ class Playback:
     def _quietly(self) -> Quiet:
         return self._quiet
 
+    def _draw(self, t: float) -> bool:
+        """Draw a frame from the thread; False when the server is stopping (a frame that fails otherwise is skipped)."""
+        try:
+            self._show(t)
+        except Exception:  # a frame that fails to draw (server stopping) must not kill the thread
+            return not self._stopped
+        return True
+
     def _show(self, t: float) -> None:
         with self._quietly():
             set_value(self.time, round(t, 2))
@@ -130,30 +144,37 @@ class Playback:
             return
         self.seek(float(self.time.value))
 
+    def _advance(self, now: float) -> None:
+        """Move the time on to the wall clock's ``now`` [s, perf_counter] (call with the lock held)."""
+        self.t += (now - self._last) * float(self.speed.value)
+        self._last = now
+        if self.t >= self.duration:
+            if self.loop.value:
+                self.t = 0.0
+            else:
+                self.t = self.duration
+                self.playing = False
+
     def _run(self) -> None:
-        next_frame = last = time.perf_counter()
+        next_frame = time.perf_counter()
+        drawn: float | None = None
         while not self._stopped:
             if not self.playing:
+                with self._lock:
+                    t_now = self.t
+                if drawn is not None and t_now != drawn and not self._draw(t_now):  # paused between two frames
+                    return
+                drawn = None
                 self._wake.wait(0.5)
                 self._wake.clear()
-                next_frame = last = time.perf_counter()
+                next_frame = time.perf_counter()
                 continue
-            now = time.perf_counter()
             with self._lock:  # the clock is the wall's: a frame drawn late skips ahead instead of slowing the motion
-                self.t += (now - last) * float(self.speed.value)
-                last = now
-                if self.t >= self.duration:
-                    if self.loop.value:
-                        self.t = 0.0
-                    else:
-                        self.t = self.duration
-                        self.playing = False
+                self._advance(time.perf_counter())
                 t_now, ended = self.t, not self.playing
-            try:
-                self._show(t_now)
-            except Exception:  # a frame that fails to draw (server stopping) must not kill the thread
-                if self._stopped:
-                    return
+            if not self._draw(t_now):
+                return
+            drawn = t_now
             if ended:
                 self.set_playing(False)
             next_frame += self._dt
