@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import pytest
 
@@ -37,10 +39,25 @@ def test_a_whole_number_waits_twice_as_long_in_a_box_that_takes_fractions(
     assert pause_s(value, fractional) == expected
 
 
-def test_a_pause_fires_once_after_its_delay() -> None:
+@contextmanager
+def _debouncer(delay_s: float) -> Iterator[tuple[Debouncer, Fired]]:
+    """A running debouncer of pause ``delay_s`` [s] and what it fired; stopped after."""
     fired = Fired()
-    debouncer = Debouncer(fired, _raise, delay_s=0.2)
+    debouncer = Debouncer(fired, _raise, delay_s=delay_s)
     try:
+        yield debouncer, fired
+    finally:
+        debouncer.stop()
+
+
+def _stall(debouncer: Debouncer, seconds: float) -> None:
+    """The process stalls: the debouncer's thread cannot wake for ``seconds`` [s]."""
+    with debouncer._cond:
+        time.sleep(seconds)
+
+
+def test_a_pause_fires_once_after_its_delay() -> None:
+    with _debouncer(0.2) as (debouncer, fired):
         start = time.monotonic()
         debouncer.poke("v_m")
         time.sleep(0.1)
@@ -49,37 +66,25 @@ def test_a_pause_fires_once_after_its_delay() -> None:
         time.sleep(0.3)
         assert [key for key, _ in fired.calls] == ["v_m"]
         assert fired.calls[0][1] - start >= 0.3 - 0.01
-    finally:
-        debouncer.stop()
 
 
 def test_a_pause_that_ends_during_a_stall_lets_the_queued_key_in_first() -> None:
-    fired = Fired()
-    debouncer = Debouncer(fired, _raise, delay_s=0.2)
-    try:
+    with _debouncer(0.2) as (debouncer, fired):
         debouncer.poke("v_m")
-        with debouncer._cond:  # the process stalls past the pause's end: the thread cannot wake
-            time.sleep(0.2 + LATE_S + 0.3)
+        _stall(debouncer, 0.2 + LATE_S + 0.3)  # past the pause's end
         time.sleep(0.05)  # the key that arrived meanwhile is handled a moment after the thread woke
         assert not fired.calls, "fired at a stall's end, before the queued key"
         second = time.monotonic()
         debouncer.poke("v_m")
         assert fired.event.wait(2.0)
         assert len(fired.calls) == 1 and fired.calls[0][1] - second >= 0.2 - 0.01
-    finally:
-        debouncer.stop()
 
 
 def test_a_stalled_pause_is_extended_once_and_then_fires() -> None:
-    fired = Fired()
-    debouncer = Debouncer(fired, _raise, delay_s=0.1)
-    try:
+    with _debouncer(0.1) as (debouncer, fired):
         debouncer.poke("z_d")
-        with debouncer._cond:
-            time.sleep(0.1 + LATE_S + 0.2)
+        _stall(debouncer, 0.1 + LATE_S + 0.2)
         woke = time.monotonic()
         assert fired.event.wait(2.0)
         assert [key for key, _ in fired.calls] == ["z_d"]
         assert GRACE_S - 0.05 <= fired.calls[0][1] - woke <= GRACE_S + 0.5
-    finally:
-        debouncer.stop()

@@ -31,11 +31,8 @@ def corner_radii(t: FloatArray, boundaries: FloatArray) -> FloatArray:
         return np.zeros_like(t)
     tau = np.full(t.size, 0.5 * float(t[1] - t[0]))
     tau[[0, -1]] = 0.0
-    if boundaries.size:
-        b = np.sort(boundaries)
-        i = np.clip(np.searchsorted(b, t), 1, b.size - 1) if b.size > 1 else np.zeros(t.size, dtype=np.intp)
-        nearest = np.minimum(np.abs(t - b[i]), np.abs(t - b[np.maximum(i - 1, 0)]))
-        tau = np.minimum(tau, nearest)
+    if boundaries.size:  # a few per hop: the distance to each
+        tau = np.minimum(tau, np.min(np.abs(t[:, None] - boundaries[None, :]), axis=1))
     return tau
 
 
