@@ -85,7 +85,7 @@ class LimitRatio:
         what: E.g. "hip_pitch_l velocity" or "knee_l spring deflection".
         value: The peak reached (same unit as the limit).
         limit: The limit.
-        unit: "rad", "rad/s".
+        unit: "rad", "rad/s", "N m".
         ratio: |value| / |limit| (> 1); infinite when the limit is 0 or of the other sign.
         time: When [s] (NaN when not known).
     """
@@ -109,8 +109,9 @@ class LimitRatio:
 def limit_ratios(view: DesignView) -> tuple[LimitRatio, ...]:
     """Every broken joint and spring limit of ``view`` as a ratio of the limit, worst first.
 
-    From the joint references' :class:`core.refs.LimitViolation` list and the springs' peak deflection
-    against the allowed one (the core has no verdict of its own for these yet).
+    From the joint references' :class:`core.refs.LimitViolation` list, the springs' peak deflection against
+    the allowed one, and the core's verdict (:attr:`core.pipeline.Design.worst_limit`) when its worst limit is a
+    joint torque, which neither list holds.
     """
     ratios = []
     for v in view.refs.limit_violations:
@@ -125,11 +126,21 @@ def limit_ratios(view: DesignView) -> tuple[LimitRatio, ...]:
         if float(peak) > float(allowed):
             ratio = float(peak) / float(allowed) if allowed > 0 else math.inf
             ratios.append(LimitRatio(f"{name} spring deflection", float(peak), float(allowed), "rad", ratio))
+    worst = view.design.worst_limit
+    if worst is not None and worst.kind == "torque":
+        ratios.append(
+            LimitRatio(f"{worst.joint} torque", worst.value, worst.limit, worst.unit, worst.ratio, worst.time)
+        )
     return tuple(sorted(ratios, key=lambda r: (-r.ratio, -abs(r.value - r.limit))))
 
 
 def _is_limit_warning(warning: str) -> bool:
-    return " beyond its limit " in warning or "beyond its allowed" in warning
+    """Whether a core warning reports a broken limit (joint position or speed, spring, joint torque)."""
+    return (
+        " beyond its limit " in warning
+        or "beyond its allowed" in warning
+        or re.search(r"N m, beyond its", warning) is not None
+    )
 
 
 #: The planner's refusals in plain words: (pattern of its message, the first line's wording).

@@ -70,7 +70,12 @@ def _view(
         max_abs_deflection=np.array([s[1] for s in springs], dtype=float),
         max_deflection_allowed=np.array([s[2] for s in springs], dtype=float),
     )
-    fake = SimpleNamespace(refs=SimpleNamespace(limit_violations=violations), dynamics=dynamics, warnings=warnings)
+    fake = SimpleNamespace(
+        refs=SimpleNamespace(limit_violations=violations),
+        dynamics=dynamics,
+        warnings=warnings,
+        design=SimpleNamespace(worst_limit=None),
+    )
     return cast(DesignView, fake)
 
 
@@ -618,3 +623,18 @@ def test_a_real_design_s_derived_values_are_drawn_from_its_plan(status: Status) 
         assert f"| {label} | {value} |" in content, label
     assert [h.kind for h in view.plan.hops][-1] == "landing" and len(view.plan.hops) == 3
     assert "nan" not in content.lower()
+
+
+def test_a_broken_torque_limit_is_a_limit_not_a_warning() -> None:
+    """TALOS' preset breaks torso_2_joint's 78 N m: the verdict is "exceeds limits", the torque the worst ratio."""
+    from core.plan.robot_presets import robot_presets
+
+    talos = robot.load("talos")
+    params = for_robot(preset("default").replace(**robot_presets(talos)["default"]), talos)
+    view = compute_view(params, talos, 200.0, final=True)
+    worst = view.design.worst_limit
+    assert worst is not None and worst.kind == "torque"
+    warnings, limits = split_warnings(view)
+    assert limits and limits[0].what == f"{worst.joint} torque" and limits[0].ratio == pytest.approx(worst.ratio)
+    assert limits[0].unit == "N m" and limits[0].limit == pytest.approx(worst.limit)
+    assert not [w for w in warnings if "N m, beyond its" in w]  # not also listed as a warning
