@@ -98,6 +98,7 @@ def format_report(
     clearances: tuple[FlightClearance, ...] = (),
     trunk: TrunkPitch | None = None,
     swing: int = -1,
+    lift_off_taper_s: float = 0.0,
 ) -> str:
     """Return the feasibility report: derived values, accuracy, true dynamics, trunk and flights, then the verdict."""
     d = plan.derived
@@ -131,8 +132,9 @@ def format_report(
         ),
     ]
     if trunk is not None:
+        taper = f", ZMP back to plan over {1000 * lift_off_taper_s:.0f} ms before lift-offs" if lift_off_taper_s else ""
         lines.append(
-            f"trunk pitch (L_y {plan.params.L_y_mode}): support [{trunk.support[0]:+.1f}, {trunk.support[1]:+.1f}]°, "
+            f"trunk pitch (L_y {plan.params.L_y_mode}{taper}): support [{trunk.support[0]:+.1f}, {trunk.support[1]:+.1f}]°, "
             f"flight [{trunk.flight[0]:+.1f}, {trunk.flight[1]:+.1f}]°, touch-downs within {trunk.drift:.2f}°"
         )
     if clearances:
@@ -335,7 +337,8 @@ def _design(params: HopParams, plan: HopPlan, robot: Robot, rate_hz: float, meth
     )
     worst, trunk = worst_limit(robot, refs, dyn), trunk_pitch(plan, refs)
     warnings += _trunk_warnings(trunk)
-    report = format_report(plan, refs, dyn, warnings, worst, clearances, trunk, swing)
+    taper_s = am.lift_off_taper_s if am is not None else 0.0
+    report = format_report(plan, refs, dyn, warnings, worst, clearances, trunk, swing, taper_s)
     verdict = verdict_of(warnings, worst)
     return Design(
         params, plan, refs, dyn, warnings, report, verdict, worst, clearances, trunk, params.L_y_mode, am, swing

@@ -9,7 +9,10 @@ import pytest
 import robot
 from core import HopParams, JointLimitExceeded, design_hop, design_params, plan_hop
 from core.plan.planner import with_L_y
+from core.refs import angular_momentum as am
+from core.refs import trunk_program as tp
 from core.refs.angular_momentum import FLIGHT_BOUND, SUPPORT_BOUND, design_angular_momentum
+from core.refs.sagittal import sagittal_model
 from core.verdict import VERDICTS
 
 
@@ -114,3 +117,17 @@ def test_the_ramps_ask_no_joint_for_more_speed_than_the_hops(biped: robot.Robot,
     hops = (s.phase == 2) | (s.phase == 3)
     v = np.abs(d.refs.joint_velocities)
     assert np.all(v[ramps | landing].max(axis=0) <= v[hops].max(axis=0) + 1e-9)
+
+
+def test_the_zmp_room_tapers_before_lift_offs_where_the_trunk_keeps_its_bounds(biped: robot.Robot) -> None:
+    default = design_hop(design_params(biped, "default"), biped, rate_hz=200.0)
+    assert default.angular_momentum is not None and default.angular_momentum.lift_off_taper_s == am.LIFT_OFF_TAPER_S
+    assert "ZMP back to plan over 40 ms before lift-offs" in default.report
+    # Here the taper would cost the trunk its 5° in support: the program is solved without it, and it stays clean.
+    params = design_params(biped, "default", None, ("delta_1=0.9369", "z0=0.36", "z_d=0.32", "v_m=0.04"))
+    p, _ = am._problem(plan_hop(params), biped, sagittal_model(biped), am.DESIGN_RATE_HZ)
+    tapered, full = tp.solve_trunk(p, taper_s=am.LIFT_OFF_TAPER_S), tp.solve_trunk(p)
+    assert tapered is not None and full is not None and tapered.cost > 1.0 >= full.cost
+    d = design_hop(params, biped, rate_hz=200.0)
+    assert d.angular_momentum is not None and d.angular_momentum.lift_off_taper_s == 0.0
+    assert d.verdict == "feasible" and "before lift-offs" not in d.report

@@ -30,16 +30,21 @@ def problem(request: pytest.FixtureRequest, biped: robot.Robot):  # type: ignore
     return plan, sm, prob, inputs
 
 
-def test_the_optimum_keeps_every_constraint_it_states(problem) -> None:  # type: ignore[no-untyped-def]
+@pytest.mark.parametrize("taper_s", [0.0, am.LIFT_OFF_TAPER_S])
+def test_the_optimum_keeps_every_constraint_it_states(problem, taper_s: float) -> None:  # type: ignore[no-untyped-def]
     _, _, p, _ = problem
-    sol = tp.solve_trunk(p)
+    sol = tp.solve_trunk(p, taper_s=taper_s)
     assert sol is not None and np.isfinite(sol.cost)
     assert np.all(sol.l_y[p.rest] == 0.0)  # nothing moves at rest
     flight_pairs = np.flatnonzero(p.flight[:-1] | p.flight[1:])
     np.testing.assert_allclose(sol.l_y[flight_pairs], sol.l_y[flight_pairs + 1], atol=1e-9)  # constant in flight
     loaded = np.flatnonzero(p.loaded[:-1] & p.loaded[1:])
     l_dot = np.abs(np.diff(sol.l_y))[loaded] / p.dt
-    assert np.all(l_dot <= np.maximum(p.zmp_room[loaded], 0.0) + 1e-7)  # the ZMP stays in its room
+    lift_offs = np.flatnonzero(p.flight[1:] & ~p.flight[:-1]) + 1  # the first flight sample of each flight
+    nxt = np.searchsorted(lift_offs, loaded + 1)
+    ahead = np.where(nxt < lift_offs.size, lift_offs[np.minimum(nxt, lift_offs.size - 1)] - (loaded + 1), 10**6)
+    share = np.clip(ahead * p.dt / taper_s, 0.0, 1.0) if taper_s else 1.0  # the room tapers before each lift-off
+    assert np.all(l_dot <= share * np.maximum(p.zmp_room[loaded], 0.0) + 1e-7)  # the ZMP stays in its room
     k = np.flatnonzero(p.loaded[:-2] & p.loaded[1:-1] & p.loaded[2:]) + 1
     bend = np.abs(sol.l_y[k - 1] - 2.0 * sol.l_y[k] + sol.l_y[k + 1])
     assert np.all(bend <= p.dt**2 * 2.0 * np.maximum(p.zmp_room[k], 0.0) / tp.ZMP_SLEW_S + 1e-7)  # and moves gradually
@@ -53,6 +58,16 @@ def test_the_optimum_keeps_every_constraint_it_states(problem) -> None:  # type:
     assert np.all(np.abs(sol.theta) <= sol.cost * tp.TARGET_SHARE * p.bound + 1e-7)
     speeds = np.abs(p.v_up + p.col * (sol.l_y - p.L_up)[:, None])[~p.rest]
     assert np.all(speeds <= tp.SPEED_SHARE * p.limit * (1.0 + sol.speed_excess) + 1e-6)
+
+
+def test_the_lift_off_taper_shrinks_the_room_linearly_to_each_flight() -> None:
+    flight = np.array([0, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 0], dtype=bool)
+    np.testing.assert_allclose(
+        tp.lift_off_taper(flight, 0.01, 0.03),
+        [1.0, 1.0, 1.0, 2 / 3, 1 / 3, 0.0, 0.0, 1.0, 1.0, 2 / 3, 1 / 3, 0.0, 1.0],
+    )
+    np.testing.assert_array_equal(tp.lift_off_taper(flight, 0.01, 0.0), np.ones(flight.size))
+    np.testing.assert_array_equal(tp.lift_off_taper(np.zeros(4, dtype=bool), 0.01, 0.03), np.ones(4))
 
 
 def test_the_cutting_planes_give_the_full_program_s_optimum(problem, monkeypatch: pytest.MonkeyPatch) -> None:  # type: ignore[no-untyped-def]

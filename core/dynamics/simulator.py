@@ -291,7 +291,8 @@ def _result(
     deflection = link[:, cols] - motor[:, cols]
     energy = 0.5 * em.stiffness * deflection**2
     grf, moments = _contacts(em, sensordata)
-    loaded = moments[:, 0] > CONTACT_FORCE
+    contact = grf[:, :, 2] > CONTACT_FORCE
+    loaded = np.any(contact, axis=1)  # the ZMP where a foot is in contact (both below: each barely touching)
     with np.errstate(divide="ignore", invalid="ignore"):
         zmp = np.where(loaded[:, None], moments[:, 1:3] / moments[:, 0:1], np.nan)
     corners = np.stack(
@@ -303,7 +304,7 @@ def _result(
     full = FullRate(
         t=times,
         com=com,
-        contact=grf[:, :, 2] > CONTACT_FORCE,
+        contact=contact,
         grf_z=np.sum(grf[:, :, 2], axis=1),
         corners=corners,
         deflection=deflection,

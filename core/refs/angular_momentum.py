@@ -11,7 +11,10 @@ upright:
 2. **The program.** :func:`core.refs.trunk_program.solve_trunk` finds the L_y that keeps the trunk's
    worst deviation least (as a share of 5° in support, 10° in flight), with L_y = 0 at rest, constant in
    every flight, the same pitch at every touch-down and upright at both ends, its L̇_y within what the ZMP's
-   room in the sole allows, and the ankle, knee and hip within their speed limits.
+   room in the sole allows, and the ankle, knee and hip within their speed limits. It is solved first with
+   that room tapering to nothing over the last :data:`LIFT_OFF_TAPER_S` before each lift-off (the ZMP back at
+   the planned one as the feet leave, so the sole does not rock onto its toe); where that holds the trunk
+   less well than its bounds, or brings a joint nearer its limit, the taper is dropped.
 3. **Correction.** The designed L_y is integrated as the joint references will (the feedback integrator);
    what the linear model missed (pitch and joint speeds) enters the program again, :data:`CORRECTIONS` times.
 
@@ -71,6 +74,10 @@ SUPPORT_BOUND = np.radians(5.0)
 FLIGHT_BOUND = np.radians(10.0)
 #: Room kept for the true ZMP beyond the design's zmp_margin [m]: what the linear model and the knots miss.
 ZMP_RESERVE = 0.005
+#: Time over which the ZMP's room tapers to nothing before each lift-off [s] (:func:`solve_trunk`'s taper_s):
+#: without it the designed ZMP stepped 41 mm at the lift-offs of the default design, 15 mm from the toe, and
+#: the nearly rigid robot lifted its heel and landed 9-11 ms late (tests/test_simulation.py).
+LIFT_OFF_TAPER_S = 0.04
 #: Rounds of the correction by the integrated motion [-], and its integration rate over the design rate [-].
 CORRECTIONS = 3
 CHECK_FACTOR = 2
@@ -97,6 +104,9 @@ class AngularMomentumDesign:
         speed_excess: The joints' model speed beyond 95 % of their limits, as a share of them (0: within) [-].
         beyond: Why the profile needs the trunk beyond :data:`TRUNK_LIMIT` (the pitch, and the legs' fastest
             joint with the trunk upright against its limit), or "" when it does not.
+        lift_off_taper_s: Time over which the ZMP's room tapered to nothing before each lift-off [s]:
+            :data:`LIFT_OFF_TAPER_S`, or 0 where the taper would have cost the trunk its bounds or a joint
+            its speed margin.
     """
 
     knots: tuple[tuple[float, float], ...]
@@ -105,6 +115,7 @@ class AngularMomentumDesign:
     pitch_cost: float
     speed_excess: float
     beyond: str = ""
+    lift_off_taper_s: float = 0.0
 
     @property
     def within_bounds(self) -> bool:
@@ -345,6 +356,7 @@ def _corrected(
     inputs: _Inputs,
     sol: TrunkSolution,
     rounds: int = CORRECTIONS,
+    taper_s: float = 0.0,
 ) -> TrunkSolution:
     """Solve again with what the integrated motion showed the model missed, until that stops changing."""
     e_prev, dv_prev = np.zeros_like(problem.L_up), np.zeros_like(problem.v_up)
@@ -352,7 +364,7 @@ def _corrected(
         e, dv = _model_errors(sm, plan, problem, inputs, sol)
         if np.max(np.abs(e - e_prev)) < CONVERGED_PITCH and np.max(np.abs(dv - dv_prev)) < CONVERGED_SPEED:
             break  # the last solution was solved with these errors already
-        better = solve_trunk(problem, e, dv)
+        better = solve_trunk(problem, e, dv, taper_s)
         if better is None or np.max(np.abs(better.theta + e)) > TRUNK_LIMIT:
             break  # the model's errors grow with the pitch: keep the solution they came from
         sol, e_prev, dv_prev = better, e, dv
@@ -395,12 +407,15 @@ def design_angular_momentum(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN
     """Design the L_y profile that keeps the trunk upright along ``plan`` on ``robot`` (module docstring)."""
     sm = sagittal_model(robot)
     problem, inputs = _problem(plan, robot, sm, rate_hz)
-    sol = solve_trunk(problem)
+    taper_s = LIFT_OFF_TAPER_S
+    sol = solve_trunk(problem, taper_s=taper_s)
+    if sol is None or sol.cost > 1.0 or sol.speed_excess > 0.0:
+        taper_s, sol = 0.0, solve_trunk(problem)
     beyond = ""
     if sol is not None and np.max(np.abs(sol.theta)) > TRUNK_LIMIT:
         beyond = _beyond_the_trunk(plan, problem, inputs.t, sol)
     if sol is not None:  # a preview below the design rate: one round of the correction
-        sol = _corrected(sm, plan, problem, inputs, sol, CORRECTIONS if rate_hz >= DESIGN_RATE_HZ else 1)
+        sol = _corrected(sm, plan, problem, inputs, sol, CORRECTIONS if rate_hz >= DESIGN_RATE_HZ else 1, taper_s)
     if sol is None:  # no profile the ZMP allows: the paper's L_y = 0, and the pitch cost says so
         sol = TrunkSolution(np.zeros_like(problem.L_up), np.zeros_like(problem.L_up), np.inf, np.inf)
     knots = _designed_knots(plan, inputs.t, sol, problem.rest, sm.mass)
@@ -413,4 +428,5 @@ def design_angular_momentum(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN
         pitch_cost=sol.cost,
         speed_excess=sol.speed_excess,
         beyond=beyond,
+        lift_off_taper_s=taper_s,
     )

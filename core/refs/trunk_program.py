@@ -13,7 +13,9 @@ minimises ``s + SPEED_WEIGHT·σ + LOCAL_WEIGHT·mean(s_j) + SMOOTH_WEIGHT·Σ|�
   error);
 - the ZMP: |Δl|/Δt ≤ (z̈ + g)·budget on every interval with the feet down, ``budget`` the room [m] the planned
   ZMP leaves to the sole's edges less the margin (the ZMP moves by L̇_y/F), and it crosses that room in no less
-  than :data:`ZMP_SLEW_S` (|Δ²l| bounded);
+  than :data:`ZMP_SLEW_S` (|Δ²l| bounded); with a ``taper_s``, that room shrinks linearly to nothing over the
+  last ``taper_s`` before each lift-off, so that the ZMP returns to the planned one as the feet leave (L̇_y
+  continuous at the lift-off: no step of the centre of pressure for the sole to follow);
 - the joints: |v + dv| ≤ (1 + σ)·SPEED_SHARE·limit for ankle, knee and hip (dv the model's error).
 
 Beside the worst deviation s, every stretch of at most :data:`SEGMENT_S` (cut at lift-offs and touch-downs)
@@ -36,7 +38,15 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 from scipy.optimize import linprog
 
-__all__ = ["SPEED_SHARE", "SPEED_WEIGHT", "TARGET_SHARE", "TrunkProblem", "TrunkSolution", "solve_trunk"]
+__all__ = [
+    "SPEED_SHARE",
+    "SPEED_WEIGHT",
+    "TARGET_SHARE",
+    "TrunkProblem",
+    "TrunkSolution",
+    "lift_off_taper",
+    "solve_trunk",
+]
 
 FloatArray = NDArray[np.float64]
 #: Share of each joint's speed limit the design aims at, keeping room for what the linear model misses [-].
@@ -171,8 +181,30 @@ def _equalities(p: TrunkProblem, n: int, periodic: bool, e: FloatArray, width: i
     return A, np.concatenate(rhs)
 
 
+def lift_off_taper(flight: NDArray[np.bool_], dt: float, taper_s: float) -> FloatArray:
+    """Per sample, the share of the ZMP's room left before the next flight: its time to it / ``taper_s``, ≤ 1 [-].
+
+    Args:
+        flight: Samples in flight.
+        dt: Sample step [s].
+        taper_s: Time over which the room shrinks to nothing before each lift-off [s]; 0: no taper.
+    """
+    n = flight.size
+    if taper_s <= 0.0 or not np.any(flight):
+        return np.ones(n)
+    idx = np.where(flight, np.arange(n), np.iinfo(np.intp).max // 2)
+    following = np.minimum.accumulate(idx[::-1])[::-1]  # the next flight sample at or after each sample
+    return np.clip((following - np.arange(n)) * dt / taper_s, 0.0, 1.0)
+
+
 def _inequalities(
-    p: TrunkProblem, n: int, e: FloatArray, dv: FloatArray, watched: NDArray[np.bool_], seg: NDArray[np.intp]
+    p: TrunkProblem,
+    n: int,
+    e: FloatArray,
+    dv: FloatArray,
+    watched: NDArray[np.bool_],
+    seg: NDArray[np.intp],
+    taper_s: float,
 ) -> tuple[sp.csr_matrix, FloatArray]:
     """Rows of the trunk, ZMP and joint-speed inequalities over x = (l, θ, s, σ, s_j); speeds at ``watched``."""
     R: list[NDArray[np.intp]] = []
@@ -219,7 +251,7 @@ def _inequalities(
     for sign in (1.0, -1.0):  # ±(l[k−1] − 2·l[k] + l[k+1]) ≤ Δt²·2·room/ZMP_SLEW_S: the ZMP does not jump
         add(np.repeat(np.arange(k.size), 3), bend_cols, np.tile([sign, -2.0 * sign, sign], k.size), slew)
     k = np.flatnonzero(p.loaded[:-1] & p.loaded[1:])
-    room = p.dt * np.maximum(p.zmp_room[k], 0.0)
+    room = p.dt * np.maximum(p.zmp_room[k], 0.0) * lift_off_taper(p.flight, p.dt, taper_s)[k + 1]
     zmp_cols = np.column_stack((k + 1, k)).ravel()
     for sign in (1.0, -1.0):  # ±(l[k+1] − l[k]) ≤ Δt·room
         add(np.repeat(np.arange(k.size), 2), zmp_cols, np.tile([sign, -sign], k.size), room)
@@ -280,14 +312,16 @@ def _speeds(p: TrunkProblem, dv: FloatArray, l_y: FloatArray) -> FloatArray:
     return p.v_up + dv + p.col * (l_y - p.L_up)[:, None]
 
 
-def _solve(p: TrunkProblem, e: FloatArray, dv: FloatArray, watched: NDArray[np.bool_]) -> FloatArray | None:
+def _solve(
+    p: TrunkProblem, e: FloatArray, dv: FloatArray, watched: NDArray[np.bool_], taper_s: float
+) -> FloatArray | None:
     """One HiGHS solve; the optimal x = (l, θ, s, σ, s_j), or None."""
     n = p.L_up.size
     seg = _segments(p)
     width = 2 * n + 2 + (int(seg[-1]) + 1 if n else 0)
     local = width - 2 * n - 2
     width += max(n - 1, 0)  # u_k ≥ |l[k+1] − l[k]|
-    A_ub, b_ub = _inequalities(p, n, e, dv, watched, seg)
+    A_ub, b_ub = _inequalities(p, n, e, dv, watched, seg, taper_s)
     A_ub = sp.vstack((sp.hstack((A_ub, sp.csr_matrix((A_ub.shape[0], max(n - 1, 0))))), _variation(n, width)))
     b_ub = np.concatenate((b_ub, np.zeros(2 * max(n - 1, 0))))
     c = np.zeros(width)
@@ -305,7 +339,9 @@ def _solve(p: TrunkProblem, e: FloatArray, dv: FloatArray, watched: NDArray[np.b
     return None
 
 
-def solve_trunk(p: TrunkProblem, e: FloatArray | None = None, dv: FloatArray | None = None) -> TrunkSolution | None:
+def solve_trunk(
+    p: TrunkProblem, e: FloatArray | None = None, dv: FloatArray | None = None, taper_s: float = 0.0
+) -> TrunkSolution | None:
     """Solve the program (module docstring); None when it has no solution (not even without periodicity).
 
     Only the moving samples enter it (rest keeps l = 0 and the pitch), and the joint-speed rows only where a
@@ -316,6 +352,8 @@ def solve_trunk(p: TrunkProblem, e: FloatArray | None = None, dv: FloatArray | N
         p: The data.
         e: Correction of the model's pitch per sample [rad] (what the integrated motion showed), default 0.
         dv: Correction of the model's joint speeds (N, J) [rad/s], default 0.
+        taper_s: Time over which the ZMP's room shrinks to nothing before each lift-off [s] (module
+            docstring); 0: the full room up to the lift-off.
     """
     N = p.L_up.size
     e = np.zeros(N) if e is None else e
@@ -325,7 +363,7 @@ def solve_trunk(p: TrunkProblem, e: FloatArray | None = None, dv: FloatArray | N
     n = q.L_up.size
     cap = SPEED_SHARE * p.limit
     watched = np.any(np.abs(q.v_up + dv_w) >= WATCH_SHARE * cap, axis=1)
-    x = _solve(q, e_w, dv_w, watched)
+    x = _solve(q, e_w, dv_w, watched, taper_s)
     for _ in range(WATCH_ROUNDS):
         if x is None:
             return None
@@ -336,7 +374,7 @@ def solve_trunk(p: TrunkProblem, e: FloatArray | None = None, dv: FloatArray | N
         grown[1:] |= over[:-1]
         grown[:-1] |= over[1:]
         watched |= grown
-        x = _solve(q, e_w, dv_w, watched)
+        x = _solve(q, e_w, dv_w, watched, taper_s)
     if x is None:
         return None
     moving = ~q.rest
