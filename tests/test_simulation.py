@@ -492,3 +492,13 @@ def test_chunks_change_nothing_and_a_cancel_stops_between_them(monkeypatch: pyte
     whole = simulate_design(d, r)
     assert chunked.summary == whole.summary
     np.testing.assert_array_equal(chunked.q, whole.q)
+
+
+def test_the_worst_spring_of_a_symmetric_pair_is_the_first_in_the_robot_s_order() -> None:
+    s = simulate_design(_in_place(), _robot(), "link").summary
+    assert len(s.compliant_names) == 4
+    allowed = (0.2, 0.2, 0.2, 0.2)
+    tied = dataclasses.replace(s, peak_deflection=(0.1, 0.05, 0.1 * (1 + 1e-12), 0.05), max_deflection_allowed=allowed)
+    assert tied.worst_spring() == 0  # left and right equal but for rounding: the first, whatever the rounding
+    apart = dataclasses.replace(s, peak_deflection=(0.1, 0.05, 0.11, 0.05), max_deflection_allowed=allowed)
+    assert apart.worst_spring() == 2

@@ -139,9 +139,14 @@ class SimulationSummary:
         return self.final_com[0] - self.planned_final_com[0]
 
     def worst_spring(self) -> int:
-        """Index of the spring closest to (or furthest beyond) its allowed deflection."""
-        ratios = [p / a for p, a in zip(self.peak_deflection, self.max_deflection_allowed, strict=True)]
-        return int(np.argmax(ratios)) if ratios else -1
+        """Index of the spring closest to (or furthest beyond) its allowed deflection.
+
+        Of springs equal to 1e-9 (a symmetric motion's left and right), the first in the robot's order.
+        """
+        ratios = np.array([p / a for p, a in zip(self.peak_deflection, self.max_deflection_allowed, strict=True)])
+        if ratios.size == 0:
+            return -1
+        return int(np.argmax(ratios >= np.max(ratios) * (1.0 - 1e-9)))
 
     def line(self) -> str:
         """One line, e.g. "simulated: 3 of 3 flights, clearance 24 mm, l_ankle_pitch 9.8° of 11.45°, no fall"."""

@@ -119,14 +119,19 @@ def start_configuration(robot: Robot, joint_positions: FloatArray, reference: Fl
     return q
 
 
+def _interpolated(t: FloatArray, values: FloatArray, times: FloatArray) -> FloatArray:
+    """Every column of ``values`` (len(t), m) linearly interpolated at ``times``, held at the ends (as np.interp)."""
+    if len(t) == 1:
+        return np.repeat(values, len(times), axis=0)
+    k = np.clip(np.searchsorted(t, times, side="right"), 1, len(t) - 1)
+    w = np.clip((times - t[k - 1]) / (t[k] - t[k - 1]), 0.0, 1.0)[:, None]
+    return values[k - 1] * (1.0 - w) + values[k] * w
+
+
 def _controls(em: ElasticModel, motors: MotorReferences, times: FloatArray) -> tuple[FloatArray, FloatArray]:
     """The controls u = θ_m + (c/k)·θ̇_m and the motor angles θ_m at ``times``, (n_steps, n_joints) each."""
-    theta = np.empty((len(times), len(em.joint_names)))
-    u = np.empty_like(theta)
-    for j in range(len(em.joint_names)):
-        theta[:, j] = np.interp(times, motors.t, motors.positions[:, j])
-        u[:, j] = theta[:, j] + em.damping[j] / em.gain[j] * np.interp(times, motors.t, motors.velocities[:, j])
-    return u, theta
+    theta = _interpolated(motors.t, motors.positions, times)
+    return theta + (em.damping / em.gain) * _interpolated(motors.t, motors.velocities, times), theta
 
 
 def _contacts(em: ElasticModel, sensors: FloatArray) -> tuple[FloatArray, FloatArray]:
