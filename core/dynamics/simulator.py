@@ -137,23 +137,22 @@ def _controls(em: ElasticModel, motors: MotorReferences, times: FloatArray) -> t
 def _contacts(em: ElasticModel, sensors: FloatArray) -> tuple[FloatArray, FloatArray]:
     """World force on each foot (n, n_legs, 3) and the ZMP moments (n, 3): Σf_z, Σ(x f_z − z f_x), Σ(y f_z − z f_y)."""
     n, n_legs = sensors.shape[0], len(em.sensor_contacts)
-    grf = np.zeros((n, n_legs, 3))
-    moments = np.zeros((n, 3))
+    grf = np.zeros((n_legs, 3, n))
+    moments = np.zeros((3, n))
     for leg, start in enumerate(em.sensor_contacts):
         block = sensors[:, start : start + CONTACTS_PER_SOLE * CONTACT_SLOT].reshape(n, CONTACTS_PER_SOLE, CONTACT_SLOT)
-        found = block[:, 0, 0]
+        rows = np.ascontiguousarray(block.transpose(1, 2, 0))  # (slot, field, n): each field a contiguous row
+        found = rows[0, 0]
         for slot in range(CONTACTS_PER_SOLE):
-            active = (slot < found)[:, None]
-            f, pos = block[:, slot, 1:4], block[:, slot, 4:7]
-            normal, tangent = block[:, slot, 7:10], block[:, slot, 10:13]
+            f, pos, normal, tangent = rows[slot, 1:4], rows[slot, 4:7], rows[slot, 7:10], rows[slot, 10:13]
+            binormal = np.cross(normal, tangent, axis=0)
             # The sensor's frame points from the sole into the floor: the floor pushes the foot the other way.
-            world = -(f[:, 0:1] * normal + f[:, 1:2] * tangent + f[:, 2:3] * np.cross(normal, tangent))
-            world = np.where(active, world, 0.0)
-            grf[:, leg] += world
-            moments[:, 0] += world[:, 2]
-            moments[:, 1] += pos[:, 0] * world[:, 2] - pos[:, 2] * world[:, 0]
-            moments[:, 2] += pos[:, 1] * world[:, 2] - pos[:, 2] * world[:, 1]
-    return grf, moments
+            world = -(f[0] * normal + f[1] * tangent + f[2] * binormal) * (slot < found)
+            grf[leg] += world
+            moments[0] += world[2]
+            moments[1] += pos[0] * world[2] - pos[2] * world[0]
+            moments[2] += pos[1] * world[2] - pos[2] * world[1]
+    return grf.transpose(2, 0, 1).copy(), moments.T.copy()
 
 
 def _to_pinocchio(em: ElasticModel, qpos: FloatArray, q_start: FloatArray) -> FloatArray:
