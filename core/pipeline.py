@@ -190,8 +190,8 @@ def _within_reach_in_flight(params: HopParams, plan: HopPlan, robot: Robot, give
     """Raise a derived clearance until the legs reach the soles at the flight's apex (straight leg less REACH_MARGIN).
 
     The derived clearance is a share of the CoM's rise; when the CoM then rises over the soles higher than the
-    straight leg reaches, the soles rise more (up to the CoM's own rise), so that the leg never stretches beyond
-    its reach in flight. A given ``swing_height`` is kept as given (``given``: whether it is the user's; None:
+    straight leg reaches, the soles rise more (beyond the CoM's own rise where the reach needs it: the legs then
+    fold in flight), so that the leg never stretches beyond its reach in flight. A given ``swing_height`` is kept as given (``given``: whether it is the user's; None:
     whenever ``params`` holds one; the pipeline's own choice of a swing is not).
     """
     if given is None:
@@ -212,11 +212,11 @@ def _within_reach_in_flight(params: HopParams, plan: HopPlan, robot: Robot, give
         z_max -= REACH_MARGIN
         excess = float(over[k]) - z_max
         h = plan.derived.swing_height
-        if excess <= 0.0 or h >= plan.derived.apex:
+        if excess <= 0.0:
             return plan
         ground = float(s.foot_z[flight][k] - s.foot_z[np.flatnonzero(flight)[0] - 1])
         share = ground / h if h > 0.0 else 1.0  # the bump's value there per unit swing height
-        plan = plan_hop(params.replace(swing_height=min(h + excess / max(share, 0.1) + 1e-4, plan.derived.apex)))
+        plan = plan_hop(params.replace(swing_height=h + excess / max(share, 0.1) + 1e-4))
     return plan
 
 

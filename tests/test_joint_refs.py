@@ -287,6 +287,8 @@ _Z_STAR = 9.81 / (2.0 * np.pi * _DELTA_1) ** 2
 )
 @example(z0=0.390625, depth=0.0, v_m=0.009765625, t_mx=0.375, hops=2)  # found by Hypothesis (docstring)
 @example(z0=0.3671875, depth=0.0, v_m=0.0078125, t_mx=0.375, hops=3)  # refused: the knee at 18× its limit
+@example(z0=0.375, depth=0.0, v_m=0.005859375, t_mx=0.375, hops=3)  # out of reach at an apex: the soles rise more
+@example(z0=0.3974638065068028, depth=0.0, v_m=0.005972348494227461, t_mx=0.38671875, hops=3)  # 39.85 given as 39.8×
 def test_sweep_of_feasible_designs_meets_the_accuracy(
     biped: robot.Robot, z0: float, depth: float, v_m: float, t_mx: float, hops: int
 ) -> None:
@@ -316,7 +318,8 @@ def test_sweep_of_feasible_designs_meets_the_accuracy(
         )
         assert found is not None, str(error)
         pitch, speed, ratio, limit = (float(x) for x in found.groups())
-        assert abs(pitch) > 45.0 and ratio > 1.0 and abs(speed) / limit == pytest.approx(ratio, abs=0.05)
+        rounding = 0.05 + 0.05 / limit  # the message gives the ratio and the speed to 0.1
+        assert abs(pitch) > 45.0 and ratio > 1.0 and abs(speed) / limit == pytest.approx(ratio, abs=rounding)
         return
     assert_accurate(design.plan, design.refs, biped)
 
