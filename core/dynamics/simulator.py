@@ -255,26 +255,33 @@ def _rollout(
         SimulationError: MuJoCo met an unstable acceleration in a chunk (it then resets the state and goes
             on, so the states alone would not show it).
     """
-    states, sensors = [], []
+    n = len(ctrl)
+    states = np.empty((1, n, state0.size))  # written in place, chunk by chunk
+    sensors = np.empty((1, n, em.model.nsensordata))
     state, warmstart = state0, None
     unstable = data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)]
-    for start in range(0, len(ctrl), CHUNK_STEPS):
+    for start in range(0, n, CHUNK_STEPS):
         if cancel is not None and cancel():
             raise SimulationCancelled("the simulation was cancelled")
         unstable.number = 0
-        chunk_states, chunk_sensors = mujoco.rollout.rollout(
-            em.model, data, state, ctrl[start : start + CHUNK_STEPS], initial_warmstart=warmstart
+        stop = min(start + CHUNK_STEPS, n)
+        mujoco.rollout.rollout(
+            em.model,
+            data,
+            state,
+            ctrl[start:stop],
+            initial_warmstart=warmstart,
+            state=states[:, start:stop],
+            sensordata=sensors[:, start:stop],
         )
         if unstable.number > 0:  # MuJoCo resets a diverging state and goes on: its states stay finite
-            t0, t1 = start * em.timestep, (min(start + CHUNK_STEPS, len(ctrl)) - 1) * em.timestep
+            t0, t1 = start * em.timestep, (stop - 1) * em.timestep
             raise SimulationError(
                 f"the simulation diverged (MuJoCo met a non-finite or huge acceleration between t = {t0:g} and "
                 f"{t1:g} s) at a step of {em.timestep:g} s; use a smaller one"
             )
-        states.append(chunk_states[0])
-        sensors.append(chunk_sensors[0])
-        state, warmstart = chunk_states[0, -1], data.qacc_warmstart.copy()
-    return np.vstack(states), np.vstack(sensors)
+        state, warmstart = states[0, stop - 1].copy(), data.qacc_warmstart.copy()
+    return states[0], sensors[0]
 
 
 def _result(
