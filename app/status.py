@@ -109,16 +109,14 @@ class LimitRatio:
 def limit_ratios(view: DesignView) -> tuple[LimitRatio, ...]:
     """Every broken joint and spring limit of ``view`` as a ratio of the limit, worst first.
 
-    From the joint references' :class:`core.refs.LimitViolation` list, the springs' peak deflection against
-    the allowed one, and the core's verdict (:attr:`core.pipeline.Design.worst_limit`) when its worst limit is a
-    joint torque, which neither list holds.
+    From the joint references' :class:`core.refs.LimitViolation` list (positions, velocities), the true
+    dynamics' one (torques), and the springs' peak deflection against the allowed one.
     """
     ratios = []
-    for v in view.refs.limit_violations:
+    for v in (*view.refs.limit_violations, *view.dynamics.torque_violations):
         same_side = v.limit != 0.0 and v.value * v.limit > 0.0
         ratio = abs(v.value) / abs(v.limit) if same_side else math.inf
-        unit = "rad" if v.kind == "position" else "rad/s"
-        ratios.append(LimitRatio(f"{v.joint} {v.kind}", float(v.value), float(v.limit), unit, ratio, float(v.time)))
+        ratios.append(LimitRatio(f"{v.joint} {v.kind}", float(v.value), float(v.limit), v.unit, ratio, float(v.time)))
     dyn = view.dynamics
     for name, peak, allowed in zip(
         dyn.compliant_names, dyn.max_abs_deflection, dyn.max_deflection_allowed, strict=True
@@ -126,21 +124,12 @@ def limit_ratios(view: DesignView) -> tuple[LimitRatio, ...]:
         if float(peak) > float(allowed):
             ratio = float(peak) / float(allowed) if allowed > 0 else math.inf
             ratios.append(LimitRatio(f"{name} spring deflection", float(peak), float(allowed), "rad", ratio))
-    worst = view.design.worst_limit
-    if worst is not None and worst.kind == "torque":
-        ratios.append(
-            LimitRatio(f"{worst.joint} torque", worst.value, worst.limit, worst.unit, worst.ratio, worst.time)
-        )
     return tuple(sorted(ratios, key=lambda r: (-r.ratio, -abs(r.value - r.limit))))
 
 
 def _is_limit_warning(warning: str) -> bool:
     """Whether a core warning reports a broken limit (joint position or speed, spring, joint torque)."""
-    return (
-        " beyond its limit " in warning
-        or "beyond its allowed" in warning
-        or re.search(r"N m, beyond its", warning) is not None
-    )
+    return any(mark in warning for mark in (" beyond its limit ", "beyond its allowed", " N m, beyond its "))
 
 
 #: The planner's refusals in plain words: (pattern of its message, the first line's wording).

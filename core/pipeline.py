@@ -191,8 +191,9 @@ def _within_reach_in_flight(params: HopParams, plan: HopPlan, robot: Robot, give
 
     The derived clearance is a share of the CoM's rise; when the CoM then rises over the soles higher than the
     straight leg reaches, the soles rise more (beyond the CoM's own rise where the reach needs it: the legs then
-    fold in flight), so that the leg never stretches beyond its reach in flight. A given ``swing_height`` is kept as given (``given``: whether it is the user's; None:
-    whenever ``params`` holds one; the pipeline's own choice of a swing is not).
+    fold in flight), so that the leg never stretches beyond its reach in flight. A given ``swing_height`` is kept
+    as given (``given``: whether it is the user's; None: whenever ``params`` holds one; the pipeline's own choice
+    of a swing is not).
     """
     if given is None:
         given = params.swing_height is not None

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import robot
-from core.refs.joint_limits import LimitViolation, find_limit_violations
+from core.refs.joint_limits import LimitViolation, find_limit_violations, find_torque_violations
 
 RATE = 100.0  # [Hz]
 
@@ -80,6 +80,22 @@ def test_velocity_beyond_its_limit_either_way_names_the_signed_limit(biped: robo
     (found,) = find_limit_violations(biped, t, q, v)
     assert found == LimitViolation("l_ankle_pitch", t[2], sign * (limit + 0.5), sign * limit, "velocity", t[2], t[3])
     assert f"beyond its limit {sign * limit:.4f} rad/s" in str(found)
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_a_torque_beyond_its_effort_limit_is_one_stretch_named_with_the_signed_limit(
+    biped: robot.Robot, sign: float
+) -> None:
+    t = np.arange(12) / RATE
+    torques = np.zeros((12, len(biped.joint_names)))
+    j = biped.joint_names.index("l_knee_pitch")
+    limit = float(biped.effort_limit[j])
+    torques[5:8, j] = sign * (limit + np.array([1.0, 3.0, 0.5]))
+    torques[9, j] = sign * limit  # at the limit: not beyond it
+    (found,) = find_torque_violations(biped, t, torques)
+    assert found == LimitViolation("l_knee_pitch", t[6], sign * (limit + 3.0), sign * limit, "torque", t[5], t[7])
+    assert found.unit == "N m" and f"beyond its limit {sign * limit:.4f} N m" in str(found)
+    assert find_torque_violations(biped, t, np.zeros_like(torques)) == ()
 
 
 def test_separate_stretches_and_joints_are_reported_apart_in_time_order(biped: robot.Robot) -> None:

@@ -332,11 +332,13 @@ def _corner_lift_before_first_lift_off(res: SimulationResult, planned: PlannedMo
     return max(float(np.max(_sole_corner_heights(res.q[k]))) for k in range(first) if planned.in_contact[k])
 
 
-def _stiff_run(d: Design) -> SimulationResult:
+def _stiff_run(d: Design) -> tuple[SimulationResult, PlannedMotion]:
+    """The issue's stiff robot playing ``d``'s link references, and the plan it should realise."""
     motors, planned = inputs_from_design(d, _robot(), "link")
-    return simulate(
+    res = simulate(
         _robot(), motors, planned, timestep=STIFF_STEP, stiffness_scale=STIFF_SCALE, settings=_stiff_settings()
     )
+    return res, planned
 
 
 def _largest_zmp_step(d: Design, near_lift_off: bool) -> float:
@@ -365,14 +367,13 @@ def test_stiff_springs_meet_the_issues_numbers(mode: str) -> None:
     r = _robot()
     d = design_hop(design_params(r, "default", None, (f"L_y_mode={mode}",)), r)
     assert d.verdict == ("feasible" if mode == "upright" else "feasible with warnings")  # L_y = 0: the trunk turns
-    res = _stiff_run(d)
+    res, planned = _stiff_run(d)
     s = res.summary
     assert s.com_departure < 0.005
     assert len(s.flights) == len(s.planned_flights) == 3
     for (lo, td), (plo, ptd) in zip(s.flights, s.planned_flights, strict=True):
         assert abs(lo - plo) < 0.010
         assert abs(td - ptd) < 0.010
-    _, planned = inputs_from_design(d, r, "link")
     assert _corner_lift_before_first_lift_off(res, planned) < 20e-6  # flat on the floor up to the first lift-off
     assert _largest_zmp_step(d, near_lift_off=True) < 0.015  # 10 mm designed (41 mm untapered), 0.1 mm L_y = 0
     assert _largest_zmp_step(d, near_lift_off=False) < 0.015
@@ -394,8 +395,7 @@ def test_without_the_lift_off_taper_the_stiff_robot_rocks_onto_its_toe(monkeypat
     untapered = design_hop(design_params(r, "default"), r)
     assert _largest_zmp_step(untapered, near_lift_off=True) > 0.03  # the plan's true ZMP steps at its lift-offs
     assert _largest_zmp_step(untapered, near_lift_off=False) < 0.015  # and moves without jumps elsewhere
-    res = _stiff_run(untapered)
-    _, planned = inputs_from_design(untapered, r, "link")
+    res, planned = _stiff_run(untapered)
     assert _corner_lift_before_first_lift_off(res, planned) > 50e-6  # the heel lifts before the robot leaves
     late = [td - ptd for (_, td), (_, ptd) in zip(res.summary.flights, res.summary.planned_flights, strict=True)]
     assert max(late) > 0.008

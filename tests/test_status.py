@@ -69,6 +69,7 @@ def _view(
         compliant_names=tuple(s[0] for s in springs),
         max_abs_deflection=np.array([s[1] for s in springs], dtype=float),
         max_deflection_allowed=np.array([s[2] for s in springs], dtype=float),
+        torque_violations=(),
     )
     fake = SimpleNamespace(
         refs=SimpleNamespace(limit_violations=violations),

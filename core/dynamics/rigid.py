@@ -31,6 +31,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from core.refs.integration import forward_kinematics
+from core.refs.joint_limits import LimitViolation, find_torque_violations
 from core.refs.sagittal import SagittalModel, planar_rates, sagittal_model, to_full_acceleration
 from robot.errors import InvalidParameter
 
@@ -79,6 +80,7 @@ class DynamicsCheck:
         touchdown_forces: True vertical GRF at each touch-down [N].
         touchdown_force: Their maximum, 0 without a flight [N].
         warnings: Findings: springs near or beyond their allowed deflection, ZMP outside, efforts.
+        torque_violations: Every stretch where a joint needs more than its effort limit, sorted by time.
     """
 
     t: FloatArray
@@ -102,6 +104,7 @@ class DynamicsCheck:
     touchdown_forces: tuple[float, ...]
     touchdown_force: float
     warnings: tuple[str, ...]
+    torque_violations: tuple[LimitViolation, ...] = ()
 
     @property
     def elastic_energy_total(self) -> FloatArray:
@@ -361,6 +364,7 @@ def check_dynamics(plan: HopPlan, refs: JointReferences, robot: Robot) -> Dynami
         touchdown_forces=forces,
         touchdown_force=max(forces, default=0.0),
         warnings=tuple(warnings),
+        torque_violations=find_torque_violations(robot, s.t, torques),
     )
     for value in vars(result).values():  # every result array read-only
         if isinstance(value, np.ndarray):

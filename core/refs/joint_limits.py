@@ -12,10 +12,12 @@ from numpy.typing import NDArray
 if TYPE_CHECKING:
     from robot import Robot
 
-__all__ = ["LimitViolation", "fastest_velocities", "find_limit_violations"]
+__all__ = ["UNITS", "LimitViolation", "fastest_velocities", "find_limit_violations", "find_torque_violations"]
 
 FloatArray = NDArray[np.float64]
-_SLACK = 1e-9  # [rad], [rad/s]: rounding allowed at a limit
+_SLACK = 1e-9  # [rad], [rad/s], [N m]: rounding allowed at a limit
+#: The unit of each kind of limit.
+UNITS = {"position": "rad", "velocity": "rad/s", "torque": "N m"}
 
 
 @dataclass(frozen=True)
@@ -25,9 +27,9 @@ class LimitViolation:
     Attributes:
         joint: Joint name.
         time: Time of the worst sample of the stretch [s].
-        value: The reference there ([rad] for a position, [rad/s] for a velocity).
+        value: The reference there ([rad] for a position, [rad/s] for a velocity, [N m] for a torque).
         limit: The limit it breaks (same unit).
-        kind: "position" or "velocity".
+        kind: "position", "velocity" or "torque".
         start: First sample of the stretch [s].
         end: Last sample of the stretch [s].
     """
@@ -40,8 +42,13 @@ class LimitViolation:
     start: float
     end: float
 
+    @property
+    def unit(self) -> str:
+        """The unit of ``value`` and ``limit``: "rad", "rad/s" or "N m"."""
+        return UNITS[self.kind]
+
     def __str__(self) -> str:
-        unit = "rad" if self.kind == "position" else "rad/s"
+        unit = self.unit
         return (
             f"{self.joint} {self.kind} {self.value:.4f} {unit} beyond its limit {self.limit:.4f} {unit} at "
             f"t = {self.time:.3f} s (from {self.start:.3f} s to {self.end:.3f} s)"
@@ -124,3 +131,21 @@ def find_limit_violations(
     found = _collect(names, t, positions, np.maximum(below, above), position_limit, "position")
     found += _collect(names, t, fastest, np.abs(fastest) - speed, velocity_limit, "velocity")
     return tuple(sorted(found, key=lambda v: (v.time, v.joint, v.kind)))
+
+
+def find_torque_violations(robot: Robot, t: FloatArray, torques: FloatArray) -> tuple[LimitViolation, ...]:
+    """Return every stretch where a joint needs more torque than its effort limit, sorted by time.
+
+    Args:
+        robot: The robot, whose ``effort_limit`` [N m] applies (0: no limit given).
+        t: (N,) sample times [s].
+        torques: (N, n_joints) joint torques the motion needs [N m], ``robot.joint_names`` order.
+    """
+    effort = np.asarray(robot.effort_limit, dtype=float)
+    excess = np.where(effort > 0.0, np.abs(torques) - effort, -np.inf)
+
+    def torque_limit(k: int, j: int) -> float:
+        return float(np.sign(torques[k, j]) * effort[j])
+
+    found = _collect(tuple(robot.joint_names), t, torques, excess, torque_limit, "torque")
+    return tuple(sorted(found, key=lambda v: (v.time, v.joint)))
