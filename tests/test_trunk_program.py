@@ -85,24 +85,28 @@ def test_the_cutting_planes_give_the_full_program_s_optimum(problem, monkeypatch
 def test_the_worst_deviation_is_the_minimax_one_and_the_rest_is_held_and_smooth(  # type: ignore[no-untyped-def]
     problem, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """The stretch-wise and variation terms keep the minimax optimum; each stretch is held better, l varies less."""
+    """The stretch-wise and variation terms keep the minimax optimum; each stretch is held better, l varies less.
+
+    Which of the equally good minimax profiles the solver returns is arbitrary (it depends on where the simplex
+    starts), so the variation is held against the optimum without its own term, which keeps the stretch-wise one.
+    """
     _, _, p, _ = problem
     seg = tp._segments(p)
 
-    def figures(sol: tp.TrunkSolution) -> tuple[float, float, float]:
+    def figures(sol: tp.TrunkSolution | None) -> tuple[float, float, float]:
+        assert sol is not None
         share = np.abs(sol.theta) / (tp.TARGET_SHARE * p.bound)
         stretches = np.array([share[seg == j].max() for j in range(int(seg.max()) + 1)])
         return sol.cost, float(np.abs(np.diff(sol.l_y)).sum()), float(stretches.mean())
 
-    ours = tp.solve_trunk(p)
-    monkeypatch.setattr(tp, "LOCAL_WEIGHT", 0.0)
+    cost, variation, held = figures(tp.solve_trunk(p))
     monkeypatch.setattr(tp, "SMOOTH_WEIGHT", 0.0)
-    minimax = tp.solve_trunk(p)
-    assert ours is not None and minimax is not None
-    (cost, variation, held), (cost_0, variation_0, held_0) = figures(ours), figures(minimax)
+    _, variation_1, _ = figures(tp.solve_trunk(p))
+    monkeypatch.setattr(tp, "LOCAL_WEIGHT", 0.0)
+    cost_0, _, held_0 = figures(tp.solve_trunk(p))
     assert cost == pytest.approx(cost_0, rel=1e-3)  # the worst deviation as good as the minimax program's
-    assert variation <= 0.5 * variation_0  # the ZMP travels less (measured: about a third)
-    assert held <= held_0  # and the stretches away from the worst one are held at least as well
+    assert held <= held_0  # the stretches away from the worst one are held at least as well (measured 0.5-0.7×)
+    assert variation <= 0.95 * variation_1  # and the ZMP travels less for it (measured 0.83-0.87×)
 
 
 def test_the_corrected_prediction_is_what_the_joint_references_do(problem, biped: robot.Robot) -> None:  # type: ignore[no-untyped-def]

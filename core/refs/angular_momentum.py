@@ -39,7 +39,7 @@ from core.refs.integration import integrate
 from core.refs.joint_refs import initial_configuration
 from core.refs.rounded_profile import corner_radii, rounded_profile
 from core.refs.sagittal import SagittalModel, sagittal_model
-from core.refs.trunk_program import SPEED_SHARE, TARGET_SHARE, TrunkProblem, TrunkSolution, solve_trunk
+from core.refs.trunk_program import SPEED_SHARE, TARGET_SHARE, TrunkProblem, TrunkSolution, TrunkSolver
 
 if TYPE_CHECKING:
     from core.plan.planner import HopPlan
@@ -357,14 +357,19 @@ def _corrected(
     sol: TrunkSolution,
     rounds: int = CORRECTIONS,
     taper_s: float = 0.0,
+    solver: TrunkSolver | None = None,
 ) -> TrunkSolution:
-    """Solve again with what the integrated motion showed the model missed, until that stops changing."""
+    """Solve again with what the integrated motion showed the model missed, until that stops changing.
+
+    ``solver``: the one that found ``sol`` (it starts from that optimum), else a new one for ``problem``.
+    """
+    solver = TrunkSolver(problem) if solver is None else solver
     e_prev, dv_prev = np.zeros_like(problem.L_up), np.zeros_like(problem.v_up)
     for _ in range(rounds):
         e, dv = _model_errors(sm, plan, problem, inputs, sol)
         if np.max(np.abs(e - e_prev)) < CONVERGED_PITCH and np.max(np.abs(dv - dv_prev)) < CONVERGED_SPEED:
             break  # the last solution was solved with these errors already
-        better = solve_trunk(problem, e, dv, taper_s)
+        better = solver.solve(e, dv, taper_s)
         if better is None or np.max(np.abs(better.theta + e)) > TRUNK_LIMIT:
             break  # the model's errors grow with the pitch: keep the solution they came from
         sol, e_prev, dv_prev = better, e, dv
@@ -407,15 +412,17 @@ def design_angular_momentum(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN
     """Design the L_y profile that keeps the trunk upright along ``plan`` on ``robot`` (module docstring)."""
     sm = sagittal_model(robot)
     problem, inputs = _problem(plan, robot, sm, rate_hz)
+    solver = TrunkSolver(problem)
     taper_s = LIFT_OFF_TAPER_S
-    sol = solve_trunk(problem, taper_s=taper_s)
+    sol = solver.solve(taper_s=taper_s)
     if sol is None or sol.cost > 1.0 or sol.speed_excess > 0.0:
-        taper_s, sol = 0.0, solve_trunk(problem)
+        taper_s, sol = 0.0, solver.solve()
     beyond = ""
     if sol is not None and np.max(np.abs(sol.theta)) > TRUNK_LIMIT:
         beyond = _beyond_the_trunk(plan, problem, inputs.t, sol)
     if sol is not None:  # a preview below the design rate: one round of the correction
-        sol = _corrected(sm, plan, problem, inputs, sol, CORRECTIONS if rate_hz >= DESIGN_RATE_HZ else 1, taper_s)
+        rounds = CORRECTIONS if rate_hz >= DESIGN_RATE_HZ else 1
+        sol = _corrected(sm, plan, problem, inputs, sol, rounds, taper_s, solver)
     if sol is None:  # no profile the ZMP allows: the paper's L_y = 0, and the pitch cost says so
         sol = TrunkSolution(np.zeros_like(problem.L_up), np.zeros_like(problem.L_up), np.inf, np.inf)
     knots = _designed_knots(plan, inputs.t, sol, problem.rest, sm.mass)

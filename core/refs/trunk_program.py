@@ -26,17 +26,18 @@ the one with the least variation of l (the ZMP's least travel) is taken: left to
 arbitrary, and the elastic robot's simulation of the default design departed from the plan by 3 to 30 mm
 depending on it.
 
-HiGHS (``scipy.optimize.linprog``) solves it in a few milliseconds.
+HiGHS (``highspy``, the solver behind ``scipy.optimize.linprog``) solves it: some 60 ms for 10 hops at 100 Hz
+from nothing, a few milliseconds from the last optimum when only the corrections changed (:class:`TrunkSolver`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import highspy
 import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
-from scipy.optimize import linprog
 
 __all__ = [
     "SPEED_SHARE",
@@ -44,6 +45,7 @@ __all__ = [
     "TARGET_SHARE",
     "TrunkProblem",
     "TrunkSolution",
+    "TrunkSolver",
     "lift_off_taper",
     "solve_trunk",
 ]
@@ -312,10 +314,8 @@ def _speeds(p: TrunkProblem, dv: FloatArray, l_y: FloatArray) -> FloatArray:
     return p.v_up + dv + p.col * (l_y - p.L_up)[:, None]
 
 
-def _solve(
-    p: TrunkProblem, e: FloatArray, dv: FloatArray, watched: NDArray[np.bool_], taper_s: float
-) -> FloatArray | None:
-    """One HiGHS solve; the optimal x = (l, θ, s, σ, s_j), or None."""
+def _program(p: TrunkProblem, e: FloatArray, dv: FloatArray, watched: NDArray[np.bool_], taper_s: float) -> _Program:
+    """The program's data over x = (l, θ, s, σ, s_j, u): cost, both kinds of rows, and the bounds of x."""
     n = p.L_up.size
     seg = _segments(p)
     width = 2 * n + 2 + (int(seg[-1]) + 1 if n else 0)
@@ -328,60 +328,138 @@ def _solve(
     c[2 * n], c[2 * n + 1] = 1.0, SPEED_WEIGHT
     c[2 * n + 2 : 2 * n + 2 + local] = LOCAL_WEIGHT / max(local, 1)
     c[2 * n + 2 + local :] = SMOOTH_WEIGHT
-    bounds = np.full((width, 2), np.inf)
-    bounds[:, 0] = -np.inf
-    bounds[2 * n :, 0] = 0.0
-    for periodic in (True, False):
-        A_eq, b_eq = _equalities(p, n, periodic, e, width)
-        res = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs")
-        if res.status == 0:
-            return np.asarray(res.x, dtype=np.float64)
-    return None
+    lower = np.full(width, -np.inf)
+    lower[2 * n :] = 0.0
+    equalities = {periodic: _equalities(p, n, periodic, e, width) for periodic in (True, False)}
+    return _Program(c, lower, sp.csr_matrix(A_ub), b_ub, equalities)
+
+
+@dataclass(frozen=True)
+class _Program:
+    """One program: min c·x, A_ub·x ≤ b_ub, A_eq·x = b_eq (periodic or not), x ≥ lower."""
+
+    c: FloatArray
+    lower: FloatArray
+    A_ub: sp.csr_matrix
+    b_ub: FloatArray
+    equalities: dict[bool, tuple[sp.csr_matrix, FloatArray]]
+
+
+class _Warm:
+    """HiGHS models kept between solves, one periodic and one not.
+
+    Where only the right-hand sides change (the correction rounds, the taper), the dual simplex starts from the
+    last optimal basis: about 3 ms against 60 ms for a 10-hop program.
+    """
+
+    def __init__(self) -> None:
+        self._models: dict[bool, tuple[sp.csr_matrix, FloatArray, highspy.Highs]] = {}
+
+    def solve(self, prog: _Program) -> FloatArray | None:
+        """The optimal x, periodic where that has a solution, else without periodicity; None when neither has."""
+        for periodic in (True, False):
+            A_eq, b_eq = prog.equalities[periodic]
+            A = sp.vstack((prog.A_ub, A_eq), format="csc")
+            lo = np.concatenate((np.full(prog.b_ub.size, -np.inf), b_eq))
+            hi = np.concatenate((prog.b_ub, b_eq))
+            h = self._model(periodic, A, prog, lo, hi)
+            h.run()
+            if h.getModelStatus() == highspy.HighsModelStatus.kOptimal:
+                return np.asarray(h.getSolution().col_value, dtype=np.float64)
+        return None
+
+    def _model(self, periodic: bool, A: sp.csc_matrix, prog: _Program, lo: FloatArray, hi: FloatArray) -> highspy.Highs:
+        """The kept model with new row bounds where its matrix and cost are these, else a new model."""
+        kept = self._models.get(periodic)
+        if (
+            kept is not None
+            and kept[0].shape == A.shape
+            and np.array_equal(kept[1], prog.c)
+            and (kept[0] != A).nnz == 0
+        ):
+            h = kept[2]
+            rows = np.arange(A.shape[0], dtype=np.int32)
+            h.changeRowsBounds(A.shape[0], rows, lo, hi)  # type: ignore[attr-defined]  # bound in C++, not in the stub
+            return h
+        lp = highspy.HighsLp()
+        lp.num_col_, lp.num_row_ = A.shape[1], A.shape[0]
+        lp.col_cost_ = prog.c
+        lp.col_lower_ = prog.lower
+        lp.col_upper_ = np.full(A.shape[1], np.inf)
+        lp.row_lower_, lp.row_upper_ = lo, hi
+        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+        lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
+        h = highspy.Highs()
+        h.setOptionValue("output_flag", False)
+        h.passModel(lp)
+        self._models[periodic] = (A, prog.c, h)
+        return h
+
+
+class TrunkSolver:
+    """The program of one problem, solved again as its corrections change (:func:`solve_trunk` solves it once).
+
+    The corrections e and dv and the taper change only the right-hand sides of its rows (the joint-speed rows of a
+    sample, once they entered, stay); HiGHS then starts from the last optimal basis instead of from nothing.
+    """
+
+    def __init__(self, p: TrunkProblem) -> None:
+        self._p = p
+        self._w = _window(p)
+        self._q = _sliced(p, self._w)
+        self._warm = _Warm()
+        self._watched = np.zeros(self._q.L_up.size, dtype=bool)  # once watched, always: the rows stay the same
+
+    def solve(
+        self, e: FloatArray | None = None, dv: FloatArray | None = None, taper_s: float = 0.0
+    ) -> TrunkSolution | None:
+        """Solve the program (module docstring); None when it has no solution (not even without periodicity).
+
+        Only the moving samples enter it (rest keeps l = 0 and the pitch), and the joint-speed rows only where a
+        speed comes within :data:`WATCH_SHARE` of its cap: rows for more samples are added, and the program
+        solved again, until the optimum keeps every speed (cutting planes; the optimum is the full program's).
+
+        Args:
+            e: Correction of the model's pitch per sample [rad] (what the integrated motion showed), default 0.
+            dv: Correction of the model's joint speeds (N, J) [rad/s], default 0.
+            taper_s: Time over which the ZMP's room shrinks to nothing before each lift-off [s] (module
+                docstring); 0: the full room up to the lift-off.
+        """
+        p, w, q = self._p, self._w, self._q
+        N = p.L_up.size
+        e = np.zeros(N) if e is None else e
+        dv = np.zeros_like(p.v_up) if dv is None else dv
+        e_w, dv_w = e[w], dv[w]
+        n = q.L_up.size
+        cap = SPEED_SHARE * p.limit
+        watched = self._watched
+        watched |= np.any(np.abs(q.v_up + dv_w) >= WATCH_SHARE * cap, axis=1)
+        x = self._warm.solve(_program(q, e_w, dv_w, watched, taper_s))
+        for _ in range(WATCH_ROUNDS):
+            if x is None:
+                return None
+            over = np.any(np.abs(_speeds(q, dv_w, x[:n])) > cap * (1.0 + x[2 * n + 1]) + 1e-9, axis=1) & ~q.rest
+            if not np.any(over & ~watched):
+                break
+            grown = over.copy()  # the violators and their neighbours
+            grown[1:] |= over[:-1]
+            grown[:-1] |= over[1:]
+            watched |= grown
+            x = self._warm.solve(_program(q, e_w, dv_w, watched, taper_s))
+        if x is None:
+            return None
+        moving = ~q.rest
+        excess = float(np.max(np.abs(_speeds(q, dv_w, x[:n]))[moving] / cap - 1.0, initial=0.0))
+        l_y, theta = np.zeros(N), np.empty(N)
+        l_y[w] = x[:n]
+        theta[w] = x[n : 2 * n]
+        theta[: w.start] = theta[w.start]
+        theta[w.stop :] = theta[w.stop - 1]
+        return TrunkSolution(l_y, theta, float(x[2 * n]), max(float(x[2 * n + 1]), excess))
 
 
 def solve_trunk(
     p: TrunkProblem, e: FloatArray | None = None, dv: FloatArray | None = None, taper_s: float = 0.0
 ) -> TrunkSolution | None:
-    """Solve the program (module docstring); None when it has no solution (not even without periodicity).
-
-    Only the moving samples enter it (rest keeps l = 0 and the pitch), and the joint-speed rows only where a
-    speed comes within :data:`WATCH_SHARE` of its cap: rows for more samples are added, and the program
-    solved again, until the optimum keeps every speed (cutting planes; the optimum is the full program's).
-
-    Args:
-        p: The data.
-        e: Correction of the model's pitch per sample [rad] (what the integrated motion showed), default 0.
-        dv: Correction of the model's joint speeds (N, J) [rad/s], default 0.
-        taper_s: Time over which the ZMP's room shrinks to nothing before each lift-off [s] (module
-            docstring); 0: the full room up to the lift-off.
-    """
-    N = p.L_up.size
-    e = np.zeros(N) if e is None else e
-    dv = np.zeros_like(p.v_up) if dv is None else dv
-    w = _window(p)
-    q, e_w, dv_w = _sliced(p, w), e[w], dv[w]
-    n = q.L_up.size
-    cap = SPEED_SHARE * p.limit
-    watched = np.any(np.abs(q.v_up + dv_w) >= WATCH_SHARE * cap, axis=1)
-    x = _solve(q, e_w, dv_w, watched, taper_s)
-    for _ in range(WATCH_ROUNDS):
-        if x is None:
-            return None
-        over = np.any(np.abs(_speeds(q, dv_w, x[:n])) > cap * (1.0 + x[2 * n + 1]) + 1e-9, axis=1) & ~q.rest
-        if not np.any(over & ~watched):
-            break
-        grown = over.copy()  # the violators and their neighbours
-        grown[1:] |= over[:-1]
-        grown[:-1] |= over[1:]
-        watched |= grown
-        x = _solve(q, e_w, dv_w, watched, taper_s)
-    if x is None:
-        return None
-    moving = ~q.rest
-    excess = float(np.max(np.abs(_speeds(q, dv_w, x[:n]))[moving] / cap - 1.0, initial=0.0))
-    l_y, theta = np.zeros(N), np.empty(N)
-    l_y[w] = x[:n]
-    theta[w] = x[n : 2 * n]
-    theta[: w.start] = theta[w.start]
-    theta[w.stop :] = theta[w.stop - 1]
-    return TrunkSolution(l_y, theta, float(x[2 * n]), max(float(x[2 * n + 1]), excess))
+    """Solve the program of ``p`` once (:meth:`TrunkSolver.solve`); None when it has no solution."""
+    return TrunkSolver(p).solve(e, dv, taper_s)
