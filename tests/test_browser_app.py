@@ -138,17 +138,26 @@ def test_each_committed_z_d_shows_in_the_derived_values(app: App, page: Any) -> 
 
 
 def test_play_and_scrub(app: App, page: Any) -> None:
+    """Play moves the time on, Pause holds it, and the page shows the frame of the paused time.
+
+    The time is read while it plays (the default motion lasts 2.7 s and loops: under load a click can land more
+    than that after the last), and the text expected is the drawn frame's, whose time is the nearest sample's.
+    """
     assert app.wait_idle()  # no design of an earlier test still arriving
-    _set_number(page, "Time [s]", "0.2")  # early: the default motion lasts 2.7 s and the playback loops
+    _set_number(page, "Time [s]", "0.2")
     _wait_text(page, "at t = 0.20 s")
     assert app.playback.t == pytest.approx(0.2)
     page.get_by_role("button", name="Play").click()
     page.get_by_role("button", name="Pause").wait_for(timeout=5_000)
-    time.sleep(0.6)
+    assert wait_until(lambda: app.playback.t > 0.5, timeout=10.0)  # it plays (polled well within a loop)
     page.get_by_role("button", name="Pause").click()
     page.get_by_role("button", name="Play").wait_for(timeout=5_000)
-    assert app.playback.t > 0.5
-    _wait_text(page, f"at t = {app.playback.t:.2f} s")
+    paused = app.playback.t
+    time.sleep(0.5)
+    assert app.playback.t == paused  # Pause holds the time
+    view = app.view
+    assert view is not None
+    _wait_text(page, f"at t = {view.samples.t[view.index_at(paused)]:.2f} s")
 
 
 def test_several_tabs_share_the_design_and_leave_no_thread(app: App, page: Any, browser_context: Any) -> None:
