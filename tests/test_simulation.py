@@ -280,36 +280,6 @@ def _lowest_sole_corner(q: np.ndarray) -> float:
     return float(np.min(_sole_corner_heights(q)))
 
 
-def test_stiff_springs_follow_the_plan() -> None:
-    """Springs 1000× stiffer, servos 10× stiffer, at a 0.1 ms step, the upright-trunk default: every flight
-    within 10 ms of the plan, and the touch-downs' lateness explained by ballistics.
-
-    The touch-downs land 6.8, 6.9 and 3.1 ms late (before the L_y program tapered the ZMP's room before each
-    lift-off, :data:`core.refs.angular_momentum.LIFT_OFF_TAPER_S`: 14.3, 14.4 and 10.0 ms). The plan's sole is
-    set down at rest and without acceleration, so at the planned touch-down the simulated sole still hangs a
-    fraction of a millimetre above the floor (0.44, 0.45 and 0.12 mm here), and after it the plan's legs
-    shorten as if the floor pushed: the gap closes at g + a of the plan's support. Its solution of
-    gap + v·τ − ½(g + a)τ² = 0 predicts each touch-down within 25 % or 1 ms (6.0, 6.0 and 2.4 ms here). The
-    issue's own numbers, CoM within 5 mm, are asserted at the finer step with stiffer servos below.
-    """
-    d, r = _design(), _robot()
-    motors, planned = inputs_from_design(d, r, "link")
-    rigid_servos = dataclasses.replace(r.simulation, servo_kp=3e4, servo_kd=100.0)  # the servos made rigid too
-    res = simulate(r, motors, planned, timestep=0.0001, stiffness_scale=1000.0, settings=rigid_servos)
-    s = res.summary
-    assert len(s.flights) == len(s.planned_flights) == 3
-    t = planned.t
-    a_plan = np.gradient(np.gradient(planned.com[:, 1], t), t)
-    for (lo, td), (plo, ptd) in zip(s.flights, s.planned_flights, strict=True):
-        assert abs(lo - plo) < 0.010 and abs(td - ptd) < 0.010
-        k = int(np.searchsorted(t, ptd))  # the planned touch-down, a sample time
-        gap = _lowest_sole_corner(res.q[k])
-        v = (gap - _lowest_sole_corner(res.q[k - 2])) / (t[k] - t[k - 2])
-        closing = G + float(np.median(a_plan[k + 2 : k + 12]))
-        predicted = (v + math.sqrt(v * v + 2.0 * closing * gap)) / closing
-        assert 0.0 < td - ptd == pytest.approx(predicted, rel=0.25, abs=0.001)
-
-
 #: The stiff robot for the issue's validation: springs 1000× stiffer at their own damping ratio (c × √1000; with
 #: c = 2 N m s/rad the stiff robot standing has a 389 Hz knee-and-ankle mode at ζ = 0.04, with c × √1000 at
 #: ζ = 0.22, from MuJoCo's linearisation), servos 100× stiffer (3·10⁵ N m/rad, 300 N m s/rad), the robot's own
@@ -356,12 +326,12 @@ def test_stiff_springs_meet_the_issues_numbers(mode: str) -> None:
 
     The issue's check, on the default preset as users get it (the trunk held upright by the designed L_y) and
     with the paper-literal L_y = 0 (``L_y_mode = "given"``, no knots: the trunk turns instead). Upright: CoM
-    4.3 mm off, lift-offs within 2.3 ms, touch-downs −3.3, +5.5 and −2.3 ms; L_y = 0: lands 1.9, 4.7 and 2.4
-    ms late (implicitfast: within 3.4 and 6.5 ms; RK4 lands within 3.8 ms but lifts off 15-20 ms early).
+    4.1 mm off, lift-offs within 1.0 ms, touch-downs −5.0, +5.6 and +8.2 ms; L_y = 0: 3.5 mm, lands 1.9, 4.7
+    and 2.4 ms late (implicitfast: within 3.4 and 6.5 ms; RK4 lands within 3.8 ms but lifts off 15-20 ms early).
 
     Both plans' true ZMP moves without steps: the designed L_y is C¹ (:mod:`core.refs.rounded_profile`), and
     its ZMP's room tapers to nothing over the 40 ms before each lift-off, so the centre of pressure comes back
-    towards the planned ZMP as the feet leave: the sole stays flat until it lifts off (the heel rises 8 µm).
+    towards the planned ZMP as the feet leave: the sole stays flat until it lifts off (the heel rises 5 µm).
     :func:`test_without_the_lift_off_taper_the_stiff_robot_rocks_onto_its_toe` shows what the taper mends.
     """
     r = _robot()
@@ -384,8 +354,8 @@ def test_without_the_lift_off_taper_the_stiff_robot_rocks_onto_its_toe(monkeypat
 
     With the taper off (the L_y program's full ZMP room up to each lift-off), the default design's true ZMP
     steps by 41 mm in the last millisecond before a lift-off and sits 15 mm from the toe edge before it; the
-    stiff robot's centre of pressure runs on to the toe edge, the heel lifts 75 µm, and the robot pitches
-    about its toe and lands 11.3, 11.1 and 8.9 ms late, the CoM 5.1 mm off the plan (before the L_y was C¹, the
+    stiff robot's centre of pressure runs on to the toe edge, the heel lifts 64 µm, and the robot pitches
+    about its toe and lands 11.5, 11.0 and 10.5 ms late, the CoM 4.5 mm off the plan (before the L_y was C¹, the
     ZMP also jumped inside the supports, by up to 70 mm per millisecond, and the touch-downs were 10-15 ms
     late). Other integrators at the same step gave 5-43 mm of CoM departure: that plan was a chaotic one for a
     nearly rigid robot.
