@@ -128,3 +128,26 @@ def test_a_design_s_zmp_shift_stays_inside_the_sole_with_the_stated_margin(biped
     assert d.dynamics.zmp_inside
     # The margin the program keeps, less what 200 Hz samples hide.
     assert d.dynamics.zmp_margin_min >= d.params.zmp_margin - 1e-3
+
+
+def test_a_warm_solve_reaches_the_optimum_of_a_cold_one(problem) -> None:  # type: ignore[no-untyped-def]
+    """The solver kept between corrections (HiGHS starting from the last basis) finds the same optimal value as a
+    new one, for corrections of the pitch and the joint speeds and with and without the taper; where only the
+    right-hand sides change (the pitch's correction, the taper), its model is not rebuilt.
+    """
+    _, _, p, _ = problem
+    rng = np.random.default_rng(7)
+    e = np.radians(0.5) * np.sin(np.linspace(0.0, 9.0, p.L_up.size))
+    dv = 0.3 * rng.standard_normal(p.v_up.shape)
+    kept = tp.TrunkSolver(p)
+    assert kept.solve(taper_s=am.LIFT_OFF_TAPER_S) is not None
+    model = kept._warm._models[True][2]
+    for args in ((e, None, 0.0), (None, None, am.LIFT_OFF_TAPER_S), (e, dv, am.LIFT_OFF_TAPER_S), (None, dv, 0.0)):
+        warm, cold = kept.solve(*args), tp.TrunkSolver(p).solve(*args)
+        assert warm is not None and cold is not None
+        assert warm.cost + tp.SPEED_WEIGHT * warm.speed_excess == pytest.approx(
+            cold.cost + tp.SPEED_WEIGHT * cold.speed_excess, abs=1e-6
+        )
+        np.testing.assert_allclose(warm.l_y[p.flight], cold.l_y[p.flight], atol=0.02)  # the flights' constants
+        if args[1] is None:  # the same rows: the same model, re-solved from its last basis
+            assert kept._warm._models[True][2] is model
