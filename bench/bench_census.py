@@ -1,6 +1,7 @@
 """Benchmark and census: 240 ordinary designs per robot through the whole pipeline at 200 Hz (issue 10).
 
-Run: ``.venv/bin/python bench/bench_census.py [ROBOT ...]`` (default: compliant_biped, talos, robot/g1/robot.toml).
+Run: ``.venv/bin/python bench/bench_census.py [--workers N] [ROBOT ...]`` (default: compliant_biped, talos,
+robot/g1/robot.toml; N: the machine's cores, the designs shared between that many processes).
 Prints, per robot, how many designs plan, produce references (the rest refused, by reason), come out clean,
 exceed limits or carry warnings, forward designs apart, against the bound: the designs whose legs, with the
 trunk held upright along the planned support CoM, keep the ankle, knee and hip speeds within the robot's own
@@ -78,16 +79,17 @@ def _where(row: object) -> str:
     return "in flight" if any(ph.t_start < t < ph.t_end for ph in flights) else "elsewhere"
 
 
-def main(names: list[str]) -> None:
+def main(names: list[str], workers: int) -> None:
     """Run the census on each robot and print its table and time; then time the 10-hop design."""
     for name in names:
         r = robot.load(name)
         designs = grid_for(r)
         t0 = time.perf_counter()
-        result = census(r, designs)
+        result = census(r, designs, workers=workers)
         print(
             f"{r.name}: census of {len(designs)} designs at 200 Hz in {time.perf_counter() - t0:.1f} s "
-            f"(load average {os.getloadavg()[0]:.2f})"
+            f"with {workers} worker(s) (load average {os.getloadavg()[0]:.2f})",
+            flush=True,
         )
         _table(result)
     r = robot.load("compliant_biped")
@@ -105,4 +107,8 @@ def main(names: list[str]) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:] or ["compliant_biped", "talos", "robot/g1/robot.toml"])
+    args = sys.argv[1:]
+    n = os.cpu_count() or 1
+    if args[:1] == ["--workers"]:
+        n, args = int(args[1]), args[2:]
+    main(args or ["compliant_biped", "talos", "robot/g1/robot.toml"], n)

@@ -15,15 +15,20 @@ from __future__ import annotations
 
 import itertools
 import math
+import multiprocessing
 from collections import Counter
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 from core.pipeline import design_hop
 from core.plan.params import HopParams
 from core.plan.planner import plan_hop
 from core.plan.robot_presets import for_robot
 from core.refs.angular_momentum import upright_within_limits
+from robot import load
 from robot.errors import HopDesignerError
 
 if TYPE_CHECKING:
@@ -132,24 +137,78 @@ def _bound(params: HopParams, robot: Robot) -> bool | None:
         return None
 
 
-def census(robot: Robot, designs: list[HopParams], rate_hz: float = 200.0) -> Census:
-    """Run every design through the pipeline at ``rate_hz`` [Hz] and sort the outcomes."""
-    rows, reasons = [], Counter[str]()
-    for params in designs:
-        try:
-            plan_hop(params)
-        except HopDesignerError as error:
-            rows.append(CensusRow(params, "unplanned", str(error), None))
-            continue
-        bound = _bound(params, robot)
-        try:
-            design = design_hop(params, robot, rate_hz)
-        except HopDesignerError as error:
-            reasons[f"{type(error).__name__}: {' '.join(str(error).split()[:6])}"] += 1
-            rows.append(CensusRow(params, "refused", str(error), bound))
-            continue
-        reason = str(design.worst_limit) if design.worst_limit is not None else "; ".join(design.warnings[:1])
-        am = design.angular_momentum
-        physics = None if am is None else am.within_bounds
-        rows.append(CensusRow(params, design.verdict, reason, bound, physics, design.swing))
-    return Census(robot.name, tuple(rows), reasons)
+def _row(params: HopParams, robot: Robot, rate_hz: float) -> tuple[CensusRow, str | None]:
+    """One design through the pipeline: its row, and its refusal's kind (None when it was not refused)."""
+    try:
+        plan_hop(params)
+    except HopDesignerError as error:
+        return CensusRow(params, "unplanned", str(error), None), None
+    bound = _bound(params, robot)
+    try:
+        design = design_hop(params, robot, rate_hz)
+    except HopDesignerError as error:
+        kind = f"{type(error).__name__}: {' '.join(str(error).split()[:6])}"
+        return CensusRow(params, "refused", str(error), bound), kind
+    reason = str(design.worst_limit) if design.worst_limit is not None else "; ".join(design.warnings[:1])
+    am = design.angular_momentum
+    physics = None if am is None else am.within_bounds
+    return CensusRow(params, design.verdict, reason, bound, physics, design.swing), None
+
+
+def _fingerprint(robot: Robot) -> tuple[Any, ...]:
+    """What a census reads of a robot: a worker's robot, loaded from the same description, must match it."""
+    arrays = (robot.lower, robot.upper, robot.velocity_limit, robot.effort_limit, robot.q_nominal)
+    springs = tuple((c.name, float(c.stiffness), float(c.max_deflection)) for c in robot.compliant)
+    return (
+        robot.name,
+        round(float(robot.total_mass), 9),
+        tuple(robot.joint_names),
+        tuple(tuple(np.round(np.asarray(a, dtype=float), 9)) for a in arrays),
+        springs,
+        tuple(robot.sole_x),
+        tuple(robot.sole_y),
+    )
+
+
+_WORKER: dict[str, Any] = {}
+
+
+def _start_worker(description: str, fingerprint: tuple[Any, ...]) -> None:
+    robot = load(description)
+    if _fingerprint(robot) != fingerprint:
+        raise ValueError(f"the robot loaded from {description} is not the one given to the census")
+    _WORKER["robot"] = robot
+
+
+def _worker_row(job: tuple[HopParams, float]) -> tuple[CensusRow, str | None]:
+    return _row(job[0], _WORKER["robot"], job[1])
+
+
+def census(robot: Robot, designs: list[HopParams], rate_hz: float = 200.0, workers: int = 1) -> Census:
+    """Run every design through the pipeline at ``rate_hz`` [Hz] and sort the outcomes.
+
+    Args:
+        robot: The robot.
+        designs: The designs, in the order of the rows.
+        rate_hz: The rate of the references [Hz].
+        workers: Processes that share the designs (each loads the robot from its description; a robot changed
+            in memory is refused); 1: in this process. The processes start by the ``forkserver`` method, so a
+            script that asks for more than one runs its census under ``if __name__ == "__main__":``.
+
+    Raises:
+        ValueError: With ``workers`` > 1, when ``robot`` is not what its description file loads.
+    """
+    if workers > 1 and len(designs) > 1:
+        initargs = (str(robot.description_path), _fingerprint(robot))
+        if _fingerprint(load(initargs[0])) != initargs[1]:
+            raise ValueError(
+                f"census with {workers} workers: the robot differs from what {initargs[0]} loads (changed in "
+                "memory?); run it with workers=1"
+            )
+        context = multiprocessing.get_context("forkserver")
+        with ProcessPoolExecutor(workers, mp_context=context, initializer=_start_worker, initargs=initargs) as pool:
+            results = list(pool.map(_worker_row, [(p, rate_hz) for p in designs], chunksize=4))
+    else:
+        results = [_row(params, robot, rate_hz) for params in designs]
+    reasons = Counter(kind for _, kind in results if kind is not None)
+    return Census(robot.name, tuple(row for row, _ in results), reasons)

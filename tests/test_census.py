@@ -4,6 +4,7 @@ and a clean design is clean (no warning, no limit). The full 240-design census p
 
 from __future__ import annotations
 
+import dataclasses
 import re
 
 import numpy as np
@@ -78,3 +79,16 @@ def test_the_full_census(name: str) -> None:
             r.inverse_kinematics(0.0, float(z))
         except HopDesignerError:
             pytest.fail(f"{name}: the CoM height {z:.4f} m in the reachable range is not reached by the IK")
+
+
+def test_a_census_shared_between_processes_is_the_census_in_one(biped: robot.Robot) -> None:
+    """Two workers, each with the robot loaded from its description, give the rows and reasons of one process."""
+    designs = grid_for(biped, ((0.937,), (0.36, 0.40), (0.04,), (0.0, 0.04)))
+    alone, shared = census(biped, designs, rate_hz=100.0), census(biped, designs, rate_hz=100.0, workers=2)
+    assert shared.rows == alone.rows and shared.reasons == alone.reasons
+
+
+def test_a_census_in_workers_refuses_a_robot_changed_in_memory(biped: robot.Robot) -> None:
+    changed = dataclasses.replace(biped, velocity_limit=biped.velocity_limit * 2.0)
+    with pytest.raises(ValueError, match=r"^census with 2 workers: the robot differs from what .*robot\.toml loads"):
+        census(changed, grid_for(changed, _SMALL)[:2], workers=2)
