@@ -263,12 +263,18 @@ def _check_angular_momentum(trajectory: PiecewiseTrajectory, knots: tuple[tuple[
     if not knots:
         return
     times = np.array([k[0] for k in knots])
-    for seg in trajectory.segments:
-        if seg.phase not in (REST, FLIGHT):
-            continue
+    checked = [seg for seg in trajectory.segments if seg.phase in (REST, FLIGHT)]
+    grids = []
+    for seg in checked:
         inside = times[(times >= seg.t_start) & (times <= seg.t_end)]
-        tt = np.unique(np.concatenate([np.linspace(seg.t_start, seg.t_end, 50), inside]))
-        L_y, L_y_dot = angular_momentum_profile(knots, tt)
+        grids.append(np.unique(np.concatenate([np.linspace(seg.t_start, seg.t_end, 50), inside])))
+    if not grids:
+        return
+    L_all, dot_all = angular_momentum_profile(knots, np.concatenate(grids))  # one evaluation for all segments
+    ends = np.cumsum([g.size for g in grids])
+    for seg, tt, L_y, L_y_dot in zip(
+        checked, grids, np.split(L_all, ends[:-1]), np.split(dot_all, ends[:-1]), strict=True
+    ):
         if seg.phase == REST and np.any(L_y != 0.0):
             i = int(np.argmax(np.abs(L_y)))
             raise InfeasibleHop(
