@@ -59,7 +59,7 @@ def test_the_grid_scales_with_the_robot_s_leg(biped: robot.Robot) -> None:
 @pytest.mark.parametrize("name", ["compliant_biped", "talos", "robot/g1/robot.toml"])
 def test_the_full_census(name: str) -> None:
     r = robot.load(name)
-    result = census(r, grid_for(r))
+    result = census(r, grid_for(r), workers=2)  # the rows of one process (tested above), in half the time
     _check_rows(result)
     planned = result.count()
     assert planned > 0
