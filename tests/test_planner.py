@@ -554,3 +554,32 @@ def test_a_rate_with_too_many_samples_is_refused() -> None:
     plan = plan_hop(BASE)
     with pytest.raises(InvalidParameter, match=r"^rate = 1e\+09 Hz gives more than 2000000 samples over the"):
         plan.sample(1e9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    delta_1=st.floats(15.0, 100.0),
+    z_d=st.sampled_from([0.001, 0.01, 0.3, 0.36]),
+    derived_delta=st.booleans(),
+    T_f=st.floats(1.0, 10.0),
+)
+@example(delta_1=50.0, z_d=0.36, derived_delta=False, T_f=1.0)  # cosh of a 12 s flight overflowed: "math range error"
+@example(delta_1=25.0, z_d=0.01, derived_delta=False, T_f=1.0)  # exp(ω·τ) of a long start-up: "nan m" in the message
+@example(delta_1=1.0, z_d=0.36, derived_delta=True, T_f=10.0)
+def test_violent_designs_are_refused_with_finite_numbers(
+    delta_1: float, z_d: float, derived_delta: bool, T_f: float
+) -> None:
+    """High δ₁ and long flights (lift-off at tens of m/s) plan or are refused for a stated reason with finite
+    numbers: polynomial segments never evaluate a hyperbolic term, which overflows there (0·∞ is NaN)."""
+    params = (
+        HopParams(delta_1=delta_1, z_d=z_d, derive="delta_1", T_f=T_f)
+        if derived_delta
+        else HopParams(delta_1=delta_1, z_d=z_d)
+    )
+    try:
+        plan = plan_hop(params)
+    except (InfeasibleHop, InvalidParameter) as error:
+        assert "nan" not in str(error).lower() and "inf" not in str(error).replace("infeasible", "").lower()
+        return
+    s = plan.sample(100.0)
+    assert np.all(np.isfinite(s.com_z)) and np.all(np.isfinite(s.foot_z))

@@ -87,6 +87,8 @@ def state(row: np.ndarray, tau: float, omega: float) -> tuple[float, float, floa
             v = v * tau + k * c[k]
         if k >= 2:
             a = a * tau + k * (k - 1) * c[k]
+    if c[8] == 0.0 and c[9] == 0.0:  # a polynomial row (flight, ramps): no hyperbolic term to evaluate (cosh of
+        return p, v, a  # ω·τ overflows for a long flight at a high δ₁, although it is multiplied by 0)
     ch, sh = math.cosh(omega * tau), math.sinh(omega * tau)
     return p + c[8] * ch + c[9] * sh, v + omega * (c[8] * sh + c[9] * ch), a + omega**2 * (c[8] * ch + c[9] * sh)
 

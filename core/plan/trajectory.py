@@ -168,7 +168,7 @@ class PiecewiseTrajectory:
 class _Prepared:
     """A segment as one matrix M (degree + 3, 12): [τ⁰ … τ^d, cosh, sinh] @ M = [pos | vel | acc]."""
 
-    __slots__ = ("M", "degree", "omega")
+    __slots__ = ("M", "degree", "hyperbolic", "omega")
 
     def __init__(self, segment: Segment, omega: float) -> None:
         C = segment.coeffs
@@ -185,12 +185,16 @@ class _Prepared:
         M[d + 1, 4:8], M[d + 2, 4:8] = omega * b, omega * a
         M[d + 1, 8:12], M[d + 2, 8:12] = omega**2 * a, omega**2 * b
         self.M, self.omega = M, omega
+        self.hyperbolic = bool(np.any(a) or np.any(b))
 
     def evaluate(self, tau: FloatArray) -> FloatArray:
         """Return [pos | vel | acc] (n, 12) at local times ``tau`` [s]."""
         d = self.degree
         B = np.empty((tau.shape[0], d + 3))
         B[:, : d + 1] = np.vander(tau, d + 1, increasing=True)
+        if not self.hyperbolic:  # a polynomial segment: exp(ω·τ) of a long one overflows, and inf·0 is NaN
+            B[:, d + 1 :] = 0.0
+            return B @ self.M
         e = np.exp(self.omega * tau)
         ei = 1.0 / e
         B[:, d + 1] = 0.5 * (e + ei)
