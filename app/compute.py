@@ -133,4 +133,5 @@ def export_files(params: HopParams, robot: Any, rate_hz: float, shown: DesignVie
         design = shown.design
     else:
         design = compute_view(params, robot, rate_hz, final=True).design
-    return dict(render_checked_export(design.plan, design.refs, design.dynamics, robot))
+    findings = (design.verdict, design.warnings)
+    return dict(render_checked_export(design.plan, design.refs, design.dynamics, robot, findings=findings))

@@ -28,7 +28,7 @@ import math
 import os
 import shutil
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
@@ -209,7 +209,13 @@ def _meta(plan: HopPlan, refs: JointReferences, dyn: DynamicsCheck, robot: Robot
 
 
 def render_export(
-    plan: HopPlan, refs: JointReferences, dyn: DynamicsCheck, robot: Robot, version: str | None = None
+    plan: HopPlan,
+    refs: JointReferences,
+    dyn: DynamicsCheck,
+    robot: Robot,
+    version: str | None = None,
+    *,
+    findings: tuple[str, Sequence[str]] | None = None,
 ) -> dict[str, bytes]:
     """Return the three export files as bytes, keyed by file name (:data:`EXPORT_FILES`).
 
@@ -219,6 +225,9 @@ def render_export(
         dyn: Their true-dynamics check.
         robot: The robot.
         version: Tool version written into refs.json; the installed version when None.
+        findings: The design's verdict and every warning (:attr:`core.pipeline.Design.verdict`, ``.warnings``:
+            also the trunk's and the clearance's), written into refs.json as ``verdict`` and ``warnings``;
+            None: the warnings of the plan, the limits and the dynamics, and no verdict.
     """
     names = list(refs.joint_names)
     time = _numbers(refs.t)
@@ -254,6 +263,8 @@ def render_export(
         + motor,
     )
     meta = _plain(_meta(plan, refs, dyn, robot, tool_version() if version is None else version))
+    if findings is not None:
+        meta["verdict"], meta["warnings"] = findings[0], list(findings[1])
     meta["sha256"] = {
         "refs.csv": hashlib.sha256(refs_csv).hexdigest(),
         "plan.csv": hashlib.sha256(plan_csv).hexdigest(),
@@ -263,16 +274,24 @@ def render_export(
 
 
 def render_checked_export(
-    plan: HopPlan, refs: JointReferences, dyn: DynamicsCheck, robot: Robot, *, strict: bool = False
+    plan: HopPlan,
+    refs: JointReferences,
+    dyn: DynamicsCheck,
+    robot: Robot,
+    *,
+    strict: bool = False,
+    findings: tuple[str, Sequence[str]] | None = None,
 ) -> dict[str, bytes]:
     """Render the export and check the motion it holds on its own (:func:`core.export_check.verify_export`).
+
+    ``findings``: the design's verdict and warnings, as for :func:`render_export`.
 
     Raises:
         UnsafeMotion: The rendered files fail the independent check (with ``strict``: or exceed a limit).
     """
     from core.export_check import verify_export
 
-    files = render_export(plan, refs, dyn, robot)
+    files = render_export(plan, refs, dyn, robot, findings=findings)
     verify_export(refs, dyn, robot, files, strict=strict)
     return files
 

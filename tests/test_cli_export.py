@@ -19,7 +19,7 @@ def test_export_writes_the_bytes_of_render_export(tmp_path: Path, capsys: pytest
     assert main(["export", "--out", str(out), "--set", "hops=1", "--rate", "200"]) == 0
     r = robot.load("compliant_biped")
     design = design_hop(preset("default").replace(hops=1), r, rate_hz=200.0)
-    expected = render_export(design.plan, design.refs, design.dynamics, r)
+    expected = render_export(design.plan, design.refs, design.dynamics, r, findings=(design.verdict, design.warnings))
     assert {p.name: p.read_bytes() for p in out.iterdir()} == expected
     assert str(out / "refs.csv") in capsys.readouterr().out
 
@@ -75,3 +75,17 @@ def test_a_rate_below_the_minimum_is_refused(tmp_path: Path, capsys: pytest.Capt
     assert main([command, *extra, "--set", "hops=1", "--rate", "20"]) == 2
     assert "rate = 20 Hz is below the minimum 50 Hz" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_refs_json_carries_the_verdict_and_every_warning_that_check_prints(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The trunk's warnings (made by the pipeline, not by the plan, the limits or the dynamics) reach the file."""
+    out = tmp_path / "out"
+    assert main(["export", "--out", str(out), "--preset", "paper-model", "--rate", "200"]) == 0
+    meta = json.loads((out / "refs.json").read_text())
+    capsys.readouterr()
+    assert main(["check", "--preset", "paper-model", "--rate", "200"]) == 0
+    printed = [line[4:] for line in capsys.readouterr().out.splitlines() if line.startswith("  - ")]
+    assert meta["verdict"] == "feasible with warnings"
+    assert meta["warnings"] == printed and any(w.startswith("the trunk pitches") for w in printed)

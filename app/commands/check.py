@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     r, design = design_from_args(args)
     print(f"robot {r.name}: {r.total_mass:.3f} kg, soles x [{r.sole_x[0]:.3f}, {r.sole_x[1]:.3f}] m")
     print(design.report)
-    files = render_export(design.plan, design.refs, design.dynamics, r)
+    files = render_export(design.plan, design.refs, design.dynamics, r, findings=(design.verdict, design.warnings))
     motion = verify_export(design.refs, design.dynamics, r, files, strict=args.strict)
     print(
         f"independent motion check: passed (largest step {motion.step_ratio_max:.3f} of velocity limit × dt, "

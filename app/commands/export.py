@@ -27,7 +27,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Compute the design, then write its three files; 0 on success."""
     r, design = design_from_args(args)
-    files = render_checked_export(design.plan, design.refs, design.dynamics, r, strict=args.strict)
+    findings = (design.verdict, design.warnings)
+    files = render_checked_export(design.plan, design.refs, design.dynamics, r, strict=args.strict, findings=findings)
     for path in write_export(args.out, files):
         print(path)
     if design.worst_limit is not None:
