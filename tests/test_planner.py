@@ -241,7 +241,7 @@ def test_paper_preset_is_refused_with_the_exact_reason_and_the_feasible_values()
         plan_hop(preset("paper"))
     assert str(info.value) == (
         "z_d = 0.300 m is below g/ω² = 0.348 m at δ₁ = 0.845 Hz: the CoM has no bottom; "
-        "raise z_d above 0.348 m or δ₁ above 0.910 Hz"
+        "raise z_d above 0.349 m or δ₁ above 0.911 Hz"  # bounds rounded up: any value past them works
     )
 
 
@@ -583,3 +583,53 @@ def test_violent_designs_are_refused_with_finite_numbers(
         return
     s = plan.sample(100.0)
     assert np.all(np.isfinite(s.com_z)) and np.all(np.isfinite(s.foot_z))
+
+
+def _template(message: str) -> str:
+    """The message without its numbers: which refusal it is."""
+    import re
+
+    return re.sub(r"[-+]?\d+\.\d+", "#", message)
+
+
+def _advised(message: str) -> list[tuple[str, float, bool]]:
+    """The (name, bound, above) of each "raise NAME above B", "NAME above B", "T_f must exceed / stay below B"."""
+    import re
+
+    out = []
+    for name, bound in re.findall(r"(z_d|z0|δ₁) above (\d+\.\d+)", message):
+        out.append(({"δ₁": "delta_1"}.get(name, name), float(bound), True))
+    for verb, bound in re.findall(r"T_f must (exceed|stay below) (\d+\.\d+)", message):
+        out.append(("T_f", float(bound), verb == "exceed"))
+    return out
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    z0=st.floats(0.1, 0.8),
+    z_d=st.floats(0.05, 0.8),
+    delta_1=st.floats(0.3, 2.0),
+    T_f=st.floats(0.01, 2.0),
+    derive=st.sampled_from(["T_f", "z_d", "delta_1"]),
+)
+@example(z0=0.36, z_d=0.30, delta_1=0.845, T_f=0.15, derive="T_f")  # the paper: z_d above 0.349, δ₁ above 0.911
+def test_each_bound_the_vertical_design_advises_clears_its_refusal_when_just_passed(
+    z0: float, z_d: float, delta_1: float, T_f: float, derive: str
+) -> None:
+    """Set to a hair past the printed bound (1e-4 of its unit), the advised value leaves the refusal behind:
+    the bounds are rounded in the advice's direction (0.34801 m is "above 0.349 m", not "above 0.348 m")."""
+    values = {"z0": z0, "z_d": z_d, "delta_1": delta_1, "T_f": T_f}
+    try:
+        derive_vertical(z0, z_d, delta_1, T_f, 9.81, derive)
+        return
+    except InfeasibleHop as error:
+        message = str(error)
+    advice = _advised(message)
+    for name, bound, above in advice:
+        if name == derive:
+            continue
+        changed = {**values, name: bound + (1e-4 if above else -1e-4)}
+        try:
+            derive_vertical(changed["z0"], changed["z_d"], changed["delta_1"], changed["T_f"], 9.81, derive)
+        except InfeasibleHop as again:  # another refusal, or the same one with other numbers: not the advice's fault
+            assert _template(str(again)) != _template(message), (name, bound, message, str(again))

@@ -293,7 +293,7 @@ def test_a_long_unknown_message_is_cut_at_140_characters() -> None:
         (0.30, 0.20, 0.80, 0.2, "z_d", "z₀ must be above 0.388 m at δ₁ = 0.800 Hz"),
         (0.40, 0.41, 0.80, 0.2, "T_f", "the lowest point z_d must be below z₀ = 0.400 m"),
         (0.40, 0.30, 0.80, 0.01, "delta_1", "the flight time must exceed 0.117 s"),
-        (0.60, 0.30, 0.80, 2.0, "z_d", "the flight time must stay below 0.217 s"),
+        (0.60, 0.30, 0.80, 2.0, "z_d", "the flight time must stay below 0.216 s"),
     ],
 )
 def test_the_planner_s_own_refusals_are_worded(

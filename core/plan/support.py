@@ -62,6 +62,16 @@ class VerticalDesign:
         return self.zdot0**2 / (2.0 * self.g)
 
 
+def _up(x: float) -> str:
+    """``x`` to 3 decimals, rounded up: a bound to go above (any value past the printed one is past ``x``)."""
+    return f"{math.ceil(round(x * 1000.0, 6)) / 1000.0:.3f}"
+
+
+def _down(x: float) -> str:
+    """``x`` to 3 decimals, rounded down: a bound to stay below."""
+    return f"{math.floor(round(x * 1000.0, 6)) / 1000.0:.3f}"
+
+
 def _hz(omega: float) -> float:
     return omega / (2.0 * math.pi)
 
@@ -88,7 +98,7 @@ def derive_vertical(z0: float, z_d: float, delta_1: float, T_f: float, g: float,
         if z0 <= z_star:
             raise InfeasibleHop(
                 f"z0 = {z0:.3f} m is not above g/ω² = {z_star:.3f} m at δ₁ = {delta_1:.3f} Hz: "
-                f"no z_d gives a bottom; raise z0 above {z_star:.3f} m or δ₁ above {_hz(math.sqrt(g / z0)):.3f} Hz"
+                f"no z_d gives a bottom; raise z0 above {_up(z_star)} m or δ₁ above {_up(_hz(math.sqrt(g / z0)))} Hz"
             )
         radicand = (z0 - z_star) ** 2 - (speed / omega) ** 2
         if radicand <= 0.0:
@@ -96,7 +106,7 @@ def derive_vertical(z0: float, z_d: float, delta_1: float, T_f: float, g: float,
             raise InfeasibleHop(
                 f"T_f = {T_f:.3f} s needs a lift-off speed {speed:.3f} m/s that z0 = {z0:.3f} m "
                 f"cannot give at δ₁ = {delta_1:.3f} Hz: derived z_d has no real solution; "
-                f"T_f must stay below {t_max:.3f} s"
+                f"T_f must stay below {_down(t_max)} s"
             )
         z_d = z_star + math.sqrt(radicand)
     elif derive == "delta_1":
@@ -116,14 +126,14 @@ def derive_vertical(z0: float, z_d: float, delta_1: float, T_f: float, g: float,
         raise InfeasibleHop(
             f"T_f = {T_f:.3f} s is too short for z0 = {z0:.3f} m and z_d = {z_d:.3f} m: the derived "
             f"δ₁ = {delta_1:.3f} Hz puts g/ω² = {z_star:.3f} m above z_d (the CoM has no bottom); "
-            f"T_f must exceed {t_min:.3f} s"
+            f"T_f must exceed {_up(t_min)} s"
         )
     if not z_d < z0:
         raise InfeasibleHop(f"z_d = {z_d:.3f} m is not below z0 = {z0:.3f} m: the CoM has no downward stroke")
     if z_d <= z_star:
         raise InfeasibleHop(
             f"z_d = {z_d:.3f} m is below g/ω² = {z_star:.3f} m at δ₁ = {delta_1:.3f} Hz: the CoM has no bottom; "
-            f"raise z_d above {z_star:.3f} m or δ₁ above {_hz(math.sqrt(g / z_d)):.3f} Hz"
+            f"raise z_d above {_up(z_star)} m or δ₁ above {_up(_hz(math.sqrt(g / z_d)))} Hz"
         )
     zdot0 = -math.sqrt((z0 - z_d) * (omega**2 * z0 - 2.0 * g + omega**2 * z_d))
     # Eq. (8), T_s = (2/ω)·atanh(ż₀ω/(g − ω²z₀)), written as (2/ω)·acosh((z₀ − z*)/(z_d − z*)): the same
