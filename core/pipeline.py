@@ -30,7 +30,7 @@ from core.verdict import (
     trunk_pitch,
     worst_limit,
 )
-from robot.errors import HopDesignerError, InfeasibleHop, JointLimitExceeded, SingularPosture
+from robot.errors import HopDesignerError, InfeasibleHop, InvalidParameter, JointLimitExceeded, SingularPosture
 
 if TYPE_CHECKING:
     from robot import Robot
@@ -232,6 +232,16 @@ def _trunk_warnings(trunk: TrunkPitch) -> tuple[str, ...]:
     return tuple(out)
 
 
+def _same_gravity(params: HopParams, robot: Robot) -> None:
+    """Refuse a plan for another g than the robot's dynamics use (its Pinocchio model, the simulator's)."""
+    g = float(np.linalg.norm(robot.model.gravity.linear))
+    if abs(params.g - g) > 1e-9 * g:
+        raise InvalidParameter(
+            f"g = {params.g:.4g} m/s²: the robot's dynamics use {g:.4g} m/s² (its Pinocchio model); a plan for "
+            f"another g is not the motion they check (its flights would need an outside force); set g = {g:.4g}"
+        )
+
+
 def design_hop(
     params: HopParams, robot: Robot, rate_hz: float = 1000.0, method: Method = "feedback", strict: bool = False
 ) -> Design:
@@ -261,6 +271,7 @@ def design_hop(
         JointLimitExceeded: With ``strict``, the first violation and how many there are.
     """
     params = for_robot(params, robot)
+    _same_gravity(params, robot)
     chosen = params.swing_height is None and params.swing_pickup is None
     plan = _within_reach_in_flight(params, plan_hop(params), robot)
     design = _design(params, plan, robot, rate_hz, method, 0 if chosen else -1)

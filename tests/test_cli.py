@@ -49,3 +49,27 @@ def test_help_lists_every_command_and_names_serve_the_default(
     for name in ("serve", "check", "export", "resonance", "identify", "simulate-chirp"):
         assert re.search(rf"^    {name}\s+\S", out, re.MULTILINE), name
     assert "Serve the web hop designer (the default when no command is given)." in out
+
+
+@pytest.mark.parametrize(
+    ("assignment", "message"),
+    [
+        ("mass=1000", "mass = 1000 kg: the mass is the robot's, 18.042 kg from its URDF; it cannot be set here"),
+        (
+            "sole_x=[-0.1,0.1]",
+            "sole_x = (-0.1, 0.1) m: the sole is the robot's, (-0.085, 0.085) m from its robot.toml; it cannot be set here",
+        ),
+        (
+            "g=9.0",
+            "g = 9 m/s²: the robot's dynamics use 9.81 m/s² (its Pinocchio model); a plan for another g is not the "
+            "motion they check (its flights would need an outside force); set g = 9.81",
+        ),
+    ],
+)
+def test_the_robot_s_own_numbers_are_refused_not_silently_replaced(
+    assignment: str, message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The mass and the sole were replaced by the robot's without a word; a g of the plan's own was planned, and
+    the dynamics (at 9.81) then found a flight that needs 14.6 N from outside, and called it feasible."""
+    assert cli.main(["check", "--set", assignment]) == 2
+    assert capsys.readouterr().err == f"hop-designer check: {message}\n"

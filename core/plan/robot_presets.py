@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING, Any
 
 from core.plan.params import HopParams
 from core.plan.presets import PRESETS, preset
+from robot.errors import InvalidParameter
 
 if TYPE_CHECKING:
     from robot import Robot
@@ -101,5 +102,22 @@ def design_params(
     if values:
         params = HopParams.from_dict(values, base=params)
     if assignments:
-        params = HopParams.from_dict(dict(HopParams.parse_assignment(a) for a in assignments), base=params)
+        assigned = dict(HopParams.parse_assignment(a) for a in assignments)
+        params = HopParams.from_dict(assigned, base=params)
+        _refuse_the_robots_own(assigned, params, robot)
     return for_robot(params, robot)
+
+
+def _refuse_the_robots_own(assigned: Mapping[str, Any], params: HopParams, robot: Robot) -> None:
+    """Refuse an assignment of the mass or the sole, which are the robot's (they would be replaced silently)."""
+    if "mass" in assigned:
+        raise InvalidParameter(
+            f"mass = {params.mass:.4g} kg: the mass is the robot's, {robot.total_mass:.3f} kg from its URDF; "
+            "it cannot be set here"
+        )
+    if "sole_x" in assigned:
+        back, front = params.sole_x
+        raise InvalidParameter(
+            f"sole_x = ({back:.4g}, {front:.4g}) m: the sole is the robot's, ({robot.sole_x[0]:.3f}, "
+            f"{robot.sole_x[1]:.3f}) m from its robot.toml; it cannot be set here"
+        )
