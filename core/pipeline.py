@@ -30,7 +30,14 @@ from core.verdict import (
     trunk_pitch,
     worst_limit,
 )
-from robot.errors import HopDesignerError, InfeasibleHop, InvalidParameter, JointLimitExceeded, SingularPosture
+from robot.errors import (
+    HopDesignerError,
+    InfeasibleHop,
+    InvalidParameter,
+    JointLimitExceeded,
+    SingularPosture,
+    UnreachableTarget,
+)
 
 if TYPE_CHECKING:
     from robot import Robot
@@ -232,6 +239,28 @@ def _trunk_warnings(trunk: TrunkPitch) -> tuple[str, ...]:
     return tuple(out)
 
 
+_RANGE: dict[Any, tuple[float, float]] = {}
+
+
+def _heights_within_reach(params: HopParams, robot: Robot) -> None:
+    """Refuse a z₀ or z_d outside the CoM heights the legs reach over the sole (x = 0, trunk upright).
+
+    Checked before the plan, whose own conditions (the start-up's, the derived clearance's) would otherwise
+    speak first about a height that no posture reaches. The range is cached per robot model.
+    """
+    if robot.model not in _RANGE:
+        _RANGE[robot.model] = robot.reachable_com_z(0.0, 0.0)
+    z_min, z_max = _RANGE[robot.model]
+    for name, z in (("z0", params.z0), ("z_d", params.z_d)):
+        if name == params.derive:
+            continue
+        if not z_min - 1e-9 <= z <= z_max + 1e-9:
+            raise UnreachableTarget(
+                f"{name} = {z:.4f} m is out of reach of {robot.name}: its CoM reaches [{z_min:.4f}, {z_max:.4f}] m "
+                "over the sole with the trunk upright"
+            )
+
+
 def _same_gravity(params: HopParams, robot: Robot) -> None:
     """Refuse a plan for another g than the robot's dynamics use (its Pinocchio model, the simulator's)."""
     g = float(np.linalg.norm(robot.model.gravity.linear))
@@ -272,6 +301,7 @@ def design_hop(
     """
     params = for_robot(params, robot)
     _same_gravity(params, robot)
+    _heights_within_reach(params, robot)
     chosen = params.swing_height is None and params.swing_pickup is None
     plan = _within_reach_in_flight(params, plan_hop(params), robot)
     design = _design(params, plan, robot, rate_hz, method, 0 if chosen else -1)
