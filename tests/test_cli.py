@@ -73,3 +73,20 @@ def test_the_robot_s_own_numbers_are_refused_not_silently_replaced(
     the dynamics (at 9.81) then found a flight that needs 14.6 N from outside, and called it feasible."""
     assert cli.main(["check", "--set", assignment]) == 2
     assert capsys.readouterr().err == f"hop-designer check: {message}\n"
+
+
+@pytest.mark.parametrize(
+    ("assignments", "name", "value"),
+    [(["z0=0.46"], "z0", "0.4600"), (["z0=5", "z_d=4.9"], "z0", "5.0000"), (["z_d=0.2"], "z_d", "0.2000")],
+)
+def test_a_height_out_of_the_legs_reach_is_named_before_the_plan_speaks(
+    assignments: list[str], name: str, value: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """z0 = 0.46 m used to be refused as "swing_height = 1.132 m lies outside [0, 1] m" (a value nobody set),
+    z0 = 5 m as feet leaving the ground in the start-up: the reach is checked first."""
+    args = ["check"] + [item for a in assignments for item in ("--set", a)]
+    assert cli.main(args) == 2
+    assert capsys.readouterr().err == (
+        f"hop-designer check: {name} = {value} m is out of reach of compliant_biped: its CoM reaches "
+        "[0.2359, 0.4360] m over the sole with the trunk upright\n"
+    )

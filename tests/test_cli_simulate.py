@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from functools import cache
 from pathlib import Path
@@ -35,6 +36,7 @@ def test_simulate_prints_the_summary_and_writes_sim_csv_and_json(
     out = capsys.readouterr().out
     expected = _simulated("link")
     assert expected.summary.line() in out and expected.summary.report() in out
+    assert out.splitlines()[1] == "design: feasible"  # check's verdict first: a run that stands says nothing of limits
     meta = json.loads((tmp_path / "sim.json").read_text())
     assert meta["summary"]["line"] == expected.summary.line()
     assert meta["summary"]["units"]["peak_grf"].startswith("N")
@@ -57,6 +59,7 @@ def test_simulating_the_export_is_simulating_the_design(
     assert main(["simulate", "--refs", str(tmp_path / "refs"), "--motor", kind, "--out", str(tmp_path / "sim")]) == 0
     capsys.readouterr()
     meta = json.loads((tmp_path / "sim" / "sim.json").read_text())
+    assert meta["source"]["verdict"] == "feasible"  # read from the export's refs.json
     expected = json.loads(json.dumps(_simulated(kind).summary.to_dict()))
     assert meta["summary"] == expected  # bit for bit: the export holds the design's references exactly
 
@@ -96,3 +99,16 @@ def test_sweep_says_why_a_point_is_infeasible_and_goes_on(tmp_path: Path, capsys
     assert "   1.00   0.8450  " in out and " of 3 " in out
     assert "no ratio, no feasible design at 1.25 δ₁" in out
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_spring_beyond_its_allowed_deflection_is_flagged_in_the_summary_line() -> None:
+    """non-resonant's simulated ankle reaches 21.3° of 11.45°: the line says BEYOND, as it says FELL."""
+    from core.dynamics.sim_summary import SimulationSummary
+
+    s = _simulated("link").summary
+    assert isinstance(s, SimulationSummary) and "BEYOND" not in s.line()
+    k = s.worst_spring()
+    allowed = list(s.max_deflection_allowed)
+    allowed[k] = 0.5 * float(s.peak_deflection[k])
+    assert f"{s.compliant_names[k]}" in (line := dataclasses.replace(s, max_deflection_allowed=tuple(allowed)).line())
+    assert "(BEYOND its allowed deflection)" in line

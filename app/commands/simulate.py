@@ -55,12 +55,17 @@ def _simulate(args: argparse.Namespace) -> tuple[robot.Robot, SimulationResult, 
         if args.params is not None or args.assignments or args.preset != "default":
             raise InvalidParameter("--refs simulates an export as it is: leave out --preset, --params and --set")
         r = robot.load(args.robot)
-        motors, planned = inputs_from_export(load_export(args.refs), r, args.motor)
+        exported = load_export(args.refs)
+        motors, planned = inputs_from_export(exported, r, args.motor)
         source: dict[str, Any] = {"refs": str(args.refs)}
+        if "verdict" in exported.meta:  # exports before the verdict was written have none
+            source["verdict"], source["warnings"] = exported.meta["verdict"], len(exported.meta.get("warnings", []))
     else:
         r, design = design_from_args(args)
         motors, planned = inputs_from_design(design, r, args.motor)
         source = {"preset": args.preset, "parameters": design.params.to_dict(), "rate_hz": args.rate}
+        source["verdict"] = design.verdict + (f": {design.worst_limit}" if design.worst_limit is not None else "")
+        source["warnings"] = len(design.warnings)
     source["motor"] = args.motor
     return r, simulate(r, motors, planned, timestep=step), source
 
@@ -69,6 +74,8 @@ def run(args: argparse.Namespace) -> int:
     """Simulate, print the summary, write the files when asked; 0 on success."""
     r, result, source = _simulate(args)
     print(f"robot {r.name}: {r.total_mass:.3f} kg, {len(r.compliant)} springs; {_settings_line(r)}")
+    if "verdict" in source:  # what `check` says of the design: the simulation does not replace it
+        print(f"design: {source['verdict']}" + (f" ({source['warnings']} warning(s))" if source["warnings"] else ""))
     print(result.summary.report())
     print(result.summary.line())
     if args.out is not None:

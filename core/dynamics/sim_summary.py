@@ -149,16 +149,21 @@ class SimulationSummary:
         return int(np.argmax(ratios >= np.max(ratios) * (1.0 - 1e-9)))
 
     def line(self) -> str:
-        """One line, e.g. "simulated: 3 of 3 flights, clearance 24 mm, l_ankle_pitch 9.8° of 11.45°, no fall"."""
+        """One line, e.g. "simulated: 3 of 3 flights, clearance 24 mm, l_ankle_pitch 9.8° of 11.45°, no fall".
+
+        A worst spring beyond its allowed deflection says so ("(BEYOND its allowed deflection)"), as a fall does.
+        """
         n, planned = len(self.flights), len(self.planned_flights)
         parts = [f"simulated: {n} of {planned} flights" if n <= planned else f"simulated: {n} flights for {planned}"]
         if self.clearance:
             parts.append(f"clearance {1000 * min(self.clearance):.0f}–{1000 * max(self.clearance):.0f} mm")
         k = self.worst_spring()
         if k >= 0:
+            beyond = self.peak_deflection[k] > self.max_deflection_allowed[k]
             parts.append(
                 f"{self.compliant_names[k]} {math.degrees(self.peak_deflection[k]):.1f}° of "
                 f"{math.degrees(self.max_deflection_allowed[k]):.2f}°"
+                + (" (BEYOND its allowed deflection)" if beyond else "")
             )
         parts.append(f"peak force {self.peak_grf:.0f} N")
         parts.append("no fall" if not self.fell else f"FELL at {self.fall_time:.2f} s")
