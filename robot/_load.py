@@ -18,9 +18,12 @@ __all__ = ["ROBOTS_DIR", "available_robots", "load", "resolve_description"]
 
 #: Folder holding one sub-folder (with a ``robot.toml``) per bundled robot.
 ROBOTS_DIR = Path(__file__).parent
-AXIS_TOLERANCE = 1e-6  # [-] on the unit joint axis
+AXIS_TOLERANCE = 1e-5  # [-] on the unit joint axis (iCub's ankles are 7e-6 off the pitch axis)
 MASS_TOLERANCE = 1e-3  # [kg] between the documented and the URDF's total mass
-SOLE_TOLERANCE = 1e-9  # [rad] and [m] between the two soles at the nominal posture
+#: Tilt [rad] and height [m] the two soles may differ by at the nominal posture: a URDF's round-off (iCub's right
+#: sole is 2.3e-5 rad and 1.2 µm off the left one), well within the export check's 10 µm on the soles.
+SOLE_TILT_TOLERANCE = 1e-4
+SOLE_HEIGHT_TOLERANCE = 2e-6
 
 
 def available_robots() -> tuple[str, ...]:
@@ -157,12 +160,13 @@ def _check_soles_coplanar(robot: Robot, desc: RobotDescription) -> None:
     T_left_right = left.actInv(right)
     tilt = float(np.linalg.norm(pin.log3(T_left_right.rotation)))
     height = float(T_left_right.translation[2])
-    if tilt > SOLE_TOLERANCE or abs(height) > SOLE_TOLERANCE:
+    if tilt > SOLE_TILT_TOLERANCE or abs(height) > SOLE_HEIGHT_TOLERANCE:
         raise _fail(
             desc,
             "nominal",
             f"the soles are not flat on one plane at the nominal posture: the right sole is tilted by {tilt:.3g} rad "
-            f"and {height:.3g} m above the left one (tolerance {SOLE_TOLERANCE:g})",
+            f"and {height:.3g} m above the left one (tolerances {SOLE_TILT_TOLERANCE:g} rad, "
+            f"{SOLE_HEIGHT_TOLERANCE:g} m)",
         )
 
 

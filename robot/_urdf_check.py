@@ -7,7 +7,7 @@
   viewer's file handler).
 * Physics: every ``<inertial>`` has a finite mass ≥ 0 and a finite inertia tensor (symmetric by the
   URDF's six values, and checked so in the built model) that is positive definite, or zero for a
-  point mass (TALOS' sensor frames are point masses of 0.01-0.1 kg), whose principal moments obey
+  point mass (TALOS' sensor frames are point masses of 0.01-0.1 kg; zero up to round-off, 1e-15 kg m²), whose principal moments obey
   the triangle inequality (I₃ ≤ I₁ + I₂); origins finite; the robot's total mass positive.
 * Pinocchio's URDF parser (urdfdom) reports problems on stderr and goes on with zero inertia; its
   output is captured (:func:`build_model_checked`) and turned into :class:`RobotDescriptionError`.
@@ -39,6 +39,9 @@ __all__ = [
 MAX_URDF_BYTES = 20_000_000
 #: Relative tolerance of the inertia tensor's symmetry and triangle inequality [-].
 _INERTIA_TOLERANCE = 1e-9
+#: Largest principal moment [kg m²] of a tensor read as zero (a point mass): iCub's head writes its zero inertia
+#: with round-off (principal moments −2.4e-35, 0, 2.4e-35); a 1 g bead of 1 mm has 4e-10.
+_POINT_MASS_INERTIA = 1e-15
 
 
 def allowed_roots(
@@ -121,7 +124,7 @@ def check_inertials(root: ET.Element, where: str) -> None:
         tensor = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
         moments = np.linalg.eigvalsh(tensor)
         scale = float(np.max(np.abs(moments)))
-        point_mass = scale == 0.0
+        point_mass = scale <= _POINT_MASS_INERTIA
         if not point_mass and not moments[0] > _INERTIA_TOLERANCE * scale:
             raise RobotDescriptionError(
                 f"{at}: inertia tensor is not positive definite (principal moments {moments.tolist()} kg m²; "
@@ -129,7 +132,7 @@ def check_inertials(root: ET.Element, where: str) -> None:
             )
         if mass == 0.0 and not point_mass:
             raise RobotDescriptionError(f"{at}: mass 0 kg with a non-zero inertia tensor")
-        if moments[2] > (moments[0] + moments[1]) * (1.0 + _INERTIA_TOLERANCE):
+        if not point_mass and moments[2] > (moments[0] + moments[1]) * (1.0 + _INERTIA_TOLERANCE):
             raise RobotDescriptionError(
                 f"{at}: principal moments {moments.tolist()} kg m² break the triangle inequality "
                 f"(I₃ = {moments[2]:.6g} > I₁ + I₂ = {moments[0] + moments[1]:.6g}): no body has this inertia"

@@ -466,3 +466,21 @@ def test_an_export_refuses_a_file_or_the_current_directory_as_target(
 def test_l_y_profiles_are_bounded() -> None:
     with pytest.raises(InvalidParameter, match=r"^L_y has 4000 knots, more than 1000$"):
         HopParams(L_y=tuple((float(i), 0.0) for i in range(4000)))
+
+
+def test_a_zero_inertia_written_with_round_off_is_a_point_mass(tmp_path: Path) -> None:
+    """iCub's head: principal moments −2.4e-35, 0, 2.4e-35 kg m² (refused as not positive definite before)."""
+    tiny = '<inertia ixx="2.4e-35" ixy="0" ixz="0" iyy="0" iyz="0" izz="-2.4e-35"/>'
+    r = robot.load(_robot_copy(tmp_path, urdf=(TRUNK_INERTIA, tiny)))
+    assert r.total_mass == pytest.approx(18.042, abs=1e-3)
+    slightly = '<inertia ixx="2.4e-6" ixy="0" ixz="0" iyy="0" iyz="0" izz="-2.4e-6"/>'  # not round-off: refused
+    with pytest.raises(RobotDescriptionError, match=r"link 'trunk_link': inertia tensor is not positive definite"):
+        robot.load(_robot_copy(tmp_path / "b", urdf=(TRUNK_INERTIA, slightly)))
+
+
+def test_a_pitch_axis_off_by_round_off_is_a_pitch_axis(tmp_path: Path) -> None:
+    """iCub's ankle axes are 7e-6 off (0, 1, 0): accepted (tolerance 1e-5); a 1e-3 tilt is still refused."""
+    r = robot.load(_robot_copy(tmp_path, urdf=('<axis xyz="0 1 0"/>', '<axis xyz="4e-6 1 6e-6"/>')))
+    assert "l_hip_pitch" in r.joint_names
+    with pytest.raises(RobotDescriptionError, match=r"joint 'l_hip_pitch' turns about .* not about the pitch axis"):
+        robot.load(_robot_copy(tmp_path / "b", urdf=('<axis xyz="0 1 0"/>', '<axis xyz="1e-3 1 0"/>')))

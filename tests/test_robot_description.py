@@ -220,5 +220,5 @@ def test_tilted_soles_at_the_nominal_posture(tmp_path: Path) -> None:
     path = _write(tmp_path, ("[nominal]", "[nominal.joints]\nl_ankle_roll = 0.1\n\n[nominal]"))
     assert _message(path) == (
         f"{path}: field 'nominal': the soles are not flat on one plane at the nominal posture: the right sole is "
-        "tilted by 0.1 rad and 0.0153 m above the left one (tolerance 1e-09)"
+        "tilted by 0.1 rad and 0.0153 m above the left one (tolerances 0.0001 rad, 2e-06 m)"
     )
