@@ -89,3 +89,14 @@ def test_refs_json_carries_the_verdict_and_every_warning_that_check_prints(
     printed = [line[4:] for line in capsys.readouterr().out.splitlines() if line.startswith("  - ")]
     assert meta["verdict"] == "feasible with warnings"
     assert meta["warnings"] == printed and any(w.startswith("the trunk pitches") for w in printed)
+
+
+def test_an_export_s_refs_json_is_a_design_file_of_its_design(tmp_path: Path) -> None:
+    """``--params DIR/refs.json`` designs what was exported (it failed: "unknown parameter accuracy, derived, …")."""
+    out = tmp_path / "out"
+    assert main(["export", "--out", str(out), "--set", "v_m=0.03", "--set", "hops=2", "--rate", "200"]) == 0
+    from app.commands._design_args import _read_params
+
+    r = robot.load("compliant_biped")
+    again = design_params(r, "default", _read_params(out / "refs.json"))
+    assert again == design_params(r, "default", None, ("v_m=0.03", "hops=2"))

@@ -369,7 +369,9 @@ def _depth(value: object) -> int:
 
 
 def read_design_json(content: bytes, source: str) -> dict[str, Any]:
-    """Parse a design file: UTF-8 JSON (a BOM allowed) of the parameters, or ``{"params": {...}}``.
+    """Parse a design file: JSON of the parameters, ``{"params": {...}}``, or an export's ``refs.json``.
+
+    The JSON is UTF-8 (a BOM allowed); of a ``refs.json``, its ``parameters`` are read: the design it was made of.
 
     Bounded: at most :data:`MAX_DESIGN_BYTES` bytes and :data:`MAX_NESTING` levels; numbers as JSON
     spells them (``NaN``, ``Infinity`` refused), whole numbers of at most :data:`MAX_NUMBER_LENGTH` digits.
@@ -399,6 +401,8 @@ def read_design_json(content: bytes, source: str) -> dict[str, Any]:
         raise InvalidParameter(f"{what} nests deeper than {MAX_NESTING} levels")
     if isinstance(data, dict) and "params" in data:
         data = data["params"]
+    elif isinstance(data, dict) and data.get("format") == "hop-designer export" and "parameters" in data:
+        data = data["parameters"]  # an export's refs.json: the design it was made from
     if not isinstance(data, dict):
         raise InvalidParameter(f"{what} must hold a JSON object of parameters, got {type(data).__name__}")
     return data
