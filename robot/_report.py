@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from robot._robot import Robot
-from robot.errors import UnreachableTarget
+from robot.errors import HopDesignerError, UnreachableTarget
 
 __all__ = ["PAPER_X0", "PAPER_Z0", "report"]
 
@@ -19,12 +19,14 @@ def report(robot: Robot, com_x: float = PAPER_X0, z0: float | None = None) -> st
     Args:
         robot: The loaded robot.
         com_x: CoM x in the sole frame [m] of the reported posture (the paper's x0 by default).
-        z0: CoM height [m] whose posture is reported; the robot's preset z0, else the paper's 0.36 m.
+        z0: CoM height [m] whose posture is reported; the robot's preset z0, else 70 % up its reachable CoM
+            range at ``com_x`` (the paper's 0.36 m where nothing is reached there).
 
     Returns:
         The report, one fact per line, lengths in [m], angles in [rad].
     """
-    z0 = float(robot.hop_preset.get("z0", PAPER_Z0)) if z0 is None else z0
+    if z0 is None:
+        z0 = float(robot.hop_preset["z0"]) if "z0" in robot.hop_preset else _within_reach(robot, com_x)
     straight = robot.com_in_sole(np.zeros(3))
     lines = [
         f"robot: {robot.name} ({robot.urdf_path.name}, described by {robot.description_path})",
@@ -59,3 +61,12 @@ def report(robot: Robot, com_x: float = PAPER_X0, z0: float | None = None) -> st
     except UnreachableTarget as error:
         lines.append(f"posture at z0={z0:.4f} m: unreachable ({error})")
     return "\n".join(lines)
+
+
+def _within_reach(robot: Robot, com_x: float) -> float:
+    """A height 70 % up the reachable CoM range at ``com_x`` [m], the paper's 0.36 m when none is reached."""
+    try:
+        z_min, z_max = robot.reachable_com_z(com_x, 0.0)
+    except HopDesignerError:
+        return PAPER_Z0
+    return round(z_min + 0.7 * (z_max - z_min), 4)

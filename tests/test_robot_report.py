@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -54,3 +55,14 @@ def test_report_of_the_second_biped() -> None:
     assert f"[{z_min:.4f}, {z_max:.4f}] m (straight-leg CoM height {z_max:.4f} m)" in text
     assert z_min < float(talos.hop_preset["z_d"]) < float(talos.hop_preset["z0"]) < z_max
     assert "posture at CoM (x=0.0050 m, z=0.8500 m)" in text
+
+
+def test_a_robot_without_a_preset_reports_a_posture_within_its_own_reach() -> None:
+    """G1 has no [hop_preset]: its posture is reported 70 % up its own reach, not at the paper robot's 0.36 m."""
+    from robot._report import report
+
+    g1 = robot.load(Path(__file__).resolve().parents[1] / "robot" / "g1" / "robot.toml")
+    z_min, z_max = g1.reachable_com_z(0.005, 0.0)
+    text = report(g1)
+    assert "unreachable" not in text
+    assert f"posture at CoM (x=0.0050 m, z={round(z_min + 0.7 * (z_max - z_min), 4):.4f} m)" in text
