@@ -78,6 +78,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except HopDesignerError as error:
         print(f"hop-designer {args.command}: {error}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader left (``| head``): nothing more to say, as any command line tool
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # the interpreter's flush at exit would fail again
+        return 141  # 128 + SIGPIPE, what a shell reports for a tool killed by it
     except (OSError, MemoryError) as error:
         print(f"hop-designer {args.command}: {error}", file=sys.stderr)
         return 2

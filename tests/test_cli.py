@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import re
+from pathlib import Path
 
 import pytest
 
@@ -90,3 +91,21 @@ def test_a_height_out_of_the_legs_reach_is_named_before_the_plan_speaks(
         f"hop-designer check: {name} = {value} m is out of reach of compliant_biped: its CoM reaches "
         "[0.2359, 0.4360] m over the sole with the trunk upright\n"
     )
+
+
+def test_a_reader_that_leaves_early_ends_the_command_without_a_message() -> None:
+    """``hop-designer check | head -1`` printed "hop-designer check: [Errno 32] Broken pipe"."""
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "app.cli", "check", "--rate", "200", "--drift"],  # the drift: more printed later
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        cwd=Path(__file__).resolve().parents[1],
+    )
+    assert proc.stdout is not None and proc.stderr is not None
+    assert proc.stdout.readline().startswith(b"robot compliant_biped")
+    proc.stdout.close()  # the reader leaves before the report
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 141 and err == ""
