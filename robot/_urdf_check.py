@@ -78,6 +78,12 @@ def resolve_resource(filename: str, urdf_dir: Path, package_dir: Path | None, ro
     for candidate in candidates:
         if _inside(candidate, roots) and candidate.is_file():
             return candidate.resolve()
+    outside = [c for c in candidates if c.is_file() and not _inside(c, roots)]
+    if outside:  # e.g. a symbolic link into another folder: the file exists, where a description may not reach
+        raise RobotDescriptionError(
+            f"{filename!r}: {outside[0]} is {outside[0].resolve()}, outside the robot's files "
+            f"({', '.join(str(r) for r in roots)}); copy the file there instead of linking it"
+        )
     if not any(_inside(c, roots) for c in candidates):
         raise RobotDescriptionError(
             f"{filename!r} resolves outside the robot's files ({', '.join(str(r) for r in roots)}); a description "

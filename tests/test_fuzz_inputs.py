@@ -484,3 +484,16 @@ def test_a_pitch_axis_off_by_round_off_is_a_pitch_axis(tmp_path: Path) -> None:
     assert "l_hip_pitch" in r.joint_names
     with pytest.raises(RobotDescriptionError, match=r"joint 'l_hip_pitch' turns about .* not about the pitch axis"):
         robot.load(_robot_copy(tmp_path / "b", urdf=('<axis xyz="0 1 0"/>', '<axis xyz="1e-3 1 0"/>')))
+
+
+def test_a_mesh_linked_from_outside_the_robot_s_folder_is_named_as_such(tmp_path: Path) -> None:
+    """A symbolic link into another folder was refused as "file not found" although the file exists."""
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (elsewhere / "foot.stl").write_bytes(b"solid foot\nendsolid foot\n")
+    path = _robot_copy(tmp_path, urdf=("<geometry>", '<geometry><mesh filename="foot.stl"/></geometry><geometry>'))
+    (path.parent / "foot.stl").symlink_to(elsewhere / "foot.stl")
+    with pytest.raises(
+        RobotDescriptionError, match=r"'foot\.stl': .* is .*elsewhere/foot\.stl, outside the robot's files"
+    ):
+        robot.load(path)
