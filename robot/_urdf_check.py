@@ -53,6 +53,12 @@ def allowed_roots(
     return tuple(dict.fromkeys((description_path.parent.resolve(), urdf_path.parent.resolve())))
 
 
+def _named_inside(path: Path, roots: tuple[Path, ...]) -> bool:
+    """Whether ``path``, its links not followed, names a place inside ``roots``."""
+    named = Path(os.path.abspath(path))
+    return any(named == root or named.is_relative_to(root) for root in roots)
+
+
 def _inside(path: Path, roots: tuple[Path, ...]) -> bool:
     real = path.resolve()
     return any(real == root or real.is_relative_to(root) for root in roots)
@@ -78,10 +84,10 @@ def resolve_resource(filename: str, urdf_dir: Path, package_dir: Path | None, ro
     for candidate in candidates:
         if _inside(candidate, roots) and candidate.is_file():
             return candidate.resolve()
-    outside = [c for c in candidates if c.is_file() and not _inside(c, roots)]
-    if outside:  # e.g. a symbolic link into another folder: the file exists, where a description may not reach
+    linked = [c for c in candidates if c.is_file() and not _inside(c, roots) and _named_inside(c, roots)]
+    if linked:  # a symbolic link inside the folder into another one: the file exists, where a description may not reach
         raise RobotDescriptionError(
-            f"{filename!r}: {outside[0]} is {outside[0].resolve()}, outside the robot's files "
+            f"{filename!r}: {linked[0]} is {linked[0].resolve()}, outside the robot's files "
             f"({', '.join(str(r) for r in roots)}); copy the file there instead of linking it"
         )
     if not any(_inside(c, roots) for c in candidates):
