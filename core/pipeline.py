@@ -44,7 +44,7 @@ if TYPE_CHECKING:
 
 __all__ = ["MIN_CLEARANCE_RATIO", "Design", "design_hop", "format_report", "verdict_of"]
 
-_REACH: weakref.WeakKeyDictionary[Any, dict[float, float | None]] = weakref.WeakKeyDictionary()
+_REACH: weakref.WeakKeyDictionary[Any, dict[float, tuple[float, float] | None]] = weakref.WeakKeyDictionary()
 #: CoM height over the soles kept below the straight leg's in flight [m], and the rate that checks it [Hz].
 REACH_MARGIN = 0.005
 REACH_RATE_HZ = 200.0
@@ -169,28 +169,33 @@ def verdict_line(warnings: tuple[str, ...], worst: WorstLimit | None) -> str:
     return verdict if not warnings else f"{verdict} ({len(warnings)}):"
 
 
+def _reach(robot: Robot, k: float) -> tuple[float, float] | None:
+    """The reachable CoM heights (z_min, z_max) [m] at x = k·:data:`REACH_STEP`, trunk upright.
+
+    Cached per robot model; None when nothing is reached there.
+    """
+    cache = _REACH.setdefault(robot.model, {})
+    if k not in cache:
+        try:
+            cache[k] = robot.reachable_com_z(k * REACH_STEP, 0.0)
+        except HopDesignerError:
+            cache[k] = None
+    return cache[k]
+
+
 def _straight_leg(robot: Robot, com_x: float) -> float | None:
     """The highest reachable CoM over the soles [m] at ``com_x`` [m], trunk upright.
 
-    Interpolated linearly between the heights at the two nearest multiples of :data:`REACH_STEP` (cached per
-    robot model; the curvature of the straight-leg height, about 1/height, keeps the interpolation within
-    0.1 mm); None when either is out of reach.
+    Interpolated linearly between the heights at the two nearest multiples of :data:`REACH_STEP` (:func:`_reach`;
+    the curvature of the straight-leg height, about 1/height, keeps the interpolation within 0.1 mm); None when
+    either is out of reach.
     """
-    cache = _REACH.setdefault(robot.model, {})
     lo = float(np.floor(com_x / REACH_STEP))
-    heights = []
-    for k in (lo, lo + 1.0):
-        if k not in cache:
-            try:
-                cache[k] = robot.reachable_com_z(k * REACH_STEP, 0.0)[1]
-            except HopDesignerError:
-                cache[k] = None
-        heights.append(cache[k])
-    a, b = heights
+    a, b = _reach(robot, lo), _reach(robot, lo + 1.0)
     if a is None or b is None:
         return None
     w = com_x / REACH_STEP - lo
-    return (1.0 - w) * a + w * b
+    return (1.0 - w) * a[1] + w * b[1]
 
 
 def _within_reach_in_flight(params: HopParams, plan: HopPlan, robot: Robot, given: bool | None = None) -> HopPlan:
@@ -239,18 +244,16 @@ def _trunk_warnings(trunk: TrunkPitch) -> tuple[str, ...]:
     return tuple(out)
 
 
-_RANGE: dict[Any, tuple[float, float]] = {}
-
-
 def _heights_within_reach(params: HopParams, robot: Robot) -> None:
     """Refuse a z₀ or z_d outside the CoM heights the legs reach over the sole (x = 0, trunk upright).
 
     Checked before the plan, whose own conditions (the start-up's, the derived clearance's) would otherwise
-    speak first about a height that no posture reaches. The range is cached per robot model.
+    speak first about a height that no posture reaches.
     """
-    if robot.model not in _RANGE:
-        _RANGE[robot.model] = robot.reachable_com_z(0.0, 0.0)
-    z_min, z_max = _RANGE[robot.model]
+    reach = _reach(robot, 0.0)
+    if reach is None:  # nothing at x = 0: the rest posture's own check says where the robot stands
+        return
+    z_min, z_max = reach
     for name, z in (("z0", params.z0), ("z_d", params.z_d)):
         if name == params.derive:
             continue
