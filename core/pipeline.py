@@ -42,7 +42,7 @@ from robot.errors import (
 if TYPE_CHECKING:
     from robot import Robot
 
-__all__ = ["MIN_CLEARANCE_RATIO", "Design", "design_hop", "format_report", "verdict_of"]
+__all__ = ["MIN_CLEARANCE_RATIO", "Design", "design_hop", "format_report", "verdict_line", "verdict_of"]
 
 _REACH: weakref.WeakKeyDictionary[Any, dict[float, tuple[float, float] | None]] = weakref.WeakKeyDictionary()
 #: CoM height over the soles kept below the straight leg's in flight [m], and the rate that checks it [Hz].

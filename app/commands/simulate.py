@@ -20,6 +20,7 @@ from core.dynamics.sim_files import render_simulation
 from core.dynamics.sim_inputs import inputs_from_design, inputs_from_export
 from core.dynamics.simulator import SimulationResult, simulate
 from core.export import load_export, write_export
+from core.pipeline import verdict_line
 from robot.errors import InvalidParameter
 
 __all__ = ["HELP", "NAME", "add_arguments", "add_simulation_arguments", "run"]
@@ -59,13 +60,13 @@ def _simulate(args: argparse.Namespace) -> tuple[robot.Robot, SimulationResult, 
         motors, planned = inputs_from_export(exported, r, args.motor)
         source: dict[str, Any] = {"refs": str(args.refs)}
         if "verdict" in exported.meta:  # exports before the verdict was written have none
-            source["verdict"], source["warnings"] = exported.meta["verdict"], len(exported.meta.get("warnings", []))
+            n = len(exported.meta.get("warnings", []))
+            source["verdict"] = exported.meta["verdict"] + (f" ({n} warning(s))" if n else "")
     else:
         r, design = design_from_args(args)
         motors, planned = inputs_from_design(design, r, args.motor)
         source = {"preset": args.preset, "parameters": design.params.to_dict(), "rate_hz": args.rate}
-        source["verdict"] = design.verdict + (f": {design.worst_limit}" if design.worst_limit is not None else "")
-        source["warnings"] = len(design.warnings)
+        source["verdict"] = verdict_line(design.warnings, design.worst_limit).rstrip(":")  # check's own line
     source["motor"] = args.motor
     return r, simulate(r, motors, planned, timestep=step), source
 
@@ -75,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     r, result, source = _simulate(args)
     print(f"robot {r.name}: {r.total_mass:.3f} kg, {len(r.compliant)} springs; {_settings_line(r)}")
     if "verdict" in source:  # what `check` says of the design: the simulation does not replace it
-        print(f"design: {source['verdict']}" + (f" ({source['warnings']} warning(s))" if source["warnings"] else ""))
+        print(f"design: {source['verdict']}")
     print(result.summary.report())
     print(result.summary.line())
     if args.out is not None:
