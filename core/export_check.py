@@ -174,7 +174,7 @@ def _listed_excursions(
     listed = {(v.joint, v.kind) for v in refs.limit_violations}
     failures, excursions = [], []
     lower, upper = np.asarray(robot.lower), np.asarray(robot.upper)
-    vlim, effort = np.asarray(robot.velocity_limit), np.asarray(robot.effort_limit)
+    vlim, effort = robot.velocity_cap, robot.effort_cap
     checks = (
         ("position", np.any((positions < lower) | (positions > upper), axis=0), "rad"),
         ("velocity", np.any(np.abs(velocities) > vlim, axis=0), "rad/s"),
@@ -226,7 +226,7 @@ def check_motion(refs: JointReferences, dyn: DynamicsCheck, robot: Robot, files:
     if len(time) != len(phase) or len(time) != len(refs):
         failures.append(f"refs.csv has {len(time)} rows, plan.csv {len(phase)}, the references {len(refs)}")
         return MotionCheck(tuple(failures), (), math.inf, math.inf, math.inf, math.inf)
-    vlim = np.asarray(robot.velocity_limit, dtype=float)
+    vlim = robot.velocity_cap
     step_ratio = np.abs(np.diff(positions, axis=0)) / (vlim * dt)
     fast = {v.joint for v in refs.limit_violations if v.kind == "velocity"}
     for j in np.flatnonzero(np.max(step_ratio, axis=0, initial=0.0) > 1.0 + STEP_TOLERANCE):

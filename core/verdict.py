@@ -114,10 +114,10 @@ def _candidates(robot: Robot, refs: JointReferences, dyn: DynamicsCheck) -> list
     excess = np.maximum(lower - q, q - upper)
     speeds = fastest_velocities(t, q, refs.joint_velocities)  # a peak between two samples shows in the step
     for arrays, limits, kind, unit in (
-        (speeds, np.asarray(robot.velocity_limit, dtype=float), "speed", "rad/s"),
-        (dyn.joint_torques, np.asarray(robot.effort_limit, dtype=float), "torque", "N m"),
+        (speeds, robot.velocity_cap, "speed", "rad/s"),
+        (dyn.joint_torques, robot.effort_cap, "torque", "N m"),
     ):
-        ratio = np.abs(arrays) / np.where(limits > 0.0, limits, np.inf)
+        ratio = np.abs(arrays) / limits
         k, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape) if ratio.size else (0, 0)
         if ratio.size and ratio[k, j] > 1.0 + 1e-9:
             out.append(

@@ -152,6 +152,25 @@ def _nominal(model: pin.Model, desc: RobotDescription, legs: tuple[Leg, Leg]) ->
     return q
 
 
+def _check_moving_limits(model: pin.Model, desc: RobotDescription, legs: tuple[Leg, Leg]) -> None:
+    """Raise unless every joint the hops move (the legs' pitch joints) has positive velocity and effort limits.
+
+    A URDF's 0 means "no limit given"; it is accepted only on joints that hold their nominal position.
+    """
+    for leg in legs:
+        for role in SAGITTAL_ROLES:
+            name = getattr(leg, role)
+            v = model.joints[model.getJointId(name)].idx_v
+            speed, effort = float(model.velocityLimit[v]), float(model.effortLimit[v])
+            if speed <= 0.0 or effort <= 0.0:
+                raise _fail(
+                    desc,
+                    f"legs.{leg.side}.{role}",
+                    f"joint {name!r} has velocity limit {speed:g} rad/s and effort {effort:g} N m in the URDF: a "
+                    "joint the hops move needs positive limits (0 means none given)",
+                )
+
+
 def _check_soles_coplanar(robot: Robot, desc: RobotDescription) -> None:
     """Raise unless both soles lie flat on one plane at the nominal posture."""
     data = robot.model.createData()
@@ -201,6 +220,7 @@ def load(name_or_path: str | Path = "compliant_biped") -> Robot:
     data = model.createData()
     legs = (_leg(model, data, desc, desc.legs[0]), _leg(model, data, desc, desc.legs[1]))
     check_roles(desc)
+    _check_moving_limits(model, desc, legs)
     data = model.createData()  # the sole frames may have been added
     q_zero = pin.neutral(model)
     pin.computeJointJacobians(model, data, q_zero)

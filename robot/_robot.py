@@ -103,8 +103,8 @@ class Robot:
         q_sag_nominal: (3,) nominal (ankle, knee, hip) [rad].
         lower: (n,) lower position limits [rad], model order.
         upper: (n,) upper position limits [rad].
-        velocity_limit: (n,) [rad/s].
-        effort_limit: (n,) [N m].
+        velocity_limit: (n,) [rad/s]; 0 where the URDF gives none (only on joints that hold still).
+        effort_limit: (n,) [N m]; 0 where the URDF gives none (only on joints that hold still).
         hop_preset: The robot's default hop parameters (planner keys), possibly empty.
         package_dir: Where ``package://`` URIs of the URDF resolve, or None.
         data: A Pinocchio data of ``model``.
@@ -135,6 +135,22 @@ class Robot:
     data: pin.Data = field(repr=False, compare=False)
     resource_roots: tuple[Path, ...] = field(default=(), repr=False, compare=False)
     simulation: SimulationSettings = field(default_factory=SimulationSettings, repr=False)
+
+    @property
+    def effort_cap(self) -> np.ndarray:
+        """(n,) the effort limits [N m], inf where the URDF gives none (0): what the torques are held to."""
+        return np.where(self.effort_limit > 0.0, self.effort_limit, np.inf)
+
+    @property
+    def velocity_cap(self) -> np.ndarray:
+        """(n,) the velocity limits [rad/s], inf where the URDF gives none (0): what the speeds are held to."""
+        return np.where(self.velocity_limit > 0.0, self.velocity_limit, np.inf)
+
+    @property
+    def unlimited_joints(self) -> tuple[str, ...]:
+        """The joints without a velocity or an effort limit in the URDF (0): they hold their nominal positions."""
+        given = (self.velocity_limit > 0.0) & (self.effort_limit > 0.0)
+        return tuple(name for name, ok in zip(self.joint_names, given, strict=True) if not ok)
 
     @cached_property
     def urdf(self) -> yourdfpy.URDF:

@@ -215,10 +215,10 @@ def build_model_checked(urdf_path: Path, where: str) -> pin.Model:
         speed, effort = float(model.velocityLimit[iv]), float(model.effortLimit[iv])
         if not (math.isfinite(low) and math.isfinite(high) and low <= high):
             raise RobotDescriptionError(f"{where}: joint {model.names[jid]!r}: position limits [{low}, {high}] rad")
-        if not (math.isfinite(speed) and speed > 0.0 and math.isfinite(effort) and effort > 0.0):
+        if not (math.isfinite(speed) and speed >= 0.0 and math.isfinite(effort) and effort >= 0.0):
             raise RobotDescriptionError(
                 f"{where}: joint {model.names[jid]!r}: velocity limit {speed} rad/s and effort {effort} N m "
-                "must be finite and positive"
+                "must be finite and not negative (0: no limit given, for a joint that holds still)"
             )
     if report:
         raise RobotDescriptionError(f"{where}: the URDF parser reports a problem in {urdf_path}: {report}")

@@ -16,6 +16,7 @@ import os
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 import viser
 
@@ -497,3 +498,37 @@ def test_a_mesh_linked_from_outside_the_robot_s_folder_is_named_as_such(tmp_path
         RobotDescriptionError, match=r"'foot\.stl': .* is .*elsewhere/foot\.stl, outside the robot's files"
     ):
         robot.load(path)
+
+
+def test_a_held_joint_without_limits_holds_still_and_its_torque_is_not_held_to_zero(tmp_path: Path) -> None:
+    """A URDF's 0 velocity and effort (Romeo's 24 finger joints) means no limit given: the joint holds its pose."""
+    waist = '<limit lower="-0.8" upper="0.8" effort="40" velocity="5"/>'
+    path = _robot_copy(tmp_path, None, (waist, '<limit lower="-0.8" upper="0.8" effort="0" velocity="0"/>'))
+    biped = robot.load(path)
+    assert biped.unlimited_joints == ("waist_yaw",)
+    assert "joints without a velocity or effort limit in the URDF" in robot.report(biped)
+    j = biped.joint_names.index("waist_yaw")
+    assert biped.velocity_cap[j] == biped.effort_cap[j] == np.inf
+    design = design_hop(design_params(biped, "default"), biped, 200.0)
+    assert design.verdict == "feasible", design.warnings  # as on the bundled robot: nothing held to 0 N m
+    assert np.all(design.refs.joint_velocities[:, j] == 0.0)
+
+
+@pytest.mark.parametrize(
+    ("limit", "message"),
+    [
+        (
+            '<limit lower="0" upper="2.3" effort="80" velocity="0"/>',
+            r"field 'legs\.left\.knee_pitch': joint 'l_knee_pitch' has velocity limit 0 rad/s and effort 80 N m in "
+            r"the URDF: a joint the hops move needs positive limits \(0 means none given\)",
+        ),
+        (
+            '<limit lower="0" upper="2.3" effort="0" velocity="10"/>',
+            r"field 'legs\.left\.knee_pitch': joint 'l_knee_pitch' has velocity limit 10 rad/s and effort 0 N m",
+        ),
+    ],
+)
+def test_a_moving_joint_needs_positive_limits(tmp_path: Path, limit: str, message: str) -> None:
+    knee = '<limit lower="0" upper="2.3" effort="80" velocity="10"/>'
+    with pytest.raises(RobotDescriptionError, match=message):
+        robot.load(_robot_copy(tmp_path, None, (knee, limit)))

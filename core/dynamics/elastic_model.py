@@ -21,6 +21,8 @@ their initial pose; the root link fixed, the robot hanging).
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -142,9 +144,10 @@ def _actuators(robot: Robot, spec: mujoco.MjSpec, settings: SimulationSettings, 
             k, c = float(stiffness[compliant[name]]), settings.spring_damping
         else:
             k, c = settings.servo_kp, settings.servo_kd
-            limit = settings.torque_limits.get(name, float(robot.effort_limit[j]))
-            actuator.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
-            actuator.forcerange = [-limit, limit]
+            limit = settings.torque_limits.get(name, float(robot.effort_cap[j]))
+            if math.isfinite(limit):  # a joint without an effort limit in the URDF (0) holds still unlimited
+                actuator.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+                actuator.forcerange = [-limit, limit]
             joint.armature = settings.rotor_inertia
         actuator.gainprm[0], actuator.biasprm[1], actuator.biasprm[2] = k, -k, -c
 

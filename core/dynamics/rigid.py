@@ -282,7 +282,7 @@ def _warnings(
         k = int(np.argmin(np.minimum(rel - back, front - rel)))
         warnings.append(f"the true ZMP leaves the support polygon by {-margin:.4f} m at t = {t_loaded[k]:.3f} s")
     names = robot.joint_names
-    effort = np.max(np.abs(torques), axis=0) - np.asarray(robot.effort_limit)
+    effort = np.max(np.abs(torques), axis=0, initial=0.0) - robot.effort_cap
     for j in np.flatnonzero(effort > 0.0):
         warnings.append(
             f"{names[j]} needs {effort[j] + robot.effort_limit[j]:.1f} N m, beyond its {robot.effort_limit[j]:.1f} N m"

@@ -109,7 +109,7 @@ def find_limit_violations(
     """Return every stretch where a joint leaves its position or velocity limits, sorted by time.
 
     Args:
-        robot: The robot, whose ``lower``, ``upper`` [rad] and ``velocity_limit`` [rad/s] apply.
+        robot: The robot, whose ``lower``, ``upper`` [rad] and ``velocity_cap`` [rad/s] apply.
         t: (N,) sample times [s].
         positions: (N, n_joints) joint positions [rad], ``robot.joint_names`` order.
         velocities: (N, n_joints) joint velocities [rad/s]; a step whose mean velocity |Δq|/Δt
@@ -117,7 +117,7 @@ def find_limit_violations(
     """
     names = tuple(robot.joint_names)
     lower, upper = np.asarray(robot.lower, dtype=float), np.asarray(robot.upper, dtype=float)
-    speed = np.asarray(robot.velocity_limit, dtype=float)
+    speed = robot.velocity_cap
     below, above = lower - positions, positions - upper
 
     def position_limit(k: int, j: int) -> float:
@@ -137,12 +137,12 @@ def find_torque_violations(robot: Robot, t: FloatArray, torques: FloatArray) -> 
     """Return every stretch where a joint needs more torque than its effort limit, sorted by time.
 
     Args:
-        robot: The robot, whose ``effort_limit`` [N m] applies (0: no limit given).
+        robot: The robot, whose ``effort_cap`` [N m] applies (none where the URDF gives 0).
         t: (N,) sample times [s].
         torques: (N, n_joints) joint torques the motion needs [N m], ``robot.joint_names`` order.
     """
-    effort = np.asarray(robot.effort_limit, dtype=float)
-    excess = np.where(effort > 0.0, np.abs(torques) - effort, -np.inf)
+    effort = robot.effort_cap
+    excess = np.abs(torques) - effort
 
     def torque_limit(k: int, j: int) -> float:
         return float(np.sign(torques[k, j]) * effort[j])
