@@ -22,7 +22,6 @@ their initial pose; the root link fixed, the robot hanging).
 from __future__ import annotations
 
 import math
-
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 

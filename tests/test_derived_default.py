@@ -1,0 +1,43 @@
+"""A robot without ``[hop_preset]``: its default hop comes from its own geometry and model δ₁, and it is clean."""
+
+from __future__ import annotations
+
+import re
+import shutil
+from pathlib import Path
+
+import robot
+from core import design_hop, design_params, resonance_frequencies
+from robot._load import ROBOTS_DIR
+
+
+def _without_preset(tmp_path: Path) -> Path:
+    folder = tmp_path / "bot"
+    shutil.copytree(ROBOTS_DIR / "compliant_biped", folder)
+    toml = folder / "robot.toml"
+    text, removed = re.subn(r"\[hop_preset\]\n(?:\w+ = [^\n]*\n)+", "", toml.read_text())
+    assert removed == 1
+    toml.write_text(text)
+    return toml
+
+
+def test_a_robot_without_a_preset_hops_clean_at_its_own_height_and_model_delta_1(tmp_path: Path) -> None:
+    """The format's rule (README): z0 70 % up the reach at x = 0, z_d 15 % of it below, δ₁ the model's there."""
+    bot = robot.load(_without_preset(tmp_path))
+    assert bot.hop_preset == {}
+    params = design_params(bot, "default")
+    z_min, z_max = bot.reachable_com_z(0.0, 0.0)
+    span = z_max - z_min
+    z0 = round(z_min + 0.7 * span, 3)
+    assert (params.z0, params.z_d, params.v_m, params.x0, params.hops) == (z0, round(z0 - 0.15 * span, 3), 0.0, 0.0, 3)
+    assert params.delta_1 == round(float(resonance_frequencies(bot, z0=z0, com_x=0.0).delta1), 4)
+    assert params.derive == "T_f"
+    design = design_hop(params, bot)  # 1 kHz, as `hop-designer check` runs it
+    assert design.verdict == "feasible" and design.warnings == (), design.warnings
+    assert min(c.ratio for c in design.clearances) >= 0.5
+
+
+def test_a_robot_without_a_preset_keeps_a_preset_of_its_own_where_it_has_one(tmp_path: Path) -> None:
+    bundled = robot.load("compliant_biped")
+    assert design_params(bundled, "default").z0 == bundled.hop_preset["z0"] == 0.38
+    assert design_params(robot.load(_without_preset(tmp_path)), "default").z0 != 0.38
