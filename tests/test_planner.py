@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 
@@ -197,6 +198,17 @@ def test_sample_grid_is_uniform_and_arrays_are_read_only() -> None:
         s.com_x[0] = 1.0
     with pytest.raises(InvalidParameter, match=r"rate = -5 Hz must be a positive number"):
         plan.sample(-5)
+
+
+def test_a_plan_samples_each_rate_once_and_a_changed_plan_afresh() -> None:
+    plan = plan_hop(BASE)
+    assert plan.sample(200.0) is plan.sample(200.0)  # the pipeline's stages share one sampling
+    plan.sample(1.0)
+    with pytest.raises(InvalidParameter, match=r"rate = True Hz must be a positive number"):
+        plan.sample(True)  # not the 1.0 Hz samples, though True == 1.0
+    copy = dataclasses.replace(plan)  # a new plan (with_L_y makes them so) samples afresh
+    assert copy == plan and copy.sample(200.0) is not plan.sample(200.0)
+    np.testing.assert_array_equal(copy.sample(200.0).com_z, plan.sample(200.0).com_z)
 
 
 # --- the three coupled parameters -----------------------------------------------------------

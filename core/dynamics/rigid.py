@@ -23,6 +23,9 @@ L̇_y/(m(z̈ + g)) term the planner left out.
 
 from __future__ import annotations
 
+import os
+import threading
+import weakref
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -51,6 +54,10 @@ DEFLECTION_CONVENTION = (
     "−K·deflection to the link, so deflection = −τ/K of the joint torque τ the motion needs"
 )
 _MIN_LOAD = 1e-6  # [N] vertical force below which the ZMP is undefined
+#: Threads of the batched inverse dynamics [-], and its pools of model copies, one per robot model.
+_THREADS = min(2, os.cpu_count() or 1)
+_POOLS: weakref.WeakKeyDictionary[pin.Model, pin.ModelPool] = weakref.WeakKeyDictionary()
+_POOL_LOCK = threading.Lock()
 
 
 @dataclass(frozen=True)
@@ -211,23 +218,37 @@ def _sole_positions(robot: Robot, sm: SagittalModel, refs: JointReferences) -> F
     return soles
 
 
+def _inverse_dynamics(model: pin.Model, q: FloatArray, v: FloatArray, a: FloatArray) -> FloatArray:
+    """(N, nv) the generalized forces of RNEA per sample, batched in Pinocchio's C++ (:data:`_POOLS`).
+
+    A pool's datas are shared: one batch at a time (the app designs from more than one thread).
+    """
+    tau = np.empty((model.nv, q.shape[0]), order="F")
+    with _POOL_LOCK:
+        pool = _POOLS.get(model)
+        if pool is None:
+            pool = _POOLS[model] = pin.ModelPool(model, _THREADS)
+        pin.rneaInParallel(_THREADS, pool, np.asfortranarray(q.T), np.asfortranarray(v.T), np.asfortranarray(a.T), tau)
+    return np.ascontiguousarray(tau.T)
+
+
 def _wrenches(
-    robot: Robot, q: FloatArray, v: FloatArray, a: FloatArray, soles: FloatArray
+    robot: Robot, q: FloatArray, v: FloatArray, a: FloatArray, soles: FloatArray, contact: NDArray[np.bool_]
 ) -> tuple[FloatArray, FloatArray]:
     """Return the base wrench (N, 6) at the world origin, world axes, and the joint torques (N, n_joints).
 
     The contact wrench is split between the soles by :func:`sole_wrenches`; a sole's WORLD frame
     Jacobian is the joint Jacobian's columns of the joints that support it (:func:`_support_masks`),
-    so each joint takes the share of the sole it supports: τ_joint = τ_rnea − J_jointᵀ·w_sole.
+    so each joint takes the share of the sole it supports: τ_joint = τ_rnea − J_jointᵀ·w_sole, on the
+    samples in ``contact`` (in flight no sole carries anything: the base wrench there is the residual).
     ``soles`` (N, n_legs, 3) are the sole frame origins in the world, ``robot.legs`` order.
     """
     model, data = robot.model, robot.model.createData()
     n = q.shape[0]
-    tau, J = np.empty((n, model.nv)), np.empty((n, 6, model.nv))
-    rnea, jacobians = pin.rnea, pin.computeJointJacobians
-    for qk, vk, ak, tau_k, J_k in zip(q, v, a, tau, J, strict=True):
-        tau_k[:] = rnea(model, data, qk, vk, ak)
-        J_k[:] = jacobians(model, data, qk)
+    tau, J = _inverse_dynamics(model, q, v, a), np.zeros((n, 6, model.nv))
+    jacobians = pin.computeJointJacobians
+    for k in np.flatnonzero(contact):
+        J[k] = jacobians(model, data, q[k])
     # The free flyer's rows are the wrench in the base frame about its origin: rotate it to the world
     # axes (quaternion x, y, z, w of q[3:7]) and move it to the world origin.
     x, y, z, w = q[:, 3], q[:, 4], q[:, 5], q[:, 6]
@@ -315,8 +336,8 @@ def check_dynamics(plan: HopPlan, refs: JointReferences, robot: Robot) -> Dynami
     zeros = np.zeros(len(s))
     Hdot = np.column_stack((s.com_ax, s.com_az, s.L_y_dot / sm.mass, s.foot_ax, s.foot_az, zeros))
     a = to_full_acceleration(refs.q_red, refs.v_red, _accelerations(sm, refs.q_red, refs.v_red, Hdot), robot, sm)
-    wrench, torques = _wrenches(robot, refs.q, refs.v, a, _sole_positions(robot, sm, refs))
     contact = s.in_contact
+    wrench, torques = _wrenches(robot, refs.q, refs.v, a, _sole_positions(robot, sm, refs), contact)
     f_x, f_z = wrench[:, 0], wrench[:, 2]
     moment_y = wrench[:, 4] - s.foot_z * f_x  # about the ground point under the origin
     loaded = contact & (f_z > _MIN_LOAD)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -127,6 +127,9 @@ class HopPlan:
     trajectory: PiecewiseTrajectory
     warnings: tuple[str, ...]
     L_y_knots: tuple[tuple[float, float], ...] = ()
+    _samples: dict[tuple[type, float], PlanSamples] = field(
+        default_factory=dict, init=False, repr=False, compare=False, hash=False
+    )
 
     @property
     def duration(self) -> float:
@@ -138,8 +141,13 @@ class HopPlan:
 
         Args:
             rate_hz: Samples per second [Hz].
+
+        The samples (read-only arrays) are kept per rate: the pipeline's stages sample the same plan again.
         """
-        return sample_plan(self, rate_hz)
+        key = (type(rate_hz), rate_hz)  # True is not 1.0 Hz (sample_plan refuses it)
+        if key not in self._samples:
+            self._samples[key] = sample_plan(self, rate_hz)
+        return self._samples[key]
 
     def at(self, t: np.ndarray | float) -> PlanSamples:
         """Evaluate the plan at the given times [s] (any order).

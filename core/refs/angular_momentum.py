@@ -78,8 +78,10 @@ ZMP_RESERVE = 0.005
 #: without it the designed ZMP stepped 41 mm at the lift-offs of the default design, 15 mm from the toe, and
 #: the nearly rigid robot lifted its heel and landed 9-11 ms late (tests/test_simulation.py).
 LIFT_OFF_TAPER_S = 0.04
-#: Rounds of the correction by the integrated motion [-], and its integration rate over the design rate [-].
-CORRECTIONS = 3
+#: Rounds of the correction by the integrated motion [-], and its integration rate over the design rate [-]. A
+#: third round (an integration more per design) changed no outcome of the default robot's census nor the presets'
+#: trunk figures: the references' own integration is what the verdict reads.
+CORRECTIONS = 2
 CHECK_FACTOR = 2
 #: Change of the model's errors between rounds below which the correction stops [rad], [rad/s].
 CONVERGED_PITCH = np.radians(0.05)
