@@ -9,6 +9,10 @@ planned CoM in support, keep the ankle, knee and hip within their speed limits
 physical bound: the designs for which the L_y program finds a profile that keeps the trunk within its bounds
 with the ZMP in the sole and the joints within their speed limits (the upright-support bound ignores that the
 trunk must turn where L_y is continuous at lift-off and constant in flight).
+
+A design counts as planned where the planner plans it and its z₀ and z_d lie within the CoM heights the robot's
+legs reach (the pipeline checks that before it plans): the scaled grid's deepest strokes go below the crouch of a
+robot whose reach is narrower than the default's (G1: 45 designs).
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from core.pipeline import design_hop
+from core.pipeline import _heights_within_reach, design_hop
 from core.plan.params import HopParams
 from core.plan.planner import plan_hop
 from core.plan.robot_presets import for_robot
@@ -141,6 +145,7 @@ def _row(params: HopParams, robot: Robot, rate_hz: float) -> tuple[CensusRow, st
     """One design through the pipeline: its row, and its refusal's kind (None when it was not refused)."""
     try:
         plan_hop(params)
+        _heights_within_reach(params, robot)  # the planner's condition on this robot, checked before the plan
     except HopDesignerError as error:
         return CensusRow(params, "unplanned", str(error), None), None
     bound = _bound(params, robot)

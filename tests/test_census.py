@@ -92,3 +92,20 @@ def test_a_census_in_workers_refuses_a_robot_changed_in_memory(biped: robot.Robo
     changed = dataclasses.replace(biped, velocity_limit=biped.velocity_limit * 2.0)
     with pytest.raises(ValueError, match=r"^census with 2 workers: the robot differs from what .*robot\.toml loads"):
         census(changed, grid_for(changed, _SMALL)[:2], workers=2)
+
+
+def test_a_design_beyond_the_legs_reach_counts_as_unplanned_with_the_reach(biped: robot.Robot) -> None:
+    """The pipeline refuses it before it plans (a crouch the legs do not reach): not one that plans and fails."""
+    from core import HopParams, for_robot, plan_hop
+
+    z_min = biped.reachable_com_z(0.0, 0.0)[0]
+    deep = for_robot(HopParams(z0=0.30, z_d=round(z_min - 0.01, 4), delta_1=1.12, hops=3), biped)
+    plan_hop(deep)  # the planner alone plans it
+    result = census(biped, [deep], rate_hz=100.0)
+    (row,) = result.rows
+    assert (row.outcome, row.within_bound) == ("unplanned", None)
+    assert row.reason == (
+        f"z_d = {deep.z_d:.4f} m is out of reach of compliant_biped: its CoM reaches [{z_min:.4f}, "
+        f"{biped.reachable_com_z(0.0, 0.0)[1]:.4f}] m over the sole with the trunk upright"
+    )
+    assert result.count() == 0
