@@ -406,3 +406,28 @@ def test_the_split_modules_keep_the_public_api() -> None:
     assert joint_refs.evaluate is momentum_integration.evaluate
     assert joint_refs.SINGULAR_CONDITION == singularity.SINGULAR_CONDITION
     assert set(joint_refs.__all__) <= set(dir(joint_refs))
+
+
+def test_the_rest_phases_hold_the_posture_the_integration_would(
+    biped: robot.Robot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Standing still, the integrator keeps the posture instead of stepping (to round-off what the steps give)."""
+    from core.refs import integration
+
+    plan = design_hop(design_params(biped, "default"), biped, 200.0).plan  # with its designed L_y
+    fast = compute_joint_references(plan, biped, 500.0)
+    rest = plan.sample(500.0).phase == PHASES.index("rest")
+    still = integration.standing_still(*_targets(plan, 500.0))
+    assert np.count_nonzero(still) >= np.count_nonzero(rest) - 4  # all of rest but its first samples
+    assert np.all(fast.v_red[still] == 0.0)
+    monkeypatch.setattr(integration, "standing_still", lambda H, X: np.zeros(len(H), dtype=bool))
+    stepped = compute_joint_references(plan, biped, 500.0)
+    np.testing.assert_allclose(fast.q_red, stepped.q_red, rtol=0.0, atol=1e-13)
+    np.testing.assert_allclose(fast.v_red, stepped.v_red, rtol=0.0, atol=1e-10)
+
+
+def _targets(plan: HopPlan, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    from core.refs.angular_momentum import _targets as targets
+
+    _, H, X = targets(plan, rate_hz)
+    return H, X

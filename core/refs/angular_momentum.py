@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 from scipy.linalg.lapack import dgesv
 
 from core.plan.samples import PHASES, angular_momentum_profile
-from core.refs.integration import integrate
+from core.refs.integration import integrate, standing_still
 from core.refs.joint_refs import initial_configuration
 from core.refs.rounded_profile import corner_radii, rounded_profile
 from core.refs.sagittal import SagittalModel, sagittal_model
@@ -165,7 +165,12 @@ def _upright_pass(
     Q[0] = q0
     u_prev = np.zeros(6)
     rows = zip(Ks, Kl, T.transpose(0, 2, 1), T[:, 0], T[:, 1], Q[:-1], Q[1:], strict=True)
+    still = standing_still(H, X).tolist()
     for k, (K, L_row, rhs, u, y, q, q_next) in enumerate(rows):
+        if still[k]:  # the posture holds (:func:`core.refs.integration.standing_still`)
+            K[:], L_row[:], u[:], y[:], q_next[:] = Ks[k - 1], Kl[k - 1], 0.0, 0.0, q
+            u_prev = u
+            continue
         ccm(model, data, q)
         K[:3] = momentum_rows
         L_row[:] = K[2]

@@ -25,7 +25,7 @@ from scipy.linalg.lapack import dgesv
 
 from core.refs.sagittal import SagittalModel, planar_kinematics
 
-__all__ = ["evaluate", "forward_kinematics", "integrate", "refine"]
+__all__ = ["evaluate", "forward_kinematics", "integrate", "refine", "standing_still"]
 
 FloatArray = NDArray[np.float64]
 _REFINE_ITERATIONS = 20
@@ -81,6 +81,7 @@ def _feedback(
     Q = np.empty((n + 1, 6))  # the predictions q̃_k, and one past the end
     Q[0] = q0
     u_prev, K_pre, r_pre, more = np.zeros(6), np.empty((6, 6)), np.zeros(6), extra.tolist()
+    still = standing_still(H, X).tolist()
     rows = zip(
         Ks,
         K_top,
@@ -95,6 +96,10 @@ def _feedback(
         strict=True,
     )
     for k, (K, top, bottom, rhs, u, y, rhs_com, rhs_sole, q, q_next) in enumerate(rows):
+        if still[k]:  # at rest since the last sample, which was too: the posture holds (no step, no speed)
+            K[:], u[:], y[:], q_next[:] = Ks[k - 1], 0.0, 0.0, q
+            u_prev = u
+            continue
         if more[k]:
             ccm(model, data, q)
             K_pre[:3] = momentum_rows
@@ -118,6 +123,21 @@ def _feedback(
     V = T[:, 0] / b
     delta = T[:, 1] - 3.0 * T[:, 0]
     return Q[:n] + delta, V, Ks, np.abs(delta).max(axis=1), n
+
+
+def standing_still(H: FloatArray, X: FloatArray) -> NDArray[np.bool_]:
+    """(N,) samples whose targets stand still (zero velocities, the positions of the sample before) after two that did.
+
+    There the feedback integrator's step is the previous posture to round-off (zero velocity, a Newton step of
+    ~1e-17 on errors already converged): it is kept as it is instead (the rest phases, a third of a short motion).
+    """
+    n = H.shape[0]
+    standing = np.zeros(n, dtype=bool)
+    if n > 1:
+        standing[1:] = np.all(H[1:] == 0.0, axis=1) & np.all(X[1:] == X[:-1], axis=1)
+    still = np.zeros(n, dtype=bool)
+    still[2:] = standing[2:] & standing[1:-1]
+    return still
 
 
 def _trapezoidal(
