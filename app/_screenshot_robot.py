@@ -28,13 +28,8 @@ def show_robot(server: viser.ViserServer, r: robot.Robot, q: np.ndarray) -> None
     """Draw ``r`` at configuration ``q`` (nq,), its CoM and its sole rectangles, in ``server``'s scene."""
     server.scene.set_up_direction("+z")
     server.scene.add_grid("/grid", width=2.0, height=2.0, plane="xy", cell_size=0.1)
-    T_world_base = pin.XYZQUATToSE3(q[:7])
-    server.scene.add_frame(
-        "/robot",
-        wxyz=pin.Quaternion(T_world_base.rotation).coeffs()[[3, 0, 1, 2]],
-        position=T_world_base.translation,
-        show_axes=False,
-    )
+    position, wxyz = r.urdf_root_pose(q)
+    server.scene.add_frame("/robot", wxyz=wxyz, position=position, show_axes=False)
     viewer = ViserUrdf(server, r.urdf, root_node_name="/robot")
     viewer.update_cfg(r.urdf_cfg(q))
     data = r.model.createData()

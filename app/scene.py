@@ -257,8 +257,7 @@ class Scene:
     def draw_robot(self, view: DesignView, index: int) -> None:
         """Pose the URDF and its floating base from the joint references (nominal when there are none)."""
         q = np.asarray(view.refs.q[index])
-        self.base.position = q[:3]
-        self.base.wxyz = (q[6], q[3], q[4], q[5])  # Pinocchio stores the quaternion as (x, y, z, w)
+        self.base.position, self.base.wxyz = self.robot.urdf_root_pose(q)  # the URDF's root link
         self.active_urdf.update_cfg(self.robot.urdf_cfg(q))
 
     def draw_com(self, view: DesignView, index: int) -> None:

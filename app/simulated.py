@@ -54,8 +54,7 @@ class SimulatedRobot:
         """Pose it as simulated at time ``t`` [s] (clipped to the simulation)."""
         k = int(np.clip(np.searchsorted(result.t, t), 0, len(result.t) - 1))
         q = result.q[k]
-        self.frame.position = q[:3]
-        self.frame.wxyz = (q[6], q[3], q[4], q[5])  # Pinocchio's quaternion is (x, y, z, w)
+        self.frame.position, self.frame.wxyz = self.robot.urdf_root_pose(q)  # the URDF's root link
         self.urdf.update_cfg(self.robot.urdf_cfg(q))
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from robot._base_frame import base_offset, reroot
 from robot._description import SAGITTAL_ROLES, LegDescription, RobotDescription, check_roles, parse_description
 from robot._robot import CompliantJoint, Leg, Robot, SagittalJoint
 from robot._simulation import SimulationSettings
@@ -249,6 +250,9 @@ def load(name_or_path: str | Path = "compliant_biped") -> Robot:
     if desc.total_mass is not None and abs(total_mass - desc.total_mass) > MASS_TOLERANCE:
         raise _fail(desc, "total_mass", f"{desc.total_mass:.6g} kg documented but the URDF weighs {total_mass:.6g} kg")
     q_nominal = _nominal(model, desc, legs)
+    offset = base_offset(model, q_nominal, legs[0].sole_frame_id)
+    reroot(model, offset)  # the base frame faces forward, as the soles do (a no-op for most URDFs)
+    data = model.createData()
     idx = [model.joints[j].idx_q for j in range(2, model.njoints)]
     vidx = [model.joints[j].idx_v for j in range(2, model.njoints)]
     sagittal = tuple(
@@ -284,6 +288,7 @@ def load(name_or_path: str | Path = "compliant_biped") -> Robot:
         data=data,
         resource_roots=allowed_roots(desc.path, desc.urdf_path, desc.package_dir, desc.package),
         simulation=_simulation_settings(model, desc, compliant),
+        base_offset=offset,
     )
     q_nominal[:] = robot.configuration(desc.nominal_sagittal)
     _check_soles_coplanar(robot, desc)

@@ -110,6 +110,8 @@ class Robot:
         data: A Pinocchio data of ``model``.
         resource_roots: The folders the URDF's files may come from (the robot's folder or its package's data).
         simulation: Parameters of the elastic-robot simulator (``[simulation]`` of robot.toml, or the defaults).
+        base_offset: The model's base frame in the URDF's root link frame, a rotation (identity unless the root
+            link does not face forward with the soles flat: :mod:`robot._base_frame`).
     """
 
     name: str
@@ -135,6 +137,13 @@ class Robot:
     data: pin.Data = field(repr=False, compare=False)
     resource_roots: tuple[Path, ...] = field(default=(), repr=False, compare=False)
     simulation: SimulationSettings = field(default_factory=SimulationSettings, repr=False)
+    base_offset: pin.SE3 = field(default_factory=pin.SE3.Identity, repr=False, compare=False)
+
+    def urdf_root_pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Position [m] and quaternion (w, x, y, z) of the URDF's root link for the configuration ``q`` (nq,)."""
+        T = pin.XYZQUATToSE3(np.asarray(q[:7], dtype=float)) * self.base_offset.inverse()
+        x, y, z, w = pin.Quaternion(T.rotation).coeffs()
+        return np.array(T.translation), np.array([w, x, y, z])
 
     @property
     def effort_cap(self) -> np.ndarray:

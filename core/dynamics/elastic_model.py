@@ -15,6 +15,10 @@
 * Sensors, read by :func:`mujoco.rollout.rollout` at every step: per sole a contact sensor of up to
   :data:`CONTACTS_PER_SOLE` contacts (force, position, frame), the four sole corners, and the robot's CoM.
 
+A link that the URDF gives as a point mass (its inertia zero up to round-off, as Pinocchio takes it:
+:mod:`robot._urdf_check`; iCub's thighs, shanks and ankles) gets the inertia of a ball of :data:`POINT_MASS_RADIUS`:
+MuJoCo needs positive principal moments (2·10⁻⁷ kg·m² for iCub's 0.27 kg ankle, against 3·10⁻⁵ of its foot).
+
 The ``clamp_feet`` and ``fixed_base`` variants are for the validation tests (feet welded to the world at
 their initial pose; the root link fixed, the robot hanging).
 """
@@ -46,6 +50,12 @@ _CONTACT_FIELDS = ("found", "force", "pos", "normal", "tangent")
 CONTACT_SLOT = 13  # found 1, force 3 (contact frame), pos 3, normal 3, first tangent 3
 
 
+#: A link's inertia up to which the URDF gives a point mass [kg·m²] (as robot._urdf_check reads it), and the radius
+#: of the ball whose inertia the simulator gives it instead [m].
+POINT_MASS_INERTIA = 1e-15
+POINT_MASS_RADIUS = 0.001
+
+
 @dataclass(frozen=True)
 class ElasticModel:
     """A compiled MuJoCo model of the elastic robot and where things are in it.
@@ -65,6 +75,8 @@ class ElasticModel:
         sensor_com: Sensordata index of the CoM (x, y, z).
         timestep: Integration step [s].
         contact_timeconst: Time constant of the soft contact [s] (the settings').
+        base_offset: The robot's base frame in its URDF's root link frame (``Robot.base_offset``): MuJoCo's free
+            joint carries the root link.
     """
 
     model: mujoco.MjModel = field(repr=False)
@@ -81,11 +93,26 @@ class ElasticModel:
     sensor_com: int
     timestep: float
     contact_timeconst: float
+    base_offset: pin.SE3 = field(default_factory=pin.SE3.Identity, repr=False)
 
     @property
     def n_ctrl(self) -> int:
         """Number of controls: one per joint."""
         return len(self.joint_names)
+
+
+def _point_masses_as_balls(spec: mujoco.MjSpec) -> None:
+    """Give each link with mass and no inertia (zero up to round-off) the inertia of a ball of POINT_MASS_RADIUS."""
+    for body in spec.bodies:
+        full, diagonal = np.asarray(body.fullinertia), np.asarray(body.inertia)
+        given = np.where(np.isfinite(full), full, 0.0)  # fullinertia is NaN where the URDF gave none off-diagonal
+        if (
+            body.mass > 0.0
+            and np.all(np.abs(given) <= POINT_MASS_INERTIA)
+            and np.all(np.abs(diagonal) <= POINT_MASS_INERTIA)
+        ):
+            moment = 0.4 * body.mass * POINT_MASS_RADIUS**2
+            body.fullinertia = [moment, moment, moment, 0.0, 0.0, 0.0]
 
 
 def _body_of_joint(spec: mujoco.MjSpec, joint: str) -> mujoco.MjsBody:
@@ -224,6 +251,7 @@ def build_elastic_model(
     except (ValueError, RuntimeError) as error:  # mujoco reports unreadable files as ValueError
         raise SimulationError(f"MuJoCo cannot read {robot.urdf_path}: {error}") from None
     spec.compiler.discardvisual = True
+    _point_masses_as_balls(spec)
     spec.option.timestep = timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
     root = spec.worldbody.first_body()
@@ -266,4 +294,5 @@ def build_elastic_model(
         sensor_com=int(adr[n_legs * 5]),
         timestep=timestep,
         contact_timeconst=settings.contact_timeconst,
+        base_offset=robot.base_offset,
     )

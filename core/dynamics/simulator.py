@@ -155,12 +155,27 @@ def _contacts(em: ElasticModel, sensors: FloatArray) -> tuple[FloatArray, FloatA
     return grf.transpose(2, 0, 1).copy(), moments.T.copy()
 
 
+def _rotations(wxyz: FloatArray) -> FloatArray:
+    """(n, 3, 3) rotation matrices of unit quaternions (n, 4) in MuJoCo's (w, x, y, z) order."""
+    w, x, y, z = wxyz.T
+    R = np.empty((len(wxyz), 3, 3))
+    R[:, 0, 0], R[:, 0, 1], R[:, 0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
+    R[:, 1, 0], R[:, 1, 1], R[:, 1, 2] = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
+    R[:, 2, 0], R[:, 2, 1], R[:, 2, 2] = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
+    return R
+
+
 def _to_pinocchio(em: ElasticModel, qpos: FloatArray, q_start: FloatArray) -> FloatArray:
     """(n, nq) Pinocchio configurations from MuJoCo qpos rows (quaternion w, x, y, z → x, y, z, w)."""
     q = np.empty((qpos.shape[0], len(q_start)))
-    if em.free_base:
+    if em.free_base and em.base_offset.isIdentity():
         q[:, 0:3] = qpos[:, 0:3]
         q[:, 3:6], q[:, 6] = qpos[:, 4:7], qpos[:, 3]
+    elif em.free_base:  # MuJoCo's free joint carries the URDF's root link B; Pinocchio's base is B' = B·offset
+        R_root = _rotations(qpos[:, 3:7])
+        q[:, 0:3] = qpos[:, 0:3] + R_root @ em.base_offset.translation
+        for k, R in enumerate(R_root @ em.base_offset.rotation):
+            q[k, 3:7] = pin.Quaternion(R).coeffs()  # (x, y, z, w)
     else:
         q[:, 0:7] = q_start[0:7]
     q[:, 7:] = qpos[:, em.qpos_index]
@@ -171,8 +186,10 @@ def _initial_state(em: ElasticModel, q0: FloatArray) -> tuple[mujoco.MjData, Flo
     """MjData at rest in ``q0`` (Pinocchio order) and its full physics state."""
     data = mujoco.MjData(em.model)
     if em.free_base:
-        data.qpos[0:3] = q0[0:3]
-        data.qpos[3:7] = [q0[6], q0[3], q0[4], q0[5]]
+        T_root = pin.XYZQUATToSE3(q0[:7]) * em.base_offset.inverse()
+        x, y, z, w = pin.Quaternion(T_root.rotation).coeffs()
+        data.qpos[0:3] = T_root.translation
+        data.qpos[3:7] = [w, x, y, z]
     data.qpos[em.qpos_index] = q0[7:]
     mujoco.mj_forward(em.model, data)
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS

@@ -35,7 +35,7 @@ from core.refs.integration import evaluate, forward_kinematics, integrate, refin
 from core.refs.joint_limits import LimitViolation, find_limit_violations
 from core.refs.sagittal import SagittalModel, sagittal_model, to_full
 from core.refs.singularity import SINGULAR_CONDITION, SINGULAR_MARGIN, condition_numbers, failure
-from robot.errors import InvalidParameter
+from robot.errors import InfeasibleHop, InvalidParameter
 
 if TYPE_CHECKING:
     from core.plan.planner import HopPlan
@@ -73,6 +73,9 @@ REFINE_TOLERANCE = 1e-9
 STEP_TOLERANCE = 1e-6
 #: CoM or sole error after refinement above which the references are refused [m].
 ACCURACY_LIMIT = 1e-7
+#: Largest miss of the right sole, which moves as the left one (mimic joints), where the legs are not exact mirror
+#: images [m] (iCub's URDF: 7 µm): the export check's tolerance on the soles (core.export_check.POSITION_TOLERANCE).
+MIRROR_TOLERANCE = 1e-5
 #: Lowest export rate [Hz]: below it a flight (~0.1 s) has a handful of samples, the phase changes and the
 #: touch-down fall between samples, and the multistep predictor misses by far more than one Newton step fixes.
 MIN_RATE_HZ = 50.0
@@ -161,7 +164,7 @@ def _check_converged(
 
     UnreachableTarget when the plan leaves the robot's reach there, else InfeasibleHop.
     """
-    error = np.maximum(np.abs(com - X[:, 0:2]).max(axis=1), np.abs(soles - X[:, None, 3:5]).max(axis=(1, 2)))
+    error = np.maximum(np.abs(com - X[:, 0:2]).max(axis=1), np.abs(soles[:, 0] - X[:, 3:5]).max(axis=1))
     k = int(np.argmax(error))
     if error[k] > ACCURACY_LIMIT:
         phase = PHASES[int(s.phase[k])]
@@ -173,6 +176,14 @@ def _check_converged(
             f"(a longer T_f, a lower v_m, or a lower z0 than {plan.params.z0:.4f} m, further from the straight knee)"
         )
         raise failure(plan, robot, sm, s, Q, X, k, None, reason)
+    mirrored = np.abs(soles[:, 1:] - X[:, None, 3:5]).max(axis=(1, 2))
+    if np.max(mirrored, initial=0.0) > MIRROR_TOLERANCE:  # the right leg moves as the left: its sole follows
+        k = int(np.argmax(mirrored))
+        raise InfeasibleHop(
+            f"the right sole misses the plan by {mirrored[k]:.2e} m at t = {s.t[k]:.3f} s (limit "
+            f"{MIRROR_TOLERANCE:.0e} m): {robot.name}'s legs are not mirror images of each other, and the right leg "
+            "moves as the left one"
+        )
 
 
 def initial_configuration(robot: Robot, sm: SagittalModel, X0: FloatArray, explain: bool = True) -> FloatArray:

@@ -28,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from robot._base_frame import off_pitch, reroot
 from robot.errors import RobotDescriptionError
 
 if TYPE_CHECKING:
@@ -343,6 +344,7 @@ def _build(robot: Robot) -> SagittalModel:
         full = pin.buildModelFromUrdf(str(robot.urdf_path), _root_joint())
     except (RuntimeError, ValueError) as error:
         raise RobotDescriptionError(f"Pinocchio cannot read {robot.urdf_path}: {error}") from None
+    reroot(full, robot.base_offset)  # the robot's base frame (robot._base_frame)
     sole_ids = [_copy_frame(robot, full, leg.sole_frame_id) for leg in robot.legs]
     names = [f.name for f in full.frames]
     kept = {getattr(leg, f"{role}_pitch") for leg in robot.legs for role in roles}
@@ -371,7 +373,7 @@ def _build(robot: Robot) -> SagittalModel:
                    for leg in robot.legs for r in roles)  # fmt: skip
     rest = robot.q_nominal
     rotation = pin.Quaternion(rest[6], rest[3], rest[4], rest[5]).toRotationMatrix()
-    if abs(rotation[0, 1]) + abs(rotation[1, 0]) + abs(rotation[1, 2]) + abs(rotation[2, 1]) > _PITCH_TOLERANCE:
+    if off_pitch(rotation) > _PITCH_TOLERANCE:
         raise RobotDescriptionError(
             f"{robot.name}: the base is not upright about a pure pitch axis with both soles flat "
             f"(rotation {np.round(rotation, 6).tolist()}); the sagittal joint computation needs a pure pitch"
