@@ -144,8 +144,8 @@ def _bound(params: HopParams, robot: Robot) -> bool | None:
 def _row(params: HopParams, robot: Robot, rate_hz: float) -> tuple[CensusRow, str | None]:
     """One design through the pipeline: its row, and its refusal's kind (None when it was not refused)."""
     try:
+        _heights_within_reach(params, robot)  # the pipeline's first condition on this robot, before the plan's
         plan_hop(params)
-        _heights_within_reach(params, robot)  # the planner's condition on this robot, checked before the plan
     except HopDesignerError as error:
         return CensusRow(params, "unplanned", str(error), None), None
     bound = _bound(params, robot)

@@ -43,12 +43,13 @@ def report(robot: Robot, com_x: float = PAPER_X0, z0: float | None = None) -> st
         ),
         f"CoM at the zero posture (straight legs): x={straight[0]:.4f} m, z={straight[1]:.4f} m",
     ]
-    unlimited = robot.unlimited_joints
-    if unlimited:
-        lines.append(
-            f"joints without a velocity or effort limit in the URDF (0; they hold their nominal positions, their "
-            f"torques are not checked): {len(unlimited)} ({', '.join(unlimited)})"
-        )
+    no_speed, no_effort = robot.unlimited_joints
+    for names, what in ((no_speed, "a velocity limit"), (no_effort, "an effort limit (their torques go unchecked)")):
+        if names:
+            lines.append(
+                f"joints without {what} in the URDF (0; they hold their nominal positions): {len(names)} "
+                f"({', '.join(names)})"
+            )
     for x in dict.fromkeys((0.0, com_x)):
         try:
             z_min, z_max = robot.reachable_com_z(x, 0.0)

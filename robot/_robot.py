@@ -156,10 +156,16 @@ class Robot:
         return np.where(self.velocity_limit > 0.0, self.velocity_limit, np.inf)
 
     @property
-    def unlimited_joints(self) -> tuple[str, ...]:
-        """The joints without a velocity or an effort limit in the URDF (0): they hold their nominal positions."""
-        given = (self.velocity_limit > 0.0) & (self.effort_limit > 0.0)
-        return tuple(name for name, ok in zip(self.joint_names, given, strict=True) if not ok)
+    def unlimited_joints(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        """The joints without a velocity limit, and those without an effort limit, in the URDF (0 there).
+
+        They hold their nominal positions (the legs' pitch joints need both limits).
+        """
+        names = self.joint_names
+        return (
+            tuple(n for n, v in zip(names, self.velocity_limit, strict=True) if v <= 0.0),
+            tuple(n for n, e in zip(names, self.effort_limit, strict=True) if e <= 0.0),
+        )
 
     @cached_property
     def urdf(self) -> yourdfpy.URDF:

@@ -505,8 +505,13 @@ def test_a_held_joint_without_limits_holds_still_and_its_torque_is_not_held_to_z
     waist = '<limit lower="-0.8" upper="0.8" effort="40" velocity="5"/>'
     path = _robot_copy(tmp_path, None, (waist, '<limit lower="-0.8" upper="0.8" effort="0" velocity="0"/>'))
     biped = robot.load(path)
-    assert biped.unlimited_joints == ("waist_yaw",)
-    assert "joints without a velocity or effort limit in the URDF" in robot.report(biped)
+    assert biped.unlimited_joints == (("waist_yaw",), ("waist_yaw",))
+    report = robot.report(biped)
+    assert "joints without a velocity limit in the URDF (0; they hold their nominal positions): 1 (waist_yaw)" in report
+    assert (
+        "joints without an effort limit (their torques go unchecked) in the URDF (0; they hold their nominal "
+        "positions): 1 (waist_yaw)"
+    ) in report
     j = biped.joint_names.index("waist_yaw")
     assert biped.velocity_cap[j] == biped.effort_cap[j] == np.inf
     design = design_hop(design_params(biped, "default"), biped, 200.0)

@@ -411,19 +411,25 @@ def test_the_split_modules_keep_the_public_api() -> None:
 def test_the_rest_phases_hold_the_posture_the_integration_would(
     biped: robot.Robot, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """Standing still, the integrator keeps the posture instead of stepping (to round-off what the steps give)."""
-    from core.refs import integration
+    """Standing still, the integrators keep the posture instead of stepping: the whole design as if they stepped.
 
-    plan = design_hop(design_params(biped, "default"), biped, 200.0).plan  # with its designed L_y
-    fast = compute_joint_references(plan, biped, 500.0)
-    rest = plan.sample(500.0).phase == PHASES.index("rest")
-    still = integration.standing_still(*_targets(plan, 500.0))
+    Both the upright pass of the L_y design and the joint references' integration (TALOS' L_y program turns the
+    round-off into 4e-3 kg·m²/s of its knots and 1e-5 rad: README; on the default robot it stays round-off).
+    """
+    from core.refs import angular_momentum, integration
+
+    params = design_params(biped, "default")
+    kept = design_hop(params, biped, 500.0)
+    still = integration.standing_still(*_targets(kept.plan, 500.0))
+    rest = kept.plan.sample(500.0).phase == PHASES.index("rest")
     assert np.count_nonzero(still) >= np.count_nonzero(rest) - 4  # all of rest but its first samples
-    assert np.all(fast.v_red[still] == 0.0)
-    monkeypatch.setattr(integration, "standing_still", lambda H, X: np.zeros(len(H), dtype=bool))
-    stepped = compute_joint_references(plan, biped, 500.0)
-    np.testing.assert_allclose(fast.q_red, stepped.q_red, rtol=0.0, atol=1e-13)
-    np.testing.assert_allclose(fast.v_red, stepped.v_red, rtol=0.0, atol=1e-10)
+    never = lambda H, X: np.zeros(len(H), dtype=bool)  # noqa: E731
+    monkeypatch.setattr(integration, "standing_still", never)
+    monkeypatch.setattr(angular_momentum, "standing_still", never)
+    stepped = design_hop(params, biped, 500.0)
+    np.testing.assert_allclose(np.array(kept.plan.L_y_knots), np.array(stepped.plan.L_y_knots), rtol=0.0, atol=1e-11)
+    np.testing.assert_allclose(kept.refs.q_red, stepped.refs.q_red, rtol=0.0, atol=1e-12)
+    np.testing.assert_allclose(kept.refs.v_red, stepped.refs.v_red, rtol=0.0, atol=1e-10)
 
 
 def _targets(plan: HopPlan, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
