@@ -5,6 +5,9 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
+import pickle
+from copy import copy as shallow
+from copy import deepcopy
 
 import numpy as np
 import pytest
@@ -209,6 +212,10 @@ def test_a_plan_samples_each_rate_once_and_a_changed_plan_afresh() -> None:
     copy = dataclasses.replace(plan)  # a new plan (with_L_y makes them so) samples afresh
     assert copy == plan and copy.sample(200.0) is not plan.sample(200.0)
     np.testing.assert_array_equal(copy.sample(200.0).com_z, plan.sample(200.0).com_z)
+    for other in (pickle.loads(pickle.dumps(plan)), deepcopy(plan), shallow(plan)):  # no kept samples travel along
+        assert other.sample(200.0) is not plan.sample(200.0)
+        assert not other.sample(200.0).com_z.flags.writeable
+        np.testing.assert_array_equal(other.sample(200.0).com_z, plan.sample(200.0).com_z)
 
 
 # --- the three coupled parameters -----------------------------------------------------------

@@ -131,6 +131,13 @@ class HopPlan:
         default_factory=dict, init=False, repr=False, compare=False, hash=False
     )
 
+    def __getstate__(self) -> dict[str, object]:
+        """The plan without its kept samples: a copy or an unpickled plan samples afresh (read-only again)."""
+        return {**self.__dict__, "_samples": {}}
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+
     @property
     def duration(self) -> float:
         """Length of the whole motion [s]."""
