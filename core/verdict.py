@@ -62,9 +62,10 @@ class WorstLimit:
             return (
                 f"{self.joint} position {self.value:.3f} rad beyond its {self.limit:.3f} rad at t = {self.time:.3f} s"
             )
+        digits = 3 if self.unit == "rad" else 1  # a spring's deflection: 0.1 of 0.1 rad said nothing
         return (
-            f"{self.joint} {self.kind} {abs(self.value):.1f} of {self.limit:.1f} {self.unit}, {self.ratio:.1f}× "
-            f"at t = {self.time:.3f} s"
+            f"{self.joint} {self.kind} {abs(self.value):.{digits}f} of {self.limit:.{digits}f} {self.unit}, "
+            f"{self.ratio:.1f}× at t = {self.time:.3f} s"
         )
 
 

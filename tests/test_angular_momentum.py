@@ -91,6 +91,15 @@ def test_the_verdict_names_the_worst_limit_and_strict_refuses_it(biped: robot.Ro
         design_hop(params, biped, rate_hz=200.0, strict=True)
 
 
+def test_a_spring_deflection_beyond_its_allowed_one_reads_to_the_milliradian() -> None:
+    from core.verdict import WorstLimit
+
+    w = WorstLimit("left_knee_joint", "deflection", -0.1164, 0.1, "rad", 1.164, 0.795)
+    assert str(w) == "left_knee_joint deflection 0.116 of 0.100 rad, 1.2× at t = 0.795 s"  # not 0.1 of 0.1 rad
+    speed = WorstLimit("l_hip_pitch", "speed", 32.31, 7.0, "rad/s", 4.616, 0.5)
+    assert str(speed) == "l_hip_pitch speed 32.3 of 7.0 rad/s, 4.6× at t = 0.500 s"  # the form
+
+
 def test_every_flight_clears_half_the_com_rise(ten_hops) -> None:  # type: ignore[no-untyped-def]
     assert len(ten_hops.clearances) == 10
     for c in ten_hops.clearances:

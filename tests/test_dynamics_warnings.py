@@ -166,3 +166,19 @@ def test_check_lists_a_true_zmp_outside_the_sole_and_strict_refuses_it(
     assert err.endswith(" s (1 limit problem(s) in all; see `hop-designer check`)\n")
     assert not (tmp_path / "out").exists()
     assert biped.sole_x == (-0.085, 0.085)  # the bundled robot is untouched
+
+
+def test_a_flight_that_needs_a_force_from_outside_is_a_warning(biped: robot.Robot) -> None:
+    """Planned at g = 9.0 m/s² against the model's 9.81, a flight falls too slowly: 0.81·m N must come from outside."""
+    plan = plan_hop(for_robot(HopParams.from_dict({**HOP, "g": 9.0}), biped))  # below design_hop, which refuses it
+    dyn = check_dynamics(plan, compute_joint_references(plan, biped, 200.0), biped)
+    lifted = biped.total_mass * (9.81 - 9.0)
+    assert dyn.flight_residual_max == pytest.approx(lifted, rel=0.02)
+    (warning,) = [w for w in dyn.warnings if w.startswith("in flight")]
+    assert re.fullmatch(
+        r"in flight the references need a wrench of 14\.\d N\|N m from outside at t = \d\.\d{3} s \(9\.\d% of the "
+        r"robot's weight\): the sagittal model misses this motion of the robot",
+        warning,
+    ), warning
+    plan = plan_hop(for_robot(HopParams.from_dict(HOP), biped))
+    assert not [w for w in check_dynamics(plan, compute_joint_references(plan, biped, 200.0), biped).warnings]

@@ -48,6 +48,9 @@ __all__ = ["DEFLECTION_CONVENTION", "DynamicsCheck", "check_dynamics", "sole_wre
 FloatArray = NDArray[np.float64]
 #: Share of the allowed spring deflection above which a warning says it is near its limit [-].
 DEFLECTION_WARNING = 0.9
+#: Share of the robot's weight above which the wrench the references need from outside in flight draws a warning
+#: [-] (1e-12 N on the default robot, 1.1 N or 0.1 % on TALOS).
+FLIGHT_RESIDUAL_SHARE = 0.01
 #: The sign convention of a spring deflection, everywhere in the project (export, resonance, chirp logs).
 DEFLECTION_CONVENTION = (
     "deflection = link angle − motor angle [rad], positive in the joint's positive direction; the spring applies "
@@ -359,6 +362,14 @@ def check_dynamics(plan: HopPlan, refs: JointReferences, robot: Robot) -> Dynami
     warnings = _warnings(robot, peak, allowed, margin, s.t[loaded], rel, torques)
     flight = ~contact
     residual = _flight_residual(robot, refs, wrench, flight)
+    norms = np.linalg.norm(residual, axis=1)
+    weight = robot.total_mass * plan.params.g
+    if norms.size and np.max(norms) > FLIGHT_RESIDUAL_SHARE * weight:  # only gravity may act in flight
+        k = int(np.argmax(norms))
+        warnings.append(
+            f"in flight the references need a wrench of {norms[k]:.3g} N|N m from outside at t = {s.t[flight][k]:.3f} s "
+            f"({norms[k] / weight:.1%} of the robot's weight): the sagittal model misses this motion of the robot"
+        )
     result = DynamicsCheck(
         t=s.t,
         in_contact=contact,
@@ -381,7 +392,7 @@ def check_dynamics(plan: HopPlan, refs: JointReferences, robot: Robot) -> Dynami
         )
         if contact.any()
         else 0.0,
-        flight_residual_max=float(np.max(np.linalg.norm(residual, axis=1))) if residual.size else 0.0,
+        flight_residual_max=float(np.max(norms)) if norms.size else 0.0,
         touchdown_forces=forces,
         touchdown_force=max(forces, default=0.0),
         warnings=tuple(warnings),

@@ -53,13 +53,13 @@ def derived_default(robot: Robot) -> dict[str, Any]:
     span = z_max - z_min
     candidates: list[dict[str, Any]] = []
     for h in DERIVED_HEIGHTS:
-        z0 = round(z_min + h * span, 3)
+        z0 = round(z_min + h * span, 4)  # to 0.1 mm: a reach of a few mm keeps its stroke
         try:
             delta_1 = round(float(resonance_frequencies(robot, z0=z0, com_x=0.0).delta1), 4)
         except HopDesignerError:
             continue
         for d in DERIVED_STROKES:
-            values = {"z0": z0, "z_d": round(z0 - d * span, 3), "delta_1": delta_1, "v_m": 0.0, "x0": 0.0, "hops": 3}
+            values = {"z0": z0, "z_d": round(z0 - d * span, 4), "delta_1": delta_1, "v_m": 0.0, "x0": 0.0, "hops": 3}
             candidates.append(values)
             try:
                 plan_hop(for_robot(HopParams.from_dict(values), robot))
