@@ -58,12 +58,11 @@ def test_the_package_urdf_resolves_through_the_installed_package() -> None:
     assert talos.urdf_path == talos.package_dir / "example-robot-data/robots/talos_data/robots/talos_reduced.urdf"
     assert talos.urdf_path.is_file()
     assert talos.hop_preset == {
-        "z0": 0.85,
-        "z_d": 0.78,
-        "delta_1": 0.62,
-        "v_m": 0.05,
-        "x0": 0.005,
-        "hops": 2,
+        "z0": 0.7686,
+        "z_d": 0.6832,
+        "delta_1": 0.7035,
+        "v_m": 0.0584,
+        "hops": 3,
         "derive": "T_f",
     }
 

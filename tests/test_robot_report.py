@@ -54,7 +54,7 @@ def test_report_of_the_second_biped() -> None:
     z_min, z_max = talos.reachable_com_z(0.0, 0.0)
     assert f"[{z_min:.4f}, {z_max:.4f}] m (straight-leg CoM height {z_max:.4f} m)" in text
     assert z_min < float(talos.hop_preset["z_d"]) < float(talos.hop_preset["z0"]) < z_max
-    assert "posture at CoM (x=0.0050 m, z=0.8500 m)" in text
+    assert "posture at CoM (x=0.0050 m, z=0.7686 m)" in text  # its preset's z0
 
 
 def test_a_robot_without_a_preset_reports_a_posture_within_its_own_reach() -> None:

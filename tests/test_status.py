@@ -627,11 +627,10 @@ def test_a_real_design_s_derived_values_are_drawn_from_its_plan(status: Status) 
 
 
 def test_a_broken_torque_limit_is_a_limit_not_a_warning() -> None:
-    """TALOS' preset breaks torso_2_joint's 78 N m: the verdict is "exceeds limits", the torque the worst ratio."""
-    from core.plan.robot_presets import robot_presets
-
+    """TALOS' former preset breaks torso_2_joint's 78 N m: "exceeds limits", the torque the worst ratio."""
     talos = robot.load("talos")
-    params = for_robot(preset("default").replace(**robot_presets(talos)["default"]), talos)
+    former = {"z0": 0.85, "z_d": 0.78, "delta_1": 0.62, "v_m": 0.05, "x0": 0.005, "hops": 2, "derive": "T_f"}
+    params = for_robot(preset("default").replace(**former), talos)
     view = compute_view(params, talos, 200.0, final=True)
     worst = view.design.worst_limit
     assert worst is not None and worst.kind == "torque"

@@ -41,9 +41,9 @@ def test_the_app_designs_for_talos_with_its_own_numbers(talos_app: App, talos: r
     lo, hi = talos.reachable_com_z()
     assert app.controls.sliders["z0"].min == pytest.approx(lo, abs=1e-3)
     assert app.controls.sliders["z0"].max == pytest.approx(hi, abs=1e-3)
-    # Its preset breaks torso_2_joint's 78 N m (a limit, not a warning: the verdict the command line gives too).
-    assert app.status.state.level == "limits", app.status.text
-    assert app.status.state.limits[0].what == "torso_2_joint torque"
+    # Its preset, a forward hop, keeps every limit (the command line gives the same verdict).
+    assert app.status.state.level == "feasible", app.status.text
+    assert view.params.v_m > 0.05 and view.design.verdict == "feasible"
     # The viewer moves TALOS' sagittal joints along the references.
     moving = {talos.joint_names[j] for j in np.flatnonzero(np.ptp(view.refs.joint_positions, axis=0) > 0.0)}
     assert moving == {name for s in talos.sagittal_joints for name in s.joints}
