@@ -142,6 +142,8 @@ def _with_swing(design: Design, index: int, robot_: robot.Robot) -> Design:
 
 
 RATE = 200.0  # the census's rate
+#: TALOS' former preset, a forward hop (robot/talos/robot.toml: no swing of the list keeps its torso's 78 N m).
+FORMER_PRESET = {"z0": 0.85, "z_d": 0.78, "delta_1": 0.62, "v_m": 0.05, "x0": 0.005, "hops": 2, "derive": "T_f"}
 
 
 @pytest.mark.parametrize(("delta_1", "z0", "z_d"), [(0.7035, 0.7259, 0.6832), (0.6413, 0.854, 0.7259)])
@@ -163,7 +165,7 @@ def test_the_pipeline_takes_the_first_swing_that_keeps_the_limits(
 
 
 def test_without_a_swing_that_keeps_the_limits_the_least_exceeding_one(talos: robot.Robot) -> None:
-    design = design_hop(design_params(talos), talos, RATE)  # TALOS' forward preset: none of the swings suffices
+    design = design_hop(design_params(talos, values=FORMER_PRESET), talos, RATE)  # none of the swings suffices
     assert design.worst_limit is not None
     tried = [_with_swing(design, j, talos) for j in range(len(SWINGS))]
     assert all(t.worst_limit is not None for t in tried)
@@ -176,7 +178,7 @@ def test_without_a_swing_that_keeps_the_limits_the_least_exceeding_one(talos: ro
 def test_a_robot_that_carries_the_first_swing_keeps_it_and_a_given_swing_is_kept(talos: robot.Robot) -> None:
     biped = robot.load("compliant_biped")
     assert design_hop(design_params(biped, "default"), biped, RATE).swing == 0  # clean with the first swing
-    given = design_params(talos).replace(swing_pickup=PICKUP_SHARE)
+    given = design_params(talos, values=FORMER_PRESET).replace(swing_pickup=PICKUP_SHARE)
     design = design_hop(given, talos, RATE)
     assert design.swing == -1 and _torque_inside_a_flight(design)  # no other swing tried
     assert design.plan.params.swing_pickup == PICKUP_SHARE and "(derived start-up, given)" in design.report
