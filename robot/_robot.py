@@ -12,6 +12,7 @@ import pinocchio as pin
 import yourdfpy
 
 from robot import _kinematics
+from robot._base_frame import urdf_root_pose
 from robot._simulation import SimulationSettings
 from robot._urdf_check import resolve_resource
 
@@ -141,7 +142,7 @@ class Robot:
 
     def urdf_root_pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Position [m] and quaternion (w, x, y, z) of the URDF's root link for the configuration ``q`` (nq,)."""
-        T = pin.XYZQUATToSE3(np.asarray(q[:7], dtype=float)) * self.base_offset.inverse()
+        T = urdf_root_pose(pin.XYZQUATToSE3(np.asarray(q[:7], dtype=float)), self.base_offset)
         x, y, z, w = pin.Quaternion(T.rotation).coeffs()
         return np.array(T.translation), np.array([w, x, y, z])
 

@@ -28,6 +28,7 @@ from robot.errors import RobotDescriptionError
 
 __all__ = [
     "MAX_URDF_BYTES",
+    "POINT_MASS_INERTIA",
     "allowed_roots",
     "build_model_checked",
     "check_inertials",
@@ -41,7 +42,7 @@ MAX_URDF_BYTES = 20_000_000
 _INERTIA_TOLERANCE = 1e-9
 #: Largest principal moment [kg m²] of a tensor read as zero (a point mass): iCub's head writes its zero inertia
 #: with round-off (principal moments −2.4e-35, 0, 2.4e-35); a 1 g bead of 1 mm has 4e-10.
-_POINT_MASS_INERTIA = 1e-15
+POINT_MASS_INERTIA = 1e-15
 
 
 def allowed_roots(
@@ -136,7 +137,7 @@ def check_inertials(root: ET.Element, where: str) -> None:
         tensor = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
         moments = np.linalg.eigvalsh(tensor)
         scale = float(np.max(np.abs(moments)))
-        point_mass = scale <= _POINT_MASS_INERTIA
+        point_mass = scale <= POINT_MASS_INERTIA
         if not point_mass and not moments[0] > _INERTIA_TOLERANCE * scale:
             raise RobotDescriptionError(
                 f"{at}: inertia tensor is not positive definite (principal moments {moments.tolist()} kg m²; "

@@ -34,6 +34,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from robot._urdf_check import POINT_MASS_INERTIA
 from robot.errors import SimulationError
 
 if TYPE_CHECKING:
@@ -50,9 +51,8 @@ _CONTACT_FIELDS = ("found", "force", "pos", "normal", "tangent")
 CONTACT_SLOT = 13  # found 1, force 3 (contact frame), pos 3, normal 3, first tangent 3
 
 
-#: A link's inertia up to which the URDF gives a point mass [kg·m²] (as robot._urdf_check reads it), and the radius
-#: of the ball whose inertia the simulator gives it instead [m].
-POINT_MASS_INERTIA = 1e-15
+#: The radius of the ball whose inertia the simulator gives a link that the URDF gives as a point mass [m] (its
+#: inertia at most robot._urdf_check.POINT_MASS_INERTIA, as the loader reads it).
 POINT_MASS_RADIUS = 0.001
 
 

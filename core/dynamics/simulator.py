@@ -24,9 +24,11 @@ import mujoco.rollout
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
 
 from core.dynamics.elastic_model import CONTACT_SLOT, CONTACTS_PER_SOLE, ElasticModel, build_elastic_model
 from core.dynamics.sim_summary import FullRate, PlannedMotion, SimulationSummary, summarize
+from robot._base_frame import urdf_root_pose
 from robot.errors import SimulationError
 
 if TYPE_CHECKING:
@@ -155,16 +157,6 @@ def _contacts(em: ElasticModel, sensors: FloatArray) -> tuple[FloatArray, FloatA
     return grf.transpose(2, 0, 1).copy(), moments.T.copy()
 
 
-def _rotations(wxyz: FloatArray) -> FloatArray:
-    """(n, 3, 3) rotation matrices of unit quaternions (n, 4) in MuJoCo's (w, x, y, z) order."""
-    w, x, y, z = wxyz.T
-    R = np.empty((len(wxyz), 3, 3))
-    R[:, 0, 0], R[:, 0, 1], R[:, 0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
-    R[:, 1, 0], R[:, 1, 1], R[:, 1, 2] = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
-    R[:, 2, 0], R[:, 2, 1], R[:, 2, 2] = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
-    return R
-
-
 def _to_pinocchio(em: ElasticModel, qpos: FloatArray, q_start: FloatArray) -> FloatArray:
     """(n, nq) Pinocchio configurations from MuJoCo qpos rows (quaternion w, x, y, z → x, y, z, w)."""
     q = np.empty((qpos.shape[0], len(q_start)))
@@ -172,10 +164,9 @@ def _to_pinocchio(em: ElasticModel, qpos: FloatArray, q_start: FloatArray) -> Fl
         q[:, 0:3] = qpos[:, 0:3]
         q[:, 3:6], q[:, 6] = qpos[:, 4:7], qpos[:, 3]
     elif em.free_base:  # MuJoCo's free joint carries the URDF's root link B; Pinocchio's base is B' = B·offset
-        R_root = _rotations(qpos[:, 3:7])
-        q[:, 0:3] = qpos[:, 0:3] + R_root @ em.base_offset.translation
-        for k, R in enumerate(R_root @ em.base_offset.rotation):
-            q[k, 3:7] = pin.Quaternion(R).coeffs()  # (x, y, z, w)
+        root = Rotation.from_quat(qpos[:, 3:7], scalar_first=True)  # MuJoCo's (w, x, y, z)
+        q[:, 0:3] = qpos[:, 0:3] + root.apply(em.base_offset.translation)
+        q[:, 3:7] = (root * Rotation.from_matrix(em.base_offset.rotation)).as_quat()  # (x, y, z, w), Pinocchio's
     else:
         q[:, 0:7] = q_start[0:7]
     q[:, 7:] = qpos[:, em.qpos_index]
@@ -186,7 +177,7 @@ def _initial_state(em: ElasticModel, q0: FloatArray) -> tuple[mujoco.MjData, Flo
     """MjData at rest in ``q0`` (Pinocchio order) and its full physics state."""
     data = mujoco.MjData(em.model)
     if em.free_base:
-        T_root = pin.XYZQUATToSE3(q0[:7]) * em.base_offset.inverse()
+        T_root = urdf_root_pose(pin.XYZQUATToSE3(q0[:7]), em.base_offset)
         x, y, z, w = pin.Quaternion(T_root.rotation).coeffs()
         data.qpos[0:3] = T_root.translation
         data.qpos[3:7] = [w, x, y, z]

@@ -28,7 +28,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from robot._base_frame import off_pitch, reroot
+from robot._base_frame import PITCH_TOLERANCE, off_pitch, reroot
 from robot.errors import RobotDescriptionError
 
 if TYPE_CHECKING:
@@ -45,7 +45,6 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
-_PITCH_TOLERANCE = 1e-9  # [rad] off-pitch rotation allowed in the base's rest orientation
 _CACHE: weakref.WeakKeyDictionary[pin.Model, SagittalModel] = weakref.WeakKeyDictionary()
 
 
@@ -373,7 +372,7 @@ def _build(robot: Robot) -> SagittalModel:
                    for leg in robot.legs for r in roles)  # fmt: skip
     rest = robot.q_nominal
     rotation = pin.Quaternion(rest[6], rest[3], rest[4], rest[5]).toRotationMatrix()
-    if off_pitch(rotation) > _PITCH_TOLERANCE:
+    if off_pitch(rotation) > PITCH_TOLERANCE:
         raise RobotDescriptionError(
             f"{robot.name}: the base is not upright about a pure pitch axis with both soles flat "
             f"(rotation {np.round(rotation, 6).tolist()}); the sagittal joint computation needs a pure pitch"
