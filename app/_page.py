@@ -52,10 +52,15 @@ def wait_text(page: Any, text: str, timeout_ms: float = 10_000) -> None:
 
 
 #: Installed before a change: resolves with the times [ms] from the next Enter keydown to ``text`` in a table cell
-#: (the derived values), and to that with the status line reporting the full check (not a preview).
+#: (the derived values), and to that with the status line reporting the full check (not a preview); [-1, -1] when
+#: that takes over 15 s from Enter, [-2, -2] when no Enter comes within 120 s.
 _COMMIT_LATENCY_JS = """([text]) => { window.__hopLatency = new Promise((resolve) => {
   let start = null, shown = null;
-  const onKey = (e) => { if (e.key === "Enter" && start === null) start = performance.now(); };
+  const onKey = (e) => {
+    if (e.key !== "Enter" || start !== null) return;
+    start = performance.now();
+    setTimeout(() => done([-1, -1]), 15000);  // counted from Enter: reaching the box may take long on a busy page
+  };
   document.addEventListener("keydown", onKey, {capture: true});
   const seen = () => [...document.querySelectorAll("td")].some((td) => td.textContent.trim() === text);
   const full = () => {
@@ -72,7 +77,7 @@ _COMMIT_LATENCY_JS = """([text]) => { window.__hopLatency = new Promise((resolve
     if (full()) done([shown, now - start]);
   });
   observer.observe(document.body, {subtree: true, childList: true, characterData: true});
-  setTimeout(() => done([-1, -1]), 15000);
+  setTimeout(() => { if (start === null) done([-2, -2]); }, 120000);  // no Enter at all
 }); }"""
 
 
@@ -91,6 +96,8 @@ def commit_latencies(page: Any, label: str, value: str, cell_text: str) -> tuple
     time.sleep(0.15)
     page.keyboard.press("Enter")
     shown, verdict = (float(x) for x in page.evaluate("() => window.__hopLatency"))
+    if shown == -2:
+        raise TimeoutError(f"no Enter reached the page within 120 s of starting to type into {label}'s box")
     if shown < 0 or verdict < 0:
         raise TimeoutError(f"{cell_text!r} and the full check did not show within 15 s of Enter in {label}'s box")
     return shown, verdict
