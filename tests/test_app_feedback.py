@@ -65,9 +65,9 @@ def test_nearest_z0_above_the_reach_is_reachable_and_feasible(app: App) -> None:
 
 def test_nearest_delta_1_far_out_is_confirmed_by_the_pipeline(app: App) -> None:
     # The search confirms ~20 candidates with the whole pipeline, limits included: seconds, more on a busy machine.
-    app.controls.sliders["delta_1"].value = 2.5
+    app.controls.sliders["delta_1"].value = 0.6  # far below the default's 1.04 Hz: z_d has no bottom there
     assert app.wait_idle(90.0)
-    assert app.status.state.level == "infeasible"
+    assert app.status.state.level == "infeasible" and "the CoM has no bottom" in app.status.state.message
     key, value = _nearest(app, "delta_1")
     _set(app, key, value)
     _assert_feasible(app)

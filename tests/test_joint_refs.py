@@ -219,16 +219,13 @@ def test_an_unreachable_swing_names_swing_height(biped: robot.Robot) -> None:
     compute_joint_references(unbounded_swing(biped, 0.17), biped)  # the advice works
 
 
-def test_a_start_up_into_the_straight_leg_is_refused_by_the_planner_with_a_bound_that_works(
-    biped: robot.Robot,
-) -> None:
-    # Once a singular posture in the references (the 2 s start-up overshot z0 into the straight leg): the planner
-    # now refuses any start-up that rises above the hops, with the longest one that does not.
-    with pytest.raises(InfeasibleHop, match=r"^t_startup = 2\.000 s lifts the CoM to 0\.4530 m") as error:
-        plan_hop(for_robot(HopParams(z0=0.41, z_d=0.38, hops=1, t_startup=2.0), biped))
-    bound = float(str(error.value).split("at most ")[1].split(" s")[0])
-    plan = plan_hop(for_robot(HopParams(z0=0.41, z_d=0.38, hops=1, t_startup=bound), biped))
-    compute_joint_references(plan, biped, 250.0)  # the advice works
+def test_a_long_given_start_up_stays_below_z0_and_clear_of_the_straight_leg(biped: robot.Robot) -> None:
+    # Once a singular posture in the references (the 2 s start-up quintic overshot z0 into the straight leg),
+    # then refused by the planner: the 2 s start-up now descends and brakes, never above z0.
+    plan = plan_hop(for_robot(HopParams(z0=0.41, z_d=0.38, hops=1, t_startup=2.0), biped))
+    s = plan.sample(250.0)
+    assert s.com_z[s.phase == PHASES.index("startup")].max() <= 0.41 + 1e-12
+    compute_joint_references(plan, biped, 250.0)
     derived = plan_hop(for_robot(HopParams(z0=0.41, z_d=0.38, hops=1), biped))
     compute_joint_references(derived, biped, 250.0)
 

@@ -315,11 +315,6 @@ def test_numpy_numbers_are_accepted() -> None:
             "x0 must lie in [-0.102, 0.068] m at v_m = 0.050 m/s",
         ),
         (
-            {"t_startup": 0.15, "v_m": 0.1},
-            "the ZMP leaves the support polygon [-0.085, 0.085] m in the start-up: -0.147 m at t = 0.533 s with "
-            "t_startup = 0.150 s; unset t_startup (t_startup=none, derived from the design) avoids it",
-        ),
-        (
             {"t_startup": 0.1},
             "the feet leave the ground in the start-up at t = 0.521 s (z'' = -20.11 m/s² ≤ −g) with t_startup = "
             "0.100 s; unset t_startup (t_startup=none, derived from the design) avoids it",
@@ -505,7 +500,7 @@ def test_property_designs_near_resonance_plan_and_round_trip(
 
 @pytest.mark.parametrize(
     "changes",
-    [{"t_startup": 0.15, "v_m": 0.1}, {"t_startup": 0.1}, {"t_landing": 0.1}, {"t_startup": 0.05, "v_m": 0.2}],
+    [{"t_startup": 0.1, "v_m": 0.2}, {"t_startup": 0.1}, {"t_landing": 0.1}, {"t_startup": 0.05, "v_m": 0.2}],
 )
 def test_every_start_up_or_landing_advice_plans_when_applied(changes: dict[str, float]) -> None:
     with pytest.raises(InfeasibleHop) as info:
@@ -530,15 +525,16 @@ def test_the_derived_start_up_and_landing_never_rise_above_z0() -> None:
     )
 
 
-def test_a_given_start_up_that_rises_above_the_hops_is_refused_and_its_bound_works() -> None:
-    with pytest.raises(InfeasibleHop) as info:
-        plan_hop(BASE.replace(z0=0.42, z_d=0.40, t_startup=2.0))
-    message = str(info.value)
-    assert message.startswith("t_startup = 2.000 s lifts the CoM to ") and "set t_startup to at most " in message
-    bound = float(message.split("set t_startup to at most ")[1].split(" s")[0])
-    plan = plan_hop(BASE.replace(z0=0.42, z_d=0.40, t_startup=bound))  # the advice, applied, plans
+def test_a_given_start_up_beyond_the_quintics_reach_descends_and_brakes() -> None:
+    """A 2 s start-up, whose quintic would lift the CoM above the hops, is a descent and a brake instead."""
+    plan = plan_hop(BASE.replace(z0=0.42, z_d=0.40, t_startup=2.0))
+    assert plan.derived.t_startup == 2.0
     s = plan.sample(1000.0)
-    assert s.com_z[s.phase == PHASES.index("startup")].max() <= 0.42 + plan.derived.apex + 1e-12
+    ramp = s.phase == STARTUP
+    assert s.com_z[ramp].max() <= 0.42 + 1e-12 and s.com_z[ramp].min() >= 0.40 - 1e-12
+    assert np.all(np.diff(s.com_z[ramp]) <= 1e-12)  # it only descends
+    assert sum(seg.phase == STARTUP for seg in plan.trajectory.segments) == 2  # the descent and the brake
+    assert sum(ph.kind == "startup" for ph in plan.phases) == 1  # one row of the phase table
 
 
 def test_no_speed_ratio_warning_when_hopping_in_place() -> None:

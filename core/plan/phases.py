@@ -8,13 +8,17 @@ from; :mod:`core.plan.planner` composes them and checks the result.
 
 from __future__ import annotations
 
+import itertools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from core.plan.hop_plan import HopSummary
 from core.plan.params import HopParams
+from core.plan.ramp_x import ramp_x
 from core.plan.samples import PHASES
 from core.plan.support import (
     HorizontalDesign,
@@ -24,6 +28,9 @@ from core.plan.support import (
     x0_for_zmp,
 )
 from core.plan.trajectory import Segment, hyperbolic, polynomial, quintic, shifted, swing_bump
+
+if TYPE_CHECKING:  # core.plan.ramps reads PICKUP_SHARE from here
+    from core.plan.ramps import Ramp
 
 __all__ = [
     "FLIGHT",
@@ -130,24 +137,57 @@ def chain_designs(
     return designs
 
 
-def add_startup(tl: Timeline, first: HorizontalDesign, p: HopParams, vd: VerticalDesign, t_startup: float) -> CoMState:
-    """Rest, then the start-up quintic (C²) from standing still into the bottom of hop 1; return that bottom."""
-    omega, half = vd.omega, 0.5 * vd.T_s
+def _z_rows(knots: list[tuple[float, float, float, float]]) -> list[tuple[float, float, np.ndarray]]:
+    """(start [s], end [s], z row) of the quintic between each two consecutive ``knots`` (t, z, ż, z'')."""
+    return [
+        (t0, t1, quintic(z0, v0, a0, z1, v1, a1, t1 - t0))
+        for (t0, z0, v0, a0), (t1, z1, v1, a1) in itertools.pairwise(knots)
+    ]
+
+
+def _z_of(
+    pieces: list[tuple[float, float, np.ndarray]], g: float
+) -> Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]:
+    """Z [m] and z'' + g [m/s²] of the z ramp ``pieces`` at local times [s]."""
+
+    def evaluate(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        z, load = np.empty_like(tau), np.empty_like(tau)
+        for i, (t0, t1, row) in enumerate(pieces):
+            inside = (tau >= t0) & ((tau < t1) | (i == len(pieces) - 1))
+            s = tau[inside] - t0
+            z[inside] = np.polynomial.polynomial.polyval(s, row[:8])
+            load[inside] = np.polynomial.polynomial.polyval(s, np.polynomial.polynomial.polyder(row[:8], 2)) + g
+        return z, load
+
+    return evaluate
+
+
+def _ramp_rows(
+    tl: Timeline, phase: int, hop: int, x_row: np.ndarray, pieces: list[tuple[float, float, np.ndarray]], foot: float
+) -> None:
+    """Append one segment per z piece, with ``x_row`` [m] (over the whole ramp) shifted to each."""
+    for t0, t1, z_row in pieces:
+        tl.add(phase, t1 - t0, np.vstack([shifted(x_row, t0), z_row, polynomial(foot), polynomial(0.0)]), hop)
+
+
+def add_startup(tl: Timeline, first: HorizontalDesign, p: HopParams, vd: VerticalDesign, ramp: Ramp) -> CoMState:
+    """Rest, then the start-up (C², :class:`Ramp` in z) from standing still into the bottom of hop 1; return that bottom.
+
+    x runs from rest to the bottom state (the ZMP is continuous there) by :func:`core.plan.ramp_x.ramp_x`.
+    """
+    omega, half, t_startup = vd.omega, 0.5 * vd.T_s, ramp.duration
     x_row = hyperbolic(first.X_zmp, first.x0, first.xdot0, omega)
     z_row = hyperbolic(vd.z_star, p.z0, vd.zdot0, omega)
     xb, vxb, axb = state(x_row, half, omega)
     zb, vzb, azb = state(z_row, half, omega)
-    x_rest = xb - 0.5 * vxb * t_startup
+    knots = list(ramp.knots(vd))
+    knots[-1] = (t_startup, zb, vzb, azb)  # the bottom as the support rows give it (equal to round-off)
+    pieces = _z_rows(knots)
+    x_ramp = quintic(xb - 0.5 * vxb * t_startup, 0.0, 0.0, xb, vxb, axb, t_startup)
+    x_ramp = ramp_x(x_ramp, _z_of(pieces, p.g), t_startup, (xb, vxb, axb), True, p.sole_x, p.zmp_margin)
+    x_rest = float(x_ramp[0])
     tl.add(REST, p.t_rest, np.vstack([polynomial(x_rest), polynomial(p.z0), polynomial(0.0), polynomial(0.0)]), 0)
-    startup_rows = np.vstack(
-        [
-            quintic(x_rest, 0.0, 0.0, xb, vxb, axb, t_startup),
-            quintic(p.z0, 0.0, 0.0, zb, vzb, azb, t_startup),
-            polynomial(0.0),
-            polynomial(0.0),
-        ]
-    )
-    tl.add(STARTUP, t_startup, startup_rows, 0)
+    _ramp_rows(tl, STARTUP, 0, x_ramp, pieces, 0.0)
     return CoMState(xb, vxb, axb, zb, vzb, azb)
 
 
@@ -250,9 +290,9 @@ def _foot_heights(
 
 
 def add_landing(
-    tl: Timeline, k: int, design: HorizontalDesign, foot: float, p: HopParams, vd: VerticalDesign, t_landing: float
+    tl: Timeline, k: int, design: HorizontalDesign, foot: float, p: HopParams, vd: VerticalDesign, ramp: Ramp
 ) -> HopSummary:
-    """The landing on ``foot`` [m]: support dynamics from touch-down to the bottom, a quintic to rest, rest."""
+    """The landing on ``foot`` [m]: support dynamics from touch-down to the bottom, the ramp to rest, rest."""
     centre = 0.5 * (p.sole_x[0] + p.sole_x[1])
     half = 0.5 * vd.T_s
     rows = _support_rows(foot + design.x0, design.xdot0, foot + design.X_zmp, p.z0, vd.zdot0, foot, vd)
@@ -261,15 +301,14 @@ def add_landing(
     summary = _summary(k, "landing", t_start, tl.t, foot, design)
     end_x, end_vx, end_ax = state(rows[0], half, vd.omega)
     end_z, end_vz, end_az = state(rows[1], half, vd.omega)
-    x_end = foot + 2.0 * centre - design.X_zmp
-    landing_rows = np.vstack(
-        [
-            quintic(end_x, end_vx, end_ax, x_end, 0.0, 0.0, t_landing),
-            quintic(end_z, end_vz, end_az, p.z0, 0.0, 0.0, t_landing),
-            polynomial(foot),
-            polynomial(0.0),
-        ]
-    )
-    tl.add(LANDING, t_landing, landing_rows, k + 1)
+    T = ramp.duration
+    knots = [(T - t, z, -v, a) for t, z, v, a in reversed(ramp.knots(vd))]  # the start-up's shape, backwards
+    knots[0] = (0.0, end_z, end_vz, end_az)  # the bottom as the support rows give it
+    pieces = _z_rows(knots)
+    x_ramp = quintic(end_x, end_vx, end_ax, foot + 2.0 * centre - design.X_zmp, 0.0, 0.0, T)
+    polygon = (foot + p.sole_x[0], foot + p.sole_x[1])
+    x_ramp = ramp_x(x_ramp, _z_of(pieces, p.g), T, (end_x, end_vx, end_ax), False, polygon, p.zmp_margin)
+    x_end = float(np.polynomial.polynomial.polyval(T, x_ramp[:8]))
+    _ramp_rows(tl, LANDING, k + 1, x_ramp, pieces, foot)
     tl.add(REST, p.t_rest, np.vstack([polynomial(x_end), polynomial(p.z0), polynomial(foot), polynomial(0.0)]), 0)
     return summary

@@ -16,12 +16,14 @@ The motion, as in the paper's experiment (Fig. 9):
   placed so that X_zmp falls at the centre of the support polygon (for t_mx = ½ this is the paper's
   cyclic x₀ = −x_d). With t_mx ≠ ½ each hop's speed is the previous one's times
   cosh(ω(T_s − t_mx))/cosh(ω t_mx), and its v_m follows from (15).
-* **Start-up** (C²): a quintic in x and z from rest (CoM still, over the ZMP) to the bottom state of
-  hop 1 (position, velocity, and the support dynamics' acceleration, so the ZMP is continuous). The
-  rest position is x_b − ẋ_b·t_startup/2 behind the bottom state, the standing height is z₀.
+* **Start-up** (C²): from rest (CoM still, over the ZMP) to the bottom state of hop 1 (position,
+  velocity, and the support dynamics' acceleration, so the ZMP is continuous): a quintic in x, and in z
+  one quintic, or a descent and a brake where a stiff bottom leaves no quintic loaded
+  (:class:`core.plan.ramps.Ramp`). The rest position is x_b − ẋ_b·t_startup/2 behind the bottom state,
+  the standing height is z₀.
 * **Landing**: after the last touch-down the CoM follows the support dynamics down to z_d (the springs
-  take the impact as in every hop), then a quintic brings it to rest at z₀ (C² into rest). The landing
-  foothold is placed so that the landing ZMP and the final rest CoM sit symmetrically about the
+  take the impact as in every hop), then a ramp (a :class:`core.plan.ramps.Ramp` run backwards) brings
+  it to rest at z₀ (C² into rest). The landing foothold is placed so that the landing ZMP and the final rest CoM sit symmetrically about the
   polygon's centre.
 
 The ZMP of the start-up and the landing quintics, and z'' + g > 0 (the feet stay loaded), are checked
@@ -49,7 +51,7 @@ from core.plan.phases import (
     add_support,
     chain_designs,
 )
-from core.plan.ramps import longest_ramp, ramp_durations, swing_height, swing_pickup
+from core.plan.ramps import RAMP_MAX, longest_ramp, ramps, swing_height, swing_pickup
 from core.plan.samples import PHASES, angular_momentum_profile
 from core.plan.support import VerticalDesign, derive_vertical, horizontal_design, speed_ratio, x0_for_zmp
 from core.plan.trajectory import PiecewiseTrajectory, Segment
@@ -96,18 +98,19 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
         _check_zmp_inside("hop", first.X_zmp, 0.0, p, 1)
     except InfeasibleHop as error:
         raise InfeasibleHop(str(error) + _hop1_zmp_hint(p, vd.T_s, vd.omega, t_mx)) from None
-    t_startup, t_landing = ramp_durations(p, vd)
+    startup, landing = ramps(p, vd)
+    t_startup, t_landing = startup.duration, landing.duration
     clearance, pickup = swing_height(p, vd), swing_pickup(p)
     designs = chain_designs(first, p, vd, t_mx, t_landing)
     tl = Timeline()
-    bottom = add_startup(tl, first, p, vd, t_startup)
+    bottom = add_startup(tl, first, p, vd, startup)
     summaries: list[HopSummary] = []
     foot = 0.0
     for k in range(p.hops):
         summary, rows, duration = add_support(tl, k, designs[k], foot, bottom if k == 0 else None, vd, p.z0)
         summaries.append(summary)
         foot = add_flight(tl, k, rows, duration, foot, designs[k + 1], vd, clearance, pickup)
-    summaries.append(add_landing(tl, p.hops, designs[-1], foot, p, vd, t_landing))
+    summaries.append(add_landing(tl, p.hops, designs[-1], foot, p, vd, landing))
     trajectory = PiecewiseTrajectory(tuple(tl.segments), vd.omega)
     try:
         warnings = _check_plan(trajectory, summaries, p, vd, t_mx)
@@ -122,14 +125,18 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
 
 
 def _phases(segments: list[Segment]) -> tuple[PhaseInfo, ...]:
-    """The phase table: one row per segment, the segments of one flight (pick-up, follow, set-down) as one."""
+    """The phase table: one row per segment, the pieces of one flight, start-up or landing ramp as one row."""
     out: list[PhaseInfo] = []
+    previous: Segment | None = None
     for seg in segments:
         last = out[-1] if out else None
-        if last is not None and seg.phase == FLIGHT and last.kind == PHASES[FLIGHT] and last.hop == seg.hop:
+        pieces = previous is not None and previous.phase == seg.phase and previous.hop == seg.hop
+        polynomial = seg.coeffs[1, 8] == 0.0 and previous is not None and previous.coeffs[1, 8] == 0.0
+        if last is not None and pieces and polynomial and seg.phase in (FLIGHT, STARTUP, LANDING):
             out[-1] = PhaseInfo(last.kind, last.t_start, seg.t_end, last.hop)
         else:
             out.append(PhaseInfo(PHASES[seg.phase], seg.t_start, seg.t_end, seg.hop))
+        previous = seg
     return tuple(out)
 
 
@@ -203,13 +210,13 @@ class _RampFailure(InfeasibleHop):
 def _check_quintics(
     trajectory: PiecewiseTrajectory, summaries: list[HopSummary], p: HopParams, warnings: list[str]
 ) -> None:
-    """Check the ZMP and the contact force on a dense grid of the start-up and landing quintics."""
-    for seg in trajectory.segments:
-        if seg.phase not in (STARTUP, LANDING) or seg.coeffs[1, 8] != 0.0:  # the support-dynamics part
-            continue
+    """Check the ZMP and the contact force on a dense grid of every start-up and landing quintic."""
+    ramp_segments = [s for s in trajectory.segments if s.phase in (STARTUP, LANDING) and s.coeffs[1, 8] == 0.0]
+    margins: dict[str, float] = {}
+    for seg in ramp_segments:  # the landing's support-dynamics part is a hop's
         name = "start-up" if seg.phase == STARTUP else "landing"
         duration = "t_startup" if seg.phase == STARTUP else "t_landing"
-        length = seg.t_end - seg.t_start
+        length = sum(s.t_end - s.t_start for s in ramp_segments if s.phase == seg.phase)
         tt = np.linspace(seg.t_start, seg.t_end, _CHECK_POINTS)
         pos, _, acc, _ = trajectory.evaluate(tt)
         load = acc[:, 1] + p.g
@@ -230,6 +237,8 @@ def _check_quintics(
                 duration,
             )
         margin = float(np.min(np.minimum(zmp_rel - back, front - zmp_rel)))
+        margins[name] = min(margin, margins.get(name, margin))
+    for name, margin in margins.items():
         if margin < p.zmp_margin:
             warnings.append(f"ZMP margin in the {name} is {margin:.3f} m, below {p.zmp_margin:.3f} m")
 
@@ -238,7 +247,8 @@ def _ramp_advice(p: HopParams, duration: str, current: float, longest: float) ->
     """A change of the ramp's duration or of v_m that plans (tried here), or why there is none."""
     if getattr(p, duration) is not None and _plans(p.replace(**{duration: None})):
         return f"; unset {duration} ({duration}=none, derived from the design) avoids it"
-    for T in np.linspace(longest, 0.2 * current, 16):
+    upper = max(longest, 2.0 * current, RAMP_MAX)  # beyond the quintic's reach: the descent and brake
+    for T in np.linspace(upper, 0.2 * current, 16):
         T = math.floor(float(T) * 1000.0) / 1000.0
         if T > 0.0 and abs(T - current) > 1e-3 and _plans(p.replace(**{duration: T})):
             return f"; {duration} = {T:.3f} s avoids it"
@@ -247,7 +257,7 @@ def _ramp_advice(p: HopParams, duration: str, current: float, longest: float) ->
             v_m = round(float(factor) * p.v_m, 3)
             if _plans(p.replace(v_m=v_m)):
                 return f"; v_m = {v_m:.3f} m/s (now {p.v_m:.3f} m/s) avoids it"
-    return f"; no {duration} up to {longest:.3f} s (beyond it the CoM rises above the hops) avoids it"
+    return f"; no {duration} from {0.2 * current:.3f} to {upper:.3f} s avoids it"
 
 
 def _plans(p: HopParams) -> bool:

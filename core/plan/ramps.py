@@ -1,16 +1,26 @@
 """The start-up and landing ramps and the flight clearance, derived from the design.
 
-The start-up is a quintic in z from rest at z₀ (z' = z'' = 0) to the bottom of hop 1 (z_d, 0, a_b), with
-a_b = ω²z_d − g > 0 the support dynamics' acceleration there (the landing is the same ramp backwards). With
-the stroke D = z₀ − z_d, P(s) = 10s³ − 15s⁴ + 6s⁵ and h(s) = s³(1 − s)²/2 (s = τ/T):
+The start-up takes the CoM from rest at z₀ (z' = z'' = 0) to the bottom of hop 1 (z_d, 0, a_b), with
+a_b = ω²z_d − g > 0 the support dynamics' acceleration there (the landing is the same ramp backwards).
+It has one of two shapes, both C² (the ground force is continuous), :class:`Ramp`:
 
-    z(s) = z₀ − D·P(s) + a_b·T²·h(s),
+* **One quintic.** With the stroke D = z₀ − z_d, P(s) = 10s³ − 15s⁴ + 6s⁵ and h(s) = s³(1 − s)²/2
+  (s = τ/T): z(s) = z₀ − D·P(s) + a_b·T²·h(s), so z ≥ z_d always, and z ≤ z₀ exactly when
+  a_b·T²·h(s) ≤ D·P(s) for every s; h/P is largest (1/20) at s → 0, hence the bound T ≤ √(20·D/a_b).
+  The derived duration is :data:`RAMP_FRACTION` of that bound, at most :data:`RAMP_MAX`. Where h'' < 0
+  (s in (0.355, 0.845)) the quintic decelerates the descent for every T, so for a_b above about 39 m/s²
+  (h''(½) = −¼, a stiff bottom: a high δ₁) no quintic keeps the feet loaded.
+* **Descent and brake.** Where the quintic of the derived duration does not keep the feet loaded (z'' + g > 0,
+  its duration at least 5 % above the shortest loaded one), two quintics: the acceleration falls smoothly (a smoothstep, zero jerk at both ends)
+  from 0 to −A over T₁, then rises smoothly from −A to a_b over T₂. Rest and the bottom fix
+  T₁ = T₂·(a_b − A)/A and T₂ = √(D·A / (0.05·a_b·(3a_b + A))), so T = √(D·a_b / (0.05·A·(3a_b + A))).
+  The CoM only descends (ż ≤ 0): it stays in [z_d, z₀], and the feet carry at least m·(g − A). The derived
+  one has A = :data:`DESCENT_SHARE` × min(a_b, g); a given duration sets A (at most :data:`DESCENT_MAX` ×
+  min(a_b, g): :func:`shortest_braked_ramp`).
 
-so z ≥ z_d always, and z ≤ z₀ exactly when a_b·T²·h(s) ≤ D·P(s) for every s; h/P is largest (1/20) at
-s → 0, hence the bound T ≤ √(20·D/a_b). The derived duration is :data:`RAMP_FRACTION` of that bound (so
-the CoM never rises above z₀), at most :data:`RAMP_MAX`; when that is too short for the feet to stay loaded
-(z'' + g > 0, :func:`shortest_loaded_ramp`), the shortest loaded one, as long as the CoM stays below z₀ + apex. A given duration may be longer as long as the
-CoM stays below the hops' highest point z₀ + apex (:func:`longest_ramp`).
+A given duration takes the quintic while that stays below z₀ and loaded, else the descent and brake
+(between :func:`shortest_braked_ramp` and :func:`longest_braked_ramp`), else the quintic up to the hops'
+highest point z₀ + apex (:func:`longest_ramp`).
 
 The feet rise in every flight by :data:`CLEARANCE_RATIO` of the CoM's rise (the apex) unless
 ``swing_height`` is given, picked up over :data:`core.plan.phases.PICKUP_SHARE` of the flight unless
@@ -21,6 +31,7 @@ breaks a torque limit in flight (:func:`core.pipeline.design_hop`).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -31,11 +42,17 @@ from robot.errors import InfeasibleHop
 
 __all__ = [
     "CLEARANCE_RATIO",
+    "DESCENT_MAX",
+    "DESCENT_SHARE",
     "RAMP_FRACTION",
     "RAMP_MAX",
     "SWINGS",
+    "Ramp",
+    "longest_braked_ramp",
     "longest_ramp",
     "ramp_durations",
+    "ramps",
+    "shortest_braked_ramp",
     "swing_height",
     "swing_pickup",
 ]
@@ -44,6 +61,12 @@ __all__ = [
 RAMP_FRACTION = 0.9
 #: Longest derived start-up or landing [s].
 RAMP_MAX = 1.0
+#: Shortest quintic of a descent-and-brake ramp [s]: a stroke of micrometres gives shorter ones, then one quintic.
+SHORTEST_PIECE = 1e-3
+#: Share of min(a_b, g) that the derived descent-and-brake ramp accelerates downwards with [-].
+DESCENT_SHARE = 0.5
+#: Largest share of min(a_b, g) that a given descent-and-brake duration may ask for [-] (the feet keep 10 %).
+DESCENT_MAX = 0.9
 #: Derived foot clearance in flight, as a share of the CoM's rise (the apex) [-]; at least 0.5.
 CLEARANCE_RATIO = 1.25
 #: The flight swings that the pipeline tries in this order, as (pick-up share [-], clearance ratio κ [-]): the
@@ -87,34 +110,126 @@ def shortest_loaded_ramp(vd: VerticalDesign) -> float:
     return float(np.sqrt(np.max(ratio)))
 
 
-def _duration(given: float | None, name: str, phase: str, vd: VerticalDesign) -> float:
+@dataclass(frozen=True)
+class Ramp:
+    """The vertical shape of a start-up (the landing runs it backwards).
+
+    Attributes:
+        duration: The whole ramp [s].
+        brake: The braking quintic's share of it, T₂ [s]; 0 for one quintic.
+        descent: The downward acceleration A where the descent meets the brake [m/s²]; 0 for one quintic.
+    """
+
+    duration: float
+    brake: float = 0.0
+    descent: float = 0.0
+
+    def knots(self, vd: VerticalDesign) -> tuple[tuple[float, float, float, float], ...]:
+        """The start-up's (time [s], z [m], ż [m/s], z'' [m/s²]) from rest at z₀ to the bottom; a quintic joins each two."""
+        top, bottom = (0.0, vd.z0, 0.0, 0.0), (self.duration, vd.z_d, 0.0, _bottom_acceleration(vd))
+        if self.brake == 0.0:
+            return top, bottom
+        t1 = self.duration - self.brake
+        join = (t1, vd.z0 - 0.15 * self.descent * t1**2, -0.5 * self.descent * t1, -self.descent)
+        return top, join, bottom
+
+
+def _braked(vd: VerticalDesign, descent: float) -> Ramp:
+    """The descent-and-brake ramp with downward acceleration ``descent`` (A [m/s²], below a_b)."""
+    D, a_b = vd.z0 - vd.z_d, _bottom_acceleration(vd)
+    brake = math.sqrt(D * descent / (0.05 * a_b * (3.0 * a_b + descent)))
+    return Ramp(brake * a_b / descent, brake, descent)
+
+
+def _braked_lasting(vd: VerticalDesign, T: float) -> Ramp:
+    """The descent-and-brake ramp lasting ``T`` [s]: A solves A² + 3a_b·A − 20·D·a_b/T² = 0 (its stable root)."""
+    D, a_b = vd.z0 - vd.z_d, _bottom_acceleration(vd)
+    c = 20.0 * D * a_b / T**2
+    descent = 2.0 * c / (3.0 * a_b + math.sqrt(9.0 * a_b**2 + 4.0 * c))
+    return Ramp(T, T * descent / a_b, descent)
+
+
+def shortest_braked_ramp(vd: VerticalDesign) -> float:
+    """Shortest descent-and-brake ramp [s]: A at DESCENT_MAX × min(a_b, g)."""
+    return _braked(vd, DESCENT_MAX * min(_bottom_acceleration(vd), vd.g)).duration
+
+
+def _well_posed(ramp: Ramp) -> bool:
+    """Whether both quintics of a descent-and-brake ramp last at least :data:`SHORTEST_PIECE`."""
+    return min(ramp.brake, ramp.duration - ramp.brake) >= SHORTEST_PIECE * (1.0 - 1e-9)
+
+
+def _quintic_loaded(vd: VerticalDesign, T: float) -> bool:
+    """Whether the single quintic of duration ``T`` [s] keeps z'' + g > 0 on the check grid."""
+    D, a_b = vd.z0 - vd.z_d, _bottom_acceleration(vd)
+    return bool(np.all(vd.g - D * _P2 / T**2 + a_b * _H2 > 0.0))
+
+
+def _derived_ramp(vd: VerticalDesign) -> Ramp:
     derived = min(RAMP_MAX, RAMP_FRACTION * no_overshoot_bound(vd))
     loaded = 1.05 * shortest_loaded_ramp(vd)
-    if derived < loaded:  # a gentler ramp, rising above z0 but not above the hops' highest point
-        derived = min(loaded, longest_ramp(vd))
-    if given is None:
-        return derived
+    braked = _braked(vd, DESCENT_SHARE * min(_bottom_acceleration(vd), vd.g))
+    if derived >= loaded or not _well_posed(braked):
+        return Ramp(derived)
+    return braked
+
+
+def longest_braked_ramp(vd: VerticalDesign) -> float:
+    """Longest descent-and-brake ramp [s]: the longer, the shorter its brake, T₂ = T·A/a_b ≥ SHORTEST_PIECE.
+
+    With k = 20·D·a_b, T₂ = 2k / (a_b·(3a_b·T + √(9a_b²T² + 4k))) falls with T; T₂ = b at
+    T = (M² − 4k) / (6·M·a_b), M = 2k / (a_b·b).
+    """
+    D, a_b = vd.z0 - vd.z_d, _bottom_acceleration(vd)
+    k = 20.0 * D * a_b
+    M = 2.0 * k / (a_b * SHORTEST_PIECE)
+    return (M**2 - 4.0 * k) / (6.0 * M * a_b)
+
+
+def _given_ramp(given: float, vd: VerticalDesign, name: str, phase: str) -> Ramp:
+    """The ramp of a given duration [s]: see the module's docstring for which shape.
+
+    A quintic that does not keep the feet loaded is returned as such: the plan's check names what fails and
+    advises a duration that plans.
+
+    Raises:
+        InfeasibleHop: The duration is too long for either shape (the bounds are stated).
+    """
+    if given <= no_overshoot_bound(vd) and _quintic_loaded(vd, given):
+        return Ramp(given)
+    if shortest_braked_ramp(vd) <= given <= longest_braked_ramp(vd) and _well_posed(_braked_lasting(vd, given)):
+        return _braked_lasting(vd, given)
     longest = longest_ramp(vd)
-    if given > longest:
-        T = given
-        top = float(np.max(vd.z0 - (vd.z0 - vd.z_d) * _P + _bottom_acceleration(vd) * T**2 * _H))
-        allowed = math.floor(longest * 1000.0) / 1000.0
-        raise InfeasibleHop(
-            f"{name} = {given:.3f} s lifts the CoM to {top:.4f} m in the {phase}, above the hops' highest point "
-            f"z0 + apex = {vd.z0 + vd.apex:.4f} m (the bottom's acceleration ω²z_d − g = {_bottom_acceleration(vd):.2f} "
-            f"m/s² is large for the stroke); set {name} to at most {allowed:.3f} s, or unset it ({name}=none) to "
-            f"derive {derived:.3f} s"
-        )
-    return given
+    if given <= longest:
+        return Ramp(given)  # a quintic rising above z0, or one the plan's check refuses with advice that works
+    T = given
+    top = float(np.max(vd.z0 - (vd.z0 - vd.z_d) * _P + _bottom_acceleration(vd) * T**2 * _H))
+    allowed = math.floor(max(longest, longest_braked_ramp(vd)) * 1000.0) / 1000.0
+    raise InfeasibleHop(
+        f"{name} = {given:.3f} s is too long for the {phase}: as one quintic it lifts the CoM to {top:.4f} m, above "
+        f"the hops' highest point z0 + apex = {vd.z0 + vd.apex:.4f} m, and a descent and brake would brake in under "
+        f"{1000.0 * SHORTEST_PIECE:.0f} ms (the bottom's acceleration ω²z_d − g = {_bottom_acceleration(vd):.2f} "
+        f"m/s²); set {name} to at most {allowed:.3f} s, or unset it ({name}=none) to derive "
+        f"{_derived_ramp(vd).duration:.3f} s"
+    )
+
+
+def ramps(p: HopParams, vd: VerticalDesign) -> tuple[Ramp, Ramp]:
+    """The start-up's and the landing's shapes: of the given durations, or derived.
+
+    Raises:
+        InfeasibleHop: A given duration is too long for either shape (the bounds are stated).
+    """
+    derived = _derived_ramp(vd)
+    start = derived if p.t_startup is None else _given_ramp(p.t_startup, vd, "t_startup", "start-up")
+    landing = derived if p.t_landing is None else _given_ramp(p.t_landing, vd, "t_landing", "landing")
+    return start, landing
 
 
 def ramp_durations(p: HopParams, vd: VerticalDesign) -> tuple[float, float]:
-    """Durations [s] of the start-up and the landing: the given ones, or derived.
-
-    Raises:
-        InfeasibleHop: A given duration lifts the CoM above the hops' highest point (the bound is stated).
-    """
-    return _duration(p.t_startup, "t_startup", "start-up", vd), _duration(p.t_landing, "t_landing", "landing", vd)
+    """Durations [s] of the start-up and the landing: the given ones, or derived."""
+    start, landing = ramps(p, vd)
+    return start.duration, landing.duration
 
 
 def swing_height(p: HopParams, vd: VerticalDesign) -> float:

@@ -1,0 +1,180 @@
+"""The start-up and landing ramps never decide feasibility on their own (issue 10, item 1).
+
+Checked against closed forms and an independent integration (scipy) of the planned z'' from rest, and over
+many designs (hypothesis), including the stiff bottoms (high δ₁) where no single quintic keeps the feet loaded.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.integrate import solve_ivp
+
+from core import PHASES, HopParams, InfeasibleHop, plan_hop
+from core.plan import ramps
+from core.plan.planner import HopPlan
+from core.plan.support import derive_vertical
+
+STARTUP, LANDING = PHASES.index("startup"), PHASES.index("landing")
+#: A stiff bottom on the default geometry: a_b = ω²z_d − g = 45.5 m/s², above the 39 m/s² any quintic allows.
+STIFF = HopParams(z0=0.38, z_d=0.35, delta_1=2.0, v_m=0.05)
+
+
+def _ramp_segments(plan: HopPlan, phase: int) -> list[int]:
+    return [
+        i for i, s in enumerate(plan.trajectory.segments) if s.phase == phase and s.coeffs[1, 8] == 0.0
+    ]  # the landing's support-dynamics part is a hop's
+
+
+def _ramp_times(plan: HopPlan, phase: int, n: int = 2000) -> np.ndarray:
+    segments = [plan.trajectory.segments[i] for i in _ramp_segments(plan, phase)]
+    return np.linspace(segments[0].t_start, segments[-1].t_end, n)
+
+
+def test_no_quintic_keeps_the_feet_loaded_on_a_stiff_bottom() -> None:
+    vd = derive_vertical(STIFF.z0, STIFF.z_d, STIFF.delta_1, STIFF.T_f, STIFF.g, STIFF.derive)
+    a_b = vd.omega**2 * vd.z_d - vd.g
+    assert a_b == pytest.approx(45.46, abs=0.01) and a_b > 4.0 * vd.g  # above g/|h''(½)| = 4g = 39.24 m/s²
+    assert math.isinf(ramps.shortest_loaded_ramp(vd))  # h''(½) = −¼: z'' < −g at s = ½ whatever T
+
+
+def test_a_stiff_bottom_starts_by_a_descent_and_a_brake() -> None:
+    """The closed form of the derived shape, and scipy integrating its z'' from rest to the bottom of hop 1."""
+    plan = plan_hop(STIFF)
+    vd = derive_vertical(STIFF.z0, STIFF.z_d, STIFF.delta_1, STIFF.T_f, STIFF.g, STIFF.derive)
+    D, a_b, A = STIFF.z0 - STIFF.z_d, vd.omega**2 * vd.z_d - vd.g, 0.5 * vd.g
+    T = math.sqrt(D * a_b / (0.05 * A * (3.0 * a_b + A)))
+    assert plan.derived.t_startup == pytest.approx(T, rel=1e-12) and plan.derived.t_landing == pytest.approx(T)
+    assert len(_ramp_segments(plan, STARTUP)) == 2 and len(_ramp_segments(plan, LANDING)) == 2
+    traj = plan.trajectory
+    tt = _ramp_times(plan, STARTUP)
+    pos, vel, acc, _ = traj.evaluate(tt)
+    assert np.max(np.abs(vel[0])) < 1e-12 and abs(acc[0, 1]) < 1e-9  # from rest
+    assert acc[:, 1].min() == pytest.approx(-A, rel=1e-6)  # the feet carry at least m·(g − A)
+    assert np.all(vel[:, 1] <= 1e-12) and pos[:, 1].min() >= STIFF.z_d - 1e-12  # it only descends, to z_d
+
+    def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        return np.array([y[1], traj.evaluate(np.array([t]))[2][0, 1]])
+
+    sol = solve_ivp(rhs, (tt[0], tt[-1]), [STIFF.z0, 0.0], rtol=1e-11, atol=1e-13, max_step=1e-3)
+    assert sol.success
+    assert sol.y[0, -1] == pytest.approx(STIFF.z_d, abs=1e-8) and sol.y[1, -1] == pytest.approx(0.0, abs=1e-7)
+    assert acc[-1, 1] == pytest.approx(a_b, rel=1e-9)  # the support dynamics' acceleration at the bottom
+
+
+@pytest.mark.parametrize("params", [STIFF, STIFF.replace(v_m=0.0), STIFF.replace(delta_1=1.6, z_d=0.33)])
+def test_the_ramps_break_no_limit_that_the_hops_keep(params: HopParams) -> None:
+    """Through the whole pipeline: every joint's speed and torque peak of the start-up and the landing ramp stays
+    within its limit, or below the hops' own peak of that joint (``check --set delta_1=2.0 --set z0=0.38
+    --set z_d=0.35`` was refused by its start-up)."""
+    import robot
+    from core.pipeline import design_hop
+
+    biped = robot.load("compliant_biped")
+    design = design_hop(params, biped, 200.0)
+    t = design.refs.t
+    ramp, hops = np.zeros(t.size, bool), np.zeros(t.size, bool)
+    landings = [ph for ph in design.plan.phases if ph.kind == "landing"]
+    for ph in design.plan.phases:
+        inside = (t >= ph.t_start) & (t <= ph.t_end)
+        if ph.kind == "startup" or ph is landings[-1]:
+            ramp |= inside
+        elif ph.kind in ("support", "flight") or ph is landings[0]:
+            hops |= inside
+    assert ramp.sum() > 20 and hops.sum() > 20
+    for values, caps in (
+        (design.refs.joint_velocities, biped.velocity_cap),
+        (design.dynamics.joint_torques, biped.effort_cap),
+    ):
+        ratio = np.abs(values) / np.asarray(caps)
+        in_ramp, in_hops = ratio[ramp].max(axis=0), ratio[hops].max(axis=0)
+        assert np.all((in_ramp <= 1.0) | (in_ramp <= in_hops)), (in_ramp, in_hops)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    z0=st.floats(0.30, 0.45),
+    stroke=st.floats(0.005, 0.08),
+    delta_1=st.floats(0.85, 4.0),
+    v_m=st.one_of(st.just(0.0), st.floats(0.0, 0.08)),
+)
+def test_derived_ramps_plan_and_stay_between_the_hops_lowest_and_highest_points(
+    z0: float, stroke: float, delta_1: float, v_m: float
+) -> None:
+    """Derived start-ups and landings never refuse a design, never rise above z0 nor sink below z_d, keep
+    the feet loaded and the ZMP on the sole, and are C² into rest and into the hops."""
+    z_d = z0 - stroke
+    if z_d <= 1.02 * 9.81 / (2.0 * math.pi * delta_1) ** 2:
+        return  # no bottom (the hops' own condition, refused with its reason elsewhere)
+    params = HopParams(z0=z0, z_d=z_d, delta_1=delta_1, v_m=v_m, hops=2)
+    plan = plan_hop(params)  # never refused: the hop itself plans (X_zmp inside at these speeds)
+    traj = plan.trajectory
+    for phase in (STARTUP, LANDING):
+        tt = _ramp_times(plan, phase)
+        pos, _, acc, _ = traj.evaluate(tt)
+        assert pos[:, 1].max() <= z0 + 1e-9 and pos[:, 1].min() >= z_d - 1e-9
+        assert np.all(acc[:, 1] + params.g > 0.0)
+        zmp = pos[:, 0] - acc[:, 0] * pos[:, 1] / (acc[:, 1] + params.g) - pos[:, 2]
+        assert np.all((zmp >= params.sole_x[0]) & (zmp <= params.sole_x[1]))
+    segments = traj.segments
+    for i in range(len(segments) - 1):
+        a, b = segments[i], segments[i + 1]
+        if not ({a.phase, b.phase} & {STARTUP} or (a.phase == LANDING and b.phase in (LANDING, PHASES.index("rest")))):
+            continue
+        end = traj.evaluate_segment(i, np.array([a.t_end - a.t_start]))
+        start = traj.evaluate_segment(i + 1, np.array([0.0]))
+        for k, tol in enumerate((1e-12, 1e-9, 1e-6)):  # position, velocity, acceleration (the force): C²
+            assert np.max(np.abs(end[k] - start[k])) < tol * max(1.0, np.max(np.abs(end[k]))), (i, k)
+
+
+@settings(max_examples=30, deadline=None)
+@given(delta_1=st.floats(1.2, 3.0), share=st.floats(0.0, 1.0))
+def test_a_given_duration_past_the_quintics_reach_descends_and_brakes(delta_1: float, share: float) -> None:
+    """A given start-up between the shortest and the longest descent and brake plans with that duration,
+    never above z0, the feet loaded."""
+    vd = derive_vertical(0.38, 0.35, delta_1, 0.05, 9.81, "T_f")
+    low, high = ramps.shortest_braked_ramp(vd), ramps.longest_braked_ramp(vd)
+    T = math.ceil(low * 1000.0) / 1000.0 + share * (math.floor(high * 1000.0) - math.ceil(low * 1000.0)) / 1000.0
+    plan = plan_hop(HopParams(z0=0.38, z_d=0.35, delta_1=delta_1, t_startup=T))
+    assert plan.derived.t_startup == T
+    pos, _, acc, _ = plan.trajectory.evaluate(_ramp_times(plan, STARTUP))
+    assert pos[:, 1].max() <= 0.38 + 1e-9 and np.all(acc[:, 1] + 9.81 > 0.0)
+
+
+def test_a_given_duration_too_long_for_either_shape_is_refused_with_a_bound_that_plans() -> None:
+    with pytest.raises(InfeasibleHop) as info:
+        plan_hop(HopParams(z0=0.38, z_d=0.35, delta_1=3.0, t_startup=2.0))
+    message = str(info.value)
+    assert message.startswith("t_startup = 2.000 s is too long for the start-up: as one quintic it lifts the CoM to ")
+    assert (
+        "a descent and brake would brake in under 1 ms (the bottom's acceleration ω²z_d − g = 114.55 m/s²)" in message
+    )
+    bound = float(message.split("set t_startup to at most ")[1].split(" s")[0])
+    assert bound == 1.745
+    plan_hop(HopParams(z0=0.38, z_d=0.35, delta_1=3.0, t_startup=bound))  # the advice, applied, plans
+
+
+def test_a_given_duration_too_short_for_either_shape_is_refused_with_advice_that_plans() -> None:
+    with pytest.raises(InfeasibleHop) as info:
+        plan_hop(STIFF.replace(t_startup=0.05))
+    message = str(info.value)
+    assert message.startswith("the feet leave the ground in the start-up at t = ")
+    assert message.endswith("; unset t_startup (t_startup=none, derived from the design) avoids it")
+    plan_hop(STIFF)  # the advice, applied
+
+
+def test_the_forward_start_up_keeps_the_zmp_on_the_sole_where_the_quintic_left_it() -> None:
+    """BASE with a 0.15 s start-up at v_m 0.1: the quintic's ZMP went to −0.147 m (outside [−0.085, 0.085]);
+    the septic keeps it inside, and the robot stands over its ZMP before it."""
+    params = HopParams(z0=0.40, z_d=0.365, v_m=0.1, x0=0.005, swing_height=0.02, t_startup=0.15)
+    plan = plan_hop(params)
+    s = plan.sample(2000.0)
+    ramp = s.phase == STARTUP
+    assert np.all((s.zmp_x[ramp] >= -0.085) & (s.zmp_x[ramp] <= 0.085))
+    rest = s.phase == PHASES.index("rest")
+    assert np.allclose(s.zmp_x[rest & (s.t < 0.5)], s.com_x[rest & (s.t < 0.5)], atol=1e-12)
+    assert plan.derived.t_startup == 0.15
