@@ -467,8 +467,8 @@ def test_property_designs_near_resonance_plan_and_round_trip(
     growth = max(ratio, 1.0 / ratio) ** hops
     try:
         plan = plan_hop(params)
-    except InfeasibleHop as error:  # fast or stiff designs may fail in the quintics
-        assert "support polygon" in str(error) or "feet leave the ground" in str(error), str(error)
+    except InfeasibleHop as error:  # fast designs may put a ZMP off the sole; the derived ramps keep the feet loaded
+        assert "support polygon" in str(error), str(error)
         if "lies outside the support polygon" in str(error):  # a hop's or the landing's ZMP: the speed growth
             assert f"(×{ratio:.3f} per hop at t_mx = {t_mx:.3f})" in str(error), str(error)
         gentle = delta_1 <= 1.2 and abs(v_m) <= 0.05 and growth <= 2.0
