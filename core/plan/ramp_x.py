@@ -34,12 +34,21 @@ def _basis(u: FloatArray, T: float) -> tuple[FloatArray, FloatArray, FloatArray]
     return power, _K * lower / T, _K * (_K - 1) * lowest / T**2
 
 
-def zmp_of_row(row: FloatArray, tau: FloatArray, z: FloatArray, load: FloatArray) -> FloatArray:
-    """The ZMP [m] of the polynomial x ``row`` at local times ``tau`` [s], given z [m] and z'' + g [m/s²] there."""
-    c = row[:8]
-    x = (tau[:, None] ** _K) @ c
-    acc = (np.where(_K >= 2, tau[:, None] ** np.clip(_K - 2, 0, None), 0.0) * (_K * (_K - 1))) @ c
-    return np.asarray(x - z * acc / load)
+_U = np.linspace(0.0, 1.0, _GRID)
+_POSITION, _, _UNIT_ACCELERATION = _basis(_U, 1.0)  # on u = τ/T; ẍ scales by 1/T²
+
+
+def zmp_of_row(row: FloatArray, T: float, z: FloatArray, load: FloatArray) -> FloatArray:
+    """The ZMP [m] of the polynomial x ``row`` on the ramp's grid of :data:`_GRID` points over ``T`` [s].
+
+    Args:
+        row: The x row (local time τ [s]).
+        T: The ramp's duration [s].
+        z: z [m] on the grid.
+        load: z'' + g [m/s²] on the grid.
+    """
+    d = row[:8] * T ** _K.astype(float)
+    return np.asarray(_POSITION @ d - z * (_UNIT_ACCELERATION @ d) / (load * T**2))
 
 
 def ramp_x(
@@ -62,15 +71,13 @@ def ramp_x(
         polygon: The support polygon's x range (back, front) in the world [m].
         margin: Distance [m] from an edge below which the septic is tried.
     """
-    tau = np.linspace(0.0, T, _GRID)
+    tau = _U * T
     z, load = z_of(tau)
     back, front = polygon
-    zmp = zmp_of_row(quintic_row, tau, z, load)
+    zmp = zmp_of_row(quintic_row, T, z, load)
     if np.all((zmp >= back + margin) & (zmp <= front - margin)):
         return quintic_row
-    u = tau / T
-    position, _, acceleration = _basis(u, T)
-    zmp_basis = position - (z / load)[:, None] * acceleration
+    zmp_basis = _POSITION - (z / (load * T**2))[:, None] * _UNIT_ACCELERATION
     ends = _basis(np.array([1.0, 0.0]) if bottom_at_end else np.array([0.0, 1.0]), T)
     equalities = np.vstack([ends[0][0], ends[1][0], ends[2][0], ends[1][1], ends[2][1]])
     targets = np.array([*bottom, 0.0, 0.0])
@@ -91,6 +98,6 @@ def ramp_x(
         return quintic_row
     row = np.zeros(N_COEFFS)
     row[:8] = result.x[:8] / T ** _K.astype(float)
-    if np.max(np.abs(zmp_of_row(row, tau, z, load) - centre)) >= np.max(np.abs(zmp - centre)):
+    if np.max(np.abs(zmp_of_row(row, T, z, load) - centre)) >= np.max(np.abs(zmp - centre)):
         return quintic_row
     return row

@@ -60,7 +60,7 @@ def quintic(p0: float, v0: float, a0: float, p1: float, v1: float, a1: float, T:
 
 
 _ORDERS = np.arange(_DEGREE + 1)
-_SHIFT = _ORDERS[None, :] - _ORDERS[:, None]  # k − j
+_SHIFT = np.clip(_ORDERS[None, :] - _ORDERS[:, None], 0, None)  # k − j (0 where k < j: the binomial is 0 there)
 _BINOMIAL = np.array([[math.comb(k, j) if k >= j else 0 for k in _ORDERS] for j in _ORDERS], dtype=np.float64)
 
 
@@ -70,7 +70,7 @@ def shifted(row: FloatArray, t0: float) -> FloatArray:
     c'_j = Σ_{k ≥ j} C(k, j)·t0^(k − j)·c_k.
     """
     out = np.zeros(N_COEFFS)
-    out[: _DEGREE + 1] = (_BINOMIAL * float(t0) ** np.clip(_SHIFT, 0, None)) @ row[: _DEGREE + 1]
+    out[: _DEGREE + 1] = (_BINOMIAL * float(t0) ** _SHIFT) @ row[: _DEGREE + 1]
     return out
 
 
