@@ -95,6 +95,27 @@ def test_the_ramps_break_no_limit_that_the_hops_keep(params: HopParams) -> None:
         assert np.all((in_ramp <= 1.0) | (in_ramp <= in_hops)), (in_ramp, in_hops)
 
 
+def test_a_quintic_that_leaves_little_weight_on_the_feet_gives_way_to_the_descent_and_brake() -> None:
+    """At δ₁ 1.8 Hz the derived quintic (0.118 s) left 7 % of the weight on the feet, and the true ZMP left the
+    sole by 5.6 mm in the start-up; the descent and brake leaves half, and the true ZMP stays 17 mm inside."""
+    import robot
+    from core.pipeline import design_hop
+
+    params = STIFF.replace(delta_1=1.8)
+    vd = derive_vertical(params.z0, params.z_d, params.delta_1, params.T_f, params.g, params.derive)
+    quintic = min(ramps.RAMP_MAX, ramps.RAMP_FRACTION * ramps.no_overshoot_bound(vd))
+    D, a_b = params.z0 - params.z_d, vd.omega**2 * vd.z_d - vd.g
+    s = np.linspace(0.0, 1.0, 2001)
+    load = vd.g - D * (60 * s - 180 * s**2 + 120 * s**3) / quintic**2 + a_b * (3 * s - 12 * s**2 + 10 * s**3)
+    assert 0.0 < load.min() / vd.g < 0.08  # the quintic, written out: loaded, but barely
+    plan = plan_hop(params)
+    assert len(_ramp_segments(plan, STARTUP)) == 2
+    _, _, acc, _ = plan.trajectory.evaluate(_ramp_times(plan, STARTUP))
+    assert (acc[:, 1] + vd.g).min() / vd.g == pytest.approx(0.5, abs=1e-6)
+    design = design_hop(params, robot.load("compliant_biped"), 200.0)
+    assert design.dynamics.zmp_margin_min > 0.01
+
+
 @settings(max_examples=60, deadline=None)
 @given(
     z0=st.floats(0.30, 0.45),

@@ -10,8 +10,8 @@ It has one of two shapes, both C² (the ground force is continuous), :class:`Ram
   The derived duration is :data:`RAMP_FRACTION` of that bound, at most :data:`RAMP_MAX`. Where h'' < 0
   (s in (0.355, 0.845)) the quintic decelerates the descent for every T, so for a_b above about 39 m/s²
   (h''(½) = −¼, a stiff bottom: a high δ₁) no quintic keeps the feet loaded.
-* **Descent and brake.** Where the quintic of the derived duration does not keep the feet loaded (z'' + g > 0,
-  its duration at least 5 % above the shortest loaded one), two quintics: the acceleration falls smoothly (a smoothstep, zero jerk at both ends)
+* **Descent and brake.** Where the quintic of the derived duration leaves less than :data:`LOAD_SHARE` of the
+  weight on the feet, two quintics: the acceleration falls smoothly (a smoothstep, zero jerk at both ends)
   from 0 to −A over T₁, then rises smoothly from −A to a_b over T₂. Rest and the bottom fix
   T₁ = T₂·(a_b − A)/A and T₂ = √(D·A / (0.05·a_b·(3a_b + A))), so T = √(D·a_b / (0.05·A·(3a_b + A))).
   The CoM only descends (ż ≤ 0): it stays in [z_d, z₀], and the feet carry at least m·(g − A). The derived
@@ -44,6 +44,7 @@ __all__ = [
     "CLEARANCE_RATIO",
     "DESCENT_MAX",
     "DESCENT_SHARE",
+    "LOAD_SHARE",
     "RAMP_FRACTION",
     "RAMP_MAX",
     "SWINGS",
@@ -63,6 +64,10 @@ RAMP_FRACTION = 0.9
 RAMP_MAX = 1.0
 #: Shortest quintic of a descent-and-brake ramp [s]: a stroke of micrometres gives shorter ones, then one quintic.
 SHORTEST_PIECE = 1e-3
+#: Least share of the weight that a derived quintic leaves on the feet [-]; below it, the descent and brake (which
+#: leaves 1 − DESCENT_SHARE·min(a_b, g)/g, at least a half). A foot carrying little weight has a ZMP that small
+#: model errors move far: at δ₁ 1.8 Hz (z₀ 0.38, z_d 0.35 m) the quintic left 7 %, and the true ZMP left the sole.
+LOAD_SHARE = 0.5
 #: Share of min(a_b, g) that the derived descent-and-brake ramp accelerates downwards with [-].
 DESCENT_SHARE = 0.5
 #: Largest share of min(a_b, g) that a given descent-and-brake duration may ask for [-] (the feet keep 10 %).
@@ -165,11 +170,16 @@ def _quintic_loaded(vd: VerticalDesign, T: float) -> bool:
     return bool(np.all(vd.g - D * _P2 / T**2 + a_b * _H2 > 0.0))
 
 
+def _quintic_load(vd: VerticalDesign, T: float) -> float:
+    """The least share of the weight [-] that the single quintic of duration ``T`` [s] leaves on the feet."""
+    D, a_b = vd.z0 - vd.z_d, _bottom_acceleration(vd)
+    return float(np.min(vd.g - D * _P2 / T**2 + a_b * _H2)) / vd.g
+
+
 def _derived_ramp(vd: VerticalDesign) -> Ramp:
     derived = min(RAMP_MAX, RAMP_FRACTION * no_overshoot_bound(vd))
-    loaded = 1.05 * shortest_loaded_ramp(vd)
     braked = _braked(vd, DESCENT_SHARE * min(_bottom_acceleration(vd), vd.g))
-    if derived >= loaded or not _well_posed(braked):
+    if _quintic_load(vd, derived) >= LOAD_SHARE or not _well_posed(braked):
         return Ramp(derived)
     return braked
 
