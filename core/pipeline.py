@@ -119,7 +119,7 @@ def format_report(
         f"z_d = {d.z_d:.4f} m, δ₁ = {d.delta_1:.4f} Hz, g/ω² = {d.z_star:.4f} m, apex = {d.apex * 1000:.2f} mm, "
         f"duration = {d.duration:.3f} s",
         f"  {d.note}",
-        f"start-up {d.t_startup:.3f} s, landing {d.t_landing:.3f} s, swing height {1000 * d.swing_height:.1f} mm "
+        f"{d.ramp_text('start-up')}, {d.ramp_text('landing')}, swing height {1000 * d.swing_height:.1f} mm "
         f"picked up over {100 * d.swing_pickup:.0f} % of the flight "
         f"({'given' if plan.params.t_startup is not None else 'derived'} start-up, {how})",
         "X_zmp per hop [m, sole frame]: " + ", ".join(f"{h.kind} {h.index}: {h.X_zmp_in_sole:+.4f}" for h in plan.hops),

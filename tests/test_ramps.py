@@ -50,6 +50,9 @@ def test_a_stiff_bottom_starts_by_a_descent_and_a_brake() -> None:
     T = math.sqrt(D * a_b / (0.05 * A * (3.0 * a_b + A)))
     assert plan.derived.t_startup == pytest.approx(T, rel=1e-12) and plan.derived.t_landing == pytest.approx(T)
     assert len(_ramp_segments(plan, STARTUP)) == 2 and len(_ramp_segments(plan, LANDING)) == 2
+    brake = math.sqrt(D * A / (0.05 * a_b * (3.0 * a_b + A)))
+    assert plan.derived.startup_brake == pytest.approx(brake, rel=1e-12) == plan.derived.landing_brake
+    assert plan.derived.ramp_text("start-up") == f"start-up {T:.3f} s (descent {T - brake:.3f} s, brake {brake:.3f} s)"
     traj = plan.trajectory
     tt = _ramp_times(plan, STARTUP)
     pos, vel, acc, _ = traj.evaluate(tt)

@@ -32,10 +32,12 @@ class Derived:
         given: The given (ignored) value of the derived parameter.
         duration: Length of the whole motion [s].
         t_startup: Duration of the start-up [s] (derived unless given).
-        t_landing: Duration of the landing quintic [s] (derived unless given).
+        t_landing: Duration of the landing ramp, after its support-dynamics part [s] (derived unless given).
         swing_height: Foot clearance at mid-flight [m] (derived unless given).
         swing_pickup: Share of the flight over which the soles are picked up, and set down [-] (derived unless
             given; the quintic lasts at least :data:`core.plan.phases.PICKUP_MIN`).
+        startup_brake: The start-up's braking quintic [s] (:class:`core.plan.ramps.Ramp`); 0 for one quintic.
+        landing_brake: The landing ramp's first quintic, the brake run backwards [s]; 0 for one quintic.
     """
 
     omega: float
@@ -54,6 +56,18 @@ class Derived:
     t_landing: float
     swing_height: float
     swing_pickup: float
+    startup_brake: float = 0.0
+    landing_brake: float = 0.0
+
+    def ramp_text(self, name: str) -> str:
+        """ "start-up 0.198 s" ("landing …"), with its two quintics' durations where it has two."""
+        if name == "start-up":
+            total, brake = self.t_startup, self.startup_brake
+            parts = f"descent {total - brake:.3f} s, brake {brake:.3f} s"
+        else:
+            total, brake = self.t_landing, self.landing_brake
+            parts = f"out of the bottom {brake:.3f} s, to rest {total - brake:.3f} s"
+        return f"{name} {total:.3f} s" if brake == 0.0 else f"{name} {total:.3f} s ({parts})"
 
     @property
     def note(self) -> str:

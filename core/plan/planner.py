@@ -121,6 +121,7 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
         raise InfeasibleHop(str(error) + _ramp_advice(p, error.duration, current, longest_ramp(vd))) from None
     phases = _phases(tl.segments)
     derived = _derived(p, vd, t_mx, trajectory.duration, (t_startup, t_landing, clearance, pickup))
+    derived = dataclasses.replace(derived, startup_brake=startup.brake, landing_brake=landing.brake)
     return HopPlan(p, derived, tuple(summaries), phases, trajectory, warnings, p.L_y)
 
 
