@@ -13,6 +13,7 @@ import yourdfpy
 
 from robot import _kinematics
 from robot._base_frame import urdf_root_pose
+from robot._meshes import load_viewer_urdf
 from robot._simulation import SimulationSettings
 from robot._urdf_check import resolve_resource
 
@@ -170,7 +171,7 @@ class Robot:
 
     @cached_property
     def urdf(self) -> yourdfpy.URDF:
-        """The yourdfpy URDF for the viewer, meshes loaded (loaded on first access)."""
+        """The yourdfpy URDF for the viewer, meshes loaded (on first access; Collada files in their own axes and units)."""
         share = self.package_dir
         roots = self.resource_roots or (self.description_path.parent.resolve(),)
 
@@ -178,12 +179,7 @@ class Robot:
             # Only files inside the robot's folder or its package's data (checked at load, and again here).
             return str(resolve_resource(fname, self.urdf_path.parent, share, roots))
 
-        return yourdfpy.URDF.load(
-            str(self.urdf_path),
-            build_collision_scene_graph=False,
-            load_collision_meshes=False,
-            filename_handler=resolve,
-        )
+        return load_viewer_urdf(self.urdf_path, resolve)
 
     def urdf_cfg(self, q: np.ndarray) -> np.ndarray:
         """Return the actuated joint values of ``q`` (nq,) in yourdfpy's order, for ``update_cfg``."""
