@@ -391,6 +391,7 @@ CONDITIONS = (
     "lies outside the support polygon",
     "the ZMP leaves the support polygon",
     "the feet leave the ground",
+    "no start-up reaches the bottom of hop 1 with the feet loaded",
 )
 
 

@@ -18,6 +18,7 @@ from core import PHASES, HopParams, InfeasibleHop, plan_hop
 from core.plan import ramps
 from core.plan.planner import HopPlan
 from core.plan.support import derive_vertical
+from core.plan.trajectory import quintic
 
 STARTUP, LANDING = PHASES.index("startup"), PHASES.index("landing")
 #: A stiff bottom on the default geometry: a_b = ω²z_d − g = 45.5 m/s², above the 39 m/s² any quintic allows.
@@ -36,10 +37,14 @@ def _ramp_times(plan: HopPlan, phase: int, n: int = 2000) -> np.ndarray:
 
 
 def test_no_quintic_keeps_the_feet_loaded_on_a_stiff_bottom() -> None:
+    """z'' = −D·P''(s)/T² + a_b·h''(s) at s = ½, where P'' = 0 and h'' = −¼: below −g for any T once a_b > 4g."""
     vd = derive_vertical(STIFF.z0, STIFF.z_d, STIFF.delta_1, STIFF.T_f, STIFF.g, STIFF.derive)
     a_b = vd.omega**2 * vd.z_d - vd.g
-    assert a_b == pytest.approx(45.46, abs=0.01) and a_b > 4.0 * vd.g  # above g/|h''(½)| = 4g = 39.24 m/s²
-    assert math.isinf(ramps.shortest_loaded_ramp(vd))  # h''(½) = −¼: z'' < −g at s = ½ whatever T
+    assert a_b == pytest.approx(45.46, abs=0.01) and a_b > 4.0 * vd.g
+    for T in (0.01, 0.1, 1.0, 10.0):  # the quintic of the planner's own constructor, at its middle
+        row = quintic(STIFF.z0, 0.0, 0.0, STIFF.z_d, 0.0, a_b, T)
+        assert np.polyval(np.polyder(row[:6][::-1], 2), T / 2) == pytest.approx(-a_b / 4, rel=1e-9)
+        assert -a_b / 4 < -vd.g
 
 
 def test_a_stiff_bottom_starts_by_a_descent_and_a_brake() -> None:
@@ -156,17 +161,50 @@ def test_derived_ramps_plan_and_stay_between_the_hops_lowest_and_highest_points(
 
 
 @settings(max_examples=30, deadline=None)
-@given(delta_1=st.floats(1.2, 3.0), share=st.floats(0.0, 1.0))
-def test_a_given_duration_past_the_quintics_reach_descends_and_brakes(delta_1: float, share: float) -> None:
-    """A given start-up between the shortest and the longest descent and brake plans with that duration,
-    never above z0, the feet loaded."""
+@given(delta_1=st.floats(1.2, 3.0), share=st.floats(0.0, 1.0), which=st.sampled_from(["t_startup", "t_landing"]))
+def test_a_given_duration_past_the_quintics_reach_descends_and_brakes(delta_1: float, share: float, which: str) -> None:
+    """A given start-up or landing past the quintic's reach (above the hops' highest point) and up to the longest
+    descent and brake plans as a descent and brake of that duration, never above z0, the feet loaded."""
     vd = derive_vertical(0.38, 0.35, delta_1, 0.05, 9.81, "T_f")
-    low, high = ramps.shortest_braked_ramp(vd), ramps.longest_braked_ramp(vd)
+    low = max(ramps.shortest_braked_ramp(vd), ramps.longest_ramp(vd)) + 1e-3
+    high = ramps.longest_braked_ramp(vd)
     T = math.ceil(low * 1000.0) / 1000.0 + share * (math.floor(high * 1000.0) - math.ceil(low * 1000.0)) / 1000.0
-    plan = plan_hop(HopParams(z0=0.38, z_d=0.35, delta_1=delta_1, t_startup=T))
-    assert plan.derived.t_startup == T
-    pos, _, acc, _ = plan.trajectory.evaluate(_ramp_times(plan, STARTUP))
+    plan = plan_hop(HopParams(z0=0.38, z_d=0.35, delta_1=delta_1).replace(**{which: T}))
+    d = plan.derived
+    assert (d.t_startup if which == "t_startup" else d.t_landing) == T
+    assert (d.startup_brake if which == "t_startup" else d.landing_brake) > 0.0  # the descent and brake
+    pos, _, acc, _ = plan.trajectory.evaluate(_ramp_times(plan, STARTUP if which == "t_startup" else LANDING))
     assert pos[:, 1].max() <= 0.38 + 1e-9 and np.all(acc[:, 1] + 9.81 > 0.0)
+
+
+@pytest.mark.parametrize(
+    "changes", [{"z_d": 0.3799, "delta_1": 3.0}, {"delta_1": 20.0}, {"z_d": 0.375, "delta_1": 12.0}]
+)
+def test_a_stroke_too_short_for_its_bottom_is_refused_with_advice_that_plans(changes: dict[str, float]) -> None:
+    """Where even the longest brake is under 1 ms, the refusal names a_b and the stroke; each advice plans."""
+    params = HopParams(z0=0.38, z_d=0.35).replace(**changes)
+    with pytest.raises(InfeasibleHop) as info:
+        plan_hop(params)
+    message = str(info.value)
+    assert message.startswith("no start-up reaches the bottom of hop 1 with the feet loaded: its acceleration ")
+    advice = message.split("; ", 1)[1].split(" or ")
+    assert advice
+    for item in advice:
+        key = "z_d" if item.startswith("lower z_d") else "delta_1"
+        value = float(item.split(" at most ")[1].split()[0])
+        plan = plan_hop(params.replace(**{key: value}))  # the advice, applied, plans
+        assert plan.derived.startup_brake >= ramps.SHORTEST_PIECE * (1 - 1e-9)
+
+
+def test_a_given_quintic_that_leaves_little_weight_is_warned_of() -> None:
+    """t_startup = 0.118 s at δ₁ 1.8 Hz is the quintic that leaves 7 % of the weight: it plans, with a warning."""
+    plan = plan_hop(STIFF.replace(delta_1=1.8, t_startup=0.118))
+    assert plan.derived.startup_brake == 0.0
+    (warning,) = [w for w in plan.warnings if w.startswith("the feet carry ")]
+    assert "% of the weight at t = " in warning and warning.endswith(
+        "in the start-up, below 50 %: a small error moves the ZMP far; unset t_startup to derive a ramp that keeps half"
+    )
+    assert not any(w.startswith("the feet carry ") for w in plan_hop(STIFF.replace(delta_1=1.8)).warnings)
 
 
 def test_a_given_duration_too_long_for_either_shape_is_refused_with_a_bound_that_plans() -> None:
@@ -199,6 +237,28 @@ def test_the_forward_start_up_keeps_the_zmp_on_the_sole_where_the_quintic_left_i
     s = plan.sample(2000.0)
     ramp = s.phase == STARTUP
     assert np.all((s.zmp_x[ramp] >= -0.085) & (s.zmp_x[ramp] <= 0.085))
-    rest = s.phase == PHASES.index("rest")
-    assert np.allclose(s.zmp_x[rest & (s.t < 0.5)], s.com_x[rest & (s.t < 0.5)], atol=1e-12)
     assert plan.derived.t_startup == 0.15
+    _assert_c2_at_ramp_boundaries(plan)
+
+
+@pytest.mark.parametrize("changes", [{"t_startup": 0.15, "v_m": 0.1}, {"t_landing": 0.15, "v_m": -0.1}])
+def test_a_septic_ramp_joins_rest_and_the_hops_c2(changes: dict[str, float]) -> None:
+    """Where x is the septic (its standing position free), rest, ramp and hops still join in x, ẋ and ẍ."""
+    params = HopParams(z0=0.40, z_d=0.365, v_m=0.05, x0=0.005, swing_height=0.02).replace(**changes)
+    plan = plan_hop(params)
+    phase = STARTUP if "t_startup" in changes else LANDING
+    (i, *_) = _ramp_segments(plan, phase)
+    assert plan.trajectory.segments[i].coeffs[0, 6:8].any()  # degree 7 in x: the septic is taken
+    _assert_c2_at_ramp_boundaries(plan)
+
+
+def _assert_c2_at_ramp_boundaries(plan: HopPlan) -> None:
+    traj, segments = plan.trajectory, plan.trajectory.segments
+    for i in range(len(segments) - 1):
+        a, b = segments[i], segments[i + 1]
+        if not {a.phase, b.phase} & {STARTUP, LANDING} or PHASES[a.phase] == "flight":
+            continue
+        end = traj.evaluate_segment(i, np.array([a.t_end - a.t_start]))
+        start = traj.evaluate_segment(i + 1, np.array([0.0]))
+        for k, tol in enumerate((1e-12, 1e-9, 1e-6)):
+            assert np.max(np.abs(end[k] - start[k])) < tol * max(1.0, np.max(np.abs(end[k]))), (i, k, a.phase, b.phase)

@@ -60,7 +60,7 @@ class Derived:
     landing_brake: float = 0.0
 
     def ramp_text(self, name: str) -> str:
-        """ "start-up 0.198 s" ("landing …"), with its two quintics' durations where it has two."""
+        """The ramp's line, e.g. "start-up 0.198 s (descent 0.177 s, brake 0.021 s)"; ``name``: "start-up" or "landing"."""
         if name == "start-up":
             total, brake = self.t_startup, self.startup_brake
             parts = f"descent {total - brake:.3f} s, brake {brake:.3f} s"

@@ -18,13 +18,14 @@ The motion, as in the paper's experiment (Fig. 9):
   cosh(ω(T_s − t_mx))/cosh(ω t_mx), and its v_m follows from (15).
 * **Start-up** (C²): from rest (CoM still, over the ZMP) to the bottom state of hop 1 (position,
   velocity, and the support dynamics' acceleration, so the ZMP is continuous): a quintic in x, and in z
-  one quintic, or a descent and a brake where a stiff bottom leaves no quintic loaded
-  (:class:`core.plan.ramps.Ramp`). The rest position is x_b − ẋ_b·t_startup/2 behind the bottom state,
-  the standing height is z₀.
+  one quintic, or a descent and a brake where the quintic leaves less than half the weight on the feet
+  (:class:`core.plan.ramps.Ramp`). The rest position is x_b − ẋ_b·t_startup/2 behind the bottom state
+  (:func:`core.plan.ramp_x.ramp_x` frees it where that x quintic's ZMP would leave the sole's margin), the
+  standing height is z₀.
 * **Landing**: after the last touch-down the CoM follows the support dynamics down to z_d (the springs
   take the impact as in every hop), then a ramp (a :class:`core.plan.ramps.Ramp` run backwards) brings
-  it to rest at z₀ (C² into rest). The landing foothold is placed so that the landing ZMP and the final rest CoM sit symmetrically about the
-  polygon's centre.
+  it to rest at z₀ (C² into rest). The landing foothold is placed so that the landing ZMP and the final rest CoM
+  (of the x quintic; ``ramp_x`` may move it within the sole) sit symmetrically about the polygon's centre.
 
 The ZMP of the start-up and the landing quintics, and z'' + g > 0 (the feet stay loaded), are checked
 on a dense grid; every condition that fails raises :class:`InfeasibleHop` with its numbers.
@@ -51,7 +52,7 @@ from core.plan.phases import (
     add_support,
     chain_designs,
 )
-from core.plan.ramps import RAMP_MAX, longest_ramp, ramps, swing_height, swing_pickup
+from core.plan.ramps import LOAD_SHARE, RAMP_MAX, longest_ramp, ramps, swing_height, swing_pickup
 from core.plan.samples import PHASES, angular_momentum_profile
 from core.plan.support import VerticalDesign, derive_vertical, horizontal_design, speed_ratio, x0_for_zmp
 from core.plan.trajectory import PiecewiseTrajectory, Segment
@@ -214,6 +215,7 @@ def _check_quintics(
     """Check the ZMP and the contact force on a dense grid of every start-up and landing quintic."""
     ramp_segments = [s for s in trajectory.segments if s.phase in (STARTUP, LANDING) and s.coeffs[1, 8] == 0.0]
     margins: dict[str, float] = {}
+    loads: dict[str, tuple[float, float]] = {}
     for seg in ramp_segments:  # the landing's support-dynamics part is a hop's
         name = "start-up" if seg.phase == STARTUP else "landing"
         duration = "t_startup" if seg.phase == STARTUP else "t_landing"
@@ -228,6 +230,9 @@ def _check_quintics(
                 f"≤ −g) with {duration} = {length:.3f} s",
                 duration,
             )
+        i = int(np.argmin(load))
+        if name not in loads or load[i] < loads[name][0]:
+            loads[name] = (float(load[i]), float(tt[i]))
         zmp_rel = pos[:, 0] - acc[:, 0] * pos[:, 1] / load - pos[:, 2]
         back, front = p.sole_x
         worst = int(np.argmax(np.maximum(back - zmp_rel, zmp_rel - front)))
@@ -242,6 +247,14 @@ def _check_quintics(
     for name, margin in margins.items():
         if margin < p.zmp_margin:
             warnings.append(f"ZMP margin in the {name} is {margin:.3f} m, below {p.zmp_margin:.3f} m")
+    for name, (least, t) in loads.items():  # only a given duration's quintic can leave less (core.plan.ramps)
+        if least < LOAD_SHARE * p.g:
+            duration = "t_startup" if name == "start-up" else "t_landing"
+            warnings.append(
+                f"the feet carry {100.0 * least / p.g:.0f} % of the weight at t = {t:.3f} s in the {name}, below "
+                f"{100.0 * LOAD_SHARE:.0f} %: a small error moves the ZMP far; unset {duration} to derive a "
+                "ramp that keeps half"
+            )
 
 
 def _ramp_advice(p: HopParams, duration: str, current: float, longest: float) -> str:

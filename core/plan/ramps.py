@@ -51,7 +51,6 @@ __all__ = [
     "Ramp",
     "longest_braked_ramp",
     "longest_ramp",
-    "ramp_durations",
     "ramps",
     "shortest_braked_ramp",
     "swing_height",
@@ -104,17 +103,6 @@ def longest_ramp(vd: VerticalDesign) -> float:
     return float(np.sqrt(np.min((vd.apex + D * _P) / (a_b * _H))))
 
 
-def shortest_loaded_ramp(vd: VerticalDesign) -> float:
-    """Shortest ramp [s] whose feet stay loaded, z'' + g > 0: z'' = −D·P''(s)/T² + a_b·h''(s)."""
-    D, a_b = vd.z0 - vd.z_d, _bottom_acceleration(vd)
-    room = vd.g + a_b * _H2
-    need = D * _P2
-    if np.any((room <= 0.0) & (need >= 0.0)):
-        return math.inf
-    ratio = np.where(need > 0.0, need / np.where(room > 0.0, room, np.inf), 0.0)
-    return float(np.sqrt(np.max(ratio)))
-
-
 @dataclass(frozen=True)
 class Ramp:
     """The vertical shape of a start-up (the landing runs it backwards).
@@ -164,12 +152,6 @@ def _well_posed(ramp: Ramp) -> bool:
     return min(ramp.brake, ramp.duration - ramp.brake) >= SHORTEST_PIECE * (1.0 - 1e-9)
 
 
-def _quintic_loaded(vd: VerticalDesign, T: float) -> bool:
-    """Whether the single quintic of duration ``T`` [s] keeps z'' + g > 0 on the check grid."""
-    D, a_b = vd.z0 - vd.z_d, _bottom_acceleration(vd)
-    return bool(np.all(vd.g - D * _P2 / T**2 + a_b * _H2 > 0.0))
-
-
 def _quintic_load(vd: VerticalDesign, T: float) -> float:
     """The least share of the weight [-] that the single quintic of duration ``T`` [s] leaves on the feet."""
     D, a_b = vd.z0 - vd.z_d, _bottom_acceleration(vd)
@@ -177,11 +159,55 @@ def _quintic_load(vd: VerticalDesign, T: float) -> float:
 
 
 def _derived_ramp(vd: VerticalDesign) -> Ramp:
+    """The quintic where it leaves LOAD_SHARE of the weight on the feet, else the descent and brake.
+
+    The brake lengthens with A; where even A = DESCENT_MAX × min(a_b, g) gives one under SHORTEST_PIECE, a quintic
+    that keeps the feet loaded at all is taken.
+
+    Raises:
+        InfeasibleHop: No shape keeps the feet loaded (a stroke too short for its bottom's acceleration).
+    """
     derived = min(RAMP_MAX, RAMP_FRACTION * no_overshoot_bound(vd))
-    braked = _braked(vd, DESCENT_SHARE * min(_bottom_acceleration(vd), vd.g))
-    if _quintic_load(vd, derived) >= LOAD_SHARE or not _well_posed(braked):
+    load = _quintic_load(vd, derived)
+    if load >= LOAD_SHARE:
         return Ramp(derived)
-    return braked
+    top = min(_bottom_acceleration(vd), vd.g)
+    for share in (DESCENT_SHARE, DESCENT_MAX):
+        braked = _braked(vd, share * top)
+        if _well_posed(braked):
+            return braked
+    if load > 0.0:
+        return Ramp(derived)
+    raise InfeasibleHop(_stroke_too_short(vd))
+
+
+def _longest_brake(D: float, a_b: float, g: float) -> float:
+    """The longest brake T₂ [s] of a descent and brake over stroke ``D`` [m] into acceleration ``a_b`` [m/s²]."""
+    A = DESCENT_MAX * min(a_b, g)
+    return math.sqrt(D * A / (0.05 * a_b * (3.0 * a_b + A)))
+
+
+def _stroke_too_short(vd: VerticalDesign) -> str:
+    """Why no start-up reaches this bottom, and a z_d or a δ₁ whose brake lasts SHORTEST_PIECE (both checked)."""
+    D, a_b = vd.z0 - vd.z_d, _bottom_acceleration(vd)
+    advice = []
+    needed = (
+        SHORTEST_PIECE**2 * 0.05 * a_b * (3.0 * a_b + DESCENT_MAX * min(a_b, vd.g)) / (DESCENT_MAX * min(a_b, vd.g))
+    )
+    z_d = math.floor((vd.z0 - needed) * 1e4) / 1e4  # a lower z_d also lowers a_b: a longer brake still
+    if z_d > vd.z_star and _longest_brake(vd.z0 - z_d, vd.omega**2 * z_d - vd.g, vd.g) >= SHORTEST_PIECE:
+        advice.append(f"lower z_d to at most {z_d:.4f} m")
+    A = DESCENT_MAX * vd.g  # a_b ≤ (−A + √(A² + 240·D·A/b²))/6 keeps the brake ≥ b where a_b ≥ g
+    a_max = (-A + math.sqrt(A**2 + 240.0 * D * A / SHORTEST_PIECE**2)) / 6.0
+    delta_1 = math.floor(math.sqrt((a_max + vd.g) / vd.z_d) / (2.0 * math.pi) * 1e3) / 1e3
+    omega = 2.0 * math.pi * delta_1
+    if omega**2 * vd.z_d > vd.g and _longest_brake(D, omega**2 * vd.z_d - vd.g, vd.g) >= SHORTEST_PIECE:
+        advice.append(f"lower δ₁ to at most {delta_1:.3f} Hz")
+    return (
+        f"no start-up reaches the bottom of hop 1 with the feet loaded: its acceleration ω²z_d − g = {a_b:.2f} m/s² "
+        f"over a stroke z0 − z_d = {1000.0 * D:.3f} mm would need a brake under {1000.0 * SHORTEST_PIECE:.0f} ms "
+        f"(a single quintic leaves the ground)" + (f"; {' or '.join(advice)}" if advice else "")
+    )
 
 
 def longest_braked_ramp(vd: VerticalDesign) -> float:
@@ -205,10 +231,11 @@ def _given_ramp(given: float, vd: VerticalDesign, name: str, phase: str) -> Ramp
     Raises:
         InfeasibleHop: The duration is too long for either shape (the bounds are stated).
     """
-    if given <= no_overshoot_bound(vd) and _quintic_loaded(vd, given):
+    if given <= no_overshoot_bound(vd) and _quintic_load(vd, given) > 0.0:
         return Ramp(given)
-    if shortest_braked_ramp(vd) <= given <= longest_braked_ramp(vd) and _well_posed(_braked_lasting(vd, given)):
-        return _braked_lasting(vd, given)
+    braked = _braked_lasting(vd, given)
+    if given >= shortest_braked_ramp(vd) and _well_posed(braked):  # up to longest_braked_ramp: the brake's bound
+        return braked
     longest = longest_ramp(vd)
     if given <= longest:
         return Ramp(given)  # a quintic rising above z0, or one the plan's check refuses with advice that works
@@ -234,12 +261,6 @@ def ramps(p: HopParams, vd: VerticalDesign) -> tuple[Ramp, Ramp]:
     start = derived if p.t_startup is None else _given_ramp(p.t_startup, vd, "t_startup", "start-up")
     landing = derived if p.t_landing is None else _given_ramp(p.t_landing, vd, "t_landing", "landing")
     return start, landing
-
-
-def ramp_durations(p: HopParams, vd: VerticalDesign) -> tuple[float, float]:
-    """Durations [s] of the start-up and the landing: the given ones, or derived."""
-    start, landing = ramps(p, vd)
-    return start.duration, landing.duration
 
 
 def swing_height(p: HopParams, vd: VerticalDesign) -> float:
