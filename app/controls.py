@@ -86,8 +86,8 @@ class Controls:
         presets: Preset name → parameter overrides, in dropdown order.
         initial: Name of the preset to start with.
         z_range: Reachable CoM heights (z_min, z_max) [m] for the z₀ and z_d sliders.
-        commit_after_s: Pause in typing after which a valid draft is applied [s]; twice that after a whole
-            number (:func:`app.drafts.pause_s`).
+        commit_after_s: Pause in typing after which a valid draft is applied [s]; three times that after a
+            whole number (:func:`app.drafts.pause_s`).
         on_error: Called with an unexpected exception of a commit (from the commit thread).
     """
 

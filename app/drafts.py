@@ -15,11 +15,13 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-__all__ = ["COMMIT_AFTER_S", "GRACE_S", "LATE_S", "Debouncer", "Draft", "judge", "pause_s"]
+__all__ = ["COMMIT_AFTER_S", "GRACE_S", "LATE_S", "WHOLE_FACTOR", "Debouncer", "Draft", "judge", "pause_s"]
 
 #: Pause in typing after which a valid draft is applied [s]. People type a key every 0.1-0.3 s, but the browser
 #: sends only keys that change the parsed number ("0.30" of "0.305" is one 0.3), so a few keys can pass unseen.
 COMMIT_AFTER_S = 1.0
+#: How many times COMMIT_AFTER_S a whole number in a box that takes fractions waits [-] (:func:`pause_s`).
+WHOLE_FACTOR = 3.0
 
 #: A wake-up this long past a pause's end means the process stalled (CPU or GIL) [s]: messages that arrived
 #: meanwhile may still wait in the event loop, so the pause is extended by :data:`GRACE_S` once.
@@ -32,16 +34,17 @@ GRACE_S = 0.3
 def pause_s(value: float, fractional: bool, base_s: float = COMMIT_AFTER_S) -> float:
     """Return the pause [s] after which draft ``value`` is applied.
 
-    A whole number in a box that takes fractions waits twice ``base_s``: its next keys, "." and the zeros
-    after it ("0", "0.", "0.0", "0.00" of "0.002"), do not change the parsed number, so the browser sends none
-    of them, and a person at 0.3 s a key spends 1.2 s between the "0" and the "2".
+    A whole number in a box that takes fractions waits :data:`WHOLE_FACTOR` × ``base_s``: its next keys, "."
+    and the zeros after it ("0", "0.", "0.0", "0.00" of "0.002"), do not change the parsed number, so the
+    browser sends none of them, and a person at 0.3 s a key spends 1.2 s between the "0" and the "2" (a busy
+    page delivers the "2" later still: at twice, 2 s, a loaded machine applied the 0 first).
 
     Args:
         value: The draft's number.
         fractional: Whether the box takes fractions (False for the number of hops).
         base_s: The pause after any other number [s].
     """
-    return 2.0 * base_s if fractional and float(value).is_integer() else base_s
+    return WHOLE_FACTOR * base_s if fractional and float(value).is_integer() else base_s
 
 
 @dataclass(frozen=True)

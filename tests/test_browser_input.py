@@ -22,6 +22,7 @@ from viser._messages import GuiUpdateMessage
 
 from app._chromium import chromium_context
 from app._page import number_box, slider_id, thumb_value, type_into, wait_text
+from app.drafts import pause_s
 from app.server import App
 
 pytestmark = pytest.mark.browser
@@ -188,7 +189,7 @@ def test_out_of_range_text_stays_as_typed_marked_and_is_never_applied(app: App, 
     recorder.take()
     before, serial = app.controls.get_params(), app.last_serial
     type_into(page, LABELS["delta_1"], "5", delay_ms=120)  # Enter on an out-of-range value
-    time.sleep(app.controls.commit_after_s + 0.3)  # and a pause
+    time.sleep(pause_s(5.0, True, app.controls.commit_after_s) + 0.3)  # and a pause (a whole number's)
     settle(app)
     box = number_box(page, LABELS["delta_1"])
     assert box.input_value() == "5"  # left as typed
@@ -197,7 +198,7 @@ def test_out_of_range_text_stays_as_typed_marked_and_is_never_applied(app: App, 
     # Leaving the box: the browser clamps the text to 3; that is not applied either, until Enter.
     page.keyboard.press("Tab")
     page.wait_for_function("(el) => el.value === '3'", arg=box.element_handle(), timeout=5_000)
-    time.sleep(app.controls.commit_after_s + 0.3)
+    time.sleep(pause_s(3.0, True, app.controls.commit_after_s) + 0.3)
     settle(app)
     wait_text(page, "set by the browser as the box lost focus")
     assert recorder.take() == [] and app.controls.get_params() == before

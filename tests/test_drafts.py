@@ -30,10 +30,10 @@ def _raise(error: BaseException) -> None:
 
 @pytest.mark.parametrize(
     ("value", "fractional", "expected"),
-    [(0.0, True, 2 * COMMIT_AFTER_S), (1.0, True, 2 * COMMIT_AFTER_S), (0.002, True, COMMIT_AFTER_S),
+    [(0.0, True, 3 * COMMIT_AFTER_S), (1.0, True, 3 * COMMIT_AFTER_S), (0.002, True, COMMIT_AFTER_S),
      (0.3, True, COMMIT_AFTER_S), (2.0, False, COMMIT_AFTER_S)],
 )  # fmt: skip
-def test_a_whole_number_waits_twice_as_long_in_a_box_that_takes_fractions(
+def test_a_whole_number_waits_three_times_as_long_in_a_box_that_takes_fractions(
     value: float, fractional: bool, expected: float
 ) -> None:
     assert pause_s(value, fractional) == expected
