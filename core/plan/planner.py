@@ -52,7 +52,7 @@ from core.plan.phases import (
     add_support,
     chain_designs,
 )
-from core.plan.ramps import LOAD_SHARE, RAMP_MAX, longest_ramp, ramps, swing_height, swing_pickup
+from core.plan.ramps import LOAD_SHARE, RAMP_MAX, Ramp, longest_ramp, ramps, swing_height, swing_pickup
 from core.plan.samples import PHASES, angular_momentum_profile
 from core.plan.support import VerticalDesign, derive_vertical, horizontal_design, speed_ratio, x0_for_zmp
 from core.plan.trajectory import PiecewiseTrajectory, Segment
@@ -121,8 +121,7 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
         current = t_startup if error.duration == "t_startup" else t_landing
         raise InfeasibleHop(str(error) + _ramp_advice(p, error.duration, current, longest_ramp(vd))) from None
     phases = _phases(tl.segments)
-    derived = _derived(p, vd, t_mx, trajectory.duration, (t_startup, t_landing, clearance, pickup))
-    derived = dataclasses.replace(derived, startup_brake=startup.brake, landing_brake=landing.brake)
+    derived = _derived(p, vd, t_mx, trajectory.duration, (startup, landing), (clearance, pickup))
     return HopPlan(p, derived, tuple(summaries), phases, trajectory, warnings, p.L_y)
 
 
@@ -153,7 +152,12 @@ def with_L_y(plan: HopPlan, knots: tuple[tuple[float, float], ...]) -> HopPlan:
 
 
 def _derived(
-    p: HopParams, vd: VerticalDesign, t_mx: float, duration: float, ramps: tuple[float, float, float, float]
+    p: HopParams,
+    vd: VerticalDesign,
+    t_mx: float,
+    duration: float,
+    ramp_shapes: tuple[Ramp, Ramp],
+    swing: tuple[float, float],
 ) -> Derived:
     given = {"T_f": p.T_f, "z_d": p.z_d, "delta_1": p.delta_1}[p.derive]
     return Derived(
@@ -169,10 +173,12 @@ def _derived(
         derive=p.derive,
         given=given,
         duration=duration,
-        t_startup=ramps[0],
-        t_landing=ramps[1],
-        swing_height=ramps[2],
-        swing_pickup=ramps[3],
+        t_startup=ramp_shapes[0].duration,
+        t_landing=ramp_shapes[1].duration,
+        swing_height=swing[0],
+        swing_pickup=swing[1],
+        startup_brake=ramp_shapes[0].brake,
+        landing_brake=ramp_shapes[1].brake,
     )
 
 
