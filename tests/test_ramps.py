@@ -215,9 +215,51 @@ def test_a_given_duration_too_long_for_either_shape_is_refused_with_a_bound_that
     assert (
         "a descent and brake would brake in under 1 ms (the bottom's acceleration ω²z_d − g = 114.55 m/s²)" in message
     )
-    bound = float(message.split("set t_startup to at most ")[1].split(" s")[0])
-    assert bound == 1.745
-    plan_hop(HopParams(z0=0.38, z_d=0.35, delta_1=3.0, t_startup=bound))  # the advice, applied, plans
+    assert message.endswith(
+        "either shape allows at most 1.745 s; set t_startup to 1.745 s, or unset it (t_startup=none) to derive 0.201 s"
+    )
+    plan_hop(HopParams(z0=0.38, z_d=0.35, delta_1=3.0, t_startup=1.745))  # each advice, applied, plans
+    plan_hop(HopParams(z0=0.38, z_d=0.35, delta_1=3.0))
+
+
+#: A fast backward hop on a stiff bottom: the landing's foothold, placed so that its ZMP and the rest CoM sit
+#: symmetric about the sole's centre, moves its ZMP back by about ẋ_b·t_landing/4 as the landing lengthens.
+SLIDING = HopParams(z0=0.38, z_d=0.349, delta_1=2.0, v_m=-0.08, t_mx=0.45)
+
+
+def _landing_zmp_in_sole(params: HopParams) -> float:
+    return plan_hop(params).hops[-1].X_zmp_in_sole
+
+
+def test_a_too_long_landing_is_advised_a_duration_that_plans_not_the_shapes_bound() -> None:
+    """Once "set t_landing to at most 4.561 s", which put the landing's ZMP 14 mm outside the sole."""
+    with pytest.raises(InfeasibleHop) as info:
+        plan_hop(SLIDING.replace(t_landing=6.0))
+    message = str(info.value)
+    assert message.startswith("t_landing = 6.000 s is too long for the landing: as one quintic it lifts the CoM")
+    head, advice = message.split("either shape allows at most ")[1].split("; ", 1)
+    bound = float(head.removesuffix(" s"))
+    with pytest.raises(InfeasibleHop, match=r"^X_zmp = 0\.\d+ m of landing 4 lies outside the support polygon"):
+        plan_hop(SLIDING.replace(t_landing=bound))  # the shapes' bound alone is no advice
+    first, second = advice.split(", or ")
+    assert first.startswith("set t_landing to ") and second == "unset it (t_landing=none) to derive 0.202 s"
+    advised = float(first.removeprefix("set t_landing to ").removesuffix(" s"))
+    assert 0.2 < advised < bound
+    assert abs(_landing_zmp_in_sole(SLIDING.replace(t_landing=advised))) <= 0.085  # each advice, applied, plans
+    plan_hop(SLIDING)
+
+
+def test_a_landing_zmp_off_the_sole_is_advised_the_duration_that_brings_it_back() -> None:
+    """Its ZMP moves out as the landing lengthens: the advice is never "lengthen t_landing" here."""
+    zmp = [_landing_zmp_in_sole(SLIDING.replace(t_landing=t)) for t in (0.5, 1.0, 2.0)]
+    assert 0.0 < zmp[0] < zmp[1] < zmp[2]  # out towards the front edge, the longer the ramp
+    with pytest.raises(InfeasibleHop) as info:
+        plan_hop(SLIDING.replace(t_landing=4.5))
+    assert str(info.value).endswith(
+        "the touch-down speed is -0.094 m/s (×1.040 per hop at t_mx = 0.450), and the CoM slides on through the "
+        "landing ramp; unset t_landing (t_landing=none, derived from the design) avoids it"
+    )
+    plan_hop(SLIDING)  # the advice, applied
 
 
 def test_a_given_duration_too_short_for_either_shape_is_refused_with_advice_that_plans() -> None:

@@ -52,7 +52,16 @@ from core.plan.phases import (
     add_support,
     chain_designs,
 )
-from core.plan.ramps import LOAD_SHARE, RAMP_MAX, Ramp, longest_ramp, ramps, swing_height, swing_pickup
+from core.plan.ramps import (
+    LOAD_SHARE,
+    RAMP_MAX,
+    Ramp,
+    RampTooLong,
+    longest_ramp,
+    ramps,
+    swing_height,
+    swing_pickup,
+)
 from core.plan.samples import PHASES, angular_momentum_profile
 from core.plan.support import VerticalDesign, derive_vertical, horizontal_design, speed_ratio, x0_for_zmp
 from core.plan.trajectory import PiecewiseTrajectory, Segment
@@ -99,7 +108,12 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
         _check_zmp_inside("hop", first.X_zmp, 0.0, p, 1)
     except InfeasibleHop as error:
         raise InfeasibleHop(str(error) + _hop1_zmp_hint(p, vd.T_s, vd.omega, t_mx)) from None
-    startup, landing = ramps(p, vd)
+    try:
+        startup, landing = ramps(p, vd)
+    except RampTooLong as error:
+        if not advise:
+            raise
+        raise InfeasibleHop(str(error) + _too_long_advice(p, error)) from None
     t_startup, t_landing = startup.duration, landing.duration
     clearance, pickup = swing_height(p, vd), swing_pickup(p)
     designs = chain_designs(first, p, vd, t_mx, t_landing)
@@ -192,10 +206,12 @@ def _check_plan(
             _check_zmp_inside("landing" if s.kind == "landing" else "hop", s.X_zmp, s.foot_x, p, s.index)
         except InfeasibleHop as error:
             ratio = speed_ratio(vd.omega, vd.T_s, t_mx)
-            raise InfeasibleHop(
-                f"{error}: the touch-down speed is {s.xdot0:.3f} m/s (×{ratio:.3f} per hop at t_mx = {p.t_mx:.3f}); "
-                f"lengthen t_landing, lower v_m or bring t_mx closer to 0.5"
-            ) from None
+            why = f"{error}: the touch-down speed is {s.xdot0:.3f} m/s (×{ratio:.3f} per hop at t_mx = {p.t_mx:.3f})"
+            if s.kind != "landing":  # hops 2..N put their ZMP at the sole's centre: only hop 1 (checked first)
+                raise InfeasibleHop(f"{why}; lower v_m or bring t_mx closer to 0.5") from None
+            # The landing's foothold sets its ZMP and the rest CoM symmetric about the sole's centre, and the
+            # CoM slides on through the landing ramp: a longer ramp can move the ZMP out as well as in.
+            raise _RampFailure(f"{why}, and the CoM slides on through the landing ramp", "t_landing") from None
         margin = min(s.X_zmp_in_sole - p.sole_x[0], p.sole_x[1] - s.X_zmp_in_sole)
         if margin < p.zmp_margin:
             warnings.append(f"ZMP margin of {s.kind} {s.index} is {margin:.3f} m, below {p.zmp_margin:.3f} m")
@@ -278,6 +294,26 @@ def _ramp_advice(p: HopParams, duration: str, current: float, longest: float) ->
             if _plans(p.replace(v_m=v_m)):
                 return f"; v_m = {v_m:.3f} m/s (now {p.v_m:.3f} m/s) avoids it"
     return f"; no {duration} from {0.2 * current:.3f} to {upper:.3f} s avoids it"
+
+
+def _too_long_advice(p: HopParams, error: RampTooLong) -> str:
+    """The longest duration up to the shapes' bound that plans and the derived one if it plans (tried here)."""
+    name, options = error.name, []
+    for T in np.geomspace(error.allowed, min(error.derived, error.allowed), 16):
+        T = math.floor(float(T) * 1000.0) / 1000.0
+        if T > 0.0 and _plans(p.replace(**{name: T})):
+            options.append(f"set {name} to {T:.3f} s")
+            break
+    unset = p.replace(**{name: None})
+    if _plans(unset):
+        options.append(f"unset it ({name}=none) to derive {error.derived:.3f} s")
+    if options:
+        return "; " + ", or ".join(options)
+    try:
+        _plan(unset, advise=True)
+    except InfeasibleHop as derived:
+        return f"; no shorter {name} plans: with {name} derived ({name}=none), {derived}"
+    raise AssertionError("unreachable: the derived duration plans")  # _plans said it does not
 
 
 def _plans(p: HopParams) -> bool:

@@ -49,6 +49,7 @@ __all__ = [
     "RAMP_MAX",
     "SWINGS",
     "Ramp",
+    "RampTooLong",
     "longest_braked_ramp",
     "longest_ramp",
     "ramps",
@@ -222,6 +223,23 @@ def longest_braked_ramp(vd: VerticalDesign) -> float:
     return (M**2 - 4.0 * k) / (6.0 * M * a_b)
 
 
+class RampTooLong(InfeasibleHop):
+    """A given start-up or landing duration is too long for either shape.
+
+    The message states why, without advice: :func:`core.plan.planner.plan_hop` adds a duration that it has
+    checked plans (the shapes' bound ``allowed`` keeps z, not yet the ZMP of the landing's foothold).
+
+    Attributes:
+        name: "t_startup" or "t_landing".
+        allowed: The longest duration either shape allows [s].
+        derived: The derived duration [s].
+    """
+
+    def __init__(self, message: str, name: str, allowed: float, derived: float) -> None:
+        super().__init__(message)
+        self.name, self.allowed, self.derived = name, allowed, derived
+
+
 def _given_ramp(given: float, vd: VerticalDesign, name: str, phase: str) -> Ramp:
     """The ramp of a given duration [s]: see the module's docstring for which shape.
 
@@ -229,7 +247,7 @@ def _given_ramp(given: float, vd: VerticalDesign, name: str, phase: str) -> Ramp
     advises a duration that plans.
 
     Raises:
-        InfeasibleHop: The duration is too long for either shape (the bounds are stated).
+        RampTooLong: The duration is too long for either shape (the bound is stated).
     """
     if given <= no_overshoot_bound(vd) and _quintic_load(vd, given) > 0.0:
         return Ramp(given)
@@ -242,12 +260,14 @@ def _given_ramp(given: float, vd: VerticalDesign, name: str, phase: str) -> Ramp
     T = given
     top = float(np.max(vd.z0 - (vd.z0 - vd.z_d) * _P + _bottom_acceleration(vd) * T**2 * _H))
     allowed = math.floor(max(longest, longest_braked_ramp(vd)) * 1000.0) / 1000.0
-    raise InfeasibleHop(
+    raise RampTooLong(
         f"{name} = {given:.3f} s is too long for the {phase}: as one quintic it lifts the CoM to {top:.4f} m, above "
         f"the hops' highest point z0 + apex = {vd.z0 + vd.apex:.4f} m, and a descent and brake would brake in under "
         f"{1000.0 * SHORTEST_PIECE:.0f} ms (the bottom's acceleration ω²z_d − g = {_bottom_acceleration(vd):.2f} "
-        f"m/s²); set {name} to at most {allowed:.3f} s, or unset it ({name}=none) to derive "
-        f"{_derived_ramp(vd).duration:.3f} s"
+        f"m/s²); either shape allows at most {allowed:.3f} s",
+        name,
+        allowed,
+        _derived_ramp(vd).duration,
     )
 
 
@@ -255,7 +275,7 @@ def ramps(p: HopParams, vd: VerticalDesign) -> tuple[Ramp, Ramp]:
     """The start-up's and the landing's shapes: of the given durations, or derived.
 
     Raises:
-        InfeasibleHop: A given duration is too long for either shape (the bounds are stated).
+        RampTooLong: A given duration is too long for either shape (the bound is stated).
     """
     derived = _derived_ramp(vd)
     start = derived if p.t_startup is None else _given_ramp(p.t_startup, vd, "t_startup", "start-up")
