@@ -101,6 +101,20 @@ def test_sweep_says_why_a_point_is_infeasible_and_goes_on(tmp_path: Path, capsys
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+#: A slow forward hop with a 32 ms flight: its legs swing 5 cm in it, and the simulated robot falls at 1.90 s.
+FALLING = ["--set", "delta_1=0.845", "--set", "z0=0.38", "--set", "z_d=0.36", "--set", "v_m=0.08"]
+
+
+def test_simulate_exits_1_when_the_robot_falls_after_printing_and_writing_the_files(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["simulate", *FALLING, "--out", str(tmp_path)]) == 1
+    line = capsys.readouterr().out.splitlines()[-3]  # the summary line, then the two files
+    assert line.startswith("simulated: ") and ", FELL at 1.90 s" in line
+    meta = json.loads((tmp_path / "sim.json").read_text())
+    assert meta["summary"]["fell"] is True and (tmp_path / "sim.csv").stat().st_size > 0
+
+
 def test_a_spring_beyond_its_allowed_deflection_is_flagged_in_the_summary_line() -> None:
     """non-resonant's simulated ankle reaches 21.3° of 11.45°: the line says BEYOND, as it says FELL."""
     from core.dynamics.sim_summary import SimulationSummary

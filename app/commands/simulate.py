@@ -3,7 +3,8 @@
 The design comes from the same options as ``export`` (preset, parameter file, assignments, robot, rate), or
 from an export directory (``--refs DIR``). The motors play the link references (``--motor link``, what
 refs.csv holds and the paper did) or the spring-aware ones θ_m = q + τ/K (``--motor spring-aware``).
-Prints the summary; with ``--out DIR`` writes sim.csv and sim.json there (all or none).
+Prints the summary; with ``--out DIR`` writes sim.csv and sim.json there (all or none). Exits 1 when the
+simulated robot falls or a spring goes beyond its allowed deflection.
 """
 
 from __future__ import annotations
@@ -26,7 +27,10 @@ from robot.errors import InvalidParameter
 __all__ = ["HELP", "NAME", "add_arguments", "add_simulation_arguments", "run"]
 
 NAME = "simulate"
-HELP = "Simulate a design (or an export directory) on the series-elastic robot in MuJoCo and print the summary."
+HELP = (
+    "Simulate a design (or an export directory) on the series-elastic robot in MuJoCo and print the summary "
+    "(exit status 1 when it falls or a spring goes beyond its allowed deflection)."
+)
 
 
 def add_simulation_arguments(parser: argparse.ArgumentParser) -> None:
@@ -72,7 +76,12 @@ def _simulate(args: argparse.Namespace) -> tuple[robot.Robot, SimulationResult, 
 
 
 def run(args: argparse.Namespace) -> int:
-    """Simulate, print the summary, write the files when asked; 0 on success."""
+    """Simulate, print the summary, write the files when asked.
+
+    Returns:
+        0 when the simulated robot stands and its springs stay within their allowed deflection; 1 when it
+        falls or a spring goes beyond (after the summary and the files, so that the run can be inspected).
+    """
     r, result, source = _simulate(args)
     print(f"robot {r.name}: {r.total_mass:.3f} kg, {len(r.compliant)} springs; {_settings_line(r)}")
     if "verdict" in source:  # what `check` says of the design: the simulation does not replace it
@@ -82,7 +91,8 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None:
         for path in write_export(args.out, render_simulation(result, r, r.simulation, source)):
             print(path)
-    return 0
+    summary = result.summary
+    return 1 if summary.fell or summary.springs_beyond else 0
 
 
 def _settings_line(r: robot.Robot) -> str:

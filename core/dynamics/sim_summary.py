@@ -138,6 +138,12 @@ class SimulationSummary:
         """Final CoM x minus the planned final CoM x [m] (negative: backwards)."""
         return self.final_com[0] - self.planned_final_com[0]
 
+    @property
+    def springs_beyond(self) -> tuple[str, ...]:
+        """The springs whose peak deflection goes beyond their allowed deflection, in the robot's order."""
+        pairs = zip(self.compliant_names, self.peak_deflection, self.max_deflection_allowed, strict=True)
+        return tuple(name for name, peak, allowed in pairs if peak > allowed)
+
     def worst_spring(self) -> int:
         """Index of the spring closest to (or furthest beyond) its allowed deflection.
 
