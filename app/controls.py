@@ -6,6 +6,7 @@ A component class behind :meth:`Controls.get_params`, as in pyroki's weight tune
 from __future__ import annotations
 
 import html
+import math
 import threading
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -62,6 +63,13 @@ def slider_specs(z_range: tuple[float, float]) -> tuple[SliderSpec, ...]:
         SliderSpec("T_f", "T_f [s]", 0.005, 0.40, 0.001, "Flight time"),
         SliderSpec("delta_1", "δ₁ [Hz]", 0.30, 3.00, 0.001, "Base resonance frequency"),
     )
+
+
+def widened(value: float, step: float, up: bool) -> float:
+    """A slider bound just beyond ``value`` that reads short: a multiple of ten steps (0.43, not 0.420143)."""
+    unit = 10.0 * step
+    n = math.ceil(value / unit - 1e-9) if up else math.floor(value / unit + 1e-9)
+    return round(n * unit, max(0, 1 - math.floor(math.log10(unit))))
 
 
 class Controls:
@@ -131,8 +139,8 @@ class Controls:
                     value = float(getattr(p, spec.key))
                     self.sliders[spec.key] = gui.add_slider(
                         spec.label,
-                        min=min(spec.low, value),
-                        max=max(spec.high, value),
+                        min=spec.low if value >= spec.low else widened(value, spec.step, up=False),
+                        max=spec.high if value <= spec.high else widened(value, spec.step, up=True),
                         step=spec.step,
                         initial_value=value,
                         hint=spec.hint,
@@ -300,9 +308,9 @@ class Controls:
             if other is handle:
                 self._shown[key] = value
         if value > handle.max:
-            handle.max = value
+            handle.max = widened(value, handle.step, up=True)
         if value < handle.min:
-            handle.min = value
+            handle.min = widened(value, handle.step, up=False)
         set_value(handle, value)
 
     def _apply_disabled(self) -> None:

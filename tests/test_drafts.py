@@ -1,4 +1,5 @@
-"""The pause that applies a typed value: how long it is, and that a stalled process does not cut it short."""
+"""The pause that applies a typed value: how long it is, and that a stalled process does not cut it short; the
+sliders' bounds widened for a value beyond their range."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ from contextlib import contextmanager
 
 import pytest
 
+from app.controls import widened
 from app.drafts import COMMIT_AFTER_S, GRACE_S, LATE_S, Debouncer, pause_s
 
 
@@ -88,3 +90,22 @@ def test_a_stalled_pause_is_extended_once_and_then_fires() -> None:
         assert fired.event.wait(2.0)
         assert [key for key, _ in fired.calls] == ["z_d"]
         assert GRACE_S - 0.05 <= fired.calls[0][1] - woke <= GRACE_S + 0.5
+
+
+@pytest.mark.parametrize(
+    ("value", "step", "up", "bound"),
+    [
+        (0.420143, 0.001, True, 0.43),
+        (0.40001, 0.001, True, 0.41),
+        (0.43, 0.001, True, 0.43),
+        (0.0041, 0.001, False, 0.0),
+        (-0.0213, 0.001, False, -0.03),
+        (0.96, 0.01, True, 1.0),
+    ],
+)
+def test_a_slider_widened_for_a_value_beyond_its_range_ends_on_a_short_round_bound(
+    value: float, step: float, up: bool, bound: float
+) -> None:
+    """A derived T_f of 0.420143 s once set the slider's max to itself, and the label printed all six digits."""
+    widened_to = widened(value, step, up)
+    assert widened_to == bound and (widened_to >= value if up else widened_to <= value)
