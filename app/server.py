@@ -34,8 +34,9 @@ from app.status import Fix, Status, StatusState, split_warnings
 from app.validation import MessageGuard, check_design
 from app.worker import LatestWorker, Request
 from core import HopDesignerError, HopParams, InvalidParameter
+from core.defaults import robot_presets
 from core.plan.planner import plan_hop
-from core.plan.robot_presets import for_robot, robot_presets
+from core.plan.robot_presets import for_robot
 from core.refs.angular_momentum import upright_within_limits
 from core.resonance.model import resonance_frequencies
 

@@ -8,6 +8,7 @@ motion in them on its own before they are written. The error hierarchy lives in
 :mod:`robot.errors`, below both, and is re-exported here.
 """
 
+from core.defaults import design_params, robot_presets
 from core.dynamics import DynamicsCheck, check_dynamics
 from core.export import (
     EXPORT_FILES,
@@ -31,11 +32,9 @@ from core.plan import (
     HopSummary,
     PhaseInfo,
     PlanSamples,
-    design_params,
     for_robot,
     plan_hop,
     preset,
-    robot_presets,
 )
 from core.refs import JointReferences, LimitViolation, compute_joint_references
 from core.resonance import (

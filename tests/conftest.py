@@ -13,9 +13,9 @@ from shared import running_app
 
 import robot
 from app.server import App
+from core.defaults import design_params
 from core.export import render_export
 from core.pipeline import Design, design_hop
-from core.plan.robot_presets import design_params
 
 # Hypothesis: deterministic in CI (derandomized: the same examples on every run, no example database, so a
 # red CI is reproducible and nothing is written into the checkout); random locally, with its database in the

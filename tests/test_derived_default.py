@@ -11,9 +11,15 @@ from core import design_hop, design_params, resonance_frequencies
 from robot._load import ROBOTS_DIR
 
 
-def _without_preset(tmp_path: Path) -> Path:
+def _without_preset(tmp_path: Path, knee_speed: float | None = None) -> Path:
+    """The default robot's description without its [hop_preset] (and with the knees' speed limit [rad/s])."""
     folder = tmp_path / "bot"
     shutil.copytree(ROBOTS_DIR / "compliant_biped", folder)
+    if knee_speed is not None:
+        urdf = folder / "compliant_biped.urdf"
+        limit = '<limit lower="0" upper="2.3" effort="80" velocity="10"/>'
+        assert urdf.read_text().count(limit) == 2  # both knees
+        urdf.write_text(urdf.read_text().replace(limit, limit.replace('"10"', f'"{knee_speed}"')))
     toml = folder / "robot.toml"
     text, removed = re.subn(r"\[hop_preset\]\n(?:\w+ = [^\n]*\n)+", "", toml.read_text())
     assert removed == 1
@@ -42,3 +48,29 @@ def test_a_robot_without_a_preset_keeps_a_preset_of_its_own_where_it_has_one(tmp
     bundled = robot.load("compliant_biped")
     assert design_params(bundled, "default").z0 == bundled.hop_preset["z0"] == 0.38
     assert design_params(robot.load(_without_preset(tmp_path)), "default").z0 != 0.38
+
+
+def test_where_the_first_candidate_breaks_a_limit_the_default_is_the_first_clean_smaller_stroke(tmp_path: Path) -> None:
+    """Knees limited to 5 rad/s: the 15 % and 30 % strokes need 6.4-8.6 rad/s; the 5 % stroke at 70 % up needs 3.8."""
+    bot = robot.load(_without_preset(tmp_path, knee_speed=5.0))
+    z_min, z_max = bot.reachable_com_z(0.0, 0.0)
+    span = z_max - z_min
+    z0 = round(z_min + 0.7 * span, 4)
+    first = design_hop(design_params(bot, "default").replace(z_d=round(z0 - 0.15 * span, 4)), bot)
+    assert first.worst_limit is not None and first.worst_limit.kind == "speed"  # the rule's first candidate
+    params = design_params(bot, "default")
+    assert (params.z0, params.z_d) == (z0, round(z0 - 0.05 * span, 4))
+    design = design_hop(params, bot)
+    assert design.verdict == "feasible" and design.warnings == (), design.warnings
+    assert min(c.ratio for c in design.clearances) >= 0.5
+
+
+def test_where_no_candidate_is_clean_the_default_is_the_first_that_plans(tmp_path: Path) -> None:
+    """Knees limited to 1 rad/s: every candidate exceeds it; the default stays the rule's first (check says why)."""
+    bot = robot.load(_without_preset(tmp_path, knee_speed=1.0))
+    z_min, z_max = bot.reachable_com_z(0.0, 0.0)
+    span = z_max - z_min
+    z0 = round(z_min + 0.7 * span, 4)
+    params = design_params(bot, "default")
+    assert (params.z0, params.z_d) == (z0, round(z0 - 0.15 * span, 4))
+    assert design_hop(params, bot).verdict == "exceeds limits"

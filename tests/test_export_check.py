@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import robot
+from core.defaults import design_params
 from core.export import render_export
 from core.export_check import (
     POSITION_TOLERANCE,
@@ -22,7 +23,6 @@ from core.export_check import (
     verify_export,
 )
 from core.pipeline import Design, design_hop
-from core.plan.robot_presets import design_params
 from core.refs.joint_limits import LimitViolation
 
 RATE = 200.0  # the rate of ``one_hop`` (conftest.py)

@@ -20,9 +20,9 @@ import pytest
 
 import core.export as export
 import robot
+from core.defaults import design_params
 from core.export import load_export, render_export, write_export
 from core.pipeline import design_hop
-from core.plan.robot_presets import design_params
 
 
 def _writer(sets: list[dict[str, bytes]], out: Path, fallback: bool, ready: Any) -> None:

@@ -25,10 +25,10 @@ import robot
 from app.cli import main
 from app.validation import MessageGuard, check_client_value
 from core import HopParams, InvalidParameter, LogError, RobotDescriptionError
+from core.defaults import design_params
 from core.export import ExportError, load_export, render_export, write_export
 from core.pipeline import design_hop
 from core.plan.params import MAX_NESTING, read_design_json
-from core.plan.robot_presets import design_params
 from core.refs.joint_refs import MAX_RATE_HZ, check_rate
 from core.resonance.chirp_log import read_chirp_log
 from robot._load import ROBOTS_DIR

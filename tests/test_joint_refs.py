@@ -22,9 +22,10 @@ from core import (
     plan_hop,
     preset,
 )
+from core.defaults import design_params
 from core.pipeline import design_hop
 from core.plan.planner import HopPlan
-from core.plan.robot_presets import design_params, for_robot
+from core.plan.robot_presets import for_robot
 from core.plan.samples import PHASES
 from core.refs import joint_refs, singularity
 from core.refs.joint_refs import JointReferences, compute_joint_references, condition_numbers

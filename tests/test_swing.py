@@ -14,10 +14,10 @@ from hypothesis import strategies as st
 
 import robot
 from core import HopParams, plan_hop
+from core.defaults import design_params
 from core.pipeline import MIN_CLEARANCE_RATIO, Design, design_hop
 from core.plan.phases import PICKUP_MIN, PICKUP_SHARE
 from core.plan.ramps import CLEARANCE_RATIO, SWINGS
-from core.plan.robot_presets import design_params
 from robot.errors import HopDesignerError, InvalidParameter
 
 

@@ -17,7 +17,7 @@ from shared import running_app
 import robot
 from app.cli import main
 from app.server import App
-from core.plan.robot_presets import design_params
+from core.defaults import design_params
 
 
 @pytest.fixture(scope="module")

@@ -8,9 +8,9 @@ from pathlib import Path
 from typing import Any
 
 import robot
+from core.defaults import design_params
 from core.pipeline import Design, design_hop
 from core.plan.params import MAX_DESIGN_BYTES, PARAMETER_KEYS, parse_real, parse_whole, read_design_json
-from core.plan.robot_presets import design_params
 from core.refs.joint_refs import METHODS
 from robot.errors import InvalidParameter
 

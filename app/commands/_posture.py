@@ -8,7 +8,7 @@ import math
 import robot
 from app.commands._design_args import real
 from core import InvalidParameter, preset
-from core.plan.robot_presets import robot_presets
+from core.defaults import robot_presets
 
 __all__ = ["add_posture_arguments", "designer_posture"]
 

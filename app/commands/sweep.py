@@ -14,8 +14,8 @@ from pathlib import Path
 
 from app.commands._design_args import add_design_arguments
 from app.commands.simulate import add_simulation_arguments
+from core.defaults import design_params
 from core.dynamics.sweep import DEFAULT_FACTORS, SweepResult, resonance_sweep
-from core.plan.robot_presets import design_params
 from robot import load
 from robot.errors import InvalidParameter
 

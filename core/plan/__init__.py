@@ -11,7 +11,7 @@ from core.plan.hop_plan import Derived, HopPlan, HopSummary, PhaseInfo
 from core.plan.params import DERIVABLE, MAX_HOPS, PARAMETER_KEYS, HopParams
 from core.plan.planner import plan_hop
 from core.plan.presets import PRESETS, preset
-from core.plan.robot_presets import design_params, for_robot, robot_presets
+from core.plan.robot_presets import for_robot
 from core.plan.samples import MAX_SAMPLES, PHASES, PlanSamples, angular_momentum_profile, sample_plan
 
 __all__ = [
@@ -28,14 +28,12 @@ __all__ = [
     "PhaseInfo",
     "PlanSamples",
     "angular_momentum_profile",
-    "design_params",
     "feasibility_grid",
     "for_robot",
     "is_feasible",
     "nearest_feasible",
     "plan_hop",
     "preset",
-    "robot_presets",
     "sample_plan",
     "step_decimals",
     "within_reach",

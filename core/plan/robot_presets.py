@@ -1,24 +1,15 @@
-"""Hop parameters for a given robot: its mass and sole, its preset defaults, and the user's values."""
+"""Hop parameters on a given robot: its mass and sole (its presets and the user's values: :mod:`core.defaults`)."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 from core.plan.params import HopParams
-from core.plan.presets import PRESETS, preset
-from robot.errors import InvalidParameter
 
 if TYPE_CHECKING:
     from robot import Robot
 
-__all__ = ["DERIVED_HEIGHTS", "DERIVED_STROKES", "derived_default", "design_params", "for_robot", "robot_presets"]
-
-#: A robot without ``[hop_preset]`` hops at one of these shares of its reachable CoM range above its lowest
-#: height [-] ...
-DERIVED_HEIGHTS = (0.7, 0.5)
-#: ... with a stroke z0 − z_d of one of these shares of the range [-], in place, at its model δ₁ at that height.
-DERIVED_STROKES = (0.15, 0.3)
+__all__ = ["for_robot"]
 
 
 def for_robot(params: HopParams, robot: Robot, *, robot_defaults: bool = False) -> HopParams:
@@ -34,90 +25,3 @@ def for_robot(params: HopParams, robot: Robot, *, robot_defaults: bool = False) 
     if robot_defaults:
         changes = {**robot.hop_preset, **changes}
     return HopParams.from_dict(changes, base=params)
-
-
-def derived_default(robot: Robot) -> dict[str, Any]:
-    """The default hop of a robot without ``[hop_preset]``, from its geometry and its model δ₁.
-
-    With (z_min, z_max) the reachable CoM heights at x = 0, trunk upright, candidates z0 = z_min + h·(z_max −
-    z_min) and z_d = z0 − d·(z_max − z_min) over :data:`DERIVED_HEIGHTS` × :data:`DERIVED_STROKES`, each at the
-    model's δ₁ at its z0 (:func:`core.resonance.resonance_frequencies`, feet clamped, the robot's springs), in
-    place (v_m = 0, x0 = 0), 3 hops, T_f derived: the first that plans; else the first candidate. (Whether it
-    is clean is the pipeline's verdict: ``hop-designer check``.)
-    """
-    from core.plan.planner import plan_hop
-    from core.resonance.model import resonance_frequencies  # the model sits beside the plan: used only here
-    from robot.errors import HopDesignerError
-
-    z_min, z_max = robot.reachable_com_z(0.0, 0.0)
-    span = z_max - z_min
-    candidates: list[dict[str, Any]] = []
-    for h in DERIVED_HEIGHTS:
-        z0 = round(z_min + h * span, 4)  # to 0.1 mm: a reach of a few mm keeps its stroke
-        try:
-            delta_1 = round(float(resonance_frequencies(robot, z0=z0, com_x=0.0).delta1), 4)
-        except HopDesignerError:
-            continue
-        for d in DERIVED_STROKES:
-            values = {"z0": z0, "z_d": round(z0 - d * span, 4), "delta_1": delta_1, "v_m": 0.0, "x0": 0.0, "hops": 3}
-            candidates.append(values)
-            try:
-                plan_hop(for_robot(HopParams.from_dict(values), robot))
-            except HopDesignerError:
-                continue
-            return values
-    return (candidates or [{}])[0]
-
-
-def robot_presets(robot: Robot) -> dict[str, Mapping[str, Any]]:
-    """Return the presets as seen on ``robot``: its hop preset becomes its ``default``.
-
-    A robot without ``[hop_preset]`` gets a default derived from its geometry and model δ₁
-    (:func:`derived_default`).
-    """
-    own = robot.hop_preset if robot.hop_preset else derived_default(robot)
-    return {**PRESETS, "default": {**PRESETS["default"], **own}}
-
-
-def design_params(
-    robot: Robot,
-    preset_name: str = "default",
-    values: Mapping[str, Any] | None = None,
-    assignments: Sequence[str] = (),
-) -> HopParams:
-    """Build the parameters of a design on ``robot``: preset, then file values, then ``KEY=VALUE`` assignments.
-
-    The robot's mass and sole always come last (they are the robot's, not the user's).
-
-    Args:
-        robot: The robot.
-        preset_name: A preset of :func:`robot_presets`.
-        values: Parameter values (e.g. a JSON file's), on top of the preset.
-        assignments: Command-line ``KEY=VALUE`` strings, on top of everything else.
-
-    Raises:
-        InvalidParameter: Unknown preset or key, or a bad value (the message names it).
-    """
-    params = preset(preset_name, extra=robot_presets(robot))
-    if values:
-        params = HopParams.from_dict(values, base=params)
-    if assignments:
-        assigned = dict(HopParams.parse_assignment(a) for a in assignments)
-        params = HopParams.from_dict(assigned, base=params)
-        _refuse_the_robots_own(assigned, params, robot)
-    return for_robot(params, robot)
-
-
-def _refuse_the_robots_own(assigned: Mapping[str, Any], params: HopParams, robot: Robot) -> None:
-    """Refuse an assignment of the mass or the sole, which are the robot's (they would be replaced silently)."""
-    if "mass" in assigned:
-        raise InvalidParameter(
-            f"mass = {params.mass:.4g} kg: the mass is the robot's, {robot.total_mass:.3f} kg from its URDF; "
-            "it cannot be set here"
-        )
-    if "sole_x" in assigned:
-        back, front = params.sole_x
-        raise InvalidParameter(
-            f"sole_x = ({back:.4g}, {front:.4g}) m: the sole is the robot's, ({robot.sole_x[0]:.3f}, "
-            f"{robot.sole_x[1]:.3f}) m from its robot.toml; it cannot be set here"
-        )
