@@ -48,6 +48,8 @@ _REACH: weakref.WeakKeyDictionary[Any, dict[float, tuple[float, float] | None]] 
 #: CoM height over the soles kept below the straight leg's in flight [m], and the rate that checks it [Hz].
 REACH_MARGIN = 0.005
 REACH_RATE_HZ = 200.0
+#: Highest swing height [m] the pipeline raises a derived clearance to: the parameter's own bound (HopParams).
+SWING_HEIGHT_MAX = 1.0
 #: Spacing of the cached straight-leg heights, interpolated in between [m].
 REACH_STEP = 0.01
 #: Least clearance of a flight, as a share of the CoM's rise, below which a warning says so [-].
@@ -229,7 +231,10 @@ def _within_reach_in_flight(params: HopParams, plan: HopPlan, robot: Robot, give
             return plan
         ground = float(s.foot_z[flight][k] - s.foot_z[np.flatnonzero(flight)[0] - 1])
         share = ground / h if h > 0.0 else 1.0  # the bump's value there per unit swing height
-        plan = plan_hop(params.replace(swing_height=h + excess / max(share, 0.1) + 1e-4))
+        raised = min(h + excess / max(share, 0.1) + 1e-4, SWING_HEIGHT_MAX)
+        if raised <= h:  # at the parameter's bound: the references then say what the reach lacks
+            return plan
+        plan = plan_hop(params.replace(swing_height=raised))
     return plan
 
 

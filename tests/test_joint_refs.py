@@ -213,9 +213,9 @@ def test_an_unreachable_swing_names_swing_height(biped: robot.Robot) -> None:
         "the plan asks for a CoM height over the sole of 0.2018 m at t = 1.925 s (flight; down to -9.5900 m at "
         "t = 1.952 s), outside compliant_biped's reachable range [0.2359, 0.4360] m within its joint limits; the "
         "joint references fail from t = 1.926 s (last good posture at t = 1.924 s: ankle -34.8°, knee 84.4°, "
-        "hip -80.3°): lower swing_height (now 10.0000 m, the soles' rise in flight) to at most ≈0.1736 m"
+        "hip -80.3°): lower swing_height (now 10.0000 m, the soles' rise in flight) to at most ≈0.1726 m"
     )
-    with pytest.raises(UnreachableTarget, match=r"\(flight; .* lower swing_height \(now 1\.0000 m.* ≈0\.1736 m$"):
+    with pytest.raises(UnreachableTarget, match=r"\(flight; .* lower swing_height \(now 1\.0000 m.* ≈0\.1726 m$"):
         compute_joint_references(unbounded_swing(biped, 1.0), biped)
     compute_joint_references(unbounded_swing(biped, 0.17), biped)  # the advice works
 
@@ -435,3 +435,16 @@ def _targets(plan: HopPlan, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
 
     _, H, X = targets(plan, rate_hz)
     return H, X
+
+
+def test_a_derived_clearance_raised_for_the_reach_stops_at_the_parameters_bound(biped: robot.Robot) -> None:
+    """Raised past 1 m, it once escaped as "swing_height = 1.133 m lies outside [0, 1] m", a value nobody set."""
+    params = for_robot(
+        HopParams(z0=0.3579, z_d=0.3137, v_m=0.1856, t_mx=0.426, delta_1=3.8129, hops=5, x0=-0.0095), biped
+    )
+    with pytest.raises(UnreachableTarget) as info:
+        design_hop(params, biped, 200.0)
+    message = str(info.value)
+    assert "outside compliant_biped's reachable range" in message and message.endswith(
+        "lower z0 below ≈0.3511 m (now 0.3579 m: the straight leg at 0.4360 m, margin 2 mm)"
+    )

@@ -312,7 +312,7 @@ def test_numpy_numbers_are_accepted() -> None:
         (
             {"x0": 0.2},
             "X_zmp = 0.217 m of hop 1 lies outside the support polygon [-0.085, 0.085] m by 0.132 m; "
-            "x0 must lie in [-0.102, 0.068] m at v_m = 0.050 m/s",
+            "x0 must lie in [-0.101, 0.068] m at v_m = 0.050 m/s",  # rounded inwards: both ends clear this refusal
         ),
         (
             {"t_startup": 0.1},
@@ -649,3 +649,58 @@ def test_each_bound_the_vertical_design_advises_clears_its_refusal_when_just_pas
             derive_vertical(changed["z0"], changed["z_d"], changed["delta_1"], changed["T_f"], 9.81, derive)
         except InfeasibleHop as again:  # another refusal, or the same one with other numbers: not the advice's fault
             assert _template(str(again)) != _template(message), (name, bound, message, str(again))
+
+
+def test_an_advised_duration_is_one_a_user_can_enter() -> None:
+    """Once "set t_startup to 0.092 s", which the command line then refused (below 0.1 s, MIN_TRANSITION)."""
+    params = HopParams(
+        z0=0.4336, z_d=0.2893, v_m=-0.0351, t_mx=0.372, T_f=0.1434, delta_1=2.8703, hops=4, derive="z_d",
+        x0=-0.0256, swing_height=0.0372,
+    )  # fmt: skip
+    with pytest.raises(InfeasibleHop) as info:
+        plan_hop(HopParams.from_dict({"t_startup": 1.22}, base=params))
+    assert str(info.value).endswith("either shape allows at most 0.108 s; unset it (t_startup=none) to derive 0.050 s")
+    plan_hop(params)  # the advice, applied
+    for T in (0.1, 0.104, 0.108):  # no enterable duration up to the shapes' bound plans: none was advised
+        with pytest.raises(InfeasibleHop):
+            plan_hop(HopParams.from_dict({"t_startup": T}, base=params))
+
+
+def test_the_advice_search_never_escapes_as_a_refusal_of_a_duration_the_user_never_set() -> None:
+    """Its search once tried t_landing = 75.5 s, beyond the parameter's 60 s, and raised InvalidParameter for it."""
+    params = HopParams(z0=0.3487, z_d=0.2867, v_m=0.0087, t_mx=0.425, delta_1=0.931, hops=5, x0=-0.0173)
+    with pytest.raises(InfeasibleHop) as info:
+        plan_hop(params)
+    assert str(info.value).endswith("; v_m = 0.000 m/s (now 0.009 m/s) avoids it")
+    plan_hop(params.replace(v_m=0.0))  # the advice, applied
+
+
+def test_the_advised_x0_range_is_rounded_inwards_so_that_both_ends_clear_the_refusal() -> None:
+    """Rounded to the nearest mm, an end lay outside in about half the cases (X_zmp outside by 0.000 m)."""
+    params = HopParams(z0=0.3681, z_d=0.342, delta_1=1.0496, v_m=0.0925, t_mx=0.472, x0=-0.0954, hops=4)
+    with pytest.raises(InfeasibleHop) as info:
+        plan_hop(params)
+    lo, hi = (float(x) for x in str(info.value).split("x0 must lie in [")[1].split("]")[0].split(", "))
+    assert (lo, hi) == (-0.093, 0.076)
+    for x0 in (lo, hi):
+        try:
+            plan_hop(params.replace(x0=x0))
+        except InfeasibleHop as error:  # another refusal may follow (here the start-up's ZMP), not this one
+            assert "of hop 1 lies outside the support polygon" not in str(error)
+
+
+@pytest.mark.parametrize("derive", ["z_d", "delta_1"])
+def test_a_stroke_too_short_advises_no_bound_of_the_derived_parameter(derive: str) -> None:
+    """With z_d (δ₁) derived, "lower z_d (δ₁) to at most …" changed a value the planner ignores."""
+    stiff = HopParams(z0=0.38, z_d=0.3799, delta_1=3.0)  # a tenth of a millimetre's stroke (README)
+    with pytest.raises(InfeasibleHop) as info:
+        plan_hop(stiff)
+    assert "; lower z_d to at most " in str(info.value)
+    vd = derive_vertical(stiff.z0, stiff.z_d, stiff.delta_1, stiff.T_f, stiff.g, "T_f")
+    given = stiff.replace(derive=derive, T_f=vd.T_f)  # the same motion, one of its heights or δ₁ derived
+    with pytest.raises(InfeasibleHop) as info:
+        plan_hop(given)
+    assert str(info.value).endswith(
+        f"; {derive} is derived here (derive={derive}), so no bound of z_d or δ₁ is advised: with derive=T_f this "
+        "message gives the z_d or the δ₁ that plans"
+    )

@@ -39,7 +39,7 @@ import math
 import numpy as np
 
 from core.plan.hop_plan import Derived, HopPlan, HopSummary, PhaseInfo
-from core.plan.params import HopParams
+from core.plan.params import MIN_TRANSITION, HopParams
 from core.plan.phases import (
     FLIGHT,
     LANDING,
@@ -65,9 +65,12 @@ from core.plan.ramps import (
 from core.plan.samples import PHASES, angular_momentum_profile
 from core.plan.support import VerticalDesign, derive_vertical, horizontal_design, speed_ratio, x0_for_zmp
 from core.plan.trajectory import PiecewiseTrajectory, Segment
-from robot.errors import InfeasibleHop
+from robot.errors import HopDesignerError, InfeasibleHop
 
 __all__ = ["Derived", "HopPlan", "HopSummary", "PhaseInfo", "plan_hop", "with_L_y"]
+
+#: Longest start-up or landing a user can give [s] (the parameter's bound in ``HopParams``).
+_LONGEST_GIVEN = 60.0
 
 _CHECK_POINTS = 400
 
@@ -85,6 +88,7 @@ def _check_zmp_inside(kind: str, X: float, foot: float, p: HopParams, hop: int) 
 def _hop1_zmp_hint(p: HopParams, T_s: float, omega: float, t_mx: float) -> str:
     lo = x0_for_zmp(p.sole_x[0], p.v_m, omega, T_s, t_mx)
     hi = x0_for_zmp(p.sole_x[1], p.v_m, omega, T_s, t_mx)
+    lo, hi = math.ceil(lo * 1000.0 - 1e-9) / 1000.0, math.floor(hi * 1000.0 + 1e-9) / 1000.0  # inwards: ends that plan
     return f"; x0 must lie in [{lo:.3f}, {hi:.3f}] m at v_m = {p.v_m:.3f} m/s"
 
 
@@ -279,29 +283,39 @@ def _check_quintics(
             )
 
 
+def _enterable(T: float) -> bool:
+    """Whether a duration [s] is one a user can give: from MIN_TRANSITION up to the parameter's bound."""
+    return MIN_TRANSITION <= T <= _LONGEST_GIVEN
+
+
 def _ramp_advice(p: HopParams, duration: str, current: float, longest: float) -> str:
-    """A change of the ramp's duration or of v_m that plans (tried here), or why there is none."""
+    """A change of the ramp's duration or of v_m that plans (tried here), or why there is none.
+
+    Only durations a user can enter are advised (:func:`_enterable`).
+    """
     if getattr(p, duration) is not None and _plans(p.replace(**{duration: None})):
         return f"; unset {duration} ({duration}=none, derived from the design) avoids it"
-    upper = max(longest, 2.0 * current, RAMP_MAX)  # beyond the quintic's reach: the descent and brake
-    for T in np.linspace(upper, 0.2 * current, 16):
+    upper = min(max(longest, 2.0 * current, RAMP_MAX), _LONGEST_GIVEN)  # beyond the quintic's reach: the brake
+    lower = max(0.2 * current, MIN_TRANSITION)
+    for T in np.linspace(upper, lower, 16) if upper > lower else ():
         T = math.floor(float(T) * 1000.0) / 1000.0
-        if T > 0.0 and abs(T - current) > 1e-3 and _plans(p.replace(**{duration: T})):
+        if _enterable(T) and abs(T - current) > 1e-3 and _plans(p.replace(**{duration: T})):
             return f"; {duration} = {T:.3f} s avoids it"
     if p.v_m != 0.0:
         for factor in np.linspace(0.9, 0.0, 10):
             v_m = round(float(factor) * p.v_m, 3)
             if _plans(p.replace(v_m=v_m)):
                 return f"; v_m = {v_m:.3f} m/s (now {p.v_m:.3f} m/s) avoids it"
-    return f"; no {duration} from {0.2 * current:.3f} to {upper:.3f} s avoids it"
+    return f"; no {duration} from {lower:.3f} to {upper:.3f} s avoids it"
 
 
 def _too_long_advice(p: HopParams, error: RampTooLong) -> str:
     """The longest duration up to the shapes' bound that plans and the derived one if it plans (tried here)."""
     name, options = error.name, []
-    for T in np.geomspace(error.allowed, min(error.derived, error.allowed), 16):
+    lowest = max(min(error.derived, error.allowed), MIN_TRANSITION)
+    for T in np.geomspace(min(error.allowed, _LONGEST_GIVEN), lowest, 16) if error.allowed >= lowest else ():
         T = math.floor(float(T) * 1000.0) / 1000.0
-        if T > 0.0 and _plans(p.replace(**{name: T})):
+        if _enterable(T) and _plans(p.replace(**{name: T})):
             options.append(f"set {name} to {T:.3f} s")
             break
     unset = p.replace(**{name: None})
@@ -319,7 +333,7 @@ def _too_long_advice(p: HopParams, error: RampTooLong) -> str:
 def _plans(p: HopParams) -> bool:
     try:
         _plan(p, advise=False)
-    except InfeasibleHop:
+    except HopDesignerError:  # also a duration beyond its parameter's bound (InvalidParameter)
         return False
     return True
 

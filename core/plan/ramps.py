@@ -276,8 +276,18 @@ def ramps(p: HopParams, vd: VerticalDesign) -> tuple[Ramp, Ramp]:
 
     Raises:
         RampTooLong: A given duration is too long for either shape (the bound is stated).
+        InfeasibleHop: No shape reaches the bottom with the feet loaded (:func:`_derived_ramp`).
     """
-    derived = _derived_ramp(vd)
+    try:
+        derived = _derived_ramp(vd)
+    except InfeasibleHop as error:
+        if p.derive == "T_f":  # its advice sets z_d or δ₁, both given
+            raise
+        reason = str(error).split("; ")[0]
+        raise InfeasibleHop(
+            f"{reason}; {p.derive} is derived here (derive={p.derive}), so no bound of z_d or δ₁ is advised: with "
+            "derive=T_f this message gives the z_d or the δ₁ that plans"
+        ) from None
     start = derived if p.t_startup is None else _given_ramp(p.t_startup, vd, "t_startup", "start-up")
     landing = derived if p.t_landing is None else _given_ramp(p.t_landing, vd, "t_landing", "landing")
     return start, landing

@@ -42,6 +42,8 @@ FloatArray = NDArray[np.float64]
 SINGULAR_CONDITION = 1.0e3
 #: Margin below the CoM height where M turned singular in the advised bound on z0 [m].
 SINGULAR_MARGIN = 2e-3
+#: How far inside the reach an advised swing height keeps the CoM [m] (the bound itself lands on the range's edge).
+REACH_SLACK = 1e-3
 #: CoM or sole distance from the plan above which an integrated sample counts as diverged [m].
 DIVERGED = 1e-3
 
@@ -171,7 +173,7 @@ def _advice(plan: HopPlan, s: PlanSamples, run: slice, phase: str, extreme: floa
         rise, room = s.foot_z[run] - ground, s.com_z[run] - ground - low  # the swing bump is ∝ swing_height
         lifted = rise > 0.0
         if plan.derived.swing_height > 0.0 and lifted.any():
-            bound = max(float(np.min(room[lifted] / rise[lifted])) * plan.derived.swing_height, 0.0)
+            bound = max(float(np.min(room[lifted] / rise[lifted])) * plan.derived.swing_height - REACH_SLACK, 0.0)
             return f"lower swing_height (now {plan.derived.swing_height:.4f} m, the soles' rise in flight) to at most ≈{bound:.4f} m"
         return f"lower swing_height (now {plan.derived.swing_height:.4f} m, the soles' rise in flight)"
     if extreme < low:
@@ -186,11 +188,20 @@ def _advice(plan: HopPlan, s: PlanSamples, run: slice, phase: str, extreme: floa
             f"below {top:.4f} m): a shorter {duration} (now {getattr(plan.derived, duration):.3f} s) avoids it"
         )
     bound = p.z0 - (extreme - high) - SINGULAR_MARGIN
-    swing = f", or raise swing_height (now {plan.derived.swing_height:.4f} m)" if phase == "flight" else ""
-    return (
+    return (  # not "raise swing_height": the pipeline raises a derived one itself, and a given one rarely helped
         f"lower z0 below ≈{bound:.4f} m (now {p.z0:.4f} m: the straight leg at {high:.4f} m, margin "
-        f"{1000 * SINGULAR_MARGIN:.0f} mm){swing}"
+        f"{1000 * SINGULAR_MARGIN:.0f} mm)"
     )
+
+
+def _worst_over_run(
+    h: FloatArray, xs: FloatArray, reach: ReachableHeights, above: bool
+) -> tuple[float, float, float]:
+    """(height, low, high) [m] of the run's sample furthest beyond its own reach (x varies along a run)."""
+    bounds = np.array([reach(float(x)) for x in xs])
+    excess = h - bounds[:, 1] if above else bounds[:, 0] - h
+    i = int(np.argmax(excess))
+    return float(h[i]), float(bounds[i, 0]), float(bounds[i, 1])
 
 
 def unreachable_message(
@@ -239,7 +250,7 @@ def unreachable_message(
                 f"{furthest} {h[extreme]:.4f} m at t = {s.t[run][extreme]:.3f} s), outside {robot.name}'s reachable "
                 f"range {span} within its joint limits; the joint references fail from t = {s.t[fail]:.3f} s (last "
                 f"good posture at t = {s.t[last]:.3f} s: {posture_of(sm, Q, last)}): "
-                + _advice(plan, s, run, phase, float(h[extreme]), *reach(float(xs[run][extreme])))
+                + _advice(plan, s, run, phase, *_worst_over_run(h, xs[run], reach, above))
             )
     return None
 
