@@ -139,14 +139,18 @@ _PLAIN: tuple[tuple[re.Pattern[str], str], ...] = (
         "the CoM's lowest point must be above {z} m at δ₁ = {f} Hz",
     ),
     (
-        re.compile(r"z0 = \S+ m is not above g/ω² = (?P<z>\S+) m at δ₁ = (?P<f>\S+) Hz"),
-        "z₀ must be above {z} m at δ₁ = {f} Hz",
+        re.compile(r"z0 = \S+ m is not above g/ω² .* raise z0 above (?P<z>\S+) m or δ₁ above (?P<f>\S+) Hz"),
+        "z₀ must be above {z} m, or δ₁ above {f} Hz, for this flight time",
     ),
     (re.compile(r"z_d = \S+ m is not below z0 = (?P<z>\S+) m"), "the lowest point z_d must be below z₀ = {z} m"),
     (re.compile(r"T_f = \S+ s is too short.*T_f must exceed (?P<t>\S+) s"), "the flight time must exceed {t} s"),
     (
         re.compile(r"T_f = \S+ s needs a lift-off speed.*T_f must stay below (?P<t>\S+) s"),
         "the flight time must stay below {t} s",
+    ),
+    (
+        re.compile(r"T_f = \S+ s needs a lift-off speed.* raise z0 above (?P<z>\S+) m or δ₁ above (?P<f>\S+) Hz"),
+        "z₀ must be above {z} m, or δ₁ above {f} Hz, for this flight time",
     ),
     (
         re.compile(r"X_zmp = \S+ m of (?P<k>\w+) (?P<n>\d+) lies outside the support polygon .* by (?P<d>\S+) m"),

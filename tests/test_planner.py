@@ -302,7 +302,8 @@ def test_numpy_numbers_are_accepted() -> None:
         (
             {"derive": "z_d", "T_f": 0.5},
             "T_f = 0.500 s needs a lift-off speed 2.453 m/s that z0 = 0.400 m cannot give at δ₁ = 0.845 Hz: "
-            "derived z_d has no real solution; T_f must stay below 0.056 s",
+            "derived z_d has no real solution; T_f must stay below 0.056 s, or raise z0 above 0.810 m or δ₁ above "
+            "1.415 Hz",
         ),
         (
             {"derive": "delta_1", "T_f": 0.01},

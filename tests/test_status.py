@@ -237,8 +237,9 @@ def test_split_warnings_keeps_the_warnings_that_are_not_limits_in_order() -> Non
             "the CoM's lowest point must be above 0.348 m at δ₁ = 0.845 Hz",
         ),
         (
-            "z0 = 0.300 m is not above g/ω² = 0.348 m at δ₁ = 0.845 Hz: no z_d gives a bottom; raise z0 above ...",
-            "z₀ must be above 0.348 m at δ₁ = 0.845 Hz",
+            "z0 = 0.300 m is not above g/ω² = 0.348 m at δ₁ = 0.845 Hz: no z_d gives a bottom; raise z0 above 0.529 m "
+            "or δ₁ above 1.105 Hz (for the lift-off speed of T_f = 0.150 s)",
+            "z₀ must be above 0.529 m, or δ₁ above 1.105 Hz, for this flight time",
         ),
         (
             "z_d = 0.410 m is not below z0 = 0.400 m: the CoM has no downward stroke",
@@ -251,8 +252,13 @@ def test_split_warnings_keeps_the_warnings_that_are_not_limits_in_order() -> Non
         ),
         (
             "T_f = 0.900 s needs a lift-off speed 4.414 m/s that z0 = 0.400 m cannot give at δ₁ = 0.845 Hz: derived "
-            "z_d has no real solution; T_f must stay below 0.123 s",
+            "z_d has no real solution; T_f must stay below 0.123 s, or raise z0 above 0.810 m or δ₁ above 1.415 Hz",
             "the flight time must stay below 0.123 s",
+        ),
+        (
+            "T_f = 0.006 s needs a lift-off speed 0.029 m/s that z0 = 0.349 m cannot give at δ₁ = 0.845 Hz: derived "
+            "z_d has no real solution; raise z0 above 0.354 m or δ₁ above 0.851 Hz",
+            "z₀ must be above 0.354 m, or δ₁ above 0.851 Hz, for this flight time",
         ),
         (
             "X_zmp = 0.123 m of hop 2 lies outside the support polygon [-0.050, 0.100] m by 0.023 m",
@@ -290,7 +296,7 @@ def test_a_long_unknown_message_is_cut_at_140_characters() -> None:
     ("z0", "z_d", "delta_1", "T_f", "derive", "reason"),
     [
         (0.40, 0.30, 0.80, 0.2, "T_f", "the CoM's lowest point must be above 0.388 m at δ₁ = 0.800 Hz"),
-        (0.30, 0.20, 0.80, 0.2, "z_d", "z₀ must be above 0.388 m at δ₁ = 0.800 Hz"),
+        (0.30, 0.20, 0.80, 0.2, "z_d", "z₀ must be above 0.584 m, or δ₁ above 1.207 Hz, for this flight time"),
         (0.40, 0.41, 0.80, 0.2, "T_f", "the lowest point z_d must be below z₀ = 0.400 m"),
         (0.40, 0.30, 0.80, 0.01, "delta_1", "the flight time must exceed 0.117 s"),
         (0.60, 0.30, 0.80, 2.0, "z_d", "the flight time must stay below 0.216 s"),

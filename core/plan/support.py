@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from core.plan.params import MIN_FLIGHT
 from robot.errors import InfeasibleHop, InvalidParameter
 
 __all__ = [
@@ -95,18 +96,24 @@ def derive_vertical(z0: float, z_d: float, delta_1: float, T_f: float, g: float,
         omega = 2.0 * math.pi * delta_1
         z_star = g / omega**2
         speed = g * T_f / 2.0
+        # Both refusals below clear where z0 − g/ω² > speed/ω: z0 above that, or ω above the root of
+        # z0·ω² − speed·ω − g = 0 (the given T_f's own lift-off speed).
+        z0_needed = _up(z_star + speed / omega)
+        delta_needed = _up(_hz((speed + math.sqrt(speed**2 + 4.0 * z0 * g)) / (2.0 * z0)))
         if z0 <= z_star:
             raise InfeasibleHop(
                 f"z0 = {z0:.3f} m is not above g/ω² = {z_star:.3f} m at δ₁ = {delta_1:.3f} Hz: "
-                f"no z_d gives a bottom; raise z0 above {_up(z_star)} m or δ₁ above {_up(_hz(math.sqrt(g / z0)))} Hz"
+                f"no z_d gives a bottom; raise z0 above {z0_needed} m or δ₁ above {delta_needed} Hz (for the "
+                f"lift-off speed of T_f = {T_f:.3f} s)"
             )
         radicand = (z0 - z_star) ** 2 - (speed / omega) ** 2
         if radicand <= 0.0:
             t_max = 2.0 * omega * (z0 - z_star) / g
+            shorter = f"T_f must stay below {_down(t_max)} s, or " if t_max > MIN_FLIGHT + 1e-3 else ""
             raise InfeasibleHop(
                 f"T_f = {T_f:.3f} s needs a lift-off speed {speed:.3f} m/s that z0 = {z0:.3f} m "
                 f"cannot give at δ₁ = {delta_1:.3f} Hz: derived z_d has no real solution; "
-                f"T_f must stay below {_down(t_max)} s"
+                f"{shorter}raise z0 above {z0_needed} m or δ₁ above {delta_needed} Hz"
             )
         z_d = z_star + math.sqrt(radicand)
     elif derive == "delta_1":

@@ -194,9 +194,7 @@ def _advice(plan: HopPlan, s: PlanSamples, run: slice, phase: str, extreme: floa
     )
 
 
-def _worst_over_run(
-    h: FloatArray, xs: FloatArray, reach: ReachableHeights, above: bool
-) -> tuple[float, float, float]:
+def _worst_over_run(h: FloatArray, xs: FloatArray, reach: ReachableHeights, above: bool) -> tuple[float, float, float]:
     """(height, low, high) [m] of the run's sample furthest beyond its own reach (x varies along a run)."""
     bounds = np.array([reach(float(x)) for x in xs])
     excess = h - bounds[:, 1] if above else bounds[:, 0] - h
