@@ -195,11 +195,17 @@ def test_playback_scrub_and_play_move_the_scene(app: App) -> None:
     t_plot = np.asarray(app.plots.com.handle.data[0])
     assert np.nanmax(np.where(np.isfinite(marker), t_plot, np.nan)) == pytest.approx(1.3, abs=1e-6)
     app.playback.speed.value = 2.0
-    app.playback.play.value = True  # the button's click
-    time.sleep(0.4)
-    app.playback.play.value = True
+    looping = app.playback.loop.value
+    app.playback.loop.value = False  # a slow machine's 0.4 s may run past the end: it then stops there, not at 0
+    try:
+        app.playback.play.value = True  # the button's click
+        time.sleep(0.4)
+        app.playback.play.value = True
+    finally:
+        app.playback.loop.value = looping
     assert not app.playback.playing
-    assert app.playback.t > 1.3 + 0.4
+    assert app.playback.duration > 1.3 + 0.8
+    assert app.playback.t > 1.3 + 0.4  # at 2×: 0.8 s of motion in 0.4 s, the end at most
 
 
 def test_scene_shows_footprints_of_every_hop_and_the_support_polygon(app: App) -> None:
