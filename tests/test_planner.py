@@ -705,3 +705,14 @@ def test_a_stroke_too_short_advises_no_bound_of_the_derived_parameter(derive: st
         f"; {derive} is derived here (derive={derive}), so no bound of z_d or δ₁ is advised: with derive=T_f this "
         "message gives the z_d or the δ₁ that plans"
     )
+
+
+def test_a_bottom_below_g_over_omega2_advises_no_z_d_above_z0() -> None:
+    """At δ₁ 0.672 Hz g/ω² = 0.550 m lies above z0 = 0.36 m: "raise z_d above 0.550 m" could not be followed."""
+    params = preset("paper-model").replace(delta_1=0.6723)
+    with pytest.raises(InfeasibleHop) as info:
+        plan_hop(params)
+    assert str(info.value) == (
+        "z_d = 0.300 m is below g/ω² = 0.550 m at δ₁ = 0.672 Hz: the CoM has no bottom; raise δ₁ above 0.911 Hz"
+    )
+    plan_hop(params.replace(delta_1=0.912))  # the advice, applied

@@ -138,9 +138,10 @@ def derive_vertical(z0: float, z_d: float, delta_1: float, T_f: float, g: float,
     if not z_d < z0:
         raise InfeasibleHop(f"z_d = {z_d:.3f} m is not below z0 = {z0:.3f} m: the CoM has no downward stroke")
     if z_d <= z_star:
+        higher_z_d = f"z_d above {_up(z_star)} m or " if float(_up(z_star)) < z0 else ""  # z_d stays below z0
         raise InfeasibleHop(
             f"z_d = {z_d:.3f} m is below g/ω² = {z_star:.3f} m at δ₁ = {delta_1:.3f} Hz: the CoM has no bottom; "
-            f"raise z_d above {_up(z_star)} m or δ₁ above {_up(_hz(math.sqrt(g / z_d)))} Hz"
+            f"raise {higher_z_d}δ₁ above {_up(_hz(math.sqrt(g / z_d)))} Hz"
         )
     zdot0 = -math.sqrt((z0 - z_d) * (omega**2 * z0 - 2.0 * g + omega**2 * z_d))
     # Eq. (8), T_s = (2/ω)·atanh(ż₀ω/(g − ω²z₀)), written as (2/ω)·acosh((z₀ − z*)/(z_d − z*)): the same
