@@ -448,3 +448,21 @@ def test_a_derived_clearance_raised_for_the_reach_stops_at_the_parameters_bound(
     assert "outside compliant_biped's reachable range" in message and message.endswith(
         "lower z0 below ≈0.3511 m (now 0.3579 m: the straight leg at 0.4360 m, margin 2 mm)"
     )
+
+
+def test_a_flight_too_high_for_any_z0_above_z_d_is_told_to_lower_the_lift_off_speed(biped: robot.Robot) -> None:
+    """Once "lower z0 below ≈0.2323 m", below z_d = 0.2361 m and the legs' reach: advice nobody could follow."""
+    params = for_robot(
+        HopParams(z0=0.3518, z_d=0.2361, delta_1=3.9265, v_m=0.0711, t_mx=0.441, x0=0.0176, hops=2), biped
+    )
+    with pytest.raises(UnreachableTarget) as info:
+        design_hop(params, biped, 200.0)
+    assert str(info.value).endswith(
+        "the CoM rises 117.5 mm beyond the straight leg at 0.4348 m, more than z0 can drop above z_d = 0.2361 m: "
+        "the hop is too high for this robot; lower its lift-off speed (δ₁, now 3.9265 Hz, or the stroke z0 − z_d)"
+    )
+    for lower in (params.replace(delta_1=2.0), params.replace(z0=0.30)):  # either, lowered, leaves that refusal
+        try:
+            design_hop(lower, biped, 200.0)
+        except UnreachableTarget as error:
+            assert "beyond the straight leg" not in str(error)

@@ -188,9 +188,16 @@ def _advice(plan: HopPlan, s: PlanSamples, run: slice, phase: str, extreme: floa
             f"below {top:.4f} m): a shorter {duration} (now {getattr(plan.derived, duration):.3f} s) avoids it"
         )
     bound = p.z0 - (extreme - high) - SINGULAR_MARGIN
-    return (  # not "raise swing_height": the pipeline raises a derived one itself, and a given one rarely helped
-        f"lower z0 below ≈{bound:.4f} m (now {p.z0:.4f} m: the straight leg at {high:.4f} m, margin "
-        f"{1000 * SINGULAR_MARGIN:.0f} mm)"
+    if bound > p.z_d + SINGULAR_MARGIN:  # not "raise swing_height": the pipeline raises a derived one itself
+        return (
+            f"lower z0 below ≈{bound:.4f} m (now {p.z0:.4f} m: the straight leg at {high:.4f} m, margin "
+            f"{1000 * SINGULAR_MARGIN:.0f} mm)"
+        )
+    # z0 alone would have to go below z_d: the motion rises too far above its own bottom for these legs.
+    return (
+        f"the CoM rises {1000 * (extreme - high):.1f} mm beyond the straight leg at {high:.4f} m, more than z0 can "
+        f"drop above z_d = {p.z_d:.4f} m: the hop is too high for this robot; lower its lift-off speed (δ₁, now "
+        f"{p.delta_1:.4f} Hz, or the stroke z0 − z_d)"
     )
 
 
