@@ -31,18 +31,36 @@ from core.pipeline import _heights_within_reach, design_hop
 from core.plan.params import HopParams
 from core.plan.planner import plan_hop
 from core.plan.robot_presets import for_robot
-from core.refs.angular_momentum import upright_within_limits
+from core.refs.angular_momentum import sagittal_speed_limits, upright_support_speeds, upright_within_limits
 from robot import load
 from robot.errors import HopDesignerError
 
 if TYPE_CHECKING:
+    from core.plan.hop_plan import HopPlan
     from robot import Robot
 
-__all__ = ["BOUND_RATE_HZ", "DEFAULT_GRID", "REFERENCE_HEIGHT", "Census", "CensusRow", "census", "grid_for"]
+__all__ = [
+    "BOUND_RATE_HZ",
+    "DEFAULT_GRID",
+    "REFERENCE_HEIGHT",
+    "SCREEN_BAND",
+    "SCREEN_RATE_HZ",
+    "Census",
+    "CensusRow",
+    "census",
+    "grid_for",
+    "upright_bound",
+]
 
 #: Rate [Hz] of the upright pass that decides the bound: the export's default, since the knee's speed peaks
 #: sharply near a lift-off (at 100 Hz six designs looked 0.2-0.6 rad/s slower than at 1 kHz, and within the limit).
 BOUND_RATE_HZ = 1000.0
+#: The bound's screen: the upright pass at SCREEN_RATE_HZ [Hz] first; a design whose fastest joint there, as a
+#: share of its limit [-], lies inside SCREEN_BAND is decided at :data:`BOUND_RATE_HZ`, one below it is within
+#: the limits and one above beyond them. Over the three census robots' grids (522 planned designs) the 1 kHz
+#: share was 0.991-1.139 × the 200 Hz one: below 0.8 it stays under 0.92, above 1.03 over 1.02.
+SCREEN_RATE_HZ = 200.0
+SCREEN_BAND = (0.8, 1.03)
 
 #: The default robot's straight-leg CoM height [m], the grid's reference.
 REFERENCE_HEIGHT = 0.436
@@ -134,9 +152,21 @@ def grid_for(robot: Robot, grid: tuple[tuple[float, ...], ...] = DEFAULT_GRID, h
     return out
 
 
-def _bound(params: HopParams, robot: Robot) -> bool | None:
+def upright_bound(plan: HopPlan, robot: Robot) -> bool:
+    """Whether the plan lies within the census's bound (the upright trunk's support speeds within the limits).
+
+    :func:`core.refs.angular_momentum.upright_within_limits` at :data:`BOUND_RATE_HZ`, screened at
+    :data:`SCREEN_RATE_HZ` (:data:`SCREEN_BAND`).
+    """
+    share = float(np.max(upright_support_speeds(plan, robot, SCREEN_RATE_HZ) / sagittal_speed_limits(robot)))
+    if share < SCREEN_BAND[0] or share > SCREEN_BAND[1]:
+        return share < SCREEN_BAND[0]
+    return upright_within_limits(plan, robot, BOUND_RATE_HZ)
+
+
+def _bound(plan: HopPlan, robot: Robot) -> bool | None:
     try:
-        return upright_within_limits(plan_hop(params), robot, BOUND_RATE_HZ)
+        return upright_bound(plan, robot)
     except HopDesignerError:
         return None
 
@@ -145,10 +175,10 @@ def _row(params: HopParams, robot: Robot, rate_hz: float) -> tuple[CensusRow, st
     """One design through the pipeline: its row, and its refusal's kind (None when it was not refused)."""
     try:
         _heights_within_reach(params, robot)  # the pipeline's first condition on this robot, before the plan's
-        plan_hop(params)
+        plan = plan_hop(params)
     except HopDesignerError as error:
         return CensusRow(params, "unplanned", str(error), None), None
-    bound = _bound(params, robot)
+    bound = _bound(plan, robot)
     try:
         design = design_hop(params, robot, rate_hz)
     except HopDesignerError as error:

@@ -67,25 +67,40 @@ def derived_default(robot: Robot) -> dict[str, Any]:
     :data:`SMALL_STROKES` at each height, each at the model's δ₁ at its z0
     (:func:`core.resonance.resonance_frequencies`, feet clamped, the robot's springs), in place (v_m = 0,
     x0 = 0), 3 hops, T_f derived: the first that the pipeline finds clean (:func:`core.pipeline.design_hop` at
-    :data:`SCREEN_RATES_HZ`, last at 1 kHz as ``hop-designer check`` runs it); where none is, the first that plans (``check`` then says what
-    binds); else the first candidate.
+    :data:`SCREEN_RATES_HZ`, last at 1 kHz as ``hop-designer check`` runs it). Where none is, the one that comes
+    closest at the screen's rate (:func:`_shortfall`: warnings only before a broken limit, then the smallest
+    worst-limit ratio; ``check`` then says what binds); where none produces references, the first that plans;
+    else the first candidate.
     """
     candidates = _candidates(robot)
     planned: dict[str, Any] | None = None
+    closest: tuple[tuple[int, float], dict[str, Any]] | None = None
     for values in candidates:
         params = for_robot(HopParams.from_dict(values), robot)
         try:
             plan_hop(params)
             planned = values if planned is None else planned
-            if all(_clean(design_hop(params, robot, rate)) for rate in SCREEN_RATES_HZ):
+            screen = design_hop(params, robot, SCREEN_RATES_HZ[0])
+            if _clean(screen) and all(_clean(design_hop(params, robot, rate)) for rate in SCREEN_RATES_HZ[1:]):
                 return values
         except HopDesignerError:
             continue
+        if closest is None or _shortfall(screen) < closest[0]:
+            closest = (_shortfall(screen), values)
+    if closest is not None:
+        return closest[1]
     return planned if planned is not None else (candidates or [{}])[0]
 
 
 def _clean(design: Design) -> bool:
     return design.verdict == "feasible" and not design.warnings
+
+
+def _shortfall(design: Design) -> tuple[int, float]:
+    """How far a design is from clean: (0, its warnings) without a broken limit, else (1, the worst ratio)."""
+    if design.worst_limit is None:
+        return (0, float(len(design.warnings)))
+    return (1, design.worst_limit.ratio)
 
 
 def robot_presets(robot: Robot) -> dict[str, Mapping[str, Any]]:

@@ -5,17 +5,18 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
-import yourdfpy
 
 from robot import _kinematics
 from robot._base_frame import urdf_root_pose
-from robot._meshes import load_viewer_urdf
 from robot._simulation import SimulationSettings
 from robot._urdf_check import resolve_resource
+
+if TYPE_CHECKING:
+    import yourdfpy
 
 __all__ = ["CompliantJoint", "Leg", "Robot", "SagittalJoint"]
 
@@ -172,6 +173,8 @@ class Robot:
     @cached_property
     def urdf(self) -> yourdfpy.URDF:
         """The yourdfpy URDF for the viewer, meshes loaded (on first access; Collada files in their own axes and units)."""
+        from robot._meshes import load_viewer_urdf  # yourdfpy and trimesh: about 1 s to import, the viewer's only
+
         share = self.package_dir
         roots = self.resource_roots or (self.description_path.parent.resolve(),)
 

@@ -111,3 +111,31 @@ def test_a_design_beyond_the_legs_reach_counts_as_unplanned_with_the_reach(biped
         f"{biped.reachable_com_z(0.0, 0.0)[1]:.4f}] m over the sole with the trunk upright"
     )
     assert result.count() == 0
+
+
+def test_the_screened_bound_decides_as_the_full_1_khz_pass(biped: robot.Robot, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Below and above the band the 200 Hz screen decides; inside it the 1 kHz pass does, which can differ."""
+    from core import census as census_module
+    from core.census import SCREEN_BAND, upright_bound
+    from core.plan.planner import plan_hop
+    from core.refs.angular_momentum import sagittal_speed_limits, upright_support_speeds, upright_within_limits
+
+    grid, limits = grid_for(biped), sagittal_speed_limits(biped)
+    full_passes: list[float] = []
+
+    def counted(plan: object, r: robot.Robot, rate: float) -> bool:
+        full_passes.append(rate)
+        return upright_within_limits(plan, r, rate)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(census_module, "upright_within_limits", counted)
+    # below the band, above it, in it and within at 200 Hz yet beyond at 1 kHz, in it and within at both
+    for index, expected, in_band in ((63, True, False), (119, False, False), (168, False, True), (154, True, True)):
+        plan = plan_hop(grid[index])
+        share = float(np.max(upright_support_speeds(plan, biped, 200.0) / limits))
+        assert (SCREEN_BAND[0] <= share <= SCREEN_BAND[1]) is in_band, (index, share)
+        before = len(full_passes)
+        assert upright_bound(plan, biped) is expected
+        assert upright_within_limits(plan, biped, 1000.0) is expected  # the full pass agrees
+        assert len(full_passes) - before == (1 if in_band else 0)  # the bound ran it only inside the band
+        if index == 168:
+            assert share <= 1.0  # the screen alone would have counted it within

@@ -65,12 +65,21 @@ def test_where_the_first_candidate_breaks_a_limit_the_default_is_the_first_clean
     assert min(c.ratio for c in design.clearances) >= 0.5
 
 
-def test_where_no_candidate_is_clean_the_default_is_the_first_that_plans(tmp_path: Path) -> None:
-    """Knees limited to 1 rad/s: every candidate exceeds it; the default stays the rule's first (check says why)."""
+def test_where_no_candidate_is_clean_the_default_is_the_one_that_comes_closest(tmp_path: Path) -> None:
+    """Knees limited to 1 rad/s: every candidate exceeds it; the default is the one that exceeds it least."""
+    from core import HopParams, for_robot
+    from core.defaults import _candidates
+
     bot = robot.load(_without_preset(tmp_path, knee_speed=1.0))
-    z_min, z_max = bot.reachable_com_z(0.0, 0.0)
-    span = z_max - z_min
-    z0 = round(z_min + 0.7 * span, 4)
     params = design_params(bot, "default")
-    assert (params.z0, params.z_d) == (z0, round(z0 - 0.15 * span, 4))
-    assert design_hop(params, bot).verdict == "exceeds limits"
+    ratios = {}
+    for values in _candidates(bot):
+        design = design_hop(for_robot(HopParams.from_dict(values), bot), bot, 200.0)
+        assert design.verdict == "exceeds limits" and design.worst_limit is not None
+        ratios[(values["z0"], values["z_d"])] = design.worst_limit.ratio
+    assert len(ratios) == 8 and len(set(ratios.values())) == 8
+    assert ratios[(params.z0, params.z_d)] == min(ratios.values())
+    first = next(iter(ratios))
+    assert ratios[first] > 1.5 * min(ratios.values())  # not the rule's first candidate, which exceeds it most
+    worst = design_hop(params, bot).worst_limit  # as `check` says what binds
+    assert worst is not None and worst.kind == "speed" and worst.joint.endswith("knee_pitch")

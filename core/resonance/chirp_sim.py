@@ -26,7 +26,6 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
-from scipy import signal
 
 from core.resonance.chirp_log import MAX_LOG_SAMPLES, ChirpLog
 from core.resonance.clamped import ClampedDynamics
@@ -167,6 +166,8 @@ def simulate_chirp_linear(model: ReducedModel, experiment: ChirpExperiment) -> C
         [[np.zeros((n, n)), np.eye(n)], [-minv @ (model.stiffness - model.gravity_stiffness), -minv @ damping]]
     )
     b = np.concatenate([np.zeros(n), -minv @ model.gravity_torque / model.gravity])[:, None]
+    from scipy import signal  # about 0.6 s to import: only the chirp needs it
+
     system = signal.StateSpace(a, b, np.hstack([np.eye(n), np.zeros((n, n))]), np.zeros((n, 1)))
     t = experiment.time
     frequency, platform = chirp_signal(experiment, t)

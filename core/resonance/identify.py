@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage, signal
+from scipy import ndimage
 
 from core.resonance.chirp_log import ChirpLog
 from core.resonance.modal_fit import (
@@ -115,6 +115,8 @@ def _candidates(response: FrequencyResponse, oversample: int) -> tuple[NDArray[n
         )
     # Every joint's own peaks (MIN_PROMINENCE prominent, within 20 dB of that joint's largest
     # amplitude, and standing NOISE_PROMINENCE noise levels above their base), merged.
+    from scipy import signal  # about 0.6 s to import: only the identification needs it
+
     noise = _noise_level(response, oversample)
     found = []
     # The peak that comes closest to the criteria: (shortfall, joint, bin, prominence, rise in noise levels).

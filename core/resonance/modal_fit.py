@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import fft, integrate, signal
+from scipy import fft, integrate
 
 from core.resonance.chirp_log import ChirpLog
 from robot.errors import LogError
@@ -146,6 +146,8 @@ def frequency_response(log: ChirpLog, oversample: int = OVERSAMPLE) -> Frequency
         method = "frequency column"
     n = log.time.size
     nfft = fft.next_fast_len(oversample * n)
+    from scipy import signal  # about 0.6 s to import: only the identification needs it
+
     options = {"fs": fs, "window": "boxcar", "nperseg": n, "nfft": nfft, "detrend": "constant", "axis": 0}
     f, pxx = signal.welch(x, **options)
     _, pxy = signal.csd(x[:, None], log.deflections, **options)
@@ -182,6 +184,8 @@ def deflection_envelope(log: ChirpLog) -> NDArray[np.float64]:
     This is the naive reading of a chirp test; its peak is biased by the sweep rate (late on an
     up-sweep). It is shown for comparison only; the identification does not use it.
     """
+    from scipy import signal
+
     centred = log.deflections - np.mean(log.deflections, axis=0)
     return np.abs(signal.hilbert(centred, axis=0))
 
