@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import ast
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -156,3 +158,17 @@ def test_core_functions_read_at_once() -> None:
         and node.end_lineno - node.lineno + 1 > MAX_FUNCTION_LINES
     ]
     assert long == []
+
+
+def test_the_pipeline_imports_without_the_viewer_s_and_the_identification_s_libraries() -> None:
+    """`core` and `robot` leave yourdfpy (with trimesh, about 1 s) and scipy.signal (about 0.6 s) to the viewer
+    and the resonance identification: each census worker and every command imports the pipeline."""
+    code = (
+        "import sys, core, robot, core.census; r = robot.load('compliant_biped'); "
+        "print(sorted(m for m in ('yourdfpy', 'trimesh', 'scipy.signal') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120)
+    assert out.stdout.strip() == "[]"
+    viewer = "import sys, robot; robot.load('compliant_biped').urdf; print('yourdfpy' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", viewer], capture_output=True, text=True, check=True, timeout=120)
+    assert out.stdout.strip() == "True"  # the viewer's URDF still loads it, where it is used
