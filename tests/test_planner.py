@@ -341,6 +341,16 @@ def test_infeasible_designs_name_the_broken_condition(changes: dict[str, float],
         ({"v_m": "fast"}, "v_m must be a number, got 'fast'"),
         ({"derive": "x0"}, "derive = 'x0' is not one of T_f, z_d, delta_1"),
         ({"sole_x": (0.1, -0.1)}, "sole_x = (0.100, -0.100) m: the back edge must lie behind the front"),
+        (
+            {"zmp_margin": 0.09},
+            "zmp_margin = 0.09 m leaves the ZMP no room in the sole: sole_x = (-0.085, 0.085) m is 0.17 m long, "
+            "and a margin must stay below half of it, 0.085 m",
+        ),
+        (
+            {"sole_x": (-0.01, 0.005)},
+            "zmp_margin = 0.01 m leaves the ZMP no room in the sole: sole_x = (-0.01, 0.005) m is 0.015 m long, "
+            "and a margin must stay below half of it, 0.0075 m",
+        ),
         ({"t_startup": 0.0}, "t_startup = 0.000 s must be positive"),
         ({"L_y": ((0.0, 0.0), (0.0, 1.0))}, "L_y knot times must increase strictly, got [0.0, 0.0]"),
         (
