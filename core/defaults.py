@@ -21,6 +21,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DERIVED_HEIGHTS",
+    "DERIVED_KEYS",
     "DERIVED_STROKES",
     "SCREEN_RATES_HZ",
     "SMALL_STROKES",
@@ -103,13 +104,17 @@ def _shortfall(design: Design) -> tuple[int, float]:
     return (1, design.worst_limit.ratio)
 
 
-def robot_presets(robot: Robot) -> dict[str, Mapping[str, Any]]:
+#: What the derived default sets: a design that gives all of these itself does not need it searched for.
+DERIVED_KEYS = ("z0", "z_d", "delta_1", "v_m", "x0", "hops")
+
+
+def robot_presets(robot: Robot, derive: bool = True) -> dict[str, Mapping[str, Any]]:
     """Return the presets as seen on ``robot``: its hop preset becomes its ``default``.
 
     A robot without ``[hop_preset]`` gets a default derived from its geometry and model δ₁
-    (:func:`derived_default`).
+    (:func:`derived_default`); with ``derive`` False (nothing reads it) the paper robot's ``default`` stands in.
     """
-    own = robot.hop_preset if robot.hop_preset else derived_default(robot)
+    own = robot.hop_preset if robot.hop_preset or not derive else derived_default(robot)
     return {**PRESETS, "default": {**PRESETS["default"], **own}}
 
 
@@ -132,7 +137,9 @@ def design_params(
     Raises:
         InvalidParameter: Unknown preset or key, or a bad value (the message names it).
     """
-    params = preset(preset_name, extra=robot_presets(robot))
+    given = set(values or {}) | {a.split("=", 1)[0].strip() for a in assignments}
+    needed = preset_name == "default" and not given.issuperset(DERIVED_KEYS)  # the search costs seconds
+    params = preset(preset_name, extra=robot_presets(robot, derive=needed))
     if values:
         params = HopParams.from_dict(values, base=params)
     if assignments:

@@ -6,6 +6,8 @@ import re
 import shutil
 from pathlib import Path
 
+import pytest
+
 import robot
 from core import design_hop, design_params, resonance_frequencies
 from robot._load import ROBOTS_DIR
@@ -83,3 +85,25 @@ def test_where_no_candidate_is_clean_the_default_is_the_one_that_comes_closest(t
     assert ratios[first] > 1.5 * min(ratios.values())  # not the rule's first candidate, which exceeds it most
     worst = design_hop(params, bot).worst_limit  # as `check` says what binds
     assert worst is not None and worst.kind == "speed" and worst.joint.endswith("knee_pitch")
+
+
+def test_a_design_that_gives_every_derived_value_skips_the_search(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The search costs seconds at each `check`: a design giving z0, z_d, δ₁, v_m, x0 and hops does not need it."""
+    import core.defaults
+
+    bot = robot.load(_without_preset(tmp_path))
+    searched = design_params(bot, "default")
+    assignments = [f"{k}={getattr(searched, k)}" for k in core.defaults.DERIVED_KEYS]
+
+    def refuse(_: object) -> None:
+        raise AssertionError("searched")
+
+    monkeypatch.setattr(core.defaults, "derived_default", refuse)
+    assert design_params(bot, "default", assignments=assignments) == searched
+    assert design_params(bot, "paper").z0 == 0.36  # another preset never needs it
+    values = {k: getattr(searched, k) for k in core.defaults.DERIVED_KEYS}
+    assert design_params(bot, "default", values=values) == searched  # a design file's values, too
+    with pytest.raises(AssertionError, match="searched"):
+        design_params(bot, "default", assignments=assignments[:-1])  # one missing: the default fills it
