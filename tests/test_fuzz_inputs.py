@@ -537,3 +537,19 @@ def test_a_moving_joint_needs_positive_limits(tmp_path: Path, limit: str, messag
     knee = '<limit lower="0" upper="2.3" effort="80" velocity="10"/>'
     with pytest.raises(RobotDescriptionError, match=message):
         robot.load(_robot_copy(tmp_path, None, (knee, limit)))
+
+
+def test_a_massless_link_on_a_joint_of_its_own_simulates(tmp_path: Path) -> None:
+    """A frame between two joints (the human model's virtual upper legs): MuJoCo refused the massless moving body."""
+    from core.dynamics.elastic_model import MIN_BODY_MASS, build_elastic_model
+
+    massless = (
+        '<mass value="0.35"/>\n      <inertia ixx="0.000186666667" ixy="0" ixz="0" iyy="0.000186666667" iyz="0" '
+        'izz="0.00028"/>',
+        '<mass value="0"/>\n      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>',
+    )
+    r = robot.load(_robot_copy(tmp_path, ("total_mass = 18.042", "total_mass = 17.692"), massless))
+    assert r.total_mass == pytest.approx(17.692, abs=1e-3)
+    model = build_elastic_model(r).model
+    assert model.body("waist_yaw_link").mass[0] == MIN_BODY_MASS
+    assert model.body("waist_roll_link").mass[0] == 0.35  # a link with its own mass keeps it

@@ -51,6 +51,10 @@ _CONTACT_FIELDS = ("found", "force", "pos", "normal", "tangent")
 CONTACT_SLOT = 13  # found 1, force 3 (contact frame), pos 3, normal 3, first tangent 3
 
 
+#: The mass [kg] the simulator gives a link that moves on a joint of its own and has no mass in the URDF (a frame
+#: between two joints, e.g. a hip's roll and pitch): MuJoCo refuses a massless moving body; 10 mg, with the
+#: inertia of a ball of POINT_MASS_RADIUS, add nothing measurable to a robot of kilograms.
+MIN_BODY_MASS = 1e-5
 #: The radius of the ball whose inertia the simulator gives a link that the URDF gives as a point mass [m] (its
 #: inertia at most robot._urdf_check.POINT_MASS_INERTIA, as the loader reads it).
 POINT_MASS_RADIUS = 0.001
@@ -113,6 +117,14 @@ def _point_masses_as_balls(spec: mujoco.MjSpec) -> None:
         ):
             moment = 0.4 * body.mass * POINT_MASS_RADIUS**2
             body.fullinertia = [moment, moment, moment, 0.0, 0.0, 0.0]
+
+
+def _massless_links_weighed(spec: mujoco.MjSpec) -> None:
+    """Give each link with a joint of its own and no mass :data:`MIN_BODY_MASS` as a ball of POINT_MASS_RADIUS."""
+    for body in spec.bodies:
+        if body.joints and body.mass <= 0.0:
+            moment = 0.4 * MIN_BODY_MASS * POINT_MASS_RADIUS**2
+            body.mass, body.fullinertia = MIN_BODY_MASS, [moment, moment, moment, 0.0, 0.0, 0.0]
 
 
 def _body_of_joint(spec: mujoco.MjSpec, joint: str) -> mujoco.MjsBody:
@@ -252,6 +264,7 @@ def build_elastic_model(
         raise SimulationError(f"MuJoCo cannot read {robot.urdf_path}: {error}") from None
     spec.compiler.discardvisual = True
     _point_masses_as_balls(spec)
+    _massless_links_weighed(spec)
     spec.option.timestep = timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
     root = spec.worldbody.first_body()
