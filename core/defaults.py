@@ -114,6 +114,11 @@ def robot_presets(robot: Robot, derive: bool = True) -> dict[str, Mapping[str, A
     A robot without ``[hop_preset]`` gets a default derived from its geometry and model δ₁
     (:func:`derived_default`); with ``derive`` False (nothing reads it) the paper robot's ``default`` stands in.
     """
+    if robot.hop_preset:
+        try:
+            HopParams.from_dict(dict(robot.hop_preset), base=preset("default"))
+        except InvalidParameter as error:
+            raise InvalidParameter(f"{robot.description_path}: [hop_preset]: {error}") from None
     own = robot.hop_preset if robot.hop_preset or not derive else derived_default(robot)
     return {**PRESETS, "default": {**PRESETS["default"], **own}}
 

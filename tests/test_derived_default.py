@@ -107,3 +107,17 @@ def test_a_design_that_gives_every_derived_value_skips_the_search(
     assert design_params(bot, "default", values=values) == searched  # a design file's values, too
     with pytest.raises(AssertionError, match="searched"):
         design_params(bot, "default", assignments=assignments[:-1])  # one missing: the default fills it
+
+
+def test_a_bad_hop_preset_is_refused_naming_the_file(tmp_path: Path) -> None:
+    from robot.errors import InvalidParameter
+
+    folder = tmp_path / "bot"
+    shutil.copytree(ROBOTS_DIR / "compliant_biped", folder)
+    toml = folder / "robot.toml"
+    assert toml.read_text().count("\nv_m = 0.05\n") == 1
+    toml.write_text(toml.read_text().replace("\nv_m = 0.05\n", "\nvm = 0.05\n"))
+    bot = robot.load(toml)
+    with pytest.raises(InvalidParameter) as caught:
+        design_params(bot, "paper")
+    assert str(caught.value).startswith(f"{toml}: [hop_preset]: unknown parameter vm; valid keys: z0, z_d, v_m,")
