@@ -196,6 +196,15 @@ def test_singular_posture_quotes_a_posture_that_follows_the_plan(
         "the momentum matrix M (24) is singular near t = 0.000 s (rest): condition number up to 35.5 (limit 3e+01), "
         "ankle -23.1°, knee 49.4°, hip -26.3° (CoM z = 0.4050 m above the sole)"
     )
+    # T_f derived: the apex follows the stroke's lift-off speed; T_f given: the flight time sets it
+    assert str(error.value).endswith(
+        f"or lower the flight apex: a smaller stroke z0 − z_d (z_d above {plan.params.z_d:.4f} m: a slower lift-off)"
+    )
+    higher = plan_hop(plan.params.replace(z_d=plan.params.z_d + 0.005))
+    assert higher.derived.apex < plan.derived.apex
+    given = plan_hop(plan.params.replace(derive="z_d", T_f=0.05))
+    with pytest.raises(SingularPosture, match=r"or lower the flight apex: a shorter T_f \(now 0\.0500 s\)$"):
+        compute_joint_references(given, biped, 250.0)
 
 
 def unbounded_swing(biped: robot.Robot, swing_height: float) -> HopPlan:

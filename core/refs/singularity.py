@@ -121,10 +121,15 @@ def singular_message(
             f"stay below {top:.4f} m): a shorter {duration} (now {getattr(plan.derived, duration):.3f} s) avoids it"
         )
     bound = p.z0 - (top - z_singular) - SINGULAR_MARGIN
+    apex = (  # T_f sets the apex where it is given; derived, it follows the lift-off speed of the stroke
+        f"a smaller stroke z0 − z_d (z_d above {p.z_d:.4f} m: a slower lift-off)"
+        if p.derive == "T_f"
+        else f"a shorter T_f (now {p.T_f:.4f} s)"
+    )
     return where + (
         f"lower z0 below ≈{bound:.4f} m (now {p.z0:.4f} m: M is singular at a CoM height of {z_singular:.4f} m over the "
         f"sole, the straight leg at {z_straight:.4f} m, the hops rise to {top:.4f} m; margin "
-        f"{1000 * SINGULAR_MARGIN:.0f} mm), or lower the flight apex through T_f"
+        f"{1000 * SINGULAR_MARGIN:.0f} mm), or lower the flight apex: {apex}"
     )
 
 
