@@ -156,6 +156,7 @@ class Files:
 
     def _on_save(self, event: viser.GuiEvent[Any]) -> None:
         self._send(event.client, "design.json", design_json(self.current_params()))
+        self.message.content = "**Saved** design.json (the design's parameters; *Load design* reads it back)"
 
     def _on_use_model(self, _: viser.GuiEvent[Any]) -> None:
         self._use_delta1(self.model_delta1)
@@ -233,10 +234,16 @@ class Files:
         return True
 
     def download_replay(self, client: viser.ClientHandle | None) -> bool:
-        """Send the standalone HTML replay of the shown design; return success."""
+        """Send the standalone HTML replay of the shown design; return success (none while it is stale)."""
         view = self.app.view
         if view is None:
             self.replay_message.content = "Nothing to replay yet."
+            return False
+        if self.app.stale:  # as the export: never the last feasible motion in place of the design
+            self.replay_message.content = (
+                "**Not recorded:** the current design is infeasible; the scene shows the last feasible motion "
+                "(stale), which is not this design (see the status)"
+            )
             return False
         self.replay_message.content = "Recording the replay…"
         sim = self.app.simulation

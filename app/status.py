@@ -50,6 +50,8 @@ def fmt(value: float | None, unit: str = "", digits: int = 3) -> str:
     if value is None or not math.isfinite(value):
         return "–"
     text = f"{value:.{digits}f}"
+    if text.startswith("-") and float(text) == 0.0:  # -0.0004 rounds to "-0.000": no negative zero shown
+        text = text[1:]
     return f"{text} {unit}".strip()
 
 

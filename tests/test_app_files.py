@@ -94,6 +94,9 @@ def test_an_infeasible_design_is_not_exported(app: App) -> None:
     assert len(app.files.downloads) == count
     message = app.files.export_message.content
     assert message.startswith("**Not exported: the current design is infeasible") and "g/ω²" in message
+    assert not app.files.download_replay(None)  # nor the replay of the stale motion
+    assert len(app.files.downloads) == count
+    assert app.files.replay_message.content.startswith("**Not recorded:** the current design is infeasible")
 
 
 def test_bad_design_files_change_nothing(
@@ -141,6 +144,7 @@ def test_save_and_load_design_round_trip(app: App) -> None:
     app.files.save.value = True
     name, content = app.files.downloads[-1]
     assert name == "design.json"
+    assert app.files.message.content.startswith("**Saved** design.json")
     saved = parse_design(content, app.base)
     assert saved.v_m == pytest.approx(0.07)
     assert saved.T_f == app.controls.preset_params("default").T_f  # the given value, not the derived one

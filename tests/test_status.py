@@ -88,7 +88,9 @@ def _view(
     [
         (0.34804, "m", 3, "0.348 m"),
         (205.61, "N", 1, "205.6 N"),
-        (-0.0004, "", 3, "-0.000"),
+        (-0.0004, "", 3, "0.000"),  # no negative zero
+        (-0.0006, "", 3, "-0.001"),
+        (-0.0, "m", 3, "0.000 m"),
         (2.0, "rad/s", 0, "2 rad/s"),
         (None, "m", 3, "–"),
         (math.nan, "m", 3, "–"),
@@ -565,7 +567,7 @@ TABLE = (
     "| quantity | value |\n|---|---|\n"
     "| ω | 5.432 rad/s |\n| ż₀ | -0.612 m/s |\n| T_s | 0.457 s |\n| T_f | 0.200 s |\n| z_d | 0.350 m |\n"
     "| δ₁ | 0.864 Hz |\n| g/ω² | 0.333 m |\n| apex | 100.0 mm |\n| t_mx | 0.228 s |\n"
-    "| X_zmp hop 1 | 0.012 m |\n| X_zmp hop 2 | -0.000 m |\n| X_zmp landing | – |\n"
+    "| X_zmp hop 1 | 0.012 m |\n| X_zmp hop 2 | 0.000 m |\n| X_zmp landing | – |\n"
     "| touch-down force | 205.6 N |\n| max spring deflection | 0.123 rad of 0.200 rad allowed |\n"
     "| elastic energy | 1.500 J |"
 )
