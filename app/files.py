@@ -78,6 +78,7 @@ class FilesHost(Protocol):
     base: HopParams
     controls: Controls
     view: DesignView | None
+    stale: bool  # the view is the last feasible design's: the current one does not plan
     simulation: Simulation
     camera: tuple[tuple[float, float, float], tuple[float, float, float]]
     scene: Scene
