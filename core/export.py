@@ -203,7 +203,7 @@ def _meta(plan: HopPlan, refs: JointReferences, dyn: DynamicsCheck, robot: Robot
             "max_deflection_allowed": dict(zip(dyn.compliant_names, dyn.max_deflection_allowed.tolist(), strict=True)),
             "elastic_energy_max": float(np.max(dyn.elastic_energy_total, initial=0.0)),
         },
-        "limit_violations": [dataclasses.asdict(v) for v in refs.limit_violations],
+        "limit_violations": [dataclasses.asdict(v) for v in (*refs.limit_violations, *dyn.torque_violations)],
         "warnings": list(plan.warnings) + [str(v) for v in refs.limit_violations] + list(dyn.warnings),
     }
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -106,3 +107,26 @@ def test_loader_refuses_a_malformed_file(tmp_path: Path, files: dict[str, bytes]
     (tmp_path / "refs.json").write_text(json.dumps(meta))
     with pytest.raises(ExportError, match="line 2: 2 fields, the header has 3"):
         load_export(tmp_path)
+
+
+def test_refs_json_lists_the_torque_violations_with_the_others(tmp_path: Path) -> None:
+    """A design beyond a joint's effort limit lists that stretch in ``limit_violations`` (it held only its speeds)."""
+    import shutil
+
+    from core import design_params
+    from robot._load import ROBOTS_DIR
+
+    folder = tmp_path / "bot"
+    shutil.copytree(ROBOTS_DIR / "compliant_biped", folder)
+    urdf = folder / "compliant_biped.urdf"
+    knee = '<limit lower="0" upper="2.3" effort="80" velocity="10"/>'
+    assert urdf.read_text().count(knee) == 2
+    urdf.write_text(urdf.read_text().replace(knee, knee.replace('effort="80"', 'effort="15"')))
+    weak = robot.load(folder / "robot.toml")
+    design = design_hop(design_params(weak, "default"), weak, 200.0)
+    assert design.verdict == "exceeds limits" and design.dynamics.torque_violations
+    meta = json.loads(render_export(design.plan, design.refs, design.dynamics, weak)["refs.json"])
+    listed = [v for v in meta["limit_violations"] if v["kind"] == "torque"]
+    assert {v["joint"] for v in listed} == {"l_knee_pitch", "r_knee_pitch"}
+    assert listed == [dataclasses.asdict(v) for v in design.dynamics.torque_violations]
+    assert all(abs(v["limit"]) == 15.0 and abs(v["value"]) > 15.0 for v in listed)  # [N m], signed as the torque
