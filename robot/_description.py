@@ -23,6 +23,7 @@ __all__ = [
     "RobotDescription",
     "SoleOffset",
     "check_roles",
+    "check_springs",
     "package_share_dir",
     "parse_description",
 ]
@@ -279,6 +280,38 @@ def check_roles(desc: RobotDescription) -> None:
         if joint == trunk:
             raise fail(f"compliant[{i}].joint", f"joint {joint!r} is the trunk pitch joint, which is held rigid")
         seen[joint] = i
+
+
+def check_springs(desc: RobotDescription) -> None:
+    """Refuse a spring off the legs' sagittal chain, or on one leg's joint whose twin on the other leg has none.
+
+    Raises:
+        RobotDescriptionError: Naming the field, the joint and its missing twin.
+    """
+
+    def fail(key: str, message: str) -> RobotDescriptionError:
+        return RobotDescriptionError(f"{desc.path}: field {key!r}: {message}")
+
+    roles = {getattr(leg, role): f"legs.{leg.side}.{role}" for leg in desc.legs for role in SAGITTAL_ROLES}
+    seen = {joint: i for i, (joint, _, _) in enumerate(desc.compliant)}
+    for joint, i in seen.items():
+        if joint not in roles:
+            raise fail(
+                f"compliant[{i}].joint",
+                f"joint {joint!r} is not a legs' ankle_pitch, knee_pitch or hip_pitch: the hop's model (the sagittal "
+                "chain, both legs in sync) has its springs there only, and one elsewhere would go unmodelled",
+            )
+    for joint, i in seen.items():
+        side, role = roles[joint].split(".")[1:]
+        for leg in desc.legs:
+            twin = getattr(leg, role)
+            if leg.side != side and twin not in seen:
+                raise fail(
+                    f"compliant[{i}].joint",
+                    f"joint {joint!r} (legs.{side}.{role}) is compliant but its twin {twin!r} (legs.{leg.side}."
+                    f"{role}) is not: the legs move in sync, so their springs come in pairs; add a [[compliant]] "
+                    f"entry for {twin!r}, or remove this one",
+                )
 
 
 def parse_description(path: Path) -> RobotDescription:

@@ -9,7 +9,14 @@ import numpy as np
 import pinocchio as pin
 
 from robot._base_frame import base_offset, reroot
-from robot._description import SAGITTAL_ROLES, LegDescription, RobotDescription, check_roles, parse_description
+from robot._description import (
+    SAGITTAL_ROLES,
+    LegDescription,
+    RobotDescription,
+    check_roles,
+    check_springs,
+    parse_description,
+)
 from robot._robot import CompliantJoint, Leg, Robot, SagittalJoint
 from robot._simulation import SimulationSettings
 from robot._urdf_check import allowed_roots, build_model_checked, check_urdf
@@ -244,6 +251,7 @@ def load(name_or_path: str | Path = "compliant_biped") -> Robot:
     for i, (joint, stiffness, deflection) in enumerate(desc.compliant):
         _joint_id(model, desc, f"compliant[{i}].joint", joint)
         compliant.append(CompliantJoint(joint, stiffness, deflection))
+    check_springs(desc)
     total_mass = float(pin.computeTotalMass(model))
     if not (math.isfinite(total_mass) and total_mass > 0.0):
         raise _fail(desc, "urdf", f"{desc.urdf_path.name} weighs {total_mass:g} kg in all (its links need mass)")
