@@ -100,3 +100,27 @@ def test_an_export_s_refs_json_is_a_design_file_of_its_design(tmp_path: Path) ->
     r = robot.load("compliant_biped")
     again = design_params(r, "default", _read_params(out / "refs.json"))
     assert again == design_params(r, "default", None, ("v_m=0.03", "hops=2"))
+
+
+def test_an_export_for_another_robot_is_not_checked_on_the_default_one(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``check --params refs.json`` without ``--robot`` used the default robot: the message names the one to give."""
+    import shutil
+
+    from robot._load import ROBOTS_DIR
+
+    shutil.copytree(ROBOTS_DIR / "compliant_biped", tmp_path / "bot")
+    description = (tmp_path / "bot" / "robot.toml").resolve()
+    out = tmp_path / "out"
+    assert main(["export", "--out", str(out), "--robot", str(description), "--set", "hops=1", "--rate", "200"]) == 0
+    capsys.readouterr()
+    refs = out / "refs.json"
+    for command in (["check", "--params", str(refs)], ["simulate", "--refs", str(out), "--out", str(tmp_path / "s")]):
+        assert main([*command, "--rate", "200"] if command[0] == "check" else command) == 2
+        where = refs if command[0] == "check" else out / "refs.json"
+        assert capsys.readouterr().err.strip().endswith(
+            f"{where} was made for robot 'compliant_biped' ({description}), not the default compliant_biped: give "
+            f"--robot {description} (or --robot compliant_biped to use the default anyway)"
+        )
+    assert main(["check", "--params", str(refs), "--rate", "200", "--robot", str(description)]) == 0  # the advice

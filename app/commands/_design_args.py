@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -14,7 +15,10 @@ from core.plan.params import MAX_DESIGN_BYTES, PARAMETER_KEYS, parse_real, parse
 from core.refs.joint_refs import METHODS
 from robot.errors import InvalidParameter
 
-__all__ = ["add_design_arguments", "design_from_args", "real", "whole"]
+__all__ = ["DEFAULT_ROBOT", "add_design_arguments", "design_from_args", "load_robot", "real", "whole"]
+
+#: The robot a command uses without ``--robot``.
+DEFAULT_ROBOT = "compliant_biped"
 
 
 def real(name: str) -> Callable[[str], float]:
@@ -59,7 +63,11 @@ def add_design_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="KEY=VALUE",
         help=f"override one parameter (repeatable); keys: {', '.join(PARAMETER_KEYS)}",
     )
-    parser.add_argument("--robot", default="compliant_biped", metavar="DESCRIPTION", help="robot name or robot.toml")
+    parser.add_argument(
+        "--robot",
+        metavar="DESCRIPTION",
+        help=f"robot name or robot.toml (default {DEFAULT_ROBOT}; an export's refs.json for another robot needs it)",
+    )
     parser.add_argument(
         "--rate", type=_rate, default=1000.0, metavar="HZ", help="reference rate [Hz] (default 1000, at least 50)"
     )
@@ -83,13 +91,38 @@ def _read_params(path: Path) -> dict[str, Any]:
     return read_design_json(content, str(path))
 
 
+def _recorded_robot(path: Path) -> Any:
+    """The robot an export's refs.json records (None in a design file); read after :func:`_read_params`."""
+    document = json.loads(path.read_bytes().decode("utf-8-sig"))  # bounded and checked by _read_params
+    return document.get("robot") if isinstance(document, dict) and "parameters" in document else None
+
+
+def load_robot(args: argparse.Namespace, recorded: Any = None, source: str = "") -> robot.Robot:
+    """The ``--robot`` given, else the default robot, unless ``recorded`` (an export's ``robot``) is another one.
+
+    Raises:
+        InvalidParameter: Without ``--robot``, when the export at ``source`` was made for another robot than the
+            default (it would be checked on the wrong one); the message names the robot to give.
+    """
+    if args.robot is not None:
+        return robot.load(args.robot)
+    if isinstance(recorded, dict) and isinstance(recorded.get("description"), str):
+        description = recorded["description"]
+        if Path(description).resolve() != robot.resolve_description(DEFAULT_ROBOT).resolve():
+            raise InvalidParameter(
+                f"{source} was made for robot {recorded.get('name')!r} ({description}), not the default "
+                f"{DEFAULT_ROBOT}: give --robot {description} (or --robot {DEFAULT_ROBOT} to use the default anyway)"
+            )
+    return robot.load(DEFAULT_ROBOT)
+
+
 def design_from_args(args: argparse.Namespace) -> tuple[robot.Robot, Design]:
     """Load the robot, build the parameters and run :func:`core.pipeline.design_hop`.
 
     Raises:
         HopDesignerError: Any refusal of the input or the design (the CLI prints it and exits 2).
     """
-    r = robot.load(args.robot)
     values = _read_params(args.params) if args.params is not None else None
+    r = load_robot(args, _recorded_robot(args.params) if args.params is not None else None, str(args.params))
     params = design_params(r, "default" if args.params is not None else args.preset, values, args.assignments)
     return r, design_hop(params, r, rate_hz=args.rate, method=args.method, strict=args.strict)

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import robot
-from app.commands._design_args import add_design_arguments, design_from_args
+from app.commands._design_args import add_design_arguments, design_from_args, load_robot
 from core.dynamics.motor_refs import MOTOR_KINDS
 from core.dynamics.sim_files import render_simulation
 from core.dynamics.sim_inputs import inputs_from_design, inputs_from_export
@@ -59,8 +59,8 @@ def _simulate(args: argparse.Namespace) -> tuple[robot.Robot, SimulationResult, 
     if args.refs is not None:
         if args.params is not None or args.assignments or args.preset != "default":
             raise InvalidParameter("--refs simulates an export as it is: leave out --preset, --params and --set")
-        r = robot.load(args.robot)
         exported = load_export(args.refs)
+        r = load_robot(args, exported.meta.get("robot"), str(Path(args.refs) / "refs.json"))
         motors, planned = inputs_from_export(exported, r, args.motor)
         source: dict[str, Any] = {"refs": str(args.refs)}
         if "verdict" in exported.meta:  # exports before the verdict was written have none

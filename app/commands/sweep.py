@@ -12,7 +12,7 @@ import argparse
 import math
 from pathlib import Path
 
-from app.commands._design_args import add_design_arguments
+from app.commands._design_args import DEFAULT_ROBOT, add_design_arguments
 from app.commands.simulate import add_simulation_arguments
 from core.defaults import design_params
 from core.dynamics.sweep import DEFAULT_FACTORS, SweepResult, resonance_sweep
@@ -85,7 +85,7 @@ def plot(result: SweepResult, path: Path) -> Path:
 
 def run(args: argparse.Namespace) -> int:
     """Run the sweep, print the table and the ratios; 0 on success."""
-    r = load(args.robot)
+    r = load(args.robot or DEFAULT_ROBOT)
     if args.params is not None:
         raise InvalidParameter("sweep takes --preset and --set (a parameter file: use --set for each value)")
     params = design_params(r, args.preset, None, args.assignments)
