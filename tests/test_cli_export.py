@@ -119,8 +119,12 @@ def test_an_export_for_another_robot_is_not_checked_on_the_default_one(
     for command in (["check", "--params", str(refs)], ["simulate", "--refs", str(out), "--out", str(tmp_path / "s")]):
         assert main([*command, "--rate", "200"] if command[0] == "check" else command) == 2
         where = refs if command[0] == "check" else out / "refs.json"
-        assert capsys.readouterr().err.strip().endswith(
-            f"{where} was made for robot 'compliant_biped' ({description}), not the default compliant_biped: give "
-            f"--robot {description} (or --robot compliant_biped to use the default anyway)"
+        assert (
+            capsys.readouterr()
+            .err.strip()
+            .endswith(
+                f"{where} was made for robot 'compliant_biped' ({description}), not the default compliant_biped: give "
+                f"--robot {description} (or --robot compliant_biped to use the default anyway)"
+            )
         )
     assert main(["check", "--params", str(refs), "--rate", "200", "--robot", str(description)]) == 0  # the advice

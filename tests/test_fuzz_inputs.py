@@ -200,6 +200,13 @@ TRUNK_MASS = '<mass value="2.21"/>'
         ),
         (None, (TRUNK_MASS, '<mass value="-2.21"/>'), r"link 'trunk_link': mass -2\.21 kg must not be negative"),
         (
+            None,
+            (TRUNK_MASS, '<mass value="0"/>'),
+            r"link 'trunk_link': mass 0 kg with a non-zero inertia tensor \(principal moments \[.*\] kg m²\): no body "
+            r"has inertia without mass; in a copy of the URDF give the link its mass, or zero its inertia if it is a "
+            r"massless frame$",
+        ),
+        (
             ("stiffness = 82.29", "stiffness = inf"),
             None,
             r"field 'compliant\[0\]\.stiffness': expected a finite number, got inf",
