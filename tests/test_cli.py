@@ -109,3 +109,14 @@ def test_a_reader_that_leaves_early_ends_the_command_without_a_message() -> None
     proc.stdout.close()  # the reader leaves before the report
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=120) == 141 and err == ""
+
+
+def test_check_prints_the_parameters_it_checked(capsys: pytest.CaptureFixture[str]) -> None:
+    """A robot's derived default or a design file's values are otherwise visible nowhere in the report."""
+    assert (
+        cli.main(["check", "--rate", "200", "--set", "derive=z_d", "--set", "T_f=0.1", "--set", "L_y_mode=given"]) == 0
+    )
+    assert capsys.readouterr().out.splitlines()[1] == (
+        "parameters: z0 = 0.3800 m, z_d derived, v_m = 0.0500 m/s, t_mx = 0.500 × T_s, T_f = 0.1000 s, "
+        "δ₁ = 1.0396 Hz, hops = 3, x0 = 0.0000 m, L_y = 0"
+    )

@@ -12,6 +12,7 @@ import argparse
 from app.commands._design_args import add_design_arguments, design_from_args
 from core.export import render_export
 from core.export_check import verify_export
+from core.plan.params import HopParams
 
 __all__ = ["HELP", "NAME", "add_arguments", "run"]
 
@@ -31,6 +32,7 @@ def run(args: argparse.Namespace) -> int:
     """Check the design and print the report; 0 when feasible."""
     r, design = design_from_args(args)
     print(f"robot {r.name}: {r.total_mass:.3f} kg, soles x [{r.sole_x[0]:.3f}, {r.sole_x[1]:.3f}] m")
+    print(parameters_line(design.params))
     print(design.report)
     files = render_export(design.plan, design.refs, design.dynamics, r, findings=(design.verdict, design.warnings))
     motion = verify_export(design.refs, design.dynamics, r, files, strict=args.strict)
@@ -48,3 +50,17 @@ def run(args: argparse.Namespace) -> int:
             f"{open_loop.sole_error_max:.2e} m, swing {open_loop.swing_error_max:.2e} m"
         )
     return 0
+
+
+def parameters_line(p: HopParams) -> str:
+    """The design's parameters as checked (the derived one named, its value in the derived line below)."""
+
+    def given(key: str, text: str) -> str:
+        return f"{key} derived" if key == p.derive else text
+
+    ly = "L_y upright" if p.L_y_mode == "upright" else f"L_y given: {len(p.L_y)} knots" if p.L_y else "L_y = 0"
+    return (
+        f"parameters: z0 = {p.z0:.4f} m, {given('z_d', f'z_d = {p.z_d:.4f} m')}, v_m = {p.v_m:.4f} m/s, "
+        f"t_mx = {p.t_mx:.3f} × T_s, {given('T_f', f'T_f = {p.T_f:.4f} s')}, "
+        f"{given('delta_1', f'δ₁ = {p.delta_1:.4f} Hz')}, hops = {p.hops}, x0 = {p.x0:.4f} m, {ly}"
+    )
