@@ -58,7 +58,7 @@ BOUND_RATE_HZ = 1000.0
 #: The bound's screen: the upright pass at SCREEN_RATE_HZ [Hz] first; a design whose fastest joint there, as a
 #: share of its limit [-], lies inside SCREEN_BAND is decided at :data:`BOUND_RATE_HZ`, one below it is within
 #: the limits and one above beyond them. Over the three census robots' grids (522 planned designs) the 1 kHz
-#: share was 0.991-1.139 × the 200 Hz one: below 0.8 it stays under 0.92, above 1.03 over 1.02.
+#: share was 0.991-1.133 × the 200 Hz one: below 0.8 it stays under 0.91, above 1.03 over 1.02.
 SCREEN_RATE_HZ = 200.0
 SCREEN_BAND = (0.8, 1.03)
 
