@@ -30,9 +30,9 @@ typecheck: install
 # other worker's numerics stalls for seconds (a stall longer than the pause in typing applies an in-between value).
 pytest: install
 	$(BIN)/pytest -n 2 --dist loadfile -m "not slow and not browser"
-	@# Without Chromium (and CI unset) the browser modules skip and pytest collects nothing (its status 5): not a failure.
+	@# Without Chromium or Playwright (and CI unset) the browser modules skip and pytest collects nothing (its status 5): not a failure.
 	$(BIN)/pytest -m "browser and not slow"; status=$$?; \
-	if [ $$status -eq 5 ] && [ -z "$$CI" ]; then echo "browser tests skipped: no Chromium (apt-get install -y chromium)"; \
+	if [ $$status -eq 5 ] && [ -z "$$CI" ]; then echo "browser tests skipped: no Chromium (apt-get install -y chromium) or no Playwright"; \
 	else exit $$status; fi
 
 test: lint typecheck pytest

@@ -69,9 +69,9 @@ def derived_default(robot: Robot) -> dict[str, Any]:
     (:func:`core.resonance.resonance_frequencies`, feet clamped, the robot's springs), in place (v_m = 0,
     x0 = 0), 3 hops, T_f derived: the first that the pipeline finds clean (:func:`core.pipeline.design_hop` at
     :data:`SCREEN_RATES_HZ`, last at 1 kHz as ``hop-designer check`` runs it). Where none is, the one that comes
-    closest at the screen's rate (:func:`_shortfall`: warnings only before a broken limit, then the smallest
-    worst-limit ratio; ``check`` then says what binds); where none produces references, the first that plans;
-    else the first candidate.
+    closest at the first rate where it is not clean (:func:`_shortfall`: warnings only before a broken limit,
+    then the smallest worst-limit ratio; ``check`` then says what binds); where none produces references, the
+    first that plans; else the first candidate.
     """
     candidates = _candidates(robot)
     planned: dict[str, Any] | None = None
@@ -81,13 +81,15 @@ def derived_default(robot: Robot) -> dict[str, Any]:
         try:
             plan_hop(params)
             planned = values if planned is None else planned
-            screen = design_hop(params, robot, SCREEN_RATES_HZ[0])
-            if _clean(screen) and all(_clean(design_hop(params, robot, rate)) for rate in SCREEN_RATES_HZ[1:]):
-                return values
+            unclean = next(
+                (d for d in (design_hop(params, robot, rate) for rate in SCREEN_RATES_HZ) if not _clean(d)), None
+            )
         except HopDesignerError:
             continue
-        if closest is None or _shortfall(screen) < closest[0]:
-            closest = (_shortfall(screen), values)
+        if unclean is None:
+            return values
+        if closest is None or _shortfall(unclean) < closest[0]:
+            closest = (_shortfall(unclean), values)
     if closest is not None:
         return closest[1]
     return planned if planned is not None else (candidates or [{}])[0]

@@ -146,8 +146,8 @@ def check_inertials(root: ET.Element, where: str) -> None:
         if mass == 0.0 and not point_mass:
             raise RobotDescriptionError(
                 f"{at}: mass 0 kg with a non-zero inertia tensor (principal moments {moments.tolist()} kg m²): no "
-                "body has inertia without mass; in a copy of the URDF give the link its mass, or zero its inertia "
-                "if it is a massless frame"
+                "body has inertia without mass; in a copy of the URDF give the link its mass (and robot.toml's "
+                "total_mass the new sum), or zero its inertia if it is a massless frame"
             )
         if not point_mass and moments[2] > (moments[0] + moments[1]) * (1.0 + _INERTIA_TOLERANCE):
             raise RobotDescriptionError(

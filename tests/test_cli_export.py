@@ -128,3 +128,31 @@ def test_an_export_for_another_robot_is_not_checked_on_the_default_one(
             )
         )
     assert main(["check", "--params", str(refs), "--rate", "200", "--robot", str(description)]) == 0  # the advice
+
+
+def test_an_export_whose_recorded_robot_is_not_here_is_judged_by_its_name(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The default robot's export from another checkout is the default robot's; a bundled robot's name is advised."""
+    out = tmp_path / "out"
+    assert main(["export", "--out", str(out), "--set", "hops=1", "--rate", "200"]) == 0
+    refs = out / "refs.json"
+    meta = json.loads(refs.read_text())
+    meta["robot"]["description"] = "/home/alice/hop-designer/robot/compliant_biped/robot.toml"
+    moved = tmp_path / "moved.json"
+    moved.write_text(json.dumps(meta))
+    capsys.readouterr()
+    assert main(["check", "--params", str(moved), "--rate", "200"]) == 0  # another checkout's default robot
+    meta["robot"]["name"], meta["robot"]["description"] = "talos", "/home/alice/robot/talos/robot.toml"
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps(meta))
+    capsys.readouterr()
+    assert main(["check", "--params", str(other), "--rate", "200"]) == 2
+    assert (
+        capsys.readouterr()
+        .err.strip()
+        .endswith(
+            f"{other} was made for robot 'talos' (/home/alice/robot/talos/robot.toml), not the default compliant_biped: "
+            "give --robot talos (or --robot compliant_biped to use the default anyway)"
+        )
+    )

@@ -203,8 +203,8 @@ TRUNK_MASS = '<mass value="2.21"/>'
             None,
             (TRUNK_MASS, '<mass value="0"/>'),
             r"link 'trunk_link': mass 0 kg with a non-zero inertia tensor \(principal moments \[.*\] kg m²\): no body "
-            r"has inertia without mass; in a copy of the URDF give the link its mass, or zero its inertia if it is a "
-            r"massless frame$",
+            r"has inertia without mass; in a copy of the URDF give the link its mass \(and robot\.toml's total_mass the "
+            r"new sum\), or zero its inertia if it is a massless frame$",
         ),
         (
             ("stiffness = 82.29", "stiffness = inf"),

@@ -171,4 +171,4 @@ def test_the_pipeline_imports_without_the_viewer_s_and_the_identification_s_libr
     assert out.stdout.strip() == "[]"
     viewer = "import sys, robot; robot.load('compliant_biped').urdf; print('yourdfpy' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", viewer], capture_output=True, text=True, check=True, timeout=120)
-    assert out.stdout.strip() == "True"  # the viewer's URDF still loads it, where it is used
+    assert out.stdout.strip() == "True"  # a control: the probe sees yourdfpy once the viewer loads it

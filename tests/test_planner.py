@@ -341,16 +341,6 @@ def test_infeasible_designs_name_the_broken_condition(changes: dict[str, float],
         ({"v_m": "fast"}, "v_m must be a number, got 'fast'"),
         ({"derive": "x0"}, "derive = 'x0' is not one of T_f, z_d, delta_1"),
         ({"sole_x": (0.1, -0.1)}, "sole_x = (0.100, -0.100) m: the back edge must lie behind the front"),
-        (
-            {"zmp_margin": 0.09},
-            "zmp_margin = 0.09 m leaves the ZMP no room in the sole: sole_x = (-0.085, 0.085) m is 0.17 m long, "
-            "and a margin must stay below half of it, 0.085 m",
-        ),
-        (
-            {"sole_x": (-0.01, 0.005)},
-            "zmp_margin = 0.01 m leaves the ZMP no room in the sole: sole_x = (-0.01, 0.005) m is 0.015 m long, "
-            "and a margin must stay below half of it, 0.0075 m",
-        ),
         ({"t_startup": 0.0}, "t_startup = 0.000 s must be positive"),
         ({"L_y": ((0.0, 0.0), (0.0, 1.0))}, "L_y knot times must increase strictly, got [0.0, 0.0]"),
         (
@@ -726,3 +716,22 @@ def test_a_bottom_below_g_over_omega2_advises_no_z_d_above_z0() -> None:
         "z_d = 0.300 m is below g/ω² = 0.550 m at δ₁ = 0.672 Hz: the CoM has no bottom; raise δ₁ above 0.911 Hz"
     )
     plan_hop(params.replace(delta_1=0.912))  # the advice, applied
+
+
+def test_a_zmp_margin_of_half_the_robot_s_sole_or_more_is_refused_on_that_sole() -> None:
+    """Checked by the planner on the robot's sole: the parameters are built on the paper robot's before it."""
+    import robot
+    from core import design_params
+
+    talos = robot.load("talos")  # sole (-0.09, 0.12) m: half of it 0.105 m, more than the paper robot's 0.085
+    assert plan_hop(design_params(talos, "default", assignments=["zmp_margin=0.09"])).params.zmp_margin == 0.09
+    with pytest.raises(InvalidParameter) as caught:
+        plan_hop(design_params(talos, "default", assignments=["zmp_margin=0.105"]))
+    assert str(caught.value) == (
+        "zmp_margin = 0.105 m leaves the ZMP no room in the sole: sole_x = (-0.09, 0.12) m is 0.21 m long, and a "
+        "margin must stay below half of it, 0.105 m"
+    )
+    with pytest.raises(
+        InvalidParameter, match=r"^zmp_margin = 0\.01 m .*\(-0\.01, 0\.005\) m is 0\.015 m long, .* 0\.0075 m$"
+    ):
+        plan_hop(HopParams(sole_x=(-0.01, 0.005)))

@@ -100,20 +100,34 @@ def _recorded_robot(path: Path) -> Any:
 def load_robot(args: argparse.Namespace, recorded: Any = None, source: str = "") -> robot.Robot:
     """The ``--robot`` given, else the default robot, unless ``recorded`` (an export's ``robot``) is another one.
 
+    An export of the default robot from another checkout (its recorded description no longer there) is the
+    default robot's; one recorded from a copy of it elsewhere, or from another robot, is refused.
+
     Raises:
         InvalidParameter: Without ``--robot``, when the export at ``source`` was made for another robot than the
             default (it would be checked on the wrong one); the message names the robot to give.
     """
     if args.robot is not None:
         return robot.load(args.robot)
-    if isinstance(recorded, dict) and isinstance(recorded.get("description"), str):
-        description = recorded["description"]
-        if Path(description).resolve() != robot.resolve_description(DEFAULT_ROBOT).resolve():
-            raise InvalidParameter(
-                f"{source} was made for robot {recorded.get('name')!r} ({description}), not the default "
-                f"{DEFAULT_ROBOT}: give --robot {description} (or --robot {DEFAULT_ROBOT} to use the default anyway)"
-            )
-    return robot.load(DEFAULT_ROBOT)
+    if not isinstance(recorded, dict):
+        return robot.load(DEFAULT_ROBOT)
+    name, description = recorded.get("name"), recorded.get("description")
+    path = Path(description) if isinstance(description, str) else None
+    here = path is not None and path.is_file()
+    if here and path is not None and path.resolve() == robot.resolve_description(DEFAULT_ROBOT).resolve():
+        return robot.load(DEFAULT_ROBOT)
+    if name == DEFAULT_ROBOT and not here:  # the default robot's export from another checkout or machine
+        return robot.load(DEFAULT_ROBOT)
+    if here:
+        give = f"--robot {description}"
+    elif isinstance(name, str) and name in robot.available_robots():
+        give = f"--robot {name}"
+    else:
+        give = f"--robot with {name!r}'s robot.toml ({description} is not on this machine)"
+    raise InvalidParameter(
+        f"{source} was made for robot {name!r} ({description}), not the default {DEFAULT_ROBOT}: give {give} "
+        f"(or --robot {DEFAULT_ROBOT} to use the default anyway)"
+    )
 
 
 def design_from_args(args: argparse.Namespace) -> tuple[robot.Robot, Design]:

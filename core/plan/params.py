@@ -182,12 +182,6 @@ class HopParams:
         if not -1.0 <= back < front <= 1.0:
             raise InvalidParameter(f"sole_x = ({back:.4g}, {front:.4g}) m lies outside [-1, 1] m")
         object.__setattr__(self, "sole_x", (back, front))
-        if self.zmp_margin >= 0.5 * (front - back):
-            raise InvalidParameter(
-                f"zmp_margin = {self.zmp_margin:.4g} m leaves the ZMP no room in the sole: sole_x = ({back:.4g}, "
-                f"{front:.4g}) m is {front - back:.4g} m long, and a margin must stay below half of it, "
-                f"{0.5 * (front - back):.4g} m"
-            )
         if not isinstance(self.L_y, tuple | list) or not all(
             isinstance(k, tuple | list) and len(k) == 2 for k in self.L_y
         ):

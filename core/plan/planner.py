@@ -65,7 +65,7 @@ from core.plan.ramps import (
 from core.plan.samples import PHASES, angular_momentum_profile
 from core.plan.support import VerticalDesign, derive_vertical, horizontal_design, speed_ratio, x0_for_zmp
 from core.plan.trajectory import PiecewiseTrajectory, Segment
-from robot.errors import HopDesignerError, InfeasibleHop
+from robot.errors import HopDesignerError, InfeasibleHop, InvalidParameter
 
 __all__ = ["Derived", "HopPlan", "HopSummary", "PhaseInfo", "plan_hop", "with_L_y"]
 
@@ -102,9 +102,21 @@ def plan_hop(params: HopParams) -> HopPlan:
     return _plan(params, advise=True)
 
 
+def _room_in_the_sole(p: HopParams) -> None:
+    """Refuse a zmp_margin that leaves the ZMP no room in the sole (checked on the robot's sole, here)."""
+    back, front = p.sole_x
+    if p.zmp_margin >= 0.5 * (front - back):
+        raise InvalidParameter(
+            f"zmp_margin = {p.zmp_margin:.4g} m leaves the ZMP no room in the sole: sole_x = ({back:.4g}, "
+            f"{front:.4g}) m is {front - back:.4g} m long, and a margin must stay below half of it, "
+            f"{0.5 * (front - back):.4g} m"
+        )
+
+
 def _plan(params: HopParams, advise: bool) -> HopPlan:
     """:func:`plan_hop`; ``advise``: add the advice of a failed start-up or landing (tried on other values)."""
     p = params
+    _room_in_the_sole(p)
     vd = derive_vertical(p.z0, p.z_d, p.delta_1, p.T_f, p.g, p.derive)
     t_mx = p.t_mx * vd.T_s
     first = horizontal_design(p.x0, p.v_m, vd.omega, vd.T_s, t_mx)
