@@ -215,8 +215,30 @@ def _start_worker(description: str, fingerprint: tuple[Any, ...]) -> None:
     _WORKER["robot"] = robot
 
 
-def _worker_row(job: tuple[HopParams, float]) -> tuple[CensusRow, str | None]:
-    return _row(job[0], _WORKER["robot"], job[1])
+def _worker_rows(jobs: list[tuple[HopParams, float]]) -> list[tuple[CensusRow, str | None]]:
+    return [_row(params, _WORKER["robot"], rate_hz) for params, rate_hz in jobs]
+
+
+#: Designs per task shared with the workers [-].
+CHUNK = 4
+
+
+def _shared(robot: Robot, jobs: list[tuple[HopParams, float]], workers: int) -> list[tuple[CensusRow, str | None]]:
+    """The rows of ``jobs`` from ``workers`` − 1 other processes and this one.
+
+    This one takes the tasks no worker has begun, from the end of the queue: it has the robot and the imports
+    already, where a worker spends about 2 s starting.
+    """
+    initargs = (str(robot.description_path), _fingerprint(robot))
+    chunks = [jobs[i : i + CHUNK] for i in range(0, len(jobs), CHUNK)]
+    context = multiprocessing.get_context("forkserver")
+    done: dict[int, list[tuple[CensusRow, str | None]]] = {}
+    with ProcessPoolExecutor(workers - 1, mp_context=context, initializer=_start_worker, initargs=initargs) as pool:
+        futures = [pool.submit(_worker_rows, chunk) for chunk in chunks]
+        for i in reversed(range(len(chunks))):
+            if futures[i].cancel():  # not begun by a worker: this process does it
+                done[i] = [_row(params, robot, rate_hz) for params, rate_hz in chunks[i]]
+        return [row for i, future in enumerate(futures) for row in (done[i] if i in done else future.result())]
 
 
 def census(robot: Robot, designs: list[HopParams], rate_hz: float = 200.0, workers: int = 1) -> Census:
@@ -226,23 +248,21 @@ def census(robot: Robot, designs: list[HopParams], rate_hz: float = 200.0, worke
         robot: The robot.
         designs: The designs, in the order of the rows.
         rate_hz: The rate of the references [Hz].
-        workers: Processes that share the designs (each loads the robot from its description; a robot changed
-            in memory is refused); 1: in this process. The processes start by the ``forkserver`` method, so a
-            script that asks for more than one runs its census under ``if __name__ == "__main__":``.
+        workers: Processes that share the designs, this one included (each other loads the robot from its
+            description; a robot changed in memory is refused); 1: in this process. The other processes start
+            by the ``forkserver`` method, so a script that asks for more than one runs its census under
+            ``if __name__ == "__main__":``.
 
     Raises:
         ValueError: With ``workers`` > 1, when ``robot`` is not what its description file loads.
     """
     if workers > 1 and len(designs) > 1:
-        initargs = (str(robot.description_path), _fingerprint(robot))
-        if _fingerprint(load(initargs[0])) != initargs[1]:
+        if _fingerprint(load(str(robot.description_path))) != _fingerprint(robot):
             raise ValueError(
-                f"census with {workers} workers: the robot differs from what {initargs[0]} loads (changed in "
-                "memory?); run it with workers=1"
+                f"census with {workers} workers: the robot differs from what {robot.description_path} loads (changed "
+                "in memory?); run it with workers=1"
             )
-        context = multiprocessing.get_context("forkserver")
-        with ProcessPoolExecutor(workers, mp_context=context, initializer=_start_worker, initargs=initargs) as pool:
-            results = list(pool.map(_worker_row, [(p, rate_hz) for p in designs], chunksize=4))
+        results = _shared(robot, [(p, rate_hz) for p in designs], workers)
     else:
         results = [_row(params, robot, rate_hz) for params in designs]
     reasons = Counter(kind for _, kind in results if kind is not None)
