@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from core.dynamics.rigid import DynamicsCheck, check_dynamics
-from core.plan.params import HopParams
+from core.plan.params import PARAMETER_BOUNDS, HopParams
 from core.plan.planner import HopPlan, plan_hop, with_L_y
 from core.plan.ramps import SWINGS
 from core.plan.robot_presets import for_robot
@@ -49,7 +49,7 @@ _REACH: weakref.WeakKeyDictionary[Any, dict[float, tuple[float, float] | None]] 
 REACH_MARGIN = 0.005
 REACH_RATE_HZ = 200.0
 #: Highest swing height [m] the pipeline raises a derived clearance to: the parameter's own bound (HopParams).
-SWING_HEIGHT_MAX = 1.0
+SWING_HEIGHT_MAX = PARAMETER_BOUNDS["swing_height"][1]
 #: Spacing of the cached straight-leg heights, interpolated in between [m].
 REACH_STEP = 0.01
 #: Least clearance of a flight, as a share of the CoM's rise, below which a warning says so [-].

@@ -30,6 +30,7 @@ __all__ = [
     "MIN_FLIGHT",
     "MIN_TRANSITION",
     "OPTIONAL",
+    "PARAMETER_BOUNDS",
     "PARAMETER_KEYS",
     "HopParams",
     "parse_real",
@@ -168,7 +169,7 @@ class HopParams:
         for name in ("t_rest", "swing_height", "zmp_margin"):
             if getattr(self, name) is not None and getattr(self, name) < 0.0:
                 raise InvalidParameter(f"{name} = {getattr(self, name):.3f} must not be negative")
-        for name, (lo, hi, unit) in _SANE.items():
+        for name, (lo, hi, unit) in PARAMETER_BOUNDS.items():
             derived = name == self.derive
             value = getattr(self, name)
             if not derived and value is not None and not lo <= value <= hi:
@@ -272,9 +273,9 @@ class HopParams:
         return key, parse_real(raw, key)
 
 
-#: Bounds that no hop of a legged robot leaves: they keep every closed form finite (no overflow, no
-#: underflow of ω²). Within them, the method's own conditions decide.
-_SANE: dict[str, tuple[float, float, str]] = {
+#: Bounds (lowest, highest, unit) that no hop of a legged robot leaves: they keep every closed form finite (no
+#: overflow, no underflow of ω²). Within them, the method's own conditions decide.
+PARAMETER_BOUNDS: dict[str, tuple[float, float, str]] = {
     "z0": (0.0, 10.0, "m"),
     "z_d": (0.0, 10.0, "m"),
     "v_m": (-10.0, 10.0, "m/s"),

@@ -39,7 +39,7 @@ import math
 import numpy as np
 
 from core.plan.hop_plan import Derived, HopPlan, HopSummary, PhaseInfo
-from core.plan.params import MIN_TRANSITION, HopParams
+from core.plan.params import MIN_TRANSITION, PARAMETER_BOUNDS, HopParams
 from core.plan.phases import (
     FLIGHT,
     LANDING,
@@ -70,7 +70,7 @@ from robot.errors import HopDesignerError, InfeasibleHop, InvalidParameter
 __all__ = ["Derived", "HopPlan", "HopSummary", "PhaseInfo", "plan_hop", "with_L_y"]
 
 #: Longest start-up or landing a user can give [s] (the parameter's bound in ``HopParams``).
-_LONGEST_GIVEN = 60.0
+_LONGEST_GIVEN = PARAMETER_BOUNDS["t_startup"][1]
 
 _CHECK_POINTS = 400
 
