@@ -159,11 +159,12 @@ def _quintic_load(vd: VerticalDesign, T: float) -> float:
     return float(np.min(vd.g - D * _P2 / T**2 + a_b * _H2)) / vd.g
 
 
-def _derived_ramp(vd: VerticalDesign) -> Ramp:
+def _derived_ramp(vd: VerticalDesign, derive: str = "T_f") -> Ramp:
     """The quintic where it leaves LOAD_SHARE of the weight on the feet, else the descent and brake.
 
     The brake lengthens with A; where even A = DESCENT_MAX × min(a_b, g) gives one under SHORTEST_PIECE, a quintic
-    that keeps the feet loaded at all is taken.
+    that keeps the feet loaded at all is taken. ``derive``: the design's derived parameter (the refusal advises
+    z_d or δ₁ only where both are given).
 
     Raises:
         InfeasibleHop: No shape keeps the feet loaded (a stroke too short for its bottom's acceleration).
@@ -179,7 +180,7 @@ def _derived_ramp(vd: VerticalDesign) -> Ramp:
             return braked
     if load > 0.0:
         return Ramp(derived)
-    raise InfeasibleHop(_stroke_too_short(vd))
+    raise InfeasibleHop(_stroke_too_short(vd, derive))
 
 
 def _longest_brake(D: float, a_b: float, g: float) -> float:
@@ -188,9 +189,22 @@ def _longest_brake(D: float, a_b: float, g: float) -> float:
     return math.sqrt(D * A / (0.05 * a_b * (3.0 * a_b + A)))
 
 
-def _stroke_too_short(vd: VerticalDesign) -> str:
-    """Why no start-up reaches this bottom, and a z_d or a δ₁ whose brake lasts SHORTEST_PIECE (both checked)."""
+def _stroke_too_short(vd: VerticalDesign, derive: str) -> str:
+    """Why no start-up reaches this bottom, and a z_d or a δ₁ whose brake lasts SHORTEST_PIECE (both checked).
+
+    Where z_d or δ₁ is ``derive``d, no bound of either is advised (the other's bound would move the derived one).
+    """
     D, a_b = vd.z0 - vd.z_d, _bottom_acceleration(vd)
+    reason = (
+        f"no start-up reaches the bottom of hop 1 with the feet loaded: its acceleration ω²z_d − g = {a_b:.2f} m/s² "
+        f"over a stroke z0 − z_d = {1000.0 * D:.3f} mm would need a brake under {1000.0 * SHORTEST_PIECE:.0f} ms "
+        "(a single quintic leaves the ground)"
+    )
+    if derive != "T_f":
+        return (
+            f"{reason}; {derive} is derived here (derive={derive}), so no bound of z_d or δ₁ is advised: with "
+            "derive=T_f this message gives the z_d or the δ₁ that plans"
+        )
     advice = []
     needed = (
         SHORTEST_PIECE**2 * 0.05 * a_b * (3.0 * a_b + DESCENT_MAX * min(a_b, vd.g)) / (DESCENT_MAX * min(a_b, vd.g))
@@ -204,11 +218,7 @@ def _stroke_too_short(vd: VerticalDesign) -> str:
     omega = 2.0 * math.pi * delta_1
     if omega**2 * vd.z_d > vd.g and _longest_brake(D, omega**2 * vd.z_d - vd.g, vd.g) >= SHORTEST_PIECE:
         advice.append(f"lower δ₁ to at most {delta_1:.3f} Hz")
-    return (
-        f"no start-up reaches the bottom of hop 1 with the feet loaded: its acceleration ω²z_d − g = {a_b:.2f} m/s² "
-        f"over a stroke z0 − z_d = {1000.0 * D:.3f} mm would need a brake under {1000.0 * SHORTEST_PIECE:.0f} ms "
-        f"(a single quintic leaves the ground)" + (f"; {' or '.join(advice)}" if advice else "")
-    )
+    return reason + (f"; {' or '.join(advice)}" if advice else "")
 
 
 def longest_braked_ramp(vd: VerticalDesign) -> float:
@@ -278,16 +288,7 @@ def ramps(p: HopParams, vd: VerticalDesign) -> tuple[Ramp, Ramp]:
         RampTooLong: A given duration is too long for either shape (the bound is stated).
         InfeasibleHop: No shape reaches the bottom with the feet loaded (:func:`_derived_ramp`).
     """
-    try:
-        derived = _derived_ramp(vd)
-    except InfeasibleHop as error:
-        if p.derive == "T_f":  # its advice sets z_d or δ₁, both given
-            raise
-        reason = str(error).split("; ")[0]
-        raise InfeasibleHop(
-            f"{reason}; {p.derive} is derived here (derive={p.derive}), so no bound of z_d or δ₁ is advised: with "
-            "derive=T_f this message gives the z_d or the δ₁ that plans"
-        ) from None
+    derived = _derived_ramp(vd, p.derive)
     start = derived if p.t_startup is None else _given_ramp(p.t_startup, vd, "t_startup", "start-up")
     landing = derived if p.t_landing is None else _given_ramp(p.t_landing, vd, "t_landing", "landing")
     return start, landing
