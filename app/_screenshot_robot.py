@@ -66,7 +66,7 @@ def screenshot(url: str, out: Path, settle_s: float = 8.0) -> None:
 def main(argv: list[str] | None = None) -> int:
     """Render the robot and write the screenshot; return 0."""
     parser = argparse.ArgumentParser(description="Screenshot a robot in viser.")
-    parser.add_argument("--robot", default="compliant_biped", help="bundled name or robot.toml path")
+    parser.add_argument("--robot", default=robot.DEFAULT_ROBOT, help="bundled name or robot.toml path")
     parser.add_argument("--out", type=Path, default=Path("static/robot.png"))
     args = parser.parse_args(argv)
     r = robot.load(args.robot)

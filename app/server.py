@@ -39,10 +39,10 @@ from core.plan.planner import plan_hop
 from core.plan.robot_presets import for_robot
 from core.refs.angular_momentum import upright_within_limits
 from core.resonance.model import resonance_frequencies
+from robot import DEFAULT_ROBOT
 
 __all__ = ["DEFAULT_ROBOT", "INTERNAL_ERROR", "App", "Published"]
 
-DEFAULT_ROBOT = "compliant_biped"
 _MAP_SIZE = 14
 #: Pause after sending the status, before the scene and charts are drawn [s]: the event loop sends it meanwhile.
 _SEND_FIRST_S = 0.005

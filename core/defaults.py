@@ -144,13 +144,12 @@ def design_params(
     Raises:
         InvalidParameter: Unknown preset or key, or a bad value (the message names it).
     """
-    given = set(values or {}) | {a.split("=", 1)[0].strip() for a in assignments}
-    needed = preset_name == "default" and not given.issuperset(DERIVED_KEYS)  # the search costs seconds
+    assigned = dict(HopParams.parse_assignment(a) for a in assignments)
+    needed = preset_name == "default" and not {*(values or {}), *assigned}.issuperset(DERIVED_KEYS)  # seconds
     params = preset(preset_name, extra=robot_presets(robot, derive=needed))
     if values:
         params = HopParams.from_dict(values, base=params)
-    if assignments:
-        assigned = dict(HopParams.parse_assignment(a) for a in assignments)
+    if assigned:
         params = HopParams.from_dict(assigned, base=params)
         _refuse_the_robots_own(assigned, params, robot)
     return for_robot(params, robot)

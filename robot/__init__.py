@@ -5,6 +5,7 @@
 >>> q_sag = r.inverse_kinematics(com_x=0.0, com_z=0.36)
 """
 
+from robot._load import DEFAULT_ROBOT as DEFAULT_ROBOT
 from robot._load import available_robots as available_robots
 from robot._load import load as load
 from robot._load import resolve_description as resolve_description
@@ -16,6 +17,7 @@ from robot._robot import SagittalJoint as SagittalJoint
 from robot._simulation import SimulationSettings as SimulationSettings
 
 __all__ = [
+    "DEFAULT_ROBOT",
     "CompliantJoint",
     "Leg",
     "Robot",

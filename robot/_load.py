@@ -34,6 +34,10 @@ SOLE_TILT_TOLERANCE = 1e-4
 SOLE_HEIGHT_TOLERANCE = 2e-6
 
 
+#: The bundled robot every command and the app use without ``--robot`` (the paper's, from its Table I).
+DEFAULT_ROBOT = "compliant_biped"
+
+
 def available_robots() -> tuple[str, ...]:
     """Return the names of the bundled robot descriptions (folders of ``robot/`` with a robot.toml)."""
     return tuple(sorted(p.parent.name for p in ROBOTS_DIR.glob("*/robot.toml")))
@@ -210,7 +214,7 @@ def _simulation_settings(
     return settings
 
 
-def load(name_or_path: str | Path = "compliant_biped") -> Robot:
+def load(name_or_path: str | Path = DEFAULT_ROBOT) -> Robot:
     """Load a biped from its description.
 
     Args:

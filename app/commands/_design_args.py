@@ -13,12 +13,10 @@ from core.defaults import design_params
 from core.pipeline import Design, design_hop
 from core.plan.params import MAX_DESIGN_BYTES, PARAMETER_KEYS, parse_real, parse_whole, read_design_json
 from core.refs.joint_refs import METHODS
+from robot import DEFAULT_ROBOT
 from robot.errors import InvalidParameter
 
-__all__ = ["DEFAULT_ROBOT", "add_design_arguments", "design_from_args", "load_robot", "real", "whole"]
-
-#: The robot a command uses without ``--robot``.
-DEFAULT_ROBOT = "compliant_biped"
+__all__ = ["add_design_arguments", "design_from_args", "load_robot", "real", "whole"]
 
 
 def real(name: str) -> Callable[[str], float]:
@@ -80,20 +78,23 @@ def add_design_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _read_params(path: Path) -> dict[str, Any]:
+def _read_bytes(path: Path) -> bytes:
     try:
         size = path.stat().st_size
         if size > MAX_DESIGN_BYTES:
             raise InvalidParameter(f"parameter file {path} is {size} bytes, more than {MAX_DESIGN_BYTES} bytes")
-        content = path.read_bytes()
+        return path.read_bytes()
     except OSError as error:
         raise InvalidParameter(f"cannot read the parameter file {path}: {error.strerror}") from None
-    return read_design_json(content, str(path))
 
 
-def _recorded_robot(path: Path) -> Any:
-    """The robot an export's refs.json records (None in a design file); read after :func:`_read_params`."""
-    document = json.loads(path.read_bytes().decode("utf-8-sig"))  # bounded and checked by _read_params
+def _read_params(path: Path) -> dict[str, Any]:
+    return read_design_json(_read_bytes(path), str(path))
+
+
+def _recorded_robot(content: bytes) -> Any:
+    """The robot an export's refs.json records (None in a design file); ``content`` checked by read_design_json."""
+    document = json.loads(content.decode("utf-8-sig"))
     return document.get("robot") if isinstance(document, dict) and "parameters" in document else None
 
 
@@ -112,13 +113,12 @@ def load_robot(args: argparse.Namespace, recorded: Any = None, source: str = "")
     if not isinstance(recorded, dict):
         return robot.load(DEFAULT_ROBOT)
     name, description = recorded.get("name"), recorded.get("description")
-    path = Path(description) if isinstance(description, str) else None
-    here = path is not None and path.is_file()
-    if here and path is not None and path.resolve() == robot.resolve_description(DEFAULT_ROBOT).resolve():
+    here = Path(description) if isinstance(description, str) and Path(description).is_file() else None
+    if here is None and name == DEFAULT_ROBOT:  # the default robot's export from another checkout or machine
         return robot.load(DEFAULT_ROBOT)
-    if name == DEFAULT_ROBOT and not here:  # the default robot's export from another checkout or machine
+    if here is not None and here.resolve() == robot.resolve_description(DEFAULT_ROBOT).resolve():
         return robot.load(DEFAULT_ROBOT)
-    if here:
+    if here is not None:
         give = f"--robot {description}"
     elif isinstance(name, str) and name in robot.available_robots():
         give = f"--robot {name}"
@@ -136,7 +136,10 @@ def design_from_args(args: argparse.Namespace) -> tuple[robot.Robot, Design]:
     Raises:
         HopDesignerError: Any refusal of the input or the design (the CLI prints it and exits 2).
     """
-    values = _read_params(args.params) if args.params is not None else None
-    r = load_robot(args, _recorded_robot(args.params) if args.params is not None else None, str(args.params))
+    values, recorded = None, None
+    if args.params is not None:
+        content = _read_bytes(args.params)
+        values, recorded = read_design_json(content, str(args.params)), _recorded_robot(content)
+    r = load_robot(args, recorded, str(args.params))
     params = design_params(r, "default" if args.params is not None else args.preset, values, args.assignments)
     return r, design_hop(params, r, rate_hz=args.rate, method=args.method, strict=args.strict)

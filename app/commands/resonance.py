@@ -18,7 +18,7 @@ HELP = "Print the resonance frequencies δ₁, δ₂ of the clamped robot (feet 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``resonance``."""
-    parser.add_argument("--robot", default="compliant_biped", help="robot name or robot.toml path")
+    parser.add_argument("--robot", default=robot.DEFAULT_ROBOT, help="robot name or robot.toml path")
     add_posture_arguments(parser)
 
 

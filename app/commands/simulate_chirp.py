@@ -20,7 +20,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``simulate-chirp``."""
     d = ChirpExperiment()
     parser.add_argument("--out", required=True, help="log CSV to write")
-    parser.add_argument("--robot", default="compliant_biped", help="robot name or robot.toml path")
+    parser.add_argument("--robot", default=robot.DEFAULT_ROBOT, help="robot name or robot.toml path")
     add_posture_arguments(parser)
     parser.add_argument(
         "--duration", type=real("duration"), default=d.duration, help=f"sweep duration [s] ({d.duration:g})"

@@ -12,11 +12,11 @@ import argparse
 import math
 from pathlib import Path
 
-from app.commands._design_args import DEFAULT_ROBOT, add_design_arguments
+from app.commands._design_args import add_design_arguments
 from app.commands.simulate import add_simulation_arguments
 from core.defaults import design_params
 from core.dynamics.sweep import DEFAULT_FACTORS, SweepResult, resonance_sweep
-from robot import load
+from robot import DEFAULT_ROBOT, load
 from robot.errors import InvalidParameter
 
 __all__ = ["HELP", "NAME", "add_arguments", "plot", "run"]
