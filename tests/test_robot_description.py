@@ -223,20 +223,23 @@ def test_tilted_soles_at_the_nominal_posture(tmp_path: Path) -> None:
     )
 
 
-def test_a_spring_off_the_legs_sagittal_chain_is_refused(tmp_path: Path) -> None:
-    """The resonance and hop models carry springs in the ankle, knee and hip pitch only: one elsewhere was ignored."""
-    path = _write(tmp_path, ('joint = "r_knee_pitch"', 'joint = "r_hip_roll"'))
-    assert _message(path) == (
-        f"{path}: field 'compliant[3].joint': joint 'r_hip_roll' is not a legs' ankle_pitch, knee_pitch or hip_pitch: "
-        "the hop's model (the sagittal chain, both legs in sync) has its springs there only, and one elsewhere would "
-        "go unmodelled"
-    )
-
-
-def test_a_spring_without_its_twin_on_the_other_leg_is_refused(tmp_path: Path) -> None:
-    path = _write(tmp_path, ('joint = "r_knee_pitch"', 'joint = "r_hip_pitch"'))
-    assert _message(path) == (
-        f"{path}: field 'compliant[1].joint': joint 'l_knee_pitch' (legs.left.knee_pitch) is compliant but its twin "
-        "'r_knee_pitch' (legs.right.knee_pitch) is not: the legs move in sync, so their springs come in pairs; add a "
-        "[[compliant]] entry for 'r_knee_pitch', or remove this one"
-    )
+@pytest.mark.parametrize(
+    ("joint", "message"),
+    [
+        (  # the resonance and hop models carry springs in the ankle, knee and hip pitch only: it was ignored
+            "r_hip_roll",
+            "field 'compliant[3].joint': joint 'r_hip_roll' is not a legs' ankle_pitch, knee_pitch or hip_pitch: "
+            "the hop's model (the sagittal chain, both legs in sync) has its springs there only, and one elsewhere "
+            "would go unmodelled",
+        ),
+        (  # the left knee keeps its spring, the right one's moves to the hip
+            "r_hip_pitch",
+            "field 'compliant[1].joint': joint 'l_knee_pitch' (legs.left.knee_pitch) is compliant but its twin "
+            "'r_knee_pitch' (legs.right.knee_pitch) is not: the legs move in sync, so their springs come in pairs; "
+            "add a [[compliant]] entry for 'r_knee_pitch', or remove this one",
+        ),
+    ],
+)
+def test_springs_only_on_the_legs_pitch_joints_and_in_pairs(tmp_path: Path, joint: str, message: str) -> None:
+    path = _write(tmp_path, ('joint = "r_knee_pitch"', f'joint = "{joint}"'))
+    assert _message(path) == f"{path}: {message}"

@@ -115,16 +115,20 @@ def _point_masses_as_balls(spec: mujoco.MjSpec) -> None:
             and np.all(np.abs(given) <= POINT_MASS_INERTIA)
             and np.all(np.abs(diagonal) <= POINT_MASS_INERTIA)
         ):
-            moment = 0.4 * body.mass * POINT_MASS_RADIUS**2
-            body.fullinertia = [moment, moment, moment, 0.0, 0.0, 0.0]
+            _as_ball(body, body.mass)
 
 
 def _massless_links_weighed(spec: mujoco.MjSpec) -> None:
     """Give each link with a joint of its own and no mass :data:`MIN_BODY_MASS` as a ball of POINT_MASS_RADIUS."""
     for body in spec.bodies:
         if body.joints and body.mass <= 0.0:
-            moment = 0.4 * MIN_BODY_MASS * POINT_MASS_RADIUS**2
-            body.mass, body.fullinertia = MIN_BODY_MASS, [moment, moment, moment, 0.0, 0.0, 0.0]
+            _as_ball(body, MIN_BODY_MASS)
+
+
+def _as_ball(body: mujoco.MjsBody, mass: float) -> None:
+    """Make ``body`` a solid ball of ``mass`` [kg] and radius :data:`POINT_MASS_RADIUS` about its own CoM."""
+    moment = 0.4 * mass * POINT_MASS_RADIUS**2
+    body.mass, body.fullinertia = mass, [moment, moment, moment, 0.0, 0.0, 0.0]
 
 
 def _body_of_joint(spec: mujoco.MjSpec, joint: str) -> mujoco.MjsBody:
