@@ -195,17 +195,22 @@ def test_playback_scrub_and_play_move_the_scene(app: App) -> None:
     t_plot = np.asarray(app.plots.com.handle.data[0])
     assert np.nanmax(np.where(np.isfinite(marker), t_plot, np.nan)) == pytest.approx(1.3, abs=1e-6)
     app.playback.speed.value = 2.0
+    app.playback.time.value = 0.0  # from the start: a machine stalled for a second still pauses before the end
     looping = app.playback.loop.value
-    app.playback.loop.value = False  # a slow machine's 0.4 s may run past the end: it then stops there, not at 0
+    app.playback.loop.value = False  # past the end it stops there; the second click would then play again from 0
     try:
+        before = time.perf_counter()
         app.playback.play.value = True  # the button's click
-        time.sleep(0.4)
+        after = time.perf_counter()
+        time.sleep(0.2)
+        first = time.perf_counter() - after  # the wall time between the two clicks lies in [first, last]
         app.playback.play.value = True
+        last = time.perf_counter() - before
     finally:
         app.playback.loop.value = looping
+    assert app.playback.duration > 2.0 * last, "the machine stalled past the motion's end: no pause to check"
     assert not app.playback.playing
-    assert app.playback.duration > 1.3 + 0.8
-    assert app.playback.t > 1.3 + 0.4  # at 2×: 0.8 s of motion in 0.4 s, the end at most
+    assert 2.0 * first - 1e-6 <= app.playback.t <= 2.0 * last + 1e-6  # at 2×: twice the wall time
 
 
 def test_scene_shows_footprints_of_every_hop_and_the_support_polygon(app: App) -> None:

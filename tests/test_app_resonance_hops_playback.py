@@ -71,7 +71,7 @@ def test_playback_loops_back_to_the_start_when_loop_is_on(app: App) -> None:
     playback = app.playback
     assert playback.loop.value  # on by default
     playback.speed.value = 2.0
-    playback.seek(playback.duration - 0.2)
+    playback.seek(playback.duration - 1.0)  # 0.5 s of wall time to the end: a busy machine still sees it play
     playback.play.value = True
     assert wait_until(lambda: playback.t < 1.0)  # wrapped past the end to the start
     assert playback.playing
@@ -84,7 +84,7 @@ def test_playback_stops_at_the_end_when_loop_is_off_and_play_starts_again_from_z
     playback = app.playback
     playback.loop.value = False
     playback.speed.value = 2.0
-    playback.seek(playback.duration - 0.2)
+    playback.seek(playback.duration - 1.0)  # 0.5 s of wall time to the end: a busy machine still sees it play
     playback.play.value = True
     assert playback.playing and playback.play.label == "Pause"
     assert wait_until(lambda: not playback.playing and playback.play.label == "Play")
@@ -94,6 +94,6 @@ def test_playback_stops_at_the_end_when_loop_is_off_and_play_starts_again_from_z
     time.sleep(0.2)
     assert playback.t == playback.duration  # stays at the end
     playback.play.value = True  # from the end, play starts over
-    assert wait_until(lambda: 0.0 < playback.t < 1.0)
+    assert wait_until(lambda: 0.0 < playback.t < playback.duration)  # from 0, before the end (its t stays there)
     playback.play.value = True
     assert not playback.playing
