@@ -8,11 +8,15 @@ in conftest.py; the Files tab is tested in test_app_files.py, threads and errors
 
 from __future__ import annotations
 
+import threading
 import time
+from typing import Any
 
 import numpy as np
 import pytest
 
+import app.server as server_module
+from app.compute import DesignView, compute_view
 from app.controls import SLIDER_KEYS
 from app.server import App
 from app.status import StatusState, fmt
@@ -149,14 +153,22 @@ def test_presets_apply_all_values(app: App) -> None:
     assert app.controls.sliders["z_d"].value == pytest.approx(0.30)
 
 
-def test_a_drag_never_queues_stale_recomputations(app: App) -> None:
+def test_a_drag_never_queues_stale_recomputations(app: App, monkeypatch: pytest.MonkeyPatch) -> None:
     handled_before = len(app.published)
     values = np.round(np.linspace(0.33, 0.36, 60), 4)
+    dragged = threading.Event()  # the worker's first computation lasts the whole drag, however fast the machine
+
+    def slow_first(*args: Any, **kwargs: Any) -> DesignView:
+        dragged.wait(30.0)
+        return compute_view(*args, **kwargs)
+
+    monkeypatch.setattr(server_module, "compute_view", slow_first)
     for value in values:
         app.controls.sliders["z_d"].value = float(value)
+    dragged.set()
     assert app.wait_idle()
     handled = len(app.published) - handled_before
-    assert handled < len(values) // 2
+    assert handled <= 3  # the one it was computing, the latest preview and the full check (a queue: 61)
     assert app.view is not None and app.view.final
     assert app.view.params.z_d == pytest.approx(values[-1])
 

@@ -100,7 +100,9 @@ def test_serve_binds_localhost_prints_the_url_and_stops_on_sigterm() -> None:
             line = process.stdout.readline()
         match = re.search(r"ready at http://127\.0\.0\.1:(\d+) \((\d+\.\d+) s\)", line)
         assert match, line
-        assert int(match.group(1)) > 0 and float(match.group(2)) <= 3.0
+        # Ready before the first full check, the fixes, the simulation and the map: 0.9 s on this machine; the
+        # bound is a loaded CI machine's (a start-up that waited for them all takes longer still).
+        assert int(match.group(1)) > 0 and float(match.group(2)) <= 10.0
     finally:
         process.send_signal(signal.SIGTERM)
         assert process.wait(10) == 0

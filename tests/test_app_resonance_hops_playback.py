@@ -93,6 +93,7 @@ def test_playback_stops_at_the_end_when_loop_is_off_and_play_starts_again_from_z
     assert f"of {playback.duration:.2f} s" in playback.phase.content and "rest" in playback.phase.content
     time.sleep(0.2)
     assert playback.t == playback.duration  # stays at the end
+    playback.speed.value = 0.1  # slowly: the pause below comes long before the end
     playback.play.value = True  # from the end, play starts over
     assert wait_until(lambda: 0.0 < playback.t < playback.duration)  # from 0, before the end (its t stays there)
     playback.play.value = True

@@ -248,13 +248,16 @@ def test_downloaded_html_replay_renders_offline_from_file(app: App, page: Any, t
     offline.goto(replay.as_uri())
     canvas = offline.locator("canvas").first
     canvas.wait_for(timeout=30_000)
-    time.sleep(4.0)  # software WebGL draws the first frames
     shot = tmp_path / "replay.png"
-    offline.screenshot(path=str(shot))
+    deadline = time.monotonic() + 30.0
+    colors = 0  # how many colours the page shows
+    while time.monotonic() < deadline and colors <= 50:
+        time.sleep(0.5)  # software WebGL draws the first frames in seconds on a busy machine
+        offline.screenshot(path=str(shot))
+        with Image.open(shot) as image:
+            colors = len(image.convert("RGB").getcolors(maxcolors=1 << 20) or ())
     offline.close()
-    with Image.open(shot) as image:
-        colors = image.convert("RGB").getcolors(maxcolors=1 << 20)
-    assert colors is not None and len(colors) > 50, "the replay's canvas is blank"
+    assert colors > 50, "the replay's canvas is blank"
     assert not errors, errors
 
 
@@ -297,7 +300,9 @@ def test_one_clock_for_the_3d_label_the_panel_and_the_plots(app: App, page: Any)
     time.sleep(1.0)
     page.get_by_role("button", name="Pause").click()
     page.get_by_role("button", name="Play").wait_for(timeout=5_000)
-    time.sleep(0.5)
-    t = _panel_time(page)
-    assert t != times[-1]  # it played (and may have looped)
+    view = app.view
+    assert view is not None
+    t = f"{view.samples.t[view.index_at(app.playback.t)]:.2f}"  # paused: the last frame's time, final
+    _wait_text(page, f"at t = {t} s")  # its 3D batch waits for the page's next frame (seconds in software WebGL)
+    assert _panel_time(page) == t != times[-1]  # it played (and may have looped)
     assert _plots_time(page) == t and app.scene.phase_label.text.endswith(f"· t = {t} s")

@@ -10,6 +10,7 @@ from contextlib import contextmanager
 
 import pytest
 
+import app.drafts
 from app.controls import widened
 from app.drafts import COMMIT_AFTER_S, GRACE_S, LATE_S, Debouncer, pause_s
 
@@ -59,18 +60,19 @@ def _stall(debouncer: Debouncer, seconds: float) -> None:
 
 
 def test_a_pause_fires_once_after_its_delay() -> None:
-    with _debouncer(0.2) as (debouncer, fired):
-        start = time.monotonic()
+    with _debouncer(0.5) as (debouncer, fired):
         debouncer.poke("v_m")
-        time.sleep(0.1)
-        debouncer.poke("v_m")  # a newer key restarts the pause
-        assert fired.event.wait(2.0)
+        time.sleep(0.05)
+        second = time.monotonic()
+        debouncer.poke("v_m")  # a newer key restarts the pause (the first one's end would be 0.45 s from here)
+        assert fired.event.wait(3.0)
         time.sleep(0.3)
         assert [key for key, _ in fired.calls] == ["v_m"]
-        assert fired.calls[0][1] - start >= 0.3 - 0.01
+        assert fired.calls[0][1] - second >= 0.5 - 0.01
 
 
-def test_a_pause_that_ends_during_a_stall_lets_the_queued_key_in_first() -> None:
+def test_a_pause_that_ends_during_a_stall_lets_the_queued_key_in_first(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(app.drafts, "GRACE_S", 1.0)  # a busy machine's test thread has a second to look
     with _debouncer(0.2) as (debouncer, fired):
         debouncer.poke("v_m")
         _stall(debouncer, 0.2 + LATE_S + 0.3)  # past the pause's end

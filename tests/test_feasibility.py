@@ -7,6 +7,7 @@ against the boundary the closed form states (z_d > g/ω²).
 from __future__ import annotations
 
 import math
+from functools import partial
 from types import SimpleNamespace
 
 import numpy as np
@@ -109,19 +110,20 @@ def test_nearest_is_none_when_nothing_in_the_range_plans() -> None:
 
 
 def test_nearest_honours_the_extra_check_and_the_confirmation() -> None:
-    start = DEFAULT.replace(z_d=0.30)
-    assert nearest_feasible(start, "z_d", 0.236, 0.436, step=0.001, check=lambda p: p.z_d >= 0.36) == 0.361
-    assert nearest_feasible(start, "z_d", 0.236, 0.436, step=0.001, confirm=lambda p: p.z_d >= 0.355) == 0.356
-    assert nearest_feasible(start, "z_d", 0.236, 0.436, step=0.001, confirm=lambda p: False) is None
+    # No time budget: the answers must not depend on the machine's speed (the budget has its own tests).
+    nearest = partial(nearest_feasible, DEFAULT.replace(z_d=0.30), "z_d", 0.236, 0.436, step=0.001, budget_s=math.inf)
+    assert nearest(check=lambda p: p.z_d >= 0.36) == 0.361
+    assert nearest(confirm=lambda p: p.z_d >= 0.355) == 0.356
+    assert nearest(confirm=lambda p: False) is None
     confirmed: list[float] = []
 
     def confirm(p: HopParams) -> bool:
         confirmed.append(p.z_d)
         return True
 
-    value = nearest_feasible(start, "z_d", 0.236, 0.436, step=0.001, confirm=confirm)
+    value = nearest(confirm=confirm)
     assert value == 0.349 and confirmed[-1] == value  # the answer itself is confirmed
-    assert all(is_feasible(start.replace(z_d=z)) for z in confirmed)  # only planner-feasible values are confirmed
+    assert all(is_feasible(DEFAULT.replace(z_d=z)) for z in confirmed)  # only planner-feasible values are confirmed
 
 
 def test_nearest_delta_1_is_on_the_lattice_and_plans() -> None:
