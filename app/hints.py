@@ -21,7 +21,8 @@ from app.status import Fix
 from app.symbols import SYMBOLS, UNITS
 from core import HopDesignerError, HopParams, plan_hop
 from core.pipeline import design_hop
-from core.plan.feasibility import feasibility_grid, nearest_feasible, step_decimals, within_reach
+from core.plan.feasibility import nearest_feasible, plan_cell, step_decimals, within_reach
+from core.plan.planner import HopPlan
 
 __all__ = ["HINT_CONFIRMS", "feasibility_map", "find_fixes", "nearest_hint", "planner_hint", "reach_of"]
 
@@ -94,26 +95,24 @@ def feasibility_map(
     size: int,
     cancelled: Callable[[], bool],
     reach: tuple[float, float] | None = None,
-    within_limits: Callable[[HopParams], bool] | None = None,
+    within_limits: Callable[[HopPlan], bool] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]] | None:
     """The (z₀, z_d) grid over ``z_range`` [m] (size × size), which pairs plan, which pass ``within_limits`` too.
 
-    A pair plans when the planner accepts it within ``reach`` [m]; ``within_limits`` (None: no check) is then
-    asked of each planned pair. Returns None once ``cancelled()``.
+    A pair plans when the planner accepts it within ``reach`` [m] (:func:`core.plan.feasibility.plan_cell`, as
+    :func:`core.plan.feasibility.feasibility_grid`); ``within_limits`` (None: no check) is then asked of each
+    planned pair's plan. Returns None once ``cancelled()``.
     """
     z = np.linspace(z_range[0], z_range[1], size)
-    rows = []
-    for value in z:
+    grid = np.zeros((size, size), dtype=bool)
+    within = np.zeros((size, size), dtype=bool)
+    for i, z0 in enumerate(z):
         if cancelled():
             return None  # a newer change is waiting: the map would be stale at once
-        rows.append(feasibility_grid(params, [float(value)], [float(v) for v in z], reach))
-    grid = np.concatenate(rows, axis=0)
-    within = grid.copy()
-    if within_limits is not None:
-        for i, j in zip(*np.nonzero(grid), strict=True):
-            if cancelled():
-                return None
-            within[i, j] = within_limits(params.replace(z0=float(z[i]), z_d=float(z[j]), derive="T_f"))
+        for j, z_d in enumerate(z):
+            plan = plan_cell(params, float(z0), float(z_d), reach)
+            grid[i, j] = plan is not None
+            within[i, j] = plan is not None and (within_limits is None or within_limits(plan))
     return z, grid, within
 
 

@@ -35,7 +35,7 @@ from app.validation import MessageGuard, check_design
 from app.worker import LatestWorker, Request
 from core import HopDesignerError, HopParams, InvalidParameter
 from core.defaults import robot_presets
-from core.plan.planner import plan_hop
+from core.plan.planner import HopPlan
 from core.plan.robot_presets import for_robot
 from core.refs.angular_momentum import upright_within_limits
 from core.resonance.model import resonance_frequencies
@@ -346,7 +346,7 @@ class App:
         with self._lock:
             self.feasibility.mark_current((float(params.z0), z_d), feasible=view is not None, delta_1=delta_1)
         try:
-            map_params = params.replace(delta_1=delta_1, derive="T_f")
+            map_params = for_robot(params.replace(delta_1=delta_1, derive="T_f"), self.robot)
         except HopDesignerError:
             return
         reach = reach_of(self.robot, params)
@@ -363,10 +363,10 @@ class App:
         with self._lock:
             self.feasibility.draw(grid[0], grid[0], grid[1], delta_1, grid[2])
 
-    def _within_limits(self, params: HopParams) -> bool:
-        """The map's limit check of a cell: the joint speeds in support with the trunk upright (see the note)."""
+    def _within_limits(self, plan: HopPlan) -> bool:
+        """The map's limit check of a cell's plan: the joint speeds in support with the trunk upright (see the note)."""
         try:
-            return upright_within_limits(plan_hop(for_robot(params, self.robot)), self.robot)
+            return upright_within_limits(plan, self.robot)
         except HopDesignerError:
             return False
 

@@ -240,7 +240,7 @@ def test_the_derived_value_is_reported_and_the_given_one_ignored() -> None:
     params = BASE.replace(derive="z_d", T_f=0.05, z_d=0.0)
     plan = plan_hop(params)
     assert plan.derived.T_f == pytest.approx(0.05, rel=1e-12)
-    assert plan.derived.note == f"z_d = {plan.derived.z_d:.4f} m is derived; the given z_d = 0.0000 m is ignored"
+    assert plan.derived.note == f"z_d = {plan.derived.z_d:.4f} m is derived; the design's z_d = 0.0000 m is not used"
 
 
 # --- errors -----------------------------------------------------------------------------------

@@ -1,7 +1,7 @@
 """Feasibility queries on top of the planner: a grid over (z₀, z_d) and the nearest feasible value.
 
 Pure helpers for the GUI's feasibility map and its "nearest feasible value" hint; each cell or probe
-is one call of :func:`core.plan.planner.plan_hop` (about 1 ms), so a 16 x 16 map costs a quarter second.
+is one call of :func:`core.plan.planner.plan_hop` (about 6 ms on this machine's default design, 3 hops).
 
 "Feasible" here is what the planner accepts, optionally also inside a range of reachable CoM heights
 (``z_reach``) and under any extra check the caller passes (e.g. the full pipeline); joint limits are
@@ -17,10 +17,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from core.plan.params import HopParams
-from core.plan.planner import plan_hop
+from core.plan.planner import HopPlan, plan_hop
 from robot.errors import HopDesignerError
 
-__all__ = ["feasibility_grid", "is_feasible", "nearest_feasible", "step_decimals", "within_reach"]
+__all__ = ["feasibility_grid", "is_feasible", "nearest_feasible", "plan_cell", "step_decimals", "within_reach"]
 
 Check = Callable[[HopParams], bool]
 
@@ -44,6 +44,25 @@ def is_feasible(params: HopParams, z_reach: tuple[float, float] | None = None) -
     return True
 
 
+def plan_cell(params: HopParams, z0: float, z_d: float, z_reach: tuple[float, float] | None = None) -> HopPlan | None:
+    """The plan of one (z₀, z_d) pair [m] of :func:`feasibility_grid`, T_f derived; None where it does not plan.
+
+    A pair with z_d at or above z₀, or outside ``z_reach`` (z_min, z_max) [m] when given, does not plan.
+    """
+    if z_d >= z0:
+        return None
+    try:
+        candidate = params.replace(z0=float(z0), z_d=float(z_d), derive="T_f")
+    except HopDesignerError:
+        return None
+    if not within_reach(candidate, z_reach):
+        return None
+    try:
+        return plan_hop(candidate)
+    except HopDesignerError:
+        return None
+
+
 def feasibility_grid(
     params: HopParams,
     z0_values: Sequence[float],
@@ -62,17 +81,9 @@ def feasibility_grid(
     Returns:
         A boolean array of shape (len(z0_values), len(z_d_values)).
     """
-    out = np.zeros((len(z0_values), len(z_d_values)), dtype=bool)
-    for i, z0 in enumerate(z0_values):
-        for j, z_d in enumerate(z_d_values):
-            if z_d >= z0:
-                continue
-            try:
-                candidate = params.replace(z0=float(z0), z_d=float(z_d), derive="T_f")
-            except HopDesignerError:
-                continue
-            out[i, j] = is_feasible(candidate, z_reach)
-    return out
+    return np.array(
+        [[plan_cell(params, z0, z_d, z_reach) is not None for z_d in z_d_values] for z0 in z0_values], dtype=bool
+    ).reshape(len(z0_values), len(z_d_values))
 
 
 def step_decimals(step: float) -> int:

@@ -71,10 +71,10 @@ class Derived:
 
     @property
     def note(self) -> str:
-        """One line saying what was derived and that the given value was ignored."""
+        """One line saying what was derived and that the design's own value of it is not used (a preset's or a user's)."""
         unit = {"T_f": "s", "z_d": "m", "delta_1": "Hz"}[self.derive]
         value = getattr(self, self.derive)
-        return f"{self.derive} = {value:.4f} {unit} is derived; the given {self.derive} = {self.given:.4f} {unit} is ignored"
+        return f"{self.derive} = {value:.4f} {unit} is derived; the design's {self.derive} = {self.given:.4f} {unit} is not used"
 
 
 @dataclass(frozen=True)
