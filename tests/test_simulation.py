@@ -472,3 +472,14 @@ def test_the_worst_spring_of_a_symmetric_pair_is_the_first_in_the_robot_s_order(
     assert tied.worst_spring() == 0  # left and right equal but for rounding: the first, whatever the rounding
     apart = dataclasses.replace(s, peak_deflection=(0.1, 0.05, 0.11, 0.05), max_deflection_allowed=allowed)
     assert apart.worst_spring() == 2
+
+
+def test_two_flights_joined_by_a_brush_of_the_floor_are_one_flight() -> None:
+    from core.dynamics.sim_summary import _flights
+
+    t = np.arange(0.0, 1.0, 0.0005)
+    airborne = ((t >= 0.2) & (t < 0.3)) | ((t >= 0.301) & (t < 0.45)) | ((t >= 0.7) & (t < 0.8))
+    flights = _flights(t, airborne, min_duration=0.01, min_contact=0.002)
+    assert [(round(float(t[a]), 4), round(float(t[b]), 4)) for a, b in flights] == [(0.2, 0.45), (0.7, 0.8)]
+    # A touch longer than min_contact separates two flights.
+    assert len(_flights(t, airborne, min_duration=0.01, min_contact=0.0005)) == 3

@@ -226,16 +226,19 @@ def _flights(
     """Index runs (start, stop) of ``airborne`` lasting ``min_duration`` [s].
 
     A flight starts where the robot first left the ground: an airborne stretch just before it, separated from
-    it by a touch shorter than ``min_contact`` [s], is part of it.
+    it by a touch shorter than ``min_contact`` [s], is part of it (and a flight already counted there is this
+    one's beginning, not a flight of its own).
     """
     runs = _runs(airborne)
-    flights = []
+    flights: list[tuple[int, int]] = []
     for i, (a, b) in enumerate(runs):
         if t[min(b, len(t) - 1)] - t[a] < min_duration:
             continue
         j = i
         while j > 0 and t[runs[j][0]] - t[runs[j - 1][1]] < min_contact:
             j -= 1
+        while flights and flights[-1][0] >= runs[j][0]:
+            flights.pop()
         flights.append((runs[j][0], b))
     return flights
 
