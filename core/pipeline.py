@@ -9,10 +9,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from core.dynamics.rigid import DynamicsCheck, check_dynamics
-from core.plan.params import PARAMETER_BOUNDS, HopParams
+from core.plan.params import MIN_FLIGHT, PARAMETER_BOUNDS, HopParams
 from core.plan.planner import HopPlan, plan_hop, with_L_y
 from core.plan.ramps import SWINGS
 from core.plan.robot_presets import for_robot
+from core.plan.support import derive_vertical
 from core.refs.angular_momentum import (
     DESIGN_RATE_HZ,
     FLIGHT_BOUND,
@@ -269,6 +270,31 @@ def _heights_within_reach(params: HopParams, robot: Robot) -> None:
             )
 
 
+def _derived_within_reach(plan: HopPlan, robot: Robot) -> None:
+    """Refuse a derived z_d below the CoM heights the legs reach (x = 0, trunk upright), as a given one is.
+
+    The advice is the flight time whose lift-off speed puts the derived bottom at the lowest reachable height
+    (:func:`core.plan.support.derive_vertical`, closed form), or a higher δ₁ when no flight time does.
+    """
+    p = plan.params
+    reach = _reach(robot, 0.0)
+    if p.derive != "z_d" or reach is None or plan.derived.z_d >= reach[0] - 1e-9:
+        return
+    z_min = reach[0]
+    try:
+        t_max = float(np.floor(derive_vertical(p.z0, z_min, p.delta_1, p.T_f, p.g, "T_f").T_f * 1000.0) / 1000.0)
+    except HopDesignerError:  # z_min at or below g/ω², or not below z0: no flight time puts the bottom there
+        t_max = 0.0
+    if t_max >= MIN_FLIGHT:
+        advice = f"a T_f of at most {t_max:.3f} s (now {p.T_f:.3f} s) raises it there"
+    else:
+        advice = f"no T_f puts it there at δ₁ = {p.delta_1:.3f} Hz and z0 = {p.z0:.4f} m; raise δ₁ or z0"
+    raise UnreachableTarget(
+        f"the derived z_d = {plan.derived.z_d:.4f} m is out of reach of {robot.name}: its CoM reaches "
+        f"[{z_min:.4f}, {reach[1]:.4f}] m over the sole with the trunk upright; {advice}"
+    )
+
+
 def _same_gravity(params: HopParams, robot: Robot) -> None:
     """Refuse a plan for another g than the robot's dynamics use (its Pinocchio model, the simulator's)."""
     g = float(np.linalg.norm(robot.model.gravity.linear))
@@ -311,7 +337,9 @@ def design_hop(
     _same_gravity(params, robot)
     _heights_within_reach(params, robot)
     chosen = params.swing_height is None and params.swing_pickup is None
-    plan = _within_reach_in_flight(params, plan_hop(params), robot)
+    plan = plan_hop(params)
+    _derived_within_reach(plan, robot)
+    plan = _within_reach_in_flight(params, plan, robot)
     design = _design(params, plan, robot, rate_hz, method, 0 if chosen else -1)
     if chosen:
         design = _gentler_swing(design, params, robot, rate_hz, method)

@@ -93,6 +93,25 @@ def test_a_height_out_of_the_legs_reach_is_named_before_the_plan_speaks(
     )
 
 
+def test_a_derived_z_d_out_of_reach_is_refused_as_a_given_one_and_its_t_f_advice_works(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """A trial's derived z_d 0.33 m below the reach exported as "exceeds limits" where a given one is refused."""
+    design = ["--set", "delta_1=1.2", "--set", "z0=0.38", "--set", "derive=z_d", "--rate", "200"]
+    assert cli.main(["check", *design, "--set", "T_f=0.31"]) == 2
+    err = capsys.readouterr().err
+    assert err == (
+        "hop-designer check: the derived z_d = 0.2211 m is out of reach of compliant_biped: its CoM reaches "
+        "[0.2359, 0.4360] m over the sole with the trunk upright; a T_f of at most 0.303 s (now 0.310 s) raises it "
+        "there\n"
+    )
+    advised = re.search(r"at most (\d\.\d+) s", err)
+    assert advised is not None
+    cli.main(["check", *design, "--set", f"T_f={advised.group(1)}"])  # it plans: a verdict, not the refusal
+    out, err = capsys.readouterr()
+    assert "z_d = 0.2372 m is derived" in out and "out of reach" not in err, err
+
+
 def test_a_reader_that_leaves_early_ends_the_command_without_a_message() -> None:
     """``hop-designer check | head -1`` printed "hop-designer check: [Errno 32] Broken pipe"."""
     import subprocess

@@ -475,3 +475,21 @@ def test_a_flight_too_high_for_any_z0_above_z_d_is_told_to_lower_the_lift_off_sp
             design_hop(lower, biped, 200.0)
         except UnreachableTarget as error:
             assert "beyond the straight leg" not in str(error)
+
+
+@pytest.mark.parametrize("rise", [0.002, 0.01, 0.03])
+def test_the_advice_to_raise_a_derived_bottom_is_a_flight_time_that_raises_it(rise: float) -> None:
+    """Where z_d is derived its given value is not used: "raise z_d (now …)" named that unused value and looped."""
+    params = preset("default").replace(derive="z_d", T_f=0.15)
+    plan = plan_hop(params)
+    advice = singularity._raise_bottom(plan, rise)
+    z_d = plan.derived.z_d
+    match = re.fullmatch(
+        rf"the derived z_d \(now {z_d:.4f} m\) must rise {1000 * rise:.1f} mm: a T_f of at most (\d\.\d+) s "
+        r"\(now 0\.150 s\)",
+        advice,
+    )
+    assert match is not None, advice
+    assert plan_hop(params.replace(T_f=float(match.group(1)))).derived.z_d >= z_d + rise - 1e-9
+    given = singularity._raise_bottom(plan_hop(preset("default")), rise)
+    assert given == f"raise z_d (now {preset('default').z_d:.4f} m) by at least {1000 * rise:.1f} mm"

@@ -15,9 +15,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from core.plan.params import MIN_FLIGHT
 from core.plan.samples import PHASES
+from core.plan.support import derive_vertical
 from core.refs.integration import forward_kinematics
-from robot.errors import InfeasibleHop, SingularPosture, UnreachableTarget
+from robot.errors import HopDesignerError, InfeasibleHop, SingularPosture, UnreachableTarget
 
 if TYPE_CHECKING:
     from core.plan.planner import HopPlan
@@ -170,6 +172,24 @@ def posture_of(sm: SagittalModel, Q: FloatArray, k: int) -> str:
     return f"ankle {ankle:.1f}°, knee {knee:.1f}°, hip {hip:.1f}°"
 
 
+def _raise_bottom(plan: HopPlan, rise: float) -> str:
+    """Advice that lifts the CoM's bottom z_d by ``rise`` [m]: z_d itself, or where it is derived, a shorter T_f.
+
+    The derived bottom rises as the lift-off speed falls (:func:`core.plan.support.derive_vertical`, closed form).
+    """
+    p, z_d = plan.params, float(plan.derived.z_d)
+    if p.derive != "z_d":
+        return f"raise z_d (now {z_d:.4f} m) by at least {1000 * rise:.1f} mm"
+    try:
+        t_f = derive_vertical(p.z0, z_d + rise, p.delta_1, p.T_f, p.g, "T_f").T_f
+    except HopDesignerError:  # the bottom would have to reach z0 or stay below g/ω²
+        t_f = 0.0
+    t_max = math.floor(t_f * 1000.0) / 1000.0
+    if t_max >= MIN_FLIGHT:
+        return f"the derived z_d (now {z_d:.4f} m) must rise {1000 * rise:.1f} mm: a T_f of at most {t_max:.3f} s (now {p.T_f:.3f} s)"
+    return f"the derived z_d (now {z_d:.4f} m) must rise {1000 * rise:.1f} mm, more than any T_f gives: raise z0 or δ₁"
+
+
 def _advice(plan: HopPlan, s: PlanSamples, run: slice, phase: str, extreme: float, low: float, high: float) -> str:
     """Which parameter to change so that the CoM stays within [low, high] over the sole (``extreme``: the run's worst)."""
     p = plan.params
@@ -181,8 +201,9 @@ def _advice(plan: HopPlan, s: PlanSamples, run: slice, phase: str, extreme: floa
             bound = max(float(np.min(room[lifted] / rise[lifted])) * plan.derived.swing_height - REACH_SLACK, 0.0)
             return f"lower swing_height (now {plan.derived.swing_height:.4f} m, the soles' rise in flight) to at most ≈{bound:.4f} m"
         return f"lower swing_height (now {plan.derived.swing_height:.4f} m, the soles' rise in flight)"
+    z_d = float(plan.derived.z_d)  # the design's own z_d is not used where z_d is derived
     if extreme < low:
-        return f"raise z_d (now {p.z_d:.4f} m) by at least {1000 * (low - extreme):.1f} mm"
+        return _raise_bottom(plan, low - extreme)
     heights = s.com_z - s.foot_z
     ramps = (s.phase == PHASES.index("startup")) | (s.phase == PHASES.index("landing"))
     top = max(float(np.max(heights[~ramps], initial=p.z0)), p.z0)  # the hops' highest CoM above the soles
@@ -193,7 +214,7 @@ def _advice(plan: HopPlan, s: PlanSamples, run: slice, phase: str, extreme: floa
             f"below {top:.4f} m): a shorter {duration} (now {getattr(plan.derived, duration):.3f} s) avoids it"
         )
     bound = p.z0 - (extreme - high) - SINGULAR_MARGIN
-    if bound > p.z_d + SINGULAR_MARGIN:  # not "raise swing_height": the pipeline raises a derived one itself
+    if bound > z_d + SINGULAR_MARGIN:  # not "raise swing_height": the pipeline raises a derived one itself
         return (
             f"lower z0 below ≈{bound:.4f} m (now {p.z0:.4f} m: the straight leg at {high:.4f} m, margin "
             f"{1000 * SINGULAR_MARGIN:.0f} mm)"
@@ -201,7 +222,7 @@ def _advice(plan: HopPlan, s: PlanSamples, run: slice, phase: str, extreme: floa
     # z0 alone would have to go below z_d: the motion rises too far above its own bottom for these legs.
     return (
         f"the CoM rises {1000 * (extreme - high):.1f} mm beyond the straight leg at {high:.4f} m, more than z0 can "
-        f"drop above z_d = {p.z_d:.4f} m: the hop is too high for this robot; lower its lift-off speed (δ₁, now "
+        f"drop above z_d = {z_d:.4f} m: the hop is too high for this robot; lower its lift-off speed (δ₁, now "
         f"{p.delta_1:.4f} Hz, or the stroke z0 − z_d)"
     )
 
