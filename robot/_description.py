@@ -114,6 +114,22 @@ def package_share_dir(package: str, where: str) -> Path:
     return Path(str(dist.locate_file(PACKAGES[package])))
 
 
+#: The fields and tables of a ``robot.toml`` (anything else is refused, naming these).
+DESCRIPTION_TABLES = (
+    "name",
+    "package",
+    "urdf",
+    "total_mass",
+    "legs",
+    "trunk",
+    "sole",
+    "nominal",
+    "compliant",
+    "hop_preset",
+    "simulation",
+)
+
+
 def _finite(value: float) -> bool:
     """Whether a TOML number is a finite float (an integer too large for a float is not)."""
     try:
@@ -151,6 +167,12 @@ class _Reader:
             raise self.fail(full, f"expected a {kind.__name__}, got {_short(value)}")
         return value
 
+    def only(self, table: dict[str, Any], prefix: str, valid: tuple[str, ...]) -> None:
+        """Refuse a key of ``table`` that is not in ``valid`` (a typo would otherwise go unread)."""
+        for key in table:
+            if key not in valid:
+                raise self.fail(f"{prefix}{key}", f"unknown field; valid: {', '.join(valid)}")
+
     def pair(self, table: dict[str, Any], key: str, prefix: str) -> tuple[float, float]:
         value = self.floats(table, key, prefix, 2)
         if not value[0] < value[1]:
@@ -172,6 +194,8 @@ def _leg(reader: _Reader, doc: dict[str, Any], side: str) -> LegDescription:
     table = legs.get(side)
     if not isinstance(table, dict):
         raise reader.fail(f"legs.{side}", "missing table")
+    reader.only(legs, "legs.", ("left", "right"))
+    reader.only(table, prefix, (*SAGITTAL_ROLES, "sign", "sole_frame", "sole_parent", "sole_offset"))
     names = [reader.get(table, role, prefix, str) for role in SAGITTAL_ROLES]
     sign = reader.get(table, "sign", prefix, float, required=False)
     sign = 1.0 if sign is None else sign
@@ -180,6 +204,8 @@ def _leg(reader: _Reader, doc: dict[str, Any], side: str) -> LegDescription:
     sole_frame = reader.get(table, "sole_frame", prefix, str)
     parent = reader.get(table, "sole_parent", prefix, str, required=False)
     offset = None
+    if parent is None and "sole_offset" in table:
+        raise reader.fail(f"{prefix}sole_offset", "given without sole_parent (the link it is measured in)")
     if parent is not None:
         xyz = reader.floats(table, "sole_offset", prefix, 3)
         offset = SoleOffset(parent, (xyz[0], xyz[1], xyz[2]))
@@ -195,6 +221,7 @@ def _compliant(reader: _Reader, doc: dict[str, Any]) -> tuple[tuple[str, float, 
         prefix = f"compliant[{i}]."
         if not isinstance(entry, dict):
             raise reader.fail(f"compliant[{i}]", f"expected a table, got {entry!r}")
+        reader.only(entry, prefix, ("joint", "stiffness", "max_deflection"))
         joint = reader.get(entry, "joint", prefix, str)
         stiffness = reader.get(entry, "stiffness", prefix, float)
         deflection = reader.get(entry, "max_deflection", prefix, float)
@@ -330,13 +357,17 @@ def parse_description(path: Path) -> RobotDescription:
         raise RobotDescriptionError(f"{path}: robot description not found")
     reader = _Reader(path)
     doc = _read_toml(path)
+    reader.only(doc, "", DESCRIPTION_TABLES)
     name = reader.get(doc, "name", "", str, required=False) or path.parent.name
     urdf_path, package_dir = _urdf(reader, doc)
     legs = (_leg(reader, doc, "left"), _leg(reader, doc, "right"))
     trunk = reader.get(doc, "trunk", "", dict, required=False) or {}
+    reader.only(trunk, "trunk.", ("pitch_joint",))
     trunk_pitch = reader.get(trunk, "pitch_joint", "trunk.", str, required=False) or None
     sole = reader.get(doc, "sole", "", dict)
+    reader.only(sole, "sole.", ("x", "y"))
     nominal = reader.get(doc, "nominal", "", dict)
+    reader.only(nominal, "nominal.", ("sagittal", "joints"))
     sagittal = reader.floats(nominal, "sagittal", "nominal.", 3)
     joints = reader.get(nominal, "joints", "nominal.", dict, required=False) or {}
     nominal_joints = {k: reader.get(joints, k, "nominal.joints.", float) for k in joints}

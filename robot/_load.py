@@ -201,6 +201,22 @@ def _check_soles_coplanar(robot: Robot, desc: RobotDescription) -> None:
         )
 
 
+def _check_soles_face_up(robot: Robot, desc: RobotDescription) -> None:
+    """Raise unless the CoM stands above the soles at the nominal posture (their frames' z up, out of the ground)."""
+    com_z = float(robot.com_in_sole(desc.nominal_sagittal)[1])
+    if not com_z > 0.0:
+        leg = desc.legs[0]
+        where = f"the frame {leg.sole_frame!r}" + (
+            f" (added on {leg.sole_offset.parent!r}, with that link's axes)" if leg.sole_offset else " of the URDF"
+        )
+        raise _fail(
+            desc,
+            "legs.left.sole_frame",
+            f"the CoM lies {-com_z:.4f} m below the sole at the nominal posture: {where} has its z axis pointing "
+            "down; a sole frame's z must point up, out of the ground (x forward)",
+        )
+
+
 def _simulation_settings(
     model: pin.Model, desc: RobotDescription, compliant: list[CompliantJoint]
 ) -> SimulationSettings:
@@ -304,6 +320,7 @@ def load(name_or_path: str | Path = DEFAULT_ROBOT) -> Robot:
     )
     q_nominal[:] = robot.configuration(desc.nominal_sagittal)
     _check_soles_coplanar(robot, desc)
+    _check_soles_face_up(robot, desc)
     for array in (q_nominal, robot.q_sag_nominal, robot.lower, robot.upper, robot.velocity_limit, robot.effort_limit):
         array.setflags(write=False)
     return robot

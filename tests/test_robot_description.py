@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import tomllib
 from pathlib import Path
 
@@ -243,3 +244,58 @@ def test_tilted_soles_at_the_nominal_posture(tmp_path: Path) -> None:
 def test_springs_only_on_the_legs_pitch_joints_and_in_pairs(tmp_path: Path, joint: str, message: str) -> None:
     path = _write(tmp_path, ('joint = "r_knee_pitch"', f'joint = "{joint}"'))
     assert _message(path) == f"{path}: {message}"
+
+
+def test_a_sole_frame_facing_down_is_refused_naming_it(tmp_path: Path) -> None:
+    """Loaded, it stood the robot on its head: every height came out negative and "z0 = -0.858 m must be positive"
+    (the derived default's z0, whatever the user set) was all a user saw."""
+    flipped = tmp_path / "flipped.urdf"
+    sole = '<origin xyz="0 0 -0.0603" rpy="0 0 0"/>'
+    text = URDF.read_text()
+    assert text.count(sole) == 2
+    flipped.write_text(text.replace(sole, '<origin xyz="0 0 -0.0603" rpy="3.141592653589793 0 0"/>'))
+    path = _write(tmp_path, (f'urdf = "{URDF}"', f'urdf = "{flipped}"'))
+    message = _message(path)
+    assert re.fullmatch(
+        rf"{re.escape(str(path))}: field 'legs\.left\.sole_frame': the CoM lies 0\.\d{{4}} m below the sole at the "
+        r"nominal posture: the frame 'l_sole' of the URDF has its z axis pointing down; a sole frame's z must point "
+        r"up, out of the ground \(x forward\)",
+        message,
+    ), message
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "field", "valid"),
+    [
+        (
+            "total_mass = 18.042",
+            "total_mas = 18.042",
+            "total_mas",
+            "name, package, urdf, total_mass, legs, trunk, sole",
+        ),
+        ("sign = 1", "sing = 1", "legs.left.sing", "ankle_pitch, knee_pitch, hip_pitch, sign, sole_frame"),
+        ('pitch_joint = "waist_pitch"', 'pitch_join = "waist_pitch"', "trunk.pitch_join", "pitch_joint"),
+        ("x = [-0.085, 0.085]", "x = [-0.085, 0.085]\nz = 0.0", "sole.z", "x, y"),
+        (
+            'joint = "l_ankle_pitch"',
+            'joint = "l_ankle_pitch"\ndamping = 1.0',
+            "compliant[0].damping",
+            "joint, stiffness",
+        ),
+        ("[nominal]", "[hop_presets]\nz0 = 0.4\n\n[nominal]", "hop_presets", "compliant, hop_preset, simulation"),
+    ],
+)
+def test_an_unknown_field_is_refused_with_the_valid_ones(
+    tmp_path: Path, old: str, new: str, field: str, valid: str
+) -> None:
+    """A typo (``sing = 1``, ``[hop_presets]``) was read as nothing at all: the robot loaded without it."""
+    path = _write(tmp_path, (old, new))
+    message = _message(path)
+    assert message.startswith(f"{path}: field {field!r}: unknown field; valid: ") and valid in message, message
+
+
+def test_a_sole_offset_without_its_parent_link_is_refused(tmp_path: Path) -> None:
+    path = _write(tmp_path, ('sole_frame = "l_sole"', 'sole_frame = "l_sole"\nsole_offset = [0.0, 0.0, -0.06]'))
+    assert _message(path) == (
+        f"{path}: field 'legs.left.sole_offset': given without sole_parent (the link it is measured in)"
+    )
