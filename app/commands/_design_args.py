@@ -73,8 +73,8 @@ def add_design_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--strict",
         action="store_true",
-        help="refuse (exit 2) joint position/velocity limit violations, springs beyond their allowed deflection and a "
-        "true ZMP outside the support polygon",
+        help="refuse (exit 2) joint position, velocity and torque limit violations, springs beyond their allowed "
+        "deflection and a true ZMP outside the support polygon",
     )
 
 
