@@ -101,6 +101,21 @@ def test_sweep_says_why_a_point_is_infeasible_and_goes_on(tmp_path: Path, capsys
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_sweep_prints_no_touch_down_force_for_a_design_that_never_flew(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """It printed "0 of 3 … touch-down [N] 0", a force of 0 N that no touch-down had."""
+    import app.commands.sweep as sweep_command
+    from core.dynamics.sweep import SweepPoint, SweepResult
+
+    grounded = dataclasses.replace(_simulated("link").summary, flights=(), touchdown_forces=(), clearance=())
+    point = SweepPoint(1.0, 0.845, grounded, "", 0.1, 0.2, 0.3)
+    monkeypatch.setattr(sweep_command, "resonance_sweep", lambda *_: SweepResult(0.845, "link", (point,)))
+    assert main(["sweep", "--factors", "1"]) == 0
+    row = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("   1.00"))
+    assert row.endswith("  – (no flight)  no") and " 0 of 3 " in row
+
+
 #: A slow forward hop with a 32 ms flight: its legs swing 5 cm in it, and the simulated robot falls at 1.90 s.
 FALLING = ["--set", "delta_1=0.845", "--set", "z0=0.38", "--set", "z_d=0.36", "--set", "v_m=0.08"]
 
