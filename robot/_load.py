@@ -83,11 +83,17 @@ def _check_pitch_axis(model: pin.Model, data: pin.Data, desc: RobotDescription, 
     """Return the sign of the joint axis along y (base frame, zero posture), or raise if not sagittal."""
     axis = _world_axis(model, data, joint_id)
     if np.linalg.norm(axis[[0, 2]]) > AXIS_TOLERANCE or abs(abs(axis[1]) - 1.0) > AXIS_TOLERANCE:
+        vertical = abs(abs(axis[2]) - 1.0) <= AXIS_TOLERANCE
         raise _fail(
             desc,
             key,
             f"joint {model.names[joint_id]!r} turns about {np.round(axis, 6).tolist()} in the base frame at the "
-            "zero posture, not about the pitch axis (0, ±1, 0)",
+            "zero posture, not about the pitch axis (0, ±1, 0)"
+            + (
+                "; if it is a pitch joint, the URDF's root link has y up: add a z-up root link in a copy"
+                if vertical
+                else ""
+            ),
         )
     return float(np.sign(axis[1]))
 

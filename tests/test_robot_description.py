@@ -135,7 +135,8 @@ def test_non_sagittal_trunk_joint(tmp_path: Path) -> None:
     path = _write(tmp_path, ('pitch_joint = "waist_pitch"', 'pitch_joint = "waist_yaw"'))
     assert _message(path) == (
         f"{path}: field 'trunk.pitch_joint': joint 'waist_yaw' turns about [0.0, 0.0, 1.0] in the base frame at "
-        "the zero posture, not about the pitch axis (0, ±1, 0)"
+        "the zero posture, not about the pitch axis (0, ±1, 0); if it is a pitch joint, the URDF's root link has y "
+        "up: add a z-up root link in a copy"
     )
 
 
