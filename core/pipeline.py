@@ -274,7 +274,8 @@ def _derived_within_reach(plan: HopPlan, robot: Robot) -> None:
     """Refuse a derived z_d below the CoM heights the legs reach (x = 0, trunk upright), as a given one is.
 
     The advice is the flight time whose lift-off speed puts the derived bottom at the lowest reachable height
-    (:func:`core.plan.support.derive_vertical`, closed form), or a higher δ₁ when no flight time does.
+    (:func:`core.plan.support.derive_vertical`, closed form), or a higher z0 when no flight time does (the bottom
+    rises with z0 at a given T_f and δ₁).
     """
     p = plan.params
     reach = _reach(robot, 0.0)
@@ -288,7 +289,7 @@ def _derived_within_reach(plan: HopPlan, robot: Robot) -> None:
     if t_max >= MIN_FLIGHT:
         advice = f"a T_f of at most {t_max:.3f} s (now {p.T_f:.3f} s) raises it there"
     else:
-        advice = f"no T_f puts it there at δ₁ = {p.delta_1:.3f} Hz and z0 = {p.z0:.4f} m; raise δ₁ or z0"
+        advice = f"no T_f of at least {MIN_FLIGHT:g} s puts it there; raise z0 (now {p.z0:.4f} m)"
     raise UnreachableTarget(
         f"the derived z_d = {plan.derived.z_d:.4f} m is out of reach of {robot.name}: its CoM reaches "
         f"[{z_min:.4f}, {reach[1]:.4f}] m over the sole with the trunk upright; {advice}"

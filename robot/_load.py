@@ -207,19 +207,29 @@ def _check_soles_coplanar(robot: Robot, desc: RobotDescription) -> None:
         )
 
 
-def _check_soles_face_up(robot: Robot, desc: RobotDescription) -> None:
-    """Raise unless the CoM stands above the soles at the nominal posture (their frames' z up, out of the ground)."""
-    com_z = float(robot.com_in_sole(desc.nominal_sagittal)[1])
-    if not com_z > 0.0:
-        leg = desc.legs[0]
-        where = f"the frame {leg.sole_frame!r}" + (
-            f" (added on {leg.sole_offset.parent!r}, with that link's axes)" if leg.sole_offset else " of the URDF"
+def _check_soles_face_up(model: pin.Model, desc: RobotDescription, legs: tuple[Leg, Leg], q: np.ndarray) -> None:
+    """Raise unless each sole frame's z points up at the body: the CoM within 60° of it at the nominal joints ``q``.
+
+    The robot stands on its soles with their z up (:meth:`robot.Robot.configuration`); a frame whose z points
+    down or sideways would stand it on its head or its side.
+    """
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    com = pin.centerOfMass(model, data, q)
+    for leg, leg_desc in zip(legs, desc.legs, strict=True):
+        d = data.oMf[leg.sole_frame_id].actInv(com)  # the CoM in the sole frame [m]
+        if d[2] > 0.5 * float(np.linalg.norm(d)):
+            continue
+        where = f"the frame {leg_desc.sole_frame!r}" + (
+            f" (added on {leg_desc.sole_offset.parent!r}, with that link's axes)"
+            if leg_desc.sole_offset
+            else " of the URDF"
         )
         raise _fail(
             desc,
-            "legs.left.sole_frame",
-            f"the CoM lies {-com_z:.4f} m below the sole at the nominal posture: {where} has its z axis pointing "
-            "down; a sole frame's z must point up, out of the ground (x forward)",
+            f"legs.{leg_desc.side}.sole_frame",
+            f"at the nominal posture the CoM lies at {np.round(d, 4).tolist()} m in {where}: a sole frame's z must "
+            "point up, out of the ground, towards the body (the robot stands on its soles with their z up)",
         )
 
 
@@ -284,6 +294,7 @@ def load(name_or_path: str | Path = DEFAULT_ROBOT) -> Robot:
     if desc.total_mass is not None and abs(total_mass - desc.total_mass) > MASS_TOLERANCE:
         raise _fail(desc, "total_mass", f"{desc.total_mass:.6g} kg documented but the URDF weighs {total_mass:.6g} kg")
     q_nominal = _nominal(model, desc, legs)
+    _check_soles_face_up(model, desc, legs, q_nominal)
     offset = base_offset(model, q_nominal, legs[0].sole_frame_id)
     reroot(model, offset)  # the base frame faces forward, as the soles do (a no-op for most URDFs)
     data = model.createData()
@@ -326,7 +337,6 @@ def load(name_or_path: str | Path = DEFAULT_ROBOT) -> Robot:
     )
     q_nominal[:] = robot.configuration(desc.nominal_sagittal)
     _check_soles_coplanar(robot, desc)
-    _check_soles_face_up(robot, desc)
     for array in (q_nominal, robot.q_sag_nominal, robot.lower, robot.upper, robot.velocity_limit, robot.effort_limit):
         array.setflags(write=False)
     return robot

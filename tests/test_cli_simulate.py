@@ -113,7 +113,7 @@ def test_sweep_prints_no_touch_down_force_for_a_design_that_never_flew(
     monkeypatch.setattr(sweep_command, "resonance_sweep", lambda *_: SweepResult(0.845, "link", (point,)))
     assert main(["sweep", "--factors", "1"]) == 0
     row = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("   1.00"))
-    assert row.endswith("  – (no flight)  no") and " 0 of 3 " in row
+    assert row.endswith("  – (none)  no") and " 0 of 3 " in row
 
 
 #: A slow forward hop with a 32 ms flight: its legs swing 5 cm in it, and the simulated robot falls at 1.90 s.

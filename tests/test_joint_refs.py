@@ -493,3 +493,13 @@ def test_the_advice_to_raise_a_derived_bottom_is_a_flight_time_that_raises_it(ri
     assert plan_hop(params.replace(T_f=float(match.group(1)))).derived.z_d >= z_d + rise - 1e-9
     given = singularity._raise_bottom(plan_hop(preset("default")), rise)
     assert given == f"raise z_d (now {preset('default').z_d:.4f} m) by at least {1000 * rise:.1f} mm"
+
+
+def test_a_derived_bottom_that_must_rise_past_z0_is_told_to_raise_z0() -> None:
+    params = preset("default").replace(derive="z_d", T_f=0.15)
+    plan = plan_hop(params)
+    rise = params.z0 - plan.derived.z_d + 0.001  # no flight time lifts the bottom above z0
+    assert singularity._raise_bottom(plan, rise) == (
+        f"the derived z_d (now {plan.derived.z_d:.4f} m) must rise {1000 * rise:.1f} mm, more than any T_f gives: "
+        f"raise z0 (now {params.z0:.4f} m)"
+    )

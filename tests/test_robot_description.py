@@ -247,20 +247,21 @@ def test_springs_only_on_the_legs_pitch_joints_and_in_pairs(tmp_path: Path, join
     assert _message(path) == f"{path}: {message}"
 
 
-def test_a_sole_frame_facing_down_is_refused_naming_it(tmp_path: Path) -> None:
-    """Loaded, it stood the robot on its head: every height came out negative and "z0 = -0.858 m must be positive"
-    (the derived default's z0, whatever the user set) was all a user saw."""
-    flipped = tmp_path / "flipped.urdf"
+@pytest.mark.parametrize("rpy", ["3.141592653589793 0 0", "0 1.5707963267948966 0", "0 -1.5707963267948966 0"])
+def test_a_sole_frame_facing_down_or_sideways_is_refused_naming_it(tmp_path: Path, rpy: str) -> None:
+    """Loaded, a sole facing down stood the robot on its head: every height came out negative and "z0 = -0.858 m
+    must be positive" (the derived default's z0, whatever the user set) was all a user saw."""
+    turned = tmp_path / "turned.urdf"
     sole = '<origin xyz="0 0 -0.0603" rpy="0 0 0"/>'
     text = URDF.read_text()
     assert text.count(sole) == 2
-    flipped.write_text(text.replace(sole, '<origin xyz="0 0 -0.0603" rpy="3.141592653589793 0 0"/>'))
-    path = _write(tmp_path, (f'urdf = "{URDF}"', f'urdf = "{flipped}"'))
+    turned.write_text(text.replace(sole, f'<origin xyz="0 0 -0.0603" rpy="{rpy}"/>'))
+    path = _write(tmp_path, (f'urdf = "{URDF}"', f'urdf = "{turned}"'))
     message = _message(path)
     assert re.fullmatch(
-        rf"{re.escape(str(path))}: field 'legs\.left\.sole_frame': the CoM lies 0\.\d{{4}} m below the sole at the "
-        r"nominal posture: the frame 'l_sole' of the URDF has its z axis pointing down; a sole frame's z must point "
-        r"up, out of the ground \(x forward\)",
+        rf"{re.escape(str(path))}: field 'legs\.left\.sole_frame': at the nominal posture the CoM lies at \[.*\] m in "
+        r"the frame 'l_sole' of the URDF: a sole frame's z must point up, out of the ground, towards the body \(the "
+        r"robot stands on its soles with their z up\)",
         message,
     ), message
 

@@ -98,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"  {p.factor:5.2f}  {p.delta:7.4f}  infeasible: {p.reason}")
             continue
         fall = "no" if not s.fell else f"at {s.fall_time:.2f} s"
-        touchdown = f"{s.touchdown_force:14.0f}" if s.touchdown_forces else f"{'– (no flight)':>14}"
+        touchdown = f"{s.touchdown_force:14.0f}" if s.touchdown_forces else f"{'– (none)':>14}"  # no landing
         print(
             f"  {p.factor:5.2f}  {p.delta:7.4f}  {len(s.flights):2d} of {len(s.planned_flights):<2d}"
             f"  {math.degrees(p.ankle_deflection):9.2f}  {p.ankle_energy:16.4f}  {p.total_energy:15.4f}"

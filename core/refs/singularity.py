@@ -187,7 +187,7 @@ def _raise_bottom(plan: HopPlan, rise: float) -> str:
     t_max = math.floor(t_f * 1000.0) / 1000.0
     if t_max >= MIN_FLIGHT:
         return f"the derived z_d (now {z_d:.4f} m) must rise {1000 * rise:.1f} mm: a T_f of at most {t_max:.3f} s (now {p.T_f:.3f} s)"
-    return f"the derived z_d (now {z_d:.4f} m) must rise {1000 * rise:.1f} mm, more than any T_f gives: raise z0 or δ₁"
+    return f"the derived z_d (now {z_d:.4f} m) must rise {1000 * rise:.1f} mm, more than any T_f gives: raise z0 (now {p.z0:.4f} m)"
 
 
 def _advice(plan: HopPlan, s: PlanSamples, run: slice, phase: str, extreme: float, low: float, high: float) -> str:
