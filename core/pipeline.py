@@ -230,13 +230,36 @@ def _within_reach_in_flight(params: HopParams, plan: HopPlan, robot: Robot, give
         h = plan.derived.swing_height
         if excess <= 0.0:
             return plan
-        ground = float(s.foot_z[flight][k] - s.foot_z[np.flatnonzero(flight)[0] - 1])
+        i = int(np.flatnonzero(flight)[k])
+        start = i
+        while start > 0 and flight[start - 1]:  # the lift-off of the flight that holds sample i
+            start -= 1
+        ground = float(s.foot_z[i] - s.foot_z[max(start - 1, 0)])
         share = ground / h if h > 0.0 else 1.0  # the bump's value there per unit swing height
         raised = min(h + excess / max(share, 0.1) + 1e-4, SWING_HEIGHT_MAX)
         if raised <= h:  # at the parameter's bound: the references then say what the reach lacks
             return plan
-        plan = plan_hop(params.replace(swing_height=raised))
+        higher = plan_hop(params.replace(swing_height=raised))
+        if _folds_beyond_reach(higher, robot):  # the raise would trade the stretch for a crouch beyond the legs
+            return plan  # (the references then say what the reach lacks, and where)
+        plan = higher
     return plan
+
+
+def _folds_beyond_reach(plan: HopPlan, robot: Robot) -> bool:
+    """Whether the CoM over the soles comes below the deepest crouch the legs reach in a flight (trunk upright).
+
+    The crouch's height at the CoM's x over the soles is the nearer multiple of :data:`REACH_STEP`'s (:func:`_reach`).
+    """
+    s = plan.sample(REACH_RATE_HZ)
+    flight = ~s.in_contact
+    heights = (s.com_z - s.foot_z)[flight]
+    xs = (s.com_x - s.foot_x)[flight]
+    for h, x in zip(heights, xs, strict=True):
+        reach = _reach(robot, float(np.round(x / REACH_STEP)))
+        if reach is None or h < reach[0]:
+            return True
+    return False
 
 
 def _trunk_warnings(trunk: TrunkPitch) -> tuple[str, ...]:

@@ -296,6 +296,9 @@ _Z_STAR = 9.81 / (2.0 * np.pi * _DELTA_1) ** 2
 @example(z0=0.3671875, depth=0.0, v_m=0.0078125, t_mx=0.375, hops=3)  # refused: the knee at 18× its limit
 @example(z0=0.375, depth=0.0, v_m=0.005859375, t_mx=0.375, hops=3)  # out of reach at an apex: the soles rise more
 @example(z0=0.3974638065068028, depth=0.0, v_m=0.005972348494227461, t_mx=0.38671875, hops=3)  # 39.85 given as 39.8×
+@example(
+    z0=0.38671875, depth=0.0625, v_m=0.00390625, t_mx=0.3515625, hops=3
+)  # lands 0.21 m behind its feet (docstring)
 def test_sweep_of_feasible_designs_meets_the_accuracy(
     biped: robot.Robot, z0: float, depth: float, v_m: float, t_mx: float, hops: int
 ) -> None:
@@ -307,7 +310,10 @@ def test_sweep_of_feasible_designs_meets_the_accuracy(
     z0 0.3906, z_d 0.3306, v_m 0.0098, t_mx 0.375, 2 hops, whose last flight throws the feet 0.2 m forward in
     46 ms (to the plan's landing stance): with L_y = 0 the trunk, left to counter-rotate them, turned the hip to
     92° (a singular M); the designed L_y turned it into a spin (the program's worst-case cost let the rest of
-    the motion go), which the program's stretch-wise cost and its 45° limit ended.
+    the motion go), which the program's stretch-wise cost and its 45° limit ended. It also found z0 0.3867, z_d
+    0.3517, v_m 0.0039, t_mx 0.35, 3 hops, whose CoM, ahead of the soles by 0.14 m at the last lift-off, lands
+    0.21 m behind the landing stance, beyond the straight leg: refused for the reach with advice that works (the
+    pipeline had raised its 2.7 mm swing to 195 mm for it, folding the legs in every flight, and blamed the swing).
     """
     lo, hi = max(_Z_STAR + 0.002, z0 - 0.06), z0 - 0.01
     z_d = lo + depth * (hi - lo)
@@ -328,6 +334,10 @@ def test_sweep_of_feasible_designs_meets_the_accuracy(
         rounding = 0.05 + 0.05 / limit  # the message gives the ratio and the speed to 0.1
         assert abs(pitch) > 45.0 and ratio > 1.0 and abs(speed) / limit == pytest.approx(ratio, abs=rounding)
         return
+    except UnreachableTarget as error:  # only the plan's own stance beyond the legs, with advice that works
+        lower = re.search(r"lower z0 below ≈([.\d]+) m", str(error))
+        assert lower is not None, str(error)  # never the pipeline's own swing ("lower swing_height")
+        design = design_hop(params.replace(z0=float(lower.group(1))), biped, 1000.0)
     assert_accurate(design.plan, design.refs, biped)
 
 
