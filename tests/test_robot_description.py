@@ -269,22 +269,12 @@ def test_a_sole_frame_facing_down_or_sideways_is_refused_naming_it(tmp_path: Pat
 @pytest.mark.parametrize(
     ("old", "new", "field", "valid"),
     [
-        (
-            "total_mass = 18.042",
-            "total_mas = 18.042",
-            "total_mas",
-            "name, package, urdf, total_mass, legs, trunk, sole",
-        ),
-        ("sign = 1", "sing = 1", "legs.left.sing", "ankle_pitch, knee_pitch, hip_pitch, sign, sole_frame"),
+        ("total_mass = 18.042", "total_mas = 18.042", "total_mas", "name, package, urdf, total_mass"),
+        ("sign = 1", "sing = 1", "legs.left.sing", "ankle_pitch, knee_pitch, hip_pitch, sign"),
         ('pitch_joint = "waist_pitch"', 'pitch_join = "waist_pitch"', "trunk.pitch_join", "pitch_joint"),
         ("x = [-0.085, 0.085]", "x = [-0.085, 0.085]\nz = 0.0", "sole.z", "x, y"),
-        (
-            'joint = "l_ankle_pitch"',
-            'joint = "l_ankle_pitch"\ndamping = 1.0',
-            "compliant[0].damping",
-            "joint, stiffness",
-        ),
-        ("[nominal]", "[hop_presets]\nz0 = 0.4\n\n[nominal]", "hop_presets", "compliant, hop_preset, simulation"),
+        ('joint = "l_ankle_pitch"', 'joint = "l_ankle_pitch"\nk = 1.0', "compliant[0].k", "joint, stiffness"),
+        ("[nominal]", "[hop_presets]\nz0 = 0.4\n\n[nominal]", "hop_presets", "hop_preset, simulation"),
     ],
 )
 def test_an_unknown_field_is_refused_with_the_valid_ones(
