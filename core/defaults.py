@@ -88,8 +88,9 @@ def derived_default(robot: Robot) -> dict[str, Any]:
             continue
         if unclean is None:
             return values
-        if closest is None or _shortfall(unclean) < closest[0]:
-            closest = (_shortfall(unclean), values)
+        shortfall = _shortfall(unclean)
+        if closest is None or shortfall < closest[0]:
+            closest = (shortfall, values)
     if closest is not None:
         return closest[1]
     return planned if planned is not None else (candidates or [{}])[0]

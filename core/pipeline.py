@@ -13,7 +13,7 @@ from core.plan.params import MIN_FLIGHT, PARAMETER_BOUNDS, HopParams
 from core.plan.planner import HopPlan, plan_hop, with_L_y
 from core.plan.ramps import SWINGS
 from core.plan.robot_presets import for_robot
-from core.plan.support import derive_vertical
+from core.plan.support import flight_time_for_bottom
 from core.refs.angular_momentum import (
     DESIGN_RATE_HZ,
     FLIGHT_BOUND,
@@ -287,35 +287,33 @@ def _heights_within_reach(params: HopParams, robot: Robot) -> None:
         if name == params.derive:
             continue
         if not z_min - 1e-9 <= z <= z_max + 1e-9:
-            raise UnreachableTarget(
-                f"{name} = {z:.4f} m is out of reach of {robot.name}: its CoM reaches [{z_min:.4f}, {z_max:.4f}] m "
-                "over the sole with the trunk upright"
-            )
+            raise UnreachableTarget(_out_of_reach(name, z, robot, reach))
 
 
 def _derived_within_reach(plan: HopPlan, robot: Robot) -> None:
     """Refuse a derived z_d below the CoM heights the legs reach (x = 0, trunk upright), as a given one is.
 
     The advice is the flight time whose lift-off speed puts the derived bottom at the lowest reachable height
-    (:func:`core.plan.support.derive_vertical`, closed form), or a higher z0 when no flight time does (the bottom
-    rises with z0 at a given T_f and δ₁).
+    (:func:`core.plan.support.flight_time_for_bottom`), or a higher z0 when no flight time does (the bottom rises
+    with z0 at a given T_f and δ₁).
     """
     p = plan.params
     reach = _reach(robot, 0.0)
     if p.derive != "z_d" or reach is None or plan.derived.z_d >= reach[0] - 1e-9:
         return
-    z_min = reach[0]
-    try:
-        t_max = float(np.floor(derive_vertical(p.z0, z_min, p.delta_1, p.T_f, p.g, "T_f").T_f * 1000.0) / 1000.0)
-    except HopDesignerError:  # z_min at or below g/ω², or not below z0: no flight time puts the bottom there
-        t_max = 0.0
-    if t_max >= MIN_FLIGHT:
+    t_max = flight_time_for_bottom(p.z0, reach[0], p.delta_1, p.g)
+    if t_max is not None:
         advice = f"a T_f of at most {t_max:.3f} s (now {p.T_f:.3f} s) raises it there"
     else:
         advice = f"no T_f of at least {MIN_FLIGHT:g} s puts it there; raise z0 (now {p.z0:.4f} m)"
-    raise UnreachableTarget(
-        f"the derived z_d = {plan.derived.z_d:.4f} m is out of reach of {robot.name}: its CoM reaches "
-        f"[{z_min:.4f}, {reach[1]:.4f}] m over the sole with the trunk upright; {advice}"
+    raise UnreachableTarget(f"{_out_of_reach('the derived z_d', plan.derived.z_d, robot, reach)}; {advice}")
+
+
+def _out_of_reach(name: str, z: float, robot: Robot, reach: tuple[float, float]) -> str:
+    """The refusal of a height out of reach, e.g. "z0 = 0.4600 m is out of reach of compliant_biped: …"."""
+    return (
+        f"{name} = {z:.4f} m is out of reach of {robot.name}: its CoM reaches [{reach[0]:.4f}, {reach[1]:.4f}] m "
+        "over the sole with the trunk upright"
     )
 
 

@@ -18,7 +18,7 @@ from scipy.integrate import solve_ivp
 from core import PHASES, HopParams, InfeasibleHop, InvalidParameter, plan_hop, preset
 from core.plan.params import MIN_FLIGHT
 from core.plan.planner import HopPlan
-from core.plan.support import derive_vertical, speed_ratio, zmp_for_x0
+from core.plan.support import derive_vertical, flight_time_for_bottom, speed_ratio, zmp_for_x0
 
 #: A forward-hopping design (the default preset hops in place): the numbers in the messages below refer to it.
 BASE = HopParams(z0=0.40, z_d=0.365, v_m=0.05, x0=0.005, swing_height=0.02)
@@ -735,3 +735,25 @@ def test_a_zmp_margin_of_half_the_robot_s_sole_or_more_is_refused_on_that_sole()
         InvalidParameter, match=r"^zmp_margin = 0\.01 m .*\(-0\.01, 0\.005\) m is 0\.015 m long, .* 0\.0075 m$"
     ):
         plan_hop(HopParams(sole_x=(-0.01, 0.005)))
+
+
+@settings(max_examples=200, deadline=None)
+@given(z0=st.floats(0.2, 1.2), delta_1=st.floats(0.5, 2.0), share=st.floats(0.001, 0.999))
+def test_the_flight_time_for_a_bottom_is_the_longest_to_the_millisecond(
+    z0: float, delta_1: float, share: float
+) -> None:
+    """Its T_f's derived bottom is at least the one asked for, and 1 ms more gives a lower one (or none)."""
+    g = 9.81
+    z_star = g / (2.0 * math.pi * delta_1) ** 2
+    bottom = z_star + share * (z0 - z_star)
+    t_f = flight_time_for_bottom(z0, bottom, delta_1, g)
+    if t_f is None:  # no bottom above g/ω² (z0 at or below it), or a flight under MIN_FLIGHT
+        assert z0 <= z_star or derive_vertical(z0, bottom, delta_1, 1.0, g, "T_f").T_f < MIN_FLIGHT
+        return
+    assert t_f >= MIN_FLIGHT and round(t_f * 1000.0) == pytest.approx(t_f * 1000.0)
+    assert derive_vertical(z0, 0.0, delta_1, t_f, g, "z_d").z_d >= bottom - 1e-9
+    try:
+        longer = derive_vertical(z0, 0.0, delta_1, t_f + 0.001, g, "z_d").z_d
+    except InfeasibleHop:  # no bottom at all
+        return
+    assert longer < bottom

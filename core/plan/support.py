@@ -20,6 +20,7 @@ __all__ = [
     "HorizontalDesign",
     "VerticalDesign",
     "derive_vertical",
+    "flight_time_for_bottom",
     "horizontal_design",
     "speed_ratio",
     "v_m_for_touchdown_speed",
@@ -182,6 +183,20 @@ def zmp_for_x0(x0: float, v_m: float, omega: float, T_s: float, t_mx: float) -> 
     s1, s2 = _sinh_pair(omega, T_s, t_mx)
     x_d = x0 + v_m * T_s
     return (x0 * s1 + x_d * s2) / (s1 + s2)
+
+
+def flight_time_for_bottom(z0: float, z_d: float, delta_1: float, g: float) -> float | None:
+    """The longest T_f [s], to the millisecond below, whose derived bottom (``derive="z_d"``) is at least ``z_d``.
+
+    The bottom rises as the lift-off speed g·T_f/2 falls (:func:`derive_vertical`'s closed form); None when no T_f
+    of at least :data:`MIN_FLIGHT` puts it that high (``z_d`` at or above z0, or at or below g/ω²).
+    """
+    try:
+        t_f = derive_vertical(z0, z_d, delta_1, MIN_FLIGHT, g, "T_f").T_f
+    except InfeasibleHop:
+        return None
+    t_f = math.floor(round(t_f * 1000.0, 6)) / 1000.0
+    return t_f if t_f >= MIN_FLIGHT else None
 
 
 def x0_for_zmp(X_zmp: float, v_m: float, omega: float, T_s: float, t_mx: float) -> float:

@@ -15,11 +15,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from core.plan.params import MIN_FLIGHT
 from core.plan.samples import PHASES
-from core.plan.support import derive_vertical
+from core.plan.support import flight_time_for_bottom
 from core.refs.integration import forward_kinematics
-from robot.errors import HopDesignerError, InfeasibleHop, SingularPosture, UnreachableTarget
+from robot.errors import InfeasibleHop, SingularPosture, UnreachableTarget
 
 if TYPE_CHECKING:
     from core.plan.planner import HopPlan
@@ -175,17 +174,13 @@ def posture_of(sm: SagittalModel, Q: FloatArray, k: int) -> str:
 def _raise_bottom(plan: HopPlan, rise: float) -> str:
     """Advice that lifts the CoM's bottom z_d by ``rise`` [m]: z_d itself, or where it is derived, a shorter T_f.
 
-    The derived bottom rises as the lift-off speed falls (:func:`core.plan.support.derive_vertical`, closed form).
+    The derived bottom rises as the lift-off speed falls (:func:`core.plan.support.flight_time_for_bottom`).
     """
     p, z_d = plan.params, float(plan.derived.z_d)
     if p.derive != "z_d":
         return f"raise z_d (now {z_d:.4f} m) by at least {1000 * rise:.1f} mm"
-    try:
-        t_f = derive_vertical(p.z0, z_d + rise, p.delta_1, p.T_f, p.g, "T_f").T_f
-    except HopDesignerError:  # the bottom would have to reach z0 or stay below g/ω²
-        t_f = 0.0
-    t_max = math.floor(t_f * 1000.0) / 1000.0
-    if t_max >= MIN_FLIGHT:
+    t_max = flight_time_for_bottom(p.z0, z_d + rise, p.delta_1, p.g)
+    if t_max is not None:
         return f"the derived z_d (now {z_d:.4f} m) must rise {1000 * rise:.1f} mm: a T_f of at most {t_max:.3f} s (now {p.T_f:.3f} s)"
     return f"the derived z_d (now {z_d:.4f} m) must rise {1000 * rise:.1f} mm, more than any T_f gives: raise z0 (now {p.z0:.4f} m)"
 
