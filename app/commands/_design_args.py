@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -11,7 +10,7 @@ from typing import Any
 import robot
 from core.defaults import design_params
 from core.pipeline import Design, design_hop
-from core.plan.params import MAX_DESIGN_BYTES, PARAMETER_KEYS, parse_real, parse_whole, read_design_json
+from core.plan.params import MAX_DESIGN_BYTES, PARAMETER_KEYS, parse_real, parse_whole, read_design, read_design_json
 from core.refs.joint_refs import METHODS
 from robot import DEFAULT_ROBOT
 from robot.errors import InvalidParameter
@@ -92,12 +91,6 @@ def _read_params(path: Path) -> dict[str, Any]:
     return read_design_json(_read_bytes(path), str(path))
 
 
-def _recorded_robot(content: bytes) -> Any:
-    """The robot an export's refs.json records (None in a design file); ``content`` checked by read_design_json."""
-    document = json.loads(content.decode("utf-8-sig"))
-    return document.get("robot") if isinstance(document, dict) and "parameters" in document else None
-
-
 def load_robot(args: argparse.Namespace, recorded: Any = None, source: str = "") -> robot.Robot:
     """The ``--robot`` given, else the default robot, unless ``recorded`` (an export's ``robot``) is another one.
 
@@ -138,8 +131,7 @@ def design_from_args(args: argparse.Namespace) -> tuple[robot.Robot, Design]:
     """
     values, recorded = None, None
     if args.params is not None:
-        content = _read_bytes(args.params)
-        values, recorded = read_design_json(content, str(args.params)), _recorded_robot(content)
+        values, recorded = read_design(_read_bytes(args.params), str(args.params))
     r = load_robot(args, recorded, str(args.params))
     params = design_params(r, "default" if args.params is not None else args.preset, values, args.assignments)
     return r, design_hop(params, r, rate_hz=args.rate, method=args.method, strict=args.strict)
