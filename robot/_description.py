@@ -24,6 +24,7 @@ __all__ = [
     "SoleOffset",
     "check_roles",
     "check_springs",
+    "field_error",
     "package_share_dir",
     "parse_description",
 ]
@@ -279,6 +280,11 @@ def _read_toml(path: Path) -> dict[str, Any]:
         raise RobotDescriptionError(f"{path}: malformed TOML: arrays or tables nested too deeply") from None
 
 
+def field_error(desc: RobotDescription, key: str, message: str) -> RobotDescriptionError:
+    """The error of field ``key`` of the description: "<robot.toml>: field 'key': message"."""
+    return RobotDescriptionError(f"{desc.path}: field {key!r}: {message}")
+
+
 def check_roles(desc: RobotDescription) -> None:
     """Refuse a joint named in two roles (two sagittal roles, the trunk, or a spring listed twice).
 
@@ -287,25 +293,25 @@ def check_roles(desc: RobotDescription) -> None:
     Raises:
         RobotDescriptionError: Naming the field and the joint's other role.
     """
-
-    def fail(key: str, message: str) -> RobotDescriptionError:
-        return RobotDescriptionError(f"{desc.path}: field {key!r}: {message}")
-
     roles: dict[str, str] = {}
     for leg in desc.legs:
         for role in SAGITTAL_ROLES:
             name, key = getattr(leg, role), f"legs.{leg.side}.{role}"
             if roles.setdefault(name, key) != key:
-                raise fail(key, f"joint {name!r} is already {roles[name]}; each joint has one role")
+                raise field_error(desc, key, f"joint {name!r} is already {roles[name]}; each joint has one role")
     trunk = desc.trunk_pitch_joint
     if trunk is not None and trunk in roles:
-        raise fail("trunk.pitch_joint", f"joint {trunk!r} is already {roles[trunk]}; each joint has one role")
+        raise field_error(
+            desc, "trunk.pitch_joint", f"joint {trunk!r} is already {roles[trunk]}; each joint has one role"
+        )
     seen: dict[str, int] = {}
     for i, (joint, _, _) in enumerate(desc.compliant):
         if joint in seen:
-            raise fail(f"compliant[{i}].joint", f"joint {joint!r} is already compliant[{seen[joint]}]")
+            raise field_error(desc, f"compliant[{i}].joint", f"joint {joint!r} is already compliant[{seen[joint]}]")
         if joint == trunk:
-            raise fail(f"compliant[{i}].joint", f"joint {joint!r} is the trunk pitch joint, which is held rigid")
+            raise field_error(
+                desc, f"compliant[{i}].joint", f"joint {joint!r} is the trunk pitch joint, which is held rigid"
+            )
         seen[joint] = i
 
 
@@ -315,15 +321,12 @@ def check_springs(desc: RobotDescription) -> None:
     Raises:
         RobotDescriptionError: Naming the field, the joint and its missing twin.
     """
-
-    def fail(key: str, message: str) -> RobotDescriptionError:
-        return RobotDescriptionError(f"{desc.path}: field {key!r}: {message}")
-
     roles = {getattr(leg, role): f"legs.{leg.side}.{role}" for leg in desc.legs for role in SAGITTAL_ROLES}
     seen = {joint: i for i, (joint, _, _) in enumerate(desc.compliant)}
     for joint, i in seen.items():
         if joint not in roles:
-            raise fail(
+            raise field_error(
+                desc,
                 f"compliant[{i}].joint",
                 f"joint {joint!r} is not a legs' ankle_pitch, knee_pitch or hip_pitch: the hop's model (the sagittal "
                 "chain, both legs in sync) has its springs there only, and one elsewhere would go unmodelled",
@@ -333,7 +336,8 @@ def check_springs(desc: RobotDescription) -> None:
         for leg in desc.legs:
             twin = getattr(leg, role)
             if leg.side != side and twin not in seen:
-                raise fail(
+                raise field_error(
+                    desc,
                     f"compliant[{i}].joint",
                     f"joint {joint!r} (legs.{side}.{role}) is compliant but its twin {twin!r} (legs.{leg.side}."
                     f"{role}) is not: the legs move in sync, so their springs come in pairs; add a [[compliant]] "

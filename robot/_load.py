@@ -15,6 +15,7 @@ from robot._description import (
     RobotDescription,
     check_roles,
     check_springs,
+    field_error,
     parse_description,
 )
 from robot._robot import CompliantJoint, Leg, Robot, SagittalJoint
@@ -63,14 +64,10 @@ def resolve_description(name_or_path: str | Path) -> Path:
     )
 
 
-def _fail(desc: RobotDescription, key: str, message: str) -> RobotDescriptionError:
-    return RobotDescriptionError(f"{desc.path}: field {key!r}: {message}")
-
-
 def _joint_id(model: pin.Model, desc: RobotDescription, key: str, name: str) -> int:
     if not model.existJointName(name) or model.getJointId(name) <= 1:
         valid = ", ".join(model.names[2:])
-        raise _fail(desc, key, f"unknown joint {name!r} in {desc.urdf_path.name}; valid joints: {valid}")
+        raise field_error(desc, key, f"unknown joint {name!r} in {desc.urdf_path.name}; valid joints: {valid}")
     return int(model.getJointId(name))
 
 
@@ -84,7 +81,7 @@ def _check_pitch_axis(model: pin.Model, data: pin.Data, desc: RobotDescription, 
     axis = _world_axis(model, data, joint_id)
     if np.linalg.norm(axis[[0, 2]]) > AXIS_TOLERANCE or abs(abs(axis[1]) - 1.0) > AXIS_TOLERANCE:
         vertical = abs(abs(axis[2]) - 1.0) <= AXIS_TOLERANCE
-        raise _fail(
+        raise field_error(
             desc,
             key,
             f"joint {model.names[joint_id]!r} turns about {np.round(axis, 6).tolist()} in the base frame at the "
@@ -104,7 +101,7 @@ def _sole_frame(model: pin.Model, desc: RobotDescription, leg: LegDescription) -
         parent = leg.sole_offset.parent
         if not model.existFrame(parent, pin.FrameType.BODY):
             bodies = ", ".join(f.name for f in model.frames if f.type == pin.FrameType.BODY)
-            raise _fail(desc, f"legs.{leg.side}.sole_parent", f"unknown link {parent!r}; valid links: {bodies}")
+            raise field_error(desc, f"legs.{leg.side}.sole_parent", f"unknown link {parent!r}; valid links: {bodies}")
         parent_id = model.getFrameId(parent, pin.FrameType.BODY)
         parent_frame = model.frames[parent_id]
         placement = parent_frame.placement * pin.SE3(np.eye(3), np.array(leg.sole_offset.xyz))
@@ -112,7 +109,7 @@ def _sole_frame(model: pin.Model, desc: RobotDescription, leg: LegDescription) -
         return int(model.addFrame(frame))
     if not model.existFrame(leg.sole_frame):
         frames = ", ".join(f.name for f in model.frames if f.type in (pin.FrameType.BODY, pin.FrameType.OP_FRAME))
-        raise _fail(
+        raise field_error(
             desc, key, f"unknown frame {leg.sole_frame!r} (or give sole_parent and sole_offset); valid frames: {frames}"
         )
     return int(model.getFrameId(leg.sole_frame))
@@ -125,7 +122,9 @@ def _leg(model: pin.Model, data: pin.Data, desc: RobotDescription, leg: LegDescr
     support = set(model.supports[model.frames[sole_id].parentJoint])
     for role, name, jid in zip(SAGITTAL_ROLES, names, ids, strict=True):
         if jid not in support:
-            raise _fail(desc, f"legs.{leg.side}.{role}", f"joint {name!r} does not carry the sole {leg.sole_frame!r}")
+            raise field_error(
+                desc, f"legs.{leg.side}.{role}", f"joint {name!r} does not carry the sole {leg.sole_frame!r}"
+            )
     return Leg(
         side=leg.side,
         ankle_pitch=names[0],
@@ -146,7 +145,7 @@ def _build_model(desc: RobotDescription) -> pin.Model:
     model = build_model_checked(desc.urdf_path, where)
     for jid in range(2, model.njoints):
         if model.joints[jid].nq != 1 or model.joints[jid].nv != 1:
-            raise _fail(
+            raise field_error(
                 desc, "urdf", f"joint {model.names[jid]!r} is not a 1-DoF revolute or prismatic joint (unsupported)"
             )
     return model
@@ -162,7 +161,7 @@ def _nominal(model: pin.Model, desc: RobotDescription, legs: tuple[Leg, Leg]) ->
     for jid in range(2, model.njoints):
         i = model.joints[jid].idx_q
         if not lower[i] <= q[i] <= upper[i]:
-            raise _fail(
+            raise field_error(
                 desc,
                 "nominal",
                 f"joint {model.names[jid]!r} at {q[i]:.6g} rad is outside its limits [{lower[i]:.6g}, {upper[i]:.6g}] rad",
@@ -181,7 +180,7 @@ def _check_moving_limits(model: pin.Model, desc: RobotDescription, legs: tuple[L
             v = model.joints[model.getJointId(name)].idx_v
             speed, effort = float(model.velocityLimit[v]), float(model.effortLimit[v])
             if speed <= 0.0 or effort <= 0.0:
-                raise _fail(
+                raise field_error(
                     desc,
                     f"legs.{leg.side}.{role}",
                     f"joint {name!r} has velocity limit {speed:g} rad/s and effort {effort:g} N m in the URDF: a "
@@ -198,7 +197,7 @@ def _check_soles_coplanar(robot: Robot, desc: RobotDescription) -> None:
     tilt = float(np.linalg.norm(pin.log3(T_left_right.rotation)))
     height = float(T_left_right.translation[2])
     if tilt > SOLE_TILT_TOLERANCE or abs(height) > SOLE_HEIGHT_TOLERANCE:
-        raise _fail(
+        raise field_error(
             desc,
             "nominal",
             f"the soles are not flat on one plane at the nominal posture: the right sole is tilted by {tilt:.3g} rad "
@@ -225,7 +224,7 @@ def _check_soles_face_up(model: pin.Model, desc: RobotDescription, legs: tuple[L
             if leg_desc.sole_offset
             else " of the URDF"
         )
-        raise _fail(
+        raise field_error(
             desc,
             f"legs.{leg_desc.side}.sole_frame",
             f"at the nominal posture the CoM lies at {np.round(d, 4).tolist()} m in {where}: a sole frame's z must "
@@ -242,7 +241,9 @@ def _simulation_settings(
     for joint in settings.torque_limits:
         _joint_id(model, desc, f"simulation.torque_limits.{joint}", joint)
         if joint in springs:
-            raise _fail(desc, f"simulation.torque_limits.{joint}", "is a compliant joint (springs are not limited)")
+            raise field_error(
+                desc, f"simulation.torque_limits.{joint}", "is a compliant joint (springs are not limited)"
+            )
     return settings
 
 
@@ -274,7 +275,7 @@ def load(name_or_path: str | Path = DEFAULT_ROBOT) -> Robot:
             for leg in legs
         ]
         if signs[0] * legs[0].sign != signs[1] * legs[1].sign:
-            raise _fail(
+            raise field_error(
                 desc,
                 "legs.right.sign",
                 f"{legs[1].sign:g} moves {getattr(legs[1], role)!r} against {getattr(legs[0], role)!r} (their axes are "
@@ -290,9 +291,11 @@ def load(name_or_path: str | Path = DEFAULT_ROBOT) -> Robot:
     check_springs(desc)
     total_mass = float(pin.computeTotalMass(model))
     if not (math.isfinite(total_mass) and total_mass > 0.0):
-        raise _fail(desc, "urdf", f"{desc.urdf_path.name} weighs {total_mass:g} kg in all (its links need mass)")
+        raise field_error(desc, "urdf", f"{desc.urdf_path.name} weighs {total_mass:g} kg in all (its links need mass)")
     if desc.total_mass is not None and abs(total_mass - desc.total_mass) > MASS_TOLERANCE:
-        raise _fail(desc, "total_mass", f"{desc.total_mass:.6g} kg documented but the URDF weighs {total_mass:.6g} kg")
+        raise field_error(
+            desc, "total_mass", f"{desc.total_mass:.6g} kg documented but the URDF weighs {total_mass:.6g} kg"
+        )
     q_nominal = _nominal(model, desc, legs)
     _check_soles_face_up(model, desc, legs, q_nominal)
     offset = base_offset(model, q_nominal, legs[0].sole_frame_id)
