@@ -346,7 +346,7 @@ class App:
         with self._lock:
             self.feasibility.mark_current((float(params.z0), z_d), feasible=view is not None, delta_1=delta_1)
         try:
-            map_params = for_robot(params.replace(delta_1=delta_1, derive="T_f"), self.robot)
+            map_params = params.replace(delta_1=delta_1, derive="T_f")  # on the robot already (self.base)
         except HopDesignerError:
             return
         reach = reach_of(self.robot, params)
