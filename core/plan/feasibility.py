@@ -35,13 +35,17 @@ def within_reach(params: HopParams, z_reach: tuple[float, float] | None) -> bool
 
 def is_feasible(params: HopParams, z_reach: tuple[float, float] | None = None) -> bool:
     """Return whether :func:`plan_hop` accepts ``params`` (and its heights lie in ``z_reach`` [m] when given)."""
+    return _plan_within(params, z_reach) is not None
+
+
+def _plan_within(params: HopParams, z_reach: tuple[float, float] | None) -> HopPlan | None:
+    """The plan of ``params`` when its heights lie in ``z_reach`` [m] and the planner accepts it, else None."""
     if not within_reach(params, z_reach):
-        return False
+        return None
     try:
-        plan_hop(params)
+        return plan_hop(params)
     except HopDesignerError:
-        return False
-    return True
+        return None
 
 
 def plan_cell(params: HopParams, z0: float, z_d: float, z_reach: tuple[float, float] | None = None) -> HopPlan | None:
@@ -55,12 +59,7 @@ def plan_cell(params: HopParams, z0: float, z_d: float, z_reach: tuple[float, fl
         candidate = params.replace(z0=float(z0), z_d=float(z_d), derive="T_f")
     except HopDesignerError:
         return None
-    if not within_reach(candidate, z_reach):
-        return None
-    try:
-        return plan_hop(candidate)
-    except HopDesignerError:
-        return None
+    return _plan_within(candidate, z_reach)
 
 
 def feasibility_grid(
