@@ -67,6 +67,12 @@ def resolve_description(name_or_path: str | Path) -> Path:
 def _joint_id(model: pin.Model, desc: RobotDescription, key: str, name: str) -> int:
     if not model.existJointName(name) or model.getJointId(name) <= 1:
         valid = ", ".join(model.names[2:])
+        if model.existFrame(name, pin.FrameType.FIXED_JOINT):
+            raise field_error(
+                desc,
+                key,
+                f"{name!r} is a fixed joint in {desc.urdf_path.name}, not a moving one; valid joints: {valid}",
+            )
         raise field_error(desc, key, f"unknown joint {name!r} in {desc.urdf_path.name}; valid joints: {valid}")
     return int(model.getJointId(name))
 
@@ -98,6 +104,14 @@ def _check_pitch_axis(model: pin.Model, data: pin.Data, desc: RobotDescription, 
 def _sole_frame(model: pin.Model, desc: RobotDescription, leg: LegDescription) -> int:
     key = f"legs.{leg.side}.sole_frame"
     if leg.sole_offset is not None:
+        if model.existFrame(leg.sole_frame):
+            raise field_error(
+                desc,
+                key,
+                f"frame {leg.sole_frame!r} exists already (in {desc.urdf_path.name} or as the other leg's sole): "
+                "sole_parent and sole_offset make a new frame, so give it a new name, or leave both out to use "
+                "the existing frame",
+            )
         parent = leg.sole_offset.parent
         if not model.existFrame(parent, pin.FrameType.BODY):
             bodies = ", ".join(f.name for f in model.frames if f.type == pin.FrameType.BODY)

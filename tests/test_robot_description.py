@@ -116,6 +116,35 @@ def test_sole_frame_from_a_parent_link_and_offset(tmp_path: Path) -> None:
     assert made.com_in_sole(q_sag) == pytest.approx(bundled.com_in_sole(q_sag), abs=1e-15)
 
 
+def test_a_made_sole_frame_may_not_take_an_existing_frame_s_name(tmp_path: Path) -> None:
+    """The made frame under an existing name was planned on, while the export check found the URDF's frame."""
+    path = _write(
+        tmp_path,
+        (
+            'sole_frame = "l_sole"',
+            'sole_frame = "l_sole"\nsole_parent = "l_foot_link"\nsole_offset = [0.03, 0, -0.0603]',
+        ),
+    )
+    assert _message(path) == (
+        f"{path}: field 'legs.left.sole_frame': frame 'l_sole' exists already (in compliant_biped.urdf or as the "
+        "other leg's sole): sole_parent and sole_offset make a new frame, so give it a new name, or leave both out "
+        "to use the existing frame"
+    )
+    both = 'sole_frame = "made"\nsole_parent = "l_foot_link"\nsole_offset = [0, 0, -0.0603]'
+    path = _write(
+        tmp_path, ('sole_frame = "l_sole"', both), ('sole_frame = "r_sole"', both.replace("l_foot", "r_foot"))
+    )
+    assert "field 'legs.right.sole_frame': frame 'made' exists already" in _message(path)
+
+
+def test_a_fixed_joint_named_as_a_pitch_joint(tmp_path: Path) -> None:
+    path = _write(tmp_path, ('ankle_pitch = "l_ankle_pitch"', 'ankle_pitch = "l_sole_fixed"'))
+    assert _message(path) == (
+        f"{path}: field 'legs.left.ankle_pitch': 'l_sole_fixed' is a fixed joint in compliant_biped.urdf, not a "
+        f"moving one; valid joints: {JOINTS}"
+    )
+
+
 def test_unknown_sole_parent_link(tmp_path: Path) -> None:
     path = _write(
         tmp_path, ('sole_frame = "l_sole"', 'sole_frame = "s"\nsole_parent = "l_toe_link"\nsole_offset = [0, 0, 0]')
