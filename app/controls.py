@@ -356,7 +356,9 @@ class Controls:
                     return  # the box holds the applied value (Enter applied it before this callback ran)
                 draft = self._judge(key, value)
                 self._drafts[key] = draft
-                if ((draft.valid and not draft.needs_enter) or draft.derived) and event.client is not None:
+                if draft.reset_box:  # the box left, clamped by the browser: it shows the applied value again
+                    self._echo(key, self._applied(key))
+                if (draft.valid or draft.derived) and event.client is not None:
                     self._debouncer.poke(key, pause_s(value, key != "hops", self._debouncer.delay_s))
                 else:
                     self._debouncer.cancel(key)
@@ -386,7 +388,7 @@ class Controls:
                     self._echo(key, float(self._shown.get(key, self._given[key])))
                     self._notice = input_text(draft, self._given, self._hops)
                     continue
-                if draft is None or not draft.valid or (draft.needs_enter and not enter):
+                if draft is None or not draft.valid:
                     continue
                 del self._drafts[key]
                 self._debouncer.cancel(key)
@@ -447,12 +449,11 @@ def input_text(draft: Draft, given: Mapping[str, float] | None = None, hops: int
     label, unit = SYMBOLS.get(draft.key, draft.key), UNITS.get(draft.key, "")
     typed = f"{label} = {draft.value:g} {unit}".strip()
     now = str(hops) if draft.key == "hops" else (f"{given[draft.key]:g} {unit}".strip() if given else "")
-    stays = f" ({label} stays {now})" if now and not draft.derived else ""
+    again = "; its box shows it again" if draft.reset_box else ""
+    stays = f" ({label} stays {now}{again})" if now and not draft.derived else ""
     if not draft.valid:
         problem = draft.problem + (f" {unit}" if "outside" in draft.problem and unit else "")
         return f"✗ {typed} {problem}: not applied{stays}"
-    if draft.needs_enter:
-        return f"✗ {typed} was set by the browser as the box lost focus: Enter applies it{stays}"
     return f"✎ {typed}: applies on Enter or after a pause"
 
 
@@ -463,7 +464,7 @@ def input_html(
 
     Always two lines high, so that the panel below does not move when it changes.
     """
-    lines = [(input_text(d, given, hops), not d.valid or d.needs_enter) for d in drafts]
+    lines = [(input_text(d, given, hops), not d.valid) for d in drafts]
     if not lines and notice:
         lines.append((notice, True))
     if not lines:

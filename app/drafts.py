@@ -5,7 +5,8 @@ number: "0", "0.9", "0.95" for "0.95"; an empty or partial text such as "-" or "
 browser clamps an out-of-range text to the slider's range when the box loses focus (sending the bound).
 So a value that arrives is a *draft*: it is applied (committed) on Enter (the form's submit), after a pause
 in typing (:func:`pause_s`), never in between; an out-of-range or otherwise invalid draft is never
-applied and never overwritten by the server.
+applied and never overwritten by the server while the box has focus. The browser's clamp is not a value
+anybody typed: it is never applied, and the box is given the applied value back (:attr:`Draft.reset_box`).
 """
 
 from __future__ import annotations
@@ -55,10 +56,11 @@ class Draft:
         key: The control ("z0", ..., "hops").
         value: The number the browser sent (its box's text).
         serial: Increasing number of the draft (a newer draft of the same control replaces it).
-        problem: Why it cannot be applied ("" when valid): out of range, derived, clamped by the browser.
+        problem: Why it cannot be applied ("" when valid): out of range, derived.
         low: The control's smallest value.
         high: The control's largest value.
-        needs_enter: Applied only on Enter, not after a pause (the browser's clamp of an out-of-range text).
+        reset_box: The browser clamped the out-of-range ``value`` to a bound as the box lost focus: that bound
+            is not applied either, and the box is to show the applied value again.
     """
 
     key: str
@@ -67,7 +69,7 @@ class Draft:
     problem: str = ""
     low: float = float("-inf")
     high: float = float("inf")
-    needs_enter: bool = False
+    reset_box: bool = False
 
     @property
     def derived(self) -> bool:
@@ -91,18 +93,18 @@ def judge(key: str, value: float, low: float, high: float, serial: int, derived:
         serial: Serial number of this draft.
         derived: Whether ``key`` is the derived parameter (shown, not set).
         previous: The control's pending draft, if any: a bound arriving right after an out-of-range
-            draft beyond that bound is the browser's clamp when the box lost focus, not a typed value.
+            draft beyond that bound is the browser's clamp when the box lost focus, not a typed value (the
+            draft stays the typed one, with :attr:`Draft.reset_box`).
     """
     if derived:
         why = "is derived (computed from the others): choose another parameter under Derived to set it"
         return Draft(key, value, serial, why, low, high)
+    outside = f"is outside [{low:g}, {high:g}]"
     if not low <= value <= high:
-        return Draft(key, value, serial, f"is outside [{low:g}, {high:g}]", low, high)
-    clamped = previous is not None and (
-        (value == high and previous.value > high) or (value == low and previous.value < low)
-    )
-    if clamped:
-        return Draft(key, value, serial, "", low, high, needs_enter=True)
+        return Draft(key, value, serial, outside, low, high)
+    if previous is not None and ((value == high and previous.value > high) or (value == low and previous.value < low)):
+        # the browser's clamp: what the person typed stays the draft, out of range, never applied
+        return Draft(key, previous.value, serial, outside, low, high, reset_box=True)
     return Draft(key, value, serial, "", low, high)
 
 

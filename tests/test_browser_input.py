@@ -74,10 +74,10 @@ def settle(app: App, timeout: float = 20.0) -> None:
     """Wait until every valid draft is applied (or waits for Enter) and every computation is drawn."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        pending = [d for d in app.controls.drafts if d.valid and not d.needs_enter]
+        pending = [d for d in app.controls.drafts if d.valid]
         if not pending and app.wait_idle(timeout):
             time.sleep(0.15)  # the last messages reach the page
-            if not [d for d in app.controls.drafts if d.valid and not d.needs_enter] and app.wait_idle(timeout):
+            if not [d for d in app.controls.drafts if d.valid] and app.wait_idle(timeout):
                 return
         time.sleep(0.05)
     raise AssertionError(f"not settled: drafts {app.controls.drafts}")
@@ -195,13 +195,22 @@ def test_out_of_range_text_stays_as_typed_marked_and_is_never_applied(app: App, 
     assert box.input_value() == "5"  # left as typed
     wait_text(page, "δ₁ = 5 Hz is outside [0.3, 3] Hz: not applied (δ₁ stays 0.9 Hz)")
     assert recorder.take() == [] and app.last_serial == serial and app.controls.get_params() == before
-    # Leaving the box: the browser clamps the text to 3; that is not applied either, until Enter.
+    # Leaving the box: the browser clamps the text to 3, a value nobody typed. It is not applied, now, after a
+    # pause, on Enter in another box or by saving, and the box shows the applied value again.
     page.keyboard.press("Tab")
-    page.wait_for_function("(el) => el.value === '3'", arg=box.element_handle(), timeout=5_000)
+    page.wait_for_function("(el) => el.value === '0.9'", arg=box.element_handle(), timeout=5_000)
+    wait_text(page, "δ₁ = 5 Hz is outside [0.3, 3] Hz: not applied (δ₁ stays 0.9 Hz; its box shows it again)")
     time.sleep(pause_s(3.0, True, app.controls.commit_after_s) + 0.3)
     settle(app)
-    wait_text(page, "set by the browser as the box lost focus")
     assert recorder.take() == [] and app.controls.get_params() == before
+    z_d = f"{before.z_d - 0.01:.3f}"
+    type_into(page, LABELS["z_d"], z_d, delay_ms=120)  # Enter in another box
+    settle(app)
+    assert recorder.take() == [("z_d", float(z_d))]
+    assert app.controls.get_params() == before.replace(z_d=float(z_d))
+    app.controls.commit()  # what Save design and the exports do first
+    assert recorder.take() == [] and app.controls.get_params().delta_1 == before.delta_1
+    assert box.input_value() == "0.9"
     # A valid value replaces it.
     type_into(page, LABELS["delta_1"], "0.88", delay_ms=120)
     settle(app)
