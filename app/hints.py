@@ -8,6 +8,7 @@ part of the map).
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from collections.abc import Callable, Mapping
@@ -147,9 +148,11 @@ def find_fixes(
 ) -> tuple[Fix, ...]:
     """Changes of one parameter each that make ``params`` feasible, confirmed with the full pipeline.
 
-    Candidates are the bounds the error ``message`` states (the first slider value past each), and the
-    nearest feasible value of the control that changed last. Each is searched with the pipeline at the
-    preview rate and confirmed at the full rate (a singular posture can show at the full rate only).
+    Candidates are the bounds the error ``message`` states (the first slider value past each, or a few steps
+    further), and the nearest feasible value of the control that changed last. Each is searched with the
+    pipeline at the preview rate and confirmed at the full rate (a singular posture can show at the full rate
+    only). A fix that keeps every limit is preferred; without ``within_limits``, one that only plans is taken
+    where no candidate of its parameter keeps them (:attr:`Fix.within_limits` False: its text says so).
 
     Args:
         params: The design that fails.
@@ -158,69 +161,103 @@ def find_fixes(
         specs: The sliders (ranges and steps).
         robot: The robot.
         rates_hz: (preview, full) rates of the confirming computations [Hz].
-        within_limits: Whether a fix must also keep every joint and spring limit (exceeds limits).
+        within_limits: Whether a fix must keep every joint and spring limit (the design exceeds limits).
         limit: How many fixes at most.
         cancelled: Whether to give up (a newer change waits); then the fixes found so far.
     """
     reach = reach_of(robot, params)
-    known: dict[tuple[HopParams, float], bool] = {}  # each candidate is designed once per rate
+    known: dict[tuple[HopParams, float], tuple[bool, bool]] = {}  # (plans, keeps the limits), once per rate
 
-    def works(candidate: HopParams, rate_hz: float) -> bool:
+    def outcome(candidate: HopParams, rate_hz: float) -> tuple[bool, bool]:
         if cancelled() or reach is None or not within_reach(candidate, reach):
-            return False
+            return False, False
         if (candidate, rate_hz) not in known:
             try:
-                design = design_hop(candidate, robot, rate_hz)
-                known[candidate, rate_hz] = design.within_limits or not within_limits
+                known[candidate, rate_hz] = True, design_hop(candidate, robot, rate_hz).within_limits
             except HopDesignerError:
-                known[candidate, rate_hz] = False
+                known[candidate, rate_hz] = False, False
         return known[candidate, rate_hz]
 
-    def confirmed(fix_key: str, value: float) -> bool:
-        candidate = params.replace(**{fix_key: value})
-        return works(candidate, rates_hz[0]) and works(candidate, rates_hz[1])
+    def works(candidate: HopParams, clean: bool) -> bool:
+        return all(outcome(candidate, rate)[1 if clean else 0] for rate in rates_hz)
 
     fixes: list[Fix] = []
 
-    def add(fix_key: str, value: float) -> None:
+    def add(fix_key: str, value: float, clean: bool) -> None:
         spec = specs[fix_key]
-        fixes.append(Fix(fix_key, value, float(getattr(params, fix_key)), step_decimals(spec.step)))
+        fixes.append(Fix(fix_key, value, float(getattr(params, fix_key)), step_decimals(spec.step), clean))
 
     for bound_key, bound, above in _bounds(message):
         if len(fixes) >= limit or bound_key not in specs or bound_key == params.derive:
             continue
         if any(f.key == bound_key for f in fixes):
             continue
-        spec = specs[bound_key]
-        steps = bound / spec.step
-        for extra in _FURTHER:  # the first slider value past the bound, or steps further (just past it the
-            # motion can be too violent for the references, e.g. a CoM bottom barely above g/ω²)
-            n = (math.floor(steps) + 1 + extra) if above else (math.ceil(steps) - 1 - extra)
-            value = round(n * spec.step, step_decimals(spec.step))
-            if cancelled() or not spec.low <= value <= spec.high:
-                break
-            if confirmed(bound_key, value):
-                add(bound_key, value)
-                break
+        found = _past_bound(params, bound_key, bound, above, specs[bound_key], works, within_limits, cancelled)
+        if found is not None:
+            add(bound_key, *found)
     if len(fixes) < limit and key in specs and key != params.derive and all(f.key != key for f in fixes):
         spec = specs[key]
-
-        def check(candidate: HopParams) -> bool:
-            return reach is not None and within_reach(candidate, reach)
-
-        nearest = nearest_feasible(
-            params,
-            key,
-            spec.low,
-            spec.high,
-            step=spec.step,
-            check=check,
-            # both rates in the search itself: near the boundary a value that passes at the preview rate is often
-            # singular at the full rate, and the answer must hold at both
-            confirm=lambda candidate: works(candidate, rates_hz[0]) and works(candidate, rates_hz[1]),
-            max_confirms=HINT_CONFIRMS,
-            budget_s=math.inf,  # a count, not a time budget: the answer does not depend on the machine's load
-        )
-        if nearest is not None and nearest != float(getattr(params, key)) and confirmed(key, nearest):
-            add(key, nearest)
+        for clean in (True,) if within_limits else (True, False):
+            nearest = _nearest(params, key, spec, reach, functools.partial(works, clean=clean))
+            if nearest is not None and nearest != float(getattr(params, key)):
+                add(key, nearest, clean)
+                break
     return tuple(fixes)
+
+
+def _past_bound(
+    params: HopParams,
+    key: str,
+    bound: float,
+    above: bool,
+    spec: SliderSpec,
+    works: Callable[[HopParams, bool], bool],
+    within_limits: bool,
+    cancelled: Callable[[], bool],
+) -> tuple[float, bool] | None:
+    """The first slider value past ``bound`` (or a few steps further) that keeps the limits, else that plans.
+
+    Just past the bound the motion can be too violent for the references (a CoM bottom barely above g/ω²), or
+    break limits that a value further on keeps. Returns the value and whether it keeps the limits.
+    """
+    steps = bound / spec.step
+    planned: float | None = None
+    for extra in _FURTHER:
+        n = (math.floor(steps) + 1 + extra) if above else (math.ceil(steps) - 1 - extra)
+        value = round(n * spec.step, step_decimals(spec.step))
+        if cancelled() or not spec.low <= value <= spec.high:
+            break
+        candidate = params.replace(**{key: value})
+        if works(candidate, True):
+            return value, True
+        if planned is None and not within_limits and works(candidate, False):
+            planned = value
+    return None if planned is None else (planned, False)
+
+
+def _nearest(
+    params: HopParams,
+    key: str,
+    spec: SliderSpec,
+    reach: tuple[float, float] | None,
+    confirm: Callable[[HopParams], bool],
+) -> float | None:
+    """The nearest value of ``key`` on its slider that ``confirm`` accepts (both rates), within the reach."""
+
+    def check(candidate: HopParams) -> bool:
+        return reach is not None and within_reach(candidate, reach)
+
+    nearest = nearest_feasible(
+        params,
+        key,
+        spec.low,
+        spec.high,
+        step=spec.step,
+        check=check,
+        # both rates in the search itself: near the boundary a value that passes at the preview rate is often
+        # singular at the full rate, and the answer must hold at both
+        confirm=confirm,
+        max_confirms=HINT_CONFIRMS,
+        budget_s=math.inf,  # a count, not a time budget: the answer does not depend on the machine's load
+    )
+    return nearest if nearest is not None and confirm(params.replace(**{key: nearest})) else None

@@ -8,12 +8,16 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable
+from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 import pytest
 
+from app import hints
 from app.hints import nearest_hint
 from app.server import App
+from core import HopParams, design_params
 
 StateOf = Callable[[App], dict[str, tuple[float, float, float, bool]]]
 
@@ -92,15 +96,47 @@ def test_paper_preset_shows_the_planner_s_bounds_as_nearest_feasible(app: App) -
     # δ₁ just past 0.910 Hz gives a CoM bottom barely above g/ω²: the trunk would need 62° (refused), so the fix
     # lies a few slider steps further.
     assert set(fixes) == {"z_d", "delta_1"} and 0.348 < fixes["z_d"] <= 0.352 and 0.910 <= fixes["delta_1"] <= 0.935
-    for slot, fix in enumerate(app.status.state.fixes):  # each fix, clicked, gives a feasible design
+    # No value of z_d or δ₁ past its bound keeps the limits here (the hip 1.8-35× its torque or speed): each fix
+    # plans, and says that it exceeds limits.
+    assert [f.within_limits for f in app.status.state.fixes] == [False, False]
+    assert all(f.text.endswith(" (plans; exceeds limits)") for f in app.status.state.fixes)
+    for slot, fix in enumerate(app.status.state.fixes):  # each fix, clicked, gives a design that plans
         if slot:  # back to the paper's design (the first fix was applied), its fixes searched again
             app.controls.preset.value = "default"
             app.controls.preset.value = "paper"
             assert app.wait_idle() and app.status.state.fixes[slot] == fix
         app.status.fix_buttons[slot].value = True
         assert app.wait_idle()
-        assert app.status.state.level != "infeasible", app.status.text
+        assert app.status.state.level == "limits", app.status.text
         assert getattr(app.controls.get_params(), fix.key) == fix.value
+
+
+def test_a_fix_past_a_stated_bound_prefers_a_value_that_keeps_the_limits(
+    app: App, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Of the values past the bound, the first that keeps every limit; one that only plans where none does."""
+    params = design_params(app.robot, "paper")
+    message = "z_d = 0.300 m is below g/ω² = 0.348 m at δ₁ = 0.845 Hz: the CoM has no bottom; raise z_d above 0.349 m"
+    designed: list[float] = []
+
+    def fake(keeps_from: float) -> Callable[..., Any]:
+        def design(candidate: HopParams, robot: object, rate_hz: float) -> Any:
+            designed.append(candidate.z_d)
+            return SimpleNamespace(within_limits=candidate.z_d >= keeps_from)
+
+        return design
+
+    specs = app.controls.specs
+    rates = (app.preview_rate_hz, app.full_rate_hz)
+    monkeypatch.setattr(hints, "design_hop", fake(0.352))
+    (fix,) = hints.find_fixes(params, "preset", message, specs, app.robot, rates, limit=1)
+    assert (fix.key, fix.value, fix.within_limits, fix.text) == ("z_d", 0.352, True, "raise z_d to 0.352 m")
+    assert sorted(set(designed)) == [0.349, 0.35, 0.351, 0.352]  # from the first slider value past the bound
+    monkeypatch.setattr(hints, "design_hop", fake(1.0))  # none keeps them
+    (fix,) = hints.find_fixes(params, "preset", message, specs, app.robot, rates, limit=1)
+    assert (fix.value, fix.within_limits, fix.text) == (0.349, False, "raise z_d to 0.349 m (plans; exceeds limits)")
+    # A design that exceeds limits is offered only fixes that keep them.
+    assert hints.find_fixes(params, "preset", message, specs, app.robot, rates, within_limits=True, limit=1) == ()
 
 
 def test_typed_value_outside_the_range_is_kept_as_typed_marked_and_not_applied(app: App) -> None:
