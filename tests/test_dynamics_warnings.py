@@ -20,7 +20,7 @@ import pytest
 import robot
 from app.cli import main
 from core import HopParams, JointLimitExceeded, plan_hop
-from core.dynamics.rigid import DEFLECTION_WARNING, DynamicsCheck, check_dynamics
+from core.dynamics.rigid import DEFLECTION_WARNING, DynamicsCheck, _apart, check_dynamics
 from core.pipeline import design_hop
 from core.plan.planner import HopPlan
 from core.plan.robot_presets import for_robot
@@ -182,3 +182,25 @@ def test_a_flight_that_needs_a_force_from_outside_is_a_warning(biped: robot.Robo
     ), warning
     plan = plan_hop(for_robot(HopParams.from_dict(HOP), biped))
     assert not [w for w in check_dynamics(plan, compute_joint_references(plan, biped, 200.0), biped).warnings]
+
+
+def test_a_torque_just_beyond_its_limit_shows_the_digits_that_tell_them_apart(
+    biped: robot.Robot, pitching: tuple[HopPlan, JointReferences, DynamicsCheck]
+) -> None:
+    """A need of 19.103 N m against 19.095 read "needs 19.1 N m, beyond its 19.1 N m" (Romeo's shoulder)."""
+    plan, refs, dyn = pitching
+    j = biped.joint_names.index("l_knee_pitch")
+    peak = float(np.max(np.abs(dyn.joint_torques[:, j])))
+    for below in (0.0004, 0.004, 0.04, 2.0):
+        effort = np.asarray(biped.effort_limit, dtype=float).copy()
+        effort[j] = peak - below
+        weak = dataclasses.replace(biped, effort_limit=effort)
+        (line,) = [w for w in check_dynamics(plan, refs, weak).warnings if w.startswith("l_knee_pitch needs")]
+        shown = re.fullmatch(r"l_knee_pitch needs (\S+) N m, beyond its (\S+) N m", line)
+        assert shown is not None, line
+        assert shown[1] != shown[2] and float(shown[1]) > float(shown[2]), line
+    # The fewest decimals (from one) that tell them apart.
+    assert _apart(19.1031, 19.0952) == ("19.103", "19.095")
+    assert _apart(19.13, 19.09) == ("19.13", "19.09")
+    assert _apart(17.5, 10.0) == ("17.5", "10.0")
+    assert _apart(10.00001, 10.0) == ("10.0000", "10.0000")  # at most 4

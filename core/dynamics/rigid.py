@@ -308,10 +308,18 @@ def _warnings(
     names = robot.joint_names
     effort = np.max(np.abs(torques), axis=0, initial=0.0) - robot.effort_cap
     for j in np.flatnonzero(effort > 0.0):
-        warnings.append(
-            f"{names[j]} needs {effort[j] + robot.effort_limit[j]:.1f} N m, beyond its {robot.effort_limit[j]:.1f} N m"
-        )
+        need, limit = _apart(effort[j] + robot.effort_limit[j], robot.effort_limit[j])
+        warnings.append(f"{names[j]} needs {need} N m, beyond its {limit} N m")
     return warnings
+
+
+def _apart(value: float, limit: float) -> tuple[str, str]:
+    """``value`` and ``limit`` to one decimal, or as many more (up to 4) as it takes to tell them apart."""
+    for digits in range(1, 5):
+        a, b = f"{value:.{digits}f}", f"{limit:.{digits}f}"
+        if a != b:
+            break
+    return a, b
 
 
 def _flight_residual(robot: Robot, refs: JointReferences, wrench: FloatArray, flight: NDArray[np.bool_]) -> FloatArray:
