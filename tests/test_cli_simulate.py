@@ -56,7 +56,9 @@ def test_simulating_the_export_is_simulating_the_design(
     """The export's refs.csv and its motor columns in plan.csv carry everything the simulation needs."""
     assert main(["export", "--preset", "default", "--out", str(tmp_path / "refs")]) == 0
     # The results into a folder of their own: a folder is swapped in whole, so one holding the export is refused.
-    assert main(["simulate", "--refs", str(tmp_path / "refs"), "--motor", kind, "--out", str(tmp_path / "sim")]) == 0
+    # With spring-aware motor references the default design bounces (7 flights for 3): status 1.
+    status = main(["simulate", "--refs", str(tmp_path / "refs"), "--motor", kind, "--out", str(tmp_path / "sim")])
+    assert status == (0 if kind == "link" else 1)
     capsys.readouterr()
     meta = json.loads((tmp_path / "sim" / "sim.json").read_text())
     assert meta["source"]["verdict"] == "feasible"  # read from the export's refs.json
@@ -128,6 +130,28 @@ def test_simulate_exits_1_when_the_robot_falls_after_printing_and_writing_the_fi
     assert line.startswith("simulated: ") and ", FELL at 1.90 s" in line
     meta = json.loads((tmp_path / "sim.json").read_text())
     assert meta["summary"]["fell"] is True and (tmp_path / "sim.csv").stat().st_size > 0
+
+
+@pytest.mark.parametrize("flights", [0, 2, 4])
+def test_simulate_exits_1_when_the_robot_does_not_fly_as_often_as_planned(
+    flights: int, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A trial's design flew 0 of 3 times (a 0.4 mm hop) and exited 0, as if it had hopped."""
+    import app.commands.simulate as simulate_command
+
+    result = _simulated("link")
+    planned = result.summary.planned_flights
+    assert len(result.summary.flights) == len(planned) == 3 and result.summary.hops_as_planned
+    flown = tuple((0.9 + 0.3 * i, 1.0 + 0.3 * i) for i in range(flights))
+    other = dataclasses.replace(result, summary=dataclasses.replace(result.summary, flights=flown))
+    assert not other.summary.hops_as_planned
+    monkeypatch.setattr(simulate_command, "simulate", lambda *_, **__: other)
+    assert main(["simulate"]) == 1
+    line = capsys.readouterr().out.splitlines()[-1]
+    assert line.startswith(
+        f"simulated: {flights} of 3 flights" if flights <= 3 else f"simulated: {flights} flights for 3"
+    )
+    assert line.endswith("no fall")
 
 
 def test_a_spring_beyond_its_allowed_deflection_is_flagged_in_the_summary_line() -> None:

@@ -29,7 +29,8 @@ __all__ = ["HELP", "NAME", "add_arguments", "add_simulation_arguments", "run"]
 NAME = "simulate"
 HELP = (
     "Simulate a design (or an export directory) on the series-elastic robot in MuJoCo and print the summary "
-    "(exit status 1 when it falls or a spring goes beyond its allowed deflection)."
+    "(exit status 1 when it falls, a spring goes beyond its allowed deflection, or it flies another number of times "
+    "than planned)."
 )
 
 
@@ -79,8 +80,8 @@ def run(args: argparse.Namespace) -> int:
     """Simulate, print the summary, write the files when asked.
 
     Returns:
-        0 when the simulated robot stands and its springs stay within their allowed deflection; 1 when it
-        falls or a spring goes beyond (after the summary and the files, so that the run can be inspected).
+        0 when the simulated robot stands, flies as many times as planned and its springs stay within their
+        allowed deflection; 1 otherwise (after the summary and the files, so that the run can be inspected).
     """
     r, result, source = _simulate(args)
     print(f"robot {r.name}: {r.total_mass:.3f} kg, {len(r.compliant)} springs; {_settings_line(r)}")
@@ -92,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
         for path in write_export(args.out, render_simulation(result, r, r.simulation, source)):
             print(path)
     summary = result.summary
-    return 1 if summary.fell or summary.springs_beyond else 0
+    return 1 if summary.fell or summary.springs_beyond or not summary.hops_as_planned else 0
 
 
 def _settings_line(r: robot.Robot) -> str:

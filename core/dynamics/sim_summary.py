@@ -139,6 +139,11 @@ class SimulationSummary:
         return self.final_com[0] - self.planned_final_com[0]
 
     @property
+    def hops_as_planned(self) -> bool:
+        """Whether the robot flew as many times as planned (0 of 3: it never left the ground; 8 for 3: it bounced)."""
+        return len(self.flights) == len(self.planned_flights)
+
+    @property
     def springs_beyond(self) -> tuple[str, ...]:
         """The springs whose peak deflection goes beyond their allowed deflection, in the robot's order."""
         pairs = zip(self.compliant_names, self.peak_deflection, self.max_deflection_allowed, strict=True)
