@@ -304,13 +304,18 @@ class Controls:
         return spec.low, spec.high
 
     def _set_slider(self, handle: viser.GuiSliderHandle[float], value: float) -> None:
-        for key, other in self.sliders.items():
-            if other is handle:
-                self._shown[key] = value
-        if value > handle.max:
-            handle.max = widened(value, handle.step, up=True)
-        if value < handle.min:
-            handle.min = widened(value, handle.step, up=False)
+        """Show ``value`` on the slider: its range is the control's, widened just enough to hold the value.
+
+        A value outside the range (a derived one, a preset's beyond the robot's reach) widens it; the next value
+        inside gives the control its own range back.
+        """
+        key = next(k for k, other in self.sliders.items() if other is handle)
+        self._shown[key] = value
+        spec = self.specs[key]
+        high = spec.high if value <= spec.high else widened(value, handle.step, up=True)
+        low = spec.low if value >= spec.low else widened(value, handle.step, up=False)
+        if (handle.min, handle.max) != (low, high):
+            handle.min, handle.max = low, high
         set_value(handle, value)
 
     def _apply_disabled(self) -> None:

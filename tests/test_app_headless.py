@@ -17,7 +17,7 @@ import pytest
 
 import app.server as server_module
 from app.compute import DesignView, compute_view
-from app.controls import SLIDER_KEYS
+from app.controls import SLIDER_KEYS, widened
 from app.server import App
 from app.status import StatusState, fmt
 from core import HopDesignerError
@@ -47,6 +47,21 @@ def test_initial_design_is_the_default_preset_and_feasible(app: App) -> None:
     lo, hi = app.z_range
     assert app.controls.sliders["z0"].min == pytest.approx(lo, abs=1e-3)
     assert app.controls.sliders["z0"].max == pytest.approx(hi, abs=1e-3)
+
+
+def test_a_value_beyond_a_slider_s_range_widens_it_and_the_next_one_inside_gives_it_back(app: App) -> None:
+    """A preset's z₀ beyond TALOS' reach widened its sliders for good: the ranges said heights it cannot reach."""
+    spec, slider = app.controls.specs["z0"], app.controls.sliders["z0"]
+    params = app.controls.get_params()
+    try:
+        app.controls.set_params(params.replace(z0=spec.low - 0.0437))
+        assert slider.min == widened(spec.low - 0.0437, spec.step, up=False) < spec.low and slider.max == spec.high
+        app.controls.set_params(params.replace(z0=spec.high + 0.0437))
+        assert slider.min == spec.low and slider.max == widened(spec.high + 0.0437, spec.step, up=True) > spec.high
+    finally:
+        app.controls.set_params(params)
+        assert app.wait_idle()
+    assert (slider.min, slider.max) == (spec.low, spec.high) and slider.value == params.z0
 
 
 @pytest.mark.parametrize("key", SLIDER_KEYS)
