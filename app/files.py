@@ -16,7 +16,7 @@ import viser.uplot as up
 from app.replay import replay_html
 from app.simulated import Simulation
 from app.status import fmt
-from core import HopDesignerError, HopParams, InvalidParameter
+from core import HopDesignerError, HopParams, InvalidParameter, UnsafeMotion
 from core.plan.params import read_design_json
 from core.resonance.chirp_log import MAX_LOG_BYTES, read_chirp_log
 from core.resonance.identify import IdentificationResult, identify_resonance
@@ -79,6 +79,7 @@ class FilesHost(Protocol):
     controls: Controls
     view: DesignView | None
     stale: bool  # the view is the last feasible design's: the current one does not plan
+    full_rate_hz: float  # the export's rate [Hz]
     simulation: Simulation
     camera: tuple[tuple[float, float, float], tuple[float, float, float]]
     scene: Scene
@@ -219,6 +220,20 @@ class Files:
         self.app.controls.commit()  # a value typed and not yet applied: as Enter does
         try:
             files = self.app.export_files(self.app.controls.get_params())
+        except UnsafeMotion as error:  # it plans, and its file would not be what the servos should play
+            text = str(error).replace(
+                "raise --rate",
+                f"the app exports at {self.app.full_rate_hz:g} Hz; `hop-designer export --rate` exports finer",
+            )
+            self.export_message.content = f"**Not exported: {text}**"
+            if client is not None:
+                client.add_notification(
+                    "Not exported",
+                    "The exported motion fails its check: see Files.",
+                    color="red",
+                    auto_close_seconds=10.0,
+                )
+            return False
         except HopDesignerError as error:
             message = f"Not exported: the current design is infeasible ({error})"
             self.export_message.content = f"**{message}**"

@@ -81,6 +81,27 @@ def test_a_changed_design_exports_the_command_lines_bytes(
         assert gui[name] == cli[name], name
 
 
+def test_a_design_whose_file_fails_its_check_is_not_exported_and_the_advice_fits_the_app(app: App) -> None:
+    """The paper preset with z_d one step past g/ω² plans (hip 35× its torque) but moves too fast for 1 kHz.
+
+    The refusal said "the current design is infeasible (… raise --rate)": neither holds in the app.
+    """
+    app.controls.preset.value = "paper"
+    assert app.wait_idle()
+    app.controls.sliders["z_d"].value = 0.349
+    assert app.wait_idle() and app.status.state.level == "limits"
+    count = len(app.files.downloads)
+    assert not app.files.export(None, zipped=True)
+    assert len(app.files.downloads) == count
+    message = app.files.export_message.content
+    assert message.startswith("**Not exported: the exported motion fails its independent check: "), message
+    assert "velocity column does not match its positions" in message and "infeasible" not in message
+    assert "the app exports at 1000 Hz; `hop-designer export --rate` exports finer)" in message
+    assert "raise --rate" not in message
+    app.controls.preset.value = "default"
+    assert app.wait_idle()
+
+
 def test_an_infeasible_design_is_not_exported(app: App) -> None:
     """The scene keeps the last feasible motion (stale); the export refuses rather than send it."""
     app.controls.sliders["delta_1"].value = 0.845  # the identified δ₁: z_d = 0.30 m has no bottom there
