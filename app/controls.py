@@ -147,7 +147,8 @@ class Controls:
                     )
                 self.hops = gui.add_slider("Hops", min=1, max=10, step=1, initial_value=p.hops)
             self.input_line = gui.add_html(input_html(()))
-            self.t_mx_abs = gui.add_markdown("t_mx = – s after touch-down")
+            self._t_mx_text, self._t_mx_stale = "t_mx = – s after touch-down", False
+            self.t_mx_abs = gui.add_html(_two_lines(self._t_mx_text))
             self.L_y_mode = gui.add_dropdown(
                 "L_y", tuple(_L_Y_LABELS.values()), initial_value=_L_Y_LABELS[p.L_y_mode],
                 hint="upright: L_y designed to hold the trunk (default); given: the design's L_y knots, none = 0 "
@@ -249,13 +250,19 @@ class Controls:
         """Put the computed value into the disabled slider and show t_mx in seconds."""
         with self.quiet():
             self._set_slider(self.sliders[derived.derive], float(getattr(derived, derived.derive)))
-            self.t_mx_abs.content = f"t_mx = {derived.t_mx_abs:.3f} s after touch-down (T_s = {derived.T_s:.3f} s)"
+            self._t_mx_text = f"t_mx = {derived.t_mx_abs:.3f} s after touch-down (T_s = {derived.T_s:.3f} s)"
+            self._t_mx_stale = False  # the design just computed
+            self.t_mx_abs.content = _two_lines(self.t_mx_text)
 
     def mark_stale(self, stale: bool) -> None:
         """Tag the t_mx / T_s line as the last feasible design's (or drop the tag)."""
-        tag = " (last feasible design)"
-        text = self.t_mx_abs.content.removesuffix(tag)
-        self.t_mx_abs.content = text + tag if stale else text
+        self._t_mx_stale = stale
+        self.t_mx_abs.content = _two_lines(self.t_mx_text)
+
+    @property
+    def t_mx_text(self) -> str:
+        """The t_mx / T_s line's text, tagged "(last feasible design)" while the design is infeasible."""
+        return self._t_mx_text + (" (last feasible design)" if self._t_mx_stale else "")
 
     def add_preset(self, name: str, values: Mapping[str, Any]) -> None:
         """Add (or replace) a user preset in the dropdown."""
@@ -460,6 +467,14 @@ def input_text(draft: Draft, given: Mapping[str, float] | None = None, hops: int
         problem = draft.problem + (f" {unit}" if "outside" in draft.problem and unit else "")
         return f"✗ {typed} {problem}: not applied{stays}"
     return f"✎ {typed}: applies on Enter or after a pause"
+
+
+def _two_lines(text: str) -> str:
+    """``text`` in a box two lines high: the controls below it do not move when it wraps or shortens."""
+    return (
+        '<div style="height:2.6em;overflow:hidden;font-size:0.85em;line-height:1.3em;padding:0 0.6em">'
+        f"{html.escape(text)}</div>"
+    )
 
 
 def input_html(

@@ -180,12 +180,13 @@ def test_infeasible_design_greys_the_robot_and_tags_the_derived_values(app: App)
     assert app.stale
     assert scene.urdf_stale.show_visual and not scene.urdf.show_visual and not scene.urdf_glass.show_visual
     assert app.status.derived is not None and "(last feasible design)" in app.status.derived.content
-    assert app.controls.t_mx_abs.content.endswith("(last feasible design)")
+    assert app.controls.t_mx_text.endswith("(last feasible design)")
+    assert "(last feasible design)</div>" in app.controls.t_mx_abs.content
     assert tuple(app.scene.com.color) == (170, 170, 170)
     _set(app, "z_d", 0.36)
     assert not app.stale and scene.active_urdf.show_visual and not scene.urdf_stale.show_visual
     assert "(last feasible design)" not in app.status.derived.content
-    assert "last feasible" not in app.controls.t_mx_abs.content
+    assert "last feasible" not in app.controls.t_mx_text and "last feasible" not in app.controls.t_mx_abs.content
 
 
 def test_map_marks_an_infeasible_current_design_where_it_is(app: App) -> None:

@@ -283,11 +283,13 @@ def test_saved_design_and_exported_refs_hold_what_was_typed(app: App, page: Any)
     assert_agree(app, page, "v_m", "0.003")
 
 
-def _layout(page: Any) -> tuple[float, float]:
-    """The y of the z₀ slider's label and of the Design folder's first dropdown [px]."""
+def _layout(page: Any) -> tuple[float, float, float]:
+    """The y of the z₀ slider's label, of the Design folder's first dropdown and of the L_y one below the sliders,
+    the input line and the t_mx line (tagged "(last feasible design)" while infeasible) [px]."""
     z0 = page.locator("label", has_text="z₀ [m]").first.bounding_box()
     preset = page.locator("label", has_text="Preset").first.bounding_box()
-    return round(z0["y"], 1), round(preset["y"], 1)
+    l_y = page.get_by_text("L_y", exact=True).first.bounding_box()
+    return round(z0["y"], 1), round(preset["y"], 1), round(l_y["y"], 1)
 
 
 def test_status_first_line_names_verdict_reason_and_fix_and_the_layout_stays(app: App, page: Any) -> None:
