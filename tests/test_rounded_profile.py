@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 
 import robot
 from core import design_hop, design_params
-from core.refs.rounded_profile import corner_radii, rounded_at, rounded_profile
+from core.refs.rounded_profile import corner_radii, rounded_at, rounded_profile, rounded_through
 
 DT = 0.01
 PER = 10
@@ -81,3 +81,39 @@ def test_the_default_design_s_zmp_moves_without_jumps_in_support() -> None:
     both = dyn.in_contact[1:] & dyn.in_contact[:-1] & clear[1:] & clear[:-1]
     steps = np.abs(np.diff(dyn.zmp_x_true))[both]
     assert steps.size > 100 and np.max(steps) < 0.015
+
+
+@st.composite
+def with_a_lift_off(draw: st.DrawFn) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A uniform grid with a lift-off inserted as a sample, the value held from it to the touch-down."""
+    n = draw(st.integers(6, 30))
+    t = DT * np.arange(n, dtype=np.float64)
+    values = np.array(draw(st.lists(st.floats(-1.0, 1.0), min_size=n, max_size=n)))
+    first = draw(st.integers(1, n - 4))
+    last = draw(st.integers(first + 1, n - 2))
+    lift_off = t[first] + draw(st.floats(0.05, 0.95)) * DT
+    touch_down = t[last] + draw(st.floats(0.05, 0.95)) * DT
+    held = draw(st.floats(-1.0, 1.0))
+    values[(t > lift_off) & (t <= t[last + 1])] = held  # and on the sample after the touch-down, as designed
+    grid = np.concatenate((t, [lift_off]))
+    order = np.argsort(grid, kind="stable")
+    return grid[order], np.concatenate((values, [held]))[order], np.array([lift_off, touch_down])
+
+
+@settings(max_examples=200, deadline=None)
+@given(with_a_lift_off())
+def test_through_a_lift_off_the_curve_keeps_its_value_and_the_flight_stays_constant(
+    case: tuple[np.ndarray, np.ndarray, np.ndarray],
+) -> None:
+    t, values, (lift_off, touch_down) = case
+    x, curve = rounded_through(t, values, np.array([lift_off, touch_down]), DT / PER)
+    assert np.all(np.diff(x) > 0) and np.all(np.isin(t, x)) and x[0] == t[0] and x[-1] == t[-1]
+    np.testing.assert_allclose(curve[x == lift_off], values[t == lift_off], atol=1e-12)  # not rounded
+    inside = (x >= lift_off) & (x <= touch_down)
+    np.testing.assert_allclose(curve[inside], values[t == lift_off][0], atol=1e-12)  # constant in flight
+    # Between two samples the rate stays within the slopes of the lines either side of them.
+    slopes = np.diff(values) / np.diff(t)
+    rate = np.diff(curve) / np.diff(x)
+    j = np.searchsorted(t, 0.5 * (x[1:] + x[:-1])) - 1  # the line each step of the curve lies on
+    near = np.stack([slopes[np.clip(j + d, 0, slopes.size - 1)] for d in (-1, 0, 1)])
+    assert np.all(rate >= near.min(axis=0) - 1e-9) and np.all(rate <= near.max(axis=0) + 1e-9)

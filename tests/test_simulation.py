@@ -350,21 +350,23 @@ def test_stiff_springs_meet_the_issues_numbers(mode: str) -> None:
 
 
 def test_without_the_lift_off_taper_the_stiff_robot_rocks_onto_its_toe(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Without the taper the designed ZMP steps at the lift-offs, and the nearly rigid robot does not follow.
+    """Without the taper the designed ZMP stays near the toe up to the lift-offs; the nearly rigid robot rocks.
 
-    With the taper off (the L_y program's full ZMP room up to each lift-off), the default design's true ZMP
-    steps by 41 mm in the last millisecond before a lift-off and sits 15 mm from the toe edge before it; the
-    stiff robot's centre of pressure runs on to the toe edge, the heel lifts 64 µm, and the robot pitches
-    about its toe and lands 11.5, 11.0 and 10.5 ms late, the CoM 4.5 mm off the plan (before the L_y was C¹, the
-    ZMP also jumped inside the supports, by up to 70 mm per millisecond, and the touch-downs were 10-15 ms
-    late). Other integrators at the same step gave 5-43 mm of CoM departure: that plan was a chaotic one for a
-    nearly rigid robot.
+    With the taper off (the L_y program's full ZMP room up to each lift-off, l ramping to the flight's value up
+    to the lift-off instant), the default design's true ZMP sits 15 mm from the toe edge as the feet leave (it no
+    longer steps there: when l was held on the sample before the lift-off, it stepped 41 mm in the last
+    millisecond), and moves by up to 18 mm a millisecond 30 ms before it. The stiff robot's centre of pressure runs
+    on to the toe edge, the heel lifts 105 µm, and the robot pitches about its toe and lands 11.7, 4.0 and 11.1 ms
+    late, the CoM 7.2 mm off the plan (held: 64 µm, 11.5, 11.0, 10.5 ms and 4.5 mm). Other integrators at the same
+    step gave 5-43 mm of CoM departure: that plan was a chaotic one for a nearly rigid robot.
     """
     monkeypatch.setattr(am, "LIFT_OFF_TAPER_S", 0.0)
     r = _robot()
     untapered = design_hop(design_params(r, "default"), r)
-    assert _largest_zmp_step(untapered, near_lift_off=True) > 0.03  # the plan's true ZMP steps at its lift-offs
-    assert _largest_zmp_step(untapered, near_lift_off=False) < 0.015  # and moves without jumps elsewhere
+    assert untapered.angular_momentum is not None and untapered.angular_momentum.lift_off_taper_s == 0.0
+    assert _largest_zmp_step(untapered, near_lift_off=True) < 0.005  # no step as the feet leave
+    assert untapered.dynamics.zmp_margin_min < 0.016  # but near the toe's edge
+    assert _largest_zmp_step(untapered, near_lift_off=False) < 0.02
     res, planned = _stiff_run(untapered)
     assert _corner_lift_before_first_lift_off(res, planned) > 50e-6  # the heel lifts before the robot leaves
     late = [td - ptd for (_, td), (_, ptd) in zip(res.summary.flights, res.summary.planned_flights, strict=True)]

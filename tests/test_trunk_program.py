@@ -36,21 +36,34 @@ def test_the_optimum_keeps_every_constraint_it_states(problem, taper_s: float) -
     sol = tp.solve_trunk(p, taper_s=taper_s)
     assert sol is not None and np.isfinite(sol.cost)
     assert np.all(sol.l_y[p.rest] == 0.0)  # nothing moves at rest
-    flight_pairs = np.flatnonzero(p.flight[:-1] | p.flight[1:])
+    # Without the taper l ramps over the share of a lift-off's step before the lift-off; with it, l is held on it.
+    lift_steps = np.flatnonzero(~p.flight[:-1] & p.flight[1:])
+    assert lift_steps.size == 3 and np.all((p.ramp[lift_steps] > 0.0) & (p.ramp[lift_steps] <= 1.0))
+    assert np.all(np.delete(p.ramp, lift_steps) == 0.0)
+    ramp = np.zeros_like(p.ramp) if taper_s else p.ramp
+    flight_pairs = np.flatnonzero((p.flight[:-1] | p.flight[1:]) & (ramp == 0.0))
     np.testing.assert_allclose(sol.l_y[flight_pairs], sol.l_y[flight_pairs + 1], atol=1e-9)  # constant in flight
-    loaded = np.flatnonzero(p.loaded[:-1] & p.loaded[1:])
+    loaded = np.flatnonzero(p.loaded[:-1] & p.loaded[1:] | (ramp > 0.0))
     l_dot = np.abs(np.diff(sol.l_y))[loaded] / p.dt
-    lift_offs = np.flatnonzero(p.flight[1:] & ~p.flight[:-1]) + 1  # the first flight sample of each flight
+    lift_offs = lift_steps + 1  # the first flight sample of each flight
     nxt = np.searchsorted(lift_offs, loaded + 1)
     ahead = np.where(nxt < lift_offs.size, lift_offs[np.minimum(nxt, lift_offs.size - 1)] - (loaded + 1), 10**6)
     share = np.clip(ahead * p.dt / taper_s, 0.0, 1.0) if taper_s else 1.0  # the room tapers before each lift-off
-    assert np.all(l_dot <= share * np.maximum(p.zmp_room[loaded], 0.0) + 1e-7)  # the ZMP stays in its room
+    room = share * np.where(ramp[loaded] > 0.0, ramp[loaded], 1.0) * np.maximum(p.zmp_room[loaded], 0.0)
+    assert np.all(l_dot <= room + 1e-7)  # the ZMP stays in its room
     k = np.flatnonzero(p.loaded[:-2] & p.loaded[1:-1] & p.loaded[2:]) + 1
     bend = np.abs(sol.l_y[k - 1] - 2.0 * sol.l_y[k] + sol.l_y[k + 1])
     assert np.all(bend <= p.dt**2 * 2.0 * np.maximum(p.zmp_room[k], 0.0) / tp.ZMP_SLEW_S + 1e-7)  # and moves gradually
-    # θ integrates g·(l − L_up) by the trapezoidal rule from 0, back to 0, the same at every touch-down.
+    # θ integrates g·(l − L_up) by the trapezoidal rule from 0, back to 0, the same at every touch-down; on a
+    # step where l ramps over its share r and is then held, g's mean times l's mean (the flight's sample 1 − r/2).
     rate = p.g * (sol.l_y - p.L_up)
-    theta = np.concatenate(([0.0], np.cumsum(0.5 * p.dt * (rate[1:] + rate[:-1]))))
+    step = 0.5 * p.dt * (rate[1:] + rate[:-1])
+    g_mean = 0.5 * (p.g[1:] + p.g[:-1])
+    l_mean = 0.5 * ramp * sol.l_y[:-1] + (1.0 - 0.5 * ramp) * sol.l_y[1:]
+    partial = (ramp > 0.0) & (ramp < 1.0)
+    step[partial] = (p.dt * g_mean * l_mean - 0.5 * p.dt * (p.g[1:] * p.L_up[1:] + p.g[:-1] * p.L_up[:-1]))[partial]
+    assert np.count_nonzero(partial) == (0 if taper_s else 3)
+    theta = np.concatenate(([0.0], np.cumsum(step)))
     np.testing.assert_allclose(sol.theta, theta, atol=1e-7)
     k, a = p.touchdowns, p.touchdown_weights
     at = (1.0 - a) * sol.theta[k - 1] + a * sol.theta[k]
@@ -114,9 +127,9 @@ def test_the_corrected_prediction_is_what_the_joint_references_do(problem, biped
     sol = tp.solve_trunk(p)
     assert sol is not None
     sol = am._corrected(sm, plan, p, inputs, sol)
-    e, _ = am._model_errors(sm, plan, p, inputs, sol)
+    e, _ = am._model_errors(sm, plan, p, inputs, sol, 0.0)
     predicted = sol.theta + e
-    knots = am._designed_knots(plan, inputs.t, sol, p.rest, sm.mass)  # the corners rounded, as designed
+    knots = am._designed_knots(plan, inputs.t, sol, p.rest, sm.mass, 0.0)  # the corners rounded, as designed
     refs = compute_joint_references(with_L_y(plan, knots), biped, am.CHECK_FACTOR * am.DESIGN_RATE_HZ)
     actual = np.interp(inputs.t, refs.t, refs.base[:, 2])
     assert np.max(np.abs(actual - predicted)) < np.radians(0.1)  # an independent integration of the same knots
@@ -133,7 +146,8 @@ def test_a_design_s_zmp_shift_stays_inside_the_sole_with_the_stated_margin(biped
 def test_a_warm_solve_reaches_the_optimum_of_a_cold_one(problem) -> None:  # type: ignore[no-untyped-def]
     """The solver kept between corrections (HiGHS starting from the last basis) finds the same optimal value as a
     new one, for corrections of the pitch and the joint speeds and with and without the taper; where only the
-    right-hand sides change (the pitch's correction, the taper), its model is not rebuilt.
+    right-hand sides change (the pitch's correction), its model is not rebuilt. The taper changes the rows of
+    the lift-offs' steps (l held there with it, ramped without), so switching it builds the other model.
     """
     _, _, p, _ = problem
     rng = np.random.default_rng(7)
@@ -141,13 +155,15 @@ def test_a_warm_solve_reaches_the_optimum_of_a_cold_one(problem) -> None:  # typ
     dv = 0.3 * rng.standard_normal(p.v_up.shape)
     kept = tp.TrunkSolver(p)
     assert kept.solve(taper_s=am.LIFT_OFF_TAPER_S) is not None
-    model = kept._warm._models[True][2]
-    for args in ((e, None, 0.0), (None, None, am.LIFT_OFF_TAPER_S), (e, dv, am.LIFT_OFF_TAPER_S), (None, dv, 0.0)):
+    model, last_taper = kept._warm._models[True][2], am.LIFT_OFF_TAPER_S
+    for args in ((e, None, am.LIFT_OFF_TAPER_S), (None, None, 0.0), (e, None, 0.0), (e, dv, am.LIFT_OFF_TAPER_S)):
         warm, cold = kept.solve(*args), tp.TrunkSolver(p).solve(*args)
         assert warm is not None and cold is not None
         assert warm.cost + tp.SPEED_WEIGHT * warm.speed_excess == pytest.approx(
             cold.cost + tp.SPEED_WEIGHT * cold.speed_excess, abs=1e-6
         )
         np.testing.assert_allclose(warm.l_y[p.flight], cold.l_y[p.flight], atol=0.02)  # the flights' constants
-        if args[1] is None:  # the same rows: the same model, re-solved from its last basis
-            assert kept._warm._models[True][2] is model
+        now = kept._warm._models[True][2]
+        if args[1] is None:  # the same rows as the last solve's taper: the same model, from its last basis
+            assert (now is model) == (args[2] == last_taper)
+        model, last_taper = now, args[2]

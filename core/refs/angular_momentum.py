@@ -37,7 +37,7 @@ from scipy.linalg.lapack import dgesv
 from core.plan.samples import PHASES, angular_momentum_profile
 from core.refs.integration import integrate, standing_still
 from core.refs.joint_refs import initial_configuration
-from core.refs.rounded_profile import corner_radii, rounded_profile
+from core.refs.rounded_profile import corner_radii, rounded_profile, rounded_through
 from core.refs.sagittal import SagittalModel, sagittal_model
 from core.refs.trunk_program import SPEED_SHARE, TARGET_SHARE, TrunkProblem, TrunkSolution, TrunkSolver
 
@@ -237,6 +237,21 @@ def _masks(
     return near, flight
 
 
+def _ramps(plan: HopPlan, t: FloatArray, flight: NDArray[np.bool_]) -> FloatArray:
+    """Per step of ``t``: the share of it before the lift-off inside it [-], 0 where none is (the program's ramp).
+
+    A flight shorter than a step, whose constant the sample before it holds, leaves 0 too.
+    """
+    ramp = np.zeros(max(t.size - 1, 0))
+    starts = np.array([ph.t_start for ph in plan.phases if ph.kind == "flight"])
+    dt = float(t[1] - t[0]) if t.size > 1 else 1.0
+    for k in np.flatnonzero(~flight[:-1] & flight[1:]):
+        at = starts[(starts > t[k]) & (starts <= t[k + 1] + 1e-12)]
+        if at.size == 1:
+            ramp[k] = float(np.clip((at[0] - t[k]) / dt, 0.0, 1.0))
+    return ramp
+
+
 def _between(t: FloatArray, times: FloatArray, dt: float) -> tuple[NDArray[np.intp], FloatArray]:
     """For each of ``times`` [s]: the sample k after it and where it lies between k − 1 (0) and k (1) [-]."""
     k = np.clip(np.searchsorted(t, times), 1, len(t) - 1)
@@ -276,6 +291,7 @@ def _problem(plan: HopPlan, robot: Robot, sm: SagittalModel, rate_hz: float) -> 
         edges=edge_k,
         edge_weights=edge_weights,
         zmp_room=np.where(s.in_contact, (s.com_az + plan.params.g) * np.nan_to_num(budget), 0.0),
+        ramp=_ramps(plan, t, flight),
         v_up=speeds[0][:, sag],
         col=cols[0][:, sag],
         limit=limit,
@@ -285,14 +301,14 @@ def _problem(plan: HopPlan, robot: Robot, sm: SagittalModel, rate_hz: float) -> 
 
 
 def _model_errors(
-    sm: SagittalModel, plan: HopPlan, p: TrunkProblem, inputs: _Inputs, sol: TrunkSolution
+    sm: SagittalModel, plan: HopPlan, p: TrunkProblem, inputs: _Inputs, sol: TrunkSolution, taper_s: float
 ) -> tuple[FloatArray, FloatArray]:
     """Integrate the solution as the joint references will; return the pitch and joint-speed errors of the model.
 
     The integration runs at :data:`CHECK_FACTOR` × the design rate (its own step error then stays well below
     the design's), and its pitch [rad] and joint speeds [rad/s] are read at the program's samples.
     """
-    knots = _designed_knots(plan, inputs.t, sol, p.rest, 1.0)
+    knots = _designed_knots(plan, inputs.t, sol, p.rest, 1.0, taper_s)
     H = inputs.H.copy()
     H[:, 2] = angular_momentum_profile(knots, inputs.t_check)[0]
     extra = np.zeros(len(inputs.t_check), dtype=bool)
@@ -309,13 +325,33 @@ def _model_errors(
 
 
 def _designed_knots(
-    plan: HopPlan, t: FloatArray, sol: TrunkSolution, rest: NDArray[np.bool_], mass: float
+    plan: HopPlan, t: FloatArray, sol: TrunkSolution, rest: NDArray[np.bool_], mass: float, taper_s: float
 ) -> tuple[tuple[float, float], ...]:
-    """The knots of the program's samples ``t`` [s] times ``mass`` [kg], corners rounded (C¹), :data:`KNOT_STEP_S` apart."""
-    per = 2 * max(int(np.ceil((t[1] - t[0]) / (2.0 * KNOT_STEP_S) - 1e-9)), 1) if t.size > 1 else 2
+    """The knots of the program's samples ``t`` [s] times ``mass`` [kg], corners rounded (C¹), :data:`KNOT_STEP_S` apart.
+
+    Without the taper (``taper_s`` 0), every lift-off is a sample too, with its flight's constant: l ramps from
+    the sample before it to the lift-off instant, as the program has it (:func:`rounded_through`).
+    """
+    values = np.where(rest, 0.0, sol.l_y)
     ends = np.array([x for ph in plan.phases if ph.kind in ("flight", "rest") for x in (ph.t_start, ph.t_end)])
-    times, values = rounded_profile(t, np.where(rest, 0.0, sol.l_y), corner_radii(t, ends), per)
-    return _knots(plan, times, mass * values)
+    if taper_s > 0.0:
+        per = 2 * max(int(np.ceil((t[1] - t[0]) / (2.0 * KNOT_STEP_S) - 1e-9)), 1) if t.size > 1 else 2
+        times, curve = rounded_profile(t, values, corner_radii(t, ends), per)
+        return _knots(plan, times, mass * curve)
+    flights = [(ph.t_start, ph.t_end) for ph in plan.phases if ph.kind == "flight"]
+    lift_offs = np.array([lo for lo, _ in flights])
+    held = np.array([values[_held(t, lo, td)] for lo, td in flights])
+    keep = ~np.isin(t, lift_offs)
+    grid = np.concatenate((t[keep], lift_offs))
+    order = np.argsort(grid, kind="stable")
+    times, curve = rounded_through(grid[order], np.concatenate((values[keep], held))[order], ends, KNOT_STEP_S)
+    return _knots(plan, times, mass * curve)
+
+
+def _held(t: FloatArray, lift_off: float, touch_down: float) -> int:
+    """The sample that carries a flight's constant: its first, or the one before it if none lies inside it."""
+    inside = np.flatnonzero((t >= lift_off) & (t <= touch_down))
+    return int(inside[0]) if inside.size else max(int(np.searchsorted(t, lift_off)) - 1, 0)
 
 
 def _knots(plan: HopPlan, t: FloatArray, L: FloatArray) -> tuple[tuple[float, float], ...]:
@@ -373,7 +409,7 @@ def _corrected(
     solver = TrunkSolver(problem) if solver is None else solver
     e_prev, dv_prev = np.zeros_like(problem.L_up), np.zeros_like(problem.v_up)
     for _ in range(rounds):
-        e, dv = _model_errors(sm, plan, problem, inputs, sol)
+        e, dv = _model_errors(sm, plan, problem, inputs, sol, taper_s)
         if np.max(np.abs(e - e_prev)) < CONVERGED_PITCH and np.max(np.abs(dv - dv_prev)) < CONVERGED_SPEED:
             break  # the last solution was solved with these errors already
         better = solver.solve(e, dv, taper_s)
@@ -432,7 +468,7 @@ def design_angular_momentum(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN
         sol = _corrected(sm, plan, problem, inputs, sol, rounds, taper_s, solver)
     if sol is None:  # no profile the ZMP allows: the paper's L_y = 0, and the pitch cost says so
         sol = TrunkSolution(np.zeros_like(problem.L_up), np.zeros_like(problem.L_up), np.inf, np.inf)
-    knots = _designed_knots(plan, inputs.t, sol, problem.rest, sm.mass)
+    knots = _designed_knots(plan, inputs.t, sol, problem.rest, sm.mass, taper_s)
     flights = [ph for ph in plan.phases if ph.kind == "flight"]
     values = tuple(dict(knots)[ph.t_start] for ph in flights)
     return AngularMomentumDesign(

@@ -7,7 +7,8 @@ moves with it: v = v_up + col·(L_y − L_up). Over the samples' l = L_y/m [m²/
 minimises ``s + SPEED_WEIGHT·σ + LOCAL_WEIGHT·mean(s_j) + SMOOTH_WEIGHT·Σ|Δl|`` subject to
 
 - physics: l = 0 at rest, one constant per flight (and on the samples either side of it, so that the knots
-  between them are constant too), θ integrated by the trapezoidal rule from 0 at the start to 0 at the end;
+  between them are constant too; without the taper, l ramps from the sample before a lift-off to the
+  lift-off instant instead), θ integrated by the trapezoidal rule from 0 at the start to 0 at the end;
 - periodicity: the same θ at every touch-down;
 - the trunk: |θ + e| ≤ s·TARGET_SHARE·bound (5° in support, 10° in flight; e the correction of the model's
   error);
@@ -90,6 +91,9 @@ class TrunkProblem:
             support (interpolated between k − 1 and k: the trunk turns fastest there).
         edge_weights: Where each lies between samples k − 1 (0) and k (1) [-].
         zmp_room: (z̈ + g)·budget per sample [m²/s²]: the largest |l̇| the ZMP allows (support only).
+        ramp: (N − 1,) per step, the share of it before a lift-off inside it (0 elsewhere) [-]: without the
+            taper, l ramps over that share to the flight's constant (the lift-off is a knot), its ZMP room
+            scaled by it; with the taper, l is held over the whole step, as on every step touching a flight.
         v_up: (N, J) upright joint speeds [rad/s].
         col: (N, J) joint speed per unit of l − L_up [rad/m²].
         limit: (J,) the joints' speed limits [rad/s].
@@ -107,6 +111,7 @@ class TrunkProblem:
     edges: NDArray[np.intp]
     edge_weights: FloatArray
     zmp_room: FloatArray
+    ramp: FloatArray
     v_up: FloatArray
     col: FloatArray
     limit: FloatArray
@@ -142,14 +147,26 @@ def _segments(p: TrunkProblem) -> NDArray[np.intp]:
     return np.cumsum(cut) - 1
 
 
-def _equalities(p: TrunkProblem, n: int, periodic: bool, e: FloatArray, width: int) -> tuple[sp.csr_matrix, FloatArray]:
-    """Rows of the physics and periodicity equalities over x = (l, θ, s, σ, s_j); e corrects the pitch [rad]."""
+def _equalities(
+    p: TrunkProblem, n: int, periodic: bool, e: FloatArray, width: int, ramp: FloatArray
+) -> tuple[sp.csr_matrix, FloatArray]:
+    """Rows of the physics and periodicity equalities over x = (l, θ, s, σ, s_j); e corrects the pitch [rad].
+
+    ``ramp``: the share of each step over which l ramps up to a lift-off (:attr:`TrunkProblem.ramp`, or 0 with
+    the taper).
+    """
     k = np.arange(n - 1)
     h = 0.5 * p.dt
-    # θ[k+1] − θ[k] − h·(g[k]·l[k] + g[k+1]·l[k+1]) = −h·(g[k]·L_up[k] + g[k+1]·L_up[k+1])
+    # θ[k+1] − θ[k] − (a·l[k] + b·l[k+1]) = −h·(g[k]·L_up[k] + g[k+1]·L_up[k+1]): by the trapezoidal rule
+    # (a, b = h·g[k], h·g[k+1]); where l ramps over the share r of the step and is then held, g's mean times
+    # l's: a = Δt·ḡ·r/2, b = Δt·ḡ·(1 − r/2)
+    partial = (ramp > 0.0) & (ramp < 1.0)
+    g_mean = 0.5 * (p.g[:-1] + p.g[1:])
+    a = np.where(partial, p.dt * g_mean * 0.5 * ramp, h * p.g[:-1])
+    b = np.where(partial, p.dt * g_mean * (1.0 - 0.5 * ramp), h * p.g[1:])
     rows = [np.repeat(k, 4)]
     cols = [np.column_stack((n + k + 1, n + k, k, k + 1)).ravel()]
-    vals = [np.column_stack((np.ones(n - 1), -np.ones(n - 1), -h * p.g[:-1], -h * p.g[1:])).ravel()]
+    vals = [np.column_stack((np.ones(n - 1), -np.ones(n - 1), -a, -b)).ravel()]
     rhs = [-h * (p.g[:-1] * p.L_up[:-1] + p.g[1:] * p.L_up[1:])]
     r = n - 1
     rest = np.flatnonzero(p.rest)
@@ -158,7 +175,7 @@ def _equalities(p: TrunkProblem, n: int, periodic: bool, e: FloatArray, width: i
     vals.append(np.ones(rest.size))
     rhs.append(np.zeros(rest.size))
     r += rest.size
-    pairs = np.flatnonzero(p.flight[:-1] | p.flight[1:])
+    pairs = np.flatnonzero((p.flight[:-1] | p.flight[1:]) & (ramp == 0.0))  # l held: a step touching a flight
     rows.append(np.repeat(r + np.arange(pairs.size), 2))
     cols.append(np.column_stack((pairs, pairs + 1)).ravel())
     vals.append(np.tile([1.0, -1.0], pairs.size))
@@ -207,6 +224,7 @@ def _inequalities(
     watched: NDArray[np.bool_],
     seg: NDArray[np.intp],
     taper_s: float,
+    ramp: FloatArray,
 ) -> tuple[sp.csr_matrix, FloatArray]:
     """Rows of the trunk, ZMP and joint-speed inequalities over x = (l, θ, s, σ, s_j); speeds at ``watched``."""
     R: list[NDArray[np.intp]] = []
@@ -252,8 +270,16 @@ def _inequalities(
     bend_cols = np.column_stack((k - 1, k, k + 1)).ravel()
     for sign in (1.0, -1.0):  # ±(l[k−1] − 2·l[k] + l[k+1]) ≤ Δt²·2·room/ZMP_SLEW_S: the ZMP does not jump
         add(np.repeat(np.arange(k.size), 3), bend_cols, np.tile([sign, -2.0 * sign, sign], k.size), slew)
-    k = np.flatnonzero(p.loaded[:-1] & p.loaded[1:])
-    room = p.dt * np.maximum(p.zmp_room[k], 0.0) * lift_off_taper(p.flight, p.dt, taper_s)[k + 1]
+    k = np.flatnonzero(ramp > 0.0)  # into a lift-off's ramp, over the share r of its step: the same bound
+    k = k[(k >= 1) & p.loaded[np.maximum(k - 1, 0)]]
+    r_k = ramp[k]
+    slew = p.dt**2 * 2.0 * np.maximum(p.zmp_room[k], 0.0) / ZMP_SLEW_S
+    for sign in (1.0, -1.0):  # ±(l[k−1] − (1 + 1/r)·l[k] + l[k+1]/r) ≤ Δt²·2·room/ZMP_SLEW_S
+        vals = np.column_stack((np.full(k.size, sign), -sign * (1.0 + 1.0 / r_k), sign / r_k)).ravel()
+        add(np.repeat(np.arange(k.size), 3), np.column_stack((k - 1, k, k + 1)).ravel(), vals, slew)
+    k = np.flatnonzero(p.loaded[:-1] & p.loaded[1:] | (ramp > 0.0))  # the feet down, or l ramping to a lift-off
+    share = np.where(ramp[k] > 0.0, ramp[k], 1.0)
+    room = p.dt * share * np.maximum(p.zmp_room[k], 0.0) * lift_off_taper(p.flight, p.dt, taper_s)[k + 1]
     zmp_cols = np.column_stack((k + 1, k)).ravel()
     for sign in (1.0, -1.0):  # ±(l[k+1] − l[k]) ≤ Δt·room
         add(np.repeat(np.arange(k.size), 2), zmp_cols, np.tile([sign, -sign], k.size), room)
@@ -293,6 +319,7 @@ def _sliced(p: TrunkProblem, w: slice) -> TrunkProblem:
         p.edges - a,
         p.edge_weights,
         p.zmp_room[w],
+        p.ramp[w.start : w.stop - 1],
         p.v_up[w],
         p.col[w],
         p.limit,
@@ -321,7 +348,8 @@ def _program(p: TrunkProblem, e: FloatArray, dv: FloatArray, watched: NDArray[np
     width = 2 * n + 2 + (int(seg[-1]) + 1 if n else 0)
     local = width - 2 * n - 2
     width += max(n - 1, 0)  # u_k ≥ |l[k+1] − l[k]|
-    A_ub, b_ub = _inequalities(p, n, e, dv, watched, seg, taper_s)
+    ramp = np.zeros_like(p.ramp) if taper_s > 0.0 else p.ramp  # with the taper, no room is left at a lift-off
+    A_ub, b_ub = _inequalities(p, n, e, dv, watched, seg, taper_s, ramp)
     A_ub = sp.vstack((sp.hstack((A_ub, sp.csr_matrix((A_ub.shape[0], max(n - 1, 0))))), _variation(n, width)))
     b_ub = np.concatenate((b_ub, np.zeros(2 * max(n - 1, 0))))
     c = np.zeros(width)
@@ -330,7 +358,7 @@ def _program(p: TrunkProblem, e: FloatArray, dv: FloatArray, watched: NDArray[np
     c[2 * n + 2 + local :] = SMOOTH_WEIGHT
     lower = np.full(width, -np.inf)
     lower[2 * n :] = 0.0
-    equalities = {periodic: _equalities(p, n, periodic, e, width) for periodic in (True, False)}
+    equalities = {periodic: _equalities(p, n, periodic, e, width, ramp) for periodic in (True, False)}
     return _Program(c, lower, sp.csr_matrix(A_ub), b_ub, equalities)
 
 
