@@ -195,7 +195,6 @@ def _leg(reader: _Reader, doc: dict[str, Any], side: str) -> LegDescription:
     table = legs.get(side)
     if not isinstance(table, dict):
         raise reader.fail(f"legs.{side}", "missing table")
-    reader.only(legs, "legs.", ("left", "right"))
     reader.only(table, prefix, (*SAGITTAL_ROLES, "sign", "sole_frame", "sole_parent", "sole_offset"))
     names = [reader.get(table, role, prefix, str) for role in SAGITTAL_ROLES]
     sign = reader.get(table, "sign", prefix, float, required=False)
@@ -364,6 +363,7 @@ def parse_description(path: Path) -> RobotDescription:
     reader.only(doc, "", DESCRIPTION_TABLES)
     name = reader.get(doc, "name", "", str, required=False) or path.parent.name
     urdf_path, package_dir = _urdf(reader, doc)
+    reader.only(reader.get(doc, "legs", "", dict), "legs.", ("left", "right"))
     legs = (_leg(reader, doc, "left"), _leg(reader, doc, "right"))
     trunk = reader.get(doc, "trunk", "", dict, required=False) or {}
     reader.only(trunk, "trunk.", ("pitch_joint",))

@@ -69,11 +69,17 @@ def rounded_at(x: FloatArray, t: FloatArray, values: FloatArray, tau: FloatArray
     slopes = np.diff(values) / dt
     turn = np.zeros(t.size)
     turn[1:-1] = slopes[1:] - slopes[:-1]
-    k = np.clip(np.rint((x - t[0]) / dt).astype(np.intp), 0, t.size - 1)
+    _raise_corners(curve, x, t, tau, turn, np.clip(np.rint((x - t[0]) / dt).astype(np.intp), 0, t.size - 1))
+    return curve
+
+
+def _raise_corners(
+    curve: FloatArray, x: FloatArray, t: FloatArray, tau: FloatArray, turn: FloatArray, k: NDArray[np.intp]
+) -> None:
+    """Raise ``curve`` at ``x`` by corner k's parabola where x lies within τ_k of sample k (in place)."""
     d = np.abs(x - t[k])
     near = (tau[k] > 0.0) & (d < tau[k])
     curve[near] += turn[k[near]] * (d[near] - tau[k[near]]) ** 2 / (4.0 * tau[k[near]])
-    return curve
 
 
 def rounded_through(
@@ -117,7 +123,5 @@ def rounded_through(
     turn[1:-1] = slopes[1:] - slopes[:-1]
     after = np.clip(np.searchsorted(t, x), 1, t.size - 1)
     for k in (after - 1, after):  # the samples either side: a rounding may reach the boundary beside it
-        d = np.abs(x - t[k])
-        near = (tau[k] > 0.0) & (d < tau[k])
-        curve[near] += turn[k[near]] * (d[near] - tau[k[near]]) ** 2 / (4.0 * tau[k[near]])
+        _raise_corners(curve, x, t, tau, turn, k)
     return x, curve
