@@ -145,9 +145,8 @@ def test_a_design_s_zmp_shift_stays_inside_the_sole_with_the_stated_margin(biped
 
 def test_a_warm_solve_reaches_the_optimum_of_a_cold_one(problem) -> None:  # type: ignore[no-untyped-def]
     """The solver kept between corrections (HiGHS starting from the last basis) finds the same optimal value as a
-    new one, for corrections of the pitch and the joint speeds and with and without the taper; where only the
-    right-hand sides change (the pitch's correction), its model is not rebuilt. The taper changes the rows of
-    the lift-offs' steps (l held there with it, ramped without), so switching it builds the other model.
+    new one, for corrections of the pitch and the joint speeds and with and without the taper (which changes the
+    rows of the lift-offs' steps); its periodic model is built once, then edited (rows added, bounds changed).
     """
     _, _, p, _ = problem
     rng = np.random.default_rng(7)
@@ -155,7 +154,6 @@ def test_a_warm_solve_reaches_the_optimum_of_a_cold_one(problem) -> None:  # typ
     dv = 0.3 * rng.standard_normal(p.v_up.shape)
     kept = tp.TrunkSolver(p)
     assert kept.solve(taper_s=am.LIFT_OFF_TAPER_S) is not None
-    model, last_taper = kept._warm._models[True][2], am.LIFT_OFF_TAPER_S
     for args in ((e, None, am.LIFT_OFF_TAPER_S), (None, None, 0.0), (e, None, 0.0), (e, dv, am.LIFT_OFF_TAPER_S)):
         warm, cold = kept.solve(*args), tp.TrunkSolver(p).solve(*args)
         assert warm is not None and cold is not None
@@ -163,7 +161,4 @@ def test_a_warm_solve_reaches_the_optimum_of_a_cold_one(problem) -> None:  # typ
             cold.cost + tp.SPEED_WEIGHT * cold.speed_excess, abs=1e-6
         )
         np.testing.assert_allclose(warm.l_y[p.flight], cold.l_y[p.flight], atol=0.02)  # the flights' constants
-        now = kept._warm._models[True][2]
-        if args[1] is None:  # the same rows as the last solve's taper: the same model, from its last basis
-            assert (now is model) == (args[2] == last_taper)
-        model, last_taper = now, args[2]
+    assert kept._warm.programs[True].rebuilds == 1

@@ -35,10 +35,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import highspy
 import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
+
+from core.refs.warm_lp import WarmProgram
 
 __all__ = [
     "SPEED_SHARE",
@@ -374,54 +375,22 @@ class _Program:
 
 
 class _Warm:
-    """HiGHS models kept between solves, one periodic and one not.
-
-    Where only the right-hand sides change (the correction rounds, the taper), the dual simplex starts from the
-    last optimal basis: about 3 ms against 60 ms for a 10-hop program.
-    """
+    """The two programs kept between solves (:class:`core.refs.warm_lp.WarmProgram`), one periodic and one not."""
 
     def __init__(self) -> None:
-        self._models: dict[bool, tuple[sp.csr_matrix, FloatArray, highspy.Highs]] = {}
+        self.programs = {periodic: WarmProgram() for periodic in (True, False)}
 
     def solve(self, prog: _Program) -> FloatArray | None:
         """The optimal x, periodic where that has a solution, else without periodicity; None when neither has."""
         for periodic in (True, False):
             A_eq, b_eq = prog.equalities[periodic]
-            A = sp.vstack((prog.A_ub, A_eq), format="csc")
+            A = sp.vstack((prog.A_ub, A_eq), format="csr")
             lo = np.concatenate((np.full(prog.b_ub.size, -np.inf), b_eq))
             hi = np.concatenate((prog.b_ub, b_eq))
-            h = self._model(periodic, A, prog, lo, hi)
-            h.run()
-            if h.getModelStatus() == highspy.HighsModelStatus.kOptimal:
-                return np.asarray(h.getSolution().col_value, dtype=np.float64)
+            x = self.programs[periodic].solve(prog.c, prog.lower, A, lo, hi)
+            if x is not None:
+                return x
         return None
-
-    def _model(self, periodic: bool, A: sp.csc_matrix, prog: _Program, lo: FloatArray, hi: FloatArray) -> highspy.Highs:
-        """The kept model with new row bounds where its matrix and cost are these, else a new model."""
-        kept = self._models.get(periodic)
-        if (
-            kept is not None
-            and kept[0].shape == A.shape
-            and np.array_equal(kept[1], prog.c)
-            and (kept[0] != A).nnz == 0
-        ):
-            h = kept[2]
-            rows = np.arange(A.shape[0], dtype=np.int32)
-            h.changeRowsBounds(A.shape[0], rows, lo, hi)  # type: ignore[attr-defined]  # bound in C++, not in the stub
-            return h
-        lp = highspy.HighsLp()
-        lp.num_col_, lp.num_row_ = A.shape[1], A.shape[0]
-        lp.col_cost_ = prog.c
-        lp.col_lower_ = prog.lower
-        lp.col_upper_ = np.full(A.shape[1], np.inf)
-        lp.row_lower_, lp.row_upper_ = lo, hi
-        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-        lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
-        h = highspy.Highs()
-        h.setOptionValue("output_flag", False)
-        h.passModel(lp)
-        self._models[periodic] = (A, prog.c, h)
-        return h
 
 
 class TrunkSolver:
