@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -43,7 +43,15 @@ from robot.errors import (
 if TYPE_CHECKING:
     from robot import Robot
 
-__all__ = ["MIN_CLEARANCE_RATIO", "Design", "design_hop", "format_report", "verdict_line", "verdict_of"]
+__all__ = [
+    "LIMITS_RATE_HZ",
+    "MIN_CLEARANCE_RATIO",
+    "Design",
+    "design_hop",
+    "format_report",
+    "verdict_line",
+    "verdict_of",
+]
 
 _REACH: weakref.WeakKeyDictionary[Any, dict[float, tuple[float, float] | None]] = weakref.WeakKeyDictionary()
 #: CoM height over the soles kept below the straight leg's in flight [m], and the rate that checks it [Hz].
@@ -53,6 +61,9 @@ REACH_RATE_HZ = 200.0
 SWING_HEIGHT_MAX = PARAMETER_BOUNDS["swing_height"][1]
 #: Spacing of the cached straight-leg heights, interpolated in between [m].
 REACH_STEP = 0.01
+#: The rate at which the command line reads the limits of a design exported coarser [Hz] (its default rate, the
+#: app's): a speed peak between 200 Hz samples is found (:func:`design_hop`'s ``limits_rate_hz``).
+LIMITS_RATE_HZ = 1000.0
 #: Least clearance of a flight, as a share of the CoM's rise, below which a warning says so [-].
 MIN_CLEARANCE_RATIO = 0.5
 
@@ -109,8 +120,13 @@ def format_report(
     trunk: TrunkPitch | None = None,
     swing: int = -1,
     lift_off_taper_s: float = 0.0,
+    read_at_hz: float | None = None,
 ) -> str:
-    """Return the feasibility report: derived values, accuracy, true dynamics, trunk and flights, then the verdict."""
+    """Return the feasibility report: derived values, accuracy, true dynamics, trunk and flights, then the verdict.
+
+    With ``read_at_hz``, the trunk, the clearances, the warnings and the verdict are those of the same motion at
+    that rate (:func:`design_hop`'s ``limits_rate_hz``), and a line says so.
+    """
     d = plan.derived
     if swing < 0:
         given = plan.params.swing_height is not None or plan.params.swing_pickup is not None
@@ -151,6 +167,11 @@ def format_report(
         lines.append(
             "clearance per flight [mm, × the CoM's rise]: "
             + ", ".join(f"{c.hop}: {1000 * c.clearance:.1f} ({c.ratio:.2f}×)" for c in clearances)
+        )
+    if read_at_hz is not None:
+        lines.append(
+            f"limits, trunk and clearance read on the same motion at {read_at_hz:g} Hz (between the "
+            f"{refs.rate_hz:g} Hz samples too)"
         )
     lines.append(verdict_line(warnings, worst))
     lines += [f"  - {w}" for w in warnings]
@@ -328,7 +349,12 @@ def _same_gravity(params: HopParams, robot: Robot) -> None:
 
 
 def design_hop(
-    params: HopParams, robot: Robot, rate_hz: float = 1000.0, method: Method = "feedback", strict: bool = False
+    params: HopParams,
+    robot: Robot,
+    rate_hz: float = 1000.0,
+    method: Method = "feedback",
+    strict: bool = False,
+    limits_rate_hz: float | None = None,
 ) -> Design:
     """Plan, compute the joint references and check them with full dynamics.
 
@@ -345,6 +371,10 @@ def design_hop(
         method: Integration method of :func:`core.refs.joint_refs.compute_joint_references`.
         strict: Refuse joint limit violations, springs beyond their allowed deflection and a true ZMP
             outside the support polygon.
+        limits_rate_hz: Where above ``rate_hz`` [Hz]: the same motion (plan, L_y, swing) is also integrated at
+            this rate, and the limits, the trunk, the clearances, the warnings and the verdict are read there
+            (a speed peak between coarse samples counts); the references and the dynamics stay at ``rate_hz``.
+            The command line passes :data:`LIMITS_RATE_HZ`; None: read at ``rate_hz``.
 
     Raises:
         InfeasibleHop: The planner's conditions fail (including a designated L_y that is not 0 at rest
@@ -365,12 +395,16 @@ def design_hop(
     design = _design(params, plan, robot, rate_hz, method, 0 if chosen else -1)
     if chosen:
         design = _gentler_swing(design, params, robot, rate_hz, method)
-    outside = [w for w in design.dynamics.warnings if w.startswith("the true ZMP leaves")]  # the robot would tip over
-    worst = design.worst_limit
+    judged = design
+    if limits_rate_hz is not None and limits_rate_hz > rate_hz:
+        judged = _checked(params, design.plan, robot, limits_rate_hz, method, design.swing, design.angular_momentum)
+        design = _read_from(design, judged)
+    outside = [w for w in judged.dynamics.warnings if w.startswith("the true ZMP leaves")]  # the robot would tip over
+    worst = judged.worst_limit
     if strict and (worst is not None or outside):
         problems = (
-            [str(v) for v in design.refs.limit_violations]
-            + [w for w in design.dynamics.warnings if "beyond its" in w]
+            [str(v) for v in judged.refs.limit_violations]
+            + [w for w in judged.dynamics.warnings if "beyond its" in w]
             + outside
         )
         raise JointLimitExceeded(
@@ -419,6 +453,45 @@ def _design(params: HopParams, plan: HopPlan, robot: Robot, rate_hz: float, meth
     if params.L_y_mode == "upright":
         am = design_angular_momentum(plan, robot, min(DESIGN_RATE_HZ, rate_hz))
         plan = with_L_y(plan, am.knots)
+    return _checked(params, plan, robot, rate_hz, method, swing, am)
+
+
+def _read_from(design: Design, judged: Design) -> Design:
+    """``design`` (references and dynamics at its rate) with the findings of ``judged``, its motion at a finer rate."""
+    taper_s = judged.angular_momentum.lift_off_taper_s if judged.angular_momentum is not None else 0.0
+    report = format_report(
+        design.plan,
+        design.refs,
+        design.dynamics,
+        judged.warnings,
+        judged.worst_limit,
+        judged.clearances,
+        judged.trunk,
+        design.swing,
+        taper_s,
+        read_at_hz=judged.refs.rate_hz,
+    )
+    return replace(
+        design,
+        warnings=judged.warnings,
+        report=report,
+        verdict=judged.verdict,
+        worst_limit=judged.worst_limit,
+        clearances=judged.clearances,
+        trunk=judged.trunk,
+    )
+
+
+def _checked(
+    params: HopParams,
+    plan: HopPlan,
+    robot: Robot,
+    rate_hz: float,
+    method: Method,
+    swing: int,
+    am: AngularMomentumDesign | None,
+) -> Design:
+    """The references of ``plan`` (its L_y designed as ``am`` says, or given) at ``rate_hz``, checked."""
     try:
         refs = compute_joint_references(plan, robot, rate_hz, method)
     except (SingularPosture, InfeasibleHop) as error:

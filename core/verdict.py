@@ -65,7 +65,7 @@ class WorstLimit:
         digits = 3 if self.unit == "rad" else 1  # a spring's deflection: 0.1 of 0.1 rad said nothing
         return (
             f"{self.joint} {self.kind} {abs(self.value):.{digits}f} of {self.limit:.{digits}f} {self.unit}, "
-            f"{self.ratio:.1f}× at t = {self.time:.3f} s"
+            f"{self.ratio:.{3 if self.ratio < 1.095 else 1}f}× at t = {self.time:.3f} s"  # 1.015×, not 1.0×
         )
 
 

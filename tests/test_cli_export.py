@@ -11,14 +11,14 @@ import robot
 from app.cli import main
 from core import design_params, preset
 from core.export import render_export
-from core.pipeline import design_hop
+from core.pipeline import LIMITS_RATE_HZ, design_hop
 
 
 def test_export_writes_the_bytes_of_render_export(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "out"
     assert main(["export", "--out", str(out), "--set", "hops=1", "--rate", "200"]) == 0
     r = robot.load("compliant_biped")
-    design = design_hop(preset("default").replace(hops=1), r, rate_hz=200.0)
+    design = design_hop(preset("default").replace(hops=1), r, rate_hz=200.0, limits_rate_hz=LIMITS_RATE_HZ)
     expected = render_export(design.plan, design.refs, design.dynamics, r, findings=(design.verdict, design.warnings))
     assert {p.name: p.read_bytes() for p in out.iterdir()} == expected
     assert str(out / "refs.csv") in capsys.readouterr().out

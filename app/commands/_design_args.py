@@ -9,7 +9,7 @@ from typing import Any
 
 import robot
 from core.defaults import design_params
-from core.pipeline import Design, design_hop
+from core.pipeline import LIMITS_RATE_HZ, Design, design_hop
 from core.plan.params import MAX_DESIGN_BYTES, PARAMETER_KEYS, parse_real, parse_whole, read_design, read_design_json
 from core.refs.joint_refs import METHODS
 from robot import DEFAULT_ROBOT
@@ -66,7 +66,11 @@ def add_design_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"robot name or robot.toml (default {DEFAULT_ROBOT}; an export's refs.json for another robot needs it)",
     )
     parser.add_argument(
-        "--rate", type=_rate, default=1000.0, metavar="HZ", help="reference rate [Hz] (default 1000, at least 50)"
+        "--rate",
+        type=_rate,
+        default=1000.0,
+        metavar="HZ",
+        help="reference rate [Hz] (default 1000, at least 50; a coarser design is also read at 1000 Hz for its limits and verdict)",
     )
     parser.add_argument("--method", choices=METHODS, default="feedback", help="joint integration (default feedback)")
     parser.add_argument(
@@ -134,4 +138,7 @@ def design_from_args(args: argparse.Namespace) -> tuple[robot.Robot, Design]:
         values, recorded = read_design(_read_bytes(args.params), str(args.params))
     r = load_robot(args, recorded, str(args.params))
     params = design_params(r, "default" if args.params is not None else args.preset, values, args.assignments)
-    return r, design_hop(params, r, rate_hz=args.rate, method=args.method, strict=args.strict)
+    design = design_hop(
+        params, r, rate_hz=args.rate, method=args.method, strict=args.strict, limits_rate_hz=LIMITS_RATE_HZ
+    )
+    return r, design

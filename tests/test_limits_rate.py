@@ -1,0 +1,78 @@
+"""A design exported coarser than 1 kHz is read at 1 kHz for its limits (core.pipeline's ``limits_rate_hz``).
+
+`--set z0=0.408 --set z_d=0.378` needs 10.15 rad/s at the knee (limit 10) for 1 ms around t = 0.873 s: its 200 Hz
+samples miss the peak, and the file was "feasible" while the motion it holds exceeds the limit.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import robot
+from app.cli import main
+from core import design_params
+from core.dynamics.rigid import check_dynamics
+from core.pipeline import LIMITS_RATE_HZ, design_hop
+from core.plan.params import HopParams
+from core.refs.joint_refs import compute_joint_references
+from core.verdict import trunk_pitch, worst_limit
+from robot.errors import JointLimitExceeded
+
+BETWEEN = ["--set", "z0=0.408", "--set", "z_d=0.378"]
+
+
+@pytest.fixture(scope="module")
+def between(biped: robot.Robot) -> HopParams:
+    return design_params(biped, "default", None, ["z0=0.408", "z_d=0.378"])
+
+
+def test_a_speed_peak_between_200_hz_samples_decides_the_verdict(biped: robot.Robot, between: HopParams) -> None:
+    coarse = design_hop(between, biped, rate_hz=200.0)
+    read = design_hop(between, biped, rate_hz=200.0, limits_rate_hz=LIMITS_RATE_HZ)
+    fine = design_hop(between, biped, rate_hz=1000.0)
+    assert coarse.worst_limit is None  # what the 200 Hz samples alone say
+    assert read.verdict == fine.verdict == "exceeds limits"
+    assert read.worst_limit == fine.worst_limit  # the same motion: L_y designed at 200 Hz for both
+    assert read.worst_limit is not None and (read.worst_limit.joint, read.worst_limit.kind) == ("l_knee_pitch", "speed")
+    assert read.warnings == fine.warnings and read.trunk == fine.trunk and read.clearances == fine.clearances
+    np.testing.assert_array_equal(read.refs.joint_positions, coarse.refs.joint_positions)  # the file stays 200 Hz
+    np.testing.assert_array_equal(read.dynamics.joint_torques, coarse.dynamics.joint_torques)  # and the dynamics
+    assert (
+        "limits, trunk and clearance read on the same motion at 1000 Hz (between the 200 Hz samples too)" in read.report
+    )
+    assert read.report.endswith(fine.report[fine.report.index("exceeds limits: ") :])
+    with pytest.raises(JointLimitExceeded, match=r"^exceeds limits: l_knee_pitch speed 10\.2 of 10\.0 rad/s, 1\.015×"):
+        design_hop(between, biped, rate_hz=200.0, strict=True, limits_rate_hz=LIMITS_RATE_HZ)
+
+
+def test_a_50_hz_design_is_read_on_its_own_motion_at_1_khz(biped: robot.Robot) -> None:
+    """Below the L_y design's 200 Hz the profile is designed at the export's rate: the reading at 1 kHz is of that
+    profile (the file's motion), not of the 1 kHz design's; cross-checked by integrating its plan at 1 kHz."""
+    params = design_params(biped, "default")
+    read = design_hop(params, biped, rate_hz=50.0, limits_rate_hz=LIMITS_RATE_HZ)
+    refs = compute_joint_references(read.plan, biped, 1000.0)
+    assert read.trunk == trunk_pitch(read.plan, refs)
+    assert read.worst_limit == worst_limit(biped, refs, check_dynamics(read.plan, refs, biped))
+    assert len(read.refs) == len(design_hop(params, biped, rate_hz=50.0).refs)
+
+
+def test_no_finer_reading_at_or_above_the_rate(biped: robot.Robot, between: HopParams) -> None:
+    at = design_hop(between, biped, rate_hz=1000.0)
+    again = design_hop(between, biped, rate_hz=1000.0, limits_rate_hz=200.0)
+    assert (again.report, again.warnings, again.worst_limit) == (at.report, at.warnings, at.worst_limit)
+    assert "read on the same motion" not in at.report
+
+
+def test_the_command_line_reads_a_coarse_export_at_1_khz(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "out"
+    assert main(["export", "--out", str(out), "--rate", "200", *BETWEEN]) == 0
+    printed = capsys.readouterr().out
+    assert "exceeds limits: l_knee_pitch speed 10.2 of 10.0 rad/s, 1.015× at t = 0.873 s" in printed
+    meta = json.loads((out / "refs.json").read_text())
+    assert meta["rate_hz"] == 200.0 and meta["verdict"] == "exceeds limits"
+    assert main(["check", "--strict", "--rate", "200", *BETWEEN]) == 2
+    assert "1.015×" in capsys.readouterr().err
