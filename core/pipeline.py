@@ -384,6 +384,9 @@ def design_hop(
         InfeasibleHop: Also when the designed L_y needs the trunk beyond 45° and the references fail on it
             (the message says so, not the failure's advice).
         JointLimitExceeded: With ``strict``, the first violation and how many there are.
+
+    A refusal of the reading at ``limits_rate_hz`` is raised as its own kind, its message beginning "read at
+    1000 Hz along the same motion: ".
     """
     params = for_robot(params, robot)
     _same_gravity(params, robot)
@@ -397,7 +400,10 @@ def design_hop(
         design = _gentler_swing(design, params, robot, rate_hz, method)
     judged = design
     if limits_rate_hz is not None and limits_rate_hz > rate_hz:
-        judged = _checked(params, design.plan, robot, limits_rate_hz, method, design.swing, design.angular_momentum)
+        try:
+            judged = _checked(params, design.plan, robot, limits_rate_hz, method, design.swing, design.angular_momentum)
+        except HopDesignerError as error:  # the references at the export's rate were made; say which rate failed
+            raise type(error)(f"read at {limits_rate_hz:g} Hz along the same motion: {error}") from error
         design = _read_from(design, judged)
     outside = [w for w in judged.dynamics.warnings if w.startswith("the true ZMP leaves")]  # the robot would tip over
     worst = judged.worst_limit

@@ -76,3 +76,25 @@ def test_the_command_line_reads_a_coarse_export_at_1_khz(tmp_path: Path, capsys:
     assert meta["rate_hz"] == 200.0 and meta["verdict"] == "exceeds limits"
     assert main(["check", "--strict", "--rate", "200", *BETWEEN]) == 2
     assert "1.015×" in capsys.readouterr().err
+
+
+def test_a_refusal_of_the_finer_reading_says_which_rate(
+    biped: robot.Robot, between: HopParams, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import core.pipeline as pipeline
+    from robot.errors import SingularPosture
+
+    real = pipeline.compute_joint_references
+
+    def singular_at_1_khz(plan, robot, rate_hz, method="feedback"):  # type: ignore[no-untyped-def]
+        if rate_hz == LIMITS_RATE_HZ:
+            raise SingularPosture("the momentum matrix M is singular at t = 1.000 s")
+        return real(plan, robot, rate_hz, method)
+
+    monkeypatch.setattr(pipeline, "compute_joint_references", singular_at_1_khz)
+    with pytest.raises(SingularPosture) as caught:
+        design_hop(between, biped, rate_hz=200.0, limits_rate_hz=LIMITS_RATE_HZ)
+    assert (
+        str(caught.value) == "read at 1000 Hz along the same motion: the momentum matrix M is singular at t = 1.000 s"
+    )
+    assert design_hop(between, biped, rate_hz=200.0).worst_limit is None  # without the reading: made at 200 Hz
