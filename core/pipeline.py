@@ -170,8 +170,8 @@ def format_report(
         )
     if read_at_hz is not None:
         lines.append(
-            f"limits, trunk and clearance read on the same motion at {read_at_hz:g} Hz (between the "
-            f"{refs.rate_hz:g} Hz samples too)"
+            f"limits also read on the same motion at {read_at_hz:g} Hz, between the {refs.rate_hz:g} Hz samples "
+            "(the trunk and clearance above are that reading's)"
         )
     lines.append(verdict_line(warnings, worst))
     lines += [f"  - {w}" for w in warnings]
@@ -372,8 +372,9 @@ def design_hop(
         strict: Refuse joint limit violations, springs beyond their allowed deflection and a true ZMP
             outside the support polygon.
         limits_rate_hz: Where above ``rate_hz`` [Hz]: the same motion (plan, L_y, swing) is also integrated at
-            this rate, and the limits, the trunk, the clearances, the warnings and the verdict are read there
-            (a speed peak between coarse samples counts); the references and the dynamics stay at ``rate_hz``.
+            this rate and read there too (a speed peak between coarse samples counts): the verdict and the
+            warnings are those of both readings (:func:`_read_from`), the trunk and the clearances the finer
+            one's; the references and the dynamics stay at ``rate_hz``.
             The command line passes :data:`LIMITS_RATE_HZ`; None: read at ``rate_hz``.
 
     Raises:
@@ -398,24 +399,27 @@ def design_hop(
     design = _design(params, plan, robot, rate_hz, method, 0 if chosen else -1)
     if chosen:
         design = _gentler_swing(design, params, robot, rate_hz, method)
-    judged = design
+    readings = [design]
     if limits_rate_hz is not None and limits_rate_hz > rate_hz:
         try:
-            judged = _checked(params, design.plan, robot, limits_rate_hz, method, design.swing, design.angular_momentum)
+            fine = _checked(params, design.plan, robot, limits_rate_hz, method, design.swing, design.angular_momentum)
         except HopDesignerError as error:  # the references at the export's rate were made; say which rate failed
             raise type(error)(f"read at {limits_rate_hz:g} Hz along the same motion: {error}") from error
-        design = _read_from(design, judged)
-    outside = [w for w in judged.dynamics.warnings if w.startswith("the true ZMP leaves")]  # the robot would tip over
-    worst = judged.worst_limit
+        readings.append(fine)
+        design = _read_from(design, fine)
+    # The robot would tip over where the true ZMP leaves the polygon, at either reading.
+    outside = [w for r in readings for w in r.dynamics.warnings if w.startswith("the true ZMP leaves")]
+    worst = design.worst_limit
     if strict and (worst is not None or outside):
-        problems = (
-            [str(v) for v in judged.refs.limit_violations]
-            + [w for w in judged.dynamics.warnings if "beyond its" in w]
-            + outside
-        )
+        problems = {
+            text
+            for r in readings
+            for text in [str(v) for v in r.refs.limit_violations]
+            + [w for w in r.dynamics.warnings if "beyond its" in w]
+        }
         raise JointLimitExceeded(
-            f"exceeds limits: {worst if worst is not None else outside[0]} ({max(len(problems), 1)} limit problem(s) "
-            "in all; see `hop-designer check`)"
+            f"exceeds limits: {worst if worst is not None else outside[0]} "
+            f"({max(len(problems) + len(set(outside)), 1)} limit problem(s) in all; see `hop-designer check`)"
         )
     return design
 
@@ -462,29 +466,42 @@ def _design(params: HopParams, plan: HopPlan, robot: Robot, rate_hz: float, meth
     return _checked(params, plan, robot, rate_hz, method, swing, am)
 
 
-def _read_from(design: Design, judged: Design) -> Design:
-    """``design`` (references and dynamics at its rate) with the findings of ``judged``, its motion at a finer rate."""
-    taper_s = judged.angular_momentum.lift_off_taper_s if judged.angular_momentum is not None else 0.0
+def _read_from(design: Design, fine: Design) -> Design:
+    """``design`` (references and dynamics at its rate) read along with ``fine``, its motion at a finer rate.
+
+    Both readings count: the warnings are the fine one's, then each of the file's own that the fine one lacks,
+    marked "at the file's … Hz: " (the coarse references are a motion of their own, e.g. a trunk that pitches
+    more between corrections); the worst limit is the worse of the two. The trunk and the clearances shown are
+    the fine reading's.
+    """
+    rate = design.refs.rate_hz
+    warnings = fine.warnings + tuple(
+        f"at the file's {rate:g} Hz: {w}" for w in design.warnings if w not in fine.warnings
+    )
+    worst = max(
+        (w for w in (fine.worst_limit, design.worst_limit) if w is not None), key=lambda w: w.ratio, default=None
+    )
+    taper_s = fine.angular_momentum.lift_off_taper_s if fine.angular_momentum is not None else 0.0
     report = format_report(
         design.plan,
         design.refs,
         design.dynamics,
-        judged.warnings,
-        judged.worst_limit,
-        judged.clearances,
-        judged.trunk,
+        warnings,
+        worst,
+        fine.clearances,
+        fine.trunk,
         design.swing,
         taper_s,
-        read_at_hz=judged.refs.rate_hz,
+        read_at_hz=fine.refs.rate_hz,
     )
     return replace(
         design,
-        warnings=judged.warnings,
+        warnings=warnings,
         report=report,
-        verdict=judged.verdict,
-        worst_limit=judged.worst_limit,
-        clearances=judged.clearances,
-        trunk=judged.trunk,
+        verdict=verdict_of(warnings, worst),
+        worst_limit=worst,
+        clearances=fine.clearances,
+        trunk=fine.trunk,
     )
 
 

@@ -140,3 +140,12 @@ def test_the_zmp_room_tapers_before_lift_offs_where_the_trunk_keeps_its_bounds(b
     d = design_hop(params, biped, rate_hz=200.0)
     assert d.angular_momentum is not None and d.angular_momentum.lift_off_taper_s == 0.0
     assert d.verdict == "feasible" and "before lift-offs" not in d.report
+
+
+@pytest.mark.parametrize(("ratio", "shown"), [(1.0152, "1.015×"), (1.0949, "1.095×"), (1.095, "1.1×"), (4.61, "4.6×")])
+def test_a_ratio_just_over_its_limit_is_not_shown_as_1_0(ratio: float, shown: str) -> None:
+    """ "10.2 of 10.0 rad/s, 1.0×" read as within the limit: below 1.095 the ratio has three decimals."""
+    from core.verdict import WorstLimit
+
+    w = WorstLimit("l_knee_pitch", "speed", 10.0 * ratio, 10.0, "rad/s", ratio, 0.873)
+    assert str(w) == f"l_knee_pitch speed {10.0 * ratio:.1f} of 10.0 rad/s, {shown} at t = 0.873 s"

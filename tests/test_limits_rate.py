@@ -7,6 +7,7 @@ samples miss the peak, and the file was "feasible" while the motion it holds exc
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -38,13 +39,19 @@ def test_a_speed_peak_between_200_hz_samples_decides_the_verdict(biped: robot.Ro
     assert read.verdict == fine.verdict == "exceeds limits"
     assert read.worst_limit == fine.worst_limit  # the same motion: L_y designed at 200 Hz for both
     assert read.worst_limit is not None and (read.worst_limit.joint, read.worst_limit.kind) == ("l_knee_pitch", "speed")
-    assert read.warnings == fine.warnings and read.trunk == fine.trunk and read.clearances == fine.clearances
+    assert read.trunk == fine.trunk and read.clearances == fine.clearances
+    # Both readings: the fine one's warnings, then the file's own that it lacks, marked with the file's rate.
+    assert read.warnings[: len(fine.warnings)] == fine.warnings
+    own = [w for w in coarse.warnings if w not in fine.warnings]
+    assert read.warnings[len(fine.warnings) :] == tuple(f"at the file's 200 Hz: {w}" for w in own)
     np.testing.assert_array_equal(read.refs.joint_positions, coarse.refs.joint_positions)  # the file stays 200 Hz
     np.testing.assert_array_equal(read.dynamics.joint_torques, coarse.dynamics.joint_torques)  # and the dynamics
     assert (
-        "limits, trunk and clearance read on the same motion at 1000 Hz (between the 200 Hz samples too)" in read.report
+        "limits also read on the same motion at 1000 Hz, between the 200 Hz samples (the trunk and clearance above "
+        "are that reading's)" in read.report
     )
-    assert read.report.endswith(fine.report[fine.report.index("exceeds limits: ") :])
+    assert read.report.endswith("\n".join(f"  - {w}" for w in read.warnings))
+    assert f"exceeds limits: {fine.worst_limit} ({len(read.warnings)} warning(s)):" in read.report
     with pytest.raises(JointLimitExceeded, match=r"^exceeds limits: l_knee_pitch speed 10\.2 of 10\.0 rad/s, 1\.015×"):
         design_hop(between, biped, rate_hz=200.0, strict=True, limits_rate_hz=LIMITS_RATE_HZ)
 
@@ -58,6 +65,32 @@ def test_a_50_hz_design_is_read_on_its_own_motion_at_1_khz(biped: robot.Robot) -
     assert read.trunk == trunk_pitch(read.plan, refs)
     assert read.worst_limit == worst_limit(biped, refs, check_dynamics(read.plan, refs, biped))
     assert len(read.refs) == len(design_hop(params, biped, rate_hz=50.0).refs)
+
+
+def test_what_the_file_itself_shows_is_kept_beside_the_finer_reading(biped: robot.Robot) -> None:
+    """`default` at 100 Hz: its references pitch the trunk 5.5° in support (the L_y designed at 100 Hz, one round
+    of the correction), its 1 kHz reading 4.9°: the file's own warning stays, and so does its verdict."""
+    params = design_params(biped, "default")
+    coarse = design_hop(params, biped, rate_hz=100.0)
+    read = design_hop(params, biped, rate_hz=100.0, limits_rate_hz=LIMITS_RATE_HZ)
+    trunk = [w for w in coarse.warnings if w.startswith("the trunk pitches")]
+    assert trunk, coarse.warnings  # the case this test is about
+    assert all(f"at the file's 100 Hz: {w}" in read.warnings or w in read.warnings for w in coarse.warnings)
+    assert read.verdict == "feasible with warnings" and read.worst_limit == coarse.worst_limit
+
+
+def test_the_worse_limit_of_the_two_readings_is_the_verdict(biped: robot.Robot, between: HopParams) -> None:
+    """The ratio shown is the largest of either reading: the file's where its samples break more."""
+    from core.pipeline import _read_from
+
+    coarse = design_hop(between, biped, rate_hz=200.0)
+    fine = design_hop(between, biped, rate_hz=1000.0)
+    assert fine.worst_limit is not None
+    worse = replace(fine.worst_limit, ratio=2.0 * fine.worst_limit.ratio)
+    read = _read_from(replace(coarse, worst_limit=worse), fine)
+    assert read.worst_limit == worse and read.verdict == "exceeds limits"
+    read = _read_from(coarse, fine)
+    assert read.worst_limit == fine.worst_limit
 
 
 def test_no_finer_reading_at_or_above_the_rate(biped: robot.Robot, between: HopParams) -> None:

@@ -110,3 +110,64 @@ def test_rows_with_equal_fingerprints_but_other_entries_are_not_taken_for_each_o
         x = w.solve(c, np.zeros(n), A, lo, hi)
         assert x is not None and float(c @ x) == pytest.approx(_cold(c, A, lo, hi), rel=1e-7, abs=1e-9)
     assert w.rebuilds == 3
+
+
+def test_new_column_bounds_build_a_new_model_with_their_optimum() -> None:
+    """Only the rows are edited: a change of the columns' lower bounds is a new program (checked by linprog)."""
+    rng = np.random.default_rng(8)
+    n = 4
+    A = _rows(rng, 10, n)
+    lo, hi = _bounds(rng, A, np.full(n, 2.0))
+    c = np.ones(n)
+    w = WarmProgram()
+    for lower in (np.zeros(n), np.full(n, 1.0)):
+        x = w.solve(c, lower, A, lo, hi)
+        up, down = np.isfinite(hi), np.isfinite(lo)
+        res = linprog(
+            c,
+            A_ub=sp.vstack((A[up], -A[down])),
+            b_ub=np.concatenate((hi[up], -lo[down])),
+            bounds=[(b, None) for b in lower],
+            method="highs",
+        )
+        assert res.status == 0 and x is not None and float(c @ x) == pytest.approx(res.fun, abs=1e-9)
+        assert np.all(x >= lower - 1e-9)
+    assert w.rebuilds == 2
+
+
+def test_rows_given_with_repeated_entries_are_their_sums() -> None:
+    """A CSR matrix whose entries repeat (not canonical) means their sums, in a new model and in an edited one."""
+    c = np.array([1.0, 1.0])
+    w = WarmProgram()
+    first = sp.csr_matrix(np.array([[1.0, 0.0]]))
+    assert w.solve(c, np.zeros(2), first, np.array([1.0]), np.array([np.inf])) == pytest.approx([1.0, 0.0])
+    # x1 ≥ 1 again, and 0.5·x2 + 0.5·x2 ≥ 3 written as two entries of one row.
+    repeated = sp.csr_matrix((np.array([1.0, 0.5, 0.5]), np.array([0, 1, 1]), np.array([0, 1, 3])), shape=(2, 2))
+    assert not repeated.has_canonical_format
+    x = w.solve(c, np.zeros(2), repeated, np.array([1.0, 3.0]), np.array([np.inf, np.inf]))
+    assert x == pytest.approx([1.0, 3.0])
+
+
+def test_an_unbounded_program_has_no_optimum() -> None:
+    w = WarmProgram()
+    assert (
+        w.solve(np.array([-1.0]), np.zeros(1), sp.csr_matrix(np.ones((1, 1))), np.array([0.0]), np.array([np.inf]))
+        is None
+    )
+
+
+@pytest.mark.parametrize(
+    ("lo", "hi", "message"),
+    [
+        (np.array([np.nan]), np.array([1.0]), "lo holds NaN at 0"),
+        (np.array([np.inf]), np.array([np.inf]), "lo is inf at 0"),
+        (np.array([0.0]), np.array([-np.inf]), "hi is -inf at 0"),
+    ],
+)
+def test_bounds_that_highs_would_refuse_are_refused_here(lo: np.ndarray, hi: np.ndarray, message: str) -> None:
+    """Refused before HiGHS sees them: HiGHS would keep the last program's bounds and solve that one."""
+    w = WarmProgram()
+    A = sp.csr_matrix(np.ones((1, 2)))
+    assert w.solve(np.ones(2), np.zeros(2), A, np.array([1.0]), np.array([np.inf])) is not None
+    with pytest.raises(ValueError, match=f"^{message}$"):
+        w.solve(np.ones(2), np.zeros(2), A, lo, hi)

@@ -67,8 +67,14 @@ class WarmProgram:
             A: Rows (m, n), CSR.
             lo: Lower bound per row (m,), −inf where none.
             hi: Upper bound per row (m,), +inf where none.
+
+        Raises:
+            ValueError: A NaN in the data, or a lower bound of +inf or an upper one of −inf (HiGHS would refuse
+                them and keep the last program's).
         """
-        A = sp.csr_matrix(A)
+        _refuse_bad_data(c, lower, lo, hi)
+        A = sp.csr_matrix(A, copy=True)
+        A.sum_duplicates()  # canonical rows: sorted, each entry once (equal rows, equal fingerprints)
         fingerprint = self._fingerprint(A)
         kept = self._kept
         if kept is None or not self._edit(kept, A, fingerprint, c, lower):
@@ -76,8 +82,9 @@ class WarmProgram:
         count = kept.rows.shape[0]
         row_lo, row_hi = np.full(count, -np.inf), np.full(count, np.inf)
         row_lo[kept.order], row_hi[kept.order] = lo, hi
-        kept.h.changeRowsBounds(count, np.arange(count, dtype=np.int32), row_lo, row_hi)  # type: ignore[attr-defined]
-        kept.h.run()
+        rows = np.arange(count, dtype=np.int32)
+        _ok(kept.h.changeRowsBounds(count, rows, row_lo, row_hi), "changeRowsBounds")  # type: ignore[attr-defined]
+        _ok(kept.h.run(), "run")
         if kept.h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
             return None
         return np.asarray(kept.h.getSolution().col_value, dtype=np.float64)
@@ -101,7 +108,7 @@ class WarmProgram:
         lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = csc.indptr, csc.indices, csc.data
         h = highspy.Highs()
         h.setOptionValue("output_flag", False)
-        h.passModel(lp)
+        _ok(h.passModel(lp), "passModel")
         self.rebuilds += 1
         self._kept = _Kept(h, A, c.copy(), lower.copy(), fingerprint, np.arange(m))
         return self._kept
@@ -122,12 +129,32 @@ class WarmProgram:
             part = A[came]
             free = np.full(came.size, np.inf)
             starts, index = part.indptr[:-1].astype(np.int32), part.indices.astype(np.int32)
-            kept.h.addRows(came.size, -free, free, part.nnz, starts, index, part.data)
+            if kept.h.addRows(came.size, -free, free, part.nnz, starts, index, part.data) == _ERROR:
+                return False  # the model is as it was: build a new one
             order[came] = kept.rows.shape[0] + np.arange(came.size)
             kept.rows = sp.vstack((kept.rows, part), format="csr")
             kept.fingerprint = np.concatenate((kept.fingerprint, fingerprint[came]))
         kept.order = order
         return True
+
+
+_ERROR = highspy.HighsStatus.kError
+
+
+def _ok(status: highspy.HighsStatus, call: str) -> None:
+    """Raise where HiGHS refused a call: the model would still be the last program's."""
+    if status == _ERROR:
+        raise RuntimeError(f"HiGHS refused {call} (an internal error of the trunk's program, please report it)")
+
+
+def _refuse_bad_data(c: FloatArray, lower: FloatArray, lo: FloatArray, hi: FloatArray) -> None:
+    """Refuse NaNs and bounds at the wrong infinity, which HiGHS refuses (its model would stay the last one's)."""
+    for name, values in (("c", c), ("lower", lower), ("lo", lo), ("hi", hi)):
+        if np.any(np.isnan(values)):
+            raise ValueError(f"{name} holds NaN at {int(np.flatnonzero(np.isnan(values))[0])}")
+    for name, values, wrong in (("lower", lower, np.inf), ("lo", lo, np.inf), ("hi", hi, -np.inf)):
+        if np.any(values == wrong):
+            raise ValueError(f"{name} is {wrong:g} at {int(np.flatnonzero(values == wrong)[0])}")
 
 
 def _matched(old: FloatArray, new: FloatArray) -> tuple[IntArray, IntArray]:
