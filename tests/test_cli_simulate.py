@@ -118,6 +118,29 @@ def test_sweep_prints_no_touch_down_force_for_a_design_that_never_flew(
     assert row.endswith("  – (none)  no") and " 0 of 3 " in row
 
 
+def test_sweep_designs_every_point_with_the_given_rate_method_and_strictness(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``--rate``, ``--method`` and ``--strict`` were accepted and silently ignored (every point at 1 kHz)."""
+    import core.dynamics.sweep as sweep_module
+    from core.pipeline import design_hop as real
+
+    seen = []
+
+    def recorded(*args, **kwargs):  # type: ignore[no-untyped-def]
+        seen.append(args[2:])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(sweep_module, "design_hop", recorded)
+    options = ["--rate", "200", "--method", "trapezoidal", "--set", "hops=1", "--factors", "1"]
+    assert main(["sweep", *options]) == 0
+    assert seen == [(200.0, "trapezoidal", False, 1000.0)]
+    capsys.readouterr()
+    assert main(["sweep", "--preset", "non-resonant", "--set", "hops=1", "--factors", "1", "--strict"]) == 0
+    row = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("   1.00"))
+    assert "infeasible: exceeds limits: " in row  # with --strict, a broken limit makes the point infeasible
+
+
 #: A slow forward hop with a 32 ms flight: its legs swing 5 cm in it, and the simulated robot falls at 1.90 s.
 FALLING = ["--set", "delta_1=0.845", "--set", "z0=0.38", "--set", "z_d=0.36", "--set", "v_m=0.08"]
 

@@ -1,7 +1,7 @@
 """``hop-designer sweep``: the paper's Fig. 8 on the simulated robot (δ₁ against 1.25 δ₁, and 0.6-1.6 δ₁).
 
-One design (the design options as for ``export``) is designed and simulated with δ₁ replaced by each
-factor × δ₁; an infeasible point is printed with the planner's reason and the sweep goes on. Prints a table
+One design (the design options as for ``export``: ``--rate``, ``--method`` and ``--strict`` apply to every
+point) is designed and simulated with δ₁ replaced by each factor × δ₁; an infeasible point is printed with the planner's reason and the sweep goes on. Prints a table
 and the resonant / non-resonant ratios of the peak ankle deflection and the peak ankle elastic energy (the
 paper: about 2.5× and 10×); with ``--plot FILE.png`` draws both against δ/δ₁.
 """
@@ -16,6 +16,7 @@ from app.commands._design_args import add_design_arguments
 from app.commands.simulate import add_simulation_arguments
 from core.defaults import design_params
 from core.dynamics.sweep import DEFAULT_FACTORS, SweepResult, resonance_sweep
+from core.pipeline import LIMITS_RATE_HZ
 from robot import DEFAULT_ROBOT, load
 from robot.errors import InvalidParameter
 
@@ -89,7 +90,9 @@ def run(args: argparse.Namespace) -> int:
     if args.params is not None:
         raise InvalidParameter("sweep takes --preset and --set (a parameter file: use --set for each value)")
     params = design_params(r, args.preset, None, args.assignments)
-    result = resonance_sweep(params, r, args.factors, args.motor, args.step / 1000.0)
+    result = resonance_sweep(
+        params, r, args.factors, args.motor, args.step / 1000.0, args.rate, args.method, args.strict, LIMITS_RATE_HZ
+    )
     print(f"sweep of δ around δ₁ = {params.delta_1:.4f} Hz ({args.preset}, {args.motor} motor references)")
     print("  δ/δ₁    δ [Hz]  flights  ankle [°]  ankle energy [J]  all springs [J]  touch-down [N]  fall")
     for p in result.points:

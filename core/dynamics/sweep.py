@@ -18,6 +18,7 @@ import numpy as np
 from core.dynamics.sim_inputs import simulate_design
 from core.pipeline import design_hop
 from core.plan.params import HopParams
+from core.refs.joint_refs import Method
 from robot.errors import HopDesignerError, InvalidParameter
 
 if TYPE_CHECKING:
@@ -84,8 +85,15 @@ def resonance_sweep(
     factors: tuple[float, ...] = DEFAULT_FACTORS,
     motor_kind: str = "link",
     timestep: float = 0.0005,
+    rate_hz: float = 1000.0,
+    method: Method = "feedback",
+    strict: bool = False,
+    limits_rate_hz: float | None = None,
 ) -> SweepResult:
     """Design and simulate ``params`` with δ₁ replaced by each factor × δ₁.
+
+    ``rate_hz``, ``method``, ``strict`` and ``limits_rate_hz`` are :func:`core.pipeline.design_hop`'s, for every
+    point (with ``strict``, a point that exceeds a limit is infeasible, with the limit as its reason).
 
     Raises:
         InvalidParameter: δ₁ is derived (the sweep sets it), a factor is not positive, or the robot has no
@@ -103,7 +111,7 @@ def resonance_sweep(
     for factor in sorted(set(factors)):
         delta = factor * params.delta_1
         try:
-            design = design_hop(params.replace(delta_1=delta), robot)
+            design = design_hop(params.replace(delta_1=delta), robot, rate_hz, method, strict, limits_rate_hz)
         except HopDesignerError as error:
             points.append(SweepPoint(factor, delta, None, str(error), math.nan, math.nan, math.nan))
             continue
