@@ -69,3 +69,17 @@ def test_check_on_the_command_line_designs_for_talos(capsys: pytest.CaptureFixtu
     assert out.startswith(f"robot talos: {talos.total_mass:.3f} kg, soles x [-0.090, 0.120] m\n")
     params = design_params(talos, values={"hops": 1})
     assert f"z_d = {params.z_d:.4f} m" in out and "true dynamics: ZMP inside the support polygon" in out
+
+
+def test_talos_preset_runs_on_the_simulated_robot_as_planned(talos: robot.Robot) -> None:
+    """With the 18 kg robot's spring damping TALOS bounced on its (hypothetical) springs, 11 flights for 3, and fell;
+    robot.toml now gives its own, with the reason: the preset flies as often as planned, lands, keeps its springs."""
+    from core.dynamics.sim_inputs import simulate_design
+    from core.pipeline import design_hop
+
+    assert talos.simulation.spring_damping == 80.0
+    design = design_hop(design_params(talos), talos, rate_hz=1000.0)
+    summary = simulate_design(design, talos, "link").summary
+    assert summary.hops_as_planned and not summary.fell
+    assert all(p < a for p, a in zip(summary.peak_deflection, summary.max_deflection_allowed, strict=True))
+    assert min(summary.clearance) > 0.01  # [m]: the feet leave the ground in every flight (planned 20 mm)
