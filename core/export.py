@@ -203,9 +203,16 @@ def _meta(plan: HopPlan, refs: JointReferences, dyn: DynamicsCheck, robot: Robot
             "max_deflection_allowed": dict(zip(dyn.compliant_names, dyn.max_deflection_allowed.tolist(), strict=True)),
             "elastic_energy_max": float(np.max(dyn.elastic_energy_total, initial=0.0)),
         },
-        "limit_violations": [dataclasses.asdict(v) for v in (*refs.limit_violations, *dyn.torque_violations)],
+        "limits_read_at_hz": None,
+        "limit_violations": _violations(refs, dyn),
         "warnings": list(plan.warnings) + [str(v) for v in refs.limit_violations] + list(dyn.warnings),
     }
+
+
+def _violations(refs: JointReferences, dyn: DynamicsCheck) -> list[dict[str, Any]]:
+    """Every limit violation of ``refs`` and ``dyn``, each with the rate [Hz] at which it was read."""
+    found = (*refs.limit_violations, *dyn.torque_violations)
+    return [{**dataclasses.asdict(v), "rate_hz": refs.rate_hz} for v in found]
 
 
 def render_export(
@@ -216,6 +223,7 @@ def render_export(
     version: str | None = None,
     *,
     findings: tuple[str, Sequence[str]] | None = None,
+    finer: tuple[JointReferences, DynamicsCheck] | None = None,
 ) -> dict[str, bytes]:
     """Return the three export files as bytes, keyed by file name (:data:`EXPORT_FILES`).
 
@@ -228,6 +236,9 @@ def render_export(
         findings: The design's verdict and every warning (:attr:`core.pipeline.Design.verdict`, ``.warnings``:
             also the trunk's and the clearance's), written into refs.json as ``verdict`` and ``warnings``;
             None: the warnings of the plan, the limits and the dynamics, and no verdict.
+        finer: The same motion read at a finer rate (:attr:`core.pipeline.Design.finer`'s references and
+            dynamics): its rate goes into ``limits_read_at_hz`` and its violations into ``limit_violations``
+            after the file's own, each entry with its ``rate_hz``.
     """
     names = list(refs.joint_names)
     time = _numbers(refs.t)
@@ -265,6 +276,9 @@ def render_export(
     meta = _plain(_meta(plan, refs, dyn, robot, tool_version() if version is None else version))
     if findings is not None:
         meta["verdict"], meta["warnings"] = findings[0], list(findings[1])
+    if finer is not None:
+        meta["limits_read_at_hz"] = finer[0].rate_hz
+        meta["limit_violations"] += _plain(_violations(*finer))
     meta["sha256"] = {
         "refs.csv": hashlib.sha256(refs_csv).hexdigest(),
         "plan.csv": hashlib.sha256(plan_csv).hexdigest(),
@@ -281,17 +295,19 @@ def render_checked_export(
     *,
     strict: bool = False,
     findings: tuple[str, Sequence[str]] | None = None,
+    finer: tuple[JointReferences, DynamicsCheck] | None = None,
 ) -> dict[str, bytes]:
     """Render the export and check the motion it holds on its own (:func:`core.export_check.verify_export`).
 
-    ``findings``: the design's verdict and warnings, as for :func:`render_export`.
+    ``findings`` and ``finer``: the design's verdict and warnings, and its finer reading, as for
+    :func:`render_export`.
 
     Raises:
         UnsafeMotion: The rendered files fail the independent check (with ``strict``: or exceed a limit).
     """
     from core.export_check import verify_export
 
-    files = render_export(plan, refs, dyn, robot, findings=findings)
+    files = render_export(plan, refs, dyn, robot, findings=findings, finer=finer)
     verify_export(refs, dyn, robot, files, strict=strict)
     return files
 

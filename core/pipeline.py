@@ -88,6 +88,8 @@ class Design:
         swing: Which of :data:`core.plan.ramps.SWINGS` the flights use (0: the first; the pipeline takes a
             gentler one where the first breaks a torque limit in flight), or -1 when ``swing_height`` or
             ``swing_pickup`` is given.
+        finer: The same motion at :func:`design_hop`'s ``limits_rate_hz`` where it was read there too (its
+            references, dynamics and findings), else None.
     """
 
     params: HopParams
@@ -103,6 +105,7 @@ class Design:
     L_y_mode: str
     angular_momentum: AngularMomentumDesign | None
     swing: int = 0
+    finer: Design | None = None
 
     @property
     def within_limits(self) -> bool:
@@ -502,6 +505,7 @@ def _read_from(design: Design, fine: Design) -> Design:
         worst_limit=worst,
         clearances=fine.clearances,
         trunk=fine.trunk,
+        finer=fine,
     )
 
 

@@ -136,6 +136,13 @@ def test_sweep_designs_every_point_with_the_given_rate_method_and_strictness(
     assert main(["sweep", *options]) == 0
     assert seen == [(200.0, "trapezoidal", False, 1000.0)]
     capsys.readouterr()
+    assert main(["sweep", "--set", "hops=1", "--factors", "1.25", "--rate", "200"]) == 0
+    row = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("   1.25"))
+    # Without --strict the point is simulated, and its row says what check and simulate say of it.
+    assert row.endswith(
+        "; exceeds limits: l_knee_pitch speed 10.4 of 10.0 rad/s, 1.044× at t = 0.760 s; a spring BEYOND its allowed "
+        "deflection"
+    )
     assert main(["sweep", "--preset", "non-resonant", "--set", "hops=1", "--factors", "1", "--strict"]) == 0
     row = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("   1.00"))
     assert "infeasible: exceeds limits: " in row  # with --strict, a broken limit makes the point infeasible

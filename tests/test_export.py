@@ -128,5 +128,5 @@ def test_refs_json_lists_the_torque_violations_with_the_others(tmp_path: Path) -
     meta = json.loads(render_export(design.plan, design.refs, design.dynamics, weak)["refs.json"])
     listed = [v for v in meta["limit_violations"] if v["kind"] == "torque"]
     assert {v["joint"] for v in listed} == {"l_knee_pitch", "r_knee_pitch"}
-    assert listed == [dataclasses.asdict(v) for v in design.dynamics.torque_violations]
+    assert listed == [{**dataclasses.asdict(v), "rate_hz": 200.0} for v in design.dynamics.torque_violations]
     assert all(abs(v["limit"]) == 15.0 and abs(v["value"]) > 15.0 for v in listed)  # [N m], signed as the torque

@@ -107,6 +107,16 @@ def test_the_command_line_reads_a_coarse_export_at_1_khz(tmp_path: Path, capsys:
     assert "exceeds limits: l_knee_pitch speed 10.2 of 10.0 rad/s, 1.015× at t = 0.873 s" in printed
     meta = json.loads((out / "refs.json").read_text())
     assert meta["rate_hz"] == 200.0 and meta["verdict"] == "exceeds limits"
+    # What the 1 kHz reading found is in the file too, each violation with the rate it was read at: a script that
+    # gates on limit_violations does not pass it (its 200 Hz samples alone break nothing).
+    assert meta["limits_read_at_hz"] == 1000.0
+    assert {(v["joint"], v["kind"], v["rate_hz"]) for v in meta["limit_violations"]} == {
+        ("l_knee_pitch", "velocity", 1000.0),
+        ("r_knee_pitch", "velocity", 1000.0),
+    }
+    assert main(["export", "--out", str(tmp_path / "fine"), *BETWEEN]) == 0
+    fine = json.loads((tmp_path / "fine" / "refs.json").read_text())
+    assert fine["limits_read_at_hz"] is None and {v["rate_hz"] for v in fine["limit_violations"]} == {1000.0}
     assert main(["check", "--strict", "--rate", "200", *BETWEEN]) == 2
     assert "1.015×" in capsys.readouterr().err
 

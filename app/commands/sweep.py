@@ -101,11 +101,14 @@ def run(args: argparse.Namespace) -> int:
             print(f"  {p.factor:5.2f}  {p.delta:7.4f}  infeasible: {p.reason}")
             continue
         fall = "no" if not s.fell else f"at {s.fall_time:.2f} s"
+        beyond = any(d > a for d, a in zip(s.peak_deflection, s.max_deflection_allowed, strict=True))
+        notes = [p.verdict] if p.verdict and p.verdict != "feasible" else []
+        notes += ["a spring BEYOND its allowed deflection"] if beyond else []
         touchdown = f"{s.touchdown_force:14.0f}" if s.touchdown_forces else f"{'– (none)':>14}"  # no landing
         print(
             f"  {p.factor:5.2f}  {p.delta:7.4f}  {len(s.flights):2d} of {len(s.planned_flights):<2d}"
             f"  {math.degrees(p.ankle_deflection):9.2f}  {p.ankle_energy:16.4f}  {p.total_energy:15.4f}"
-            f"  {touchdown}  {fall}"
+            f"  {touchdown}  {fall}" + "".join(f"; {n}" for n in notes)
         )
     deflection, energy = result.ratio("ankle_deflection"), result.ratio("ankle_energy")
     if math.isnan(deflection):

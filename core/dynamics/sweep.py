@@ -43,6 +43,8 @@ class SweepPoint:
         ankle_deflection: Peak |deflection| of the ankle springs [rad] (NaN when infeasible).
         ankle_energy: Peak elastic energy of one ankle spring [J] (NaN when infeasible).
         total_energy: Peak elastic energy of all springs [J] (NaN when infeasible).
+        verdict: The design's verdict with its worst limit where it breaks one, e.g. "exceeds limits:
+            l_hip_pitch speed 17.7 of 17.0 rad/s, 1.044× at t = 1.250 s" ("" when infeasible).
     """
 
     factor: float
@@ -52,6 +54,7 @@ class SweepPoint:
     ankle_deflection: float
     ankle_energy: float
     total_energy: float
+    verdict: str = ""
 
 
 @dataclass(frozen=True)
@@ -126,6 +129,7 @@ def resonance_sweep(
                 float(np.max(peak[ankles])),
                 float(np.max(0.5 * stiffness[ankles] * peak[ankles] ** 2)),
                 summary.peak_energy,
+                design.verdict if design.worst_limit is None else f"{design.verdict}: {design.worst_limit}",
             )
         )
     return SweepResult(params.delta_1, motor_kind, tuple(points))
