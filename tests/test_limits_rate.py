@@ -141,3 +141,23 @@ def test_a_refusal_of_the_finer_reading_says_which_rate(
         str(caught.value) == "read at 1000 Hz along the same motion: the momentum matrix M is singular at t = 1.000 s"
     )
     assert design_hop(between, biped, rate_hz=200.0).worst_limit is None  # without the reading: made at 200 Hz
+
+
+def test_an_export_checked_again_is_checked_at_its_own_rate(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`check --params out/refs.json` used 1 kHz whatever the export's rate: `default` exported at 100 Hz with a
+    warning came back "feasible". Without --rate it is now checked at the rate refs.json records."""
+    out = tmp_path / "out"
+    assert main(["export", "--out", str(out), "--rate", "100"]) == 0
+    recorded = json.loads((out / "refs.json").read_text())
+    capsys.readouterr()
+    assert main(["check", "--params", str(out / "refs.json")]) == 0
+    again = capsys.readouterr().out
+    assert "joint references (feedback, 100 Hz, " in again
+    assert f"\n{recorded['verdict']} ({len(recorded['warnings'])}):\n" in again
+    assert all(f"  - {w}\n" in again for w in recorded["warnings"])
+    assert main(["check", "--params", str(out / "refs.json"), "--rate", "1000"]) == 0
+    assert "joint references (feedback, 1000 Hz, " in capsys.readouterr().out  # a given --rate wins
+    recorded["rate_hz"] = "fast"
+    (out / "refs.json").write_text(json.dumps(recorded))
+    assert main(["check", "--params", str(out / "refs.json")]) == 2
+    assert capsys.readouterr().err.startswith(f"hop-designer check: {out / 'refs.json'}: rate_hz: ")

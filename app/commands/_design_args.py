@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -68,9 +69,10 @@ def add_design_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--rate",
         type=_rate,
-        default=1000.0,
+        default=None,
         metavar="HZ",
-        help="reference rate [Hz] (default 1000, at least 50; a coarser design is also read at 1000 Hz for its limits and verdict)",
+        help="reference rate [Hz] (default 1000, or the rate of the export whose refs.json --params gives; at least "
+        "50; a coarser design is also read at 1000 Hz for its limits and verdict)",
     )
     parser.add_argument("--method", choices=METHODS, default="feedback", help="joint integration (default feedback)")
     parser.add_argument(
@@ -127,6 +129,21 @@ def load_robot(args: argparse.Namespace, recorded: Any = None, source: str = "")
     )
 
 
+#: The reference rate without ``--rate`` [Hz] (an export's refs.json as ``--params``: its own).
+DEFAULT_RATE_HZ = 1000.0
+
+
+def _exported_rate(content: bytes, source: str) -> float | None:
+    """The ``rate_hz`` an export's refs.json records (checked as ``--rate`` is), else None (a design file)."""
+    data = json.loads(content.decode("utf-8-sig"))  # read_design has parsed it already: valid JSON
+    if not (isinstance(data, dict) and data.get("format") == "hop-designer export" and "rate_hz" in data):
+        return None
+    try:
+        return float(_rate(json.dumps(data["rate_hz"])))
+    except argparse.ArgumentTypeError as error:
+        raise InvalidParameter(f"{source}: rate_hz: {error}") from None
+
+
 def design_from_args(args: argparse.Namespace) -> tuple[robot.Robot, Design]:
     """Load the robot, build the parameters and run :func:`core.pipeline.design_hop`.
 
@@ -135,7 +152,12 @@ def design_from_args(args: argparse.Namespace) -> tuple[robot.Robot, Design]:
     """
     values, recorded = None, None
     if args.params is not None:
-        values, recorded = read_design(_read_bytes(args.params), str(args.params))
+        content = _read_bytes(args.params)
+        values, recorded = read_design(content, str(args.params))
+        if args.rate is None:  # an export checked again: at the rate it was made at
+            args.rate = _exported_rate(content, str(args.params))
+    if args.rate is None:
+        args.rate = DEFAULT_RATE_HZ
     r = load_robot(args, recorded, str(args.params))
     params = design_params(r, "default" if args.params is not None else args.preset, values, args.assignments)
     design = design_hop(

@@ -12,7 +12,7 @@ import argparse
 import math
 from pathlib import Path
 
-from app.commands._design_args import add_design_arguments
+from app.commands._design_args import DEFAULT_RATE_HZ, add_design_arguments
 from app.commands.simulate import add_simulation_arguments
 from core.defaults import design_params
 from core.dynamics.sweep import DEFAULT_FACTORS, SweepResult, resonance_sweep
@@ -91,7 +91,15 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidParameter("sweep takes --preset and --set (a parameter file: use --set for each value)")
     params = design_params(r, args.preset, None, args.assignments)
     result = resonance_sweep(
-        params, r, args.factors, args.motor, args.step / 1000.0, args.rate, args.method, args.strict, LIMITS_RATE_HZ
+        params,
+        r,
+        args.factors,
+        args.motor,
+        args.step / 1000.0,
+        DEFAULT_RATE_HZ if args.rate is None else args.rate,
+        args.method,
+        args.strict,
+        LIMITS_RATE_HZ,
     )
     print(f"sweep of δ around δ₁ = {params.delta_1:.4f} Hz ({args.preset}, {args.motor} motor references)")
     print("  δ/δ₁    δ [Hz]  flights  ankle [°]  ankle energy [J]  all springs [J]  touch-down [N]  fall")
