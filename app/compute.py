@@ -134,5 +134,4 @@ def export_files(params: HopParams, robot: Any, rate_hz: float, shown: DesignVie
     else:
         design = compute_view(params, robot, rate_hz, final=True).design
     findings = (design.verdict, design.warnings)
-    finer = None if design.finer is None else (design.finer.refs, design.finer.dynamics)
-    return dict(render_checked_export(design.plan, design.refs, design.dynamics, robot, findings=findings, finer=finer))
+    return dict(render_checked_export(design.plan, design.refs, design.dynamics, robot, findings=findings))

@@ -108,6 +108,11 @@ class Design:
     finer: Design | None = None
 
     @property
+    def finer_reading(self) -> tuple[JointReferences, DynamicsCheck] | None:
+        """The references and dynamics of :attr:`finer` (what an export lists beside its own), or None."""
+        return None if self.finer is None else (self.finer.refs, self.finer.dynamics)
+
+    @property
     def within_limits(self) -> bool:
         """Whether no joint position, speed or torque limit is broken and every spring stays within its deflection."""
         return self.worst_limit is None
@@ -484,7 +489,7 @@ def _read_from(design: Design, fine: Design) -> Design:
     worst = max(
         (w for w in (fine.worst_limit, design.worst_limit) if w is not None), key=lambda w: w.ratio, default=None
     )
-    taper_s = fine.angular_momentum.lift_off_taper_s if fine.angular_momentum is not None else 0.0
+    taper_s = design.angular_momentum.lift_off_taper_s if design.angular_momentum is not None else 0.0
     report = format_report(
         design.plan,
         design.refs,

@@ -20,9 +20,13 @@ def test_export_writes_the_bytes_of_render_export(tmp_path: Path, capsys: pytest
     r = robot.load("compliant_biped")
     design = design_hop(preset("default").replace(hops=1), r, rate_hz=200.0, limits_rate_hz=LIMITS_RATE_HZ)
     assert design.finer is not None  # read at 1 kHz too: its findings and violations are in refs.json
-    finer = (design.finer.refs, design.finer.dynamics)
     expected = render_export(
-        design.plan, design.refs, design.dynamics, r, findings=(design.verdict, design.warnings), finer=finer
+        design.plan,
+        design.refs,
+        design.dynamics,
+        r,
+        findings=(design.verdict, design.warnings),
+        finer=design.finer_reading,
     )
     assert {p.name: p.read_bytes() for p in out.iterdir()} == expected
     assert str(out / "refs.csv") in capsys.readouterr().out

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -133,15 +132,14 @@ def load_robot(args: argparse.Namespace, recorded: Any = None, source: str = "")
 DEFAULT_RATE_HZ = 1000.0
 
 
-def _exported_rate(content: bytes, source: str) -> float | None:
-    """The ``rate_hz`` an export's refs.json records (checked as ``--rate`` is), else None (a design file)."""
-    data = json.loads(content.decode("utf-8-sig"))  # read_design has parsed it already: valid JSON
-    if not (isinstance(data, dict) and data.get("format") == "hop-designer export" and "rate_hz" in data):
+def _exported_rate(export: dict[str, Any], source: str) -> float | None:
+    """The ``rate_hz`` an export's refs.json records [Hz] (None where it has none)."""
+    rate = export.get("rate_hz")
+    if rate is None:
         return None
-    try:
-        return float(_rate(json.dumps(data["rate_hz"])))
-    except argparse.ArgumentTypeError as error:
-        raise InvalidParameter(f"{source}: rate_hz: {error}") from None
+    if isinstance(rate, bool) or not isinstance(rate, int | float):
+        raise InvalidParameter(f"{source}: rate_hz: must be a number [Hz], got {rate!r}")
+    return float(rate)
 
 
 def design_from_args(args: argparse.Namespace) -> tuple[robot.Robot, Design]:
@@ -152,10 +150,11 @@ def design_from_args(args: argparse.Namespace) -> tuple[robot.Robot, Design]:
     """
     values, recorded = None, None
     if args.params is not None:
-        content = _read_bytes(args.params)
-        values, recorded = read_design(content, str(args.params))
-        if args.rate is None:  # an export checked again: at the rate it was made at
-            args.rate = _exported_rate(content, str(args.params))
+        values, export = read_design(_read_bytes(args.params), str(args.params))
+        if export is not None:
+            recorded = export.get("robot")
+            if args.rate is None:  # an export checked again: at the rate it was made at
+                args.rate = _exported_rate(export, str(args.params))
     if args.rate is None:
         args.rate = DEFAULT_RATE_HZ
     r = load_robot(args, recorded, str(args.params))

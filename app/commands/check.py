@@ -34,10 +34,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"robot {r.name}: {r.total_mass:.3f} kg, soles x [{r.sole_x[0]:.3f}, {r.sole_x[1]:.3f}] m")
     print(parameters_line(design.params))
     print(design.report)
-    finer = None if design.finer is None else (design.finer.refs, design.finer.dynamics)
-    files = render_export(
-        design.plan, design.refs, design.dynamics, r, findings=(design.verdict, design.warnings), finer=finer
-    )
+    findings = (design.verdict, design.warnings)
+    files = render_export(design.plan, design.refs, design.dynamics, r, findings=findings, finer=design.finer_reading)
     motion = verify_export(design.refs, design.dynamics, r, files, strict=args.strict)
     print(
         f"independent motion check: passed (largest step {motion.step_ratio_max:.3f} of velocity limit × dt, "

@@ -28,9 +28,8 @@ def run(args: argparse.Namespace) -> int:
     """Compute the design, then write its three files; 0 on success."""
     r, design = design_from_args(args)
     findings = (design.verdict, design.warnings)
-    finer = None if design.finer is None else (design.finer.refs, design.finer.dynamics)
     files = render_checked_export(
-        design.plan, design.refs, design.dynamics, r, strict=args.strict, findings=findings, finer=finer
+        design.plan, design.refs, design.dynamics, r, strict=args.strict, findings=findings, finer=design.finer_reading
     )
     for path in write_export(args.out, files):
         print(path)

@@ -109,9 +109,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"  {p.factor:5.2f}  {p.delta:7.4f}  infeasible: {p.reason}")
             continue
         fall = "no" if not s.fell else f"at {s.fall_time:.2f} s"
-        beyond = any(d > a for d, a in zip(s.peak_deflection, s.max_deflection_allowed, strict=True))
         notes = [p.verdict] if p.verdict and p.verdict != "feasible" else []
-        notes += ["a spring BEYOND its allowed deflection"] if beyond else []
+        notes += ["a spring BEYOND its allowed deflection"] if s.springs_beyond else []
         touchdown = f"{s.touchdown_force:14.0f}" if s.touchdown_forces else f"{'– (none)':>14}"  # no landing
         print(
             f"  {p.factor:5.2f}  {p.delta:7.4f}  {len(s.flights):2d} of {len(s.planned_flights):<2d}"

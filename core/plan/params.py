@@ -378,7 +378,8 @@ def read_design_json(content: bytes, source: str) -> dict[str, Any]:
 def read_design(content: bytes, source: str) -> tuple[dict[str, Any], Any]:
     """Parse a design file: JSON of the parameters, ``{"params": {...}}``, or an export's ``refs.json``.
 
-    Returns the parameters, and the robot an export records (its ``robot`` entry; None in a design file).
+    Returns the parameters, and of an export its whole refs.json (its ``robot``, ``rate_hz``, …; None for a
+    design file).
 
     The JSON is UTF-8 (a BOM allowed); of a ``refs.json``, its ``parameters`` are read: the design it was made of.
 
@@ -408,11 +409,11 @@ def read_design(content: bytes, source: str) -> tuple[dict[str, Any], Any]:
         raise InvalidParameter(f"design file {source}: {error}") from None
     if _depth(data) > MAX_NESTING:
         raise InvalidParameter(f"{what} nests deeper than {MAX_NESTING} levels")
-    recorded = None
+    export = None
     if isinstance(data, dict) and "params" in data:
         data = data["params"]
     elif isinstance(data, dict) and data.get("format") == "hop-designer export" and "parameters" in data:
-        data, recorded = data["parameters"], data.get("robot")  # an export's refs.json: the design it was made from
+        export, data = data, data["parameters"]  # an export's refs.json: the design it was made from
     if not isinstance(data, dict):
         raise InvalidParameter(f"{what} must hold a JSON object of parameters, got {type(data).__name__}")
-    return data, recorded
+    return data, export
