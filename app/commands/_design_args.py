@@ -128,10 +128,6 @@ def load_robot(args: argparse.Namespace, recorded: Any = None, source: str = "")
     )
 
 
-#: The reference rate without ``--rate`` [Hz] (an export's refs.json as ``--params``: its own).
-DEFAULT_RATE_HZ = 1000.0
-
-
 def _exported_rate(export: dict[str, Any], source: str) -> float | None:
     """The ``rate_hz`` an export's refs.json records [Hz] (None where it has none)."""
     rate = export.get("rate_hz")
@@ -156,7 +152,7 @@ def design_from_args(args: argparse.Namespace) -> tuple[robot.Robot, Design]:
             if args.rate is None:  # an export checked again: at the rate it was made at
                 args.rate = _exported_rate(export, str(args.params))
     if args.rate is None:
-        args.rate = DEFAULT_RATE_HZ
+        args.rate = LIMITS_RATE_HZ  # the servo units' rate, at which the limits are read anyway
     r = load_robot(args, recorded, str(args.params))
     params = design_params(r, "default" if args.params is not None else args.preset, values, args.assignments)
     design = design_hop(

@@ -12,7 +12,7 @@ import argparse
 import math
 from pathlib import Path
 
-from app.commands._design_args import DEFAULT_RATE_HZ, add_design_arguments
+from app.commands._design_args import add_design_arguments
 from app.commands.simulate import add_simulation_arguments
 from core.defaults import design_params
 from core.dynamics.sweep import DEFAULT_FACTORS, SweepResult, resonance_sweep
@@ -96,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
         args.factors,
         args.motor,
         args.step / 1000.0,
-        DEFAULT_RATE_HZ if args.rate is None else args.rate,
+        LIMITS_RATE_HZ if args.rate is None else args.rate,
         args.method,
         args.strict,
         LIMITS_RATE_HZ,
