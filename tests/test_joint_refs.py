@@ -299,6 +299,9 @@ _Z_STAR = 9.81 / (2.0 * np.pi * _DELTA_1) ** 2
 @example(
     z0=0.38671875, depth=0.0625, v_m=0.00390625, t_mx=0.3515625, hops=3
 )  # lands 0.21 m behind its feet (docstring)
+@example(
+    z0=0.37864090652510557, depth=0.0, v_m=0.0078125, t_mx=0.37890625, hops=3
+)  # the trunk the L_y needs (−609°) takes the hips out of reach before the flight that needs it (docstring)
 def test_sweep_of_feasible_designs_meets_the_accuracy(
     biped: robot.Robot, z0: float, depth: float, v_m: float, t_mx: float, hops: int
 ) -> None:
@@ -314,6 +317,9 @@ def test_sweep_of_feasible_designs_meets_the_accuracy(
     0.3517, v_m 0.0039, t_mx 0.35, 3 hops, whose CoM, ahead of the soles by 0.14 m at the last lift-off, lands
     0.21 m behind the landing stance, beyond the straight leg: refused for the reach with advice that works (the
     pipeline had raised its 2.7 mm swing to 195 mm for it, folding the legs in every flight, and blamed the swing).
+    And z0 0.3786, z_d 0.3500, v_m 0.0078, t_mx 0.379, 3 hops: a 33 ms last flight after a 1.29 s support, the
+    ankle at 608 rad/s with the trunk upright; the profile that comes closest turns the trunk by −609°, the hips
+    leave the reach in the support before, and that refusal advised a lower lift-off speed: the trunk's reason now.
     """
     lo, hi = max(_Z_STAR + 0.002, z0 - 0.06), z0 - 0.01
     z_d = lo + depth * (hi - lo)
