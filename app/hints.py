@@ -3,15 +3,18 @@
 "Feasible" in both is what the app itself accepts: the planner, and z₀ / z_d within the robot's reachable
 CoM heights at x0 (``robot.reachable_com_z``). The nearest value is also confirmed with the full pipeline at
 the preview rate, joint limits included (no "exceeds limits"); the map's cells are not (joint limits are not
-part of the map).
+part of the map). Both keep what they computed (:class:`MapCache`, ``find_fixes``'s ``known``): a user who goes
+back and forth, or moves z₀ and z_d across the map, waits for nothing twice.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import re
-from collections.abc import Callable, Mapping
+from collections import OrderedDict
+from collections.abc import Callable, Mapping, MutableMapping
 from typing import Any
 
 import numpy as np
@@ -25,7 +28,16 @@ from core.pipeline import design_hop
 from core.plan.feasibility import nearest_feasible, plan_cell, step_decimals, within_reach
 from core.plan.planner import HopPlan
 
-__all__ = ["HINT_CONFIRMS", "feasibility_map", "find_fixes", "nearest_hint", "planner_hint", "reach_of"]
+__all__ = [
+    "HINT_CONFIRMS",
+    "MAPS_KEPT",
+    "MapCache",
+    "feasibility_map",
+    "find_fixes",
+    "nearest_hint",
+    "planner_hint",
+    "reach_of",
+]
 
 #: Scan points confirmed with the pipeline at most in one nearest-value search: with the joint limits part of
 #: feasibility the values nearest an infeasible one often fail the pipeline (each ~0.2 s at the preview rate);
@@ -97,7 +109,7 @@ def feasibility_map(
     cancelled: Callable[[], bool],
     reach: tuple[float, float] | None = None,
     within_limits: Callable[[HopPlan], bool] | None = None,
-) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]] | None:
+) -> MapGrid | None:
     """The (z₀, z_d) grid over ``z_range`` [m] (size × size), which pairs plan, which pass ``within_limits`` too.
 
     A pair plans when the planner accepts it within ``reach`` [m] (:func:`core.plan.feasibility.plan_cell`, as
@@ -115,6 +127,55 @@ def feasibility_map(
             grid[i, j] = plan is not None
             within[i, j] = plan is not None and (within_limits is None or within_limits(plan))
     return z, grid, within
+
+
+MapGrid = tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]
+#: Maps a :class:`MapCache` keeps [-]: a few designs to go back and forth between.
+MAPS_KEPT = 8
+
+
+class MapCache:
+    """The last :data:`MAPS_KEPT` feasibility maps of one robot and one limit check, by what they depend on.
+
+    A map is over (z₀, z_d): a change of z₀ or z_d alone, the moves a map is read for, draws the same map
+    again, and going back to an earlier design redraws its map, without the planner's 196 calls.
+    """
+
+    def __init__(self, within_limits: Callable[[HopPlan], bool] | None = None) -> None:
+        self._within_limits = within_limits
+        self._maps: OrderedDict[tuple[Any, ...], MapGrid] = OrderedDict()
+
+    def __len__(self) -> int:
+        return len(self._maps)
+
+    def get(
+        self,
+        params: HopParams,
+        z_range: tuple[float, float],
+        size: int,
+        cancelled: Callable[[], bool],
+        reach: tuple[float, float] | None = None,
+    ) -> MapGrid | None:
+        """:func:`feasibility_map` of these arguments, from the cache when it holds it (arrays read-only)."""
+        axes = {"z0", "z_d"}  # every cell sets its own
+        key = (
+            tuple(getattr(params, f.name) for f in dataclasses.fields(params) if f.name not in axes),
+            tuple(z_range),
+            size,
+            reach,
+        )
+        if key in self._maps:
+            self._maps.move_to_end(key)
+            return self._maps[key]
+        grid = feasibility_map(params, z_range, size, cancelled, reach, self._within_limits)
+        if grid is None:
+            return None
+        for array in grid:
+            array.setflags(write=False)
+        self._maps[key] = grid
+        while len(self._maps) > MAPS_KEPT:
+            self._maps.popitem(last=False)
+        return grid
 
 
 _KEY_OF_SYMBOL = {"δ₁": "delta_1", "delta_1": "delta_1", "z_d": "z_d", "z0": "z0", "z₀": "z0", "T_f": "T_f"}
@@ -145,6 +206,7 @@ def find_fixes(
     within_limits: bool = False,
     limit: int = 2,
     cancelled: Callable[[], bool] = lambda: False,
+    known: MutableMapping[tuple[HopParams, float], tuple[bool, bool]] | None = None,
 ) -> tuple[Fix, ...]:
     """Changes of one parameter each that make ``params`` feasible, confirmed with the full pipeline.
 
@@ -164,9 +226,12 @@ def find_fixes(
         within_limits: Whether a fix must keep every joint and spring limit (the design exceeds limits).
         limit: How many fixes at most.
         cancelled: Whether to give up (a newer change waits); then the fixes found so far.
+        known: What the pipeline said of each candidate on ``robot`` at each rate, (plans, keeps the limits):
+            read and added to, so that a search again (back to an earlier design) designs nothing twice.
+            None: this search's own.
     """
     reach = reach_of(robot, params)
-    known: dict[tuple[HopParams, float], tuple[bool, bool]] = {}  # (plans, keeps the limits), once per rate
+    known = {} if known is None else known
 
     def outcome(candidate: HopParams, rate_hz: float) -> tuple[bool, bool]:
         if cancelled() or reach is None or not within_reach(candidate, reach):

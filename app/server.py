@@ -24,7 +24,7 @@ from app._form_echo import commit_without_echo
 from app.compute import FULL_RATE_HZ, PREVIEW_RATE_HZ, DesignView, compute_view, export_files
 from app.controls import Controls
 from app.files import Files
-from app.hints import feasibility_map, find_fixes, reach_of
+from app.hints import MapCache, find_fixes, reach_of
 from app.playback import Playback
 from app.plots import FeasibilityMap, Plots
 from app.published import Published, PublishedLog
@@ -46,6 +46,8 @@ __all__ = ["DEFAULT_ROBOT", "INTERNAL_ERROR", "App", "Published"]
 _MAP_SIZE = 14
 #: Pause after sending the status, before the scene and charts are drawn [s]: the event loop sends it meanwhile.
 _SEND_FIRST_S = 0.005
+#: Candidates' outcomes the fixes' search keeps [-] (each a design at one rate; a search designs up to ~40).
+_OUTCOMES_KEPT = 1024
 #: What the status says of an unexpected exception (its traceback goes to stderr).
 INTERNAL_ERROR = "internal error: the computation failed unexpectedly (details in the server's log)"
 
@@ -92,6 +94,8 @@ class App:
         self.stale = False
         self.last_serial = -1
         self.errors: list[BaseException] = []
+        self._maps = MapCache(self._within_limits)  # the worker's only, as the fixes' outcomes
+        self._outcomes: dict[tuple[HopParams, float], tuple[bool, bool]] = {}
 
         self.guard = MessageGuard(server.gui).install()  # every client message checked before it applies
         server.gui.configure_theme(control_width="large", dark_mode=False)
@@ -305,7 +309,10 @@ class App:
             (self.preview_rate_hz, self.full_rate_hz),
             within_limits=within_limits,
             cancelled=lambda: self.worker.pending,
+            known=self._outcomes,
         )
+        if len(self._outcomes) > _OUTCOMES_KEPT:  # a long session: start again rather than grow
+            self._outcomes.clear()
         if not fixes or self.worker.pending:
             return
         with self._lock:
@@ -350,13 +357,8 @@ class App:
         except HopDesignerError:
             return
         reach = reach_of(self.robot, params)
-        grid = feasibility_map(
-            map_params,
-            (self.z_range[0], self.z_range[1]),
-            _MAP_SIZE,
-            lambda: self.worker.pending,
-            reach,
-            self._within_limits,
+        grid = self._maps.get(
+            map_params, (self.z_range[0], self.z_range[1]), _MAP_SIZE, lambda: self.worker.pending, reach
         )
         if grid is None:
             return

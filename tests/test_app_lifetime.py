@@ -18,6 +18,7 @@ from shared import CAMERA_MESSAGE, wait_until
 from websockets.sync.client import connect
 from websockets.typing import Subprotocol
 
+import app.hints as hints_module
 import app.server as server_module
 from app.cli import build_parser
 from app.server import INTERNAL_ERROR, App
@@ -75,7 +76,7 @@ def test_our_errors_outside_the_planner_show_their_message(app: App, monkeypatch
     def refuse(*_: object, **__: object) -> None:
         raise InvalidParameter("feasibility map refused")
 
-    monkeypatch.setattr(server_module, "feasibility_map", refuse)
+    monkeypatch.setattr(hints_module, "feasibility_map", refuse)
     app.controls.sliders["v_m"].value = 0.03
     assert app.wait_idle()
     assert "feasibility map refused" in app.status.text

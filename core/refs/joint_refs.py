@@ -35,7 +35,7 @@ from core.refs.integration import evaluate, forward_kinematics, integrate, refin
 from core.refs.joint_limits import LimitViolation, find_limit_violations
 from core.refs.sagittal import SagittalModel, sagittal_model, to_full
 from core.refs.singularity import SINGULAR_CONDITION, SINGULAR_MARGIN, condition_numbers, failure
-from robot.errors import InfeasibleHop, InvalidParameter
+from robot.errors import InfeasibleHop, InvalidParameter, UnreachableTarget
 
 if TYPE_CHECKING:
     from core.plan.planner import HopPlan
@@ -57,10 +57,12 @@ __all__ = [
     "evaluate",
 ]
 
-#: Rest postures (sagittal joint angles [rad]) per robot model and CoM over the sole (x, z) [m].
+#: Rest postures (sagittal joint angles [rad]) per robot model and CoM over the sole (x, z) [m] ...
 _REST_POSTURES: weakref.WeakKeyDictionary[Any, dict[tuple[float, float], NDArray[np.float64]]] = (
     weakref.WeakKeyDictionary()
 )
+#: ... and the refusals of those out of reach: their messages, per (x, z, explain).
+_REST_REFUSALS: weakref.WeakKeyDictionary[Any, dict[tuple[float, float, bool], str]] = weakref.WeakKeyDictionary()
 _REST_CACHE_SIZE = 256
 
 FloatArray = NDArray[np.float64]
@@ -190,15 +192,29 @@ def initial_configuration(robot: Robot, sm: SagittalModel, X0: FloatArray, expla
     """Return q_red at t = 0 from the robot's inverse kinematics at rest (soles flat on the foothold).
 
     The rest posture of a CoM over the sole is cached per robot model (the designs of a map row, a census
-    and the L_y design share it). ``explain``: whether a refusal states the reachable range (slow).
+    and the L_y design share it), and so is a refusal (the map asks again for the same unreachable rest at
+    every redraw; Newton takes its 60 iterations to give up). ``explain``: whether a refusal states the
+    reachable range (slow).
+
+    Raises:
+        UnreachableTarget: The rest posture is out of the robot's reach.
     """
     key = (float(X0[0] - X0[3]), float(X0[1] - X0[4]))
     cache = _REST_POSTURES.setdefault(robot.model, {})
+    refusals = _REST_REFUSALS.setdefault(robot.model, {})
+    refused = (*key, explain)  # the message depends on explain: the same call gives the same words always
+    if refused in refusals:
+        raise UnreachableTarget(refusals[refused])
     if key not in cache:
-        if len(cache) >= _REST_CACHE_SIZE:
-            cache.clear()
+        for kept in (cache, refusals):
+            if len(kept) >= _REST_CACHE_SIZE:
+                kept.clear()
         # Newton from the nominal posture, as always: the same design gives the same bytes whatever came before.
-        solved = robot.inverse_kinematics(*key, trunk_pitch=0.0, explain=explain)
+        try:
+            solved = robot.inverse_kinematics(*key, trunk_pitch=0.0, explain=explain)
+        except UnreachableTarget as error:
+            refusals[refused] = str(error)
+            raise
         cache[key] = np.asarray(solved, dtype=np.float64)
     q_sag = cache[key].copy()
     q = robot.configuration(q_sag)
