@@ -526,11 +526,10 @@ def _checked(
     """The references of ``plan`` (its L_y designed as ``am`` says, or given) at ``rate_hz``, checked."""
     try:
         refs = compute_joint_references(plan, robot, rate_hz, method)
-    except (SingularPosture, InfeasibleHop, UnreachableTarget) as error:
+    except (SingularPosture, InfeasibleHop) as error:
         if am is None or not am.beyond:
             raise
-        # The trunk the profile needs is what fails, not the posture, the reach or the rate that the message
-        # advises (a trunk turned by hundreds of degrees takes the hips out of reach before the flight that needs it).
+        # The trunk the profile needs is what fails, not the posture or the rate that the message advises.
         raise InfeasibleHop(f"{am.beyond}; the joint references then fail: {str(error).split(';')[0]}") from error
     dyn = check_dynamics(plan, refs, robot)
     warnings = tuple(plan.warnings) + tuple(str(v) for v in refs.limit_violations) + tuple(dyn.warnings)

@@ -14,6 +14,7 @@ from scipy.optimize import least_squares
 
 import robot
 from core import (
+    HopDesignerError,
     HopParams,
     InfeasibleHop,
     InvalidParameter,
@@ -301,7 +302,7 @@ _Z_STAR = 9.81 / (2.0 * np.pi * _DELTA_1) ** 2
 )  # lands 0.21 m behind its feet (docstring)
 @example(
     z0=0.37864090652510557, depth=0.0, v_m=0.0078125, t_mx=0.37890625, hops=3
-)  # the trunk the L_y needs (−609°) takes the hips out of reach before the flight that needs it (docstring)
+)  # too high a hop at its last lift-off: a smaller stroke (docstring)
 def test_sweep_of_feasible_designs_meets_the_accuracy(
     biped: robot.Robot, z0: float, depth: float, v_m: float, t_mx: float, hops: int
 ) -> None:
@@ -317,9 +318,10 @@ def test_sweep_of_feasible_designs_meets_the_accuracy(
     0.3517, v_m 0.0039, t_mx 0.35, 3 hops, whose CoM, ahead of the soles by 0.14 m at the last lift-off, lands
     0.21 m behind the landing stance, beyond the straight leg: refused for the reach with advice that works (the
     pipeline had raised its 2.7 mm swing to 195 mm for it, folding the legs in every flight, and blamed the swing).
-    And z0 0.3786, z_d 0.3500, v_m 0.0078, t_mx 0.379, 3 hops: a 33 ms last flight after a 1.29 s support, the
-    ankle at 608 rad/s with the trunk upright; the profile that comes closest turns the trunk by −609°, the hips
-    leave the reach in the support before, and that refusal advised a lower lift-off speed: the trunk's reason now.
+    And z0 0.3786, z_d 0.3500, v_m 0.0078, t_mx 0.379, 3 hops: after a 1.29 s support the CoM, far ahead of the
+    sole, rises beyond the straight leg before the last lift-off, lower than z0 can go above z_d: refused with
+    advice to lower the lift-off speed, which half the stroke follows (its designs exceed limits: a 33 ms flight
+    needs the ankle at 608 rad/s).
     """
     lo, hi = max(_Z_STAR + 0.002, z0 - 0.06), z0 - 0.01
     z_d = lo + depth * (hi - lo)
@@ -341,8 +343,17 @@ def test_sweep_of_feasible_designs_meets_the_accuracy(
         assert abs(pitch) > 45.0 and ratio > 1.0 and abs(speed) / limit == pytest.approx(ratio, abs=rounding)
         return
     except UnreachableTarget as error:  # only the plan's own stance beyond the legs, with advice that works
-        lower = re.search(r"lower z0 below ≈([.\d]+) m", str(error))
-        assert lower is not None, str(error)  # never the pipeline's own swing ("lower swing_height")
+        text = str(error)
+        assert "swing_height" not in text, text  # never the pipeline's own swing
+        if text.endswith("lower its lift-off speed (δ₁, now 0.8450 Hz, or the stroke z0 − z_d)"):
+            # too high a hop for any z0 above z_d: half the stroke leaves that refusal (plans, or another reason)
+            try:
+                design_hop(params.replace(z_d=z0 - 0.5 * (z0 - z_d)), biped, 1000.0)
+            except HopDesignerError as again:
+                assert "beyond the straight leg" not in str(again), str(again)
+            return
+        lower = re.search(r"lower z0 below ≈([.\d]+) m", text)
+        assert lower is not None, text
         design = design_hop(params.replace(z0=float(lower.group(1))), biped, 1000.0)
     assert_accurate(design.plan, design.refs, biped)
 
