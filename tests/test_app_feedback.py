@@ -201,6 +201,29 @@ def test_map_marks_an_infeasible_current_design_where_it_is(app: App) -> None:
     assert "infeasible" in app.feasibility.note.content and "speed limits" in app.feasibility.note.content
 
 
+def test_a_change_of_z0_redraws_the_kept_map_and_one_of_v_m_maps_anew(
+    app: App, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    mapped: list[HopParams] = []
+    compute = hints.feasibility_map
+
+    def counting(params: HopParams, *args: Any, **kwargs: Any) -> Any:
+        mapped.append(params)
+        return compute(params, *args, **kwargs)
+
+    monkeypatch.setattr(hints, "feasibility_map", counting)
+    shown = app.feasibility.feasible
+    _set(app, "z0", round(float(app.controls.sliders["z0"].value) - 0.005, 3))
+    _assert_feasible(app)
+    assert mapped == [] and app.feasibility.feasible is shown  # the map's own axes: the same map, not planned again
+    current = np.asarray(app.feasibility.handle.data[4])
+    assert np.nanmax(np.asarray(app.feasibility.handle.data[0])[np.isfinite(current)]) == pytest.approx(
+        app.controls.sliders["z0"].value
+    )  # the marker moved with the design
+    _set(app, "v_m", 0.02)
+    assert [p.v_m for p in mapped] == [0.02] and app.feasibility.feasible is not shown
+
+
 def test_map_honours_the_robot_s_reach_and_says_when_it_is_from_a_previous_delta_1(app: App) -> None:
     assert app.view is not None
     z_min, z_max = app.robot.reachable_com_z(com_x=app.view.params.x0)
