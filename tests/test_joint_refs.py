@@ -302,7 +302,7 @@ _Z_STAR = 9.81 / (2.0 * np.pi * _DELTA_1) ** 2
 )  # lands 0.21 m behind its feet (docstring)
 @example(
     z0=0.37864090652510557, depth=0.0, v_m=0.0078125, t_mx=0.37890625, hops=3
-)  # too high a hop at its last lift-off: a smaller stroke (docstring)
+)  # runs beyond the reach over the sole: v_m or t_mx (docstring)
 def test_sweep_of_feasible_designs_meets_the_accuracy(
     biped: robot.Robot, z0: float, depth: float, v_m: float, t_mx: float, hops: int
 ) -> None:
@@ -318,10 +318,10 @@ def test_sweep_of_feasible_designs_meets_the_accuracy(
     0.3517, v_m 0.0039, t_mx 0.35, 3 hops, whose CoM, ahead of the soles by 0.14 m at the last lift-off, lands
     0.21 m behind the landing stance, beyond the straight leg: refused for the reach with advice that works (the
     pipeline had raised its 2.7 mm swing to 195 mm for it, folding the legs in every flight, and blamed the swing).
-    And z0 0.3786, z_d 0.3500, v_m 0.0078, t_mx 0.379, 3 hops: after a 1.29 s support the CoM, far ahead of the
-    sole, rises beyond the straight leg before the last lift-off, lower than z0 can go above z_d: refused with
-    advice to lower the lift-off speed, which half the stroke follows (its designs exceed limits: a 33 ms flight
-    needs the ankle at 608 rad/s).
+    And z0 0.3786, z_d 0.3500, v_m 0.0078, t_mx 0.379, 3 hops: its forward speed grows ×5.2 a hop, and after a
+    1.29 s support the CoM, far ahead of the sole, rises beyond the straight leg there before the last lift-off,
+    more than z0 can drop above z_d. It was told to lower its lift-off speed (δ₁ or the stroke): δ₁ could not go
+    lower (g/ω² reaches z_d at 0.843 Hz); now "lower v_m or bring t_mx closer to 0.5", and t_mx = 0.5 is clean.
     """
     lo, hi = max(_Z_STAR + 0.002, z0 - 0.06), z0 - 0.01
     z_d = lo + depth * (hi - lo)
@@ -345,12 +345,14 @@ def test_sweep_of_feasible_designs_meets_the_accuracy(
     except UnreachableTarget as error:  # only the plan's own stance beyond the legs, with advice that works
         text = str(error)
         assert "swing_height" not in text, text  # never the pipeline's own swing
-        if text.endswith("lower its lift-off speed (δ₁, now 0.8450 Hz, or the stroke z0 − z_d)"):
-            # too high a hop for any z0 above z_d: half the stroke leaves that refusal (plans, or another reason)
-            try:
-                design_hop(params.replace(z_d=z0 - 0.5 * (z0 - z_d)), biped, 1000.0)
-            except HopDesignerError as again:
-                assert "beyond the straight leg" not in str(again), str(again)
+        offered = re.search(r"the CoM, carried away from the sole in \w+, .*: lower v_m \(now ([.\d]+) m/s\)", text)
+        if offered is not None:  # the CoM runs beyond the reach over the sole: each change offered leaves that refusal
+            changes = [{"v_m": 0.5 * float(offered.group(1))}] + [{"t_mx": 0.5}] * ("bring t_mx closer to 0.5" in text)
+            for change in changes:
+                try:
+                    design_hop(params.replace(**change), biped, 1000.0)
+                except HopDesignerError as again:
+                    assert "beyond the straight leg" not in str(again), (change, str(again))
             return
         lower = re.search(r"lower z0 below ≈([.\d]+) m", text)
         assert lower is not None, text
@@ -502,6 +504,27 @@ def test_a_flight_too_high_for_any_z0_above_z_d_is_told_to_lower_the_lift_off_sp
             design_hop(lower, biped, 200.0)
         except UnreachableTarget as error:
             assert "beyond the straight leg" not in str(error)
+
+
+def test_a_com_that_runs_beyond_the_reach_over_the_sole_is_told_to_slow_down_or_even_out(biped: robot.Robot) -> None:
+    """Once "lower its lift-off speed (δ₁, now 0.8450 Hz, or the stroke)": δ₁ could not go lower, and the cause was
+    the forward speed, growing ×5.2 a hop at t_mx = 0.379, not the lift-off speed (found by Hypothesis)."""
+    params = HopParams(z0=0.37864090652510557, z_d=0.35001330889371296, v_m=0.0078125, t_mx=0.37890625, hops=3)
+    params = for_robot(params.replace(t_rest=0.1), biped)
+    with pytest.raises(UnreachableTarget) as info:
+        design_hop(params, biped, 200.0)
+    assert str(info.value).endswith(  # at 200 Hz the first sample out of reach is in flight, where none is
+        "the CoM, carried away from the sole in flight, gets where no height is within the legs' reach: lower v_m "
+        "(now 0.0078 m/s) or bring t_mx closer to 0.5 (now 0.379: the forward speed changes ×5.215 per hop)"
+    )  # at 1 kHz, in the support before: "... rises 35.3 mm beyond the straight leg there at 0.3432 m" (the sweep)
+    assert design_hop(params.replace(t_mx=0.5), biped, 200.0).verdict == "feasible"
+    for slower in (0.004, 0.0):
+        try:
+            design_hop(params.replace(v_m=slower), biped, 200.0)
+        except HopDesignerError as error:
+            assert "beyond the straight leg" not in str(error)
+    with pytest.raises(InfeasibleHop, match="below g/ω²"):  # why δ₁ was no advice: it cannot go lower
+        plan_hop(params.replace(delta_1=0.84))
 
 
 @pytest.mark.parametrize("rise", [0.002, 0.01, 0.03])

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from core.plan.samples import PHASES
-from core.plan.support import flight_time_for_bottom
+from core.plan.support import flight_time_for_bottom, speed_ratio
 from core.refs.integration import forward_kinematics
 from robot.errors import InfeasibleHop, SingularPosture, UnreachableTarget
 
@@ -188,6 +188,8 @@ def _raise_bottom(plan: HopPlan, rise: float) -> str:
 def _advice(plan: HopPlan, s: PlanSamples, run: slice, phase: str, extreme: float, low: float, high: float) -> str:
     """Which parameter to change so that the CoM stays within [low, high] over the sole (``extreme``: the run's worst)."""
     p = plan.params
+    if low > high and p.v_m != 0.0:  # no height is reachable at the CoM's distance from the sole
+        return _ahead_of_the_sole(plan, phase, extreme, low, high)
     if extreme < low and phase == "flight":
         ground = s.foot_z[max(run.start - 1, 0)]  # the foothold the soles lift off
         rise, room = s.foot_z[run] - ground, s.com_z[run] - ground - low  # the swing bump is ∝ swing_height
@@ -214,11 +216,35 @@ def _advice(plan: HopPlan, s: PlanSamples, run: slice, phase: str, extreme: floa
             f"lower z0 below ≈{bound:.4f} m (now {p.z0:.4f} m: the straight leg at {high:.4f} m, margin "
             f"{1000 * SINGULAR_MARGIN:.0f} mm)"
         )
+    if phase == "support" and p.v_m != 0.0:
+        return _ahead_of_the_sole(plan, phase, extreme, low, high)
     # z0 alone would have to go below z_d: the motion rises too far above its own bottom for these legs.
     return (
         f"the CoM rises {1000 * (extreme - high):.1f} mm beyond the straight leg at {high:.4f} m, more than z0 can "
         f"drop above z_d = {z_d:.4f} m: the hop is too high for this robot; lower its lift-off speed (δ₁, now "
         f"{p.delta_1:.4f} Hz, or the stroke z0 − z_d)"
+    )
+
+
+def _ahead_of_the_sole(plan: HopPlan, phase: str, extreme: float, low: float, high: float) -> str:
+    """Advice where the CoM, carried along by the forward speed, leaves the legs' reach at its distance from the sole.
+
+    The straight leg reaches lower the further the CoM is from the sole (and at some distance no height is
+    reachable); no z0 above z_d brings it back, but a slower hop (v_m) travels less, and at t_mx = 0.5 the forward
+    speed no longer grows from hop to hop.
+    """
+    p, d = plan.params, plan.derived
+    ratio = speed_ratio(d.omega, d.T_s, d.t_mx_abs)
+    advice = f"lower v_m (now {p.v_m:.4f} m/s)"
+    if p.hops > 1 and abs(p.t_mx - 0.5) > 1e-12:
+        advice += f" or bring t_mx closer to 0.5 (now {p.t_mx:.3f}: the forward speed changes ×{ratio:.3f} per hop)"
+    if low > high:
+        return (
+            f"the CoM, carried away from the sole in {phase}, gets where no height is within the legs' reach: {advice}"
+        )
+    return (
+        f"the CoM, carried away from the sole in {phase}, rises {1000 * (extreme - high):.1f} mm beyond the straight "
+        f"leg there at {high:.4f} m, more than z0 can drop above z_d = {float(d.z_d):.4f} m: {advice}"
     )
 
 
