@@ -527,6 +527,25 @@ def test_a_com_that_runs_beyond_the_reach_over_the_sole_is_told_to_slow_down_or_
         plan_hop(params.replace(delta_1=0.84))
 
 
+def test_references_that_cannot_follow_are_told_only_changes_that_can_be_made_and_each_helps(
+    biped: robot.Robot,
+) -> None:
+    """A census design (δ₁ 0.845, z0 0.42, z_d 0.36, v_m 0.08): "a longer T_f" was offered with T_f derived."""
+    params = for_robot(HopParams(z0=0.42, z_d=0.36, v_m=0.08, hops=3), biped)
+    with pytest.raises(InfeasibleHop) as info:
+        design_hop(params, biped, 200.0)
+    assert str(info.value).endswith(
+        "raise the rate, or slow the motion down (a lower v_m than 0.0800 m/s, or a lower z0 than 0.4200 m, further "
+        "from the straight knee)"
+    )
+    assert "cannot follow" in str(info.value) and "T_f" not in str(info.value)
+    for change in ({"v_m": 0.04}, {"z0": 0.40}):  # each, followed, gives references (that exceed limits)
+        assert design_hop(params.replace(**change), biped, 200.0).verdict == "exceeds limits"
+    with pytest.raises(HopDesignerError) as finer:  # the rate, raised, leaves that refusal for what binds there
+        design_hop(params, biped, 1000.0)
+    assert "cannot follow" not in str(finer.value)
+
+
 @pytest.mark.parametrize("rise", [0.002, 0.01, 0.03])
 def test_the_advice_to_raise_a_derived_bottom_is_a_flight_time_that_raises_it(rise: float) -> None:
     """Where z_d is derived its given value is not used: "raise z_d (now …)" named that unused value and looped."""

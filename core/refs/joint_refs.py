@@ -171,11 +171,15 @@ def _check_converged(
     if error[k] > ACCURACY_LIMIT:
         phase = PHASES[int(s.phase[k])]
         speed = float(np.max(np.abs(V[k, 3:])))
+        p = plan.params
+        slower = [f"a longer T_f than {p.T_f:.3f} s"] if p.derive != "T_f" else []  # a derived T_f cannot be set
+        slower += [f"a lower v_m than {p.v_m:.4f} m/s"] if p.v_m > 0.0 else []
+        slower.append(f"a lower z0 than {p.z0:.4f} m, further from the straight knee")
         reason = (
             f"the joint references cannot follow the plan at {rate_hz:g} Hz: CoM/sole error {error[k]:.2e} m "
             f"(limit {ACCURACY_LIMIT:.0e} m) at "
             f"t = {s.t[k]:.3f} s ({phase}, joint speed {speed:.1f} rad/s); raise the rate, or slow the motion down "
-            f"(a longer T_f, a lower v_m, or a lower z0 than {plan.params.z0:.4f} m, further from the straight knee)"
+            f"({', or '.join(slower)})"
         )
         raise failure(plan, robot, sm, s, Q, X, k, None, reason)
     mirrored = np.abs(soles[:, 1:] - X[:, None, 3:5]).max(axis=(1, 2))
