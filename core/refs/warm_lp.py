@@ -90,10 +90,13 @@ class WarmProgram:
         return np.asarray(kept.h.getSolution().col_value, dtype=np.float64)
 
     def _fingerprint(self, A: sp.csr_matrix) -> FloatArray:
-        """One number per row: equal rows give equal numbers, different rows almost surely different ones."""
+        """One number per row: equal rows give equal numbers, different rows almost surely different ones.
+
+        The projection depends on the column count only (a fixed seed): the kept model's fingerprints stay
+        comparable, and :meth:`_edit` rebuilds where the columns changed.
+        """
         if self._projection.size != A.shape[1]:
             self._projection = np.random.default_rng(0).uniform(1.0, 2.0, A.shape[1])
-            self._kept = None
         return np.asarray(A @ self._projection, dtype=np.float64)
 
     def _build(self, A: sp.csr_matrix, c: FloatArray, lower: FloatArray, fingerprint: FloatArray) -> _Kept:
