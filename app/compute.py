@@ -13,13 +13,13 @@ from numpy.typing import NDArray
 from core import HopParams, HopPlan, PlanSamples
 from core.dynamics.rigid import DynamicsCheck
 from core.export import render_checked_export
-from core.pipeline import Design, design_hop
+from core.pipeline import LIMITS_RATE_HZ, Design, design_hop
 from core.refs.joint_refs import JointReferences
 
 __all__ = ["FULL_RATE_HZ", "PREVIEW_RATE_HZ", "DesignView", "compute_view", "export_files"]
 
-#: Rate of the references on release and for export [Hz].
-FULL_RATE_HZ = 1000.0
+#: Rate of the references on release and for export [Hz]: the servo units' (the command line's default).
+FULL_RATE_HZ = LIMITS_RATE_HZ
 #: Rate while a slider is being dragged [Hz]: above the 30 fps of the animation, and a 5-hop design in ~20 ms.
 PREVIEW_RATE_HZ = 50.0
 

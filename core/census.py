@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from core.pipeline import _heights_within_reach, design_hop
+from core.pipeline import LIMITS_RATE_HZ, _heights_within_reach, design_hop
 from core.plan.params import HopParams
 from core.plan.planner import plan_hop
 from core.plan.robot_presets import for_robot
@@ -54,7 +54,7 @@ __all__ = [
 
 #: Rate [Hz] of the upright pass that decides the bound: the export's default, since the knee's speed peaks
 #: sharply near a lift-off (at 100 Hz six designs looked 0.2-0.6 rad/s slower than at 1 kHz, and within the limit).
-BOUND_RATE_HZ = 1000.0
+BOUND_RATE_HZ = LIMITS_RATE_HZ
 #: The bound's screen: the upright pass at SCREEN_RATE_HZ [Hz] first; a design whose fastest joint there, as a
 #: share of its limit [-], lies inside SCREEN_BAND is decided at :data:`BOUND_RATE_HZ`, one below it is within
 #: the limits and one above beyond them. Over the three census robots' grids (522 planned designs) the 1 kHz

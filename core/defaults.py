@@ -8,7 +8,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
-from core.pipeline import Design, design_hop
+from core.pipeline import LIMITS_RATE_HZ, Design, design_hop
 from core.plan.params import HopParams
 from core.plan.planner import plan_hop
 from core.plan.presets import PRESETS, preset
@@ -39,7 +39,7 @@ DERIVED_STROKES = (0.15, 0.3)
 SMALL_STROKES = (0.05, 0.02)
 #: The rates [Hz] at which a candidate must come out clean, in order: a quick screen, then the 1 kHz of ``check``
 #: (a joint's speed can peak between the screen's samples).
-SCREEN_RATES_HZ = (200.0, 1000.0)
+SCREEN_RATES_HZ = (200.0, LIMITS_RATE_HZ)
 
 
 def _candidates(robot: Robot) -> list[dict[str, Any]]:

@@ -61,8 +61,9 @@ REACH_RATE_HZ = 200.0
 SWING_HEIGHT_MAX = PARAMETER_BOUNDS["swing_height"][1]
 #: Spacing of the cached straight-leg heights, interpolated in between [m].
 REACH_STEP = 0.01
-#: The rate at which the command line reads the limits of a design exported coarser [Hz] (its default rate, the
-#: app's): a speed peak between 200 Hz samples is found (:func:`design_hop`'s ``limits_rate_hz``).
+#: The servo units' rate [Hz]: the references' default (the command line's, the app's full pass) and the rate at
+#: which the command line reads the limits of a design exported coarser (:func:`design_hop`'s
+#: ``limits_rate_hz``: a speed peak between 200 Hz samples is found).
 LIMITS_RATE_HZ = 1000.0
 #: Least clearance of a flight, as a share of the CoM's rise, below which a warning says so [-].
 MIN_CLEARANCE_RATIO = 0.5
@@ -359,7 +360,7 @@ def _same_gravity(params: HopParams, robot: Robot) -> None:
 def design_hop(
     params: HopParams,
     robot: Robot,
-    rate_hz: float = 1000.0,
+    rate_hz: float = LIMITS_RATE_HZ,
     method: Method = "feedback",
     strict: bool = False,
     limits_rate_hz: float | None = None,

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from core.dynamics.sim_inputs import simulate_design
-from core.pipeline import design_hop
+from core.pipeline import LIMITS_RATE_HZ, design_hop
 from core.plan.params import HopParams
 from core.refs.joint_refs import Method
 from robot.errors import HopDesignerError, InvalidParameter
@@ -88,7 +88,7 @@ def resonance_sweep(
     factors: tuple[float, ...] = DEFAULT_FACTORS,
     motor_kind: str = "link",
     timestep: float = 0.0005,
-    rate_hz: float = 1000.0,
+    rate_hz: float = LIMITS_RATE_HZ,
     method: Method = "feedback",
     strict: bool = False,
     limits_rate_hz: float | None = None,
