@@ -112,7 +112,7 @@ def test_sweep_prints_no_touch_down_force_for_a_design_that_never_flew(
 
     grounded = dataclasses.replace(_simulated("link").summary, flights=(), touchdown_forces=(), clearance=())
     point = SweepPoint(1.0, 0.845, grounded, "", 0.1, 0.2, 0.3)
-    monkeypatch.setattr(sweep_command, "resonance_sweep", lambda *_: SweepResult(0.845, "link", (point,)))
+    monkeypatch.setattr(sweep_command, "resonance_sweep", lambda *_, **__: SweepResult(0.845, "link", (point,)))
     assert main(["sweep", "--factors", "1"]) == 0
     row = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("   1.00"))
     assert row.endswith("  – (none)  no") and " 0 of 3 " in row

@@ -138,24 +138,25 @@ def _exported_rate(export: dict[str, Any], source: str) -> float | None:
     return float(rate)
 
 
+def reference_rate(args: argparse.Namespace, export: dict[str, Any] | None = None) -> float:
+    """The references' rate [Hz]: ``--rate``, else the rate the export of ``--params`` was made at, else 1 kHz."""
+    if args.rate is not None:
+        return float(args.rate)
+    exported = None if export is None else _exported_rate(export, str(args.params))
+    return LIMITS_RATE_HZ if exported is None else exported
+
+
 def design_from_args(args: argparse.Namespace) -> tuple[robot.Robot, Design]:
     """Load the robot, build the parameters and run :func:`core.pipeline.design_hop`.
 
     Raises:
         HopDesignerError: Any refusal of the input or the design (the CLI prints it and exits 2).
     """
-    values, recorded = None, None
+    values, export = None, None
     if args.params is not None:
         values, export = read_design(_read_bytes(args.params), str(args.params))
-        if export is not None:
-            recorded = export.get("robot")
-            if args.rate is None:  # an export checked again: at the rate it was made at
-                args.rate = _exported_rate(export, str(args.params))
-    if args.rate is None:
-        args.rate = LIMITS_RATE_HZ  # the servo units' rate, at which the limits are read anyway
-    r = load_robot(args, recorded, str(args.params))
+    rate = reference_rate(args, export)  # an export checked again: at the rate it was made at
+    r = load_robot(args, None if export is None else export.get("robot"), str(args.params))
     params = design_params(r, "default" if args.params is not None else args.preset, values, args.assignments)
-    design = design_hop(
-        params, r, rate_hz=args.rate, method=args.method, strict=args.strict, limits_rate_hz=LIMITS_RATE_HZ
-    )
+    design = design_hop(params, r, rate_hz=rate, method=args.method, strict=args.strict, limits_rate_hz=LIMITS_RATE_HZ)
     return r, design

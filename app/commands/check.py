@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     if args.drift:
         from core.refs.joint_refs import compute_joint_references
 
-        open_loop = compute_joint_references(design.plan, r, args.rate, "trapezoidal")
+        open_loop = compute_joint_references(design.plan, r, design.refs.rate_hz, "trapezoidal")
         print(
             f"open-loop trapezoidal (eq. 29) drift: CoM {open_loop.com_error_max:.2e} m, support sole "
             f"{open_loop.sole_error_max:.2e} m, swing {open_loop.swing_error_max:.2e} m"

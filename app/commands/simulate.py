@@ -70,7 +70,7 @@ def _simulate(args: argparse.Namespace) -> tuple[robot.Robot, SimulationResult, 
     else:
         r, design = design_from_args(args)
         motors, planned = inputs_from_design(design, r, args.motor)
-        source = {"preset": args.preset, "parameters": design.params.to_dict(), "rate_hz": args.rate}
+        source = {"preset": args.preset, "parameters": design.params.to_dict(), "rate_hz": design.refs.rate_hz}
         source["verdict"] = verdict_line(design.warnings, design.worst_limit).rstrip(":")  # check's own line
     source["motor"] = args.motor
     return r, simulate(r, motors, planned, timestep=step), source

@@ -1,7 +1,8 @@
 """``hop-designer sweep``: the paper's Fig. 8 on the simulated robot (δ₁ against 1.25 δ₁, and 0.6-1.6 δ₁).
 
 One design (the design options as for ``export``: ``--rate``, ``--method`` and ``--strict`` apply to every
-point) is designed and simulated with δ₁ replaced by each factor × δ₁; an infeasible point is printed with the planner's reason and the sweep goes on. Prints a table
+point) is designed and simulated with δ₁ replaced by each factor × δ₁; an infeasible point is printed with the
+planner's reason and the sweep goes on. Prints a table
 and the resonant / non-resonant ratios of the peak ankle deflection and the peak ankle elastic energy (the
 paper: about 2.5× and 10×); with ``--plot FILE.png`` draws both against δ/δ₁.
 """
@@ -12,11 +13,12 @@ import argparse
 import math
 from pathlib import Path
 
-from app.commands._design_args import add_design_arguments
+from app.commands._design_args import add_design_arguments, reference_rate
 from app.commands.simulate import add_simulation_arguments
 from core.defaults import design_params
 from core.dynamics.sweep import DEFAULT_FACTORS, SweepResult, resonance_sweep
 from core.pipeline import LIMITS_RATE_HZ
+from core.verdict import VERDICTS
 from robot import DEFAULT_ROBOT, load
 from robot.errors import InvalidParameter
 
@@ -94,12 +96,12 @@ def run(args: argparse.Namespace) -> int:
         params,
         r,
         args.factors,
-        args.motor,
-        args.step / 1000.0,
-        LIMITS_RATE_HZ if args.rate is None else args.rate,
-        args.method,
-        args.strict,
-        LIMITS_RATE_HZ,
+        motor_kind=args.motor,
+        timestep=args.step / 1000.0,
+        rate_hz=reference_rate(args),
+        method=args.method,
+        strict=args.strict,
+        limits_rate_hz=LIMITS_RATE_HZ,
     )
     print(f"sweep of δ around δ₁ = {params.delta_1:.4f} Hz ({args.preset}, {args.motor} motor references)")
     print("  δ/δ₁    δ [Hz]  flights  ankle [°]  ankle energy [J]  all springs [J]  touch-down [N]  fall")
@@ -109,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"  {p.factor:5.2f}  {p.delta:7.4f}  infeasible: {p.reason}")
             continue
         fall = "no" if not s.fell else f"at {s.fall_time:.2f} s"
-        notes = [p.verdict] if p.verdict and p.verdict != "feasible" else []
+        notes = [p.verdict] if p.verdict and p.verdict != VERDICTS[0] else []  # VERDICTS[0]: "feasible"
         notes += ["a spring BEYOND its allowed deflection"] if s.springs_beyond else []
         touchdown = f"{s.touchdown_force:14.0f}" if s.touchdown_forces else f"{'– (none)':>14}"  # no landing
         print(
