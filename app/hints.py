@@ -31,6 +31,7 @@ from core.plan.planner import HopPlan
 __all__ = [
     "HINT_CONFIRMS",
     "MAPS_KEPT",
+    "OUTCOMES_KEPT",
     "MapCache",
     "feasibility_map",
     "find_fixes",
@@ -132,6 +133,8 @@ def feasibility_map(
 MapGrid = tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]
 #: Maps a :class:`MapCache` keeps [-]: a few designs to go back and forth between.
 MAPS_KEPT = 8
+#: Candidates' outcomes :func:`find_fixes` keeps in its ``known`` [-] (a search designs up to ~40).
+OUTCOMES_KEPT = 1024
 
 
 class MapCache:
@@ -227,11 +230,13 @@ def find_fixes(
         limit: How many fixes at most.
         cancelled: Whether to give up (a newer change waits); then the fixes found so far.
         known: What the pipeline said of each candidate on ``robot`` at each rate, (plans, keeps the limits):
-            read and added to, so that a search again (back to an earlier design) designs nothing twice.
-            None: this search's own.
+            read and added to, so that a search again (back to an earlier design) designs nothing twice; emptied
+            first once it holds :data:`OUTCOMES_KEPT`. None: this search's own.
     """
     reach = reach_of(robot, params)
     known = {} if known is None else known
+    if len(known) >= OUTCOMES_KEPT:  # a long session: start again rather than grow
+        known.clear()
 
     def outcome(candidate: HopParams, rate_hz: float) -> tuple[bool, bool]:
         if cancelled() or reach is None or not within_reach(candidate, reach):

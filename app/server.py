@@ -46,8 +46,6 @@ __all__ = ["DEFAULT_ROBOT", "INTERNAL_ERROR", "App", "Published"]
 _MAP_SIZE = 14
 #: Pause after sending the status, before the scene and charts are drawn [s]: the event loop sends it meanwhile.
 _SEND_FIRST_S = 0.005
-#: Candidates' outcomes the fixes' search keeps [-] (each a design at one rate; a search designs up to ~40).
-_OUTCOMES_KEPT = 1024
 #: What the status says of an unexpected exception (its traceback goes to stderr).
 INTERNAL_ERROR = "internal error: the computation failed unexpectedly (details in the server's log)"
 
@@ -311,8 +309,6 @@ class App:
             cancelled=lambda: self.worker.pending,
             known=self._outcomes,
         )
-        if len(self._outcomes) > _OUTCOMES_KEPT:  # a long session: start again rather than grow
-            self._outcomes.clear()
         if not fixes or self.worker.pending:
             return
         with self._lock:

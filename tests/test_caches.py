@@ -14,7 +14,7 @@ import pytest
 import robot
 from app import hints
 from app.controls import slider_specs
-from app.hints import MAPS_KEPT, MapCache, feasibility_map, find_fixes, reach_of
+from app.hints import MAPS_KEPT, OUTCOMES_KEPT, MapCache, feasibility_map, find_fixes, reach_of
 from core import HopDesignerError, HopParams, design_params
 from core.plan.planner import HopPlan
 from core.refs.angular_momentum import upright_within_limits
@@ -155,3 +155,6 @@ def test_a_search_for_fixes_again_with_the_outcomes_kept_designs_nothing_and_fin
     assert again == first and len(designed) == searched
     alone = find_fixes(params, "preset", message, specs, biped, (50.0, 1000.0), limit=1)  # its own: designs again
     assert alone == first and len(designed) == 2 * searched
+    full = {(params.replace(v_m=k * 1e-5), 50.0): (True, True) for k in range(OUTCOMES_KEPT)}  # a long session's
+    assert find_fixes(params, "preset", message, specs, biped, (50.0, 1000.0), limit=1, known=full) == first
+    assert len(full) == searched and len(designed) == 3 * searched  # emptied first, then this search's own
