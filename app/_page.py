@@ -52,14 +52,15 @@ def wait_text(page: Any, text: str, timeout_ms: float = 10_000) -> None:
 
 
 #: Installed before a change: resolves with the times [ms] from the next Enter keydown to ``text`` in a table cell
-#: (the derived values), and to that with the status line reporting the full check (not a preview); [-1, -1] when
-#: that takes over 15 s from Enter, [-2, -2] when no Enter comes within 120 s.
+#: (the derived values), and to that with the status line reporting the full check (not a preview); -1 for what did
+#: not come within 15 s of Enter, [-2, -2] when no Enter comes within 120 s.
 _COMMIT_LATENCY_JS = """([text]) => { window.__hopLatency = new Promise((resolve) => {
   let start = null, shown = null;
   const onKey = (e) => {
     if (e.key !== "Enter" || start !== null) return;
     start = performance.now();
-    setTimeout(() => done([-1, -1]), 15000);  // counted from Enter: reaching the box may take long on a busy page
+    // counted from Enter: reaching the box may take long on a busy page
+    setTimeout(() => done([shown === null ? -1 : shown, -1]), 15000);
   };
   document.addEventListener("keydown", onKey, {capture: true});
   const seen = () => [...document.querySelectorAll("td")].some((td) => td.textContent.trim() === text);
@@ -99,7 +100,12 @@ def commit_latencies(page: Any, label: str, value: str, cell_text: str) -> tuple
     if shown == -2:
         raise TimeoutError(f"no Enter reached the page within 120 s of starting to type into {label}'s box")
     if shown < 0 or verdict < 0:
-        raise TimeoutError(f"{cell_text!r} and the full check did not show within 15 s of Enter in {label}'s box")
+        status = page.evaluate("() => document.querySelector('.hop-status-line')?.textContent ?? '(no status line)'")
+        raise TimeoutError(
+            f"{'the full check' if shown >= 0 else repr(cell_text) + ' and the full check'} did not show within 15 s"
+            f" of Enter in {label}'s box"
+            f" (the box holds {box.input_value()!r}, the status line reads {status!r})"
+        )
     return shown, verdict
 
 
