@@ -497,8 +497,12 @@ def test_a_flight_too_high_for_any_z0_above_z_d_is_told_to_lower_the_lift_off_sp
         design_hop(params, biped, 200.0)
     assert str(info.value).endswith(
         "the CoM rises 117.5 mm beyond the straight leg at 0.4348 m, more than z0 can drop above z_d = 0.2361 m: "
-        "the hop is too high for this robot; lower its lift-off speed (δ₁, now 3.9265 Hz, or the stroke z0 − z_d)"
+        "the hop is too high for this robot; lower its lift-off speed (δ₁, now 3.9265 Hz, not below 1.0259 Hz where "
+        "g/ω² reaches z_d, or the stroke z0 − z_d)"
     )
+    with pytest.raises(InfeasibleHop, match="below g/ω²"):  # the bound given is the planner's
+        plan_hop(params.replace(delta_1=1.025))
+    plan_hop(params.replace(delta_1=1.026))
     for lower in (params.replace(delta_1=2.0), params.replace(z0=0.30)):  # either, lowered, leaves that refusal
         try:
             design_hop(lower, biped, 200.0)

@@ -221,9 +221,18 @@ def _advice(plan: HopPlan, s: PlanSamples, run: slice, phase: str, extreme: floa
     # z0 alone would have to go below z_d: the motion rises too far above its own bottom for these legs.
     return (
         f"the CoM rises {1000 * (extreme - high):.1f} mm beyond the straight leg at {high:.4f} m, more than z0 can "
-        f"drop above z_d = {z_d:.4f} m: the hop is too high for this robot; lower its lift-off speed (δ₁, now "
-        f"{p.delta_1:.4f} Hz, or the stroke z0 − z_d)"
+        f"drop above z_d = {z_d:.4f} m: the hop is too high for this robot; lower its lift-off speed ("
+        f"{_slower_lift_off(p.delta_1, z_d, p.g)})"
     )
+
+
+def _slower_lift_off(delta_1: float, z_d: float, g: float) -> str:
+    """What lowers the lift-off speed: δ₁ [Hz], down to where g/ω² reaches z_d [m] (below it no bottom), or the stroke.
+
+    Near that δ₁ the flight rises (z0 − z_d)²/(2·z_d) above z0, less than the stroke: δ₁ lowered that far always helps.
+    """
+    floor = math.sqrt(g / z_d) / (2.0 * math.pi)
+    return f"δ₁, now {delta_1:.4f} Hz, not below {floor:.4f} Hz where g/ω² reaches z_d, or the stroke z0 − z_d"
 
 
 def _ahead_of_the_sole(plan: HopPlan, phase: str, extreme: float, low: float, high: float) -> str:
