@@ -15,8 +15,8 @@ import numpy as np
 
 import robot
 from core.census import BOUND_RATE_HZ, SCREEN_BAND, SCREEN_RATE_HZ, grid_for, upright_bound
-from core.pipeline import _heights_within_reach
 from core.plan.planner import plan_hop
+from core.reach import heights_within_reach
 from core.refs.angular_momentum import sagittal_speed_limits, upright_support_speeds
 from robot.errors import HopDesignerError
 
@@ -29,7 +29,7 @@ def main(names: list[str]) -> None:
         shares, differ, times = [], [], [0.0, 0.0, 0.0]
         for params in grid_for(r):
             try:
-                _heights_within_reach(params, r)
+                heights_within_reach(params, r)
                 plan = plan_hop(params)
             except HopDesignerError:
                 continue

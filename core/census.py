@@ -27,10 +27,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from core.pipeline import LIMITS_RATE_HZ, _heights_within_reach, design_hop
+from core.pipeline import LIMITS_RATE_HZ, design_hop
 from core.plan.params import HopParams
 from core.plan.planner import plan_hop
 from core.plan.robot_presets import for_robot
+from core.reach import heights_within_reach
 from core.refs.angular_momentum import sagittal_speed_limits, upright_support_speeds, upright_within_limits
 from robot import load
 from robot.errors import HopDesignerError
@@ -174,7 +175,7 @@ def _bound(plan: HopPlan, robot: Robot) -> bool | None:
 def _row(params: HopParams, robot: Robot, rate_hz: float) -> tuple[CensusRow, str | None]:
     """One design through the pipeline: its row, and its refusal's kind (None when it was not refused)."""
     try:
-        _heights_within_reach(params, robot)  # the pipeline's first condition on this robot, before the plan's
+        heights_within_reach(params, robot)  # the pipeline's first condition on this robot, before the plan's
         plan = plan_hop(params)
     except HopDesignerError as error:
         return CensusRow(params, "unplanned", str(error), None), None
