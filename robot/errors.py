@@ -8,6 +8,7 @@ bound they broke, so that the command line and the GUI can show them as they are
 from __future__ import annotations
 
 __all__ = [
+    "ExportError",
     "HopDesignerError",
     "InfeasibleHop",
     "InvalidParameter",
@@ -46,6 +47,10 @@ class SingularPosture(HopDesignerError):
 
 class JointLimitExceeded(HopDesignerError):
     """Joint references leave the robot's position or velocity limits."""
+
+
+class ExportError(HopDesignerError):
+    """An export directory cannot be written or read back."""
 
 
 class LogError(HopDesignerError):

@@ -18,7 +18,7 @@ from typing import Any
 
 import pytest
 
-import core.export as export
+import core.export_write as export
 import robot
 from core.defaults import design_params
 from core.export import load_export, render_export, write_export

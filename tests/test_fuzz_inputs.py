@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 import viser
 
-import core.export as export_module
+import core.export_write as export_module
 import robot
 from app.cli import main
 from app.validation import MessageGuard, check_client_value
