@@ -49,7 +49,7 @@ HINT_CONFIRMS = 12
 def reach_of(robot: Any, params: HopParams) -> tuple[float, float] | None:
     """The robot's reachable CoM heights (z_min, z_max) [m] at the design's x0; None when there are none."""
     try:
-        lo, hi = (float(z) for z in robot.reachable_com_z(com_x=params.x0))
+        lo, hi = (float(z) for z in robot.reachable_com_z(com_x=params.stance_x))
     except HopDesignerError:
         return None
     return lo, hi

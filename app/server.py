@@ -317,7 +317,7 @@ class App:
 
     def _draw_model(self, params: HopParams) -> None:
         try:
-            result = resonance_frequencies(self.robot, z0=params.z0, com_x=params.x0)
+            result = resonance_frequencies(self.robot, z0=params.z0, com_x=params.stance_x)
         except HopDesignerError as error:
             self.files.draw_model(None, None, params.z0, error=str(error))
             return
@@ -383,7 +383,7 @@ class App:
 
     def _frame_camera(self) -> None:
         """Start every browser framed on the standing robot from the side-front (see :func:`camera_pose`)."""
-        x = float(self.base.x0)
+        x = float(self.base.stance_x)
         self.camera = camera_pose("Side-front", (x, x), self.scene.height)
         self.server.initial_camera.position, self.server.initial_camera.look_at = self.camera
 
@@ -394,7 +394,7 @@ class App:
             x = np.asarray(view.samples.com_x, dtype=float)
             x_range = (float(x.min()), float(x.max()))
         else:
-            x_range = (float(self.base.x0), float(self.base.x0))
+            x_range = (float(self.base.stance_x), float(self.base.stance_x))
         self.camera = camera_pose(name, x_range, self.scene.height)
         self.server.initial_camera.position, self.server.initial_camera.look_at = self.camera
         for client in self.server.get_clients().values():

@@ -54,10 +54,11 @@ def check_design(params: HopParams, robot: Any, specs: Mapping[str, SliderSpec],
     low, high = hops_range
     if not low <= params.hops <= high:
         raise InvalidParameter(f"hops = {params.hops} is outside the slider's range [{low}, {high}]")
+    where = "x = 0 m (x0 derived)" if params.x0 is None else f"x0 = {params.x0:g} m"
     try:
-        z_min, z_max = (float(z) for z in robot.reachable_com_z(com_x=params.x0))
+        z_min, z_max = (float(z) for z in robot.reachable_com_z(com_x=params.stance_x))
     except HopDesignerError as error:
-        raise InvalidParameter(f"x0 = {params.x0:g} m: no reachable CoM height there ({error})") from None
+        raise InvalidParameter(f"{where}: no reachable CoM height there ({error})") from None
     for key in ("z0", "z_d"):
         if key == params.derive:
             continue
@@ -65,7 +66,7 @@ def check_design(params: HopParams, robot: Any, specs: Mapping[str, SliderSpec],
         if not z_min <= value <= z_max:
             raise InvalidParameter(
                 f"{SYMBOLS.get(key, key)} = {value:g} m is outside the robot's reachable CoM heights "
-                f"[{z_min:.3f}, {z_max:.3f}] m at x0 = {params.x0:g} m"
+                f"[{z_min:.3f}, {z_max:.3f}] m at {where}"
             )
 
 

@@ -55,7 +55,7 @@ def _candidates(robot: Robot) -> list[dict[str, Any]]:
             continue
     pairs = [(z, d) for z in heights for d in DERIVED_STROKES] + [(z, d) for d in SMALL_STROKES for z in heights]
     return [
-        {"z0": z0, "z_d": round(z0 - d * span, 4), "delta_1": delta_1, "v_m": 0.0, "x0": 0.0, "hops": 3}
+        {"z0": z0, "z_d": round(z0 - d * span, 4), "delta_1": delta_1, "v_m": 0.0, "x0": None, "hops": 3}
         for (z0, delta_1), d in pairs
     ]
 
@@ -67,7 +67,7 @@ def derived_default(robot: Robot) -> dict[str, Any]:
     z_min) and z_d = z0 − d·(z_max − z_min) over :data:`DERIVED_HEIGHTS` × :data:`DERIVED_STROKES`, then the
     :data:`SMALL_STROKES` at each height, each at the model's δ₁ at its z0
     (:func:`core.resonance.resonance_frequencies`, feet clamped, the robot's springs), in place (v_m = 0,
-    x0 = 0), 3 hops, T_f derived: the first that the pipeline finds clean (:func:`core.pipeline.design_hop` at
+    x0 derived: 0 in place), 3 hops, T_f derived: the first that the pipeline finds clean (:func:`core.pipeline.design_hop` at
     :data:`SCREEN_RATES_HZ`, last at 1 kHz as ``hop-designer check`` runs it). Where none is, the one that comes
     closest at the first rate where it is not clean (:func:`_shortfall`: warnings only before a broken limit,
     then the smallest worst-limit ratio; ``check`` then says what binds); where none produces references, the

@@ -132,8 +132,9 @@ def test_the_zmp_room_tapers_before_lift_offs_where_the_trunk_keeps_its_bounds(b
     default = design_hop(design_params(biped, "default"), biped, rate_hz=200.0)
     assert default.angular_momentum is not None and default.angular_momentum.lift_off_taper_s == am.LIFT_OFF_TAPER_S
     assert "ZMP back to plan over 40 ms before lift-offs" in default.report
-    # Here the taper would cost the trunk its 5° in support: the program is solved without it, and it stays clean.
-    params = design_params(biped, "default", None, ("delta_1=0.9369", "z0=0.36", "z_d=0.32", "v_m=0.04"))
+    # Here (x0 0; with hop 1's ZMP centred the taper keeps the bounds) the taper would cost the trunk its 5° in
+    # support: the program is solved without it, and it stays clean.
+    params = design_params(biped, "default", None, ("delta_1=0.9369", "z0=0.36", "z_d=0.32", "v_m=0.04", "x0=0"))
     p, _ = am._problem(plan_hop(params), biped, sagittal_model(biped), am.DESIGN_RATE_HZ)
     tapered, full = tp.solve_trunk(p, taper_s=am.LIFT_OFF_TAPER_S), tp.solve_trunk(p)
     assert tapered is not None and full is not None and tapered.cost > 1.0 >= full.cost

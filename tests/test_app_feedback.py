@@ -61,7 +61,7 @@ def test_nearest_z0_above_the_reach_is_reachable_and_feasible(app: App) -> None:
     match = re.fullmatch(r"z₀ = ([0-9.]+) m", hint)
     assert match is not None, hint
     value = float(match[1])
-    z_min, z_max = app.robot.reachable_com_z(com_x=params.x0)
+    z_min, z_max = app.robot.reachable_com_z(com_x=params.stance_x)
     assert z_min <= value <= z_max and value != pytest.approx(0.5)
     _set(app, "z0", value)
     _assert_feasible(app)
@@ -226,7 +226,7 @@ def test_a_change_of_z0_redraws_the_kept_map_and_one_of_v_m_maps_anew(
 
 def test_map_honours_the_robot_s_reach_and_says_when_it_is_from_a_previous_delta_1(app: App) -> None:
     assert app.view is not None
-    z_min, z_max = app.robot.reachable_com_z(com_x=app.view.params.x0)
+    z_min, z_max = app.robot.reachable_com_z(com_x=app.view.params.stance_x)
     z = app.feasibility.z0
     grid = app.feasibility.feasible
     outside = (z < z_min) | (z > z_max)

@@ -180,7 +180,7 @@ def test_save_and_load_design_round_trip(app: App) -> None:
 
 def test_resonance_model_and_identification_into_the_slider(app: App) -> None:
     params = app.controls.get_params()
-    model = resonance_frequencies(app.robot, z0=params.z0, com_x=params.x0)
+    model = resonance_frequencies(app.robot, z0=params.z0, com_x=params.stance_x)
     assert app.files.model.content.startswith(f"Model δ₁ = {model.delta1:.3f} Hz, δ₂ = {model.delta2:.3f} Hz")
     log = (ROOT / "static" / "example_chirp_log.csv").read_bytes()
     assert app.files.identify("example_chirp_log.csv", log)

@@ -264,7 +264,7 @@ def test_feasibility_map_marks_the_current_design(app: App) -> None:
     # feasible only with z_d above g/ω² = 0.348 m and below z₀).
     assert app.view is not None
     z = [float(v) for v in app.feasibility.z0]
-    reach = app.robot.reachable_com_z(com_x=app.view.params.x0)
+    reach = app.robot.reachable_com_z(com_x=app.view.params.stance_x)
     expected = feasibility_grid(app.view.params.replace(derive="T_f"), z, z, (float(reach[0]), float(reach[1])))
     np.testing.assert_array_equal(grid, expected)
     z_star = app.view.plan.derived.z_star

@@ -22,7 +22,7 @@ def test_use_model_delta_1_puts_the_model_s_value_at_the_current_z0_into_the_sli
     assert app.wait_idle()
     params = app.controls.get_params()
     assert params.delta_1 == 0.9 and params.derive != "delta_1"
-    model = resonance_frequencies(app.robot, z0=params.z0, com_x=params.x0)  # independent of the app
+    model = resonance_frequencies(app.robot, z0=params.z0, com_x=params.stance_x)  # independent of the app
     assert app.files.model.content == (
         f"Model δ₁ = {model.delta1:.3f} Hz, δ₂ = {model.delta2:.3f} Hz (feet clamped, z₀ = {params.z0:.3f} m)"
     )
@@ -39,7 +39,7 @@ def test_use_model_delta_1_while_delta_1_is_derived_makes_t_f_derived(app: App) 
     app.controls.derive.value = "δ₁ (resonance)"
     assert app.wait_idle() and app.controls.derive_key == "delta_1"
     before = app.controls.get_params()
-    model = resonance_frequencies(app.robot, z0=before.z0, com_x=before.x0)
+    model = resonance_frequencies(app.robot, z0=before.z0, com_x=before.stance_x)
     app.files.use_model.value = True
     assert app.wait_idle()
     params = app.controls.get_params()

@@ -137,5 +137,5 @@ def test_check_prints_the_parameters_it_checked(capsys: pytest.CaptureFixture[st
     )
     assert capsys.readouterr().out.splitlines()[1] == (
         "parameters: z0 = 0.3800 m, z_d derived, v_m = 0.0500 m/s, t_mx = 0.500 × T_s, T_f = 0.1000 s, "
-        "δ₁ = 1.0396 Hz, hops = 3, x0 = 0.0000 m, L_y = 0"
+        "δ₁ = 1.0396 Hz, hops = 3, x0 derived, L_y = 0"
     )

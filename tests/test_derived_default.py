@@ -37,7 +37,7 @@ def test_a_robot_without_a_preset_hops_clean_at_its_own_height_and_model_delta_1
     z_min, z_max = bot.reachable_com_z(0.0, 0.0)
     span = z_max - z_min
     z0 = round(z_min + 0.7 * span, 4)
-    assert (params.z0, params.z_d, params.v_m, params.x0, params.hops) == (z0, round(z0 - 0.15 * span, 4), 0.0, 0.0, 3)
+    assert (params.z0, params.z_d, params.v_m, params.x0, params.hops) == (z0, round(z0 - 0.15 * span, 4), 0.0, None, 3)
     assert (params.z0, params.z_d) == (0.376, 0.346)  # the README's figures
     assert params.delta_1 == round(float(resonance_frequencies(bot, z0=z0, com_x=0.0).delta1), 4)
     assert params.derive == "T_f"

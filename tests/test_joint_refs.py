@@ -534,8 +534,9 @@ def test_a_com_that_runs_beyond_the_reach_over_the_sole_is_told_to_slow_down_or_
 def test_references_that_cannot_follow_are_told_only_changes_that_can_be_made_and_each_helps(
     biped: robot.Robot,
 ) -> None:
-    """A census design (δ₁ 0.845, z0 0.42, z_d 0.36, v_m 0.08): "a longer T_f" was offered with T_f derived."""
-    params = for_robot(HopParams(z0=0.42, z_d=0.36, v_m=0.08, hops=3), biped)
+    """A census design (δ₁ 0.845, z0 0.42, z_d 0.36, v_m 0.08, x0 0 as the census had it): "a longer T_f" was
+    offered with T_f derived. (With x0 derived its flight comes near the straight knee: refused as singular.)"""
+    params = for_robot(HopParams(z0=0.42, z_d=0.36, v_m=0.08, hops=3, x0=0.0), biped)
     with pytest.raises(InfeasibleHop) as info:
         design_hop(params, biped, 200.0)
     assert str(info.value).endswith(

@@ -23,12 +23,13 @@ from core.refs.joint_refs import compute_joint_references
 from core.verdict import trunk_pitch, worst_limit
 from robot.errors import JointLimitExceeded
 
-BETWEEN = ["--set", "z0=0.408", "--set", "z_d=0.378"]
+#: The default preset at z0 0.408, z_d 0.378, with x0 = 0 as it was found (a derived x0 moves its knee peak to 10.0 rad/s).
+BETWEEN = ["--set", "z0=0.408", "--set", "z_d=0.378", "--set", "x0=0"]
 
 
 @pytest.fixture(scope="module")
 def between(biped: robot.Robot) -> HopParams:
-    return design_params(biped, "default", None, ["z0=0.408", "z_d=0.378"])
+    return design_params(biped, "default", None, ["z0=0.408", "z_d=0.378", "x0=0"])
 
 
 def test_a_speed_peak_between_200_hz_samples_decides_the_verdict(biped: robot.Robot, between: HopParams) -> None:

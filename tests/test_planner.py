@@ -110,15 +110,45 @@ def test_zmp_is_constant_in_each_support_phase_and_equals_eq_18() -> None:
     assert not np.any(np.isnan(s.zmp_x[s.phase != FLIGHT]))
 
 
+@settings(max_examples=40, deadline=None)
+@given(
+    v_m=st.floats(-0.1, 0.1),
+    t_mx=st.floats(0.35, 0.65),
+    delta_1=st.floats(0.9, 1.3),
+    back=st.floats(-0.1, -0.04),
+    front=st.floats(0.04, 0.12),
+)
+@example(v_m=0.08, t_mx=0.5, delta_1=1.1205, back=-0.085, front=0.085)  # the paper's, x0 unset
+def test_a_derived_x0_puts_hop_1_s_zmp_at_the_sole_centre_as_every_later_hop_s(
+    v_m: float, t_mx: float, delta_1: float, back: float, front: float
+) -> None:
+    """x0 unset: hop 1 is planned like the hops after it (its ZMP, eq. 18, at the sole's centre); set, as given."""
+    params = HopParams(z0=0.36, z_d=0.32, v_m=v_m, t_mx=t_mx, delta_1=delta_1, hops=2, sole_x=(back, front))
+    try:
+        plan = plan_hop(params)
+    except InfeasibleHop:
+        return
+    centre = 0.5 * (back + front)
+    d = plan.derived
+    assert [h.X_zmp_in_sole for h in plan.hops[:2]] == pytest.approx([centre, centre], abs=1e-12)
+    assert zmp_for_x0(d.x0, v_m, d.omega, d.T_s, t_mx * d.T_s) == pytest.approx(centre, abs=1e-12)  # eq. (18)
+    if t_mx == 0.5:
+        assert d.x0 == pytest.approx(centre - 0.5 * v_m * d.T_s, abs=1e-12)  # the paper's cyclic x0 = −x_d
+    given = plan_hop(params.replace(x0=0.0))
+    assert given.derived.x0 == 0.0
+    assert given.hops[0].X_zmp_in_sole == pytest.approx(zmp_for_x0(0.0, v_m, d.omega, d.T_s, t_mx * d.T_s), abs=1e-12)
+
+
 def test_hop1_uses_the_papers_eqs_15_16_18() -> None:
     params = preset("non-resonant")
     plan = plan_hop(params)
     d = plan.derived
+    assert d.x0 == params.x0 == 0.005  # given (the paper's)
     tm = params.t_mx * d.T_s
-    X = (params.x0 * math.sinh(d.omega * (d.T_s - tm)) + (params.v_m * d.T_s + params.x0) * math.sinh(d.omega * tm)) / (
+    X = (d.x0 * math.sinh(d.omega * (d.T_s - tm)) + (params.v_m * d.T_s + d.x0) * math.sinh(d.omega * tm)) / (
         math.sinh(d.omega * (d.T_s - tm)) + math.sinh(d.omega * tm)
     )
-    xdot0 = d.omega * (X - params.x0) / math.tanh(d.omega * tm)  # eq. (15)
+    xdot0 = d.omega * (X - d.x0) / math.tanh(d.omega * tm)  # eq. (15)
     assert plan.hops[0].X_zmp_in_sole == pytest.approx(X, rel=1e-14)
     assert plan.hops[0].xdot0 == pytest.approx(xdot0, rel=1e-12)
     # eq. (10), minus sign, and eq. (8)

@@ -33,7 +33,7 @@ def designer_posture(r: robot.Robot, args: argparse.Namespace) -> tuple[float, f
         InvalidParameter: On an unknown preset or a non-finite value.
     """
     params = preset(args.preset, robot_presets(r))
-    com_x = params.x0 if args.com_x is None else float(args.com_x)
+    com_x = params.stance_x if args.com_x is None else float(args.com_x)
     z0 = params.z0 if args.z0 is None else float(args.z0)
     for name, value in (("z0", z0), ("com-x", com_x)):
         if not math.isfinite(value):

@@ -59,9 +59,10 @@ def parameters_line(p: HopParams) -> str:
     def given(key: str, text: str) -> str:
         return f"{key} derived" if key == p.derive else text
 
+    x0 = "x0 derived" if p.x0 is None else f"x0 = {p.x0:.4f} m"
     ly = "L_y upright" if p.L_y_mode == "upright" else f"L_y given: {len(p.L_y)} knots" if p.L_y else "L_y = 0"
     return (
         f"parameters: z0 = {p.z0:.4f} m, {given('z_d', f'z_d = {p.z_d:.4f} m')}, v_m = {p.v_m:.4f} m/s, "
         f"t_mx = {p.t_mx:.3f} × T_s, {given('T_f', f'T_f = {p.T_f:.4f} s')}, "
-        f"{given('delta_1', f'δ₁ = {p.delta_1:.4f} Hz')}, hops = {p.hops}, x0 = {p.x0:.4f} m, {ly}"
+        f"{given('delta_1', f'δ₁ = {p.delta_1:.4f} Hz')}, hops = {p.hops}, {x0}, {ly}"
     )

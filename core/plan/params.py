@@ -68,7 +68,7 @@ LyMode = Literal["upright", "given"]
 L_Y_MODES: tuple[str, ...] = ("upright", "given")
 
 #: Parameters whose None (the default) means "derived from the design"; ``--set KEY=none`` restores that.
-OPTIONAL: tuple[str, ...] = ("t_startup", "t_landing", "swing_height", "swing_pickup")
+OPTIONAL: tuple[str, ...] = ("x0", "t_startup", "t_landing", "swing_height", "swing_pickup")
 
 
 @dataclass(frozen=True)
@@ -90,7 +90,10 @@ class HopParams:
         hops: Number of flight phases (≥ 1).
         derive: The coupled parameter computed from the other two: "T_f", "z_d" or "delta_1".
             The given value of that parameter is ignored (the plan reports it as such).
-        x0: CoM x in the first foothold's sole frame at the (virtual) touch-down of hop 1 [m].
+        x0: CoM x in the first foothold's sole frame at the (virtual) touch-down of hop 1 [m]; None (the
+            default) derives it so that hop 1's ZMP lies at the sole's centre, as every later hop's does
+            (:func:`core.plan.support.x0_for_zmp`; with t_mx = ½ the paper's cyclic x₀ = −x_d); a value
+            overrides it (the paper's experiment: 0.005 m, "zero or a relatively small value" from rest).
         g: Gravitational acceleration [m/s²].
         mass: Total robot mass [kg], for the ground reaction force.
         sole_x: Support polygon's x-range in the sole frame, (back, front) [m].
@@ -121,7 +124,7 @@ class HopParams:
     delta_1: float = 0.845
     hops: int = 3
     derive: Derive = "T_f"
-    x0: float = 0.0
+    x0: float | None = None
     g: float = 9.81
     mass: float = 18.042
     sole_x: tuple[float, float] = (-0.085, 0.085)
@@ -201,6 +204,14 @@ class HopParams:
             raise InvalidParameter(
                 "L_y knots are given while L_y_mode = 'upright' designs L_y itself; set L_y_mode=given to use them"
             )
+
+    @property
+    def stance_x(self) -> float:
+        """CoM x over the sole at which the design's reach and model δ₁ are read [m]: the given x0, else 0.
+
+        A derived x0 puts hop 1's ZMP, and so the CoM where its forward speed is least, over the sole's centre.
+        """
+        return 0.0 if self.x0 is None else self.x0
 
     @property
     def omega(self) -> float:

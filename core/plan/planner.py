@@ -14,7 +14,7 @@ The motion, as in the paper's experiment (Fig. 9):
 * **Chaining** (C¹ at every boundary): each touch-down speed equals the previous lift-off speed.
   Eq. (15) shows ẋ₀ does not depend on x₀, so the foot placement is free: from hop 2 on the foot is
   placed so that X_zmp falls at the centre of the support polygon (for t_mx = ½ this is the paper's
-  cyclic x₀ = −x_d). With t_mx ≠ ½ each hop's speed is the previous one's times
+  cyclic x₀ = −x_d); hop 1's x₀, unless given, is the one that puts its X_zmp there too (:func:`first_x0`). With t_mx ≠ ½ each hop's speed is the previous one's times
   cosh(ω(T_s − t_mx))/cosh(ω t_mx), and its v_m follows from (15).
 * **Start-up** (C²): from rest (CoM still, over the ZMP) to the bottom state of hop 1 (position,
   velocity, and the support dynamics' acceleration, so the ZMP is continuous): a quintic in x, and in z
@@ -92,6 +92,13 @@ def _hop1_zmp_hint(p: HopParams, T_s: float, omega: float, t_mx: float) -> str:
     return f"; x0 must lie in [{lo:.3f}, {hi:.3f}] m at v_m = {p.v_m:.3f} m/s"
 
 
+def first_x0(p: HopParams, omega: float, T_s: float, t_mx: float) -> float:
+    """Hop 1's touch-down CoM x in the sole frame [m]: the given x0, else the one that centres its ZMP in the sole."""
+    if p.x0 is not None:
+        return p.x0
+    return x0_for_zmp(0.5 * (p.sole_x[0] + p.sole_x[1]), p.v_m, omega, T_s, t_mx)
+
+
 def plan_hop(params: HopParams) -> HopPlan:
     """Plan the whole motion of ``params``: the phases in time order, then the checks.
 
@@ -119,7 +126,7 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
     _room_in_the_sole(p)
     vd = derive_vertical(p.z0, p.z_d, p.delta_1, p.T_f, p.g, p.derive)
     t_mx = p.t_mx * vd.T_s
-    first = horizontal_design(p.x0, p.v_m, vd.omega, vd.T_s, t_mx)
+    first = horizontal_design(first_x0(p, vd.omega, vd.T_s, t_mx), p.v_m, vd.omega, vd.T_s, t_mx)
     try:
         _check_zmp_inside("hop", first.X_zmp, 0.0, p, 1)
     except InfeasibleHop as error:
@@ -200,6 +207,7 @@ def _derived(
         z_star=vd.z_star,
         apex=vd.apex,
         t_mx_abs=t_mx,
+        x0=first_x0(p, vd.omega, vd.T_s, t_mx),
         derive=p.derive,
         given=given,
         duration=duration,
