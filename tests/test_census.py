@@ -67,7 +67,7 @@ def test_the_full_census(name: str) -> None:
     assert planned > 0
     assert result.count() - result.count("refused") >= 0.9 * planned  # ≥ 90 % produce references, every robot
     if name == "compliant_biped":  # the figures of the README (issue 10 asks ≥ 90 % of the upright bound)
-        assert result.count("feasible", bound=True) >= 0.7 * result.count(bound=True)  # 100 of 134 (75 %)
+        assert result.count("feasible", bound=True) >= 0.7 * result.count(bound=True)  # 107 of 135 (79 %)
         both = result.count(bound=True, physics=True)
         assert both > 0 and result.count("feasible", bound=True, physics=True) >= 0.9 * both
         assert all(row.swing in (None, 0) for row in result.rows)  # the first swing suits every design
