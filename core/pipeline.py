@@ -135,7 +135,7 @@ def format_report(
     lines = [
         f"derived: ω = {d.omega:.4f} rad/s, ż₀ = {d.zdot0:.4f} m/s, T_s = {d.T_s:.4f} s, T_f = {d.T_f:.4f} s, "
         f"z_d = {d.z_d:.4f} m, δ₁ = {d.delta_1:.4f} Hz, g/ω² = {d.z_star:.4f} m, apex = {d.apex * 1000:.2f} mm, "
-        f"duration = {d.duration:.3f} s",
+        f"x0 = {d.x0:.4f} m, duration = {d.duration:.3f} s",
         f"  {d.note}",
         f"{d.ramp_text('start-up')}, {d.ramp_text('landing')}, swing height {1000 * d.swing_height:.1f} mm "
         f"picked up over {100 * d.swing_pickup:.0f} % of the flight "
