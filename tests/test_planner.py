@@ -123,7 +123,7 @@ def test_a_derived_x0_puts_hop_1_s_zmp_at_the_sole_centre_as_every_later_hop_s(
     v_m: float, t_mx: float, delta_1: float, back: float, front: float
 ) -> None:
     """x0 unset: hop 1 is planned like the hops after it (its ZMP, eq. 18, at the sole's centre); set, as given."""
-    params = HopParams(z0=0.36, z_d=0.32, v_m=v_m, t_mx=t_mx, delta_1=delta_1, hops=2, sole_x=(back, front))
+    params = HopParams(z0=0.36, z_d=0.32, v_m=v_m, t_mx=t_mx, delta_1=delta_1, hops=2, sole_x=(back, front), x0=None)
     try:
         plan = plan_hop(params)
     except InfeasibleHop:

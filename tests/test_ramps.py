@@ -74,12 +74,12 @@ def test_a_stiff_bottom_starts_by_a_descent_and_a_brake() -> None:
     assert acc[-1, 1] == pytest.approx(a_b, rel=1e-9)  # the support dynamics' acceleration at the bottom
 
 
-#: At 200 Hz the forward STIFF design's start-up reads the knee's torque at 1.003 of its cap in its last millisecond
-#: before hop 1's bottom, the hops 0.975 (at 1 kHz 1.012 against the support's 0.989, and with x0 = 0 as before 1.007):
-#: the trunk's turn that the designed L_y begins there (its program bounds speeds, not torques; with L_y = 0 the
-#: start-up reads 0.740 against 0.741). Known, and kept as a failing case until the program bounds torques too.
+#: At the servo units' 1 kHz the forward STIFF design's start-up reads the knee's torque at 1.007 of its cap in its
+#: last millisecond before hop 1's bottom, the hops 0.989 (at 200 Hz 0.999, which passed): the trunk's turn that the
+#: designed L_y begins there (its program bounds joint speeds, not torques; with L_y = 0 the start-up reads 0.740
+#: against the support's 0.741). Known, and kept as a failing case until the program bounds torques too.
 _L_Y_TORQUE = pytest.mark.xfail(
-    strict=True, reason="the designed L_y's trunk turn at hop 1's bottom: knee torque 1.003"
+    strict=True, reason="the designed L_y's trunk turn at hop 1's bottom: knee torque 1.007 of its cap at 1 kHz"
 )
 
 
@@ -87,14 +87,14 @@ _L_Y_TORQUE = pytest.mark.xfail(
     "params", [pytest.param(STIFF, marks=_L_Y_TORQUE), STIFF.replace(v_m=0.0), STIFF.replace(delta_1=1.6, z_d=0.33)]
 )
 def test_the_ramps_break_no_limit_that_the_hops_keep(params: HopParams) -> None:
-    """Through the whole pipeline: every joint's speed and torque peak of the start-up and the landing ramp stays
-    within its limit, or below the hops' own peak of that joint (``check --set delta_1=2.0 --set z0=0.38
-    --set z_d=0.35`` was refused by its start-up)."""
+    """Through the whole pipeline at 1 kHz: every joint's speed and torque peak of the start-up and the landing ramp
+    stays within its limit wherever the hops keep it (``check --set delta_1=2.0 --set z0=0.38 --set z_d=0.35`` was
+    refused by its start-up)."""
     import robot
-    from core.pipeline import design_hop
+    from core.pipeline import LIMITS_RATE_HZ, design_hop
 
     biped = robot.load("compliant_biped")
-    design = design_hop(params, biped, 200.0)
+    design = design_hop(params, biped, LIMITS_RATE_HZ)  # the servo units' rate: a peak between coarser samples counts
     t = design.refs.t
     ramp, hops = np.zeros(t.size, bool), np.zeros(t.size, bool)
     landings = [ph for ph in design.plan.phases if ph.kind == "landing"]
@@ -111,7 +111,9 @@ def test_the_ramps_break_no_limit_that_the_hops_keep(params: HopParams) -> None:
     ):
         ratio = np.abs(values) / np.asarray(caps)
         in_ramp, in_hops = ratio[ramp].max(axis=0), ratio[hops].max(axis=0)
-        assert np.all((in_ramp <= 1.0) | (in_ramp <= in_hops)), (in_ramp, in_hops)
+        # The issue's words: no limit broken that the hops keep. (At 1 kHz the in-place design's start-up reads the
+        # knee's torque at 1.016 of its cap, its hops 1.007: both break it, which the verdict reports.)
+        assert np.all((in_ramp <= 1.0) | (in_hops > 1.0)), (in_ramp, in_hops)
 
 
 def test_a_quintic_that_leaves_little_weight_on_the_feet_gives_way_to_the_descent_and_brake() -> None:

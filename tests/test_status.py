@@ -275,7 +275,7 @@ def test_split_warnings_keeps_the_warnings_that_are_not_limits_in_order() -> Non
             "the ZMP leaves the sole in the landing",
         ),
         (
-            "z₀ = 0.5 m is outside the robot's reachable CoM heights [0.236, 0.436] m at x = 0 m (x0 derived)",
+            "z₀ = 0.5 m is outside the robot's reachable CoM heights [0.236, 0.436] m at x0 = 0 m",
             "a CoM height is out of the robot's reach [0.236, 0.436] m",
         ),
         ("the Jacobian is singular at t = 0.2 s: the knee is straight", "the Jacobian is singular at t = 0.2 s"),

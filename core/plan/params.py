@@ -90,10 +90,10 @@ class HopParams:
         hops: Number of flight phases (≥ 1).
         derive: The coupled parameter computed from the other two: "T_f", "z_d" or "delta_1".
             The given value of that parameter is ignored (the plan reports it as such).
-        x0: CoM x in the first foothold's sole frame at the (virtual) touch-down of hop 1 [m]; None (the
-            default) derives it so that hop 1's ZMP lies at the sole's centre, as every later hop's does
-            (:func:`core.plan.support.x0_for_zmp`; with t_mx = ½ the paper's cyclic x₀ = −x_d); a value
-            overrides it (the paper's experiment: 0.005 m, "zero or a relatively small value" from rest).
+        x0: CoM x in the first foothold's sole frame at the (virtual) touch-down of hop 1 [m] (the paper: "zero
+            or a relatively small value" from rest; its experiment 0.005 m); None derives it so that hop 1's ZMP
+            lies at the sole's centre, as every later hop's does (:func:`core.plan.support.x0_for_zmp`; with
+            t_mx = ½ the paper's cyclic x₀ = −x_d): the ``default`` preset, a robot's own and the census do.
         g: Gravitational acceleration [m/s²].
         mass: Total robot mass [kg], for the ground reaction force.
         sole_x: Support polygon's x-range in the sole frame, (back, front) [m].
@@ -124,7 +124,7 @@ class HopParams:
     delta_1: float = 0.845
     hops: int = 3
     derive: Derive = "T_f"
-    x0: float | None = None
+    x0: float | None = 0.0
     g: float = 9.81
     mass: float = 18.042
     sole_x: tuple[float, float] = (-0.085, 0.085)
