@@ -54,7 +54,7 @@ def check_design(params: HopParams, robot: Any, specs: Mapping[str, SliderSpec],
     low, high = hops_range
     if not low <= params.hops <= high:
         raise InvalidParameter(f"hops = {params.hops} is outside the slider's range [{low}, {high}]")
-    where = "x = 0 m (x0 derived)" if params.x0 is None else f"x0 = {params.x0:g} m"
+    where = f"x = {params.stance_x:g} m (x0 derived)" if params.x0 is None else f"x0 = {params.x0:g} m"
     try:
         z_min, z_max = (float(z) for z in robot.reachable_com_z(com_x=params.stance_x))
     except HopDesignerError as error:

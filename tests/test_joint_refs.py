@@ -508,6 +508,16 @@ def test_a_flight_too_high_for_any_z0_above_z_d_is_told_to_lower_the_lift_off_sp
             design_hop(lower, biped, 200.0)
         except UnreachableTarget as error:
             assert "beyond the straight leg" not in str(error)
+    T_f = plan_hop(params).derived.T_f  # the same motion with z_d or δ₁ derived: there T_f sets the lift-off speed
+    for derive in ("z_d", "delta_1"):
+        same = params.replace(derive=derive, T_f=T_f)
+        with pytest.raises(UnreachableTarget) as info:
+            design_hop(same, biped, 200.0)
+        assert str(info.value).endswith(
+            f"lower its lift-off speed (a shorter T_f, now {T_f:.4f} s: the lift-off speed is g·T_f/2 with {derive} "
+            "derived)"
+        )
+        assert design_hop(same.replace(T_f=0.5 * T_f), biped, 200.0).verdict  # followed: references (over limits)
 
 
 def test_a_com_that_runs_beyond_the_reach_over_the_sole_is_told_to_slow_down_or_even_out(biped: robot.Robot) -> None:

@@ -67,7 +67,8 @@ LyMode = Literal["upright", "given"]
 #: How L_y is chosen: designed for an upright trunk, or the given knots (default none: L_y = 0).
 L_Y_MODES: tuple[str, ...] = ("upright", "given")
 
-#: Parameters whose None (the default) means "derived from the design"; ``--set KEY=none`` restores that.
+#: Parameters whose None means "derived from the design" (the default of each but x0, whose default is 0; the
+#: presets and the census derive it); ``--set KEY=none`` asks for that.
 OPTIONAL: tuple[str, ...] = ("x0", "t_startup", "t_landing", "swing_height", "swing_pickup")
 
 
@@ -207,11 +208,12 @@ class HopParams:
 
     @property
     def stance_x(self) -> float:
-        """CoM x over the sole at which the design's reach and model δ₁ are read [m]: the given x0, else 0.
+        """CoM x in the sole frame at which the design's reach and model δ₁ are read [m].
 
-        A derived x0 puts hop 1's ZMP, and so the CoM where its forward speed is least, over the sole's centre.
+        The given x0, else the sole's centre: a derived x0 puts hop 1's ZMP, and so the CoM where its forward speed
+        is least, there.
         """
-        return 0.0 if self.x0 is None else self.x0
+        return 0.5 * (self.sole_x[0] + self.sole_x[1]) if self.x0 is None else self.x0
 
     @property
     def omega(self) -> float:

@@ -222,17 +222,22 @@ def _advice(plan: HopPlan, s: PlanSamples, run: slice, phase: str, extreme: floa
     return (
         f"the CoM rises {1000 * (extreme - high):.1f} mm beyond the straight leg at {high:.4f} m, more than z0 can "
         f"drop above z_d = {z_d:.4f} m: the hop is too high for this robot; lower its lift-off speed ("
-        f"{_slower_lift_off(p.delta_1, z_d, p.g)})"
+        f"{_slower_lift_off(plan, z_d)})"
     )
 
 
-def _slower_lift_off(delta_1: float, z_d: float, g: float) -> str:
-    """What lowers the lift-off speed: δ₁ [Hz], down to where g/ω² reaches z_d [m] (below it no bottom), or the stroke.
+def _slower_lift_off(plan: HopPlan, z_d: float) -> str:
+    """What lowers the lift-off speed, by what the design derives (z_d: the design's bottom [m]).
 
-    Near that δ₁ the flight rises (z0 − z_d)²/(2·z_d) above z0, less than the stroke: δ₁ lowered that far always helps.
+    T_f derived: δ₁, down to where g/ω² reaches z_d (below it no bottom; near it the flight rises (z0 − z_d)²/(2·z_d)
+    above z0, less than the stroke: δ₁ lowered that far always helps), or the stroke. z_d or δ₁ derived: the
+    lift-off speed is g·T_f/2, so a shorter T_f.
     """
-    floor = math.sqrt(g / z_d) / (2.0 * math.pi)
-    return f"δ₁, now {delta_1:.4f} Hz, not below {floor:.4f} Hz where g/ω² reaches z_d, or the stroke z0 − z_d"
+    p = plan.params
+    if p.derive != "T_f":
+        return f"a shorter T_f, now {p.T_f:.4f} s: the lift-off speed is g·T_f/2 with {p.derive} derived"
+    floor = math.sqrt(p.g / z_d) / (2.0 * math.pi)
+    return f"δ₁, now {p.delta_1:.4f} Hz, not below {floor:.4f} Hz where g/ω² reaches z_d, or the stroke z0 − z_d"
 
 
 def _ahead_of_the_sole(plan: HopPlan, phase: str, extreme: float, low: float, high: float) -> str:
