@@ -61,8 +61,13 @@ SIMULATION_FIELDS: Mapping[str, tuple[str, float, bool]] = MappingProxyType(
 
 
 def _number(path: Path, key: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise RobotDescriptionError(f"{path}: field {key!r}: expected a finite number, got {value!r}")
+    try:
+        finite = not isinstance(value, bool) and isinstance(value, int | float) and math.isfinite(value)
+    except OverflowError:  # an integer too large for a float
+        finite = False
+    if not finite:
+        text = repr(value) if len(repr(value)) <= 80 else f"{repr(value)[:60]}... ({len(repr(value))} characters)"
+        raise RobotDescriptionError(f"{path}: field {key!r}: expected a finite number, got {text}")
     return float(value)
 
 

@@ -183,6 +183,13 @@ TRUNK_INERTIA = '<inertia ixx="0.0107553333" ixy="0" ixz="0" iyy="0.00545133333"
 TRUNK_MASS = '<mass value="2.21"/>'
 
 
+def test_a_whole_number_beyond_any_float_is_an_invalid_parameter() -> None:
+    """A 400-digit integer given to HopParams: InvalidParameter, not float()'s OverflowError."""
+    with pytest.raises(InvalidParameter) as info:
+        HopParams(z0=int("1" * 400))
+    assert str(info.value) == f"z0 = {'1' * 20}… (400 digits) is not finite as a float"
+
+
 @pytest.mark.parametrize(
     ("toml", "urdf", "message"),
     [
@@ -237,6 +244,11 @@ TRUNK_MASS = '<mass value="2.21"/>'
             ('urdf = "compliant_biped.urdf"', 'urdf = "/etc/passwd"'),
             None,
             r"field 'urdf': '/etc/passwd' is not a \.urdf file",
+        ),
+        (  # found by the fuzz: TOML's integers have no bound, and math.isfinite raised OverflowError (exit 3)
+            ("servo_kp = 3000.0", "servo_kp = " + "1" * 400),
+            None,
+            r"field '.*servo_kp': expected a finite number, got 1{60}\.\.\. \(400 characters\)$",
         ),
     ],
 )

@@ -312,7 +312,12 @@ PARAMETER_KEYS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(HopPa
 def _real(name: str, value: object) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise InvalidParameter(f"{name} must be a number, got {value!r}")
-    number = float(cast(float, value))
+    try:
+        number = float(cast(float, value))
+    except OverflowError:  # a whole number beyond any float (a 400-digit integer in a robot.toml)
+        raise InvalidParameter(
+            f"{name} = {str(value)[:20]}… ({len(str(value))} digits) is not finite as a float"
+        ) from None
     if not math.isfinite(number):
         raise InvalidParameter(f"{name} = {number} is not finite")
     return number
