@@ -19,6 +19,8 @@ The counts go into the README ("Robustness").
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
 import os
 import random
@@ -250,15 +252,21 @@ def _design_file(rng: random.Random) -> bytes:
 
 
 def _run_captured(argv: list[str]) -> tuple[int | str, str]:
-    """Run ``main(argv)`` with fds 1 and 2 captured; return the status (or the escaped exception) and the output."""
+    """Run ``main(argv)`` with its output captured; return the status (or the escaped exception) and the output.
+
+    Both Python's streams (``sys.stdout``/``sys.stderr``: under pytest-xdist they are not fds 1 and 2, and the
+    output was lost, so that every re-run looked failed) and fds 1 and 2 (what C code writes) are captured.
+    """
     sys.stdout.flush()
     sys.stderr.flush()
     saved = os.dup(1), os.dup(2)
+    text = io.StringIO()
     with tempfile.TemporaryFile() as sink:
         os.dup2(sink.fileno(), 1)
         os.dup2(sink.fileno(), 2)
         try:
-            status: int | str = main(argv)
+            with contextlib.redirect_stdout(text), contextlib.redirect_stderr(text):
+                status: int | str = main(argv)
         except SystemExit as exit_:
             status = int(str(exit_.code)) if str(exit_.code).isdigit() else str(exit_.code)
         except BaseException as error:
@@ -271,7 +279,7 @@ def _run_captured(argv: list[str]) -> tuple[int | str, str]:
             os.close(saved[0])
             os.close(saved[1])
         sink.seek(0)
-        return status, sink.read(200_000).decode("utf-8", "replace")
+        return status, text.getvalue()[:200_000] + sink.read(200_000).decode("utf-8", "replace")
 
 
 def fuzz_files(count: int, seed: int) -> Counter[str]:
