@@ -143,16 +143,17 @@ def test_a_quintic_that_leaves_little_weight_on_the_feet_gives_way_to_the_descen
     stroke=st.floats(0.005, 0.08),
     delta_1=st.floats(0.85, 4.0),
     v_m=st.one_of(st.just(0.0), st.floats(0.0, 0.08)),
+    x0=st.sampled_from([0.0, None]),  # given 0 (HopParams' default) or derived (the presets')
 )
 def test_derived_ramps_plan_and_stay_between_the_hops_lowest_and_highest_points(
-    z0: float, stroke: float, delta_1: float, v_m: float
+    z0: float, stroke: float, delta_1: float, v_m: float, x0: float | None
 ) -> None:
     """Derived start-ups and landings never refuse a design, never rise above z0 nor sink below z_d, keep
     the feet loaded and the ZMP on the sole, and are C² into rest and into the hops."""
     z_d = z0 - stroke
     if z_d <= 1.02 * 9.81 / (2.0 * math.pi * delta_1) ** 2:
         return  # no bottom (the hops' own condition, refused with its reason elsewhere)
-    params = HopParams(z0=z0, z_d=z_d, delta_1=delta_1, v_m=v_m, hops=2)
+    params = HopParams(z0=z0, z_d=z_d, delta_1=delta_1, v_m=v_m, hops=2, x0=x0)
     plan = plan_hop(params)  # never refused: the hop itself plans (X_zmp inside at these speeds)
     traj = plan.trajectory
     for phase in (STARTUP, LANDING):
