@@ -292,19 +292,24 @@ _Z_STAR = 9.81 / (2.0 * np.pi * _DELTA_1) ** 2
     v_m=st.floats(0.0, 0.01),
     t_mx=st.floats(0.35, 0.65),
     hops=st.integers(1, 3),
+    x0=st.sampled_from([0.0, None]),  # given 0 (HopParams' default) or derived (the presets')
 )
-@example(z0=0.390625, depth=0.0, v_m=0.009765625, t_mx=0.375, hops=2)  # found by Hypothesis (docstring)
-@example(z0=0.3671875, depth=0.0, v_m=0.0078125, t_mx=0.375, hops=3)  # refused: the knee at 18× its limit
-@example(z0=0.375, depth=0.0, v_m=0.005859375, t_mx=0.375, hops=3)  # out of reach at an apex: the soles rise more
-@example(z0=0.3974638065068028, depth=0.0, v_m=0.005972348494227461, t_mx=0.38671875, hops=3)  # 39.85 given as 39.8×
+@example(z0=0.390625, depth=0.0, v_m=0.009765625, t_mx=0.375, hops=2, x0=0.0)  # found by Hypothesis (docstring)
+@example(z0=0.3671875, depth=0.0, v_m=0.0078125, t_mx=0.375, hops=3, x0=0.0)  # refused: the knee at 18× its limit
 @example(
-    z0=0.38671875, depth=0.0625, v_m=0.00390625, t_mx=0.3515625, hops=3
+    z0=0.375, depth=0.0, v_m=0.005859375, t_mx=0.375, hops=3, x0=0.0
+)  # out of reach at an apex: the soles rise more
+@example(
+    z0=0.3974638065068028, depth=0.0, v_m=0.005972348494227461, t_mx=0.38671875, hops=3, x0=0.0
+)  # 39.85 given as 39.8×
+@example(
+    z0=0.38671875, depth=0.0625, v_m=0.00390625, t_mx=0.3515625, hops=3, x0=0.0
 )  # lands 0.21 m behind its feet (docstring)
 @example(
-    z0=0.37864090652510557, depth=0.0, v_m=0.0078125, t_mx=0.37890625, hops=3
+    z0=0.37864090652510557, depth=0.0, v_m=0.0078125, t_mx=0.37890625, hops=3, x0=0.0
 )  # runs beyond the reach over the sole: v_m or t_mx (docstring)
 def test_sweep_of_feasible_designs_meets_the_accuracy(
-    biped: robot.Robot, z0: float, depth: float, v_m: float, t_mx: float, hops: int
+    biped: robot.Robot, z0: float, depth: float, v_m: float, t_mx: float, hops: int, x0: float | None
 ) -> None:
     """At the export rate (1 kHz), every sample: CoM ≤ 1e-5 m and support soles ≤ 1e-6 m by full-model FK.
 
@@ -325,7 +330,7 @@ def test_sweep_of_feasible_designs_meets_the_accuracy(
     """
     lo, hi = max(_Z_STAR + 0.002, z0 - 0.06), z0 - 0.01
     z_d = lo + depth * (hi - lo)
-    params = HopParams(z0=z0, z_d=z_d, v_m=v_m, t_mx=t_mx, hops=hops, t_rest=0.1)
+    params = HopParams(z0=z0, z_d=z_d, v_m=v_m, t_mx=t_mx, hops=hops, t_rest=0.1, x0=x0)
     try:
         plan_hop(for_robot(params, biped))
     except InfeasibleHop:
