@@ -76,6 +76,7 @@ class FilesHost(Protocol):
 
     robot: robot_pkg.Robot
     base: HopParams
+    default_params: HopParams
     controls: Controls
     view: DesignView | None
     stale: bool  # the view is the last feasible design's: the current one does not plan
@@ -192,11 +193,13 @@ class Files:
     def load_design(self, name: str, content: bytes) -> bool:
         """Load a design file; on any problem show the message and change nothing. Return success.
 
+        A file that gives some parameters only goes over the robot's default preset, as ``--params`` reads it.
+
         The file is refused unless every value plans on this robot's terms: :class:`HopParams`
         validation, each slider's range, z₀ and z_d within the robot's reachable CoM heights.
         """
         try:
-            params = self.app.check_design(parse_design(content, self.app.base))
+            params = self.app.check_design(parse_design(content, self.app.default_params))
         except HopDesignerError as error:
             self.message.content = f"**Not loaded:** {name}: {error}"
             return False

@@ -108,6 +108,8 @@ class App:
                 (self.z_range[0], self.z_range[1]),
                 on_error=self._on_worker_error,
             )
+            #: What a partial design file is loaded over: the robot's default preset, as `--params` reads one.
+            self.default_params = self.controls.preset_params("default")
             commit_without_echo(server.gui, self.controls.form, self.controls.commit_typed, self._on_worker_error)
             self.playback = Playback(
                 server.gui,

@@ -18,6 +18,7 @@ from app.cli import main
 from app.files import design_json, parse_design
 from app.server import App
 from core import HopParams, InvalidParameter
+from core.defaults import design_params
 from core.plan.params import MAX_HOPS
 from core.resonance.model import resonance_frequencies
 
@@ -176,6 +177,16 @@ def test_save_and_load_design_round_trip(app: App) -> None:
     assert app.controls.get_params() == saved
     assert "mine" in app.controls.preset_names
     assert HopParams.from_dict(json.loads(design_json(saved))["params"]) == saved
+
+
+def test_a_partial_design_file_loads_over_the_default_preset_as_the_command_line_reads_it(app: App) -> None:
+    """{"v_m": 0.02} was loaded over HopParams' own defaults (z0 0.405, δ₁ 0.845, x0 0), --params over the preset."""
+    content = json.dumps({"v_m": 0.02}).encode()
+    assert app.files.load_design("slow.json", content), app.files.message.content
+    assert app.wait_idle()
+    expected = design_params(app.robot, "default", {"v_m": 0.02})
+    assert app.controls.get_params() == expected
+    assert (expected.z0, expected.delta_1, expected.x0) == (0.38, 1.0396, None)
 
 
 def test_resonance_model_and_identification_into_the_slider(app: App) -> None:
