@@ -320,7 +320,7 @@ class Status:
             self._on_fix(fixes[slot])
 
     def draw_derived(self, view: DesignView) -> None:
-        """Show the derived values of ``view``: ω, ż₀, T_s, T_f, z_d, δ₁, X_zmp per hop, forces, springs."""
+        """Show the derived values of ``view``: ω, ż₀, T_s, T_f, z_d, δ₁, x0, X_zmp per hop, forces, springs."""
         d = view.plan.derived
         rows = [
             ("ω", fmt(d.omega, "rad/s")),
@@ -332,6 +332,7 @@ class Status:
             ("g/ω²", fmt(d.z_star, "m")),
             ("apex", fmt(1000.0 * d.apex, "mm", 1)),
             ("t_mx", fmt(d.t_mx_abs, "s")),
+            ("x0" + ("" if view.plan.params.x0 is not None else " (derived)"), fmt(d.x0, "m")),
         ]
         for hop in view.plan.hops:
             name = "landing" if hop.kind == "landing" else f"hop {hop.index}"

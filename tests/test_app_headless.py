@@ -90,6 +90,7 @@ def test_each_slider_changes_plan_status_scene_and_plots(app: App, key: str) -> 
     d = view.plan.derived
     for label, value, unit in (("T_s", d.T_s, "s"), ("T_f", d.T_f, "s"), ("z_d", d.z_d, "m"), ("δ₁", d.delta_1, "Hz")):
         assert f"| {label} | {fmt(value, unit)} |" in app.status.derived.content, label
+    assert f"| x0 (derived) | {fmt(d.x0, 'm')} |" in app.status.derived.content  # the default preset derives x0
     after_path = _com_path(app)
     assert after_path.shape != before_path.shape or not np.allclose(after_path, before_path)
     after_plot = _plot_data(app)

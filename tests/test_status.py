@@ -545,7 +545,7 @@ def test_a_panel_without_a_fix_handler_ignores_the_click(server: viser.ViserServ
 def _derived_view(final: bool = True, extra: dict[str, float] | None = None) -> DesignView:
     derived = SimpleNamespace(
         omega=5.4321, zdot0=-0.61234, T_s=0.4567, T_f=0.2, z_d=0.35049, delta_1=0.86449, z_star=0.33333,
-        apex=0.1, t_mx_abs=0.22835, note="delta_1 = 0.8645 Hz is derived; z0 stays",
+        apex=0.1, t_mx_abs=0.22835, x0=-0.01143, note="delta_1 = 0.8645 Hz is derived; z0 stays",
     )  # fmt: skip
     hops = (
         SimpleNamespace(kind="hop", index=1, X_zmp_in_sole=0.0123),
@@ -559,14 +559,15 @@ def _derived_view(final: bool = True, extra: dict[str, float] | None = None) -> 
             "max_deflection_allowed": 0.2,
             "elastic_energy": 1.5,
         }
-    fake = SimpleNamespace(plan=SimpleNamespace(derived=derived, hops=hops), extra=extra, final=final)
+    plan = SimpleNamespace(derived=derived, hops=hops, params=SimpleNamespace(x0=None))
+    fake = SimpleNamespace(plan=plan, extra=extra, final=final)
     return cast(DesignView, fake)
 
 
 TABLE = (
     "| quantity | value |\n|---|---|\n"
     "| ω | 5.432 rad/s |\n| ż₀ | -0.612 m/s |\n| T_s | 0.457 s |\n| T_f | 0.200 s |\n| z_d | 0.350 m |\n"
-    "| δ₁ | 0.864 Hz |\n| g/ω² | 0.333 m |\n| apex | 100.0 mm |\n| t_mx | 0.228 s |\n"
+    "| δ₁ | 0.864 Hz |\n| g/ω² | 0.333 m |\n| apex | 100.0 mm |\n| t_mx | 0.228 s |\n| x0 (derived) | -0.011 m |\n"
     "| X_zmp hop 1 | 0.012 m |\n| X_zmp hop 2 | 0.000 m |\n| X_zmp landing | – |\n"
     "| touch-down force | 205.6 N |\n| max spring deflection | 0.123 rad of 0.200 rad allowed |\n"
     "| elastic energy | 1.500 J |"
