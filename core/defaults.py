@@ -67,8 +67,8 @@ def derived_default(robot: Robot) -> dict[str, Any]:
     z_min) and z_d = z0 − d·(z_max − z_min) over :data:`DERIVED_HEIGHTS` × :data:`DERIVED_STROKES`, then the
     :data:`SMALL_STROKES` at each height, each at the model's δ₁ at its z0
     (:func:`core.resonance.resonance_frequencies`, feet clamped, the robot's springs), in place (v_m = 0,
-    x0 derived: in place, the sole's centre), 3 hops, T_f derived: the first that the pipeline finds clean (:func:`core.pipeline.design_hop` at
-    :data:`SCREEN_RATES_HZ`, last at 1 kHz as ``hop-designer check`` runs it). Where none is, the one that comes
+    x0 derived: in place, the sole's centre), 3 hops, T_f derived: the first that the pipeline finds clean
+    (:func:`core.pipeline.design_hop` at :data:`SCREEN_RATES_HZ`, last at 1 kHz as ``hop-designer check`` runs it). Where none is, the one that comes
     closest at the first rate where it is not clean (:func:`_shortfall`: warnings only before a broken limit,
     then the smallest worst-limit ratio; ``check`` then says what binds); where none produces references, the
     first that plans; else the first candidate.

@@ -207,13 +207,18 @@ class HopParams:
             )
 
     @property
+    def sole_centre(self) -> float:
+        """The support rectangle's centre in the sole frame [m]: where every hop's ZMP is placed."""
+        return 0.5 * (self.sole_x[0] + self.sole_x[1])
+
+    @property
     def stance_x(self) -> float:
         """CoM x in the sole frame at which the design's reach and model δ₁ are read [m].
 
         The given x0, else the sole's centre: a derived x0 puts hop 1's ZMP, and so the CoM where its forward speed
         is least, there.
         """
-        return 0.5 * (self.sole_x[0] + self.sole_x[1]) if self.x0 is None else self.x0
+        return self.sole_centre if self.x0 is None else self.x0
 
     @property
     def omega(self) -> float:

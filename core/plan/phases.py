@@ -122,7 +122,7 @@ def chain_designs(
     is then moved so that its ZMP and the final rest CoM sit symmetrically about that centre.
     """
     omega, T_s = vd.omega, vd.T_s
-    centre = 0.5 * (p.sole_x[0] + p.sole_x[1])
+    centre = p.sole_centre
     designs = [first]
     for _ in range(p.hops):  # hops 2..N, then the landing
         xdot0 = designs[-1].xdot_e
@@ -293,7 +293,7 @@ def add_landing(
     tl: Timeline, k: int, design: HorizontalDesign, foot: float, p: HopParams, vd: VerticalDesign, ramp: Ramp
 ) -> HopSummary:
     """The landing on ``foot`` [m]: support dynamics from touch-down to the bottom, the ramp to rest, rest."""
-    centre = 0.5 * (p.sole_x[0] + p.sole_x[1])
+    centre = p.sole_centre
     half = 0.5 * vd.T_s
     rows = _support_rows(foot + design.x0, design.xdot0, foot + design.X_zmp, p.z0, vd.zdot0, foot, vd)
     t_start = tl.t

@@ -14,8 +14,9 @@ The motion, as in the paper's experiment (Fig. 9):
 * **Chaining** (C¹ at every boundary): each touch-down speed equals the previous lift-off speed.
   Eq. (15) shows ẋ₀ does not depend on x₀, so the foot placement is free: from hop 2 on the foot is
   placed so that X_zmp falls at the centre of the support polygon (for t_mx = ½ this is the paper's
-  cyclic x₀ = −x_d); hop 1's x₀, unless given, is the one that puts its X_zmp there too (:func:`first_x0`). With t_mx ≠ ½ each hop's speed is the previous one's times
-  cosh(ω(T_s − t_mx))/cosh(ω t_mx), and its v_m follows from (15).
+  cyclic x₀ = −x_d); hop 1's x₀, unless given, is the one that puts its X_zmp there too (:func:`first_x0`).
+  With t_mx ≠ ½ each hop's speed is the previous one's times cosh(ω(T_s − t_mx))/cosh(ω t_mx), and its v_m
+  follows from (15).
 * **Start-up** (C²): from rest (CoM still, over the ZMP) to the bottom state of hop 1 (position,
   velocity, and the support dynamics' acceleration, so the ZMP is continuous): a quintic in x, and in z
   one quintic, or a descent and a brake where the quintic leaves less than half the weight on the feet
@@ -96,7 +97,7 @@ def first_x0(p: HopParams, omega: float, T_s: float, t_mx: float) -> float:
     """Hop 1's touch-down CoM x in the sole frame [m]: the given x0, else the one that centres its ZMP in the sole."""
     if p.x0 is not None:
         return p.x0
-    return x0_for_zmp(0.5 * (p.sole_x[0] + p.sole_x[1]), p.v_m, omega, T_s, t_mx)
+    return x0_for_zmp(p.sole_centre, p.v_m, omega, T_s, t_mx)
 
 
 def plan_hop(params: HopParams) -> HopPlan:
@@ -158,7 +159,7 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
         current = t_startup if error.duration == "t_startup" else t_landing
         raise InfeasibleHop(str(error) + _ramp_advice(p, error.duration, current, longest_ramp(vd))) from None
     phases = _phases(tl.segments)
-    derived = _derived(p, vd, t_mx, trajectory.duration, (startup, landing), (clearance, pickup))
+    derived = _derived(p, vd, t_mx, first.x0, trajectory.duration, (startup, landing), (clearance, pickup))
     return HopPlan(p, derived, tuple(summaries), phases, trajectory, warnings, p.L_y)
 
 
@@ -192,6 +193,7 @@ def _derived(
     p: HopParams,
     vd: VerticalDesign,
     t_mx: float,
+    x0: float,
     duration: float,
     ramp_shapes: tuple[Ramp, Ramp],
     swing: tuple[float, float],
@@ -207,7 +209,7 @@ def _derived(
         z_star=vd.z_star,
         apex=vd.apex,
         t_mx_abs=t_mx,
-        x0=first_x0(p, vd.omega, vd.T_s, t_mx),
+        x0=x0,
         derive=p.derive,
         given=given,
         duration=duration,
