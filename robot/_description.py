@@ -7,7 +7,6 @@ checked against the URDF by :mod:`robot._robot`, which knows the model. Every pr
 
 from __future__ import annotations
 
-import math
 import tomllib
 from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, distribution
@@ -15,6 +14,8 @@ from pathlib import Path
 from typing import Any
 
 from robot._simulation import SimulationSettings, parse_simulation
+from robot._toml_values import finite as _finite
+from robot._toml_values import short as _short
 from robot.errors import RobotDescriptionError
 
 __all__ = [
@@ -129,19 +130,6 @@ DESCRIPTION_TABLES = (
     "hop_preset",
     "simulation",
 )
-
-
-def _finite(value: float) -> bool:
-    """Whether a TOML number is a finite float (an integer too large for a float is not)."""
-    try:
-        return math.isfinite(float(value))
-    except OverflowError:
-        return False
-
-
-def _short(value: object) -> str:
-    text = repr(value)
-    return text if len(text) <= 80 else text[:60] + f"... ({len(text)} characters)"
 
 
 class _Reader:

@@ -7,13 +7,13 @@ naming the file, the field, the value and the bound.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
+from robot._toml_values import finite, short
 from robot.errors import RobotDescriptionError
 
 __all__ = ["SIMULATION_FIELDS", "SimulationSettings", "parse_simulation"]
@@ -61,13 +61,8 @@ SIMULATION_FIELDS: Mapping[str, tuple[str, float, bool]] = MappingProxyType(
 
 
 def _number(path: Path, key: str, value: Any) -> float:
-    try:
-        finite = not isinstance(value, bool) and isinstance(value, int | float) and math.isfinite(value)
-    except OverflowError:  # an integer too large for a float
-        finite = False
-    if not finite:
-        text = repr(value) if len(repr(value)) <= 80 else f"{repr(value)[:60]}... ({len(repr(value))} characters)"
-        raise RobotDescriptionError(f"{path}: field {key!r}: expected a finite number, got {text}")
+    if isinstance(value, bool) or not isinstance(value, int | float) or not finite(value):  # a huge TOML integer too
+        raise RobotDescriptionError(f"{path}: field {key!r}: expected a finite number, got {short(value)}")
     return float(value)
 
 
