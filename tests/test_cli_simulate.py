@@ -140,7 +140,7 @@ def test_sweep_designs_every_point_with_the_given_rate_method_and_strictness(
     row = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("   1.25"))
     # Without --strict the point is simulated, and its row says what check and simulate say of it.
     assert row.endswith(
-        "; exceeds limits: l_knee_pitch speed 10.4 of 10.0 rad/s, 1.037× at t = 0.760 s; a spring BEYOND its allowed "
+        "; exceeds limits: l_knee_pitch speed 10.4 of 10.0 rad/s, 1.036× at t = 0.760 s; a spring BEYOND its allowed "
         "deflection"
     )
     assert main(["sweep", "--preset", "non-resonant", "--set", "hops=1", "--factors", "1", "--strict"]) == 0
@@ -148,7 +148,7 @@ def test_sweep_designs_every_point_with_the_given_rate_method_and_strictness(
     assert "infeasible: exceeds limits: " in row  # with --strict, a broken limit makes the point infeasible
 
 
-#: A slow forward hop with a 32 ms flight: its legs swing 5 cm in it, and the simulated robot falls at 1.97 s.
+#: A slow forward hop with a 32 ms flight: its legs swing 5 cm in it, and the simulated robot falls at 2.00 s.
 FALLING = ["--set", "delta_1=0.845", "--set", "z0=0.38", "--set", "z_d=0.36", "--set", "v_m=0.08"]
 
 
@@ -157,7 +157,7 @@ def test_simulate_exits_1_when_the_robot_falls_after_printing_and_writing_the_fi
 ) -> None:
     assert main(["simulate", *FALLING, "--out", str(tmp_path)]) == 1
     line = capsys.readouterr().out.splitlines()[-3]  # the summary line, then the two files
-    assert line.startswith("simulated: ") and ", FELL at 1.97 s" in line
+    assert line.startswith("simulated: ") and ", FELL at 2.00 s" in line
     meta = json.loads((tmp_path / "sim.json").read_text())
     assert meta["summary"]["fell"] is True and (tmp_path / "sim.csv").stat().st_size > 0
 

@@ -17,7 +17,7 @@ from scipy.integrate import solve_ivp
 from core import PHASES, HopParams, InfeasibleHop, plan_hop
 from core.plan import ramps
 from core.plan.planner import HopPlan
-from core.plan.support import derive_vertical
+from core.plan.support import derive_vertical, horizontal_design
 from core.plan.trajectory import quintic
 
 STARTUP, LANDING = PHASES.index("startup"), PHASES.index("landing")
@@ -236,44 +236,106 @@ def test_a_given_duration_too_long_for_either_shape_is_refused_with_a_bound_that
     plan_hop(HopParams(z0=0.38, z_d=0.35, delta_1=3.0))
 
 
-#: A fast backward hop on a stiff bottom: the landing's foothold, placed so that its ZMP and the rest CoM sit
-#: symmetric about the sole's centre, moves its ZMP back by about ẋ_b·t_landing/4 as the landing lengthens.
+#: A fast backward hop on a stiff bottom, whose CoM slides on through the landing ramp.
 SLIDING = HopParams(z0=0.38, z_d=0.349, delta_1=2.0, v_m=-0.08, t_mx=0.45)
 
 
-def _landing_zmp_in_sole(params: HopParams) -> float:
-    return plan_hop(params).hops[-1].X_zmp_in_sole
-
-
-def test_a_too_long_landing_is_advised_a_duration_that_plans_not_the_shapes_bound() -> None:
-    """Once "set t_landing to at most 4.561 s", which put the landing's ZMP 14 mm outside the sole."""
+def test_a_too_long_landing_is_advised_a_duration_that_plans() -> None:
+    """The shapes' bound, tried: it plans (when the landing's foothold was placed for the rest CoM, the bound,
+    4.561 s, put the landing's ZMP 14 mm outside the sole, and the advice searched below it)."""
     with pytest.raises(InfeasibleHop) as info:
         plan_hop(SLIDING.replace(t_landing=6.0))
     message = str(info.value)
     assert message.startswith("t_landing = 6.000 s is too long for the landing: as one quintic it lifts the CoM")
-    head, advice = message.split("either shape allows at most ")[1].split("; ", 1)
-    bound = float(head.removesuffix(" s"))
-    with pytest.raises(InfeasibleHop, match=r"^X_zmp = 0\.\d+ m of landing 4 lies outside the support polygon"):
-        plan_hop(SLIDING.replace(t_landing=bound))  # the shapes' bound alone is no advice
-    first, second = advice.split(", or ")
-    assert first.startswith("set t_landing to ") and second == "unset it (t_landing=none) to derive 0.202 s"
-    advised = float(first.removeprefix("set t_landing to ").removesuffix(" s"))
-    assert 0.2 < advised < bound
-    assert abs(_landing_zmp_in_sole(SLIDING.replace(t_landing=advised))) <= 0.085  # each advice, applied, plans
-    plan_hop(SLIDING)
-
-
-def test_a_landing_zmp_off_the_sole_is_advised_the_duration_that_brings_it_back() -> None:
-    """Its ZMP moves out as the landing lengthens: the advice is never "lengthen t_landing" here."""
-    zmp = [_landing_zmp_in_sole(SLIDING.replace(t_landing=t)) for t in (0.5, 1.0, 2.0)]
-    assert 0.0 < zmp[0] < zmp[1] < zmp[2]  # out towards the front edge, the longer the ramp
-    with pytest.raises(InfeasibleHop) as info:
-        plan_hop(SLIDING.replace(t_landing=4.5))
-    assert str(info.value).endswith(
-        "the touch-down speed is -0.094 m/s (×1.040 per hop at t_mx = 0.450), and the CoM slides on through the "
-        "landing ramp; unset t_landing (t_landing=none, derived from the design) avoids it"
+    assert message.endswith(
+        "either shape allows at most 4.561 s; set t_landing to 4.561 s, or unset it (t_landing=none) to derive 0.202 s"
     )
-    plan_hop(SLIDING)  # the advice, applied
+    for advised in (SLIDING.replace(t_landing=4.561), SLIDING):  # each advice, applied, plans
+        plan_hop(advised)
+
+
+def _zmp_in_the_landing_s_support(plan: HopPlan) -> np.ndarray:
+    """Eq. (1) without L̇_y from the sampled CoM alone, relative to the foothold, from touch-down to the bottom [m]."""
+    s = plan.sample(2000.0)
+    support = next(seg for seg in plan.trajectory.segments if seg.phase == LANDING and seg.coeffs[1, 8] != 0.0)
+    k = (s.t >= support.t_start) & (s.t <= support.t_end) & s.in_contact
+    return np.asarray(s.com_x[k] - s.com_z[k] * s.com_ax[k] / (s.com_az[k] + plan.params.g) - s.foot_x[k])
+
+
+def _centred_landing_fails(params: HopParams) -> bool:
+    """Whether the landing on a hop's foothold (its ZMP at the sole's centre) fails the planner's checks."""
+    from core.plan import planner
+
+    p = params
+    vd = derive_vertical(p.z0, p.z_d, p.delta_1, p.T_f, p.g, p.derive)
+    t_mx = p.t_mx * vd.T_s
+    first = horizontal_design(planner.first_x0(p, vd.omega, vd.T_s, t_mx), p.v_m, vd.omega, vd.T_s, t_mx)
+    shapes = ramps.ramps(p, vd)
+    try:
+        planner._built(p, vd, first, t_mx, shapes, ramps.swing_height(p, vd), ramps.swing_pickup(p))
+    except InfeasibleHop:
+        return True
+    return False
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    v_m=st.floats(-0.12, 0.12),
+    t_mx=st.one_of(st.just(0.5), st.floats(0.42, 0.58)),
+    hops=st.integers(1, 4),
+    t_landing=st.one_of(st.none(), st.floats(0.2, 2.0)),
+)
+def test_the_landing_touches_down_with_every_hop_s_stride_unless_its_ramp_needs_a_step_on(
+    v_m: float, t_mx: float, hops: int, t_landing: float | None
+) -> None:
+    """The last flight swings the feet as every other: the landing's foothold is a hop's, its ZMP at the sole's
+    centre (placed for the rest CoM, it lengthened the last flight's stride by up to a half, and its hip was
+    the fastest joint of the census' designs), and the CoM comes to rest ẋ_b·t_landing/2 ahead of the
+    landing's bottom (the start-up mirrored) unless the septic moved it within the sole. Only where that
+    landing's ramp fails the planner's checks is the foothold moved on for the rest CoM."""
+    params = HopParams(z0=0.40, z_d=0.365, v_m=v_m, t_mx=t_mx, hops=hops, x0=None, t_landing=t_landing)
+    try:
+        plan = plan_hop(params)
+    except InfeasibleHop:
+        return  # the planner's own conditions (other tests); the property is of the plans it makes
+    centre = plan.params.sole_centre
+    zmp = _zmp_in_the_landing_s_support(plan)
+    assert np.allclose(zmp, plan.hops[-1].X_zmp_in_sole, atol=1e-9)  # the summary's is the motion's
+    if abs(plan.hops[-1].X_zmp_in_sole - centre) > 1e-12:
+        assert _centred_landing_fails(params)
+        return
+    if t_mx == 0.5 and hops > 1:  # the same speed every hop: the same CoM offset over each foothold at touch-down
+        offsets = [h.x0 for h in plan.hops[1:]]  # the landing's last
+        assert np.allclose(offsets, offsets[0], atol=1e-12)
+    ramp = [seg for seg in plan.trajectory.segments if seg.phase == LANDING and seg.coeffs[1, 8] == 0.0]
+    x_b, v_b = ramp[0].coeffs[0, :2]  # the landing ramp's start: the bottom
+    rest = plan.trajectory.segments[-1].coeffs[0, 0]
+    foot = plan.hops[-1].foot_x
+    back, front = (
+        foot + plan.params.sole_x[0] + plan.params.zmp_margin,
+        foot + plan.params.sole_x[1] - plan.params.zmp_margin,
+    )
+    if not np.any(ramp[0].coeffs[0, 6:8]):  # the quintic, kept: its ZMP kept the margin
+        assert rest == pytest.approx(x_b + 0.5 * v_b * plan.derived.t_landing, abs=1e-9)
+    assert back - 1e-9 <= rest <= front + 1e-9  # the CoM at rest over the sole (its ZMP), by the margin
+
+
+def test_a_landing_that_would_slide_off_the_sole_steps_on_for_the_rest_com() -> None:
+    """Its forward speed grows ×5.2 a hop (t_mx 0.379): from a hop's foothold the CoM slides 0.105 m ahead
+    of the sole through the landing ramp; the foothold is moved on so that the landing's ZMP and the rest CoM
+    of the quintic, ẋ_b·t_landing/2 past the bottom, sit symmetrically about the centre (found by Hypothesis,
+    tests/test_joint_refs.py). That quintic's ZMP leaves the margin too: the septic keeps the rest on the sole."""
+    params = HopParams(z0=0.37864090652510557, z_d=0.35001330889371296, v_m=0.0078125, t_mx=0.37890625, hops=3)
+    assert _centred_landing_fails(params)
+    plan = plan_hop(params)
+    land = plan.hops[-1]
+    ramp = next(seg for seg in plan.trajectory.segments if seg.phase == LANDING and seg.coeffs[1, 8] == 0.0)
+    x_b, v_b = ramp.coeffs[0, 0] - land.foot_x, ramp.coeffs[0, 1]  # the bottom, over the foothold
+    quintic_rest = x_b + 0.5 * v_b * plan.derived.t_landing
+    assert land.X_zmp_in_sole + quintic_rest == pytest.approx(2.0 * plan.params.sole_centre, abs=1e-9)
+    assert np.allclose(_zmp_in_the_landing_s_support(plan), land.X_zmp_in_sole, atol=1e-9)
+    rest = plan.trajectory.segments[-1].coeffs[0, 0] - land.foot_x
+    assert np.any(ramp.coeffs[0, 6:8]) and -0.075 <= rest <= 0.075  # the septic's, by the margin
 
 
 def test_a_given_duration_too_short_for_either_shape_is_refused_with_advice_that_plans() -> None:

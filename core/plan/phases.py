@@ -114,12 +114,16 @@ def _support_rows(
 
 
 def chain_designs(
-    first: HorizontalDesign, p: HopParams, vd: VerticalDesign, t_mx: float, t_landing: float
+    first: HorizontalDesign, p: HopParams, vd: VerticalDesign, t_mx: float, landing_for_rest: float | None = None
 ) -> list[HorizontalDesign]:
     """The horizontal designs of hops 2..N and of the landing, chained by momentum continuity.
 
-    From hop 2 on each foothold puts X_zmp at the centre of the support polygon; the landing's foothold
-    is then moved so that its ZMP and the final rest CoM sit symmetrically about that centre.
+    From hop 2 on, the landing too, each foothold puts X_zmp at the centre of the support polygon: the last
+    flight swings the feet by the stride of every other (a landing foothold placed for the rest CoM made it up
+    to a half longer, and its hip the fastest joint of the motion), and the landing ramp brings the CoM to rest
+    ahead of the sole's centre, as the start-up starts behind it (:func:`add_landing`). With
+    ``landing_for_rest`` (the landing's duration [s]) the landing's foothold is moved on so that its ZMP and
+    the rest CoM sit symmetrically about the centre: twice the room for a CoM that slides on through the ramp.
     """
     omega, T_s = vd.omega, vd.T_s
     centre = p.sole_centre
@@ -128,11 +132,11 @@ def chain_designs(
         xdot0 = designs[-1].xdot_e
         v_m = v_m_for_touchdown_speed(xdot0, omega, T_s, t_mx)
         designs.append(horizontal_design(x0_for_zmp(centre, v_m, omega, T_s, t_mx), v_m, omega, T_s, t_mx))
+    if landing_for_rest is None:
+        return designs
     land = designs[-1]
-    bottom_rel = hyperbolic(land.X_zmp, land.x0, land.xdot0, omega)
-    x_b_rel, xdot_b_land, _ = state(bottom_rel, 0.5 * T_s, omega)
-    beta = x_b_rel - land.X_zmp
-    X_land = centre - 0.5 * (beta + 0.5 * xdot_b_land * t_landing)
+    x_b_rel, xdot_b_land, _ = state(hyperbolic(land.X_zmp, land.x0, land.xdot0, omega), 0.5 * T_s, omega)
+    X_land = centre - 0.5 * (x_b_rel - land.X_zmp + 0.5 * xdot_b_land * landing_for_rest)
     designs[-1] = horizontal_design(x0_for_zmp(X_land, land.v_m, omega, T_s, t_mx), land.v_m, omega, T_s, t_mx)
     return designs
 
@@ -292,8 +296,11 @@ def _foot_heights(
 def add_landing(
     tl: Timeline, k: int, design: HorizontalDesign, foot: float, p: HopParams, vd: VerticalDesign, ramp: Ramp
 ) -> HopSummary:
-    """The landing on ``foot`` [m]: support dynamics from touch-down to the bottom, the ramp to rest, rest."""
-    centre = p.sole_centre
+    """The landing on ``foot`` [m]: support dynamics from touch-down to the bottom, the ramp to rest, rest.
+
+    x runs from the bottom to rest ẋ_b·t_landing/2 ahead of it (the start-up's quintic, mirrored), or where
+    :func:`core.plan.ramp_x.ramp_x` frees it when that quintic's ZMP would leave the sole's margin.
+    """
     half = 0.5 * vd.T_s
     rows = _support_rows(foot + design.x0, design.xdot0, foot + design.X_zmp, p.z0, vd.zdot0, foot, vd)
     t_start = tl.t
@@ -305,7 +312,7 @@ def add_landing(
     knots = [(T - t, z, -v, a) for t, z, v, a in reversed(ramp.knots(vd))]  # the start-up's shape, backwards
     knots[0] = (0.0, end_z, end_vz, end_az)  # the bottom as the support rows give it
     pieces = _z_rows(knots)
-    x_ramp = quintic(end_x, end_vx, end_ax, foot + 2.0 * centre - design.X_zmp, 0.0, 0.0, T)
+    x_ramp = quintic(end_x, end_vx, end_ax, end_x + 0.5 * end_vx * T, 0.0, 0.0, T)  # the start-up's, mirrored
     polygon = (foot + p.sole_x[0], foot + p.sole_x[1])
     x_ramp = ramp_x(x_ramp, _z_of(pieces, p.g), T, (end_x, end_vx, end_ax), False, polygon, p.zmp_margin)
     x_end = float(np.polynomial.polynomial.polyval(T, x_ramp[:8]))

@@ -25,8 +25,9 @@ The motion, as in the paper's experiment (Fig. 9):
   standing height is z₀.
 * **Landing**: after the last touch-down the CoM follows the support dynamics down to z_d (the springs
   take the impact as in every hop), then a ramp (a :class:`core.plan.ramps.Ramp` run backwards) brings
-  it to rest at z₀ (C² into rest). The landing foothold is placed so that the landing ZMP and the final rest CoM
-  (of the x quintic; ``ramp_x`` may move it within the sole) sit symmetrically about the polygon's centre.
+  it to rest at z₀ (C² into rest). The landing foothold puts its ZMP at the polygon's centre, as every hop's from
+  hop 2 on (the last flight's stride is theirs), and the CoM comes to rest ẋ_b·t_landing/2 ahead of its bottom
+  (the start-up mirrored; ``ramp_x`` may move it within the sole).
 
 The ZMP of the start-up and the landing quintics, and z'' + g > 0 (the feet stay loaded), are checked
 on a dense grid; every condition that fails raises :class:`InfeasibleHop` with its numbers.
@@ -64,7 +65,14 @@ from core.plan.ramps import (
     swing_pickup,
 )
 from core.plan.samples import PHASES, angular_momentum_profile
-from core.plan.support import VerticalDesign, derive_vertical, horizontal_design, speed_ratio, x0_for_zmp
+from core.plan.support import (
+    HorizontalDesign,
+    VerticalDesign,
+    derive_vertical,
+    horizontal_design,
+    speed_ratio,
+    x0_for_zmp,
+)
 from core.plan.trajectory import PiecewiseTrajectory, Segment
 from robot.errors import HopDesignerError, InfeasibleHop, InvalidParameter
 
@@ -140,7 +148,45 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
         raise InfeasibleHop(str(error) + _too_long_advice(p, error)) from None
     t_startup, t_landing = startup.duration, landing.duration
     clearance, pickup = swing_height(p, vd), swing_pickup(p)
-    designs = chain_designs(first, p, vd, t_mx, t_landing)
+    try:
+        try:
+            tl, summaries, trajectory, warnings = _built(p, vd, first, t_mx, (startup, landing), clearance, pickup)
+        except _RampFailure as error:
+            if error.duration != "t_landing":
+                raise
+            try:  # the CoM slides off the sole from the landing's ZMP at the centre: step on, for the rest CoM
+                tl, summaries, trajectory, warnings = _built(
+                    p, vd, first, t_mx, (startup, landing), clearance, pickup, t_landing
+                )
+            except InfeasibleHop:
+                raise error from None  # the hop's foothold's failure, which the advice is tried on
+    except _RampFailure as error:
+        if not advise:
+            raise
+        current = t_startup if error.duration == "t_startup" else t_landing
+        raise InfeasibleHop(str(error) + _ramp_advice(p, error.duration, current, longest_ramp(vd))) from None
+    phases = _phases(tl.segments)
+    derived = _derived(p, vd, t_mx, first.x0, trajectory.duration, (startup, landing), (clearance, pickup))
+    return HopPlan(p, derived, tuple(summaries), phases, trajectory, warnings, p.L_y)
+
+
+def _built(
+    p: HopParams,
+    vd: VerticalDesign,
+    first: HorizontalDesign,
+    t_mx: float,
+    shapes: tuple[Ramp, Ramp],
+    clearance: float,
+    pickup: float,
+    landing_for_rest: float | None = None,
+) -> tuple[Timeline, list[HopSummary], PiecewiseTrajectory, tuple[str, ...]]:
+    """The timeline, the summaries and the trajectory of the motion, and its checks' warnings.
+
+    ``landing_for_rest``: where given (t_landing [s]), the landing's foothold is placed for the rest CoM
+    (:func:`core.plan.phases.chain_designs`), else it is a hop's.
+    """
+    startup, landing = shapes
+    designs = chain_designs(first, p, vd, t_mx, landing_for_rest)
     tl = Timeline()
     bottom = add_startup(tl, first, p, vd, startup)
     summaries: list[HopSummary] = []
@@ -151,16 +197,7 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
         foot = add_flight(tl, k, rows, duration, foot, designs[k + 1], vd, clearance, pickup)
     summaries.append(add_landing(tl, p.hops, designs[-1], foot, p, vd, landing))
     trajectory = PiecewiseTrajectory(tuple(tl.segments), vd.omega)
-    try:
-        warnings = _check_plan(trajectory, summaries, p, vd, t_mx)
-    except _RampFailure as error:
-        if not advise:
-            raise
-        current = t_startup if error.duration == "t_startup" else t_landing
-        raise InfeasibleHop(str(error) + _ramp_advice(p, error.duration, current, longest_ramp(vd))) from None
-    phases = _phases(tl.segments)
-    derived = _derived(p, vd, t_mx, first.x0, trajectory.duration, (startup, landing), (clearance, pickup))
-    return HopPlan(p, derived, tuple(summaries), phases, trajectory, warnings, p.L_y)
+    return tl, summaries, trajectory, _check_plan(trajectory, summaries, p, vd, t_mx)
 
 
 def _phases(segments: list[Segment]) -> tuple[PhaseInfo, ...]:
@@ -233,11 +270,7 @@ def _check_plan(
         except InfeasibleHop as error:
             ratio = speed_ratio(vd.omega, vd.T_s, t_mx)
             why = f"{error}: the touch-down speed is {s.xdot0:.3f} m/s (×{ratio:.3f} per hop at t_mx = {p.t_mx:.3f})"
-            if s.kind != "landing":  # hops 2..N put their ZMP at the sole's centre: only hop 1 (checked first)
-                raise InfeasibleHop(f"{why}; lower v_m or bring t_mx closer to 0.5") from None
-            # The landing's foothold sets its ZMP and the rest CoM symmetric about the sole's centre, and the
-            # CoM slides on through the landing ramp: a longer ramp can move the ZMP out as well as in.
-            raise _RampFailure(f"{why}, and the CoM slides on through the landing ramp", "t_landing") from None
+            raise InfeasibleHop(f"{why}; lower v_m or bring t_mx closer to 0.5") from None
         margin = min(s.X_zmp_in_sole - p.sole_x[0], p.sole_x[1] - s.X_zmp_in_sole)
         if margin < p.zmp_margin:
             warnings.append(f"ZMP margin of {s.kind} {s.index} is {margin:.3f} m, below {p.zmp_margin:.3f} m")
