@@ -232,3 +232,19 @@ def test_experiment_refuses_non_finite_or_non_positive_duration_and_rate(field: 
 
     with pytest.raises(InvalidParameter, match=f"{field} must be finite and > 0, got {value!r}"):
         ChirpExperiment(**{field: value})  # type: ignore[arg-type]
+
+
+def test_a_peak_beside_a_zero_bin_is_read_at_its_bin_without_a_log_of_zero() -> None:
+    """The slow fuzz's chirp logs once gave a peak beside an empty bin: log(0) warned, and the parabola was NaN."""
+    import warnings
+
+    from core.resonance.modal_fit import FrequencyResponse, _peak_frequency
+
+    f = np.array([1.0, 1.1, 1.2, 1.3])
+    response = np.array([[0.0], [2.0], [1.0], [0.5]], dtype=np.complex128)
+    data = FrequencyResponse(f, response, np.ones(4), ("j",), (1.0, 1.3), 0.1, "excitation")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a RuntimeWarning fails the test
+        assert _peak_frequency(data, 0, 1) == 1.1
+        around = np.array([[1.0], [2.0], [1.0], [0.5]], dtype=np.complex128)  # a true peak: interpolated, symmetric
+        assert _peak_frequency(dataclasses.replace(data, response=around), 0, 1) == pytest.approx(1.1, abs=1e-12)

@@ -285,7 +285,7 @@ def _peak_frequency(response: FrequencyResponse, j: int, k: int) -> float:
     """Frequency of the amplitude peak at bin ``k`` of joint ``j``, by parabolic interpolation of log |H|."""
     f = response.frequency
     amplitude = response.amplitude[:, j]
-    if 0 < k < f.size - 1:
+    if 0 < k < f.size - 1 and np.all(amplitude[k - 1 : k + 2] > 0.0):  # a zero beside it: no parabola in log |H|
         la, lb, lc = np.log(amplitude[k - 1 : k + 2])
         curvature = la - 2.0 * lb + lc
         offset = float(np.clip(0.5 * (la - lc) / curvature, -1.0, 1.0)) if curvature < 0.0 else 0.0
