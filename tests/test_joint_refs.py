@@ -277,12 +277,8 @@ _DELTA_1 = HopParams().delta_1
 _Z_STAR = 9.81 / (2.0 * np.pi * _DELTA_1) ** 2
 
 
-@settings(
-    max_examples=int(__import__("os").environ.get("SWEEP_N", 15)),
-    deadline=None,
-    suppress_health_check=[HealthCheck.too_slow],
-)
-@given(
+#: The sweep's draws (see the docstring of :func:`_check_accuracy`).
+_SWEEP = given(
     # Where the planner's feasible designs are also the joint references' (scanned): higher z0 brings the
     # hops near the straight leg, faster v_m the trunk's bounds; both are refused with a reason, outside this
     # sweep. z_d is drawn between g/ω² (+2 mm) and z0 − 1 cm, at most 6 cm below z0: drawn as a depth below
@@ -294,21 +290,9 @@ _Z_STAR = 9.81 / (2.0 * np.pi * _DELTA_1) ** 2
     hops=st.integers(1, 3),
     x0=st.sampled_from([0.0, None]),  # given 0 (HopParams' default) or derived (the presets')
 )
-@example(z0=0.390625, depth=0.0, v_m=0.009765625, t_mx=0.375, hops=2, x0=0.0)  # found by Hypothesis (docstring)
-@example(z0=0.3671875, depth=0.0, v_m=0.0078125, t_mx=0.375, hops=3, x0=0.0)  # refused: the knee at 18× its limit
-@example(
-    z0=0.375, depth=0.0, v_m=0.005859375, t_mx=0.375, hops=3, x0=0.0
-)  # out of reach at an apex: the soles rise more
-@example(
-    z0=0.3974638065068028, depth=0.0, v_m=0.005972348494227461, t_mx=0.38671875, hops=3, x0=0.0
-)  # 39.85 given as 39.8×
-@example(
-    z0=0.38671875, depth=0.0625, v_m=0.00390625, t_mx=0.3515625, hops=3, x0=0.0
-)  # lands 0.21 m behind its feet (docstring)
-@example(
-    z0=0.37864090652510557, depth=0.0, v_m=0.0078125, t_mx=0.37890625, hops=3, x0=0.0
-)  # runs beyond the reach over the sole: v_m or t_mx (docstring)
-def test_sweep_of_feasible_designs_meets_the_accuracy(
+
+
+def _check_accuracy(
     biped: robot.Robot, z0: float, depth: float, v_m: float, t_mx: float, hops: int, x0: float | None
 ) -> None:
     """At the export rate (1 kHz), every sample: CoM ≤ 1e-5 m and support soles ≤ 1e-6 m by full-model FK.
@@ -327,6 +311,10 @@ def test_sweep_of_feasible_designs_meets_the_accuracy(
     1.29 s support the CoM, far ahead of the sole, rises beyond the straight leg there before the last lift-off,
     more than z0 can drop above z_d. It was told to lower its lift-off speed (δ₁ or the stroke): δ₁ could not go
     lower (g/ω² reaches z_d at 0.843 Hz); now "lower v_m or bring t_mx closer to 0.5", and t_mx = 0.5 is clean.
+    Since the landing touches down on a hop's foothold it found z0 0.3906, z_d 0.3500, v_m 0.00096, t_mx 0.36,
+    3 hops (its 1.4 s supports speed the CoM up ×3 a hop): refused once the trunk needed 48°, it now reaches a
+    singular M 2 ms into the last flight (hip 68°), refused with "lower z0 below ≈0.3885 m", which plans (the hip
+    then exceeds its limit 6.9×).
     """
     lo, hi = max(_Z_STAR + 0.002, z0 - 0.06), z0 - 0.01
     z_d = lo + depth * (hi - lo)
@@ -347,6 +335,14 @@ def test_sweep_of_feasible_designs_meets_the_accuracy(
         rounding = 0.05 + 0.05 / limit  # the message gives the ratio and the speed to 0.1
         assert abs(pitch) > 45.0 and ratio > 1.0 and abs(speed) / limit == pytest.approx(ratio, abs=rounding)
         return
+    except SingularPosture as error:  # M singular at the apex's posture: lowering z0 as advised leaves it
+        lower = re.search(r"lower z0 below ≈([.\d]+) m", str(error))
+        assert lower is not None, str(error)
+        try:
+            design_hop(params.replace(z0=float(lower.group(1))), biped, 1000.0)
+        except HopDesignerError as again:
+            assert not isinstance(again, SingularPosture), str(again)
+        return
     except UnreachableTarget as error:  # only the plan's own stance beyond the legs, with advice that works
         text = str(error)
         assert "swing_height" not in text, text  # never the pipeline's own swing
@@ -363,6 +359,49 @@ def test_sweep_of_feasible_designs_meets_the_accuracy(
         assert lower is not None, text
         design = design_hop(params.replace(z0=float(lower.group(1))), biped, 1000.0)
     assert_accurate(design.plan, design.refs, biped)
+
+
+@settings(
+    max_examples=int(__import__("os").environ.get("SWEEP_N", 6)),
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+@_SWEEP
+@example(z0=0.390625, depth=0.0, v_m=0.009765625, t_mx=0.375, hops=2, x0=0.0)  # found by Hypothesis (docstring)
+@example(z0=0.3671875, depth=0.0, v_m=0.0078125, t_mx=0.375, hops=3, x0=0.0)  # refused: the knee at 18× its limit
+@example(
+    z0=0.375, depth=0.0, v_m=0.005859375, t_mx=0.375, hops=3, x0=0.0
+)  # out of reach at an apex: the soles rise more
+@example(
+    z0=0.3974638065068028, depth=0.0, v_m=0.005972348494227461, t_mx=0.38671875, hops=3, x0=0.0
+)  # 39.85 given as 39.8×
+@example(
+    z0=0.38671875, depth=0.0625, v_m=0.00390625, t_mx=0.3515625, hops=3, x0=0.0
+)  # lands 0.21 m behind its feet (docstring)
+@example(
+    z0=0.37864090652510557, depth=0.0, v_m=0.0078125, t_mx=0.37890625, hops=3, x0=0.0
+)  # runs beyond the reach over the sole: v_m or t_mx (docstring)
+@example(
+    z0=0.39062395894834584, depth=5.960464477539063e-08, v_m=0.0009599648618629212, t_mx=0.36, hops=3, x0=0.0
+)  # a singular M in the last flight (docstring)
+def test_sweep_of_feasible_designs_meets_the_accuracy(
+    biped: robot.Robot, z0: float, depth: float, v_m: float, t_mx: float, hops: int, x0: float | None
+) -> None:
+    """The cases Hypothesis found (the examples above) and SWEEP_N new draws (6): :func:`_check_accuracy`.
+
+    ``pytest -m slow`` draws 60 (:func:`test_the_long_sweep_of_feasible_designs_meets_the_accuracy`).
+    """
+    _check_accuracy(biped, z0, depth, v_m, t_mx, hops, x0)
+
+
+@pytest.mark.slow
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@_SWEEP
+def test_the_long_sweep_of_feasible_designs_meets_the_accuracy(
+    biped: robot.Robot, z0: float, depth: float, v_m: float, t_mx: float, hops: int, x0: float | None
+) -> None:
+    """60 draws of :func:`_check_accuracy` (some 2.5 s each at 1 kHz: a slow test)."""
+    _check_accuracy(biped, z0, depth, v_m, t_mx, hops, x0)
 
 
 def test_any_biped_description_works_talos() -> None:
