@@ -119,6 +119,7 @@ def test_zmp_is_constant_in_each_support_phase_and_equals_eq_18() -> None:
     front=st.floats(0.04, 0.12),
 )
 @example(v_m=0.08, t_mx=0.5, delta_1=1.1205, back=-0.085, front=0.085)  # the paper's, x0 unset
+@example(v_m=0.09375, t_mx=0.625, delta_1=0.90234375, back=-0.0625, front=0.046875)  # x0 = 0 left the sole
 def test_a_derived_x0_puts_hop_1_s_zmp_at_the_sole_centre_as_every_later_hop_s(
     v_m: float, t_mx: float, delta_1: float, back: float, front: float
 ) -> None:
@@ -134,9 +135,10 @@ def test_a_derived_x0_puts_hop_1_s_zmp_at_the_sole_centre_as_every_later_hop_s(
     assert zmp_for_x0(d.x0, v_m, d.omega, d.T_s, t_mx * d.T_s) == pytest.approx(centre, abs=1e-12)  # eq. (18)
     if t_mx == 0.5:
         assert d.x0 == pytest.approx(centre - 0.5 * v_m * d.T_s, abs=1e-12)  # the paper's cyclic x0 = −x_d
-    given = plan_hop(params.replace(x0=0.0))
-    assert given.derived.x0 == 0.0
-    assert given.hops[0].X_zmp_in_sole == pytest.approx(zmp_for_x0(0.0, v_m, d.omega, d.T_s, t_mx * d.T_s), abs=1e-12)
+    x0 = round(d.x0, 3)  # given, near the derived one (hop 1's ZMP within 1 mm of the centre: on the sole)
+    given = plan_hop(params.replace(x0=x0))
+    assert given.derived.x0 == x0
+    assert given.hops[0].X_zmp_in_sole == pytest.approx(zmp_for_x0(x0, v_m, d.omega, d.T_s, t_mx * d.T_s), abs=1e-12)
 
 
 def test_hop1_uses_the_papers_eqs_15_16_18() -> None:

@@ -262,8 +262,9 @@ def _zmp_in_the_landing_s_support(plan: HopPlan) -> np.ndarray:
     return np.asarray(s.com_x[k] - s.com_z[k] * s.com_ax[k] / (s.com_az[k] + plan.params.g) - s.foot_x[k])
 
 
-def _centred_landing_fails(params: HopParams) -> bool:
-    """Whether the landing on a hop's foothold (its ZMP at the sole's centre) fails the planner's checks."""
+def _centred_landing_falls_short(params: HopParams) -> bool:
+    """Whether the landing on a hop's foothold (its ZMP at the sole's centre) takes the ZMP off the sole or into
+    the margin of its edge: the planner's own build of that landing, then its checks."""
     from core.plan import planner
 
     p = params
@@ -272,10 +273,11 @@ def _centred_landing_fails(params: HopParams) -> bool:
     first = horizontal_design(planner.first_x0(p, vd.omega, vd.T_s, t_mx), p.v_m, vd.omega, vd.T_s, t_mx)
     shapes = ramps.ramps(p, vd)
     try:
-        planner._built(p, vd, first, t_mx, shapes, ramps.swing_height(p, vd), ramps.swing_pickup(p))
-    except InfeasibleHop:
+        built = planner._built(p, vd, first, t_mx, shapes, ramps.swing_height(p, vd), ramps.swing_pickup(p))
+    except planner._RampFailure as error:
+        assert error.duration == "t_landing" and error.zmp, str(error)  # only these move the foothold
         return True
-    return False
+    return any(w.startswith(("ZMP margin in the landing", "ZMP margin of landing")) for w in built[3])
 
 
 @settings(max_examples=30, deadline=None)
@@ -292,7 +294,8 @@ def test_the_landing_touches_down_with_every_hop_s_stride_unless_its_ramp_needs_
     centre (placed for the rest CoM, it lengthened the last flight's stride by up to a half, and its hip was
     the fastest joint of the census' designs), and the CoM comes to rest ẋ_b·t_landing/2 ahead of the
     landing's bottom (the start-up mirrored) unless the septic moved it within the sole. Only where that
-    landing's ramp fails the planner's checks is the foothold moved on for the rest CoM."""
+    landing's ZMP leaves the sole or comes within the margin of its edge is the foothold moved on for the rest
+    CoM."""
     params = HopParams(z0=0.40, z_d=0.365, v_m=v_m, t_mx=t_mx, hops=hops, x0=None, t_landing=t_landing)
     try:
         plan = plan_hop(params)
@@ -302,7 +305,7 @@ def test_the_landing_touches_down_with_every_hop_s_stride_unless_its_ramp_needs_
     zmp = _zmp_in_the_landing_s_support(plan)
     assert np.allclose(zmp, plan.hops[-1].X_zmp_in_sole, atol=1e-9)  # the summary's is the motion's
     if abs(plan.hops[-1].X_zmp_in_sole - centre) > 1e-12:
-        assert _centred_landing_fails(params)
+        assert _centred_landing_falls_short(params)
         return
     if t_mx == 0.5 and hops > 1:  # the same speed every hop: the same CoM offset over each foothold at touch-down
         offsets = [h.x0 for h in plan.hops[1:]]  # the landing's last
@@ -317,16 +320,18 @@ def test_the_landing_touches_down_with_every_hop_s_stride_unless_its_ramp_needs_
     )
     if not np.any(ramp[0].coeffs[0, 6:8]):  # the quintic, kept: its ZMP kept the margin
         assert rest == pytest.approx(x_b + 0.5 * v_b * plan.derived.t_landing, abs=1e-9)
-    assert back - 1e-9 <= rest <= front + 1e-9  # the CoM at rest over the sole (its ZMP), by the margin
+    inside = back - 1e-9 <= rest <= front + 1e-9  # the CoM at rest over the sole (its ZMP), by the margin
+    assert inside or any(w.startswith("ZMP margin in the landing") for w in plan.warnings)
+    assert foot + plan.params.sole_x[0] <= rest <= foot + plan.params.sole_x[1]  # on the sole, always
 
 
 def test_a_landing_that_would_slide_off_the_sole_steps_on_for_the_rest_com() -> None:
-    """Its forward speed grows ×5.2 a hop (t_mx 0.379): from a hop's foothold the CoM slides 0.105 m ahead
-    of the sole through the landing ramp; the foothold is moved on so that the landing's ZMP and the rest CoM
-    of the quintic, ẋ_b·t_landing/2 past the bottom, sit symmetrically about the centre (found by Hypothesis,
+    """Its forward speed grows ×5.2 a hop (t_mx 0.379): from a hop's foothold the landing ramp's ZMP reaches
+    0.105 m, 20 mm past the sole's front edge; the foothold is moved on so that the landing's ZMP and the rest
+    CoM of the quintic, ẋ_b·t_landing/2 past the bottom, sit symmetrically about the centre (found by Hypothesis,
     tests/test_joint_refs.py). That quintic's ZMP leaves the margin too: the septic keeps the rest on the sole."""
     params = HopParams(z0=0.37864090652510557, z_d=0.35001330889371296, v_m=0.0078125, t_mx=0.37890625, hops=3)
-    assert _centred_landing_fails(params)
+    assert _centred_landing_falls_short(params)
     plan = plan_hop(params)
     land = plan.hops[-1]
     ramp = next(seg for seg in plan.trajectory.segments if seg.phase == LANDING and seg.coeffs[1, 8] == 0.0)
@@ -336,6 +341,16 @@ def test_a_landing_that_would_slide_off_the_sole_steps_on_for_the_rest_com() -> 
     assert np.allclose(_zmp_in_the_landing_s_support(plan), land.X_zmp_in_sole, atol=1e-9)
     rest = plan.trajectory.segments[-1].coeffs[0, 0] - land.foot_x
     assert np.any(ramp.coeffs[0, 6:8]) and -0.075 <= rest <= 0.075  # the septic's, by the margin
+
+
+def test_a_landing_whose_zmp_comes_within_the_margin_steps_on_where_that_keeps_it() -> None:
+    """A fast backward hop whose speed grows ×1.3 a hop: from a hop's foothold the landing ramp's ZMP comes
+    within 1 mm of the sole's edge (found by a reviewing helper); moved on for the rest CoM it keeps the margin."""
+    params = HopParams(z0=0.40452, z_d=0.22985, delta_1=2.90677, v_m=-0.14881, t_mx=0.43741, hops=3, x0=None)
+    assert _centred_landing_falls_short(params)
+    plan = plan_hop(params)
+    assert plan.hops[-1].X_zmp_in_sole == pytest.approx(0.0318, abs=1e-4)  # moved on (the centre is 0)
+    assert not any("ZMP margin" in w for w in plan.warnings)
 
 
 def test_a_given_duration_too_short_for_either_shape_is_refused_with_advice_that_plans() -> None:

@@ -123,7 +123,9 @@ def chain_designs(
     to a half longer, and its hip the fastest joint of the motion), and the landing ramp brings the CoM to rest
     ahead of the sole's centre, as the start-up starts behind it (:func:`add_landing`). With
     ``landing_for_rest`` (the landing's duration [s]) the landing's foothold is moved on so that its ZMP and
-    the rest CoM sit symmetrically about the centre: twice the room for a CoM that slides on through the ramp.
+    the rest CoM of that quintic sit symmetrically about the centre: twice the room for a CoM that slides on
+    through the ramp (where the quintic's ZMP leaves the margin even so, :func:`core.plan.ramp_x.ramp_x` moves
+    the rest CoM within the sole).
     """
     omega, T_s = vd.omega, vd.T_s
     centre = p.sole_centre

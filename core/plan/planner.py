@@ -27,7 +27,9 @@ The motion, as in the paper's experiment (Fig. 9):
   take the impact as in every hop), then a ramp (a :class:`core.plan.ramps.Ramp` run backwards) brings
   it to rest at z₀ (C² into rest). The landing foothold puts its ZMP at the polygon's centre, as every hop's from
   hop 2 on (the last flight's stride is theirs), and the CoM comes to rest ẋ_b·t_landing/2 ahead of its bottom
-  (the start-up mirrored; ``ramp_x`` may move it within the sole).
+  (the start-up mirrored; ``ramp_x`` may move it within the sole). Where that ramp's ZMP leaves the sole or comes
+  within the margin of its edge, the foothold is moved on so that the landing's ZMP and the quintic's rest CoM sit
+  symmetrically about the centre, if that plans (and keeps the margin).
 
 The ZMP of the start-up and the landing quintics, and z'' + g > 0 (the feet stay loaded), are checked
 on a dense grid; every condition that fails raises :class:`InfeasibleHop` with its numbers.
@@ -149,17 +151,7 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
     t_startup, t_landing = startup.duration, landing.duration
     clearance, pickup = swing_height(p, vd), swing_pickup(p)
     try:
-        try:
-            tl, summaries, trajectory, warnings = _built(p, vd, first, t_mx, (startup, landing), clearance, pickup)
-        except _RampFailure as error:
-            if error.duration != "t_landing":
-                raise
-            try:  # the CoM slides off the sole from the landing's ZMP at the centre: step on, for the rest CoM
-                tl, summaries, trajectory, warnings = _built(
-                    p, vd, first, t_mx, (startup, landing), clearance, pickup, t_landing
-                )
-            except InfeasibleHop:
-                raise error from None  # the hop's foothold's failure, which the advice is tried on
+        tl, summaries, trajectory, warnings = _landed(p, vd, first, t_mx, (startup, landing), clearance, pickup)
     except _RampFailure as error:
         if not advise:
             raise
@@ -168,6 +160,45 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
     phases = _phases(tl.segments)
     derived = _derived(p, vd, t_mx, first.x0, trajectory.duration, (startup, landing), (clearance, pickup))
     return HopPlan(p, derived, tuple(summaries), phases, trajectory, warnings, p.L_y)
+
+
+def _short_of_margin_landing(warnings: tuple[str, ...]) -> bool:
+    """Whether a warning says the landing's ZMP (its support part's or its ramp's) comes within the margin."""
+    return any(w.startswith(("ZMP margin in the landing", "ZMP margin of landing")) for w in warnings)
+
+
+def _landed(
+    p: HopParams,
+    vd: VerticalDesign,
+    first: HorizontalDesign,
+    t_mx: float,
+    shapes: tuple[Ramp, Ramp],
+    clearance: float,
+    pickup: float,
+) -> tuple[Timeline, list[HopSummary], PiecewiseTrajectory, tuple[str, ...]]:
+    """:func:`_built` with the landing on a hop's foothold, or moved on for the rest CoM where that one's ZMP fails.
+
+    The landing's ZMP at the sole's centre keeps the last flight's stride; where its ramp then carries the ZMP
+    off the sole, or within the margin of its edge, the foothold placed for the rest CoM is tried and taken if it
+    plans (without that warning). Where neither plans, the hop's foothold's failure is raised: the advice is
+    tried on it (:func:`_ramp_advice` plans again, this way).
+    """
+    try:
+        built = _built(p, vd, first, t_mx, shapes, clearance, pickup)
+    except _RampFailure as error:
+        if error.duration != "t_landing" or not error.zmp:  # the feet leaving the ground: z's, either foothold
+            raise
+        try:
+            return _built(p, vd, first, t_mx, shapes, clearance, pickup, shapes[1].duration)
+        except InfeasibleHop:
+            raise error from None
+    if not _short_of_margin_landing(built[3]):
+        return built
+    try:
+        moved = _built(p, vd, first, t_mx, shapes, clearance, pickup, shapes[1].duration)
+    except InfeasibleHop:
+        return built
+    return built if _short_of_margin_landing(moved[3]) else moved
 
 
 def _built(
@@ -283,11 +314,17 @@ def _check_plan(
 
 
 class _RampFailure(InfeasibleHop):
-    """A start-up or landing check failed; :func:`plan_hop` adds the advice that it has verified."""
+    """A start-up or landing check failed; :func:`plan_hop` adds the advice that it has verified.
 
-    def __init__(self, message: str, duration: str) -> None:
+    Attributes:
+        duration: "t_startup" or "t_landing".
+        zmp: Whether the ZMP left the sole (else the feet left the ground).
+    """
+
+    def __init__(self, message: str, duration: str, zmp: bool = False) -> None:
         super().__init__(message)
         self.duration = duration
+        self.zmp = zmp
 
 
 def _check_quintics(
@@ -322,6 +359,7 @@ def _check_quintics(
                 f"the ZMP leaves the support polygon [{back:.3f}, {front:.3f}] m in the {name}: "
                 f"{zmp_rel[worst]:.3f} m at t = {tt[worst]:.3f} s with {duration} = {length:.3f} s",
                 duration,
+                zmp=True,
             )
         margin = float(np.min(np.minimum(zmp_rel - back, front - zmp_rel)))
         margins[name] = min(margin, margins.get(name, margin))

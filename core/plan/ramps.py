@@ -237,7 +237,7 @@ class RampTooLong(InfeasibleHop):
     """A given start-up or landing duration is too long for either shape.
 
     The message states why, without advice: :func:`core.plan.planner.plan_hop` adds a duration that it has
-    checked plans (the shapes' bound ``allowed`` keeps z, not yet the ZMP of the landing's foothold).
+    checked plans (the shapes' bound ``allowed`` keeps z, not yet the ramp's ZMP on the sole).
 
     Attributes:
         name: "t_startup" or "t_landing".
