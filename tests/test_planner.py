@@ -345,7 +345,8 @@ def test_numpy_numbers_are_accepted() -> None:
         (
             {"x0": 0.2},
             "X_zmp = 0.217 m of hop 1 lies outside the support polygon [-0.085, 0.085] m by 0.132 m; "
-            "x0 must lie in [-0.101, 0.068] m at v_m = 0.050 m/s",  # rounded inwards: both ends clear this refusal
+            "x0 must lie in [-0.101, 0.068] m at v_m = 0.050 m/s, or unset it (x0=none) to derive -0.0168 m (hop 1's "
+            "ZMP at the sole's centre)",  # rounded inwards: both ends clear this refusal; unset, it plans (below)
         ),
         (
             {"t_startup": 0.1},
@@ -720,6 +721,32 @@ def test_the_advised_x0_range_is_rounded_inwards_so_that_both_ends_clear_the_ref
             plan_hop(params.replace(x0=x0))
         except InfeasibleHop as error:  # another refusal may follow (here the start-up's ZMP), not this one
             assert "of hop 1 lies outside the support polygon" not in str(error)
+    assert str(info.value).endswith(", or unset it (x0=none) to derive -0.0086 m (hop 1's ZMP at the sole's centre)")
+    derived = plan_hop(params.replace(x0=None))  # that advice, applied, plans, with the x0 it named
+    assert derived.derived.x0 == pytest.approx(-0.0086, abs=5e-5)
+    assert plan_hop(BASE.replace(x0=None)).derived.x0 == pytest.approx(-0.0168, abs=5e-5)  # the one in the table above
+
+
+def test_no_derived_x0_is_advised_where_it_does_not_plan() -> None:
+    """The derived x0 is offered only after the planner tried it: here the start-up's ZMP refuses it too."""
+    params = HopParams(z0=0.41, z_d=0.40, delta_1=2.2865, v_m=-0.1425, t_mx=0.51, hops=1)
+    with pytest.raises(InfeasibleHop, match="in the start-up"):
+        plan_hop(params.replace(x0=None))
+    with pytest.raises(InfeasibleHop) as info:
+        plan_hop(params.replace(x0=0.3))
+    assert str(info.value).endswith("; x0 must lie in [-0.082, 0.087] m at v_m = -0.142 m/s")
+
+
+def test_a_range_end_that_the_start_up_refuses_still_has_the_derived_x0_that_plans() -> None:
+    """x0 = −0.173 m, the lower end of the range once advised alone, clears hop 1's ZMP, and the start-up refuses
+    it (found by a reviewing helper); the derived x0, now advised beside the range, plans."""
+    params = HopParams(z0=0.36720, z_d=0.29199, delta_1=0.93053, v_m=0.14996, t_mx=0.5, hops=1, t_landing=2.47462)
+    with pytest.raises(InfeasibleHop) as info:
+        plan_hop(params.replace(x0=0.2))
+    assert "x0 must lie in [-0.173, " in str(info.value) and "or unset it (x0=none) to derive " in str(info.value)
+    with pytest.raises(InfeasibleHop, match="in the start-up"):
+        plan_hop(params.replace(x0=-0.173))
+    plan_hop(params.replace(x0=None))
 
 
 @pytest.mark.parametrize("derive", ["z_d", "delta_1"])

@@ -141,7 +141,11 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
     try:
         _check_zmp_inside("hop", first.X_zmp, 0.0, p, 1)
     except InfeasibleHop as error:
-        raise InfeasibleHop(str(error) + _hop1_zmp_hint(p, vd.T_s, vd.omega, t_mx)) from None
+        hint = _hop1_zmp_hint(p, vd.T_s, vd.omega, t_mx)
+        if advise and _plans(p.replace(x0=None)):  # the derived x0 centres hop 1's ZMP: tried here
+            centred = first_x0(p.replace(x0=None), vd.omega, vd.T_s, t_mx)
+            hint += f", or unset it (x0=none) to derive {centred:.4f} m (hop 1's ZMP at the sole's centre)"
+        raise InfeasibleHop(str(error) + hint) from None
     try:
         startup, landing = ramps(p, vd)
     except RampTooLong as error:
