@@ -16,6 +16,7 @@ from scipy.integrate import solve_ivp
 
 from core import PHASES, HopParams, InfeasibleHop, plan_hop
 from core.plan import ramps
+from core.plan.checks import RampFailure
 from core.plan.planner import HopPlan
 from core.plan.support import derive_vertical, horizontal_design
 from core.plan.trajectory import quintic
@@ -274,7 +275,7 @@ def _centred_landing_falls_short(params: HopParams) -> bool:
     shapes = ramps.ramps(p, vd)
     try:
         built = planner._built(p, vd, first, t_mx, shapes, ramps.swing_height(p, vd), ramps.swing_pickup(p))
-    except planner._RampFailure as error:
+    except RampFailure as error:
         assert error.duration == "t_landing" and error.zmp, str(error)  # only these move the foothold
         return True
     return any(w.startswith(("ZMP margin in the landing", "ZMP margin of landing")) for w in built[3])

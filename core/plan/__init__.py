@@ -1,7 +1,8 @@
 """The plan: parameters and presets in, the CoM, ZMP and foot trajectory of the whole motion out (eqs. 4-18).
 
 The closed forms of support and flight (:mod:`core.plan.support`), the piecewise trajectory they fill
-(:mod:`core.plan.trajectory`), the phase builders (:mod:`core.plan.phases`) that :func:`plan_hop` composes (:mod:`core.plan.planner`),
+(:mod:`core.plan.trajectory`), the phase builders (:mod:`core.plan.phases`) and the checks (:mod:`core.plan.checks`) that :func:`plan_hop` composes
+(:mod:`core.plan.planner`),
 uniform sampling (:mod:`core.plan.samples`) and the feasibility searches of the GUI
 (:mod:`core.plan.feasibility`).
 """

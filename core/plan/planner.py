@@ -42,12 +42,12 @@ import math
 
 import numpy as np
 
+from core.plan.checks import RampFailure, check_angular_momentum, check_plan, check_zmp_inside
 from core.plan.hop_plan import Derived, HopPlan, HopSummary, PhaseInfo
 from core.plan.params import MIN_TRANSITION, PARAMETER_BOUNDS, HopParams
 from core.plan.phases import (
     FLIGHT,
     LANDING,
-    REST,
     STARTUP,
     Timeline,
     add_flight,
@@ -57,7 +57,6 @@ from core.plan.phases import (
     chain_designs,
 )
 from core.plan.ramps import (
-    LOAD_SHARE,
     RAMP_MAX,
     Ramp,
     RampTooLong,
@@ -66,13 +65,12 @@ from core.plan.ramps import (
     swing_height,
     swing_pickup,
 )
-from core.plan.samples import PHASES, angular_momentum_profile
+from core.plan.samples import PHASES
 from core.plan.support import (
     HorizontalDesign,
     VerticalDesign,
     derive_vertical,
     horizontal_design,
-    speed_ratio,
     x0_for_zmp,
 )
 from core.plan.trajectory import PiecewiseTrajectory, Segment
@@ -82,18 +80,6 @@ __all__ = ["Derived", "HopPlan", "HopSummary", "PhaseInfo", "plan_hop", "with_L_
 
 #: Longest start-up or landing a user can give [s] (the parameter's bound in ``HopParams``).
 _LONGEST_GIVEN = PARAMETER_BOUNDS["t_startup"][1]
-
-_CHECK_POINTS = 400
-
-
-def _check_zmp_inside(kind: str, X: float, foot: float, p: HopParams, hop: int) -> None:
-    back, front = p.sole_x
-    if not back <= X - foot <= front:
-        edge = back if X - foot < back else front
-        raise InfeasibleHop(
-            f"X_zmp = {X - foot:.3f} m of {kind} {hop} lies outside the support polygon "
-            f"[{back:.3f}, {front:.3f}] m by {abs(X - foot - edge):.3f} m"
-        )
 
 
 def _hop1_zmp_hint(p: HopParams, T_s: float, omega: float, t_mx: float) -> str:
@@ -139,7 +125,7 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
     t_mx = p.t_mx * vd.T_s
     first = horizontal_design(first_x0(p, vd.omega, vd.T_s, t_mx), p.v_m, vd.omega, vd.T_s, t_mx)
     try:
-        _check_zmp_inside("hop", first.X_zmp, 0.0, p, 1)
+        check_zmp_inside("hop", first.X_zmp, 0.0, p, 1)
     except InfeasibleHop as error:
         hint = _hop1_zmp_hint(p, vd.T_s, vd.omega, t_mx)
         if advise and _plans(p.replace(x0=None)):  # the derived x0 centres hop 1's ZMP: tried here
@@ -156,7 +142,7 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
     clearance, pickup = swing_height(p, vd), swing_pickup(p)
     try:
         tl, summaries, trajectory, warnings = _landed(p, vd, first, t_mx, (startup, landing), clearance, pickup)
-    except _RampFailure as error:
+    except RampFailure as error:
         if not advise:
             raise
         current = t_startup if error.duration == "t_startup" else t_landing
@@ -189,7 +175,7 @@ def _landed(
     """
     try:
         built = _built(p, vd, first, t_mx, shapes, clearance, pickup)
-    except _RampFailure as error:
+    except RampFailure as error:
         if error.duration != "t_landing" or not error.zmp:  # the feet leaving the ground: z's, either foothold
             raise
         try:
@@ -232,7 +218,7 @@ def _built(
         foot = add_flight(tl, k, rows, duration, foot, designs[k + 1], vd, clearance, pickup)
     summaries.append(add_landing(tl, p.hops, designs[-1], foot, p, vd, landing))
     trajectory = PiecewiseTrajectory(tuple(tl.segments), vd.omega)
-    return tl, summaries, trajectory, _check_plan(trajectory, summaries, p, vd, t_mx)
+    return tl, summaries, trajectory, check_plan(trajectory, summaries, p, vd, t_mx)
 
 
 def _phases(segments: list[Segment]) -> tuple[PhaseInfo, ...]:
@@ -257,7 +243,7 @@ def with_L_y(plan: HopPlan, knots: tuple[tuple[float, float], ...]) -> HopPlan:
     Raises:
         InfeasibleHop: L_y is not 0 at rest or changes in flight.
     """
-    _check_angular_momentum(plan.trajectory, knots)
+    check_angular_momentum(plan.trajectory, knots)
     return dataclasses.replace(plan, L_y_knots=tuple(knots))
 
 
@@ -292,92 +278,6 @@ def _derived(
         startup_brake=ramp_shapes[0].brake,
         landing_brake=ramp_shapes[1].brake,
     )
-
-
-def _check_plan(
-    trajectory: PiecewiseTrajectory, summaries: list[HopSummary], p: HopParams, vd: VerticalDesign, t_mx: float
-) -> tuple[str, ...]:
-    """Check every support ZMP, the start-up and landing quintics and L_y; return the warnings."""
-    warnings: list[str] = []
-    for s in summaries:
-        try:
-            _check_zmp_inside("landing" if s.kind == "landing" else "hop", s.X_zmp, s.foot_x, p, s.index)
-        except InfeasibleHop as error:
-            ratio = speed_ratio(vd.omega, vd.T_s, t_mx)
-            why = f"{error}: the touch-down speed is {s.xdot0:.3f} m/s (×{ratio:.3f} per hop at t_mx = {p.t_mx:.3f})"
-            raise InfeasibleHop(f"{why}; lower v_m or bring t_mx closer to 0.5") from None
-        margin = min(s.X_zmp_in_sole - p.sole_x[0], p.sole_x[1] - s.X_zmp_in_sole)
-        if margin < p.zmp_margin:
-            warnings.append(f"ZMP margin of {s.kind} {s.index} is {margin:.3f} m, below {p.zmp_margin:.3f} m")
-    _check_quintics(trajectory, summaries, p, warnings)
-    _check_angular_momentum(trajectory, p.L_y)
-    if abs(p.t_mx - 0.5) > 1e-12 and p.hops > 1 and summaries[0].xdot0 != 0.0:
-        ratio = speed_ratio(vd.omega, vd.T_s, t_mx)
-        warnings.append(f"t_mx = {p.t_mx:.3f} ≠ 0.5: the forward speed changes by ×{ratio:.3f} per hop")
-    return tuple(warnings)
-
-
-class _RampFailure(InfeasibleHop):
-    """A start-up or landing check failed; :func:`plan_hop` adds the advice that it has verified.
-
-    Attributes:
-        duration: "t_startup" or "t_landing".
-        zmp: Whether the ZMP left the sole (else the feet left the ground).
-    """
-
-    def __init__(self, message: str, duration: str, zmp: bool = False) -> None:
-        super().__init__(message)
-        self.duration = duration
-        self.zmp = zmp
-
-
-def _check_quintics(
-    trajectory: PiecewiseTrajectory, summaries: list[HopSummary], p: HopParams, warnings: list[str]
-) -> None:
-    """Check the ZMP and the contact force on a dense grid of every start-up and landing quintic."""
-    ramp_segments = [s for s in trajectory.segments if s.phase in (STARTUP, LANDING) and s.coeffs[1, 8] == 0.0]
-    margins: dict[str, float] = {}
-    loads: dict[str, tuple[float, float]] = {}
-    for seg in ramp_segments:  # the landing's support-dynamics part is a hop's
-        name = "start-up" if seg.phase == STARTUP else "landing"
-        duration = "t_startup" if seg.phase == STARTUP else "t_landing"
-        length = sum(s.t_end - s.t_start for s in ramp_segments if s.phase == seg.phase)
-        tt = np.linspace(seg.t_start, seg.t_end, _CHECK_POINTS)
-        pos, _, acc, _ = trajectory.evaluate(tt)
-        load = acc[:, 1] + p.g
-        if np.min(load) <= 0.0:
-            i = int(np.argmin(load))
-            raise _RampFailure(
-                f"the feet leave the ground in the {name} at t = {tt[i]:.3f} s (z'' = {acc[i, 1]:.2f} m/s² "
-                f"≤ −g) with {duration} = {length:.3f} s",
-                duration,
-            )
-        i = int(np.argmin(load))
-        if name not in loads or load[i] < loads[name][0]:
-            loads[name] = (float(load[i]), float(tt[i]))
-        zmp_rel = pos[:, 0] - acc[:, 0] * pos[:, 1] / load - pos[:, 2]
-        back, front = p.sole_x
-        worst = int(np.argmax(np.maximum(back - zmp_rel, zmp_rel - front)))
-        if not back <= zmp_rel[worst] <= front:
-            raise _RampFailure(
-                f"the ZMP leaves the support polygon [{back:.3f}, {front:.3f}] m in the {name}: "
-                f"{zmp_rel[worst]:.3f} m at t = {tt[worst]:.3f} s with {duration} = {length:.3f} s",
-                duration,
-                zmp=True,
-            )
-        margin = float(np.min(np.minimum(zmp_rel - back, front - zmp_rel)))
-        margins[name] = min(margin, margins.get(name, margin))
-    for name, margin in margins.items():
-        if margin < p.zmp_margin:
-            warnings.append(f"ZMP margin in the {name} is {margin:.3f} m, below {p.zmp_margin:.3f} m")
-    for name, (least, t) in loads.items():  # only a given duration's quintic can leave less (core.plan.ramps)
-        if least < LOAD_SHARE * p.g:
-            duration = "t_startup" if name == "start-up" else "t_landing"
-            warnings.append(
-                f"the feet carry {100.0 * least / p.g:.0f} % of the weight at t = {t:.3f} s in the {name}, below "
-                f"{100.0 * LOAD_SHARE:.0f} %: a small error moves the ZMP far; unset {duration} to derive a "
-                "ramp that keeps half"
-            )
 
 
 def _enterable(T: float) -> bool:
@@ -433,34 +333,3 @@ def _plans(p: HopParams) -> bool:
     except HopDesignerError:  # also a duration beyond its parameter's bound (InvalidParameter)
         return False
     return True
-
-
-def _check_angular_momentum(trajectory: PiecewiseTrajectory, knots: tuple[tuple[float, float], ...]) -> None:
-    """Refuse a designated L_y that is not 0 at rest or that changes in flight (no external moment there)."""
-    if not knots:
-        return
-    times = np.array([k[0] for k in knots])
-    checked = [seg for seg in trajectory.segments if seg.phase in (REST, FLIGHT)]
-    grids = []
-    for seg in checked:
-        inside = times[(times >= seg.t_start) & (times <= seg.t_end)]
-        grids.append(np.unique(np.concatenate([np.linspace(seg.t_start, seg.t_end, 50), inside])))
-    if not grids:
-        return
-    L_all, dot_all = angular_momentum_profile(knots, np.concatenate(grids))  # one evaluation for all segments
-    ends = np.cumsum([g.size for g in grids])
-    for seg, tt, L_y, L_y_dot in zip(
-        checked, grids, np.split(L_all, ends[:-1]), np.split(dot_all, ends[:-1]), strict=True
-    ):
-        if seg.phase == REST and np.any(L_y != 0.0):
-            i = int(np.argmax(np.abs(L_y)))
-            raise InfeasibleHop(
-                f"L_y = {L_y[i]:.4g} kg·m²/s at t = {tt[i]:.3f} s, while the robot stands still: the designated "
-                "angular momentum must be 0 at rest"
-            )
-        if seg.phase == FLIGHT and np.any(L_y_dot[:-1] != 0.0):
-            i = int(np.argmax(np.abs(L_y_dot[:-1])))
-            raise InfeasibleHop(
-                f"L_y changes at {L_y_dot[i]:.4g} N·m at t = {tt[i]:.3f} s in flight {seg.hop}: nothing applies a "
-                "moment in flight, so the designated L_y must be constant there"
-            )
