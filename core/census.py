@@ -2,8 +2,8 @@
 
 The grid (issue 10) on the default robot: δ₁ 0.845-1.12 Hz, z₀ 0.34-0.42 m, z_d 2-8 cm below z₀, v_m
 0-0.08 m/s, 3 hops, T_f derived, x0 derived (hop 1's ZMP at the sole's centre, as the presets have it); on
-another robot the heights and strokes scale with its straight-leg CoM height (relative to the default robot's 0.436 m), speeds with its square root and δ₁ with its inverse square
-root (a pendulum's scaling). The bound for "clean": designs whose legs, with the trunk held upright along the
+another robot the heights and strokes scale with its straight-leg CoM height (relative to the default robot's
+0.436 m), speeds with its square root and δ₁ with its inverse square root (a pendulum's scaling). The bound for "clean": designs whose legs, with the trunk held upright along the
 planned CoM in support, keep the ankle, knee and hip within their speed limits
 (:func:`core.refs.angular_momentum.upright_support_speeds`), computed from the robot's own limits. A second,
 physical bound: the designs for which the L_y program finds a profile that keeps the trunk within its bounds

@@ -68,10 +68,10 @@ def derived_default(robot: Robot) -> dict[str, Any]:
     :data:`SMALL_STROKES` at each height, each at the model's δ₁ at its z0
     (:func:`core.resonance.resonance_frequencies`, feet clamped, the robot's springs), in place (v_m = 0,
     x0 derived: in place, the sole's centre), 3 hops, T_f derived: the first that the pipeline finds clean
-    (:func:`core.pipeline.design_hop` at :data:`SCREEN_RATES_HZ`, last at 1 kHz as ``hop-designer check`` runs it). Where none is, the one that comes
-    closest at the first rate where it is not clean (:func:`_shortfall`: warnings only before a broken limit,
-    then the smallest worst-limit ratio; ``check`` then says what binds); where none produces references, the
-    first that plans; else the first candidate.
+    (:func:`core.pipeline.design_hop` at :data:`SCREEN_RATES_HZ`, last at 1 kHz as ``hop-designer check`` runs
+    it). Where none is, the one that comes closest at the first rate where it is not clean (:func:`_shortfall`:
+    warnings only before a broken limit, then the smallest worst-limit ratio; ``check`` then says what binds);
+    where none produces references, the first that plans; else the first candidate.
     """
     candidates = _candidates(robot)
     planned: dict[str, Any] | None = None

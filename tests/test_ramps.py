@@ -278,7 +278,7 @@ def _centred_landing_falls_short(params: HopParams) -> bool:
     except RampFailure as error:
         assert error.duration == "t_landing" and error.zmp, str(error)  # only these move the foothold
         return True
-    return any(w.startswith(("ZMP margin in the landing", "ZMP margin of landing")) for w in built[3])
+    return any(w.startswith(("ZMP margin in the landing", "ZMP margin of landing")) for w in built.warnings)
 
 
 @settings(max_examples=30, deadline=None)

@@ -38,7 +38,10 @@ on a dense grid; every condition that fails raises :class:`InfeasibleHop` with i
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
+from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 
@@ -128,8 +131,9 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
         check_zmp_inside("hop", first.X_zmp, 0.0, p, 1)
     except InfeasibleHop as error:
         hint = _hop1_zmp_hint(p, vd.T_s, vd.omega, t_mx)
-        if advise and _plans(p.replace(x0=None)):  # the derived x0 centres hop 1's ZMP: tried here
-            centred = first_x0(p.replace(x0=None), vd.omega, vd.T_s, t_mx)
+        unset = p.replace(x0=None)
+        if advise and _plans(unset):  # the derived x0 centres hop 1's ZMP: tried here
+            centred = first_x0(unset, vd.omega, vd.T_s, t_mx)
             hint += f", or unset it (x0=none) to derive {centred:.4f} m (hop 1's ZMP at the sole's centre)"
         raise InfeasibleHop(str(error) + hint) from None
     try:
@@ -141,15 +145,26 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
     t_startup, t_landing = startup.duration, landing.duration
     clearance, pickup = swing_height(p, vd), swing_pickup(p)
     try:
-        tl, summaries, trajectory, warnings = _landed(p, vd, first, t_mx, (startup, landing), clearance, pickup)
+        motion = _landed(
+            functools.partial(_built, p, vd, first, t_mx, (startup, landing), clearance, pickup), t_landing
+        )
     except RampFailure as error:
         if not advise:
             raise
         current = t_startup if error.duration == "t_startup" else t_landing
         raise InfeasibleHop(str(error) + _ramp_advice(p, error.duration, current, longest_ramp(vd))) from None
-    phases = _phases(tl.segments)
-    derived = _derived(p, vd, t_mx, first.x0, trajectory.duration, (startup, landing), (clearance, pickup))
-    return HopPlan(p, derived, tuple(summaries), phases, trajectory, warnings, p.L_y)
+    phases = _phases(motion.segments)
+    derived = _derived(p, vd, t_mx, first.x0, motion.trajectory.duration, (startup, landing), (clearance, pickup))
+    return HopPlan(p, derived, tuple(motion.summaries), phases, motion.trajectory, motion.warnings, p.L_y)
+
+
+class _Motion(NamedTuple):
+    """A built motion: its segments, the hops' summaries, the trajectory and its checks' warnings."""
+
+    segments: list[Segment]
+    summaries: list[HopSummary]
+    trajectory: PiecewiseTrajectory
+    warnings: tuple[str, ...]
 
 
 def _short_of_margin_landing(warnings: tuple[str, ...]) -> bool:
@@ -157,38 +172,31 @@ def _short_of_margin_landing(warnings: tuple[str, ...]) -> bool:
     return any(w.startswith(("ZMP margin in the landing", "ZMP margin of landing")) for w in warnings)
 
 
-def _landed(
-    p: HopParams,
-    vd: VerticalDesign,
-    first: HorizontalDesign,
-    t_mx: float,
-    shapes: tuple[Ramp, Ramp],
-    clearance: float,
-    pickup: float,
-) -> tuple[Timeline, list[HopSummary], PiecewiseTrajectory, tuple[str, ...]]:
-    """:func:`_built` with the landing on a hop's foothold, or moved on for the rest CoM where that one's ZMP fails.
+def _landed(build: Callable[[float | None], _Motion], t_landing: float) -> _Motion:
+    """The motion of ``build`` with the landing on a hop's foothold, or moved on for the rest CoM where that fails.
 
-    The landing's ZMP at the sole's centre keeps the last flight's stride; where its ramp then carries the ZMP
+    ``build`` is :func:`_built` but for its last argument: ``build(None)`` lands on a hop's foothold,
+    ``build(t_landing)`` on the one placed for the rest CoM. The landing's ZMP at the sole's centre keeps the last flight's stride; where its ramp then carries the ZMP
     off the sole, or within the margin of its edge, the foothold placed for the rest CoM is tried and taken if it
     plans (without that warning). Where neither plans, the hop's foothold's failure is raised: the advice is
     tried on it (:func:`_ramp_advice` plans again, this way).
     """
     try:
-        built = _built(p, vd, first, t_mx, shapes, clearance, pickup)
+        built = build(None)
     except RampFailure as error:
         if error.duration != "t_landing" or not error.zmp:  # the feet leaving the ground: z's, either foothold
             raise
         try:
-            return _built(p, vd, first, t_mx, shapes, clearance, pickup, shapes[1].duration)
+            return build(t_landing)
         except InfeasibleHop:
             raise error from None
-    if not _short_of_margin_landing(built[3]):
+    if not _short_of_margin_landing(built.warnings):
         return built
     try:
-        moved = _built(p, vd, first, t_mx, shapes, clearance, pickup, shapes[1].duration)
+        moved = build(t_landing)
     except InfeasibleHop:
         return built
-    return built if _short_of_margin_landing(moved[3]) else moved
+    return built if _short_of_margin_landing(moved.warnings) else moved
 
 
 def _built(
@@ -200,8 +208,8 @@ def _built(
     clearance: float,
     pickup: float,
     landing_for_rest: float | None = None,
-) -> tuple[Timeline, list[HopSummary], PiecewiseTrajectory, tuple[str, ...]]:
-    """The timeline, the summaries and the trajectory of the motion, and its checks' warnings.
+) -> _Motion:
+    """The motion's segments, summaries and trajectory, and its checks' warnings.
 
     ``landing_for_rest``: where given (t_landing [s]), the landing's foothold is placed for the rest CoM
     (:func:`core.plan.phases.chain_designs`), else it is a hop's.
@@ -218,7 +226,7 @@ def _built(
         foot = add_flight(tl, k, rows, duration, foot, designs[k + 1], vd, clearance, pickup)
     summaries.append(add_landing(tl, p.hops, designs[-1], foot, p, vd, landing))
     trajectory = PiecewiseTrajectory(tuple(tl.segments), vd.omega)
-    return tl, summaries, trajectory, check_plan(trajectory, summaries, p, vd, t_mx)
+    return _Motion(tl.segments, summaries, trajectory, check_plan(trajectory, summaries, p, vd, t_mx))
 
 
 def _phases(segments: list[Segment]) -> tuple[PhaseInfo, ...]:
