@@ -569,8 +569,10 @@ def test_a_com_that_runs_beyond_the_reach_over_the_sole_is_told_to_slow_down_or_
     the forward speed, growing ×5.2 a hop at t_mx = 0.379, not the lift-off speed (found by Hypothesis)."""
     params = HopParams(z0=0.37864090652510557, z_d=0.35001330889371296, v_m=0.0078125, t_mx=0.37890625, hops=3)
     params = for_robot(params.replace(t_rest=0.1), biped)
-    with pytest.raises(UnreachableTarget) as info:
-        design_hop(params, biped, 200.0)
+    with pytest.raises(InfeasibleHop, match=r"^no L_y profile holds the trunk within 45° of upright: the best needs"):
+        design_hop(params, biped, 200.0)  # the designed L_y: the trunk it needs is told first
+    with pytest.raises(UnreachableTarget) as info:  # L_y = 0: the references themselves fail on the reach
+        design_hop(params.replace(L_y_mode="given"), biped, 200.0)
     assert str(info.value).endswith(  # at 200 Hz the first sample out of reach is in flight, where none is
         "the CoM, carried away from the sole in flight, gets where no height is within the legs' reach: lower v_m "
         "(now 0.0078 m/s) or bring t_mx closer to 0.5 (now 0.379: the forward speed changes ×5.215 per hop)"
@@ -601,8 +603,8 @@ def test_references_that_cannot_follow_are_told_only_changes_that_can_be_made_an
     for change in ({"v_m": 0.04}, {"z0": 0.40}):  # each, followed, gives references (that exceed limits)
         assert design_hop(params.replace(**change), biped, 200.0).verdict == "exceeds limits"
     with pytest.raises(HopDesignerError) as finer:  # the rate, raised, leaves that refusal for what binds there
-        design_hop(params, biped, 1000.0)
-    assert "cannot follow" not in str(finer.value)
+        design_hop(params, biped, 2000.0)
+    assert "cannot follow" not in str(finer.value) and "lower z0 below" in str(finer.value)
 
 
 @pytest.mark.parametrize("rise", [0.002, 0.01, 0.03])

@@ -44,16 +44,18 @@ def test_the_optimum_keeps_every_constraint_it_states(problem, taper_s: float) -
     flight_pairs = np.flatnonzero((p.flight[:-1] | p.flight[1:]) & (ramp == 0.0))
     np.testing.assert_allclose(sol.l_y[flight_pairs], sol.l_y[flight_pairs + 1], atol=1e-9)  # constant in flight
     loaded = np.flatnonzero(p.loaded[:-1] & p.loaded[1:] | (ramp > 0.0))
-    l_dot = np.abs(np.diff(sol.l_y))[loaded] / p.dt
+    l_dot = np.diff(sol.l_y)[loaded] / p.dt
     lift_offs = lift_steps + 1  # the first flight sample of each flight
     nxt = np.searchsorted(lift_offs, loaded + 1)
     ahead = np.where(nxt < lift_offs.size, lift_offs[np.minimum(nxt, lift_offs.size - 1)] - (loaded + 1), 10**6)
     share = np.clip(ahead * p.dt / taper_s, 0.0, 1.0) if taper_s else 1.0  # the room tapers before each lift-off
-    room = share * np.where(ramp[loaded] > 0.0, ramp[loaded], 1.0) * np.maximum(p.zmp_room[loaded], 0.0)
-    assert np.all(l_dot <= room + 1e-7)  # the ZMP stays in its room
+    room = (share * np.where(ramp[loaded] > 0.0, ramp[loaded], 1.0))[:, None] * np.maximum(p.zmp_room[loaded], 0.0)
+    assert np.all(l_dot <= room[:, 0] + 1e-7) and np.all(-l_dot <= room[:, 1] + 1e-7)  # the ZMP stays in its room
+    assert np.any(l_dot > 0.5 * room[:, 0]) and np.any(-l_dot > 0.5 * room[:, 1])  # and the program uses both sides
     k = np.flatnonzero(p.loaded[:-2] & p.loaded[1:-1] & p.loaded[2:]) + 1
     bend = np.abs(sol.l_y[k - 1] - 2.0 * sol.l_y[k] + sol.l_y[k + 1])
-    assert np.all(bend <= p.dt**2 * 2.0 * np.maximum(p.zmp_room[k], 0.0) / tp.ZMP_SLEW_S + 1e-7)  # and moves gradually
+    width = np.sum(np.maximum(p.zmp_room[k], 0.0), axis=1)  # behind the planned ZMP and ahead of it
+    assert np.all(bend <= p.dt**2 * width / tp.ZMP_SLEW_S + 1e-7)  # and moves gradually
     # θ integrates g·(l − L_up) by the trapezoidal rule from 0, back to 0, the same at every touch-down; on a
     # step where l ramps over its share r and is then held, g's mean times l's mean (the flight's sample 1 − r/2).
     rate = p.g * (sol.l_y - p.L_up)

@@ -271,7 +271,7 @@ def _problem(plan: HopPlan, robot: Robot, sm: SagittalModel, rate_hz: float) -> 
     back, front = plan.params.sole_x
     with np.errstate(invalid="ignore"):
         zmp = s.zmp_x - s.foot_x
-        budget = np.minimum(zmp - back, front - zmp) - plan.params.zmp_margin - ZMP_RESERVE
+        budget = np.column_stack((zmp - back, front - zmp)) - plan.params.zmp_margin - ZMP_RESERVE
     limit = sagittal_speed_limits(robot)
     sag = list(sm.sag_columns)
     touch = np.array([ph.t_end for ph in plan.phases if ph.kind == "flight"])
@@ -290,7 +290,7 @@ def _problem(plan: HopPlan, robot: Robot, sm: SagittalModel, rate_hz: float) -> 
         touchdown_weights=weights,
         edges=edge_k,
         edge_weights=edge_weights,
-        zmp_room=np.where(s.in_contact, (s.com_az + plan.params.g) * np.nan_to_num(budget), 0.0),
+        zmp_room=np.where(s.in_contact[:, None], (s.com_az + plan.params.g)[:, None] * np.nan_to_num(budget), 0.0),
         ramp=_ramps(plan, t, flight),
         v_up=speeds[0][:, sag],
         col=cols[0][:, sag],

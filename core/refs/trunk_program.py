@@ -91,7 +91,9 @@ class TrunkProblem:
         edges: Index k of the sample after each lift-off and touch-down, where the pitch is bounded as in
             support (interpolated between k − 1 and k: the trunk turns fastest there).
         edge_weights: Where each lies between samples k − 1 (0) and k (1) [-].
-        zmp_room: (z̈ + g)·budget per sample [m²/s²]: the largest |l̇| the ZMP allows (support only).
+        zmp_room: (N, 2) (z̈ + g)·budget per sample [m²/s²]: the largest l̇ (column 0) and −l̇ (column 1) the
+            ZMP allows (support only). The ZMP moves by −l̇/(z̈ + g): column 0's budget is the room behind the
+            planned ZMP, column 1's the room ahead of it.
         ramp: (N − 1,) per step, the share of it before a lift-off inside it (0 elsewhere) [-]: without the
             taper, l ramps over that share to the flight's constant (the lift-off is a knot), its ZMP room
             scaled by it; with the taper, l is held over the whole step, as on every step touching a flight.
@@ -217,6 +219,11 @@ def lift_off_taper(flight: NDArray[np.bool_], dt: float, taper_s: float) -> Floa
     return np.clip((following - np.arange(n)) * dt / taper_s, 0.0, 1.0)
 
 
+def _width(room: FloatArray) -> FloatArray:
+    """The ZMP's whole room per sample, both sides (:attr:`TrunkProblem.zmp_room`) [m²/s²]."""
+    return np.sum(np.maximum(room, 0.0), axis=1)
+
+
 def _inequalities(
     p: TrunkProblem,
     n: int,
@@ -267,22 +274,23 @@ def _inequalities(
         vals = np.column_stack((sign * (1.0 - a), sign * a, np.full(k.size, -support))).ravel()
         add(np.repeat(np.arange(k.size), 3), edge_cols, vals, -sign * at)
     k = np.flatnonzero(p.loaded[:-2] & p.loaded[1:-1] & p.loaded[2:]) + 1
-    slew = p.dt**2 * 2.0 * np.maximum(p.zmp_room[k], 0.0) / ZMP_SLEW_S
+    slew = p.dt**2 * _width(p.zmp_room[k]) / ZMP_SLEW_S
     bend_cols = np.column_stack((k - 1, k, k + 1)).ravel()
     for sign in (1.0, -1.0):  # ±(l[k−1] − 2·l[k] + l[k+1]) ≤ Δt²·2·room/ZMP_SLEW_S: the ZMP does not jump
         add(np.repeat(np.arange(k.size), 3), bend_cols, np.tile([sign, -2.0 * sign, sign], k.size), slew)
     k = np.flatnonzero(ramp > 0.0)  # into a lift-off's ramp, over the share r of its step: the same bound
     k = k[(k >= 1) & p.loaded[np.maximum(k - 1, 0)]]
     r_k = ramp[k]
-    slew = p.dt**2 * 2.0 * np.maximum(p.zmp_room[k], 0.0) / ZMP_SLEW_S
+    slew = p.dt**2 * _width(p.zmp_room[k]) / ZMP_SLEW_S
     for sign in (1.0, -1.0):  # ±(l[k−1] − (1 + 1/r)·l[k] + l[k+1]/r) ≤ Δt²·2·room/ZMP_SLEW_S
         vals = np.column_stack((np.full(k.size, sign), -sign * (1.0 + 1.0 / r_k), sign / r_k)).ravel()
         add(np.repeat(np.arange(k.size), 3), np.column_stack((k - 1, k, k + 1)).ravel(), vals, slew)
     k = np.flatnonzero(p.loaded[:-1] & p.loaded[1:] | (ramp > 0.0))  # the feet down, or l ramping to a lift-off
     share = np.where(ramp[k] > 0.0, ramp[k], 1.0)
-    room = p.dt * share * np.maximum(p.zmp_room[k], 0.0) * lift_off_taper(p.flight, p.dt, taper_s)[k + 1]
+    taper = lift_off_taper(p.flight, p.dt, taper_s)[k + 1]
     zmp_cols = np.column_stack((k + 1, k)).ravel()
-    for sign in (1.0, -1.0):  # ±(l[k+1] − l[k]) ≤ Δt·room
+    for side, sign in enumerate((1.0, -1.0)):  # ±(l[k+1] − l[k]) ≤ Δt·room of that side
+        room = p.dt * share * np.maximum(p.zmp_room[k, side], 0.0) * taper
         add(np.repeat(np.arange(k.size), 2), zmp_cols, np.tile([sign, -sign], k.size), room)
     moving = np.flatnonzero(watched & ~p.rest)
     cap = SPEED_SHARE * p.limit
