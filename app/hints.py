@@ -60,6 +60,8 @@ def nearest_hint(params: HopParams, key: str, low: float, high: float, step: flo
 
     The value is on the slider's ``step`` lattice, inside the feasible side, within the robot's reach, and
     confirmed with :func:`core.pipeline.design_hop` at ``rate_hz``; empty when there is none in the range.
+    The pipeline keeps every ZMP at the sole's centre here (``place_zmp=False``): a value within the limits there
+    is within them as the app designs it too, and the search designs many values.
     """
     reach = reach_of(robot, params)
 
@@ -74,7 +76,7 @@ def nearest_hint(params: HopParams, key: str, low: float, high: float, step: flo
 
     def confirm(candidate: HopParams) -> bool:
         try:
-            return design_hop(candidate, robot, rate_hz).worst_limit is None  # joint limits included
+            return design_hop(candidate, robot, rate_hz, place_zmp=False).worst_limit is None  # limits included
         except HopDesignerError:
             return False
 
@@ -216,7 +218,7 @@ def find_fixes(
     Candidates are the bounds the error ``message`` states (the first slider value past each, or a few steps
     further), and the nearest feasible value of the control that changed last. Each is searched with the
     pipeline at the preview rate and confirmed at the full rate (a singular posture can show at the full rate
-    only). A fix that keeps every limit is preferred; without ``within_limits``, one that only plans is taken
+    only), every ZMP at the sole's centre (``place_zmp=False``: within the limits there, within them as designed). A fix that keeps every limit is preferred; without ``within_limits``, one that only plans is taken
     where no candidate of its parameter keeps them (:attr:`Fix.within_limits` False: its text says so).
 
     Args:
@@ -243,7 +245,7 @@ def find_fixes(
             return False, False
         if (candidate, rate_hz) not in known:
             try:
-                known[candidate, rate_hz] = True, design_hop(candidate, robot, rate_hz).within_limits
+                known[candidate, rate_hz] = True, design_hop(candidate, robot, rate_hz, place_zmp=False).within_limits
             except HopDesignerError:
                 known[candidate, rate_hz] = False, False
         return known[candidate, rate_hz]

@@ -21,6 +21,7 @@ from core.refs.angular_momentum import (
     design_angular_momentum,
 )
 from core.refs.joint_refs import JointReferences, Method, compute_joint_references
+from core.refs.trunk_program import SPEED_WEIGHT
 from core.verdict import (
     VERDICTS,
     FlightClearance,
@@ -44,6 +45,9 @@ if TYPE_CHECKING:
 __all__ = [
     "LIMITS_RATE_HZ",
     "MIN_CLEARANCE_RATIO",
+    "ZMP_NEAR_MISS",
+    "ZMP_PLACES",
+    "ZMP_RANK_RATE_HZ",
     "Design",
     "design_hop",
     "format_report",
@@ -57,6 +61,16 @@ __all__ = [
 LIMITS_RATE_HZ = 1000.0
 #: Least clearance of a flight, as a share of the CoM's rise, below which a warning says so [-].
 MIN_CLEARANCE_RATIO = 0.5
+#: Where else the supports' ZMP is tried, ahead of the sole's centre as shares of the sole's length [-], when the
+#: design with the ZMP at the centre is not clean (:func:`_placed_zmp`): the first either side, then the rest on
+#: the better side. The footholds move with it: the legs' posture over the stance, and with it the momentum L_y
+#: must balance and the joints' speeds, change.
+ZMP_PLACES = (0.12, 0.06, 0.18, 0.24)
+#: A worst speed or torque within this ratio of its limit sends the design to the other places too [-] (a near
+#: miss that the legs' posture moves; beyond it, the places were not seen to help).
+ZMP_NEAR_MISS = 1.1
+#: The rate at which the places' L_y programs are ranked [Hz] (one correction round; the design's is finer).
+ZMP_RANK_RATE_HZ = 50.0
 
 
 @dataclass(frozen=True)
@@ -81,6 +95,8 @@ class Design:
             ``swing_pickup`` is given.
         finer: The same motion at :func:`design_hop`'s ``limits_rate_hz`` where it was read there too (its
             references, dynamics and findings), else None.
+        zmp_chosen: Whether :func:`design_hop` placed the supports' ZMP away from the sole's centre
+            (``params.zmp_x``, :data:`ZMP_PLACES`) because only there the design is clean.
     """
 
     params: HopParams
@@ -97,6 +113,7 @@ class Design:
     angular_momentum: AngularMomentumDesign | None
     swing: int = 0
     finer: Design | None = None
+    zmp_chosen: bool = False
 
     @property
     def finer_reading(self) -> tuple[JointReferences, DynamicsCheck] | None:
@@ -120,11 +137,13 @@ def format_report(
     swing: int = -1,
     lift_off_taper_s: float = 0.0,
     read_at_hz: float | None = None,
+    zmp_chosen: bool = False,
 ) -> str:
     """Return the feasibility report: derived values, accuracy, true dynamics, trunk and flights, then the verdict.
 
     With ``read_at_hz``, the trunk, the clearances, the warnings and the verdict are those of the same motion at
-    that rate (:func:`design_hop`'s ``limits_rate_hz``), and a line says so.
+    that rate (:func:`design_hop`'s ``limits_rate_hz``), and a line says so. ``zmp_chosen``: the ZMP's place
+    (``zmp_x``) is the pipeline's choice (:attr:`Design.zmp_chosen`), and the report says why.
     """
     d = plan.derived
     if swing < 0:
@@ -140,7 +159,9 @@ def format_report(
         f"{d.ramp_text('start-up')}, {d.ramp_text('landing')}, swing height {1000 * d.swing_height:.1f} mm "
         f"picked up over {100 * d.swing_pickup:.0f} % of the flight "
         f"({'given' if plan.params.t_startup is not None else 'derived'} start-up, {how})",
-        "X_zmp per hop [m, sole frame]: " + ", ".join(f"{h.kind} {h.index}: {h.X_zmp_in_sole:+.4f}" for h in plan.hops),
+        "X_zmp per hop [m, sole frame]: "
+        + ", ".join(f"{h.kind} {h.index}: {h.X_zmp_in_sole:+.4f}" for h in plan.hops)
+        + _zmp_place(plan.params, zmp_chosen),
         f"joint references ({refs.method}, {refs.rate_hz:g} Hz, {len(refs)} samples): CoM error max "
         f"{refs.com_error_max:.2e} m, support sole error max {refs.sole_error_max:.2e} m, swing error max "
         f"{refs.swing_error_max:.2e} m, condition number of M max {refs.condition_max:.1f}",
@@ -175,6 +196,14 @@ def format_report(
     lines.append(verdict_line(warnings, worst))
     lines += [f"  - {w}" for w in warnings]
     return "\n".join(lines)
+
+
+def _zmp_place(params: HopParams, chosen: bool) -> str:
+    """The report's words on where the supports' ZMP is placed, where not at the sole's centre by default."""
+    if params.zmp_x is None:
+        return ""
+    why = ", chosen: with the ZMP at the sole's centre the design was not clean" if chosen else ", given"
+    return f" (zmp_x = {params.zmp_x:+.4f} m{why})"
 
 
 def verdict_of(warnings: tuple[str, ...], worst: WorstLimit | None) -> str:
@@ -220,6 +249,7 @@ def design_hop(
     method: Method = "feedback",
     strict: bool = False,
     limits_rate_hz: float | None = None,
+    place_zmp: bool = True,
 ) -> Design:
     """Plan, compute the joint references and check them with full dynamics.
 
@@ -241,6 +271,9 @@ def design_hop(
             warnings are those of both readings (:func:`_read_from`), the trunk and the clearances the finer
             one's; the references and the dynamics stay at ``rate_hz``.
             The command line passes :data:`LIMITS_RATE_HZ`; None: read at ``rate_hz``.
+        place_zmp: Whether to try the supports' ZMP elsewhere in the sole where the centre's design is not
+            clean (:func:`_placed_zmp`). False: the centre only (the app's hints, which ask only whether a
+            design keeps the limits: one that keeps them at the centre keeps them with this too).
 
     Raises:
         InfeasibleHop: The planner's conditions fail (including a designated L_y that is not 0 at rest
@@ -264,10 +297,21 @@ def design_hop(
     design = _design(params, plan, robot, rate_hz, method, 0 if chosen else -1)
     if chosen:
         design = _gentler_swing(design, params, robot, rate_hz, method)
+    if place_zmp:
+        design = _placed_zmp(design, params, robot, rate_hz, method)
     readings = [design]
     if limits_rate_hz is not None and limits_rate_hz > rate_hz:
         try:
-            fine = _checked(params, design.plan, robot, limits_rate_hz, method, design.swing, design.angular_momentum)
+            fine = _checked(
+                design.params,
+                design.plan,
+                robot,
+                limits_rate_hz,
+                method,
+                design.swing,
+                design.angular_momentum,
+                design.zmp_chosen,
+            )
         except HopDesignerError as error:  # the references at the export's rate were made; say which rate failed
             raise type(error)(f"read at {limits_rate_hz:g} Hz along the same motion: {error}") from error
         readings.append(fine)
@@ -305,11 +349,11 @@ def _gentler_swing(first: Design, params: HopParams, robot: Robot, rate_hz: floa
     """
     best = last = first
     apex = first.plan.derived.apex
-    for index, (share, ratio) in enumerate(SWINGS[1:], start=1):
+    for index in range(1, len(SWINGS)):
         if not _torque_in_flight(last):
             break
         try:
-            swung = params.replace(swing_pickup=share, swing_height=ratio * apex)
+            swung = _swung(params, index, apex)
             last = _design(
                 params, within_reach_in_flight(swung, plan_hop(swung), robot, False), robot, rate_hz, method, index
             )
@@ -322,13 +366,84 @@ def _gentler_swing(first: Design, params: HopParams, robot: Robot, rate_hz: floa
     return best
 
 
-def _design(params: HopParams, plan: HopPlan, robot: Robot, rate_hz: float, method: Method, swing: int) -> Design:
+def _swung(params: HopParams, swing: int, apex: float) -> HopParams:
+    """``params`` with the soles' swing :data:`core.plan.ramps.SWINGS` [``swing``] for a flight apex [m] (0: derived)."""
+    if swing <= 0:
+        return params
+    share, ratio = SWINGS[swing]
+    return params.replace(swing_pickup=share, swing_height=ratio * apex)
+
+
+def _worth_placing(design: Design) -> bool:
+    """Whether another place of the ZMP may make ``design`` clean: the trunk beyond its bounds, or a near miss."""
+    w = design.worst_limit
+    if w is None:
+        return bool(_trunk_warnings(design.trunk))
+    return w.kind in ("speed", "torque") and w.ratio <= ZMP_NEAR_MISS
+
+
+def _ranked_places(first: Design, params: HopParams, robot: Robot, rate_hz: float) -> list[tuple[HopParams, HopPlan]]:
+    """Places of the ZMP that plan, best first, by their L_y program's optimum at :data:`ZMP_RANK_RATE_HZ`.
+
+    The score is the program's: the trunk's cost plus the speeds' excess weighted as it weighs them. The first
+    share of :data:`ZMP_PLACES` is tried on either side of the centre, the others on the side that scored less.
+    """
+    length = params.sole_x[1] - params.sole_x[0]
+    swung = _swung(params, first.swing, first.plan.derived.apex)
+    given = None if first.swing < 0 else False
+    scored: list[tuple[float, HopParams, HopPlan]] = []
+
+    def score(share: float) -> float:
+        try:
+            placed = swung.replace(zmp_x=params.sole_centre + share * length)
+            plan = within_reach_in_flight(placed, plan_hop(placed), robot, given)
+            am = design_angular_momentum(plan, robot, min(ZMP_RANK_RATE_HZ, rate_hz))
+        except HopDesignerError:
+            return np.inf
+        scored.append((am.pitch_cost + SPEED_WEIGHT * am.speed_excess, placed, plan))
+        return scored[-1][0]
+
+    side = -1.0 if score(-ZMP_PLACES[0]) <= score(ZMP_PLACES[0]) else 1.0
+    for share in ZMP_PLACES[1:]:
+        score(side * share)
+    return [(placed, plan) for cost, placed, plan in sorted(scored, key=lambda r: r[0]) if np.isfinite(cost)]
+
+
+def _placed_zmp(first: Design, params: HopParams, robot: Robot, rate_hz: float, method: Method) -> Design:
+    """``first``, or the design with the supports' ZMP elsewhere in the sole where only that one is clean.
+
+    Tried where ``zmp_x`` is not given, the L_y is designed, and ``first`` (the ZMP at the sole's centre) only
+    just fails (:func:`_worth_placing`): the places of :data:`ZMP_PLACES` (:func:`_ranked_places`) are ranked by
+    their L_y program's optimum; the two best are designed in that order, and the first that keeps the limits
+    and the trunk's bounds is taken (:attr:`Design.zmp_chosen`). Else ``first``.
+    """
+    if params.zmp_x is not None or first.angular_momentum is None or not _worth_placing(first):
+        return first
+    for placed, plan in _ranked_places(first, params, robot, rate_hz)[:2]:
+        try:
+            design = _design(placed, plan, robot, rate_hz, method, first.swing, zmp_chosen=True)
+        except HopDesignerError:
+            continue
+        if design.worst_limit is None and not _trunk_warnings(design.trunk):
+            return design
+    return first
+
+
+def _design(
+    params: HopParams,
+    plan: HopPlan,
+    robot: Robot,
+    rate_hz: float,
+    method: Method,
+    swing: int,
+    zmp_chosen: bool = False,
+) -> Design:
     """:func:`design_hop` on one ``plan`` of ``params``: L_y, references, true dynamics, verdict and report."""
     am = None
     if params.L_y_mode == "upright":
         am = design_angular_momentum(plan, robot, min(DESIGN_RATE_HZ, rate_hz))
         plan = with_L_y(plan, am.knots)
-    return _checked(params, plan, robot, rate_hz, method, swing, am)
+    return _checked(params, plan, robot, rate_hz, method, swing, am, zmp_chosen)
 
 
 def _read_from(design: Design, fine: Design) -> Design:
@@ -358,6 +473,7 @@ def _read_from(design: Design, fine: Design) -> Design:
         design.swing,
         taper_s,
         read_at_hz=fine.refs.rate_hz,
+        zmp_chosen=design.zmp_chosen,
     )
     return replace(
         design,
@@ -379,6 +495,7 @@ def _checked(
     method: Method,
     swing: int,
     am: AngularMomentumDesign | None,
+    zmp_chosen: bool = False,
 ) -> Design:
     """The references of ``plan`` (its L_y designed as ``am`` says, or given) at ``rate_hz``, checked."""
     try:
@@ -400,8 +517,21 @@ def _checked(
     worst, trunk = worst_limit(robot, refs, dyn), trunk_pitch(plan, refs)
     warnings += _trunk_warnings(trunk)
     taper_s = am.lift_off_taper_s if am is not None else 0.0
-    report = format_report(plan, refs, dyn, warnings, worst, clearances, trunk, swing, taper_s)
+    report = format_report(plan, refs, dyn, warnings, worst, clearances, trunk, swing, taper_s, zmp_chosen=zmp_chosen)
     verdict = verdict_of(warnings, worst)
     return Design(
-        params, plan, refs, dyn, warnings, report, verdict, worst, clearances, trunk, params.L_y_mode, am, swing
+        params,
+        plan,
+        refs,
+        dyn,
+        warnings,
+        report,
+        verdict,
+        worst,
+        clearances,
+        trunk,
+        params.L_y_mode,
+        am,
+        swing,
+        zmp_chosen=zmp_chosen,
     )

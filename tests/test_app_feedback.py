@@ -120,7 +120,8 @@ def test_a_fix_past_a_stated_bound_prefers_a_value_that_keeps_the_limits(
     designed: list[float] = []
 
     def fake(keeps_from: float) -> Callable[..., Any]:
-        def design(candidate: HopParams, robot: object, rate_hz: float) -> Any:
+        def design(candidate: HopParams, robot: object, rate_hz: float, place_zmp: bool = True) -> Any:
+            assert not place_zmp  # the hints keep every ZMP at the sole's centre: many candidates, each quick
             designed.append(candidate.z_d)
             return SimpleNamespace(within_limits=candidate.z_d >= keeps_from)
 

@@ -88,12 +88,16 @@ def test_a_rate_below_the_minimum_is_refused(tmp_path: Path, capsys: pytest.Capt
 def test_refs_json_carries_the_verdict_and_every_warning_that_check_prints(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """The trunk's warnings (made by the pipeline, not by the plan, the limits or the dynamics) reach the file."""
+    """The trunk's warnings (made by the pipeline, not by the plan, the limits or the dynamics) reach the file.
+
+    The paper's experiment with its ZMP held at the sole's centre (``zmp_x=0``): the trunk pitches 5.5°.
+    """
     out = tmp_path / "out"
-    assert main(["export", "--out", str(out), "--preset", "paper-model", "--rate", "200"]) == 0
+    centred = ["--preset", "paper-model", "--set", "zmp_x=0", "--rate", "200"]
+    assert main(["export", "--out", str(out), *centred]) == 0
     meta = json.loads((out / "refs.json").read_text())
     capsys.readouterr()
-    assert main(["check", "--preset", "paper-model", "--rate", "200"]) == 0
+    assert main(["check", *centred]) == 0
     printed = [line[4:] for line in capsys.readouterr().out.splitlines() if line.startswith("  - ")]
     assert meta["verdict"] == "feasible with warnings"
     assert meta["warnings"] == printed and any(w.startswith("the trunk pitches") for w in printed)

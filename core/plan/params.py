@@ -68,8 +68,8 @@ LyMode = Literal["upright", "given"]
 L_Y_MODES: tuple[str, ...] = ("upright", "given")
 
 #: Parameters whose None means "derived from the design" (the default of each but x0, whose default is 0; the
-#: presets and the census derive it); ``--set KEY=none`` asks for that.
-OPTIONAL: tuple[str, ...] = ("x0", "t_startup", "t_landing", "swing_height", "swing_pickup")
+#: presets and the census derive it; zmp_x's None lets the pipeline choose); ``--set KEY=none`` asks for that.
+OPTIONAL: tuple[str, ...] = ("x0", "zmp_x", "t_startup", "t_landing", "swing_height", "swing_pickup")
 
 
 @dataclass(frozen=True)
@@ -93,12 +93,16 @@ class HopParams:
             The given value of that parameter is ignored (the plan reports it as such).
         x0: CoM x in the first foothold's sole frame at the (virtual) touch-down of hop 1 [m] (the paper: "zero
             or a relatively small value" from rest; its experiment 0.005 m); None derives it so that hop 1's ZMP
-            lies at the sole's centre, as every later hop's does (:func:`core.plan.support.x0_for_zmp`; with
+            lies where every later hop's does (``zmp_x``, by default the sole's centre) (:func:`core.plan.support.x0_for_zmp`; with
             t_mx = ½ the paper's cyclic x₀ = −x_d): the ``default`` preset, a robot's own and the census do.
         g: Gravitational acceleration [m/s²].
         mass: Total robot mass [kg], for the ground reaction force.
         sole_x: Support polygon's x-range in the sole frame, (back, front) [m].
         zmp_margin: Distance to a sole edge below which the ZMP draws a warning [m].
+        zmp_x: Planned ZMP x in the sole frame of hops 2..N and of the landing, and of hop 1 where x0 is
+            derived [m], within the sole less ``zmp_margin``. None (the default): the sole's centre (the
+            paper's cyclic x₀ = −x_d at t_mx = ½), unless :func:`core.pipeline.design_hop` finds the trunk
+            held within its bounds only with the ZMP elsewhere (:data:`core.pipeline.ZMP_PLACES`).
         t_rest: Standing still before the start-up and after the landing [s].
         t_startup: Duration of the start-up from rest into the first support phase [s]; None (the default)
             derives it from the design (:func:`core.plan.ramps.ramp_duration`), a value overrides it.
@@ -130,6 +134,7 @@ class HopParams:
     mass: float = 18.042
     sole_x: tuple[float, float] = (-0.085, 0.085)
     zmp_margin: float = 0.01
+    zmp_x: float | None = None
     t_rest: float = 0.5
     t_startup: float | None = None
     t_landing: float | None = None
@@ -142,7 +147,7 @@ class HopParams:
         """Validate types and ranges; raise :class:`InvalidParameter` naming the field."""
         for name in (
             "z0", "z_d", "v_m", "t_mx", "T_f", "delta_1", "x0", "g", "mass",
-            "zmp_margin", "t_rest", "t_startup", "t_landing", "swing_height", "swing_pickup",
+            "zmp_margin", "zmp_x", "t_rest", "t_startup", "t_landing", "swing_height", "swing_pickup",
         ):  # fmt: skip
             if name in OPTIONAL and getattr(self, name) is None:
                 continue
@@ -188,6 +193,11 @@ class HopParams:
         if not -1.0 <= back < front <= 1.0:
             raise InvalidParameter(f"sole_x = ({back:.4g}, {front:.4g}) m lies outside [-1, 1] m")
         object.__setattr__(self, "sole_x", (back, front))
+        if self.zmp_x is not None and not back + self.zmp_margin <= self.zmp_x <= front - self.zmp_margin:
+            raise InvalidParameter(
+                f"zmp_x = {self.zmp_x:.4f} m lies outside the sole less its margin, "
+                f"[{back + self.zmp_margin:.4f}, {front - self.zmp_margin:.4f}] m"
+            )
         if not isinstance(self.L_y, tuple | list) or not all(
             isinstance(k, tuple | list) and len(k) == 2 for k in self.L_y
         ):
@@ -208,17 +218,22 @@ class HopParams:
 
     @property
     def sole_centre(self) -> float:
-        """The support rectangle's centre in the sole frame [m]: where every hop's ZMP is placed."""
+        """The support rectangle's centre in the sole frame [m]: where every hop's ZMP is placed by default."""
         return 0.5 * (self.sole_x[0] + self.sole_x[1])
+
+    @property
+    def zmp_in_sole(self) -> float:
+        """Where the supports' ZMP is placed in the sole frame [m]: ``zmp_x``, else the sole's centre."""
+        return self.sole_centre if self.zmp_x is None else self.zmp_x
 
     @property
     def stance_x(self) -> float:
         """CoM x in the sole frame at which the design's reach and model δ₁ are read [m].
 
-        The given x0, else the sole's centre: a derived x0 puts hop 1's ZMP, and so the CoM where its forward speed
-        is least, there.
+        The given x0, else :attr:`zmp_in_sole`: a derived x0 puts hop 1's ZMP, and so the CoM where its forward
+        speed is least, there.
         """
-        return self.sole_centre if self.x0 is None else self.x0
+        return self.zmp_in_sole if self.x0 is None else self.x0
 
     @property
     def omega(self) -> float:
@@ -304,6 +319,7 @@ PARAMETER_BOUNDS: dict[str, tuple[float, float, str]] = {
     "g": (0.1, 100.0, "m/s²"),
     "mass": (0.0, 1e4, "kg"),
     "zmp_margin": (0.0, 1.0, "m"),
+    "zmp_x": (-1.0, 1.0, "m"),
     "t_rest": (0.0, 60.0, "s"),
     "t_startup": (0.0, 60.0, "s"),
     "t_landing": (0.0, 60.0, "s"),

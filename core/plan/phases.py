@@ -118,7 +118,7 @@ def chain_designs(
 ) -> list[HorizontalDesign]:
     """The horizontal designs of hops 2..N and of the landing, chained by momentum continuity.
 
-    From hop 2 on, the landing too, each foothold puts X_zmp at the centre of the support polygon: the last
+    From hop 2 on, the landing too, each foothold puts X_zmp at ``p.zmp_x`` (the centre of the sole unless given): the last
     flight swings the feet by the stride of every other (a landing foothold placed for the rest CoM made it up
     to a half longer, and its hip the fastest joint of the motion), and the landing ramp brings the CoM to rest
     ahead of the sole's centre, as the start-up starts behind it (:func:`add_landing`). With
@@ -128,17 +128,16 @@ def chain_designs(
     the rest CoM within the sole).
     """
     omega, T_s = vd.omega, vd.T_s
-    centre = p.sole_centre
     designs = [first]
     for _ in range(p.hops):  # hops 2..N, then the landing
         xdot0 = designs[-1].xdot_e
         v_m = v_m_for_touchdown_speed(xdot0, omega, T_s, t_mx)
-        designs.append(horizontal_design(x0_for_zmp(centre, v_m, omega, T_s, t_mx), v_m, omega, T_s, t_mx))
+        designs.append(horizontal_design(x0_for_zmp(p.zmp_in_sole, v_m, omega, T_s, t_mx), v_m, omega, T_s, t_mx))
     if landing_for_rest is None:
         return designs
     land = designs[-1]
     x_b_rel, xdot_b_land, _ = state(hyperbolic(land.X_zmp, land.x0, land.xdot0, omega), 0.5 * T_s, omega)
-    X_land = centre - 0.5 * (x_b_rel - land.X_zmp + 0.5 * xdot_b_land * landing_for_rest)
+    X_land = p.sole_centre - 0.5 * (x_b_rel - land.X_zmp + 0.5 * xdot_b_land * landing_for_rest)
     designs[-1] = horizontal_design(x0_for_zmp(X_land, land.v_m, omega, T_s, t_mx), land.v_m, omega, T_s, t_mx)
     return designs
 

@@ -13,8 +13,9 @@ The motion, as in the paper's experiment (Fig. 9):
   ``swing_height`` in z (zero velocity and acceleration at both ends).
 * **Chaining** (C¹ at every boundary): each touch-down speed equals the previous lift-off speed.
   Eq. (15) shows ẋ₀ does not depend on x₀, so the foot placement is free: from hop 2 on the foot is
-  placed so that X_zmp falls at the centre of the support polygon (for t_mx = ½ this is the paper's
-  cyclic x₀ = −x_d); hop 1's x₀, unless given, is the one that puts its X_zmp there too (:func:`first_x0`).
+  placed so that X_zmp falls at ``zmp_x``, by default the centre of the support polygon (for t_mx = ½ this is
+  the paper's cyclic x₀ = −x_d); hop 1's x₀, unless given, is the one that puts its X_zmp there too
+  (:func:`first_x0`).
   With t_mx ≠ ½ each hop's speed is the previous one's times cosh(ω(T_s − t_mx))/cosh(ω t_mx), and its v_m
   follows from (15).
 * **Start-up** (C²): from rest (CoM still, over the ZMP) to the bottom state of hop 1 (position,
@@ -25,8 +26,7 @@ The motion, as in the paper's experiment (Fig. 9):
   standing height is z₀.
 * **Landing**: after the last touch-down the CoM follows the support dynamics down to z_d (the springs
   take the impact as in every hop), then a ramp (a :class:`core.plan.ramps.Ramp` run backwards) brings
-  it to rest at z₀ (C² into rest). The landing foothold puts its ZMP at the polygon's centre, as every hop's from
-  hop 2 on (the last flight's stride is theirs), and the CoM comes to rest ẋ_b·t_landing/2 ahead of its bottom
+  it to rest at z₀ (C² into rest). The landing foothold puts its ZMP at ``zmp_x``, as every hop's from hop 2 on (the last flight's stride is theirs), and the CoM comes to rest ẋ_b·t_landing/2 ahead of its bottom
   (the start-up mirrored; ``ramp_x`` may move it within the sole). Where that ramp's ZMP leaves the sole or comes
   within the margin of its edge, the foothold is moved on so that the landing's ZMP and the quintic's rest CoM sit
   symmetrically about the centre, if that plans (and keeps the margin).
@@ -93,10 +93,10 @@ def _hop1_zmp_hint(p: HopParams, T_s: float, omega: float, t_mx: float) -> str:
 
 
 def first_x0(p: HopParams, omega: float, T_s: float, t_mx: float) -> float:
-    """Hop 1's touch-down CoM x in the sole frame [m]: the given x0, else the one that centres its ZMP in the sole."""
+    """Hop 1's touch-down CoM x in the sole frame [m]: the given x0, else the one that puts its ZMP at zmp_x."""
     if p.x0 is not None:
         return p.x0
-    return x0_for_zmp(p.sole_centre, p.v_m, omega, T_s, t_mx)
+    return x0_for_zmp(p.zmp_in_sole, p.v_m, omega, T_s, t_mx)
 
 
 def plan_hop(params: HopParams) -> HopPlan:
@@ -134,7 +134,8 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
         unset = p.replace(x0=None)
         if advise and _plans(unset):  # the derived x0 centres hop 1's ZMP: tried here
             centred = first_x0(unset, vd.omega, vd.T_s, t_mx)
-            hint += f", or unset it (x0=none) to derive {centred:.4f} m (hop 1's ZMP at the sole's centre)"
+            where = "the sole's centre" if p.zmp_x is None else f"zmp_x = {p.zmp_x:.4f} m"
+            hint += f", or unset it (x0=none) to derive {centred:.4f} m (hop 1's ZMP at {where})"
         raise InfeasibleHop(str(error) + hint) from None
     try:
         startup, landing = ramps(p, vd)
