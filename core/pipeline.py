@@ -2,12 +2,20 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from core.dynamics.rigid import DynamicsCheck, check_dynamics
+from core.design import (
+    MIN_CLEARANCE_RATIO,
+    Design,
+    format_report,
+    trunk_warnings,
+    verdict_line,
+    verdict_of,
+)
+from core.dynamics.rigid import check_dynamics
 from core.plan.params import HopParams
 from core.plan.planner import HopPlan, plan_hop, with_L_y
 from core.plan.ramps import SWINGS
@@ -15,22 +23,12 @@ from core.plan.robot_presets import for_robot
 from core.reach import derived_within_reach, heights_within_reach, within_reach_in_flight
 from core.refs.angular_momentum import (
     DESIGN_RATE_HZ,
-    FLIGHT_BOUND,
-    SUPPORT_BOUND,
     AngularMomentumDesign,
     design_angular_momentum,
 )
-from core.refs.joint_refs import JointReferences, Method, compute_joint_references
+from core.refs.joint_refs import Method, compute_joint_references
 from core.refs.trunk_program import SPEED_WEIGHT
-from core.verdict import (
-    VERDICTS,
-    FlightClearance,
-    TrunkPitch,
-    WorstLimit,
-    flight_clearances,
-    trunk_pitch,
-    worst_limit,
-)
+from core.verdict import flight_clearances, trunk_pitch, worst_limit
 from robot.errors import (
     HopDesignerError,
     InfeasibleHop,
@@ -59,8 +57,6 @@ __all__ = [
 #: which the command line reads the limits of a design exported coarser (:func:`design_hop`'s
 #: ``limits_rate_hz``: a speed peak between 200 Hz samples is found).
 LIMITS_RATE_HZ = 1000.0
-#: Least clearance of a flight, as a share of the CoM's rise, below which a warning says so [-].
-MIN_CLEARANCE_RATIO = 0.5
 #: Where else the supports' ZMP is tried, ahead of the sole's centre as shares of the sole's length [-], when the
 #: design with the ZMP at the centre is not clean (:func:`_placed_zmp`): the first either side, then the rest on
 #: the better side. The footholds move with it: the legs' posture over the stance, and with it the momentum L_y
@@ -71,165 +67,6 @@ ZMP_PLACES = (0.12, 0.06, 0.18, 0.24)
 ZMP_NEAR_MISS = 1.1
 #: The rate at which the places' L_y programs are ranked [Hz] (one correction round; the design's is finer).
 ZMP_RANK_RATE_HZ = 50.0
-
-
-@dataclass(frozen=True)
-class Design:
-    """A checked design.
-
-    Attributes:
-        params: The parameters, with the robot's mass and sole.
-        plan: The CoM/ZMP/foot plan.
-        refs: The joint references.
-        dynamics: The true-dynamics check.
-        warnings: Every non-fatal finding: the planner's, each limit violation, the dynamics'.
-        report: The feasibility report, as printed by ``hop-designer check``.
-        verdict: "feasible", "feasible with warnings" or "exceeds limits" (:data:`core.verdict.VERDICTS`).
-        worst_limit: The limit exceeded by the largest ratio (position, speed, torque or spring deflection), or None.
-        clearances: The soles' clearance of every flight against the CoM's rise (by forward kinematics).
-        trunk: The trunk pitch in support and flight and at every touch-down [deg].
-        L_y_mode: "upright" (L_y designed for an upright trunk) or "given" (the parameters' knots; none: 0).
-        angular_momentum: The designed L_y profile (``L_y_mode`` "upright"), else None.
-        swing: Which of :data:`core.plan.ramps.SWINGS` the flights use (0: the first; the pipeline takes a
-            gentler one where the first breaks a torque limit in flight), or -1 when ``swing_height`` or
-            ``swing_pickup`` is given.
-        finer: The same motion at :func:`design_hop`'s ``limits_rate_hz`` where it was read there too (its
-            references, dynamics and findings), else None.
-        zmp_chosen: Whether :func:`design_hop` placed the supports' ZMP away from the sole's centre
-            (``params.zmp_x``, :data:`ZMP_PLACES`) because only there the design is clean.
-    """
-
-    params: HopParams
-    plan: HopPlan
-    refs: JointReferences
-    dynamics: DynamicsCheck
-    warnings: tuple[str, ...]
-    report: str
-    verdict: str
-    worst_limit: WorstLimit | None
-    clearances: tuple[FlightClearance, ...]
-    trunk: TrunkPitch
-    L_y_mode: str
-    angular_momentum: AngularMomentumDesign | None
-    swing: int = 0
-    finer: Design | None = None
-    zmp_chosen: bool = False
-
-    @property
-    def finer_reading(self) -> tuple[JointReferences, DynamicsCheck] | None:
-        """The references and dynamics of :attr:`finer` (what an export lists beside its own), or None."""
-        return None if self.finer is None else (self.finer.refs, self.finer.dynamics)
-
-    @property
-    def within_limits(self) -> bool:
-        """Whether no joint position, speed or torque limit is broken and every spring stays within its deflection."""
-        return self.worst_limit is None
-
-
-def format_report(
-    plan: HopPlan,
-    refs: JointReferences,
-    dyn: DynamicsCheck,
-    warnings: tuple[str, ...],
-    worst: WorstLimit | None = None,
-    clearances: tuple[FlightClearance, ...] = (),
-    trunk: TrunkPitch | None = None,
-    swing: int = -1,
-    lift_off_taper_s: float = 0.0,
-    read_at_hz: float | None = None,
-    zmp_chosen: bool = False,
-) -> str:
-    """Return the feasibility report: derived values, accuracy, true dynamics, trunk and flights, then the verdict.
-
-    With ``read_at_hz``, the trunk, the clearances, the warnings and the verdict are those of the same motion at
-    that rate (:func:`design_hop`'s ``limits_rate_hz``), and a line says so. ``zmp_chosen``: the ZMP's place
-    (``zmp_x``) is the pipeline's choice (:attr:`Design.zmp_chosen`), and the report says why.
-    """
-    d = plan.derived
-    if swing < 0:
-        given = plan.params.swing_height is not None or plan.params.swing_pickup is not None
-        how = "given" if given else "derived"
-    else:
-        how = f"swing {swing + 1} of {len(SWINGS)}" + (", the first broke a torque limit in flight" if swing else "")
-    lines = [
-        f"derived: ω = {d.omega:.4f} rad/s, ż₀ = {d.zdot0:.4f} m/s, T_s = {d.T_s:.4f} s, T_f = {d.T_f:.4f} s, "
-        f"z_d = {d.z_d:.4f} m, δ₁ = {d.delta_1:.4f} Hz, g/ω² = {d.z_star:.4f} m, apex = {d.apex * 1000:.2f} mm, "
-        f"x0 = {d.x0:.4f} m, duration = {d.duration:.3f} s",
-        f"  {d.note}",
-        f"{d.ramp_text('start-up')}, {d.ramp_text('landing')}, swing height {1000 * d.swing_height:.1f} mm "
-        f"picked up over {100 * d.swing_pickup:.0f} % of the flight "
-        f"({'given' if plan.params.t_startup is not None else 'derived'} start-up, {how})",
-        "X_zmp per hop [m, sole frame]: "
-        + ", ".join(f"{h.kind} {h.index}: {h.X_zmp_in_sole:+.4f}" for h in plan.hops)
-        + _zmp_place(plan.params, zmp_chosen),
-        f"joint references ({refs.method}, {refs.rate_hz:g} Hz, {len(refs)} samples): CoM error max "
-        f"{refs.com_error_max:.2e} m, support sole error max {refs.sole_error_max:.2e} m, swing error max "
-        f"{refs.swing_error_max:.2e} m, condition number of M max {refs.condition_max:.1f}",
-        f"true dynamics: ZMP {'inside' if dyn.zmp_inside else 'OUTSIDE'} the support polygon (margin min "
-        f"{dyn.zmp_margin_min:.4f} m), deviation from plan {dyn.zmp_deviation_max:.2e} m, GRF deviation "
-        f"{dyn.grf_deviation_max:.2e} N, flight residual wrench {dyn.flight_residual_max:.2e} N|N m, touch-down force "
-        f"{dyn.touchdown_force:.1f} N",
-        "springs: "
-        + ", ".join(
-            f"{name} {np.degrees(peak):.2f}° of {np.degrees(limit):.2f}° (energy max {np.max(dyn.elastic_energy[:, i], initial=0.0):.3f} J)"
-            for i, (name, peak, limit) in enumerate(
-                zip(dyn.compliant_names, dyn.max_abs_deflection, dyn.max_deflection_allowed, strict=True)
-            )
-        ),
-    ]
-    if trunk is not None:
-        taper = f", ZMP back to plan over {1000 * lift_off_taper_s:.0f} ms before lift-offs" if lift_off_taper_s else ""
-        lines.append(
-            f"trunk pitch (L_y {plan.params.L_y_mode}{taper}): support [{trunk.support[0]:+.1f}, {trunk.support[1]:+.1f}]°, "
-            f"flight [{trunk.flight[0]:+.1f}, {trunk.flight[1]:+.1f}]°, touch-downs within {trunk.drift:.2f}°"
-        )
-    if clearances:
-        lines.append(
-            "clearance per flight [mm, × the CoM's rise]: "
-            + ", ".join(f"{c.hop}: {1000 * c.clearance:.1f} ({c.ratio:.2f}×)" for c in clearances)
-        )
-    if read_at_hz is not None:
-        lines.append(
-            f"limits also read on the same motion at {read_at_hz:g} Hz, between the {refs.rate_hz:g} Hz samples "
-            "(the trunk and clearance above are that reading's)"
-        )
-    lines.append(verdict_line(warnings, worst))
-    lines += [f"  - {w}" for w in warnings]
-    return "\n".join(lines)
-
-
-def _zmp_place(params: HopParams, chosen: bool) -> str:
-    """The report's words on where the supports' ZMP is placed, where not at the sole's centre by default."""
-    if params.zmp_x is None:
-        return ""
-    why = ", chosen: with the ZMP at the sole's centre the design was not clean" if chosen else ", given"
-    return f" (zmp_x = {params.zmp_x:+.4f} m{why})"
-
-
-def verdict_of(warnings: tuple[str, ...], worst: WorstLimit | None) -> str:
-    """The verdict: "exceeds limits" with a worst limit, else "feasible with warnings" or "feasible"."""
-    if worst is not None:
-        return VERDICTS[2]
-    return VERDICTS[1] if warnings else VERDICTS[0]
-
-
-def verdict_line(warnings: tuple[str, ...], worst: WorstLimit | None) -> str:
-    """The report's verdict line."""
-    verdict = verdict_of(warnings, worst)
-    if worst is not None:
-        return f"{verdict}: {worst} ({len(warnings)} warning(s)):"
-    return verdict if not warnings else f"{verdict} ({len(warnings)}):"
-
-
-def _trunk_warnings(trunk: TrunkPitch) -> tuple[str, ...]:
-    out = []
-    for where, (lo, hi), bound in (("support", trunk.support, SUPPORT_BOUND), ("flight", trunk.flight, FLIGHT_BOUND)):
-        worst = max(abs(lo), abs(hi))
-        if worst > np.degrees(bound) + 0.05:
-            out.append(
-                f"the trunk pitches {worst:.1f}° in {where}, beyond ±{np.degrees(bound):.0f}° of its nominal pitch"
-            )
-    return tuple(out)
 
 
 def _same_gravity(params: HopParams, robot: Robot) -> None:
@@ -301,36 +138,46 @@ def design_hop(
         design = _placed_zmp(design, params, robot, rate_hz, method)
     readings = [design]
     if limits_rate_hz is not None and limits_rate_hz > rate_hz:
-        try:
-            fine = _checked(
-                design.params,
-                design.plan,
-                robot,
-                limits_rate_hz,
-                method,
-                design.swing,
-                design.angular_momentum,
-                design.zmp_chosen,
-            )
-        except HopDesignerError as error:  # the references at the export's rate were made; say which rate failed
-            raise type(error)(f"read at {limits_rate_hz:g} Hz along the same motion: {error}") from error
-        readings.append(fine)
-        design = _read_from(design, fine)
+        readings.append(_finer(design, robot, limits_rate_hz, method))
+        design = _read_from(design, readings[-1])
+    if strict:
+        _refuse_beyond_limits(design, readings)
+    return design
+
+
+def _finer(design: Design, robot: Robot, rate_hz: float, method: Method) -> Design:
+    """The same motion as ``design`` (plan, L_y, swing, ZMP place) at ``rate_hz`` [Hz], checked."""
+    try:
+        return _checked(
+            design.params,
+            design.plan,
+            robot,
+            rate_hz,
+            method,
+            design.swing,
+            design.angular_momentum,
+            design.zmp_chosen,
+        )
+    except HopDesignerError as error:  # the references at the export's rate were made; say which rate failed
+        raise type(error)(f"read at {rate_hz:g} Hz along the same motion: {error}") from error
+
+
+def _refuse_beyond_limits(design: Design, readings: list[Design]) -> None:
+    """``--strict``: raise JointLimitExceeded where a limit is broken or the true ZMP leaves the polygon."""
     # The robot would tip over where the true ZMP leaves the polygon, at either reading.
     outside = [w for r in readings for w in r.dynamics.warnings if w.startswith("the true ZMP leaves")]
     worst = design.worst_limit
-    if strict and (worst is not None or outside):
-        problems = {
-            text
-            for r in readings
-            for text in [str(v) for v in r.refs.limit_violations]
-            + [w for w in r.dynamics.warnings if "beyond its" in w]
-        }
-        raise JointLimitExceeded(
-            f"exceeds limits: {worst if worst is not None else outside[0]} "
-            f"({max(len(problems) + len(set(outside)), 1)} limit problem(s) in all; see `hop-designer check`)"
-        )
-    return design
+    if worst is None and not outside:
+        return
+    problems = {
+        text
+        for r in readings
+        for text in [str(v) for v in r.refs.limit_violations] + [w for w in r.dynamics.warnings if "beyond its" in w]
+    }
+    raise JointLimitExceeded(
+        f"exceeds limits: {worst if worst is not None else outside[0]} "
+        f"({max(len(problems) + len(set(outside)), 1)} limit problem(s) in all; see `hop-designer check`)"
+    )
 
 
 def _torque_in_flight(design: Design) -> bool:
@@ -378,7 +225,7 @@ def _worth_placing(design: Design) -> bool:
     """Whether another place of the ZMP may make ``design`` clean: the trunk beyond its bounds, or a near miss."""
     w = design.worst_limit
     if w is None:
-        return bool(_trunk_warnings(design.trunk))
+        return bool(trunk_warnings(design.trunk))
     return w.kind in ("speed", "torque") and w.ratio <= ZMP_NEAR_MISS
 
 
@@ -424,7 +271,7 @@ def _placed_zmp(first: Design, params: HopParams, robot: Robot, rate_hz: float, 
             design = _design(placed, plan, robot, rate_hz, method, first.swing, zmp_chosen=True)
         except HopDesignerError:
             continue
-        if design.worst_limit is None and not _trunk_warnings(design.trunk):
+        if design.worst_limit is None and not trunk_warnings(design.trunk):
             return design
     return first
 
@@ -515,7 +362,7 @@ def _checked(
         if c.ratio < MIN_CLEARANCE_RATIO
     )
     worst, trunk = worst_limit(robot, refs, dyn), trunk_pitch(plan, refs)
-    warnings += _trunk_warnings(trunk)
+    warnings += trunk_warnings(trunk)
     taper_s = am.lift_off_taper_s if am is not None else 0.0
     report = format_report(plan, refs, dyn, warnings, worst, clearances, trunk, swing, taper_s, zmp_chosen=zmp_chosen)
     verdict = verdict_of(warnings, worst)

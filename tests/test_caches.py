@@ -138,7 +138,7 @@ def test_a_search_for_fixes_again_with_the_outcomes_kept_designs_nothing_and_fin
     message = "z_d = 0.300 m is below g/ω² = 0.348 m at δ₁ = 0.845 Hz: the CoM has no bottom; raise z_d above 0.349 m"
     designed: list[tuple[float, float]] = []
 
-    def design(candidate: HopParams, robot: object, rate_hz: float) -> Any:  # keeps the limits from 0.351 m on
+    def design(candidate: HopParams, robot: object, rate_hz: float, place_zmp: bool = True) -> Any:  # kept ≥ 0.351 m
         designed.append((candidate.z_d, rate_hz))
         return SimpleNamespace(within_limits=candidate.z_d >= 0.351)
 
