@@ -320,7 +320,10 @@ class Status:
             self._on_fix(fixes[slot])
 
     def draw_derived(self, view: DesignView) -> None:
-        """Show the derived values of ``view``: ω, ż₀, T_s, T_f, z_d, δ₁, x0, X_zmp per hop, forces, springs."""
+        """Show the derived values of ``view``: ω, ż₀, T_s, T_f, z_d, δ₁, x0, X_zmp per hop, forces, springs.
+
+        Where the supports' ZMP is not at the sole's centre, a row says where (zmp_x) and whose choice it is.
+        """
         d = view.plan.derived
         rows = [
             ("ω", fmt(d.omega, "rad/s")),
@@ -337,6 +340,12 @@ class Status:
         for hop in view.plan.hops:
             name = "landing" if hop.kind == "landing" else f"hop {hop.index}"
             rows.append((f"X_zmp {name}", fmt(hop.X_zmp_in_sole, "m")))
+        zmp_x = view.plan.params.zmp_x
+        if zmp_x is not None:  # not the sole's centre: say whose choice it is
+            why = "chosen: at the sole's centre the design was not clean" if view.design.zmp_chosen else "given"
+            off = 1000.0 * (zmp_x - view.plan.params.sole_centre)
+            side = f"{fmt(abs(off), 'mm', 1)} {'ahead of' if off >= 0.0 else 'behind'} the sole's centre"
+            rows.append(("zmp_x", f"{fmt(zmp_x, 'm', 4)}: {side} ({why})"))
         rows.append(("touch-down force", fmt(view.extra.get("touchdown_force"), "N", 1)))
         allowed = view.extra.get("max_deflection_allowed")
         rows.append(

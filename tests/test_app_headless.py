@@ -356,3 +356,21 @@ def test_the_derived_note_uses_the_gui_s_symbols(app: App) -> None:
     assert app.status.derived is not None
     content = app.status.derived.content
     assert "δ₁ = " in content and "is derived" in content and "delta_1" not in content
+
+
+def test_the_derived_table_says_where_the_pipeline_placed_the_zmp(app: App) -> None:
+    """paper-model: at the sole's centre the trunk pitches 5.5°; the app shows the place the pipeline chose."""
+    app.controls.preset.value = "paper-model"
+    assert app.wait_idle()
+    assert app.view is not None and app.view.final and app.view.design.zmp_chosen
+    z = app.view.plan.params.zmp_x
+    assert z is not None and app.status.derived is not None
+    row = (
+        f"| zmp_x | {fmt(z, 'm', 4)}: {fmt(1000.0 * z, 'mm', 1)} ahead of the sole's centre "
+        "(chosen: at the sole's centre the design was not clean) |"
+    )
+    assert row in app.status.derived.content
+    assert app.status.state.level == "feasible"
+    app.controls.preset.value = "default"  # clean at the centre: no row
+    assert app.wait_idle()
+    assert "| zmp_x |" not in app.status.derived.content

@@ -67,13 +67,13 @@ def test_the_full_census(name: str) -> None:
     assert planned > 0
     assert result.count() - result.count("refused") >= 0.9 * planned  # ≥ 90 % produce references, every robot
     if name == "compliant_biped":  # the figures of the README (issue 10 asks ≥ 90 % of the upright bound)
-        assert result.count("feasible", bound=True) >= 0.85 * result.count(bound=True)  # 116 of 135 (86 %)
+        assert result.count("feasible", bound=True) >= 0.9 * result.count(bound=True)  # 122 of 135 (90 %)
         both = result.count(bound=True, physics=True)
         assert both > 0 and result.count("feasible", bound=True, physics=True) >= 0.9 * both
         assert all(row.swing in (None, 0) for row in result.rows)  # the first swing suits every design
-    else:  # the heavy torsos: only a gentler swing makes a design clean (README: 40 on TALOS, 1 on G1)
+    else:  # the heavy torsos: only a gentler swing makes a design clean (README: 45 on TALOS, 1 on G1)
         clean = [row for row in result.rows if row.outcome == "feasible"]
-        assert len(clean) >= (35 if name == "talos" else 1)
+        assert len(clean) >= (43 if name == "talos" else 1)
         assert all(row.swing is not None and row.swing > 0 for row in clean)
     lo, hi = r.reachable_com_z(0.0, 0.0)
     for z in np.linspace(lo + 1e-3, hi - 1e-3, 25):  # the sliders' range is what the IK reaches: no hole
