@@ -95,10 +95,13 @@ class DesignView:
 def compute_view(params: HopParams, robot: Any, rate_hz: float, final: bool) -> DesignView:
     """Design ``params`` on ``robot`` at ``rate_hz`` [Hz] with :func:`core.pipeline.design_hop`.
 
+    A preview (not ``final``) keeps every ZMP at the sole's centre (``place_zmp=False``): the places are tried
+    in the final pass only, which decides the verdict; a preview that tried them took 0.6 s instead of 0.08 s.
+
     Raises:
         HopDesignerError: When the design is infeasible or its references cannot be computed.
     """
-    design = design_hop(params, robot, rate_hz)
+    design = design_hop(params, robot, rate_hz, place_zmp=final)
     samples = design.plan.sample(rate_hz)
     dyn = design.dynamics
     deflection = np.abs(np.asarray(dyn.deflection, dtype=float))

@@ -218,8 +218,9 @@ def find_fixes(
     Candidates are the bounds the error ``message`` states (the first slider value past each, or a few steps
     further), and the nearest feasible value of the control that changed last. Each is searched with the
     pipeline at the preview rate and confirmed at the full rate (a singular posture can show at the full rate
-    only), every ZMP at the sole's centre (``place_zmp=False``: within the limits there, within them as designed). A fix that keeps every limit is preferred; without ``within_limits``, one that only plans is taken
-    where no candidate of its parameter keeps them (:attr:`Fix.within_limits` False: its text says so).
+    only), every ZMP at the sole's centre (``place_zmp=False``: within the limits there, within them as
+    designed). A fix that keeps every limit is preferred; without ``within_limits``, one that only plans is
+    taken where no candidate of its parameter keeps them (:attr:`Fix.within_limits` False: its text says so).
 
     Args:
         params: The design that fails.

@@ -1,7 +1,7 @@
 """A census of ordinary designs on a robot: how many plan, produce references, and come out clean.
 
 The grid (issue 10) on the default robot: δ₁ 0.845-1.12 Hz, z₀ 0.34-0.42 m, z_d 2-8 cm below z₀, v_m
-0-0.08 m/s, 3 hops, T_f derived, x0 derived (hop 1's ZMP at the sole's centre, as the presets have it); on
+0-0.08 m/s, 3 hops, T_f derived, x0 derived (hop 1's ZMP where the later hops', as the presets have it); on
 another robot the heights and strokes scale with its straight-leg CoM height (relative to the default robot's
 0.436 m), speeds with its square root and δ₁ with its inverse square root (a pendulum's scaling). The bound for "clean": designs whose legs, with the trunk held upright along the
 planned CoM in support, keep the ankle, knee and hip within their speed limits
@@ -148,7 +148,7 @@ def grid_for(robot: Robot, grid: tuple[tuple[float, ...], ...] = DEFAULT_GRID, h
             v_m=round(v_m * math.sqrt(scale), 4),
             delta_1=round(delta_1 / math.sqrt(scale), 4),
             hops=hops,
-            x0=None,  # derived: hop 1's ZMP at the sole's centre, as the presets have it
+            x0=None,  # derived: hop 1's ZMP where the later hops', as the presets have it
         )
         out.append(for_robot(params, robot))
     return out

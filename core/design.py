@@ -89,8 +89,8 @@ def format_report(
     """Return the feasibility report: derived values, accuracy, true dynamics, trunk and flights, then the verdict.
 
     With ``read_at_hz``, the trunk, the clearances, the warnings and the verdict are those of the same motion at
-    that rate (:func:`core.pipeline.design_hop`'s ``limits_rate_hz``), and a line says so. ``zmp_chosen``: the ZMP's place
-    (``zmp_x``) is the pipeline's choice (:attr:`Design.zmp_chosen`), and the report says why.
+    that rate (:func:`core.pipeline.design_hop`'s ``limits_rate_hz``), and a line says so. ``zmp_chosen``: the
+    ZMP's place (``zmp_x``) is the pipeline's choice (:attr:`Design.zmp_chosen`), and the report says why.
     """
     d = plan.derived
     if swing < 0:

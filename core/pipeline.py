@@ -43,6 +43,7 @@ if TYPE_CHECKING:
 __all__ = [
     "LIMITS_RATE_HZ",
     "MIN_CLEARANCE_RATIO",
+    "ZMP_DESIGNED",
     "ZMP_NEAR_MISS",
     "ZMP_PLACES",
     "ZMP_RANK_RATE_HZ",
@@ -57,7 +58,7 @@ __all__ = [
 #: which the command line reads the limits of a design exported coarser (:func:`design_hop`'s
 #: ``limits_rate_hz``: a speed peak between 200 Hz samples is found).
 LIMITS_RATE_HZ = 1000.0
-#: Where else the supports' ZMP is tried, ahead of the sole's centre as shares of the sole's length [-], when the
+#: Where else the supports' ZMP is tried, off the sole's centre as shares of the sole's length [-], when the
 #: design with the ZMP at the centre is not clean (:func:`_placed_zmp`): the first either side, then the rest on
 #: the better side. The footholds move with it: the legs' posture over the stance, and with it the momentum L_y
 #: must balance and the joints' speeds, change.
@@ -67,6 +68,8 @@ ZMP_PLACES = (0.12, 0.06, 0.18, 0.24)
 ZMP_NEAR_MISS = 1.1
 #: The rate at which the places' L_y programs are ranked [Hz] (one correction round; the design's is finer).
 ZMP_RANK_RATE_HZ = 50.0
+#: How many of the best-ranked places are designed in full, at most [-].
+ZMP_DESIGNED = 2
 
 
 def _same_gravity(params: HopParams, robot: Robot) -> None:
@@ -214,7 +217,10 @@ def _gentler_swing(first: Design, params: HopParams, robot: Robot, rate_hz: floa
 
 
 def _swung(params: HopParams, swing: int, apex: float) -> HopParams:
-    """``params`` with the soles' swing :data:`core.plan.ramps.SWINGS` [``swing``] for a flight apex [m] (0: derived)."""
+    """``params`` with the soles' swing :data:`core.plan.ramps.SWINGS` [``swing``] for a flight ``apex`` [m].
+
+    ``swing`` 0 (the derived swing) or -1 (a given one): ``params`` as they are.
+    """
     if swing <= 0:
         return params
     share, ratio = SWINGS[swing]
@@ -229,31 +235,33 @@ def _worth_placing(design: Design) -> bool:
     return w.kind in ("speed", "torque") and w.ratio <= ZMP_NEAR_MISS
 
 
-def _ranked_places(first: Design, params: HopParams, robot: Robot, rate_hz: float) -> list[tuple[HopParams, HopPlan]]:
-    """Places of the ZMP that plan, best first, by their L_y program's optimum at :data:`ZMP_RANK_RATE_HZ`.
+def _ranked_places(first: Design, params: HopParams, robot: Robot, rate_hz: float) -> list[tuple[float, HopPlan]]:
+    """Places of the ZMP (zmp_x [m], its plan) that plan, best first, by their L_y program at the rank rate.
 
-    The score is the program's: the trunk's cost plus the speeds' excess weighted as it weighs them. The first
-    share of :data:`ZMP_PLACES` is tried on either side of the centre, the others on the side that scored less.
+    The score is the program's optimum at :data:`ZMP_RANK_RATE_HZ`: the trunk's cost plus the speeds' excess
+    weighted as it weighs them. The first share of :data:`ZMP_PLACES` is tried on either side of the centre,
+    the others on the side that scored less. Each plan has ``first``'s swing.
     """
     length = params.sole_x[1] - params.sole_x[0]
     swung = _swung(params, first.swing, first.plan.derived.apex)
-    given = None if first.swing < 0 else False
-    scored: list[tuple[float, HopParams, HopPlan]] = []
+    given = None if first.swing < 0 else False  # within_reach_in_flight's: the user's swing, or the pipeline's
+    scored: list[tuple[float, float, HopPlan]] = []
 
     def score(share: float) -> float:
+        zmp_x = round(params.sole_centre + share * length, 6)  # to the micrometre: no float noise in the files
         try:
-            placed = swung.replace(zmp_x=params.sole_centre + share * length)
+            placed = swung.replace(zmp_x=zmp_x)
             plan = within_reach_in_flight(placed, plan_hop(placed), robot, given)
             am = design_angular_momentum(plan, robot, min(ZMP_RANK_RATE_HZ, rate_hz))
         except HopDesignerError:
             return np.inf
-        scored.append((am.pitch_cost + SPEED_WEIGHT * am.speed_excess, placed, plan))
+        scored.append((am.pitch_cost + SPEED_WEIGHT * am.speed_excess, zmp_x, plan))
         return scored[-1][0]
 
     side = -1.0 if score(-ZMP_PLACES[0]) <= score(ZMP_PLACES[0]) else 1.0
     for share in ZMP_PLACES[1:]:
         score(side * share)
-    return [(placed, plan) for cost, placed, plan in sorted(scored, key=lambda r: r[0]) if np.isfinite(cost)]
+    return [(zmp_x, plan) for cost, zmp_x, plan in sorted(scored, key=lambda r: r[0]) if np.isfinite(cost)]
 
 
 def _placed_zmp(first: Design, params: HopParams, robot: Robot, rate_hz: float, method: Method) -> Design:
@@ -261,14 +269,15 @@ def _placed_zmp(first: Design, params: HopParams, robot: Robot, rate_hz: float, 
 
     Tried where ``zmp_x`` is not given, the L_y is designed, and ``first`` (the ZMP at the sole's centre) only
     just fails (:func:`_worth_placing`): the places of :data:`ZMP_PLACES` (:func:`_ranked_places`) are ranked by
-    their L_y program's optimum; the two best are designed in that order, and the first that keeps the limits
-    and the trunk's bounds is taken (:attr:`Design.zmp_chosen`). Else ``first``.
+    their L_y program's optimum; the :data:`ZMP_DESIGNED` best are designed in that order, and the first that
+    keeps the limits and the trunk's bounds is taken (:attr:`Design.zmp_chosen`; its ``params`` are ``params``
+    with that zmp_x, its plan's carry the swing as well, as :func:`_gentler_swing`'s do). Else ``first``.
     """
     if params.zmp_x is not None or first.angular_momentum is None or not _worth_placing(first):
         return first
-    for placed, plan in _ranked_places(first, params, robot, rate_hz)[:2]:
+    for zmp_x, plan in _ranked_places(first, params, robot, rate_hz)[:ZMP_DESIGNED]:
         try:
-            design = _design(placed, plan, robot, rate_hz, method, first.swing, zmp_chosen=True)
+            design = _design(params.replace(zmp_x=zmp_x), plan, robot, rate_hz, method, first.swing, True)
         except HopDesignerError:
             continue
         if design.worst_limit is None and not trunk_warnings(design.trunk):

@@ -134,7 +134,7 @@ def test_sweep_designs_every_point_with_the_given_rate_method_and_strictness(
     monkeypatch.setattr(sweep_module, "design_hop", recorded)
     options = ["--rate", "200", "--method", "trapezoidal", "--set", "hops=1", "--factors", "1"]
     assert main(["sweep", *options]) == 0
-    assert seen == [(200.0, "trapezoidal", False, 1000.0)]
+    assert seen == [(200.0, "trapezoidal"), (200.0, "trapezoidal", False, 1000.0)]  # the ZMP's place at δ₁, the point
     capsys.readouterr()
     assert main(["sweep", "--set", "hops=1", "--factors", "1.25", "--rate", "200"]) == 0
     row = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("   1.25"))

@@ -542,7 +542,9 @@ def test_a_panel_without_a_fix_handler_ignores_the_click(server: viser.ViserServ
 # -- the derived values ---------------------------------------------------------------------------------------------
 
 
-def _derived_view(final: bool = True, extra: dict[str, float] | None = None) -> DesignView:
+def _derived_view(
+    final: bool = True, extra: dict[str, float] | None = None, zmp_x: float | None = None, chosen: bool = False
+) -> DesignView:
     derived = SimpleNamespace(
         omega=5.4321, zdot0=-0.61234, T_s=0.4567, T_f=0.2, z_d=0.35049, delta_1=0.86449, z_star=0.33333,
         apex=0.1, t_mx_abs=0.22835, x0=-0.01143, note="delta_1 = 0.8645 Hz is derived; z0 stays",
@@ -559,8 +561,9 @@ def _derived_view(final: bool = True, extra: dict[str, float] | None = None) -> 
             "max_deflection_allowed": 0.2,
             "elastic_energy": 1.5,
         }
-    plan = SimpleNamespace(derived=derived, hops=hops, params=SimpleNamespace(x0=None))
-    fake = SimpleNamespace(plan=plan, extra=extra, final=final)
+    params = SimpleNamespace(x0=None, zmp_x=zmp_x, sole_centre=0.005)
+    plan = SimpleNamespace(derived=derived, hops=hops, params=params)
+    fake = SimpleNamespace(plan=plan, extra=extra, final=final, design=SimpleNamespace(zmp_chosen=chosen))
     return cast(DesignView, fake)
 
 
@@ -578,6 +581,26 @@ NOTE = "\n\nδ₁ = 0.8645 Hz is derived; z₀ stays"
 def test_the_derived_values_are_a_table_with_units_and_the_note_in_symbols(status: Status) -> None:
     status.draw_derived(_derived_view())
     assert status.derived is not None and status.derived.content == TABLE + NOTE
+
+
+@pytest.mark.parametrize(
+    ("zmp_x", "chosen", "row"),
+    [
+        (
+            0.0152,
+            True,
+            "0.0152 m: 10.2 mm ahead of the sole's centre (chosen: at the sole's centre the design was not clean)",
+        ),
+        (-0.0052, False, "-0.0052 m: 10.2 mm behind the sole's centre (given)"),
+    ],
+)
+def test_a_zmp_away_from_the_sole_s_centre_is_a_row_saying_whose_choice(
+    status: Status, zmp_x: float, chosen: bool, row: str
+) -> None:
+    status.draw_derived(_derived_view(zmp_x=zmp_x, chosen=chosen))
+    landing = "| X_zmp landing | – |\n"
+    assert status.derived is not None
+    assert status.derived.content == TABLE.replace(landing, landing + f"| zmp_x | {row} |\n") + NOTE
 
 
 def test_a_preview_s_note_says_so(status: Status) -> None:

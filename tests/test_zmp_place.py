@@ -17,6 +17,7 @@ from core import HopParams, InfeasibleHop, InvalidParameter, design_hop, plan_ho
 from core.census import grid_for
 from core.defaults import design_params
 from core.pipeline import MIN_CLEARANCE_RATIO, ZMP_PLACES
+from core.plan.presets import preset
 from core.plan.robot_presets import for_robot
 from core.refs.angular_momentum import SUPPORT_BOUND
 
@@ -63,10 +64,25 @@ def test_zmp_x_places_every_later_support_and_a_derived_hop_1(
 
 def test_a_zmp_x_outside_the_sole_less_its_margin_is_refused_with_the_bound() -> None:
     with pytest.raises(InvalidParameter) as info:
-        HopParams(zmp_x=0.08)
-    assert str(info.value) == "zmp_x = 0.0800 m lies outside the sole less its margin, [-0.0750, 0.0750] m"
-    HopParams(zmp_x=-0.075)  # the edge less the margin is inside
+        plan_hop(HopParams(zmp_x=0.08))
+    assert str(info.value) == (
+        "zmp_x = 0.0800 m lies outside the sole less its margin of 0.0100 m: [-0.0750, 0.0750] m on "
+        "sole_x = (-0.085, 0.085) m"
+    )
+    edge = plan_hop(preset("default").replace(zmp_x=0.075))  # the edge less the margin is inside: no warning
+    assert not any(w.startswith("ZMP margin of") for w in edge.warnings)
+    with pytest.raises(InvalidParameter, match=r"^zmp_margin = 0.1 m leaves the ZMP no room"):
+        plan_hop(HopParams(zmp_x=0.0, zmp_margin=0.1))  # the margin is what to change, said first
     assert HopParams().zmp_in_sole == 0.0 and HopParams(sole_x=(-0.05, 0.15)).zmp_in_sole == pytest.approx(0.05)
+
+
+def test_zmp_x_is_checked_on_the_robot_s_sole_not_on_the_parameters_default() -> None:
+    """TALOS' sole is (−0.09, 0.12) m: zmp_x 0.1 was refused against the default sole's [−0.075, 0.075] m."""
+    params = HopParams(z0=0.38, z_d=0.349, delta_1=1.0396, x0=None, zmp_x=0.1)  # built before the robot's sole
+    plan = plan_hop(params.replace(sole_x=(-0.09, 0.12)))
+    assert plan.hops[1].X_zmp_in_sole == pytest.approx(0.1, abs=1e-9)
+    with pytest.raises(InvalidParameter, match=r"^zmp_x = 0.1000 m lies outside the sole"):
+        plan_hop(params)
 
 
 @pytest.fixture(scope="module")
@@ -130,3 +146,32 @@ def test_an_export_records_the_chosen_place_and_designs_it_again(tmp_path: Path,
 
     again = design_params(biped, "default", _read_params(out / "refs.json"))
     assert again.zmp_x == z
+
+
+def test_the_sweep_holds_the_zmp_where_the_design_at_delta_1_has_it(
+    biped: robot.Robot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Fig. 8 compares δ₁ with 1.25 δ₁: the pipeline placed each δ's ZMP anew, so two things changed at once."""
+    from types import SimpleNamespace
+
+    import core.dynamics.sweep as sweep_module
+
+    real = sweep_module.design_hop
+    seen: list[tuple[float, float | None, bool]] = []
+
+    def recorded(params: HopParams, robot_: robot.Robot, *args: object, **kwargs: bool) -> object:
+        seen.append((params.delta_1, params.zmp_x, kwargs.get("place_zmp", True)))
+        return real(params, robot_, *args, **kwargs)  # type: ignore[arg-type]
+
+    springs = len(biped.compliant)
+    summary = SimpleNamespace(peak_deflection=(0.1,) * springs, peak_energy=1.0)
+    monkeypatch.setattr(sweep_module, "design_hop", recorded)
+    monkeypatch.setattr(sweep_module, "simulate_design", lambda *_, **__: SimpleNamespace(summary=summary))
+    params = design_params(biped, "paper-model", {})
+    result = sweep_module.resonance_sweep(params, biped, (1.0, 1.25), rate_hz=200.0)
+    placed = design_hop(params, biped, 200.0).params.zmp_x
+    assert placed is not None and result.zmp_x == placed
+    assert seen == [(1.1205, None, True), (1.1205, placed, False), (pytest.approx(1.25 * 1.1205), placed, False)]
+    seen.clear()
+    given = sweep_module.resonance_sweep(params.replace(zmp_x=0.0), biped, (1.0,), rate_hz=200.0)
+    assert given.zmp_x == 0.0 and seen == [(1.1205, 0.0, False)]  # a given place: no search, held as given

@@ -60,6 +60,7 @@ def parameters_line(p: HopParams) -> str:
         return f"{key} derived" if key == p.derive else text
 
     x0 = "x0 derived" if p.x0 is None else f"x0 = {p.x0:.4f} m"
+    x0 += "" if p.zmp_x is None else f", zmp_x = {p.zmp_x:.4f} m"
     ly = "L_y upright" if p.L_y_mode == "upright" else f"L_y given: {len(p.L_y)} knots" if p.L_y else "L_y = 0"
     return (
         f"parameters: z0 = {p.z0:.4f} m, {given('z_d', f'z_d = {p.z_d:.4f} m')}, v_m = {p.v_m:.4f} m/s, "

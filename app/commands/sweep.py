@@ -104,6 +104,8 @@ def run(args: argparse.Namespace) -> int:
         limits_rate_hz=LIMITS_RATE_HZ,
     )
     print(f"sweep of δ around δ₁ = {params.delta_1:.4f} Hz ({args.preset}, {args.motor} motor references)")
+    if result.zmp_x is not None:  # held at every δ: only δ₁ changes
+        print(f"  every point's supports with their ZMP at zmp_x = {result.zmp_x:+.4f} m (the design's at δ₁)")
     print("  δ/δ₁    δ [Hz]  flights  ankle [°]  ankle energy [J]  all springs [J]  touch-down [N]  fall")
     for p in result.points:
         s = p.summary

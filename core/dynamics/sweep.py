@@ -59,11 +59,15 @@ class SweepPoint:
 
 @dataclass(frozen=True)
 class SweepResult:
-    """All points, and the resonant / non-resonant ratios of Fig. 8 (NaN when either design is infeasible)."""
+    """All points, and the resonant / non-resonant ratios of Fig. 8 (NaN when either design is infeasible).
+
+    ``zmp_x``: where every point's supports put their ZMP in the sole frame [m] (None: the sole's centre).
+    """
 
     delta_1: float
     motor_kind: str
     points: tuple[SweepPoint, ...]
+    zmp_x: float | None = None
 
     def point(self, factor: float) -> SweepPoint | None:
         """The point at ``factor`` (None if it is not in the sweep)."""
@@ -96,7 +100,8 @@ def resonance_sweep(
     """Design and simulate ``params`` with δ₁ replaced by each factor × δ₁.
 
     ``rate_hz``, ``method``, ``strict`` and ``limits_rate_hz`` are :func:`core.pipeline.design_hop`'s, for every
-    point (with ``strict``, a point that exceeds a limit is infeasible, with the limit as its reason).
+    point (with ``strict``, a point that exceeds a limit is infeasible, with the limit as its reason). Only δ₁
+    changes: every point's ZMP sits where ``design_hop`` places it at the given δ₁ (:func:`_held_place`).
 
     Raises:
         InvalidParameter: δ₁ is derived (the sweep sets it), a factor is not positive, or the robot has no
@@ -110,11 +115,14 @@ def resonance_sweep(
     if not ankles:
         raise InvalidParameter(f"robot {robot.name} has no ankle spring: no Fig. 8 to draw")
     stiffness = np.array([c.stiffness for c in robot.compliant])
+    held = params.replace(zmp_x=_held_place(params, robot, rate_hz, method))
     points = []
     for factor in sorted(set(factors)):
         delta = factor * params.delta_1
         try:
-            design = design_hop(params.replace(delta_1=delta), robot, rate_hz, method, strict, limits_rate_hz)
+            design = design_hop(
+                held.replace(delta_1=delta), robot, rate_hz, method, strict, limits_rate_hz, place_zmp=False
+            )
         except HopDesignerError as error:
             points.append(SweepPoint(factor, delta, None, str(error), math.nan, math.nan, math.nan))
             continue
@@ -132,4 +140,19 @@ def resonance_sweep(
                 design.verdict if design.worst_limit is None else f"{design.verdict}: {design.worst_limit}",
             )
         )
-    return SweepResult(params.delta_1, motor_kind, tuple(points))
+    return SweepResult(params.delta_1, motor_kind, tuple(points), held.zmp_x)
+
+
+def _held_place(params: HopParams, robot: Robot, rate_hz: float, method: Method) -> float | None:
+    """The zmp_x of every point [m]: the given one, else where ``design_hop`` puts it at the given δ₁ (None: centre).
+
+    The pipeline may place each δ₁'s ZMP elsewhere (:func:`core.pipeline.design_hop`); held, the comparison of
+    Fig. 8 changes δ₁ alone.
+    """
+    if params.zmp_x is not None:
+        return params.zmp_x
+    try:
+        design = design_hop(params, robot, rate_hz, method)
+    except HopDesignerError:
+        return None
+    return design.params.zmp_x if design.zmp_chosen else None

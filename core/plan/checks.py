@@ -51,7 +51,7 @@ def check_plan(
             why = f"{error}: the touch-down speed is {s.xdot0:.3f} m/s (×{ratio:.3f} per hop at t_mx = {p.t_mx:.3f})"
             raise InfeasibleHop(f"{why}; lower v_m or bring t_mx closer to 0.5") from None
         margin = min(s.X_zmp_in_sole - p.sole_x[0], p.sole_x[1] - s.X_zmp_in_sole)
-        if margin < p.zmp_margin:
+        if margin < p.zmp_margin - 1e-12:  # a zmp_x at the margin's edge is inside, whatever the rounding
             warnings.append(f"ZMP margin of {s.kind} {s.index} is {margin:.3f} m, below {p.zmp_margin:.3f} m")
     _check_quintics(trajectory, summaries, p, warnings)
     check_angular_momentum(trajectory, p.L_y)

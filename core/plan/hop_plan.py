@@ -28,7 +28,7 @@ class Derived:
         z_star: g/ω², the height below which the CoM has no bottom [m].
         apex: Flight apex above z₀ [m].
         t_mx_abs: Instant of minimum forward speed after touch-down, t_mx·T_s [s].
-        x0: Hop 1's touch-down CoM x in the sole frame [m] (derived unless given: its ZMP at the sole's centre).
+        x0: Hop 1's touch-down CoM x in the sole frame [m] (derived unless given: its ZMP at zmp_x).
         derive: Which parameter was derived.
         given: The given (ignored) value of the derived parameter.
         duration: Length of the whole motion [s].

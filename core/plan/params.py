@@ -93,16 +93,18 @@ class HopParams:
             The given value of that parameter is ignored (the plan reports it as such).
         x0: CoM x in the first foothold's sole frame at the (virtual) touch-down of hop 1 [m] (the paper: "zero
             or a relatively small value" from rest; its experiment 0.005 m); None derives it so that hop 1's ZMP
-            lies where every later hop's does (``zmp_x``, by default the sole's centre) (:func:`core.plan.support.x0_for_zmp`; with
-            t_mx = ½ the paper's cyclic x₀ = −x_d): the ``default`` preset, a robot's own and the census do.
+            lies where every later hop's does, at ``zmp_x``, by default the sole's centre
+            (:func:`core.plan.support.x0_for_zmp`; with t_mx = ½ the paper's cyclic x₀ = −x_d): the ``default``
+            preset, a robot's own and the census do.
         g: Gravitational acceleration [m/s²].
         mass: Total robot mass [kg], for the ground reaction force.
         sole_x: Support polygon's x-range in the sole frame, (back, front) [m].
         zmp_margin: Distance to a sole edge below which the ZMP draws a warning [m].
-        zmp_x: Planned ZMP x in the sole frame of hops 2..N and of the landing, and of hop 1 where x0 is
-            derived [m], within the sole less ``zmp_margin``. None (the default): the sole's centre (the
-            paper's cyclic x₀ = −x_d at t_mx = ½), unless :func:`core.pipeline.design_hop` finds the trunk
-            held within its bounds only with the ZMP elsewhere (:data:`core.pipeline.ZMP_PLACES`).
+        zmp_x: Planned ZMP x in the sole frame of hops 2..N and of the landing (unless the planner moves the
+            landing's foothold on for the rest CoM), and of hop 1 where x0 is derived [m]; within the robot's
+            sole less ``zmp_margin`` (the planner checks it on the robot's sole). None (the default): the
+            sole's centre (the paper's cyclic x₀ = −x_d at t_mx = ½), unless :func:`core.pipeline.design_hop`
+            finds the design clean only with the ZMP elsewhere (:data:`core.pipeline.ZMP_PLACES`).
         t_rest: Standing still before the start-up and after the landing [s].
         t_startup: Duration of the start-up from rest into the first support phase [s]; None (the default)
             derives it from the design (:func:`core.plan.ramps.ramp_duration`), a value overrides it.
@@ -193,11 +195,6 @@ class HopParams:
         if not -1.0 <= back < front <= 1.0:
             raise InvalidParameter(f"sole_x = ({back:.4g}, {front:.4g}) m lies outside [-1, 1] m")
         object.__setattr__(self, "sole_x", (back, front))
-        if self.zmp_x is not None and not back + self.zmp_margin <= self.zmp_x <= front - self.zmp_margin:
-            raise InvalidParameter(
-                f"zmp_x = {self.zmp_x:.4f} m lies outside the sole less its margin, "
-                f"[{back + self.zmp_margin:.4f}, {front - self.zmp_margin:.4f}] m"
-            )
         if not isinstance(self.L_y, tuple | list) or not all(
             isinstance(k, tuple | list) and len(k) == 2 for k in self.L_y
         ):

@@ -26,7 +26,8 @@ The motion, as in the paper's experiment (Fig. 9):
   standing height is z₀.
 * **Landing**: after the last touch-down the CoM follows the support dynamics down to z_d (the springs
   take the impact as in every hop), then a ramp (a :class:`core.plan.ramps.Ramp` run backwards) brings
-  it to rest at z₀ (C² into rest). The landing foothold puts its ZMP at ``zmp_x``, as every hop's from hop 2 on (the last flight's stride is theirs), and the CoM comes to rest ẋ_b·t_landing/2 ahead of its bottom
+  it to rest at z₀ (C² into rest). The landing foothold puts its ZMP at ``zmp_x``, as every hop's from hop 2
+  on (the last flight's stride is theirs), and the CoM comes to rest ẋ_b·t_landing/2 ahead of its bottom
   (the start-up mirrored; ``ramp_x`` may move it within the sole). Where that ramp's ZMP leaves the sole or comes
   within the margin of its edge, the foothold is moved on so that the landing's ZMP and the quintic's rest CoM sit
   symmetrically about the centre, if that plans (and keeps the margin).
@@ -110,13 +111,21 @@ def plan_hop(params: HopParams) -> HopPlan:
 
 
 def _room_in_the_sole(p: HopParams) -> None:
-    """Refuse a zmp_margin that leaves the ZMP no room in the sole (checked on the robot's sole, here)."""
+    """Refuse a zmp_margin that leaves the ZMP no room in the sole, and a zmp_x outside the sole less it.
+
+    Checked on the robot's sole, here: the parameters are built before the robot's sole replaces theirs.
+    """
     back, front = p.sole_x
     if p.zmp_margin >= 0.5 * (front - back):
         raise InvalidParameter(
             f"zmp_margin = {p.zmp_margin:.4g} m leaves the ZMP no room in the sole: sole_x = ({back:.4g}, "
             f"{front:.4g}) m is {front - back:.4g} m long, and a margin must stay below half of it, "
             f"{0.5 * (front - back):.4g} m"
+        )
+    if p.zmp_x is not None and not back + p.zmp_margin <= p.zmp_x <= front - p.zmp_margin:
+        raise InvalidParameter(
+            f"zmp_x = {p.zmp_x:.4f} m lies outside the sole less its margin of {p.zmp_margin:.4f} m: "
+            f"[{back + p.zmp_margin:.4f}, {front - p.zmp_margin:.4f}] m on sole_x = ({back:.4g}, {front:.4g}) m"
         )
 
 

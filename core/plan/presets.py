@@ -26,7 +26,7 @@ PRESETS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
         "paper": MappingProxyType(_PAPER),
         # A forward hop at the default robot's model δ₁ (1.0396 Hz at z0 = 0.38 m) with a visible flight
         # (T_f = 0.122 s derived, 12 mm apex): the app opens with it.
-        # x0 derived: hop 1's ZMP at the sole's centre, as every later hop's (a robot's [hop_preset] keeps it).
+        # x0 derived: hop 1's ZMP where every later hop's is (a robot's [hop_preset] keeps it).
         "default": MappingProxyType({"z0": 0.38, "z_d": 0.349, "v_m": 0.05, "delta_1": 1.0396, "x0": None}),
         # The paper's experiment at the model's δ₁ = 1.1205 Hz (its posture), T_f derived. zmp_x is left to the
         # pipeline: with the later hops' ZMP at the sole's centre the trunk pitches 5.5° in support, and
