@@ -23,12 +23,14 @@ from core.plan.robot_presets import for_robot
 from core.reach import derived_within_reach, heights_within_reach, within_reach_in_flight
 from core.refs.angular_momentum import (
     DESIGN_RATE_HZ,
+    FLIGHT_BOUND,
+    SUPPORT_BOUND,
     AngularMomentumDesign,
     design_angular_momentum,
 )
 from core.refs.joint_refs import Method, compute_joint_references
 from core.refs.trunk_program import SPEED_WEIGHT
-from core.verdict import flight_clearances, trunk_pitch, worst_limit
+from core.verdict import TrunkPitch, flight_clearances, trunk_pitch, worst_limit
 from robot.errors import (
     HopDesignerError,
     InfeasibleHop,
@@ -47,6 +49,7 @@ __all__ = [
     "ZMP_NEAR_MISS",
     "ZMP_PLACES",
     "ZMP_RANK_RATE_HZ",
+    "ZMP_TRUNK_SHARE",
     "Design",
     "design_hop",
     "format_report",
@@ -70,6 +73,8 @@ ZMP_NEAR_MISS = 1.1
 ZMP_RANK_RATE_HZ = 50.0
 #: How many of the best-ranked places are designed in full, at most [-].
 ZMP_DESIGNED = 2
+#: A clean place whose trunk peaks below this share of its bounds is taken without designing the next [-].
+ZMP_TRUNK_SHARE = 0.95
 
 
 def _same_gravity(params: HopParams, robot: Robot) -> None:
@@ -269,20 +274,31 @@ def _placed_zmp(first: Design, params: HopParams, robot: Robot, rate_hz: float, 
 
     Tried where ``zmp_x`` is not given, the L_y is designed, and ``first`` (the ZMP at the sole's centre) only
     just fails (:func:`_worth_placing`): the places of :data:`ZMP_PLACES` (:func:`_ranked_places`) are ranked by
-    their L_y program's optimum; the :data:`ZMP_DESIGNED` best are designed in that order, and the first that
-    keeps the limits and the trunk's bounds is taken (:attr:`Design.zmp_chosen`; its ``params`` are ``params``
-    with that zmp_x, its plan's carry the swing as well, as :func:`_gentler_swing`'s do). Else ``first``.
+    their L_y program's optimum; the :data:`ZMP_DESIGNED` best are designed in that order (the next only while
+    no clean one keeps its trunk within :data:`ZMP_TRUNK_SHARE` of the bounds), and of those that keep the limits
+    and the trunk's bounds the one whose trunk stays furthest inside them is taken (:attr:`Design.zmp_chosen`;
+    its ``params`` are ``params`` with that zmp_x, its plan's carry the swing as well, as :func:`_gentler_swing`'s
+    do). Else ``first``.
     """
     if params.zmp_x is not None or first.angular_momentum is None or not _worth_placing(first):
         return first
+    clean: list[Design] = []
     for zmp_x, plan in _ranked_places(first, params, robot, rate_hz)[:ZMP_DESIGNED]:
         try:
             design = _design(params.replace(zmp_x=zmp_x), plan, robot, rate_hz, method, first.swing, True)
         except HopDesignerError:
             continue
         if design.worst_limit is None and not trunk_warnings(design.trunk):
-            return design
-    return first
+            clean.append(design)
+            if _trunk_share(design.trunk) < ZMP_TRUNK_SHARE:
+                break
+    return min(clean, key=lambda d: _trunk_share(d.trunk), default=first)
+
+
+def _trunk_share(trunk: TrunkPitch) -> float:
+    """The trunk's largest pitch as a share of its bound, in support or in flight [-]."""
+    support = max(abs(a) for a in trunk.support) / np.degrees(SUPPORT_BOUND)
+    return max(support, max(abs(a) for a in trunk.flight) / np.degrees(FLIGHT_BOUND))
 
 
 def _design(

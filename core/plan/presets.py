@@ -30,7 +30,7 @@ PRESETS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
         "default": MappingProxyType({"z0": 0.38, "z_d": 0.349, "v_m": 0.05, "delta_1": 1.0396, "x0": None}),
         # The paper's experiment at the model's δ₁ = 1.1205 Hz (its posture), T_f derived. zmp_x is left to the
         # pipeline: with the later hops' ZMP at the sole's centre the trunk pitches 5.5° in support, and
-        # core.pipeline.design_hop places it 10.2 mm ahead (4.8°).
+        # core.pipeline.design_hop places it 20.4 mm ahead (4.5°).
         "paper-model": MappingProxyType(_PAPER_MODEL),
         # The paper's comparison: the same design at 1.25 δ₁ (§IV, Fig. 8), of the model's δ₁.
         "non-resonant": MappingProxyType({**_PAPER_MODEL, "delta_1": 1.25 * 1.1205}),
