@@ -14,7 +14,15 @@ from core.refs.angular_momentum import FLIGHT_BOUND, SUPPORT_BOUND, AngularMomen
 from core.refs.joint_refs import JointReferences
 from core.verdict import VERDICTS, FlightClearance, TrunkPitch, WorstLimit
 
-__all__ = ["MIN_CLEARANCE_RATIO", "Design", "format_report", "trunk_warnings", "verdict_line", "verdict_of"]
+__all__ = [
+    "MIN_CLEARANCE_RATIO",
+    "Design",
+    "format_report",
+    "trunk_share",
+    "trunk_warnings",
+    "verdict_line",
+    "verdict_of",
+]
 
 #: Least clearance of a flight, as a share of the CoM's rise, below which a warning says so [-].
 MIN_CLEARANCE_RATIO = 0.5
@@ -168,13 +176,23 @@ def verdict_line(warnings: tuple[str, ...], worst: WorstLimit | None) -> str:
     return verdict if not warnings else f"{verdict} ({len(warnings)}):"
 
 
+def _peaks(trunk: TrunkPitch) -> tuple[tuple[str, float, float], ...]:
+    """(where, the trunk's largest |pitch| there [deg], its bound there [rad]) in support and in flight."""
+    return (
+        ("support", max(abs(a) for a in trunk.support), SUPPORT_BOUND),
+        ("flight", max(abs(a) for a in trunk.flight), FLIGHT_BOUND),
+    )
+
+
+def trunk_share(trunk: TrunkPitch) -> float:
+    """The trunk's largest pitch as a share of its bound, in support or in flight, whichever is larger [-]."""
+    return max(peak / np.degrees(bound) for _, peak, bound in _peaks(trunk))
+
+
 def trunk_warnings(trunk: TrunkPitch) -> tuple[str, ...]:
     """The warnings of a trunk beyond its bounds (5° in support, 10° in flight, 0.05° of rounding allowed)."""
-    out = []
-    for where, (lo, hi), bound in (("support", trunk.support, SUPPORT_BOUND), ("flight", trunk.flight, FLIGHT_BOUND)):
-        worst = max(abs(lo), abs(hi))
-        if worst > np.degrees(bound) + 0.05:
-            out.append(
-                f"the trunk pitches {worst:.1f}° in {where}, beyond ±{np.degrees(bound):.0f}° of its nominal pitch"
-            )
-    return tuple(out)
+    return tuple(
+        f"the trunk pitches {peak:.1f}° in {where}, beyond ±{np.degrees(bound):.0f}° of its nominal pitch"
+        for where, peak, bound in _peaks(trunk)
+        if peak > np.degrees(bound) + 0.05
+    )

@@ -11,6 +11,7 @@ from core.design import (
     MIN_CLEARANCE_RATIO,
     Design,
     format_report,
+    trunk_share,
     trunk_warnings,
     verdict_line,
     verdict_of,
@@ -23,14 +24,12 @@ from core.plan.robot_presets import for_robot
 from core.reach import derived_within_reach, heights_within_reach, within_reach_in_flight
 from core.refs.angular_momentum import (
     DESIGN_RATE_HZ,
-    FLIGHT_BOUND,
-    SUPPORT_BOUND,
     AngularMomentumDesign,
     design_angular_momentum,
 )
 from core.refs.joint_refs import Method, compute_joint_references
 from core.refs.trunk_program import SPEED_WEIGHT
-from core.verdict import TrunkPitch, flight_clearances, trunk_pitch, worst_limit
+from core.verdict import flight_clearances, trunk_pitch, worst_limit
 from robot.errors import (
     HopDesignerError,
     InfeasibleHop,
@@ -139,7 +138,7 @@ def design_hop(
     plan = plan_hop(params)
     derived_within_reach(plan, robot)
     plan = within_reach_in_flight(params, plan, robot)
-    design = _design(params, plan, robot, rate_hz, method, 0 if chosen else -1)
+    design = _checked(params, plan, robot, rate_hz, method, 0 if chosen else -1)
     if chosen:
         design = _gentler_swing(design, params, robot, rate_hz, method)
     if place_zmp:
@@ -209,7 +208,7 @@ def _gentler_swing(first: Design, params: HopParams, robot: Robot, rate_hz: floa
             break
         try:
             swung = _swung(params, index, apex)
-            last = _design(
+            last = _checked(
                 params, within_reach_in_flight(swung, plan_hop(swung), robot, False), robot, rate_hz, method, index
             )
         except HopDesignerError:
@@ -285,37 +284,14 @@ def _placed_zmp(first: Design, params: HopParams, robot: Robot, rate_hz: float, 
     clean: list[Design] = []
     for zmp_x, plan in _ranked_places(first, params, robot, rate_hz)[:ZMP_DESIGNED]:
         try:
-            design = _design(params.replace(zmp_x=zmp_x), plan, robot, rate_hz, method, first.swing, True)
+            design = _checked(params.replace(zmp_x=zmp_x), plan, robot, rate_hz, method, first.swing, None, True)
         except HopDesignerError:
             continue
         if design.worst_limit is None and not trunk_warnings(design.trunk):
             clean.append(design)
-            if _trunk_share(design.trunk) < ZMP_TRUNK_SHARE:
+            if trunk_share(design.trunk) < ZMP_TRUNK_SHARE:
                 break
-    return min(clean, key=lambda d: _trunk_share(d.trunk), default=first)
-
-
-def _trunk_share(trunk: TrunkPitch) -> float:
-    """The trunk's largest pitch as a share of its bound, in support or in flight [-]."""
-    support = max(abs(a) for a in trunk.support) / np.degrees(SUPPORT_BOUND)
-    return max(support, max(abs(a) for a in trunk.flight) / np.degrees(FLIGHT_BOUND))
-
-
-def _design(
-    params: HopParams,
-    plan: HopPlan,
-    robot: Robot,
-    rate_hz: float,
-    method: Method,
-    swing: int,
-    zmp_chosen: bool = False,
-) -> Design:
-    """:func:`design_hop` on one ``plan`` of ``params``: L_y, references, true dynamics, verdict and report."""
-    am = None
-    if params.L_y_mode == "upright":
-        am = design_angular_momentum(plan, robot, min(DESIGN_RATE_HZ, rate_hz))
-        plan = with_L_y(plan, am.knots)
-    return _checked(params, plan, robot, rate_hz, method, swing, am, zmp_chosen)
+    return min(clean, key=lambda d: trunk_share(d.trunk), default=first)
 
 
 def _read_from(design: Design, fine: Design) -> Design:
@@ -366,10 +342,18 @@ def _checked(
     rate_hz: float,
     method: Method,
     swing: int,
-    am: AngularMomentumDesign | None,
+    am: AngularMomentumDesign | None = None,
     zmp_chosen: bool = False,
 ) -> Design:
-    """The references of ``plan`` (its L_y designed as ``am`` says, or given) at ``rate_hz``, checked."""
+    """:func:`design_hop` on one ``plan`` of ``params``: L_y, references, true dynamics, verdict and report.
+
+    ``am``: the L_y that ``plan`` already carries (the same motion read at another rate); None designs it here
+    where ``L_y_mode`` is "upright" (at :data:`DESIGN_RATE_HZ`, or ``rate_hz`` below it), else the plan's
+    given L_y is used.
+    """
+    if am is None and params.L_y_mode == "upright":
+        am = design_angular_momentum(plan, robot, min(DESIGN_RATE_HZ, rate_hz))
+        plan = with_L_y(plan, am.knots)
     try:
         refs = compute_joint_references(plan, robot, rate_hz, method)
     except (SingularPosture, InfeasibleHop) as error:

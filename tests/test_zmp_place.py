@@ -112,11 +112,11 @@ def test_the_paper_model_is_clean_with_its_zmp_placed_and_the_report_says_where(
     assert "(zmp_x = +0.0000 m, given)" in centred.report
     # Of the two best-ranked places, the one whose trunk stays further inside its bounds (the other, 10.2 mm, within
     # 4.9° of 5°: its elastic robot fell in the landing).
-    from core.pipeline import _trunk_share
+    from core.design import trunk_share
 
     chosen = design_hop(params, biped, 200.0)
     other = design_hop(params.replace(zmp_x=0.0102 if chosen.params.zmp_x != 0.0102 else 0.0204), biped, 200.0)
-    assert other.verdict == "feasible" and _trunk_share(chosen.trunk) < _trunk_share(other.trunk)
+    assert other.verdict == "feasible" and trunk_share(chosen.trunk) < trunk_share(other.trunk)
     unplaced = design_hop(params, biped, 200.0, place_zmp=False)  # the hints' search: the centre only
     assert not unplaced.zmp_chosen and unplaced.params.zmp_x is None and unplaced.warnings == centred.warnings
 

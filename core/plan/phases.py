@@ -119,9 +119,10 @@ def chain_designs(
     """The horizontal designs of hops 2..N and of the landing, chained by momentum continuity.
 
     From hop 2 on, the landing too, each foothold puts X_zmp at ``p.zmp_in_sole`` (the sole's centre unless
-    zmp_x is set): the last flight swings the feet by the stride of every other (a landing foothold placed for the rest CoM made it up
-    to a half longer, and its hip the fastest joint of the motion), and the landing ramp brings the CoM to rest
-    ahead of the sole's centre, as the start-up starts behind it (:func:`add_landing`). With
+    zmp_x is set): the last flight swings the feet by the stride of every other (a landing foothold placed for
+    the rest CoM made it up to a half longer, and its hip the fastest joint of the motion), and the landing
+    ramp brings the CoM to rest ahead of the sole's centre, as the start-up starts behind it
+    (:func:`add_landing`). With
     ``landing_for_rest`` (the landing's duration [s]) the landing's foothold is moved on so that its ZMP and
     the rest CoM of that quintic sit symmetrically about the centre: twice the room for a CoM that slides on
     through the ramp (where the quintic's ZMP leaves the margin even so, :func:`core.plan.ramp_x.ramp_x` moves
