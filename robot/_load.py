@@ -347,7 +347,6 @@ def load(name_or_path: str | Path = DEFAULT_ROBOT) -> Robot:
         effort_limit=model.effortLimit[vidx].copy(),
         hop_preset=dict(desc.hop_preset),
         package_dir=desc.package_dir,
-        data=data,
         resource_roots=allowed_roots(desc.path, desc.urdf_path, desc.package_dir, desc.package),
         simulation=_simulation_settings(model, desc, compliant),
         base_offset=offset,

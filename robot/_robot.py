@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -110,7 +111,6 @@ class Robot:
         effort_limit: (n,) [N m]; 0 where the URDF gives none (only on joints that hold still).
         hop_preset: The robot's default hop parameters (planner keys), possibly empty.
         package_dir: Where ``package://`` URIs of the URDF resolve, or None.
-        data: A Pinocchio data of ``model``.
         resource_roots: The folders the URDF's files may come from (the robot's folder or its package's data).
         simulation: Parameters of the elastic-robot simulator (``[simulation]`` of robot.toml, or the defaults).
         base_offset: The model's base frame in the URDF's root link frame, a rotation (identity unless the root
@@ -137,10 +137,22 @@ class Robot:
     effort_limit: np.ndarray = field(repr=False)
     hop_preset: dict[str, float | int | str] = field(repr=False)
     package_dir: Path | None = field(repr=False)
-    data: pin.Data = field(repr=False, compare=False)
     resource_roots: tuple[Path, ...] = field(default=(), repr=False, compare=False)
     simulation: SimulationSettings = field(default_factory=SimulationSettings, repr=False)
     base_offset: pin.SE3 = field(default_factory=pin.SE3.Identity, repr=False, compare=False)
+    _scratch: threading.local = field(default_factory=threading.local, init=False, repr=False, compare=False)
+
+    @property
+    def data(self) -> pin.Data:
+        """A Pinocchio data of ``model``, one per thread: the kinematics' scratch space.
+
+        One data shared between threads gave each thread the other's results (the app designs in its worker
+        while a callback checks a typed value's reach and the simulation runs: 0.44 rad off in a test).
+        """
+        data: pin.Data | None = getattr(self._scratch, "data", None)
+        if data is None:
+            data = self._scratch.data = self.model.createData()
+        return data
 
     def urdf_root_pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Position [m] and quaternion (w, x, y, z) of the URDF's root link for the configuration ``q`` (nq,)."""

@@ -20,6 +20,7 @@ and velocities of the robot's own free-flyer model, vectorised.
 from __future__ import annotations
 
 import math
+import threading
 import weakref
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -56,7 +57,6 @@ class SagittalModel:
         model: Pinocchio model with the (PX, PZ, RY) root and mimic right leg; nq = nv = 6. Its inertias
             are divided by the total mass (unit total mass), so that its centroidal map gives the CoM
             velocity [m/s] and L_y/m [m²/s]: the same scale as the CoM position it corrects.
-        data: Its data (scratch space of the inner loop).
         sole_frames: Frame ids of the (left, right) sole in ``model``.
         roles: Role of each leg coordinate q_red[3:] ("ankle", "knee" or "hip"), model order.
         sag_columns: Columns of q_red holding (ankle, knee, hip), the paper's (q1, q2, q3).
@@ -71,7 +71,6 @@ class SagittalModel:
     """
 
     model: pin.Model = field(repr=False)
-    data: pin.Data = field(repr=False)
     sole_frames: tuple[int, int]
     roles: tuple[str, str, str]
     sag_columns: tuple[int, int, int]
@@ -82,6 +81,15 @@ class SagittalModel:
     full_v_columns: tuple[int, ...]
     full_signs: tuple[float, ...]
     chain: PlanarChain | None = field(default=None, repr=False)
+    _scratch: threading.local = field(default_factory=threading.local, init=False, repr=False, compare=False)
+
+    @property
+    def data(self) -> pin.Data:
+        """A data of ``model``, one per thread: the inner loop's scratch space (the model is cached per robot)."""
+        data: pin.Data | None = getattr(self._scratch, "data", None)
+        if data is None:
+            data = self._scratch.data = self.model.createData()
+        return data
 
     def q_red(self, base: tuple[float, float, float], q_sag: FloatArray) -> FloatArray:
         """Return q_red (6,) from the base (x [m], z [m], pitch [rad]) and (ankle, knee, hip) [rad]."""
@@ -379,7 +387,6 @@ def _build(robot: Robot) -> SagittalModel:
         )
     return SagittalModel(
         model=model,
-        data=model.createData(),
         sole_frames=(sole_frames[0], sole_frames[1]),
         roles=(order[0], order[1], order[2]),
         sag_columns=(columns[0], columns[1], columns[2]),
