@@ -247,8 +247,14 @@ class Controls:
         self.commit(enter=True)
 
     def show_derived(self, derived: Derived) -> None:
-        """Put the computed value into the disabled slider and show t_mx in seconds."""
-        with self.quiet():
+        """Put the computed value into the disabled slider and show t_mx in seconds.
+
+        A design computed before the derived quantity was switched leaves the sliders alone: its value would
+        land in the slider that is given now (the worker draws while a callback switches).
+        """
+        with self._lock, self.quiet():
+            if derived.derive != self.derive_key:
+                return
             self._set_slider(self.sliders[derived.derive], float(getattr(derived, derived.derive)))
             self._t_mx_text = f"t_mx = {derived.t_mx_abs:.3f} s after touch-down (T_s = {derived.T_s:.3f} s)"
             self._t_mx_stale = False  # the design just computed

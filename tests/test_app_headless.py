@@ -189,6 +189,33 @@ def test_a_drag_never_queues_stale_recomputations(app: App, monkeypatch: pytest.
     assert app.view.params.z_d == pytest.approx(values[-1])
 
 
+def test_a_design_computed_before_the_derived_switch_leaves_the_now_given_slider_alone(
+    app: App, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The worker draws T_f's computed value while the user switches the derived quantity to z_d: T_f, given
+    now, keeps its given value in its slider (it showed the old design's 0.110 s while the design used 0.05)."""
+    controls = app.controls
+    assert controls.derive_key == "T_f"
+    given = controls.given("T_f")
+    computing, switched = threading.Event(), threading.Event()
+
+    def final_held(params: Any, robot: Any, rate: float, final: bool) -> DesignView:
+        if final and params.derive == "T_f":
+            computing.set()
+            switched.wait(30.0)  # the switch lands while this final pass computes
+        return compute_view(params, robot, rate, final)
+
+    monkeypatch.setattr(server_module, "compute_view", final_held)
+    controls.sliders["z0"].value = round(float(controls.sliders["z0"].value) - 0.005, 3)
+    assert computing.wait(30.0)
+    controls.derive.value = "z_d (lowest CoM)"
+    switched.set()
+    assert app.wait_idle()
+    assert controls.derive_key == "z_d" and not controls.sliders["T_f"].disabled
+    assert controls.get_params().T_f == given and app.view is not None and app.view.params.T_f == given
+    assert controls.sliders["T_f"].value == pytest.approx(given, abs=1e-12)  # what the box shows is the design's
+
+
 def test_a_commit_shows_the_labelled_preview_first_then_the_full_check(
     app: App, monkeypatch: pytest.MonkeyPatch
 ) -> None:
