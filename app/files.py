@@ -17,9 +17,11 @@ from app.replay import replay_html
 from app.simulated import Simulation
 from app.status import fmt
 from core import HopDesignerError, HopParams, InvalidParameter, UnsafeMotion
+from core.dynamics import SimulationResult
 from core.plan.params import read_design_json
 from core.resonance.chirp_log import MAX_LOG_BYTES, read_chirp_log
 from core.resonance.identify import IdentificationResult, identify_resonance
+from core.resonance.model import resonance_frequencies
 
 if TYPE_CHECKING:
     import robot as robot_pkg
@@ -97,6 +99,10 @@ class FilesHost(Protocol):
         """The files ``hop-designer export`` writes for ``params`` (name → bytes)."""
         ...
 
+    def replay_state(self, view: DesignView) -> tuple[Any, SimulationResult | None]:
+        """A copy of the robot's URDF that nothing else poses, and ``view``'s simulation (None unless shown)."""
+        ...
+
 
 class Files:
     """The Files tab's buttons and their messages.
@@ -162,7 +168,21 @@ class Files:
         self.message.content = "**Saved** design.json (the design's parameters; *Load design* reads it back)"
 
     def _on_use_model(self, _: viser.GuiEvent[Any]) -> None:
-        self._use_delta1(self.model_delta1)
+        self.use_model_delta1()
+
+    def use_model_delta1(self) -> None:
+        """Put the model's δ₁ at the current design's z₀ and stance into the slider (a few ms).
+
+        Computed for the design the controls hold now: the one shown beside the button is the last computed
+        design's, which a z₀ typed since does not have yet.
+        """
+        params = self.current_params()
+        try:
+            delta1 = resonance_frequencies(self.app.robot, z0=params.z0, com_x=params.stance_x).delta1
+        except HopDesignerError as error:
+            self.model.content = f"Model δ₁, δ₂ at z₀ = {params.z0:.3f} m: – ({error})"
+            return
+        self._use_delta1(delta1 if np.isfinite(delta1) else None)
 
     def _on_chirp(self, _: viser.GuiEvent[Any]) -> None:
         self.identify(self.chirp.value.name, self.chirp.value.content)
@@ -265,12 +285,11 @@ class Files:
             )
             return False
         self.replay_message.content = "Recording the replay…"
-        sim = self.app.simulation
-        # The simulated robot when it is shown: the shown design's own simulation, with its checkbox ticked.
-        simulated = sim.result if sim.view is view and sim.toggle.value else None
+        urdf, simulated = self.app.replay_state(view)
         content = replay_html(
             view,
             self.app.robot,
+            urdf,
             simulated=simulated,
             camera=self.app.camera,
             see_through=self.app.scene.see_through,

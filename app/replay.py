@@ -6,7 +6,6 @@ the scene, is animated frame by frame into the serializer, and is stopped again.
 
 from __future__ import annotations
 
-import copy
 from typing import Any
 
 import viser
@@ -25,6 +24,7 @@ Camera = tuple[tuple[float, float, float], tuple[float, float, float]]
 def replay_html(
     view: DesignView,
     robot: Any,
+    urdf: Any,
     fps: float = 30.0,
     simulated: SimulationResult | None = None,
     camera: Camera | None = None,
@@ -34,7 +34,9 @@ def replay_html(
 
     Args:
         view: The design to replay.
-        robot: The robot (its URDF is copied, the live one keeps its configuration).
+        robot: The robot.
+        urdf: Its URDF, posed by the recording: a copy that no other thread poses (the app's live one is posed
+            by its playback; copying it while it is posed failed at times).
         fps: Frames per second of the recording [Hz].
         simulated: The design's simulation, drawn as the translucent second robot (none when None).
         camera: The camera's (position, look_at) [m] the replay opens with (the app's); the side-front
@@ -43,7 +45,7 @@ def replay_html(
     """
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     try:
-        scene = Scene(server, robot, copy.deepcopy(robot.urdf))
+        scene = Scene(server, robot, urdf)
         if camera is None:
             x = view.samples.com_x
             camera = camera_pose("Side-front", (float(min(x)), float(max(x))), scene.height)
@@ -51,7 +53,7 @@ def replay_html(
         scene.set_see_through(see_through, None)
         scene.draw_design(view, stale=False)
         scene.draw_frame(view, 0)
-        twin = SimulatedRobot(server, robot, robot.urdf) if simulated is not None else None
+        twin = SimulatedRobot(server, robot, urdf) if simulated is not None else None
         if twin is not None and simulated is not None:
             twin.show(True)
             twin.draw(simulated, 0.0)

@@ -8,6 +8,7 @@ a closed tab leaves nothing behind. :meth:`App.stop` joins both before the serve
 
 from __future__ import annotations
 
+import copy
 import sys
 import threading
 import time
@@ -35,6 +36,7 @@ from app.validation import MessageGuard, check_design
 from app.worker import LatestWorker, Request
 from core import HopDesignerError, HopParams, InvalidParameter
 from core.defaults import robot_presets
+from core.dynamics import SimulationResult
 from core.plan.planner import HopPlan
 from core.plan.robot_presets import for_robot
 from core.refs.angular_momentum import upright_within_limits
@@ -332,6 +334,16 @@ class App:
             HopDesignerError: When the design is infeasible or its references fail.
         """
         return export_files(for_robot(params, self.robot), self.robot, self.full_rate_hz, self.view)
+
+    def replay_state(self, view: DesignView) -> tuple[Any, SimulationResult | None]:
+        """A copy of the robot's URDF and ``view``'s simulation (None unless the simulated robot is shown).
+
+        Taken under the lock: the playback poses the live URDF, and a copy made meanwhile failed at times.
+        """
+        with self._lock:
+            sim = self.simulation
+            shown = sim.view is view and bool(sim.toggle.value)
+            return copy.deepcopy(self.robot.urdf), sim.result if shown else None
 
     def _draw_map(self, params: HopParams, view: DesignView | None) -> None:
         """The map for ``params``'s δ₁ (the computed one when δ₁ is derived and ``view`` has it).

@@ -4,6 +4,7 @@
 
 from __future__ import annotations
 
+import copy
 import io
 import json
 import zipfile
@@ -204,6 +205,26 @@ def test_resonance_model_and_identification_into_the_slider(app: App) -> None:
     assert app.controls.sliders["delta_1"].value == pytest.approx(round(result.delta1.frequency, 4))
     assert not app.files.identify("bad.csv", b"time,frequency\n0,1\n")
     assert app.files.identified_text.content.startswith("**Not identified:**")
+
+
+def test_the_replay_copies_the_live_urdf_only_while_the_playback_waits(
+    app: App, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The playback poses the live URDF from its thread; a copy taken meanwhile failed at times ("dictionary
+    changed size during iteration"), so the replay copies it under the app's lock and poses only its copy."""
+    locked: list[bool] = []
+    deepcopy = copy.deepcopy
+
+    def watched(value: Any, *args: Any) -> Any:
+        if value is app.robot.urdf:
+            locked.append(app._lock._is_owned())  # type: ignore[attr-defined]
+        return deepcopy(value, *args)
+
+    monkeypatch.setattr(copy, "deepcopy", watched)
+    app.simulation.toggle.value = True  # the simulated robot in the replay too
+    assert app.simulation.wait_idle()
+    assert app.files.download_replay(None)
+    assert locked == [True]
 
 
 def test_html_replay_is_a_standalone_page(app: App) -> None:

@@ -7,7 +7,9 @@ takes uploads only from a client.)
 
 from __future__ import annotations
 
+import threading
 import time
+from typing import Any
 
 import numpy as np
 import pytest
@@ -33,6 +35,33 @@ def test_use_model_delta_1_puts_the_model_s_value_at_the_current_z0_into_the_sli
     assert app.controls.sliders["delta_1"].value == pytest.approx(expected.delta_1, abs=1e-12)
     assert app.controls.get_params() == expected  # only δ₁ changed
     assert app.view is not None and app.view.params.delta_1 == pytest.approx(expected.delta_1, abs=1e-12)
+
+
+def test_use_model_delta_1_right_after_a_typed_z0_is_the_model_s_at_that_z0(
+    app: App, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Clicked before the new z₀'s design is computed (its model not yet shown): the δ₁ put in is the new z₀'s."""
+    import app.server as server_module
+    from app.compute import compute_view
+
+    held = threading.Event()
+
+    def waiting(*args: Any, **kwargs: Any) -> Any:
+        held.wait(30.0)
+        return compute_view(*args, **kwargs)
+
+    shown = app.files.model_delta1
+    monkeypatch.setattr(server_module, "compute_view", waiting)
+    app.controls.sliders["z0"].value = 0.36  # from 0.38: applied, its design waits
+    try:
+        app.files.use_model.value = True  # the button's click, the model beside it still z₀ = 0.38 m's
+    finally:
+        held.set()
+    assert app.wait_idle()
+    params = app.controls.get_params()
+    model = resonance_frequencies(app.robot, z0=0.36, com_x=params.stance_x)
+    assert shown is not None and abs(model.delta1 - shown) > 1e-3  # the click must tell the two apart
+    assert params.z0 == 0.36 and params.delta_1 == pytest.approx(round(model.delta1, 4), abs=1e-12)
 
 
 def test_use_model_delta_1_while_delta_1_is_derived_makes_t_f_derived(app: App) -> None:
