@@ -301,7 +301,13 @@ class App:
         self.server.flush()
 
     def _show_fixes(self, job: _Job, message: str, within_limits: bool) -> None:
-        """Find the changes that fix ``job``'s design and add them to the status (unless a newer change waits)."""
+        """Find the changes that fix ``job``'s design and add them to the status (unless a newer change waits).
+
+        Only to the status that ``job``'s design drew: a value refused at once by a callback meanwhile draws its
+        own, which the old design's fixes do not fix.
+        """
+        with self._lock:
+            drawn = self.status.state
         fixes = find_fixes(
             job.params,
             job.key,
@@ -316,7 +322,9 @@ class App:
         if not fixes or self.worker.pending:
             return
         with self._lock:
-            self.status.draw(replace(self.status.state, fixes=fixes))
+            if self.status.state is not drawn:
+                return
+            self.status.draw(replace(drawn, fixes=fixes))
         self.server.flush()
 
     def _draw_model(self, params: HopParams) -> None:

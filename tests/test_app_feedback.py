@@ -84,6 +84,38 @@ def test_no_nearest_value_when_none_is_in_the_range(app: App) -> None:
     assert nearest_hint(params, "v_m", 0.28, 0.30, 0.001, app.robot, app.preview_rate_hz) == ""
 
 
+def test_fixes_found_for_a_design_go_only_to_the_status_that_design_drew(
+    app: App, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """While the paper's fixes are searched, a value refused at once (by a callback) draws its own status: the
+    fixes found for the paper's design are not added to that message, which they do not fix."""
+    import threading
+
+    import app.server as server_module
+    from core import InvalidParameter
+
+    searching, refused = threading.Event(), threading.Event()
+    find_fixes = server_module.find_fixes
+
+    def held(*args: Any, **kwargs: Any) -> Any:
+        searching.set()
+        refused.wait(30.0)
+        return find_fixes(*args, **kwargs)
+
+    monkeypatch.setattr(server_module, "find_fixes", held)
+    app.controls.preset.value = "paper"
+    assert searching.wait(30.0)
+
+    def refuse() -> HopParams:
+        raise InvalidParameter("refused at once, for the test")
+
+    monkeypatch.setattr(app.controls, "get_params", refuse)
+    assert app.submit("z0") is None
+    refused.set()
+    assert app.wait_idle()
+    assert app.status.state.message == "refused at once, for the test" and app.status.state.fixes == ()
+
+
 def test_paper_preset_shows_the_planner_s_bounds_as_nearest_feasible(app: App) -> None:
     app.controls.preset.value = "paper"
     assert app.wait_idle()
