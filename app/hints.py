@@ -216,7 +216,8 @@ def find_fixes(
     """Changes of one parameter each that make ``params`` feasible, confirmed with the full pipeline.
 
     Candidates are the bounds the error ``message`` states (the first slider value past each, or a few steps
-    further), and the nearest feasible value of the control that changed last. Each is searched with the
+    further), then the nearest feasible value of the control that changed last and of each parameter the
+    message names (whichever control was changed last, a message about z₀ and z_d gets its fix). Each is searched with the
     pipeline at the preview rate and confirmed at the full rate (a singular posture can show at the full rate
     only), every ZMP at the sole's centre (``place_zmp=False``: within the limits there, within them as
     designed). A fix that keeps every limit is preferred; without ``within_limits``, one that only plans is
@@ -268,14 +269,25 @@ def find_fixes(
         found = _past_bound(params, bound_key, bound, above, specs[bound_key], works, within_limits, cancelled)
         if found is not None:
             add(bound_key, *found)
-    if len(fixes) < limit and key in specs and key != params.derive and all(f.key != key for f in fixes):
-        spec = specs[key]
+    for near_key in dict.fromkeys((key, *_named(message))):  # the control changed last, then those the message names
+        if len(fixes) >= limit or cancelled():
+            break
+        if near_key not in specs or near_key == params.derive or any(f.key == near_key for f in fixes):
+            continue
         for clean in (True,) if within_limits else (True, False):
-            nearest = _nearest(params, key, spec, reach, functools.partial(works, clean=clean))
-            if nearest is not None and nearest != float(getattr(params, key)):
-                add(key, nearest, clean)
+            nearest = _nearest(params, near_key, specs[near_key], reach, functools.partial(works, clean=clean))
+            if nearest is not None and nearest != float(getattr(params, near_key)):
+                add(near_key, nearest, clean)
                 break
     return tuple(fixes)
+
+
+_SYMBOL = re.compile(r"(?<![A-Za-z_])(δ₁|delta_1|z_d|z0|z₀|T_f|v_m|t_mx)(?![A-Za-z0-9_])")
+
+
+def _named(message: str) -> list[str]:
+    """The parameters the error ``message`` names, in order (e.g. "z_d = 0.349 m is not below z0": z_d, z0)."""
+    return [_KEY_OF_SYMBOL[m[1]] for m in _SYMBOL.finditer(message)]
 
 
 def _past_bound(

@@ -133,6 +133,18 @@ def limit_ratios(view: DesignView) -> tuple[LimitRatio, ...]:
     return tuple(sorted(ratios, key=lambda r: (-r.ratio, -abs(r.value - r.limit))))
 
 
+def _deflection(peak: float | None, allowed: float | None) -> str:
+    """The springs' peak deflection against the allowed one, in degrees as the report has it, then in rad."""
+
+    def degrees(value: float | None) -> str:
+        return "–" if value is None or not math.isfinite(value) else f"{fmt(math.degrees(value), '', 2)}°"
+
+    text = f"{degrees(peak)} of {degrees(allowed)} allowed"
+    if "–" in text:
+        return text
+    return f"{text} ({fmt(peak)} of {fmt(allowed, 'rad')})"
+
+
 def _is_limit_warning(warning: str) -> bool:
     """Whether a core warning reports a broken limit (joint position or speed, spring, joint torque)."""
     return any(mark in warning for mark in (" beyond its limit ", "beyond its allowed", " N m, beyond its "))
@@ -347,11 +359,10 @@ class Status:
             side = f"{fmt(abs(off), 'mm', 1)} {'ahead of' if off >= 0.0 else 'behind'} the sole's centre"
             rows.append(("zmp_x", f"{fmt(zmp_x, 'm', 4)}: {side} ({why})"))
         rows.append(("touch-down force", fmt(view.extra.get("touchdown_force"), "N", 1)))
-        allowed = view.extra.get("max_deflection_allowed")
         rows.append(
             (
                 "max spring deflection",
-                f"{fmt(view.extra.get('max_deflection'), 'rad')} of {fmt(allowed, 'rad')} allowed",
+                _deflection(view.extra.get("max_deflection"), view.extra.get("max_deflection_allowed")),
             )
         )
         rows.append(("elastic energy", fmt(view.extra.get("elastic_energy"), "J")))

@@ -115,7 +115,7 @@ def format_report(
         f"picked up over {100 * d.swing_pickup:.0f} % of the flight "
         f"({'given' if plan.params.t_startup is not None else 'derived'} start-up, {how})",
         "X_zmp per hop [m, sole frame]: "
-        + ", ".join(f"{h.kind} {h.index}: {h.X_zmp_in_sole:+.4f}" for h in plan.hops)
+        + ", ".join(f"{h.kind} {h.index}: {round(h.X_zmp_in_sole, 4) + 0.0:+.4f}" for h in plan.hops)  # no −0.0000
         + _zmp_place(plan.params, zmp_chosen),
         f"joint references ({refs.method}, {refs.rate_hz:g} Hz, {len(refs)} samples): CoM error max "
         f"{refs.com_error_max:.2e} m, support sole error max {refs.sole_error_max:.2e} m, swing error max "

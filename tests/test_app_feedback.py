@@ -84,6 +84,21 @@ def test_no_nearest_value_when_none_is_in_the_range(app: App) -> None:
     assert nearest_hint(params, "v_m", 0.28, 0.30, 0.001, app.robot, app.preview_rate_hz) == ""
 
 
+def test_a_fix_of_the_parameters_the_message_names_whichever_control_changed_last(app: App) -> None:
+    """z₀ 0.34 below z_d: "raise z₀ to 0.350 m"; then v_m changed, the same message keeps a fix (it said "No
+    one-parameter fix found": only v_m, the control changed last, was searched), and the fix, applied, plans."""
+    _set(app, "z0", 0.34)
+    assert app.status.state.level == "infeasible" and _nearest(app)[0] == "z0"
+    _set(app, "v_m", 0.04)
+    assert app.status.state.level == "infeasible" and "below z₀ = 0.340 m" in app.status.state.first_line
+    key, value = _nearest(app)
+    assert key in ("z0", "z_d")
+    app.apply_fix(next(f for f in app.status.state.fixes if f.key == key))
+    assert app.wait_idle()
+    _assert_feasible(app)
+    assert app.controls.get_params().v_m == 0.04 and getattr(app.controls.get_params(), key) == value
+
+
 def test_fixes_found_for_a_design_go_only_to_the_status_that_design_drew(
     app: App, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -572,7 +572,7 @@ TABLE = (
     "| ω | 5.432 rad/s |\n| ż₀ | -0.612 m/s |\n| T_s | 0.457 s |\n| T_f | 0.200 s |\n| z_d | 0.350 m |\n"
     "| δ₁ | 0.864 Hz |\n| g/ω² | 0.333 m |\n| apex | 100.0 mm |\n| t_mx | 0.228 s |\n| x0 (derived) | -0.011 m |\n"
     "| X_zmp hop 1 | 0.012 m |\n| X_zmp hop 2 | 0.000 m |\n| X_zmp landing | – |\n"
-    "| touch-down force | 205.6 N |\n| max spring deflection | 0.123 rad of 0.200 rad allowed |\n"
+    "| touch-down force | 205.6 N |\n| max spring deflection | 7.07° of 11.46° allowed (0.123 of 0.200 rad) |\n"
     "| elastic energy | 1.500 J |"
 )
 NOTE = "\n\nδ₁ = 0.8645 Hz is derived; z₀ stays"

@@ -182,3 +182,11 @@ def test_the_sweep_holds_the_zmp_where_the_design_at_delta_1_has_it(
     seen.clear()
     given = sweep_module.resonance_sweep(params.replace(zmp_x=0.0), biped, (1.0,), rate_hz=200.0)
     assert given.zmp_x == 0.0 and seen == [(1.1205, 0.0, False)]  # a given place: no search, held as given
+
+
+def test_a_zmp_a_rounding_error_behind_the_centre_reads_plus_zero(biped: robot.Robot) -> None:
+    """A backward hop's support 2 has its ZMP at −5.7e-19 m: the report reads +0.0000, not −0.0000."""
+    design = design_hop(design_params(biped, "default").replace(v_m=-0.05), biped, 200.0)
+    assert any(h.X_zmp_in_sole < 0.0 and round(h.X_zmp_in_sole, 4) == 0.0 for h in design.plan.hops)
+    line = next(x for x in design.report.splitlines() if x.startswith("X_zmp per hop"))
+    assert "-0.0000" not in line and line.count("+0.0000") == len(design.plan.hops)
