@@ -135,7 +135,7 @@ def feasibility_map(
 MapGrid = tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]
 #: Maps a :class:`MapCache` keeps [-]: a few designs to go back and forth between.
 MAPS_KEPT = 8
-#: Candidates' outcomes :func:`find_fixes` keeps in its ``known`` [-] (a search designs up to ~40).
+#: Candidates' outcomes :func:`find_fixes` keeps in its ``known`` [-] (a search designs some tens).
 OUTCOMES_KEPT = 1024
 
 
@@ -216,12 +216,13 @@ def find_fixes(
     """Changes of one parameter each that make ``params`` feasible, confirmed with the full pipeline.
 
     Candidates are the bounds the error ``message`` states (the first slider value past each, or a few steps
-    further), then the nearest feasible value of the control that changed last and of each parameter the
-    message names (whichever control was changed last, a message about z₀ and z_d gets its fix). Each is searched with the
-    pipeline at the preview rate and confirmed at the full rate (a singular posture can show at the full rate
-    only), every ZMP at the sole's centre (``place_zmp=False``: within the limits there, within them as
-    designed). A fix that keeps every limit is preferred; without ``within_limits``, one that only plans is
-    taken where no candidate of its parameter keeps them (:attr:`Fix.within_limits` False: its text says so).
+    further), then the nearest feasible value of the control that changed last and, where none of these gives
+    a fix, of each parameter the message names (whichever control was changed last, a message about z₀ and
+    z_d gets its fix). Each is searched with the pipeline at the preview rate and confirmed at the full rate
+    (a singular posture can show at the full rate only), every ZMP at the sole's centre (``place_zmp=False``:
+    within the limits there, within them as designed). A fix that keeps every limit is preferred; without
+    ``within_limits``, one that only plans is taken where no candidate of its parameter keeps them
+    (:attr:`Fix.within_limits` False: its text says so).
 
     Args:
         params: The design that fails.
@@ -269,12 +270,16 @@ def find_fixes(
         found = _past_bound(params, bound_key, bound, above, specs[bound_key], works, within_limits, cancelled)
         if found is not None:
             add(bound_key, *found)
-    for near_key in dict.fromkeys((key, *_named(message))):  # the control changed last, then those the message names
-        if len(fixes) >= limit or cancelled():
+    # The control changed last, then (only while nothing else was found: each costs a scan and some designs)
+    # each parameter the message names.
+    for near_key in dict.fromkeys((key, *_named(message))):
+        if len(fixes) >= limit or cancelled() or (fixes and near_key != key):
             break
         if near_key not in specs or near_key == params.derive or any(f.key == near_key for f in fixes):
             continue
         for clean in (True,) if within_limits else (True, False):
+            if cancelled():
+                break
             nearest = _nearest(params, near_key, specs[near_key], reach, functools.partial(works, clean=clean))
             if nearest is not None and nearest != float(getattr(params, near_key)):
                 add(near_key, nearest, clean)

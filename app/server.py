@@ -225,17 +225,17 @@ class App:
         try:
             view = compute_view(job.params, self.robot, rate, request.final)
         except HopDesignerError as error:
-            self._show_infeasible(str(error), final=request.final, rate_hz=rate)
+            drawn = self._show_infeasible(str(error), final=request.final, rate_hz=rate)
             self._record(request, feasible=False)
             if request.final:
-                self._show_fixes(job, str(error), within_limits=False)
+                self._show_fixes(job, str(error), drawn, within_limits=False)
                 self._draw_map(job.params, None)
             return
         state = self._publish(view)
         self._record(request, feasible=True)
         if request.final:
             if state.level == "limits":
-                self._show_fixes(job, "", within_limits=True)
+                self._show_fixes(job, "", state, within_limits=True)
             self._draw_model(job.params)
             self._await_simulation()
             self._draw_map(job.params, view)
@@ -289,7 +289,8 @@ class App:
             self.simulation.clear("simulated after the full check")
         return state
 
-    def _show_infeasible(self, message: str, final: bool = True, rate_hz: float = 0.0) -> None:
+    def _show_infeasible(self, message: str, final: bool = True, rate_hz: float = 0.0) -> StatusState:
+        """Show the design as infeasible (the last feasible motion stale); return the status drawn."""
         self.simulation.clear("infeasible design")
         with self._lock, self.server.atomic():
             self.stale = self.view is not None
@@ -299,15 +300,14 @@ class App:
                 self.scene.draw_design(self.view, stale=True)
                 self.controls.mark_stale(True)
         self.server.flush()
+        return state
 
-    def _show_fixes(self, job: _Job, message: str, within_limits: bool) -> None:
+    def _show_fixes(self, job: _Job, message: str, drawn: StatusState, within_limits: bool) -> None:
         """Find the changes that fix ``job``'s design and add them to the status (unless a newer change waits).
 
-        Only to the status that ``job``'s design drew: a value refused at once by a callback meanwhile draws its
-        own, which the old design's fixes do not fix.
+        Only to ``drawn``, the status that ``job``'s design drew: a value refused at once by a callback since
+        draws its own, which the old design's fixes do not fix.
         """
-        with self._lock:
-            drawn = self.status.state
         fixes = find_fixes(
             job.params,
             job.key,

@@ -99,27 +99,42 @@ def test_a_fix_of_the_parameters_the_message_names_whichever_control_changed_las
     assert app.controls.get_params().v_m == 0.04 and getattr(app.controls.get_params(), key) == value
 
 
+@pytest.mark.parametrize("held_at", ["drawn", "search"])
 def test_fixes_found_for_a_design_go_only_to_the_status_that_design_drew(
-    app: App, monkeypatch: pytest.MonkeyPatch
+    app: App, monkeypatch: pytest.MonkeyPatch, held_at: str
 ) -> None:
-    """While the paper's fixes are searched, a value refused at once (by a callback) draws its own status: the
-    fixes found for the paper's design are not added to that message, which they do not fix."""
+    """Once the paper's status is drawn, or while its fixes are searched, a value refused at once (by a callback)
+    draws its own status: the fixes found for the paper's design are not added to that message."""
     import threading
 
     import app.server as server_module
     from core import InvalidParameter
 
-    searching, refused = threading.Event(), threading.Event()
-    find_fixes = server_module.find_fixes
+    holding, refused = threading.Event(), threading.Event()
 
-    def held(*args: Any, **kwargs: Any) -> Any:
-        searching.set()
+    def hold() -> None:
+        holding.set()
         refused.wait(30.0)
-        return find_fixes(*args, **kwargs)
 
-    monkeypatch.setattr(server_module, "find_fixes", held)
+    if held_at == "search":
+        find_fixes = server_module.find_fixes
+
+        def searched(*args: Any, **kwargs: Any) -> Any:
+            hold()
+            return find_fixes(*args, **kwargs)
+
+        monkeypatch.setattr(server_module, "find_fixes", searched)
+    else:
+        record = app._record
+
+        def recorded(request: Any, feasible: bool) -> None:
+            record(request, feasible)
+            if request.final and not feasible:
+                hold()  # the status is drawn, its fixes not yet searched
+
+        monkeypatch.setattr(app, "_record", recorded)
     app.controls.preset.value = "paper"
-    assert searching.wait(30.0)
+    assert holding.wait(30.0)
 
     def refuse() -> HopParams:
         raise InvalidParameter("refused at once, for the test")
