@@ -82,6 +82,10 @@ _COMMIT_LATENCY_JS = """([text]) => { window.__hopLatency = new Promise((resolve
 }); }"""
 
 
+#: The pause between keys of :func:`commit_latencies` [ms].
+TYPING_DELAY_MS = 30
+
+
 def commit_latencies(page: Any, label: str, value: str, cell_text: str) -> tuple[float, float]:
     """Type ``value`` into slider ``label``'s box, press Enter; return the times [ms] until it shows, and its verdict.
 
@@ -93,7 +97,9 @@ def commit_latencies(page: Any, label: str, value: str, cell_text: str) -> tuple
     box = number_box(page, label)
     box.click()
     page.keyboard.press("Control+A")
-    page.keyboard.type(value, delay=0)
+    # A fast typist's 30 ms a key: typed with no pause at all, viser's number box lost the last key now and then
+    # ("0.362" read "0.36" in 1 of 4-5 runs, the box's text at Enter), which no person types.
+    page.keyboard.type(value, delay=TYPING_DELAY_MS)
     time.sleep(0.15)
     page.keyboard.press("Enter")
     shown, verdict = (float(x) for x in page.evaluate("() => window.__hopLatency"))
