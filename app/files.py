@@ -180,7 +180,7 @@ class Files:
         try:
             delta1 = resonance_frequencies(self.app.robot, z0=params.z0, com_x=params.stance_x).delta1
         except HopDesignerError as error:
-            self.model.content = f"Model δ₁, δ₂ at z₀ = {params.z0:.3f} m: – ({error})"
+            self.draw_model(None, None, params.z0, error=str(error))
             return
         self._use_delta1(delta1 if np.isfinite(delta1) else None)
 

@@ -287,7 +287,7 @@ def find_fixes(
     return tuple(fixes)
 
 
-_SYMBOL = re.compile(r"(?<![A-Za-z_])(δ₁|delta_1|z_d|z0|z₀|T_f|v_m|t_mx)(?![A-Za-z0-9_])")
+_SYMBOL = re.compile(r"(?<![A-Za-z_])(" + "|".join(map(re.escape, _KEY_OF_SYMBOL)) + r")(?![A-Za-z0-9_])")
 
 
 def _named(message: str) -> list[str]:

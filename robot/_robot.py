@@ -13,6 +13,7 @@ import pinocchio as pin
 
 from robot import _kinematics
 from robot._base_frame import urdf_root_pose
+from robot._scratch import thread_data
 from robot._simulation import SimulationSettings
 from robot._urdf_check import resolve_resource
 
@@ -144,15 +145,8 @@ class Robot:
 
     @property
     def data(self) -> pin.Data:
-        """A Pinocchio data of ``model``, one per thread: the kinematics' scratch space.
-
-        One data shared between threads gave each thread the other's results (the app designs in its worker
-        while a callback checks a typed value's reach and the simulation runs: 0.44 rad off in a test).
-        """
-        data: pin.Data | None = getattr(self._scratch, "data", None)
-        if data is None:
-            data = self._scratch.data = self.model.createData()
-        return data
+        """A Pinocchio data of ``model``, one per thread (:func:`robot._scratch.thread_data`): the kinematics'."""
+        return thread_data(self._scratch, self.model)
 
     def urdf_root_pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Position [m] and quaternion (w, x, y, z) of the URDF's root link for the configuration ``q`` (nq,)."""

@@ -30,6 +30,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from robot._base_frame import PITCH_TOLERANCE, off_pitch, reroot
+from robot._scratch import thread_data
 from robot.errors import RobotDescriptionError
 
 if TYPE_CHECKING:
@@ -85,11 +86,8 @@ class SagittalModel:
 
     @property
     def data(self) -> pin.Data:
-        """A data of ``model``, one per thread: the inner loop's scratch space (the model is cached per robot)."""
-        data: pin.Data | None = getattr(self._scratch, "data", None)
-        if data is None:
-            data = self._scratch.data = self.model.createData()
-        return data
+        """A data of ``model``, one per thread (:func:`robot._scratch.thread_data`; the model is cached per robot)."""
+        return thread_data(self._scratch, self.model)
 
     def q_red(self, base: tuple[float, float, float], q_sag: FloatArray) -> FloatArray:
         """Return q_red (6,) from the base (x [m], z [m], pitch [rad]) and (ankle, knee, hip) [rad]."""
