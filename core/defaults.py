@@ -5,6 +5,7 @@ Above the pipeline: the derived default is the first candidate that the whole pi
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -20,9 +21,11 @@ if TYPE_CHECKING:
     from robot import Robot
 
 __all__ = [
+    "BELOW_RESONANCE_SHARES",
     "DERIVED_HEIGHTS",
     "DERIVED_KEYS",
     "DERIVED_STROKES",
+    "MIN_APEX_SHARE",
     "SCREEN_RATES_HZ",
     "SMALL_STROKES",
     "derived_default",
@@ -40,6 +43,12 @@ SMALL_STROKES = (0.05, 0.02)
 #: The rates [Hz] at which a candidate must come out clean, in order: a quick screen, then the 1 kHz of ``check``
 #: (a joint's speed can peak between the screen's samples).
 SCREEN_RATES_HZ = (200.0, LIMITS_RATE_HZ)
+#: Where no candidate is clean at the model's δ₁: the shares of the way from the least δ₁ whose support rebounds
+#: to the model's at which the candidates are tried again, nearest the model's first [-] (:func:`_below_resonance`).
+BELOW_RESONANCE_SHARES = (0.5, 0.25, 0.1)
+#: The least flight a derived default shows: its apex at least this share of the reachable CoM range [-] (near
+#: the least δ₁ whose support rebounds, a clean "hop" may rise a fraction of a millimetre: a tremor, not a hop).
+MIN_APEX_SHARE = 0.01
 
 
 def _candidates(robot: Robot) -> list[dict[str, Any]]:
@@ -69,31 +78,70 @@ def derived_default(robot: Robot) -> dict[str, Any]:
     (:func:`core.resonance.resonance_frequencies`, feet clamped, the robot's springs), in place (v_m = 0,
     x0 derived: in place, the sole's centre), 3 hops, T_f derived: the first that the pipeline finds clean
     (:func:`core.pipeline.design_hop` at :data:`SCREEN_RATES_HZ`, last at 1 kHz as ``hop-designer check`` runs
-    it). Where none is, the one that comes closest at the first rate where it is not clean (:func:`_shortfall`:
-    warnings only before a broken limit, then the smallest worst-limit ratio; ``check`` then says what binds);
-    where none produces references, the first that plans; else the first candidate.
+    it) and whose apex is at least :data:`MIN_APEX_SHARE` of the range. Where none is, the same candidates below
+    resonance (:func:`_below_resonance`): the first clean one,
+    nearest the model's δ₁ first. Where none of those is clean either, the model-δ₁ candidate that comes closest
+    at the first rate where it is not clean (:func:`_shortfall`: warnings only before a broken limit, then the
+    smallest worst-limit ratio; ``check`` then says what binds); where none produces references, the first that
+    plans; else the first candidate.
     """
     candidates = _candidates(robot)
+    z_min, z_max = robot.reachable_com_z(0.0, 0.0)
+    least_apex = MIN_APEX_SHARE * (z_max - z_min)
+    clean, closest, planned = _search(candidates, robot, least_apex)
+    if clean is not None:
+        return clean
+    for share in BELOW_RESONANCE_SHARES:
+        lowered, _, _ = _search(_below_resonance(candidates, robot, share), robot, least_apex)
+        if lowered is not None:
+            return lowered
+    if closest is not None:
+        return closest
+    return planned if planned is not None else (candidates or [{}])[0]
+
+
+def _below_resonance(candidates: list[dict[str, Any]], robot: Robot, share: float) -> list[dict[str, Any]]:
+    """The candidates at δ₁ = b + ``share``·(δ₁ − b), b = √(g/z_d)/2π [Hz] the least δ₁ whose support rebounds.
+
+    The support's CoM accelerates by ω²·z − g (eq. 4-10): below b it cannot turn the fall at z_d, and the
+    nearer δ₁ is to b, the gentler the support (a robot whose springs are stiff for its weight has a model δ₁
+    far above b, several g in support). Candidates whose model δ₁ is not above b are left out.
+    """
+    lowered = []
+    for values in candidates:
+        least = math.sqrt(for_robot(HopParams.from_dict(values), robot).g / values["z_d"]) / (2.0 * math.pi)
+        if values["delta_1"] > least:
+            lowered.append({**values, "delta_1": round(least + share * (values["delta_1"] - least), 4)})
+    return lowered
+
+
+def _search(
+    candidates: list[dict[str, Any]], robot: Robot, least_apex: float
+) -> tuple[dict[str, Any] | None, dict[str, Any] | None, dict[str, Any] | None]:
+    """The first clean candidate (or None), the one that comes closest (or None), the first that plans (or None).
+
+    A candidate whose flights rise less than ``least_apex`` [m] is passed over (it still counts as planned).
+    """
     planned: dict[str, Any] | None = None
     closest: tuple[tuple[int, float], dict[str, Any]] | None = None
     for values in candidates:
         params = for_robot(HopParams.from_dict(values), robot)
         try:
-            plan_hop(params)
+            apex = plan_hop(params).derived.apex
             planned = values if planned is None else planned
+            if apex < least_apex:
+                continue
             unclean = next(
                 (d for d in (design_hop(params, robot, rate) for rate in SCREEN_RATES_HZ) if not _clean(d)), None
             )
         except HopDesignerError:
             continue
         if unclean is None:
-            return values
+            return values, None, planned
         shortfall = _shortfall(unclean)
         if closest is None or shortfall < closest[0]:
             closest = (shortfall, values)
-    if closest is not None:
-        return closest[1]
-    return planned if planned is not None else (candidates or [{}])[0]
+    return None, None if closest is None else closest[1], planned
 
 
 def _clean(design: Design) -> bool:

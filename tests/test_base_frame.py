@@ -159,8 +159,11 @@ def test_icub_whose_root_link_faces_backwards_loads_designs_and_simulates(tmp_pa
     icub = robot.load(toml)
     turn = icub.base_offset.rotation
     assert turn[0, 0] < -0.99 and turn[1, 1] < -0.99 and turn[2, 2] > 0.99  # about half a revolution about z
-    design = design_hop(design_params(icub, "default"), icub, 200.0)
-    assert design.worst_limit is not None and design.worst_limit.kind == "torque"  # its knees' 30 N m, a stated reason
+    params = design_params(icub, "default")
+    design = design_hop(params, icub, 200.0)
+    # At its model's δ₁ (1.41 Hz) every candidate breaks its knees' 30 N m; its default is clean below resonance.
+    assert design.verdict == "feasible" and design.warnings == (), design.warnings
+    assert (params.z0, params.z_d, params.delta_1) == (0.4237, 0.3969, 0.9467)
     s = design.plan.sample(200.0)
     left = np.abs(design.refs.soles[:, 0] - np.column_stack((s.foot_x, s.foot_z))).max()
     right = np.abs(design.refs.soles[:, 1] - np.column_stack((s.foot_x, s.foot_z))).max()
