@@ -118,9 +118,10 @@ def _below_resonance(candidates: list[dict[str, Any]], robot: Robot, share: floa
 def _search(
     candidates: list[dict[str, Any]], robot: Robot, least_apex: float
 ) -> tuple[dict[str, Any] | None, dict[str, Any] | None, dict[str, Any] | None]:
-    """The first clean candidate (or None), the one that comes closest (or None), the first that plans (or None).
+    """The first clean candidate, the one that comes closest, the first that plans (each None where there is none).
 
-    A candidate whose flights rise less than ``least_apex`` [m] is passed over (it still counts as planned).
+    The closest is None where a clean one is found. A candidate whose flights rise less than ``least_apex`` [m]
+    is passed over, clean or not (it still counts as planned), and so is never the closest either.
     """
     planned: dict[str, Any] | None = None
     closest: tuple[tuple[int, float], dict[str, Any]] | None = None
@@ -141,7 +142,7 @@ def _search(
         shortfall = _shortfall(unclean)
         if closest is None or shortfall < closest[0]:
             closest = (shortfall, values)
-    return None, None if closest is None else closest[1], planned
+    return None, (None if closest is None else closest[1]), planned
 
 
 def _clean(design: Design) -> bool:

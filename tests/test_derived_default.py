@@ -108,9 +108,10 @@ def _stiffer(toml: Path, factor: float) -> Path:
 
 
 def test_springs_too_stiff_to_hop_clean_at_resonance_give_the_first_clean_hop_below_it(tmp_path: Path) -> None:
-    """Springs 4× stiffer: the model's δ₁ (2.51 Hz at 0.376 m, a ground force of m·ω²·z, 9.6 g) breaks a knee
-    limit on every candidate; the default is the first clean one half-way from the least δ₁ whose support
-    rebounds, √(g/z_d)/2π, to the model's (it used to be the closest at resonance, the knee 1.1× its torque)."""
+    """Springs 4× stiffer: at the model's δ₁ (2.51 Hz at 0.376 m, a ground force of m·ω²·z, 9.6 g) no candidate
+    is clean (a knee limit, or references that cannot follow); the default is the first clean one half-way from
+    the least δ₁ whose support rebounds, √(g/z_d)/2π, to the model's (it used to be the closest at resonance,
+    the knee 1.1× its torque)."""
     import math
 
     from core import HopParams, for_robot
