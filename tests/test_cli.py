@@ -139,3 +139,41 @@ def test_check_prints_the_parameters_it_checked(capsys: pytest.CaptureFixture[st
         "parameters: z0 = 0.3800 m, z_d derived, v_m = 0.0500 m/s, t_mx = 0.500 × T_s, T_f = 0.1000 s, "
         "δ₁ = 1.0396 Hz, hops = 3, x0 derived, L_y = 0"
     )
+
+
+@pytest.mark.parametrize(
+    ("assignments", "design_hz", "words"),
+    [
+        ([], "1.0396", "1.00× it, at resonance"),  # the default: the model's δ₁ at the paper's x₀, 0.06 % lower
+        (["delta_1=0.95"], "0.9500", "0.91× it, below resonance"),
+        (["delta_1=1.3"], "1.3000", "1.25× it, above resonance"),
+        (["derive=delta_1", "T_f=0.1"], "0.9754", "0.94× it, below resonance"),  # the derived δ₁, not the given
+    ],
+)
+def test_check_says_how_the_design_s_delta_1_stands_to_the_model_s(
+    capsys: pytest.CaptureFixture[str], assignments: list[str], design_hz: str, words: str
+) -> None:
+    """The paper hops at resonance: ``check`` reads the model's δ₁ where ``resonance`` does, at the design's z0 and
+    stance (a derived x0 puts hop 1's ZMP, and so the CoM, over the sole's centre), and says how far off it is."""
+    sets = [arg for a in assignments for arg in ("--set", a)]
+    assert cli.main(["check", "--rate", "200", *sets]) == 0
+    line = capsys.readouterr().out.splitlines()[2]
+    assert cli.main(["resonance", "--z0", "0.38", "--com-x", "0"]) == 0
+    model = re.search(r"δ1 = (\d\.\d{4}) Hz", capsys.readouterr().out)
+    assert model is not None and model.group(1) == "1.0402"
+    assert line == (
+        "resonance: the model's δ₁ at z0 = 0.3800 m, CoM x = +0.0000 m in the sole frame is 1.0402 Hz; "
+        f"the design's {design_hz} Hz is {words}"
+    )
+
+
+def test_check_says_why_the_model_s_delta_1_is_not_available() -> None:
+    import robot
+    from core import HopParams
+
+    line = check.resonance_line(robot.load("compliant_biped"), HopParams(z0=0.5, x0=0.0), 1.0)
+    assert line == (
+        "resonance: the model's δ₁ at z0 = 0.5000 m, CoM x = +0.0000 m in the sole frame is not available (CoM target "
+        "(x=0.0000 m, z=0.5000 m, trunk pitch=0.0000 rad) is out of reach of compliant_biped; reachable CoM z at that "
+        "x and pitch: [0.2359, 0.4360] m)"
+    )

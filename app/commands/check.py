@@ -13,8 +13,11 @@ from app.commands._design_args import add_design_arguments, design_from_args
 from core.export import render_export
 from core.export_check import verify_export
 from core.plan.params import HopParams
+from core.resonance.model import resonance_frequencies
+from robot import Robot
+from robot.errors import HopDesignerError
 
-__all__ = ["HELP", "NAME", "add_arguments", "run"]
+__all__ = ["HELP", "NAME", "add_arguments", "parameters_line", "resonance_line", "run"]
 
 NAME = "check"
 HELP = "Print the derived values and the feasibility report of a design (exit 2 when infeasible)."
@@ -33,6 +36,7 @@ def run(args: argparse.Namespace) -> int:
     r, design = design_from_args(args)
     print(f"robot {r.name}: {r.total_mass:.3f} kg, soles x [{r.sole_x[0]:.3f}, {r.sole_x[1]:.3f}] m")
     print(parameters_line(design.params))
+    print(resonance_line(r, design.params, design.plan.derived.delta_1))
     print(design.report)
     findings = (design.verdict, design.warnings)
     files = render_export(design.plan, design.refs, design.dynamics, r, findings=findings, finer=design.finer_reading)
@@ -51,6 +55,18 @@ def run(args: argparse.Namespace) -> int:
             f"{open_loop.sole_error_max:.2e} m, swing {open_loop.swing_error_max:.2e} m"
         )
     return 0
+
+
+def resonance_line(robot: Robot, p: HopParams, delta_1: float) -> str:
+    """How the design's δ₁ [Hz] stands to the model's at its z0 and stance (the paper hops at resonance)."""
+    where = f"z0 = {p.z0:.4f} m, CoM x = {p.stance_x:+.4f} m in the sole frame"
+    try:
+        model = float(resonance_frequencies(robot, z0=p.z0, com_x=p.stance_x).delta1)
+    except HopDesignerError as error:
+        return f"resonance: the model's δ₁ at {where} is not available ({error})"
+    ratio = delta_1 / model
+    side = "at resonance" if round(ratio, 2) == 1.0 else "below resonance" if ratio < 1.0 else "above resonance"
+    return f"resonance: the model's δ₁ at {where} is {model:.4f} Hz; the design's {delta_1:.4f} Hz is {ratio:.2f}× it, {side}"
 
 
 def parameters_line(p: HopParams) -> str:

@@ -1,7 +1,7 @@
 """Named parameter sets: the paper's experiment (literal and at the model's δ₁), a default, the non-resonant comparison.
 
 The default robot's model δ₁ (``hop-designer resonance``): 1.1205 Hz at the paper's posture (z0 0.36 m, x0 0.005 m),
-1.0396 Hz at the default's z0 = 0.38 m.
+1.0396 Hz at the default's z0 = 0.38 m with the CoM at the paper's x0 (1.0402 Hz over the sole's centre).
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ PRESETS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
     {
         # As published (§IV): infeasible under eq. (10), since g/ω² = 0.348 m > z_d at δ₁ = 0.845 Hz.
         "paper": MappingProxyType(_PAPER),
-        # A forward hop at the default robot's model δ₁ (1.0396 Hz at z0 = 0.38 m) with a visible flight
+        # A forward hop at the default robot's model δ₁ (1.0396 Hz at z0 = 0.38 m, x 0.005 m) with a visible flight
         # (T_f = 0.122 s derived, 12 mm apex): the app opens with it.
         # x0 derived: hop 1's ZMP where every later hop's is (a robot's [hop_preset] keeps it).
         "default": MappingProxyType({"z0": 0.38, "z_d": 0.349, "v_m": 0.05, "delta_1": 1.0396, "x0": None}),
