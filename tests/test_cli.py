@@ -177,3 +177,45 @@ def test_check_says_why_the_model_s_delta_1_is_not_available() -> None:
         "(x=0.0000 m, z=0.5000 m, trunk pitch=0.0000 rad) is out of reach of compliant_biped; reachable CoM z at that "
         "x and pitch: [0.2359, 0.4360] m)"
     )
+
+
+def test_l_y_0_is_the_paper_s_zero_momentum_on_the_command_line_and_in_a_design_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The report says "L_y = 0"; ``--set L_y=0`` says the same (it was refused: "L_y must be a list of [time,
+    value] pairs, got 0"), and designs what ``L_y_mode=given`` without knots designs, byte for byte."""
+    assert cli.main(["check", "--rate", "200", "--set", "L_y_mode=given"]) == 0
+    given = capsys.readouterr().out
+    assert ", L_y = 0\n" in given.splitlines(keepends=True)[1]
+    for zero in ("L_y=0", "L_y=0.0"):
+        assert cli.main(["check", "--rate", "200", "--set", zero]) == 0
+        assert capsys.readouterr().out == given
+    design = tmp_path / "design.json"
+    design.write_text('{"L_y": 0}')
+    assert cli.main(["check", "--rate", "200", "--params", str(design)]) == 0
+    assert capsys.readouterr().out == given
+
+
+@pytest.mark.parametrize(
+    ("values", "message"),
+    [
+        (
+            {"L_y": 0.5},
+            "L_y = 0.5 kg·m²/s: a constant L_y other than 0 is not 0 at rest, where the robot stands still; give "
+            "L_y=0 (the paper's) or [time [s], L_y [kg·m²/s]] knots with L_y_mode=given",
+        ),
+        (
+            {"L_y": 0, "L_y_mode": "upright"},
+            "L_y = 0 (the paper's) and L_y_mode = 'upright', which designs L_y itself: give one of them",
+        ),
+        ({"L_y": True}, "L_y must be a list of [time, value] pairs, got True"),
+    ],
+)
+def test_a_number_for_l_y_other_than_the_paper_s_0_is_refused(values: dict[str, object], message: str) -> None:
+    from core import HopParams
+    from robot.errors import InvalidParameter
+
+    assert HopParams.from_dict({"L_y": 0}) == HopParams(L_y_mode="given")
+    with pytest.raises(InvalidParameter) as info:
+        HopParams.from_dict(values)
+    assert str(info.value) == message

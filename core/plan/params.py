@@ -207,7 +207,9 @@ class HopParams:
             raise InvalidParameter(f"L_y knot times must increase strictly, got {times}")
         object.__setattr__(self, "L_y", knots)
         if self.L_y_mode not in L_Y_MODES:
-            raise InvalidParameter(f"L_y_mode = {self.L_y_mode!r} is not one of {', '.join(L_Y_MODES)}")
+            raise InvalidParameter(
+                f"L_y_mode = {self.L_y_mode!r} is not one of {', '.join(L_Y_MODES)} (the paper's L_y = 0: L_y=0)"
+            )
         if knots and self.L_y_mode != "given":
             raise InvalidParameter(
                 "L_y knots are given while L_y_mode = 'upright' designs L_y itself; set L_y_mode=given to use them"
@@ -262,6 +264,7 @@ class HopParams:
         if "sole_x" in changes and isinstance(changes["sole_x"], list):
             changes["sole_x"] = tuple(changes["sole_x"])
         if "L_y" in changes:
+            changes.update(_zero_L_y(changes) if _is_number(changes["L_y"]) else {})
             try:
                 changes["L_y"] = tuple(tuple(k) for k in changes["L_y"])
             except TypeError as error:
@@ -453,3 +456,26 @@ def read_design(content: bytes, source: str) -> tuple[dict[str, Any], Any]:
     if not isinstance(data, dict):
         raise InvalidParameter(f"{what} must hold a JSON object of parameters, got {type(data).__name__}")
     return data, export
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _zero_L_y(changes: Mapping[str, Any]) -> dict[str, Any]:
+    """``L_y = 0`` (a number, not knots): the paper's zero momentum, i.e. no knots with ``L_y_mode = "given"``.
+
+    Raises:
+        InvalidParameter: Another number (a constant L_y is not 0 at rest), or L_y_mode "upright" beside it.
+    """
+    value = changes["L_y"]
+    if value != 0:
+        raise InvalidParameter(
+            f"L_y = {value!r} kg·m²/s: a constant L_y other than 0 is not 0 at rest, where the robot stands still; "
+            "give L_y=0 (the paper's) or [time [s], L_y [kg·m²/s]] knots with L_y_mode=given"
+        )
+    if changes.get("L_y_mode", "given") != "given":
+        raise InvalidParameter(
+            f"L_y = 0 (the paper's) and L_y_mode = {changes['L_y_mode']!r}, which designs L_y itself: give one of them"
+        )
+    return {"L_y": (), "L_y_mode": "given"}
