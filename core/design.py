@@ -121,7 +121,8 @@ def format_report(
         f"{refs.com_error_max:.2e} m, support sole error max {refs.sole_error_max:.2e} m, swing error max "
         f"{refs.swing_error_max:.2e} m, condition number of M max {refs.condition_max:.1f}",
         f"true dynamics: ZMP {'inside' if dyn.zmp_inside else 'OUTSIDE'} the support polygon (margin min "
-        f"{dyn.zmp_margin_min:.4f} m), deviation from plan {dyn.zmp_deviation_max:.2e} m, GRF deviation "
+        f"{dyn.zmp_margin_min:.4f} m), ZMP at most {dyn.zmp_deviation_max:.2e} m from eq. (1)'s without L̇_y "
+        "(the L_y term), GRF deviation "
         f"{dyn.grf_deviation_max:.2e} N, flight residual wrench {dyn.flight_residual_max:.2e} N|N m, touch-down force "
         f"{dyn.touchdown_force:.1f} N",
         "springs: "

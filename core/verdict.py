@@ -7,6 +7,7 @@ A design that breaks a joint position, speed or torque limit, or a spring's allo
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -62,9 +63,16 @@ class WorstLimit:
             return (
                 f"{self.joint} position {self.value:.3f} rad beyond its {self.limit:.3f} rad at t = {self.time:.3f} s"
             )
-        digits = 3 if self.unit == "rad" else 1  # a spring's deflection: 0.1 of 0.1 rad said nothing
+        # A spring's deflection: in degrees as the springs' line, and in rad (to 0.1, "0.1 of 0.1 rad" said nothing).
+        if self.unit == "rad":
+            amount = (
+                f"{math.degrees(abs(self.value)):.2f}° of {math.degrees(self.limit):.2f}° "
+                f"({abs(self.value):.3f} of {self.limit:.3f} rad)"
+            )
+        else:
+            amount = f"{abs(self.value):.1f} of {self.limit:.1f} {self.unit}"
         return (
-            f"{self.joint} {self.kind} {abs(self.value):.{digits}f} of {self.limit:.{digits}f} {self.unit}, "
+            f"{self.joint} {self.kind} {amount}, "
             f"{self.ratio:.{3 if self.ratio < 1.095 else 1}f}× at t = {self.time:.3f} s"  # 1.015×, not 1.0×
         )
 

@@ -95,7 +95,9 @@ def test_a_spring_deflection_beyond_its_allowed_one_reads_to_the_milliradian() -
     from core.verdict import WorstLimit
 
     w = WorstLimit("left_knee_joint", "deflection", -0.1164, 0.1, "rad", 1.164, 0.795)
-    assert str(w) == "left_knee_joint deflection 0.116 of 0.100 rad, 1.2× at t = 0.795 s"  # not 0.1 of 0.1 rad
+    assert str(w) == (  # not 0.1 of 0.1 rad; in degrees, as the report's springs line
+        "left_knee_joint deflection 6.67° of 5.73° (0.116 of 0.100 rad), 1.2× at t = 0.795 s"
+    )
     speed = WorstLimit("l_hip_pitch", "speed", 32.31, 7.0, "rad/s", 4.616, 0.5)
     assert str(speed) == "l_hip_pitch speed 32.3 of 7.0 rad/s, 4.6× at t = 0.500 s"  # the form
 

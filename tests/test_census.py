@@ -15,7 +15,7 @@ from core.census import DEFAULT_GRID, census, grid_for
 from robot.errors import HopDesignerError
 
 _WORST = re.compile(
-    r"^\S+ ((speed|torque) \d+\.\d of \d+\.\d (rad/s|N m)|deflection \d+\.\d{3} of \d+\.\d{3} rad), (\d+\.\d|1\.0\d\d)× at t = \d+\.\d{3} s$"
+    r"^\S+ ((speed|torque) \d+\.\d of \d+\.\d (rad/s|N m)|deflection \d+\.\d\d° of \d+\.\d\d° \(\d+\.\d{3} of \d+\.\d{3} rad\)), (\d+\.\d|1\.0\d\d)× at t = \d+\.\d{3} s$"
 )
 _SMALL = ((0.937, 1.12), (0.36, 0.40), (0.04,), (0.0, 0.04))
 

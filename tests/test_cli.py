@@ -219,3 +219,18 @@ def test_a_number_for_l_y_other_than_the_paper_s_0_is_refused(values: dict[str, 
     with pytest.raises(InvalidParameter) as info:
         HopParams.from_dict(values)
     assert str(info.value) == message
+
+
+def test_resonance_reads_the_model_where_check_does_on_a_robot_whose_sole_is_not_centred(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """TALOS' sole centre lies 15 mm ahead of its sole frame: ``resonance`` read the model at x = 0 (1.2697 Hz),
+    ``check`` (and the app's "Use model δ₁") at the design's stance, the sole's centre (1.2655 Hz)."""
+    assert cli.main(["resonance", "--robot", "talos"]) == 0
+    out = capsys.readouterr().out
+    assert "CoM x 0.0150 m, z 0.7686 m" in out
+    assert re.search(r"δ1 = (\d\.\d{4}) Hz", out) is not None
+    assert cli.main(["check", "--robot", "talos", "--rate", "200"]) == 0
+    line = capsys.readouterr().out.splitlines()[2]
+    assert line.startswith("resonance: the model's δ₁ at z0 = 0.7686 m, CoM x = +0.0150 m in the sole frame is ")
+    assert line.split(" is ")[1] == re.findall(r"δ1 = (\d\.\d{4} Hz)", out)[0] + "; the design's 0.7035 Hz"

@@ -7,7 +7,7 @@ import math
 
 import robot
 from app.commands._design_args import real
-from core import InvalidParameter, preset
+from core import InvalidParameter, for_robot, preset
 from core.defaults import robot_presets
 
 __all__ = ["add_posture_arguments", "designer_posture"]
@@ -22,7 +22,11 @@ def add_posture_arguments(parser: argparse.ArgumentParser) -> None:
         "--z0", type=real("z0"), default=None, help="CoM height over the soles [m] (default: the design's z0)"
     )
     parser.add_argument(
-        "--com-x", type=real("com-x"), default=None, help="CoM x over the sole centre [m] (default: the design's x0)"
+        "--com-x",
+        type=real("com-x"),
+        default=None,
+        help="CoM x in the sole frame [m] (default: the design's stance, as check reads it: its x0, or where a "
+        "derived x0 puts hop 1's ZMP, by default the sole's centre)",
     )
 
 
@@ -32,7 +36,7 @@ def designer_posture(r: robot.Robot, args: argparse.Namespace) -> tuple[float, f
     Raises:
         InvalidParameter: On an unknown preset or a non-finite value.
     """
-    params = preset(args.preset, robot_presets(r))
+    params = for_robot(preset(args.preset, robot_presets(r)), r)  # the robot's sole: its centre is the stance
     com_x = params.stance_x if args.com_x is None else float(args.com_x)
     z0 = params.z0 if args.z0 is None else float(args.z0)
     for name, value in (("z0", z0), ("com-x", com_x)):

@@ -25,7 +25,7 @@ from robot.errors import InvalidParameter
 __all__ = ["HELP", "NAME", "add_arguments", "plot", "run"]
 
 NAME = "sweep"
-HELP = "Fig. 8: design and simulate one hop at δ₁, 1.25 δ₁ and 0.6-1.6 δ₁; print the deflection and energy ratios."
+HELP = "Fig. 8: design and simulate the design (its hops) at δ₁, 1.25 δ₁ and 0.6-1.6 δ₁; print the deflection and energy ratios."
 
 
 def _factors(text: str) -> tuple[float, ...]:

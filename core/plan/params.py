@@ -42,8 +42,8 @@ __all__ = [
 #: Most flight phases of one motion (a bound that keeps every plan and its 1 kHz references a few MB).
 MAX_HOPS = 100
 
-#: Shortest start-up and landing a user may give [s]: the legs take the robot from rest to the bottom of a hop (and
-#: back) in this time at least; shorter asks for accelerations no servo-driven leg delivers.
+#: Shortest start-up and landing a user may give [s]: a guard on what is typed (a derived one follows from the stroke
+#: and the limits, and is shorter only where the stroke is a few millimetres).
 MIN_TRANSITION = 0.1
 #: Shortest given flight time [s] (a derived one is the planner's).
 MIN_FLIGHT = 0.005
@@ -273,8 +273,9 @@ class HopParams:
             value = changes.get(name)
             if isinstance(value, int | float) and not isinstance(value, bool) and value < MIN_TRANSITION:
                 raise InvalidParameter(
-                    f"{name} = {value:.4g} s is shorter than {MIN_TRANSITION:g} s, the shortest "
-                    "start-up or landing a leg can drive"
+                    f"{name} = {value:.4g} s is shorter than {MIN_TRANSITION:g} s, the shortest start-up or landing "
+                    f"that may be given; leave {name} unset and it is derived from the stroke and the limits (shorter "
+                    "only where the stroke is a few millimetres)"
                 )
         return dataclasses.replace(base if base is not None else cls(), **changes)
 
