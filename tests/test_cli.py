@@ -234,3 +234,16 @@ def test_resonance_reads_the_model_where_check_does_on_a_robot_whose_sole_is_not
     line = capsys.readouterr().out.splitlines()[2]
     assert line.startswith("resonance: the model's δ₁ at z0 = 0.7686 m, CoM x = +0.0150 m in the sole frame is ")
     assert line.split(" is ")[1] == re.findall(r"δ1 = (\d\.\d{4} Hz)", out)[0] + "; the design's 0.7035 Hz"
+
+
+def test_a_passed_motion_check_says_why_a_step_may_exceed_the_speed_limit(capsys: pytest.CaptureFixture[str]) -> None:
+    """The check passes a step beyond velocity limit × dt where the verdict lists that speed excursion; it said
+    "passed (largest step 28.157 of velocity limit × dt" with nothing more."""
+    note = "(beyond it where the verdict lists a speed excursion)"
+    assert cli.main(["check", "--rate", "200", "--set", "v_m=0.35"]) == 0
+    out = capsys.readouterr().out
+    assert "\nexceeds limits: l_hip_pitch speed " in out
+    step = re.search(r"independent motion check: passed \(largest step (\d+\.\d+) of velocity limit × dt (.*?),", out)
+    assert step is not None and float(step.group(1)) > 1.0 and step.group(2) == note
+    assert cli.main(["check", "--rate", "200"]) == 0
+    assert note not in capsys.readouterr().out

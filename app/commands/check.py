@@ -41,8 +41,9 @@ def run(args: argparse.Namespace) -> int:
     findings = (design.verdict, design.warnings)
     files = render_export(design.plan, design.refs, design.dynamics, r, findings=findings, finer=design.finer_reading)
     motion = verify_export(design.refs, design.dynamics, r, files, strict=args.strict)
+    listed = " (beyond it where the verdict lists a speed excursion)" if motion.step_ratio_max > 1.0 else ""
     print(
-        f"independent motion check: passed (largest step {motion.step_ratio_max:.3f} of velocity limit × dt, "
+        f"independent motion check: passed (largest step {motion.step_ratio_max:.3f} of velocity limit × dt{listed}, "
         f"velocity column within {100 * motion.velocity_mismatch_max:.2g} % of the limit, FK CoM "
         f"{motion.com_error_max:.1e} m and soles {motion.sole_error_max:.1e} m from the plan)"
     )
