@@ -216,7 +216,7 @@ def find_fixes(
     """Changes of one parameter each that make ``params`` feasible, confirmed with the full pipeline.
 
     Candidates are the bounds the error ``message`` states (the first slider value past each, or a few steps
-    further), then the nearest feasible value of the control that changed last and, where none of these gives
+    further; the control that changed last first, then in the message's order), then the nearest feasible value of the control that changed last and, where none of these gives
     a fix, of each parameter the message names (whichever control was changed last, a message about z₀ and
     z_d gets its fix). Each is searched with the pipeline at the preview rate and confirmed at the full rate
     (a singular posture can show at the full rate only), every ZMP at the sole's centre (``place_zmp=False``:
@@ -262,7 +262,7 @@ def find_fixes(
         spec = specs[fix_key]
         fixes.append(Fix(fix_key, value, float(getattr(params, fix_key)), step_decimals(spec.step), clean))
 
-    for bound_key, bound, above in _bounds(message):
+    for bound_key, bound, above in sorted(_bounds(message), key=lambda b: b[0] != key):  # the changed control first
         if len(fixes) >= limit or bound_key not in specs or bound_key == params.derive:
             continue
         if any(f.key == bound_key for f in fixes):

@@ -99,6 +99,17 @@ def test_a_fix_of_the_parameters_the_message_names_whichever_control_changed_las
     assert app.controls.get_params().v_m == 0.04 and getattr(app.controls.get_params(), key) == value
 
 
+@pytest.mark.parametrize(("key", "value"), [("z0", 0.34), ("z_d", 0.39)])
+def test_of_the_bounds_a_message_states_the_changed_control_s_is_offered_first(
+    app: App, key: str, value: float
+) -> None:
+    """The message says "lower z_d below 0.380 m or raise z0 above 0.390 m": whichever of the two the user moved
+    past the other gets its fix first (in the message's order, z_d first, the z0 just typed got a z_d)."""
+    _set(app, key, value)
+    assert app.status.state.level == "infeasible" and "no downward stroke" in app.status.text
+    assert _nearest(app)[0] == key
+
+
 @pytest.mark.parametrize("held_at", ["drawn", "search"])
 def test_fixes_found_for_a_design_go_only_to_the_status_that_design_drew(
     app: App, monkeypatch: pytest.MonkeyPatch, held_at: str

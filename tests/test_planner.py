@@ -330,7 +330,11 @@ def test_numpy_numbers_are_accepted() -> None:
 @pytest.mark.parametrize(
     ("changes", "message"),
     [
-        ({"z_d": 0.42}, "z_d = 0.420 m is not below z0 = 0.400 m: the CoM has no downward stroke"),
+        (
+            {"z_d": 0.42},
+            "z_d = 0.420 m is not below z0 = 0.400 m: the CoM has no downward stroke; lower z_d below 0.400 m or "
+            "raise z0 above 0.420 m",
+        ),
         (
             {"derive": "z_d", "T_f": 0.5},
             "T_f = 0.500 s needs a lift-off speed 2.453 m/s that z0 = 0.400 m cannot give at δ₁ = 0.845 Hz: "

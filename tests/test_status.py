@@ -244,7 +244,8 @@ def test_split_warnings_keeps_the_warnings_that_are_not_limits_in_order() -> Non
             "z₀ must be above 0.529 m, or δ₁ above 1.105 Hz, for this flight time",
         ),
         (
-            "z_d = 0.410 m is not below z0 = 0.400 m: the CoM has no downward stroke",
+            "z_d = 0.410 m is not below z0 = 0.400 m: the CoM has no downward stroke; lower z_d below 0.400 m or raise "
+            "z0 above 0.410 m",
             "the lowest point z_d must be below z₀ = 0.400 m",
         ),
         (

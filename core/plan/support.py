@@ -119,7 +119,7 @@ def derive_vertical(z0: float, z_d: float, delta_1: float, T_f: float, g: float,
         z_d = z_star + math.sqrt(radicand)
     elif derive == "delta_1":
         if not z_d < z0:
-            raise InfeasibleHop(f"z_d = {z_d:.3f} m is not below z0 = {z0:.3f} m: the CoM has no downward stroke")
+            raise InfeasibleHop(_no_stroke(z0, z_d))
         speed = g * T_f / 2.0
         omega = math.sqrt((speed**2 / (z0 - z_d) + 2.0 * g) / (z0 + z_d))
         delta_1 = _hz(omega)
@@ -137,7 +137,7 @@ def derive_vertical(z0: float, z_d: float, delta_1: float, T_f: float, g: float,
             f"T_f must exceed {_up(t_min)} s"
         )
     if not z_d < z0:
-        raise InfeasibleHop(f"z_d = {z_d:.3f} m is not below z0 = {z0:.3f} m: the CoM has no downward stroke")
+        raise InfeasibleHop(_no_stroke(z0, z_d))
     if z_d <= z_star:
         higher_z_d = f"z_d above {_up(z_star)} m or " if float(_up(z_star)) < z0 else ""  # z_d stays below z0
         raise InfeasibleHop(
@@ -232,3 +232,11 @@ def v_m_for_touchdown_speed(xdot0: float, omega: float, T_s: float, t_mx: float)
     """Average speed v_m [m/s] of the support phase whose touch-down speed (eq. 15) is ``xdot0`` [m/s]."""
     s1, s2 = _sinh_pair(omega, T_s, t_mx)
     return xdot0 * (s1 + s2) / (omega * T_s * math.cosh(omega * t_mx))
+
+
+def _no_stroke(z0: float, z_d: float) -> str:
+    """The refusal of a z_d [m] not below z0 [m], with the two ways out (bounds rounded in the advice's direction)."""
+    return (
+        f"z_d = {z_d:.3f} m is not below z0 = {z0:.3f} m: the CoM has no downward stroke; lower z_d below "
+        f"{_down(z0)} m or raise z0 above {_up(z_d)} m"
+    )
