@@ -192,9 +192,9 @@ def design_params(
         assignments: Command-line ``KEY=VALUE`` strings, on top of everything else.
 
     Raises:
-        InvalidParameter: Unknown preset or key, or a bad value (the message names it).
+        InvalidParameter: Unknown preset or key, a bad value (the message names it), or a key assigned twice.
     """
-    assigned = dict(HopParams.parse_assignment(a) for a in assignments)
+    assigned = _assigned(assignments)
     needed = preset_name == "default" and not {*(values or {}), *assigned}.issuperset(DERIVED_KEYS)  # seconds
     params = preset(preset_name, extra=robot_presets(robot, derive=needed))
     if values:
@@ -203,6 +203,17 @@ def design_params(
         params = HopParams.from_dict(assigned, base=params)
         _refuse_the_robots_own(assigned, params, robot)
     return for_robot(params, robot)
+
+
+def _assigned(assignments: Sequence[str]) -> dict[str, Any]:
+    """The ``KEY=VALUE`` assignments as a mapping; a key given twice is refused (the first would be dropped)."""
+    assigned: dict[str, Any] = {}
+    for text in assignments:
+        key, value = HopParams.parse_assignment(text)
+        if key in assigned:
+            raise InvalidParameter(f"{key} is set twice ({assigned[key]!r}, then {value!r}): give it once")
+        assigned[key] = value
+    return assigned
 
 
 def _refuse_the_robots_own(assigned: Mapping[str, Any], params: HopParams, robot: Robot) -> None:

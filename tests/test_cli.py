@@ -247,3 +247,9 @@ def test_a_passed_motion_check_says_why_a_step_may_exceed_the_speed_limit(capsys
     assert step is not None and float(step.group(1)) > 1.0 and step.group(2) == note
     assert cli.main(["check", "--rate", "200"]) == 0
     assert note not in capsys.readouterr().out
+
+
+def test_a_parameter_set_twice_is_refused_not_silently_overridden(capsys: pytest.CaptureFixture[str]) -> None:
+    """``--set z0=0.3 --set z0=0.4`` checked z0 = 0.4 and said nothing of the 0.3."""
+    assert cli.main(["check", "--set", "z0=0.3", "--set", "z0=0.4"]) == 2
+    assert capsys.readouterr().err == "hop-designer check: z0 is set twice (0.3, then 0.4): give it once\n"
