@@ -253,3 +253,15 @@ def test_a_parameter_set_twice_is_refused_not_silently_overridden(capsys: pytest
     """``--set z0=0.3 --set z0=0.4`` checked z0 = 0.4 and said nothing of the 0.3."""
     assert cli.main(["check", "--set", "z0=0.3", "--set", "z0=0.4"]) == 2
     assert capsys.readouterr().err == "hop-designer check: z0 is set twice (0.3, then 0.4): give it once\n"
+
+
+def test_resonance_notes_a_com_outside_the_sole(capsys: pytest.CaptureFixture[str]) -> None:
+    """``--com-x 0.15`` is 65 mm ahead of the sole: the modes are printed, with the note that it would not stand."""
+    assert cli.main(["resonance", "--com-x", "0.15"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[2] == (
+        "note: CoM x 0.1500 m lies outside the sole [-0.085, 0.085] m: the robot would tip over there; the "
+        "clamped-feet model gives its modes all the same"
+    )
+    assert cli.main(["resonance", "--com-x", "0.085"]) == 0  # on the edge: it stands
+    assert "note:" not in capsys.readouterr().out

@@ -31,6 +31,12 @@ def run(args: argparse.Namespace) -> int:
     q = ", ".join(f"{s.role} {v:+.4f}" for s, v in zip(r.sagittal_joints, model.q_sag, strict=True))
     print(f"robot {r.name}: {r.total_mass:.3f} kg, feet clamped, legs in sync, motors locked")
     print(f"posture ({source}): CoM x {result.com[0]:.4f} m, z {result.com[1]:.4f} m; q_sag [rad] {q}")
+    back, front = r.sole_x
+    if not back <= result.com[0] <= front:
+        print(
+            f"note: CoM x {result.com[0]:.4f} m lies outside the sole [{back:.3f}, {front:.3f}] m: the robot would tip "
+            "over there; the clamped-feet model gives its modes all the same"
+        )
     for role, joints, ks in zip(model.coordinates, model.joints, model.stiffnesses, strict=True):
         springs = ", ".join(f"{j} {k:g}" for j, k in zip(joints, ks, strict=True))
         print(f"springs ({role}) [N m/rad]: {springs}")
