@@ -216,13 +216,13 @@ def find_fixes(
     """Changes of one parameter each that make ``params`` feasible, confirmed with the full pipeline.
 
     Candidates are the bounds the error ``message`` states (the first slider value past each, or a few steps
-    further; the control that changed last first, then in the message's order), then the nearest feasible value of the control that changed last and, where none of these gives
-    a fix, of each parameter the message names (whichever control was changed last, a message about z₀ and
-    z_d gets its fix). Each is searched with the pipeline at the preview rate and confirmed at the full rate
-    (a singular posture can show at the full rate only), every ZMP at the sole's centre (``place_zmp=False``:
-    within the limits there, within them as designed). A fix that keeps every limit is preferred; without
-    ``within_limits``, one that only plans is taken where no candidate of its parameter keeps them
-    (:attr:`Fix.within_limits` False: its text says so).
+    further; the control that changed last first, then in the message's order), then the nearest feasible value of
+    the control that changed last and, where none of these gives a fix, of each parameter the message names
+    (whichever control was changed last, a message about z₀ and z_d gets its fix). Each is searched with the
+    pipeline at the preview rate and confirmed at the full rate (a singular posture can show at the full rate only),
+    every ZMP at the sole's centre (``place_zmp=False``: within the limits there, within them as designed). A fix
+    that keeps every limit is preferred; without ``within_limits``, one that only plans is taken where no candidate
+    of its parameter keeps them (:attr:`Fix.within_limits` False: its text says so).
 
     Args:
         params: The design that fails.

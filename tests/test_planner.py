@@ -349,8 +349,9 @@ def test_numpy_numbers_are_accepted() -> None:
         (
             {"x0": 0.2},
             "X_zmp = 0.217 m of hop 1 lies outside the support polygon [-0.085, 0.085] m by 0.132 m; "
-            "x0 must lie in [-0.101, 0.068] m at v_m = 0.050 m/s, or unset it (x0=none) to derive -0.0168 m (hop 1's "
-            "ZMP at the sole's centre)",  # rounded inwards: both ends clear this refusal; unset, it plans (below)
+            "x0 must lie in [-0.093, 0.068] m at v_m = 0.050 m/s for the whole plan (hop 1's ZMP alone allows "
+            "[-0.101, 0.068] m), or unset it (x0=none) to derive -0.0168 m (hop 1's ZMP at the sole's centre)",
+            # rounded inwards: both ends plan (the start-up's ZMP refuses -0.101 m); unset, it plans (below)
         ),
         (
             {"t_startup": 0.1},
@@ -713,19 +714,28 @@ def test_the_advice_search_never_escapes_as_a_refusal_of_a_duration_the_user_nev
     plan_hop(params.replace(v_m=0.0))  # the advice, applied
 
 
-def test_the_advised_x0_range_is_rounded_inwards_so_that_both_ends_clear_the_refusal() -> None:
-    """Rounded to the nearest mm, an end lay outside in about half the cases (X_zmp outside by 0.000 m)."""
+def _advised_x0(message: str) -> tuple[float, float]:
+    lo, hi = message.split("x0 must lie in [")[1].split("]")[0].split(", ")
+    return float(lo), float(hi)
+
+
+def test_the_advised_x0_range_is_rounded_inwards_so_that_both_ends_plan() -> None:
+    """Rounded to the nearest mm, an end lay outside in about half the cases (X_zmp outside by 0.000 m); then the
+    start-up's ZMP refused the lower end of hop 1's range (-0.093 m): the range advised is the whole plan's."""
     params = HopParams(z0=0.3681, z_d=0.342, delta_1=1.0496, v_m=0.0925, t_mx=0.472, x0=-0.0954, hops=4)
     with pytest.raises(InfeasibleHop) as info:
         plan_hop(params)
-    lo, hi = (float(x) for x in str(info.value).split("x0 must lie in [")[1].split("]")[0].split(", "))
-    assert (lo, hi) == (-0.093, 0.076)
+    message = str(info.value)
+    lo, hi = _advised_x0(message)
+    assert (lo, hi) == (-0.072, 0.076) and "(hop 1's ZMP alone allows [-0.093, 0.076] m)" in message
     for x0 in (lo, hi):
-        try:
+        plan_hop(params.replace(x0=x0))  # both ends plan
+    with pytest.raises(InfeasibleHop, match="in the start-up"):
+        plan_hop(params.replace(x0=-0.093))  # hop 1's end
+    for x0 in (lo - 0.002, hi + 0.001):  # beyond the ends (the bisected one to 0.1 mm, then rounded inwards)
+        with pytest.raises(InfeasibleHop):
             plan_hop(params.replace(x0=x0))
-        except InfeasibleHop as error:  # another refusal may follow (here the start-up's ZMP), not this one
-            assert "of hop 1 lies outside the support polygon" not in str(error)
-    assert str(info.value).endswith(", or unset it (x0=none) to derive -0.0086 m (hop 1's ZMP at the sole's centre)")
+    assert message.endswith(", or unset it (x0=none) to derive -0.0086 m (hop 1's ZMP at the sole's centre)")
     derived = plan_hop(params.replace(x0=None))  # that advice, applied, plans, with the x0 it named
     assert derived.derived.x0 == pytest.approx(-0.0086, abs=5e-5)
     assert plan_hop(BASE.replace(x0=None)).derived.x0 == pytest.approx(-0.0168, abs=5e-5)  # the one in the table above
@@ -741,16 +751,18 @@ def test_no_derived_x0_is_advised_where_it_does_not_plan() -> None:
     assert str(info.value).endswith("; x0 must lie in [-0.082, 0.087] m at v_m = -0.142 m/s")
 
 
-def test_a_range_end_that_the_start_up_refuses_still_has_the_derived_x0_that_plans() -> None:
-    """x0 = −0.173 m, the lower end of the range once advised alone, clears hop 1's ZMP, and the start-up refuses
-    it (found by a reviewing helper); the derived x0, now advised beside the range, plans."""
+def test_a_range_end_that_the_start_up_refuses_is_not_advised() -> None:
+    """x0 = −0.173 m, the lower end of hop 1's range once advised alone, clears hop 1's ZMP, and the start-up refuses
+    it (found by a reviewing helper); the range advised now ends where the whole plan plans, -0.166 m."""
     params = HopParams(z0=0.36720, z_d=0.29199, delta_1=0.93053, v_m=0.14996, t_mx=0.5, hops=1, t_landing=2.47462)
     with pytest.raises(InfeasibleHop) as info:
         plan_hop(params.replace(x0=0.2))
-    assert "x0 must lie in [-0.173, " in str(info.value) and "or unset it (x0=none) to derive " in str(info.value)
+    assert _advised_x0(str(info.value)) == (-0.166, -0.004)
+    assert "(hop 1's ZMP alone allows [-0.173, -0.004] m)" in str(info.value)
     with pytest.raises(InfeasibleHop, match="in the start-up"):
         plan_hop(params.replace(x0=-0.173))
-    plan_hop(params.replace(x0=None))
+    for x0 in (-0.166, -0.004, None):
+        plan_hop(params.replace(x0=x0))
 
 
 @pytest.mark.parametrize("derive", ["z_d", "delta_1"])

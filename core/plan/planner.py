@@ -93,6 +93,37 @@ def _hop1_zmp_hint(p: HopParams, T_s: float, omega: float, t_mx: float) -> str:
     return f"; x0 must lie in [{lo:.3f}, {hi:.3f}] m at v_m = {p.v_m:.3f} m/s"
 
 
+def _plannable_x0_hint(p: HopParams, hint: str, centred: float) -> str:
+    """``hint``'s x0 range [m] narrowed to where the whole plan plans, between each end and ``centred`` (which plans).
+
+    Hop 1's ZMP gives the range; the rest of the plan (e.g. the start-up's ZMP) may refuse an end of it. Each end
+    that does not plan is moved
+    towards ``centred`` by bisection to the mm, rounded inwards and confirmed; the hint then says both ranges.
+    """
+    lo, hi = (float(x) for x in hint.split("[")[1].split("]")[0].split(", "))
+    ends = [_plannable_end(p, lo, centred, -1), _plannable_end(p, hi, centred, +1)]
+    if ends == [lo, hi]:
+        return hint
+    return (
+        f"; x0 must lie in [{ends[0]:.3f}, {ends[1]:.3f}] m at v_m = {p.v_m:.3f} m/s for the whole plan (hop 1's "
+        f"ZMP alone allows [{lo:.3f}, {hi:.3f}] m)"
+    )
+
+
+def _plannable_end(p: HopParams, end: float, centred: float, side: int) -> float:
+    """The x0 [m, to the mm, inwards of ``end``] nearest ``end`` that plans, between it and ``centred``."""
+    if _plans(p.replace(x0=end)):
+        return end
+    inner, outer = centred, end
+    while abs(outer - inner) > 1e-4:
+        middle = 0.5 * (inner + outer)
+        inner, outer = (middle, outer) if _plans(p.replace(x0=middle)) else (inner, middle)
+    rounded = (math.floor if side > 0 else math.ceil)(inner * 1000.0 + side * -1e-9) / 1000.0
+    while (rounded - centred) * side > 0.0 and not _plans(p.replace(x0=rounded)):
+        rounded -= side * 1e-3
+    return rounded if (rounded - centred) * side > 0.0 else centred
+
+
 def first_x0(p: HopParams, omega: float, T_s: float, t_mx: float) -> float:
     """Hop 1's touch-down CoM x in the sole frame [m]: the given x0, else the one that puts its ZMP at zmp_x."""
     if p.x0 is not None:
@@ -143,6 +174,7 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
         unset = p.replace(x0=None)
         if advise and _plans(unset):  # the derived x0 centres hop 1's ZMP: tried here
             centred = first_x0(unset, vd.omega, vd.T_s, t_mx)
+            hint = _plannable_x0_hint(p, hint, centred)
             where = "the sole's centre" if p.zmp_x is None else f"zmp_x = {p.zmp_x:.4f} m"
             hint += f", or unset it (x0=none) to derive {centred:.4f} m (hop 1's ZMP at {where})"
         raise InfeasibleHop(str(error) + hint) from None
