@@ -59,9 +59,11 @@ def _candidates(robot: Robot) -> list[dict[str, Any]]:
     for h in DERIVED_HEIGHTS:
         z0 = round(z_min + h * span, 4)  # to 0.1 mm: a reach of a few mm keeps its stroke
         try:
-            heights.append((z0, round(float(resonance_frequencies(robot, z0=z0, com_x=0.0).delta1), 4)))
+            delta_1 = float(resonance_frequencies(robot, z0=z0, com_x=0.0).delta1)
         except HopDesignerError:
             continue
+        if math.isfinite(delta_1):  # NaN: the first mode is unstable there (the springs do not hold the posture)
+            heights.append((z0, round(delta_1, 4)))
     pairs = [(z, d) for z in heights for d in DERIVED_STROKES] + [(z, d) for d in SMALL_STROKES for z in heights]
     return [
         {"z0": z0, "z_d": round(z0 - d * span, 4), "delta_1": delta_1, "v_m": 0.0, "x0": None, "hops": 3}

@@ -209,13 +209,20 @@ def test_l_y_0_is_the_paper_s_zero_momentum_on_the_command_line_and_in_a_design_
             "L_y = 0 (the paper's) and L_y_mode = 'upright', which designs L_y itself: give one of them",
         ),
         ({"L_y": True}, "L_y must be a list of [time, value] pairs, got True"),
+        (
+            {"L_y": 0, "L_y_mode": "Given"},
+            "L_y_mode = 'Given' is not one of upright, given (for the paper's L_y = 0, give L_y=0)",
+        ),
     ],
 )
 def test_a_number_for_l_y_other_than_the_paper_s_0_is_refused(values: dict[str, object], message: str) -> None:
+    import numpy as np
+
     from core import HopParams
     from robot.errors import InvalidParameter
 
-    assert HopParams.from_dict({"L_y": 0}) == HopParams(L_y_mode="given")
+    for zero in (0, 0.0, -0.0, np.int64(0), np.float32(0.0)):  # numpy's numbers too, as for every other parameter
+        assert HopParams.from_dict({"L_y": zero}) == HopParams(L_y_mode="given")
     with pytest.raises(InvalidParameter) as info:
         HopParams.from_dict(values)
     assert str(info.value) == message
@@ -265,3 +272,28 @@ def test_resonance_notes_a_com_outside_the_sole(capsys: pytest.CaptureFixture[st
     )
     assert cli.main(["resonance", "--com-x", "0.085"]) == 0  # on the edge: it stands
     assert "note:" not in capsys.readouterr().out
+
+
+def test_check_says_the_model_s_first_mode_is_unstable_rather_than_nan(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Springs too soft to hold the posture: δ₁ is NaN, and the line read "nan Hz; … nan× it, above resonance"."""
+    import math
+    from types import SimpleNamespace
+
+    monkeypatch.setattr(check, "resonance_frequencies", lambda *a, **k: SimpleNamespace(delta1=math.nan))
+    assert cli.main(["check", "--rate", "200"]) == 0
+    assert capsys.readouterr().out.splitlines()[2] == (
+        "resonance: the model's first mode at z0 = 0.3800 m, CoM x = +0.0000 m in the sole frame is unstable (its "
+        "springs do not hold the posture)"
+    )
+
+
+def test_a_design_file_that_gives_a_key_twice_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """JSON keeps the last of two equal keys: {"z0": 0.3, "z0": 0.38} was checked at 0.38 without a word."""
+    design = tmp_path / "design.json"
+    design.write_text('{"z0": 0.3, "z0": 0.38}')
+    assert cli.main(["check", "--params", str(design)]) == 2
+    assert capsys.readouterr().err == (
+        f"hop-designer check: design file {design}: 'z0' is given twice (0.3, then 0.38): give it once\n"
+    )

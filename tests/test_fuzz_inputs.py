@@ -56,14 +56,14 @@ def _run(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str]
         (
             "t_startup=1e-20",
             "t_startup = 1e-20 s is shorter than 0.1 s, the shortest start-up or landing that may be given; leave "
-            "t_startup unset and it is derived from the stroke and the limits (shorter only where the stroke is a few "
-            "millimetres)",
+            "t_startup unset (t_startup=none) and it is derived from the stroke and the limits (shorter only where the "
+            "stroke is a few millimetres)",
         ),
         (
             "t_landing=1e-95",
             "t_landing = 1e-95 s is shorter than 0.1 s, the shortest start-up or landing that may be given; leave "
-            "t_landing unset and it is derived from the stroke and the limits (shorter only where the stroke is a few "
-            "millimetres)",
+            "t_landing unset (t_landing=none) and it is derived from the stroke and the limits (shorter only where the "
+            "stroke is a few millimetres)",
         ),
     ],
 )

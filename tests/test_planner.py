@@ -385,7 +385,7 @@ def test_infeasible_designs_name_the_broken_condition(changes: dict[str, float],
             {"L_y": ((0.0, 0.0),)},
             "L_y knots are given while L_y_mode = 'upright' designs L_y itself; set L_y_mode=given to use them",
         ),
-        ({"L_y_mode": "free"}, "L_y_mode = 'free' is not one of upright, given (the paper's L_y = 0: L_y=0)"),
+        ({"L_y_mode": "free"}, "L_y_mode = 'free' is not one of upright, given (for the paper's L_y = 0, give L_y=0)"),
         ({"L_y": [[0, 1], [0.5]]}, "L_y must be a list of [time [s], L_y [kg·m²/s]] pairs, got [[0, 1], [0.5]]"),
         ({"sole_x": 0.1}, "sole_x must be (back, front) [m], got 0.1"),
         ({"delta_1": 1e-300}, "delta_1 = 1e-300 Hz lies outside [0.01, 100] Hz"),
@@ -732,7 +732,7 @@ def test_the_advised_x0_range_is_rounded_inwards_so_that_both_ends_plan() -> Non
         plan_hop(params.replace(x0=x0))  # both ends plan
     with pytest.raises(InfeasibleHop, match="in the start-up"):
         plan_hop(params.replace(x0=-0.093))  # hop 1's end
-    for x0 in (lo - 0.002, hi + 0.001):  # beyond the ends (the bisected one to 0.1 mm, then rounded inwards)
+    for x0 in (lo - 0.001, hi + 0.001):  # a mm beyond each end (the outermost whole mm that plans)
         with pytest.raises(InfeasibleHop):
             plan_hop(params.replace(x0=x0))
     assert message.endswith(", or unset it (x0=none) to derive -0.0086 m (hop 1's ZMP at the sole's centre)")
@@ -832,3 +832,25 @@ def test_the_flight_time_for_a_bottom_is_the_longest_to_the_millisecond(
     except InfeasibleHop:  # no bottom at all
         return
     assert longer < bottom
+
+
+def test_an_x0_range_end_with_no_whole_mm_that_plans_is_the_derived_x0_to_its_tenth_of_a_mm(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Where only x0 ≥ −0.0086 m plans (the derived x0 less than a mm inside), that end is −0.0086 m, printed so:
+    rounded to "−0.009" it was an end that does not plan (found by a reviewing helper, with this stub)."""
+    import core.plan.planner as planner
+
+    def plans(p: HopParams) -> bool:
+        return p.x0 is None or p.x0 >= -0.0086
+
+    monkeypatch.setattr(planner, "_plans", plans)
+    end = planner._plannable_end(BASE, -0.05, -0.0086, -1)
+    assert end == -0.0086
+    assert planner._plannable_end(BASE, 0.079, -0.0086, +1) == 0.079  # an end that plans stays
+    assert planner._x0_hint(BASE, (-0.05, 0.079), (end, 0.079)) == (
+        "; x0 must lie in [-0.0086, 0.079] m at v_m = 0.050 m/s for the whole plan (hop 1's ZMP alone allows "
+        "[-0.050, 0.079] m)"
+    )
+    monkeypatch.setattr(planner, "_plans", lambda p: p.x0 is None or p.x0 >= -0.0721)
+    assert planner._plannable_end(BASE, -0.05 - 0.04, 0.0, -1) == -0.072  # the outermost whole mm that plans

@@ -8,6 +8,7 @@ limit violation, a spring beyond its allowed deflection or a true ZMP outside th
 from __future__ import annotations
 
 import argparse
+import math
 
 from app.commands._design_args import add_design_arguments, design_from_args
 from core.export import render_export
@@ -65,6 +66,8 @@ def resonance_line(robot: Robot, p: HopParams, delta_1: float) -> str:
         model = float(resonance_frequencies(robot, z0=p.z0, com_x=p.stance_x).delta1)
     except HopDesignerError as error:
         return f"resonance: the model's δ₁ at {where} is not available ({error})"
+    if not math.isfinite(model):
+        return f"resonance: the model's first mode at {where} is unstable (its springs do not hold the posture)"
     ratio = delta_1 / model
     side = "at resonance" if round(ratio, 2) == 1.0 else "below resonance" if ratio < 1.0 else "above resonance"
     return f"resonance: the model's δ₁ at {where} is {model:.4f} Hz; the design's {delta_1:.4f} Hz is {ratio:.2f}× it, {side}"

@@ -32,9 +32,9 @@ def run(args: argparse.Namespace) -> int:
     print(f"robot {r.name}: {r.total_mass:.3f} kg, feet clamped, legs in sync, motors locked")
     print(f"posture ({source}): CoM x {result.com[0]:.4f} m, z {result.com[1]:.4f} m; q_sag [rad] {q}")
     back, front = r.sole_x
-    if not back <= result.com[0] <= front:
+    if not back - 1e-9 <= com_x <= front + 1e-9:  # the posture asked for (its FK agrees to the IK's tolerance)
         print(
-            f"note: CoM x {result.com[0]:.4f} m lies outside the sole [{back:.3f}, {front:.3f}] m: the robot would tip "
+            f"note: CoM x {com_x:.4f} m lies outside the sole [{back:.3f}, {front:.3f}] m: the robot would tip "
             "over there; the clamped-feet model gives its modes all the same"
         )
     for role, joints, ks in zip(model.coordinates, model.joints, model.stiffnesses, strict=True):

@@ -43,7 +43,7 @@ def _plan_within(params: HopParams, z_reach: tuple[float, float] | None) -> HopP
     if not within_reach(params, z_reach):
         return None
     try:
-        return plan_hop(params)
+        return plan_hop(params, advise=False)  # whether it plans, not why not
     except HopDesignerError:
         return None
 

@@ -208,7 +208,7 @@ class HopParams:
         object.__setattr__(self, "L_y", knots)
         if self.L_y_mode not in L_Y_MODES:
             raise InvalidParameter(
-                f"L_y_mode = {self.L_y_mode!r} is not one of {', '.join(L_Y_MODES)} (the paper's L_y = 0: L_y=0)"
+                f"L_y_mode = {self.L_y_mode!r} is not one of {', '.join(L_Y_MODES)} (for the paper's L_y = 0, give L_y=0)"
             )
         if knots and self.L_y_mode != "given":
             raise InvalidParameter(
@@ -274,8 +274,8 @@ class HopParams:
             if isinstance(value, int | float) and not isinstance(value, bool) and value < MIN_TRANSITION:
                 raise InvalidParameter(
                     f"{name} = {value:.4g} s is shorter than {MIN_TRANSITION:g} s, the shortest start-up or landing "
-                    f"that may be given; leave {name} unset and it is derived from the stroke and the limits (shorter "
-                    "only where the stroke is a few millimetres)"
+                    f"that may be given; leave {name} unset ({name}=none) and it is derived from the stroke and the "
+                    "limits (shorter only where the stroke is a few millimetres)"
                 )
         return dataclasses.replace(base if base is not None else cls(), **changes)
 
@@ -348,6 +348,16 @@ def _real(name: str, value: object) -> float:
 def _positive(name: str, value: float | None, unit: str, *, skip: bool = False) -> None:
     if not skip and value is not None and value <= 0.0:
         raise InvalidParameter(f"{name} = {value:.3f} {unit} must be positive")
+
+
+def _once_each(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object whose keys appear once each (a key given twice would keep only its last value)."""
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise InvalidParameter(f"{key!r} is given twice ({out[key]!r}, then {value!r}): give it once")
+        out[key] = value
+    return out
 
 
 def _no_constant(text: str) -> float:
@@ -438,7 +448,12 @@ def read_design(content: bytes, source: str) -> tuple[dict[str, Any], Any]:
         raise InvalidParameter(f"{what} is {len(content)} bytes, more than {MAX_DESIGN_BYTES} bytes")
     try:
         text = content.decode("utf-8-sig")
-        data = json.loads(text, parse_int=lambda t: parse_whole(t, "a whole number"), parse_constant=_no_constant)
+        data = json.loads(
+            text,
+            parse_int=lambda t: parse_whole(t, "a whole number"),
+            parse_constant=_no_constant,
+            object_pairs_hook=_once_each,
+        )
     except UnicodeDecodeError as error:
         raise InvalidParameter(f"{what} is not UTF-8 text: {error}") from None
     except json.JSONDecodeError as error:
@@ -460,7 +475,8 @@ def read_design(content: bytes, source: str) -> tuple[dict[str, Any], Any]:
 
 
 def _is_number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
+    """A real number, numpy's too, not a bool (numpy's bool is no ``numbers.Real``)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 def _zero_L_y(changes: Mapping[str, Any]) -> dict[str, Any]:
@@ -475,8 +491,8 @@ def _zero_L_y(changes: Mapping[str, Any]) -> dict[str, Any]:
             f"L_y = {value!r} kg·m²/s: a constant L_y other than 0 is not 0 at rest, where the robot stands still; "
             "give L_y=0 (the paper's) or [time [s], L_y [kg·m²/s]] knots with L_y_mode=given"
         )
-    if changes.get("L_y_mode", "given") != "given":
+    if changes.get("L_y_mode") == "upright":  # another mode is refused by its own name
         raise InvalidParameter(
             f"L_y = 0 (the paper's) and L_y_mode = {changes['L_y_mode']!r}, which designs L_y itself: give one of them"
         )
-    return {"L_y": (), "L_y_mode": "given"}
+    return {"L_y": (), "L_y_mode": changes.get("L_y_mode", "given")}

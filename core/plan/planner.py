@@ -86,42 +86,52 @@ __all__ = ["Derived", "HopPlan", "HopSummary", "PhaseInfo", "plan_hop", "with_L_
 _LONGEST_GIVEN = PARAMETER_BOUNDS["t_startup"][1]
 
 
-def _hop1_zmp_hint(p: HopParams, T_s: float, omega: float, t_mx: float) -> str:
+def _hop1_x0_range(p: HopParams, T_s: float, omega: float, t_mx: float) -> tuple[float, float]:
+    """The x0 [m] that keep hop 1's ZMP in the sole, rounded inwards to the mm (ends that clear that refusal)."""
     lo = x0_for_zmp(p.sole_x[0], p.v_m, omega, T_s, t_mx)
     hi = x0_for_zmp(p.sole_x[1], p.v_m, omega, T_s, t_mx)
-    lo, hi = math.ceil(lo * 1000.0 - 1e-9) / 1000.0, math.floor(hi * 1000.0 + 1e-9) / 1000.0  # inwards: ends that plan
-    return f"; x0 must lie in [{lo:.3f}, {hi:.3f}] m at v_m = {p.v_m:.3f} m/s"
+    return math.ceil(lo * 1000.0 - 1e-9) / 1000.0, math.floor(hi * 1000.0 + 1e-9) / 1000.0
 
 
-def _plannable_x0_hint(p: HopParams, hint: str, centred: float) -> str:
-    """``hint``'s x0 range [m] narrowed to where the whole plan plans, between each end and ``centred`` (which plans).
-
-    Hop 1's ZMP gives the range; the rest of the plan (e.g. the start-up's ZMP) may refuse an end of it. Each end
-    that does not plan is moved
-    towards ``centred`` by bisection to the mm, rounded inwards and confirmed; the hint then says both ranges.
-    """
-    lo, hi = (float(x) for x in hint.split("[")[1].split("]")[0].split(", "))
-    ends = [_plannable_end(p, lo, centred, -1), _plannable_end(p, hi, centred, +1)]
-    if ends == [lo, hi]:
-        return hint
+def _x0_hint(p: HopParams, hop1: tuple[float, float], whole: tuple[float, float] | None = None) -> str:
+    """The advised x0 range: hop 1's [m], or the whole plan's ``whole`` [m] where an end of hop 1's does not plan."""
+    if whole is None or whole == hop1:
+        return f"; x0 must lie in [{hop1[0]:.3f}, {hop1[1]:.3f}] m at v_m = {p.v_m:.3f} m/s"
+    lo, hi = (f"{x:.3f}" if abs(x * 1000.0 - round(x * 1000.0)) < 1e-6 else f"{x:.4f}" for x in whole)
     return (
-        f"; x0 must lie in [{ends[0]:.3f}, {ends[1]:.3f}] m at v_m = {p.v_m:.3f} m/s for the whole plan (hop 1's "
-        f"ZMP alone allows [{lo:.3f}, {hi:.3f}] m)"
+        f"; x0 must lie in [{lo}, {hi}] m at v_m = {p.v_m:.3f} m/s for the whole plan (hop 1's ZMP alone allows "
+        f"[{hop1[0]:.3f}, {hop1[1]:.3f}] m)"
     )
 
 
+def _plannable_range(p: HopParams, hop1: tuple[float, float], centred: float) -> tuple[float, float]:
+    """Hop 1's x0 range [m] narrowed to where the whole plan plans, between each end and ``centred`` (which plans).
+
+    The rest of the plan (e.g. the start-up's ZMP) may refuse an end of hop 1's range: that end moves towards
+    ``centred``, to the outermost whole mm that plans (:func:`_plannable_end`).
+    """
+    return _plannable_end(p, hop1[0], centred, -1), _plannable_end(p, hop1[1], centred, +1)
+
+
 def _plannable_end(p: HopParams, end: float, centred: float, side: int) -> float:
-    """The x0 [m, to the mm, inwards of ``end``] nearest ``end`` that plans, between it and ``centred``."""
+    """The x0 [m] nearest ``end`` on the ``centred`` side that plans: ``end`` itself, else a whole mm, else ``centred``.
+
+    Bisection to 0.1 mm between ``centred`` (plans) and ``end`` (does not) finds the edge; from the whole mm just
+    outside it, each mm towards ``centred`` is tried (the plannable set need not end on the bisected point). No whole
+    mm plans between them: ``centred``.
+    """
     if _plans(p.replace(x0=end)):
         return end
     inner, outer = centred, end
     while abs(outer - inner) > 1e-4:
         middle = 0.5 * (inner + outer)
         inner, outer = (middle, outer) if _plans(p.replace(x0=middle)) else (inner, middle)
-    rounded = (math.floor if side > 0 else math.ceil)(inner * 1000.0 + side * -1e-9) / 1000.0
-    while (rounded - centred) * side > 0.0 and not _plans(p.replace(x0=rounded)):
-        rounded -= side * 1e-3
-    return rounded if (rounded - centred) * side > 0.0 else centred
+    k = math.ceil(inner * 1000.0 - 1e-9) if side > 0 else math.floor(inner * 1000.0 + 1e-9)  # outwards first
+    while (k / 1000.0 - centred) * side > 0.0:
+        if _plans(p.replace(x0=k / 1000.0)):
+            return k / 1000.0
+        k -= side
+    return centred
 
 
 def first_x0(p: HopParams, omega: float, T_s: float, t_mx: float) -> float:
@@ -131,14 +141,19 @@ def first_x0(p: HopParams, omega: float, T_s: float, t_mx: float) -> float:
     return x0_for_zmp(p.zmp_in_sole, p.v_m, omega, T_s, t_mx)
 
 
-def plan_hop(params: HopParams) -> HopPlan:
+def plan_hop(params: HopParams, advise: bool = True) -> HopPlan:
     """Plan the whole motion of ``params``: the phases in time order, then the checks.
+
+    Args:
+        params: The design.
+        advise: Whether a refusal's message carries its advice, found by planning other values (tens of plans
+            for some refusals); False where only whether it plans matters (the feasibility map's cells).
 
     Raises:
         InfeasibleHop: When a condition of the method fails (see :mod:`core.plan.support` and the checks of
             the ZMP and of the contact in the start-up and the landing).
     """
-    return _plan(params, advise=True)
+    return _plan(params, advise=advise)
 
 
 def _room_in_the_sole(p: HopParams) -> None:
@@ -170,11 +185,12 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
     try:
         check_zmp_inside("hop", first.X_zmp, 0.0, p, 1)
     except InfeasibleHop as error:
-        hint = _hop1_zmp_hint(p, vd.T_s, vd.omega, t_mx)
+        hop1 = _hop1_x0_range(p, vd.T_s, vd.omega, t_mx)
+        hint = _x0_hint(p, hop1)
         unset = p.replace(x0=None)
         if advise and _plans(unset):  # the derived x0 centres hop 1's ZMP: tried here
             centred = first_x0(unset, vd.omega, vd.T_s, t_mx)
-            hint = _plannable_x0_hint(p, hint, centred)
+            hint = _x0_hint(p, hop1, _plannable_range(p, hop1, centred))
             where = "the sole's centre" if p.zmp_x is None else f"zmp_x = {p.zmp_x:.4f} m"
             hint += f", or unset it (x0=none) to derive {centred:.4f} m (hop 1's ZMP at {where})"
         raise InfeasibleHop(str(error) + hint) from None

@@ -218,7 +218,7 @@ def resonance_frequencies(
     Args:
         robot: The robot (from :func:`robot.load`).
         z0: CoM height over the soles [m] (the paper's z₀ = 0.36 m by default).
-        com_x: CoM forward offset over the sole centre [m] (the paper's x₀ = 0.005 m).
+        com_x: CoM x in the sole frame [m] (the paper's x₀ = 0.005 m).
         trunk_pitch: Trunk pitch [rad] of the posture.
 
     Returns:
