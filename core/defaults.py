@@ -10,7 +10,7 @@ from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 from core.pipeline import LIMITS_RATE_HZ, Design, design_hop
-from core.plan.params import HopParams
+from core.plan.params import HopParams, unique_keys
 from core.plan.planner import plan_hop
 from core.plan.presets import PRESETS, preset
 from core.plan.robot_presets import for_robot
@@ -196,7 +196,7 @@ def design_params(
     Raises:
         InvalidParameter: Unknown preset or key, a bad value (the message names it), or a key assigned twice.
     """
-    assigned = _assigned(assignments)
+    assigned = unique_keys((HopParams.parse_assignment(a) for a in assignments), "{key} is set twice")
     needed = preset_name == "default" and not {*(values or {}), *assigned}.issuperset(DERIVED_KEYS)  # seconds
     params = preset(preset_name, extra=robot_presets(robot, derive=needed))
     if values:
@@ -205,17 +205,6 @@ def design_params(
         params = HopParams.from_dict(assigned, base=params)
         _refuse_the_robots_own(assigned, params, robot)
     return for_robot(params, robot)
-
-
-def _assigned(assignments: Sequence[str]) -> dict[str, Any]:
-    """The ``KEY=VALUE`` assignments as a mapping; a key given twice is refused (the first would be dropped)."""
-    assigned: dict[str, Any] = {}
-    for text in assignments:
-        key, value = HopParams.parse_assignment(text)
-        if key in assigned:
-            raise InvalidParameter(f"{key} is set twice ({assigned[key]!r}, then {value!r}): give it once")
-        assigned[key] = value
-    return assigned
 
 
 def _refuse_the_robots_own(assigned: Mapping[str, Any], params: HopParams, robot: Robot) -> None:

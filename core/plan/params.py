@@ -13,7 +13,7 @@ import json
 import math
 import numbers
 import re
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal, cast
 
@@ -37,6 +37,7 @@ __all__ = [
     "parse_whole",
     "read_design",
     "read_design_json",
+    "unique_keys",
 ]
 
 #: Most flight phases of one motion (a bound that keeps every plan and its 1 kHz references a few MB).
@@ -350,12 +351,15 @@ def _positive(name: str, value: float | None, unit: str, *, skip: bool = False) 
         raise InvalidParameter(f"{name} = {value:.3f} {unit} must be positive")
 
 
-def _once_each(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    """A JSON object whose keys appear once each (a key given twice would keep only its last value)."""
+def unique_keys(pairs: Iterable[tuple[str, Any]], twice: str = "{key!r} is given twice") -> dict[str, Any]:
+    """The (key, value) pairs as a mapping, each key once: a design file's object, the command line's assignments.
+
+    A key given twice is refused (a mapping would keep only its last value); ``twice`` words it ({key}).
+    """
     out: dict[str, Any] = {}
     for key, value in pairs:
         if key in out:
-            raise InvalidParameter(f"{key!r} is given twice ({out[key]!r}, then {value!r}): give it once")
+            raise InvalidParameter(f"{twice.format(key=key)} ({out[key]!r}, then {value!r}): give it once")
         out[key] = value
     return out
 
@@ -452,7 +456,7 @@ def read_design(content: bytes, source: str) -> tuple[dict[str, Any], Any]:
             text,
             parse_int=lambda t: parse_whole(t, "a whole number"),
             parse_constant=_no_constant,
-            object_pairs_hook=_once_each,
+            object_pairs_hook=unique_keys,
         )
     except UnicodeDecodeError as error:
         raise InvalidParameter(f"{what} is not UTF-8 text: {error}") from None

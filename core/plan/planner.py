@@ -104,15 +104,6 @@ def _x0_hint(p: HopParams, hop1: tuple[float, float], whole: tuple[float, float]
     )
 
 
-def _plannable_range(p: HopParams, hop1: tuple[float, float], centred: float) -> tuple[float, float]:
-    """Hop 1's x0 range [m] narrowed to where the whole plan plans, between each end and ``centred`` (which plans).
-
-    The rest of the plan (e.g. the start-up's ZMP) may refuse an end of hop 1's range: that end moves towards
-    ``centred``, to the outermost whole mm that plans (:func:`_plannable_end`).
-    """
-    return _plannable_end(p, hop1[0], centred, -1), _plannable_end(p, hop1[1], centred, +1)
-
-
 def _plannable_end(p: HopParams, end: float, centred: float, side: int) -> float:
     """The x0 [m] nearest ``end`` on the ``centred`` side that plans: ``end`` itself, else a whole mm, else ``centred``.
 
@@ -190,7 +181,9 @@ def _plan(params: HopParams, advise: bool) -> HopPlan:
         unset = p.replace(x0=None)
         if advise and _plans(unset):  # the derived x0 centres hop 1's ZMP: tried here
             centred = first_x0(unset, vd.omega, vd.T_s, t_mx)
-            hint = _x0_hint(p, hop1, _plannable_range(p, hop1, centred))
+            # The rest of the plan (e.g. the start-up's ZMP) may refuse an end of hop 1's range: the whole plan's.
+            whole = (_plannable_end(p, hop1[0], centred, -1), _plannable_end(p, hop1[1], centred, +1))
+            hint = _x0_hint(p, hop1, whole)
             where = "the sole's centre" if p.zmp_x is None else f"zmp_x = {p.zmp_x:.4f} m"
             hint += f", or unset it (x0=none) to derive {centred:.4f} m (hop 1's ZMP at {where})"
         raise InfeasibleHop(str(error) + hint) from None
