@@ -163,7 +163,7 @@ def test_icub_whose_root_link_faces_backwards_loads_designs_and_simulates(tmp_pa
     design = design_hop(params, icub, 200.0)
     # At its model's δ₁ (1.41 Hz) every candidate breaks its knees' 30 N m; its default is clean below resonance.
     assert design.verdict == "feasible" and design.warnings == (), design.warnings
-    assert (params.z0, params.z_d, params.delta_1) == (0.4237, 0.3969, 0.9467)
+    assert (params.z0, params.z_d, params.delta_1) == (0.4237, 0.3969, 1.1021)
     s = design.plan.sample(200.0)
     left = np.abs(design.refs.soles[:, 0] - np.column_stack((s.foot_x, s.foot_z))).max()
     right = np.abs(design.refs.soles[:, 1] - np.column_stack((s.foot_x, s.foot_z))).max()

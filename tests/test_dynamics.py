@@ -11,11 +11,12 @@ import pytest
 import robot
 from core import HopParams, InfeasibleHop, InvalidParameter, plan_hop
 from core.defaults import design_params
-from core.dynamics.rigid import DynamicsCheck, _accelerations, _support_weights, check_dynamics
+from core.dynamics.rigid import DynamicsCheck, _support_weights, check_dynamics
 from core.pipeline import design_hop
 from core.plan.planner import HopPlan
 from core.plan.robot_presets import for_robot
 from core.refs.joint_refs import JointReferences, compute_joint_references
+from core.refs.leg_torques import reduced_accelerations as _accelerations
 from core.refs.sagittal import planar_rates, sagittal_model, to_full_acceleration
 from core.resonance.clamped import ClampedDynamics
 from core.resonance.model import reduced_model

@@ -110,7 +110,10 @@ def test_loader_refuses_a_malformed_file(tmp_path: Path, files: dict[str, bytes]
 
 
 def test_refs_json_lists_the_torque_violations_with_the_others(tmp_path: Path) -> None:
-    """A design beyond a joint's effort limit lists that stretch in ``limit_violations`` (it held only its speeds)."""
+    """A design beyond a joint's effort limit lists that stretch in ``limit_violations`` (it held only its speeds).
+
+    At 15 N m the L_y program keeps the default design's knee within it (14.96 N m); at 10 N m no profile does.
+    """
     import shutil
 
     from core import design_params
@@ -121,7 +124,7 @@ def test_refs_json_lists_the_torque_violations_with_the_others(tmp_path: Path) -
     urdf = folder / "compliant_biped.urdf"
     knee = '<limit lower="0" upper="2.3" effort="80" velocity="10"/>'
     assert urdf.read_text().count(knee) == 2
-    urdf.write_text(urdf.read_text().replace(knee, knee.replace('effort="80"', 'effort="15"')))
+    urdf.write_text(urdf.read_text().replace(knee, knee.replace('effort="80"', 'effort="10"')))
     weak = robot.load(folder / "robot.toml")
     design = design_hop(design_params(weak, "default"), weak, 200.0)
     assert design.verdict == "exceeds limits" and design.dynamics.torque_violations
@@ -129,4 +132,4 @@ def test_refs_json_lists_the_torque_violations_with_the_others(tmp_path: Path) -
     listed = [v for v in meta["limit_violations"] if v["kind"] == "torque"]
     assert {v["joint"] for v in listed} == {"l_knee_pitch", "r_knee_pitch"}
     assert listed == [{**dataclasses.asdict(v), "rate_hz": 200.0} for v in design.dynamics.torque_violations]
-    assert all(abs(v["limit"]) == 15.0 and abs(v["value"]) > 15.0 for v in listed)  # [N m], signed as the torque
+    assert all(abs(v["limit"]) == 10.0 and abs(v["value"]) > 10.0 for v in listed)  # [N m], signed as the torque

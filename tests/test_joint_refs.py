@@ -515,7 +515,7 @@ def test_the_rest_phases_hold_the_posture_the_integration_would(
 def _targets(plan: HopPlan, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
     from core.refs.angular_momentum import _targets as targets
 
-    _, H, X = targets(plan, rate_hz)
+    _, H, X, _ = targets(plan, rate_hz)
     return H, X
 
 

@@ -75,18 +75,7 @@ def test_a_stiff_bottom_starts_by_a_descent_and_a_brake() -> None:
     assert acc[-1, 1] == pytest.approx(a_b, rel=1e-9)  # the support dynamics' acceleration at the bottom
 
 
-#: At the servo units' 1 kHz the forward STIFF design's start-up reads the knee's torque at 1.007 of its cap in its
-#: last millisecond before hop 1's bottom, the hops 0.989 (at 200 Hz 0.999, which passed): the trunk's turn that the
-#: designed L_y begins there (its program bounds joint speeds, not torques; with L_y = 0 the start-up reads 0.740
-#: against the support's 0.741). Known, and kept as a failing case until the program bounds torques too.
-_L_Y_TORQUE = pytest.mark.xfail(
-    strict=True, reason="the designed L_y's trunk turn at hop 1's bottom: knee torque 1.007 of its cap at 1 kHz"
-)
-
-
-@pytest.mark.parametrize(
-    "params", [pytest.param(STIFF, marks=_L_Y_TORQUE), STIFF.replace(v_m=0.0), STIFF.replace(delta_1=1.6, z_d=0.33)]
-)
+@pytest.mark.parametrize("params", [STIFF, STIFF.replace(v_m=0.0), STIFF.replace(delta_1=1.6, z_d=0.33)])
 def test_the_ramps_break_no_limit_that_the_hops_keep(params: HopParams) -> None:
     """Through the whole pipeline at 1 kHz: every joint's speed and torque peak of the start-up and the landing ramp
     stays within its limit wherever the hops keep it (``check --set delta_1=2.0 --set z0=0.38 --set z_d=0.35`` was
@@ -112,8 +101,9 @@ def test_the_ramps_break_no_limit_that_the_hops_keep(params: HopParams) -> None:
     ):
         ratio = np.abs(values) / np.asarray(caps)
         in_ramp, in_hops = ratio[ramp].max(axis=0), ratio[hops].max(axis=0)
-        # The issue's words: no limit broken that the hops keep. (At 1 kHz the in-place design's start-up reads the
-        # knee's torque at 1.016 of its cap, its hops 1.007: both break it, which the verdict reports.)
+        # The issue's words: no limit broken that the hops keep. Before the L_y program held the torques, the
+        # forward design's start-up read the knee at 1.012 of its cap at 1 kHz (the trunk's turn that the designed
+        # L_y began at hop 1's bottom), its hops 0.986; the in-place design's 1.016 and 1.007. Now 0.973 and 0.986.
         assert np.all((in_ramp <= 1.0) | (in_hops > 1.0)), (in_ramp, in_hops)
 
 

@@ -129,12 +129,48 @@ def test_the_corrected_prediction_is_what_the_joint_references_do(problem, biped
     sol = tp.solve_trunk(p)
     assert sol is not None
     sol = am._corrected(sm, plan, p, inputs, sol)
-    e, _ = am._model_errors(sm, plan, p, inputs, sol, 0.0)
+    e, _, dtau = am._model_errors(sm, plan, p, inputs, sol, 0.0)
     predicted = sol.theta + e
     knots = am._designed_knots(plan, inputs.t, sol, p.rest, sm.mass, 0.0)  # the corners rounded, as designed
-    refs = compute_joint_references(with_L_y(plan, knots), biped, am.CHECK_FACTOR * am.DESIGN_RATE_HZ)
+    designed = with_L_y(plan, knots)
+    refs = compute_joint_references(designed, biped, am.CHECK_FACTOR * am.DESIGN_RATE_HZ)
     actual = np.interp(inputs.t, refs.t, refs.base[:, 2])
     assert np.max(np.abs(actual - predicted)) < np.radians(0.1)  # an independent integration of the same knots
+    # The torques the program holds, corrected, are the true-dynamics check's (the full model's RNEA) at the
+    # middles of its steps with the feet down where they come near a limit (uncorrected elsewhere: within 5 %).
+    from core.dynamics.rigid import check_dynamics
+
+    true = check_dynamics(designed, refs, biped).joint_torques
+    names, leg = list(biped.joint_names), biped.legs[0]
+    joints = [names.index(j) for j in (leg.ankle_pitch, leg.knee_pitch, leg.hip_pitch)]
+    middles = inputs.t[:-1] + 0.5 * p.dt
+    steps = tp._torque_steps(p) & (middles <= refs.t[-1])
+    predicted_tau = tp._torques(p, dtau, sol.l_y)[steps]
+    near = np.abs(tp._torques(p, np.zeros_like(dtau), sol.l_y)[steps]) >= am.TORQUE_ERROR_FLOOR * p.effort
+    assert steps.sum() > 100 and near.sum() > 5
+    for j, column in enumerate(joints):
+        actual_tau = sm.left_sign * np.interp(middles[steps], refs.t, true[:, column])
+        error = np.abs(actual_tau - predicted_tau[:, j]) / p.effort[j]
+        assert np.max(error[near[:, j]], initial=0.0) < 0.002 and np.max(error) < 0.05, (j, error.max())
+
+
+def test_the_torque_rows_hold_the_legs_where_a_limit_binds(problem) -> None:  # type: ignore[no-untyped-def]
+    """With the knee's limit set just above what the upright motion needs, the optimum's model torques keep
+    TORQUE_SHARE of it at every step with the feet down (cutting planes: rows entered only where they bind), where
+    the same program without torque rows (no limit) goes beyond it: the trunk's turn loads the knee."""
+    _, _, p, _ = problem
+    free = tp.solve_trunk(dataclasses.replace(p, effort=np.full(3, np.inf)))
+    assert free is not None and free.torque_excess == 0.0
+    steps = tp._torque_steps(p)
+    free_knee = np.abs(tp._torques(p, np.zeros_like(p.tau_up), free.l_y)[steps, 1])
+    upright_knee = np.abs(p.tau_up[steps, 1])
+    assert free_knee.max() > 1.02 * upright_knee.max()  # the free optimum loads the knee beyond the upright need
+    limit = upright_knee.max() * 1.01 / tp.TORQUE_SHARE
+    held = tp.solve_trunk(dataclasses.replace(p, effort=np.array([np.inf, limit, np.inf])))
+    assert held is not None
+    knee = np.abs(tp._torques(p, np.zeros_like(p.tau_up), held.l_y)[steps, 1])
+    assert knee.max() <= tp.TORQUE_SHARE * limit * (1.0 + held.torque_excess) + 1e-6
+    assert held.torque_excess == pytest.approx(0.0, abs=1e-9)  # the upright motion keeps it: so does the optimum
 
 
 def test_a_design_s_zmp_shift_stays_inside_the_sole_with_the_stated_margin(biped: robot.Robot) -> None:

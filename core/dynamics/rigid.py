@@ -35,7 +35,8 @@ from numpy.typing import NDArray
 
 from core.refs.integration import forward_kinematics
 from core.refs.joint_limits import LimitViolation, find_torque_violations
-from core.refs.sagittal import SagittalModel, planar_rates, sagittal_model, to_full_acceleration
+from core.refs.leg_torques import reduced_accelerations
+from core.refs.sagittal import SagittalModel, sagittal_model, to_full_acceleration
 from robot.errors import InvalidParameter
 
 if TYPE_CHECKING:
@@ -120,39 +121,6 @@ class DynamicsCheck:
     def elastic_energy_total(self) -> FloatArray:
         """(N,) energy stored in all springs [J]."""
         return np.sum(self.elastic_energy, axis=1)
-
-
-def _accelerations(sm: SagittalModel, Q: FloatArray, V: FloatArray, Hdot: FloatArray) -> FloatArray:
-    """Reduced accelerations (N, 6) from K(q)·a = ḣ − K̇(q, v)·v.
-
-    This is the time derivative of the momentum equation that the references satisfy, so it holds
-    across the phase boundaries where the planned accelerations jump (no differencing in time). K̇·v
-    is the velocity-product (drift) term, exact from Pinocchio: the centroidal momentum's time
-    variation at a = 0 (rows ḟ_x, ḟ_z, L̇_y) and the sole's classical acceleration at a = 0 (rows
-    a_x, a_z, ω̇_y, world-aligned). The systems are solved together at the end. For a planar pitch chain
-    K and K̇·v come vectorised (:func:`core.refs.sagittal.planar_rates`, the same figures to rounding),
-    else from Pinocchio sample by sample.
-    """
-    if sm.chain is not None:
-        Ks, drift_v = planar_rates(sm.chain, Q, V)
-        return np.linalg.solve(Ks, (Hdot - drift_v)[..., None])[..., 0].astype(np.float64, copy=False)
-    model, data, fid = sm.model, sm.data, sm.sole_frames[0]
-    ccm, jacobian, lwa = pin.computeCentroidalMap, pin.getFrameJacobian, pin.LOCAL_WORLD_ALIGNED
-    drift, classical = pin.computeCentroidalMomentumTimeVariation, pin.getFrameClassicalAcceleration
-    n = Q.shape[0]
-    ccm(model, data, Q[0])
-    momentum_rows = data.Ag[0:5:2]  # live view
-    Ks, D, zero = np.empty((n, 6, 6)), np.empty((n, 2, 6)), np.zeros(model.nv)
-    for q, v, K, momentum_drift, sole_drift in zip(Q, V, Ks, D[:, 0], D[:, 1], strict=True):
-        ccm(model, data, q)
-        K[:3] = momentum_rows
-        K[3:] = jacobian(model, data, fid, lwa)[0:5:2]
-        momentum_drift[:] = drift(model, data, q, v, zero).vector  # needs the kinematics at (q, v, 0) ...
-        sole_drift[:] = classical(model, data, fid, lwa).vector  # ... that this reads
-    rhs = Hdot.copy()
-    rhs[:, 0:3] -= D[:, 0, 0:5:2]
-    rhs[:, 3:6] -= D[:, 1, 0:5:2]
-    return np.linalg.solve(Ks, rhs[..., None])[..., 0].astype(np.float64, copy=False)
 
 
 def _support_masks(robot: Robot) -> FloatArray:
@@ -346,7 +314,7 @@ def check_dynamics(plan: HopPlan, refs: JointReferences, robot: Robot) -> Dynami
     sm = sagittal_model(robot)
     zeros = np.zeros(len(s))
     Hdot = np.column_stack((s.com_ax, s.com_az, s.L_y_dot / sm.mass, s.foot_ax, s.foot_az, zeros))
-    a = to_full_acceleration(refs.q_red, refs.v_red, _accelerations(sm, refs.q_red, refs.v_red, Hdot), robot, sm)
+    a = to_full_acceleration(refs.q_red, refs.v_red, reduced_accelerations(sm, refs.q_red, refs.v_red, Hdot), robot, sm)
     contact = s.in_contact
     wrench, torques = _wrenches(robot, refs.q, refs.v, a, _sole_positions(robot, sm, refs), contact)
     f_x, f_z = wrench[:, 0], wrench[:, 2]

@@ -37,6 +37,7 @@ from scipy.linalg.lapack import dgesv
 from core.plan.samples import PHASES, angular_momentum_profile
 from core.refs.integration import integrate, standing_still
 from core.refs.joint_refs import initial_configuration
+from core.refs.leg_torques import support_torques
 from core.refs.rounded_profile import corner_radii, rounded_profile, rounded_through
 from core.refs.sagittal import SagittalModel, sagittal_model
 from core.refs.trunk_program import SPEED_SHARE, TARGET_SHARE, TrunkProblem, TrunkSolution, TrunkSolver
@@ -86,6 +87,10 @@ CHECK_FACTOR = 2
 #: Change of the model's errors between rounds below which the correction stops [rad], [rad/s].
 CONVERGED_PITCH = np.radians(0.05)
 CONVERGED_SPEED = 0.1
+#: The same for the joints' torques, as a share of their limits [-].
+CONVERGED_TORQUE = 0.005
+#: Share of a joint's torque limit above which the correction reads the integrated motion's torque [-].
+TORQUE_ERROR_FLOOR = 0.3
 #: Largest trunk pitch the program's model describes [rad] (45°): linear in the pitch about the upright posture,
 #: it stops describing the motion beyond; a profile that needs more says why (``AngularMomentumDesign.beyond``).
 TRUNK_LIMIT = np.radians(45.0)
@@ -104,6 +109,9 @@ class AngularMomentumDesign:
         pitch_cost: The model's worst trunk deviation as a share of its bound (≤ 1: within; inf: no
             profile the ZMP allows, L_y = 0 instead) [-].
         speed_excess: The joints' model speed beyond 95 % of their limits, as a share of them (0: within) [-].
+        torque_excess: The joints' model torque in support beyond 95 % of their limits, as a share of them
+            (0: within) [-]; not part of :attr:`within_bounds` (the torques the hops need with the trunk
+            upright can exceed the limits whatever L_y does, and the verdict reads the true torques).
         beyond: Why the profile needs the trunk beyond :data:`TRUNK_LIMIT` (the pitch, and the legs' fastest
             joint with the trunk upright against its limit), or "" when it does not.
         lift_off_taper_s: Time over which the ZMP's room tapered to nothing before each lift-off [s]:
@@ -118,6 +126,7 @@ class AngularMomentumDesign:
     speed_excess: float
     beyond: str = ""
     lift_off_taper_s: float = 0.0
+    torque_excess: float = 0.0
 
     @property
     def within_bounds(self) -> bool:
@@ -138,11 +147,13 @@ def _upright_pass(
     dt: float,
     speeds: list[FloatArray] | None = None,
     columns: list[FloatArray] | None = None,
+    positions: list[FloatArray] | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Follow the CoM and soles with the base pitch held; return L_up/m (N,) [m²/s] and g·m = (K⁻¹)₂₂ (N,).
 
     ``speeds``, when given, receives the reduced velocities (N, 6) of that upright motion; ``columns`` the
-    reduced velocities per unit of L_y/m, (K⁻¹)[:, 2] (N, 6) [rad/m² or 1/m].
+    reduced velocities per unit of L_y/m, (K⁻¹)[:, 2] (N, 6) [rad/m² or 1/m]; ``positions`` the reduced
+    positions (N, 6) at which each sample's velocity was solved.
 
     The feedback integrator of :mod:`core.refs.integration` with θ̇ = 0 in place of the L_y row: per sample a
     second-order prediction, one Newton step on the CoM and sole errors, the velocity solved at the prediction.
@@ -189,6 +200,8 @@ def _upright_pass(
     V = T[:, 0] / b
     if speeds is not None:
         speeds.append(V)
+    if positions is not None:
+        positions.append(Q[:n])
     L = np.einsum("ij,ij->i", Kl, V)
     Ks[:, 2] = Kl
     inverse = np.linalg.inv(Ks)
@@ -202,24 +215,32 @@ class _Inputs:
     """The correction's inputs.
 
     The program's sample times [s]; the integrator's along the plan at :data:`CHECK_FACTOR` × the design
-    rate (times, targets H and X, the start q0); the joints' columns of the reduced coordinates.
+    rate (times, targets H and X, their rates Hdot with 0 for L̇_y, the start q0, the feet down); the joints'
+    columns of the reduced coordinates.
     """
 
     t: FloatArray
     t_check: FloatArray
     H: FloatArray
     X: FloatArray
+    Hdot: FloatArray
     q0: FloatArray
+    loaded: NDArray[np.bool_]
     sag: list[int]
 
 
-def _targets(plan: HopPlan, rate_hz: float) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Sample times [s] and the integrator's targets H (velocities) and X (positions) of the plan at ``rate_hz``."""
+def _targets(plan: HopPlan, rate_hz: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Sample times [s] and the integrator's targets of the plan at ``rate_hz``.
+
+    H (velocities), X (positions) and Hdot (accelerations [m/s²], L̇_y 0) (N, 6), rows ordered as the
+    momentum equation's: CoM x, z, L_y/m, sole x, z, pitch.
+    """
     s = plan.sample(rate_hz)
     zeros = np.zeros(len(s))
     H = np.column_stack((s.com_vx, s.com_vz, zeros, s.foot_vx, s.foot_vz, zeros))
     X = np.column_stack((s.com_x, s.com_z, zeros, s.foot_x, s.foot_z, zeros))
-    return s.t, H, X
+    Hdot = np.column_stack((s.com_ax, s.com_az, zeros, s.foot_ax, s.foot_az, zeros))
+    return s.t, H, X, Hdot
 
 
 def _masks(
@@ -262,11 +283,14 @@ def _problem(plan: HopPlan, robot: Robot, sm: SagittalModel, rate_hz: float) -> 
     """The linear program's data along ``plan`` (:mod:`core.refs.trunk_program`) and the correction's inputs."""
     s = plan.sample(rate_hz)
     dt = 1.0 / rate_hz
-    t, H, X = _targets(plan, rate_hz)
+    t, H, X, Hdot = _targets(plan, rate_hz)
     q0 = initial_configuration(robot, sm, X[0])
     speeds: list[FloatArray] = []
     cols: list[FloatArray] = []
-    L_m, g_m = _upright_pass(sm, H, X, q0, dt, speeds, cols)
+    positions: list[FloatArray] = []
+    L_m, g_m = _upright_pass(sm, H, X, q0, dt, speeds, cols, positions)
+    tau, tau_col = support_torques(sm, positions[0], speeds[0], Hdot, pitch_held=True)
+    assert tau_col is not None  # asked for: column=True
     rest, flight = _masks(plan, t, s.phase, s.in_contact)
     back, front = plan.params.sole_x
     with np.errstate(invalid="ignore"):
@@ -295,22 +319,27 @@ def _problem(plan: HopPlan, robot: Robot, sm: SagittalModel, rate_hz: float) -> 
         v_up=speeds[0][:, sag],
         col=cols[0][:, sag],
         limit=limit,
+        tau_up=0.5 * (tau[:-1] + tau[1:]),
+        tau_col=0.5 * (tau_col[:-1] + tau_col[1:]),
+        effort=sagittal_torque_limits(robot),
     )
-    t_check, H_check, X_check = _targets(plan, CHECK_FACTOR * rate_hz)
-    return problem, _Inputs(t, t_check, H_check, X_check, q0, sag)
+    t_check, H_check, X_check, Hdot_check = _targets(plan, CHECK_FACTOR * rate_hz)
+    loaded = plan.sample(CHECK_FACTOR * rate_hz).in_contact
+    return problem, _Inputs(t, t_check, H_check, X_check, Hdot_check, q0, loaded, sag)
 
 
 def _model_errors(
     sm: SagittalModel, plan: HopPlan, p: TrunkProblem, inputs: _Inputs, sol: TrunkSolution, taper_s: float
-) -> tuple[FloatArray, FloatArray]:
-    """Integrate the solution as the joint references will; return the pitch and joint-speed errors of the model.
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Integrate the solution as the joint references will; return the model's pitch, joint-speed and torque errors.
 
     The integration runs at :data:`CHECK_FACTOR` × the design rate (its own step error then stays well below
-    the design's), and its pitch [rad] and joint speeds [rad/s] are read at the program's samples.
+    the design's); its pitch [rad] and joint speeds [rad/s] are read at the program's samples, its support
+    torques [N·m] (:func:`core.refs.leg_torques.support_torques`) at the middles of the program's steps.
     """
     knots = _designed_knots(plan, inputs.t, sol, p.rest, 1.0, taper_s)
-    H = inputs.H.copy()
-    H[:, 2] = angular_momentum_profile(knots, inputs.t_check)[0]
+    H, Hdot = inputs.H.copy(), inputs.Hdot.copy()
+    H[:, 2], Hdot[:, 2] = angular_momentum_profile(knots, inputs.t_check)
     extra = np.zeros(len(inputs.t_check), dtype=bool)
     Q, V, _, _, done = integrate(sm, H, inputs.X, inputs.q0, p.dt / CHECK_FACTOR, True, extra)
     t_done = inputs.t_check[:done]
@@ -321,7 +350,37 @@ def _model_errors(
     model_v = p.v_up + p.col * (sol.l_y - p.L_up)[:, None]
     for j, column in enumerate(inputs.sag):
         dv[reached, j] = np.interp(inputs.t[reached], t_done, V[:done, column]) - model_v[reached, j]
-    return e, dv
+    return e, dv, _torque_errors(sm, p, inputs, sol, Q[:done], V[:done], Hdot[:done])
+
+
+def _torque_errors(
+    sm: SagittalModel, p: TrunkProblem, inputs: _Inputs, sol: TrunkSolution, Q: FloatArray, V: FloatArray,
+    Hdot: FloatArray,
+) -> FloatArray:  # fmt: skip
+    """The integrated motion's support torques less the model's (N − 1, J) [N·m] at the steps' middles.
+
+    ``Q``, ``V``, ``Hdot``: the integrated motion and its targets' rates at the check rate, as far as it got. Read
+    only on the steps whose model torque comes within :data:`TORQUE_ERROR_FLOOR` of a limit (0 elsewhere: the
+    model misses by a few % of the limit, and a torque row enters only at half of it).
+    """
+    dtau = np.zeros_like(p.tau_up)
+    model = p.tau_up + p.tau_col * (np.diff(sol.l_y - p.L_up) / p.dt)[:, None]
+    done = Q.shape[0]
+    middles = inputs.t[:-1] + 0.5 * p.dt
+    t_check = inputs.t_check[:done]
+    steps = p.loaded[:-1] & p.loaded[1:] & (middles <= t_check[-1])
+    steps &= np.any(np.abs(model) >= TORQUE_ERROR_FLOOR * p.effort, axis=1)
+    k = np.flatnonzero(steps)
+    if k.size == 0:
+        return dtau
+    after = np.clip(np.searchsorted(t_check, middles[k]), 1, done - 1)  # the check samples either side
+    near = np.unique(np.concatenate((after - 1, after)))
+    near = near[inputs.loaded[near]]
+    tau = np.zeros((done, dtau.shape[1]))
+    tau[near] = support_torques(sm, Q[near], V[near], Hdot[near], column=False)[0]
+    w = ((middles[k] - t_check[after - 1]) / (t_check[after] - t_check[after - 1]))[:, None]
+    dtau[k] = (1.0 - w) * tau[after - 1] + w * tau[after] - model[k]
+    return dtau
 
 
 def _designed_knots(
@@ -383,7 +442,7 @@ def upright_support_speeds(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN_
     these stay within the URDF's speed limits.
     """
     sm = sagittal_model(robot)
-    _, H, X = _targets(plan, rate_hz)
+    _, H, X, _ = _targets(plan, rate_hz)
     out: list[FloatArray] = []
     start = X[0].copy()  # the rest posture of the CoM to REST_GRID over the sole: shared by nearby designs (the
     start[0] = start[3] + round((start[0] - start[3]) / REST_GRID) * REST_GRID  # integrator's Newton step
@@ -407,15 +466,20 @@ def _corrected(
     ``solver``: the one that found ``sol`` (it starts from that optimum), else a new one for ``problem``.
     """
     solver = TrunkSolver(problem) if solver is None else solver
-    e_prev, dv_prev = np.zeros_like(problem.L_up), np.zeros_like(problem.v_up)
+    e_prev, dv_prev, dtau_prev = np.zeros_like(problem.L_up), np.zeros_like(problem.v_up), np.zeros_like(problem.tau_up)
+    scale = np.where(np.isfinite(problem.effort), problem.effort, np.inf)
     for _ in range(rounds):
-        e, dv = _model_errors(sm, plan, problem, inputs, sol, taper_s)
-        if np.max(np.abs(e - e_prev)) < CONVERGED_PITCH and np.max(np.abs(dv - dv_prev)) < CONVERGED_SPEED:
+        e, dv, dtau = _model_errors(sm, plan, problem, inputs, sol, taper_s)
+        if (
+            np.max(np.abs(e - e_prev)) < CONVERGED_PITCH
+            and np.max(np.abs(dv - dv_prev)) < CONVERGED_SPEED
+            and np.max(np.abs(dtau - dtau_prev) / scale, initial=0.0) < CONVERGED_TORQUE
+        ):
             break  # the last solution was solved with these errors already
-        better = solver.solve(e, dv, taper_s)
+        better = solver.solve(e, dv, taper_s, dtau)
         if better is None or np.max(np.abs(better.theta + e)) > TRUNK_LIMIT:
             break  # the model's errors grow with the pitch: keep the solution they came from
-        sol, e_prev, dv_prev = better, e, dv
+        sol, e_prev, dv_prev, dtau_prev = better, e, dv, dtau
     return sol
 
 
@@ -426,6 +490,14 @@ def upright_within_limits(plan: HopPlan, robot: Robot, rate_hz: float = MAP_RATE
     L_y does in support (the trunk's turn at lift-off and in flight can only add to it).
     """
     return bool(np.all(upright_support_speeds(plan, robot, rate_hz) <= sagittal_speed_limits(robot) + 1e-9))
+
+
+def sagittal_torque_limits(robot: Robot) -> FloatArray:
+    """The (ankle, knee, hip) torque limits (3,) [N·m] of the robot's first leg, inf where the URDF gives none."""
+    names = list(robot.joint_names)
+    leg = robot.legs[0]
+    joints = (leg.ankle_pitch, leg.knee_pitch, leg.hip_pitch)
+    return np.array([robot.effort_cap[names.index(j)] for j in joints], dtype=np.float64)
 
 
 def sagittal_speed_limits(robot: Robot) -> FloatArray:
@@ -479,4 +551,5 @@ def design_angular_momentum(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN
         speed_excess=sol.speed_excess,
         beyond=beyond,
         lift_off_taper_s=taper_s,
+        torque_excess=sol.torque_excess,
     )

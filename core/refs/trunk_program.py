@@ -1,10 +1,10 @@
-"""The L_y profile as a linear program: the least trunk deviation that the ZMP, the joint speeds and physics allow.
+"""The L_y profile as a linear program: the least trunk deviation that the ZMP, the joints' limits and physics allow.
 
 Along the plan, at the design rate, the linear model of :mod:`core.refs.angular_momentum` says how the trunk
 pitch θ [rad] follows a designated L_y: θ̇ = g·(L_y − L_up) (L_up the momentum of the motion with the trunk
 held upright, g [1/(kg·m²)] how fast the trunk turns per unit of L_y away from it), and how each joint's speed
 moves with it: v = v_up + col·(L_y − L_up). Over the samples' l = L_y/m [m²/s] and θ, :func:`solve_trunk`
-minimises ``s + SPEED_WEIGHT·σ + LOCAL_WEIGHT·mean(s_j) + SMOOTH_WEIGHT·Σ|Δl|`` subject to
+minimises ``s + SPEED_WEIGHT·(σ + σ_τ) + LOCAL_WEIGHT·mean(s_j) + SMOOTH_WEIGHT·Σ|Δl|`` subject to
 
 - physics: l = 0 at rest, one constant per flight (and on the samples either side of it, so that the knots
   between them are constant too; without the taper, l ramps from the sample before a lift-off to the
@@ -17,7 +17,10 @@ minimises ``s + SPEED_WEIGHT·σ + LOCAL_WEIGHT·mean(s_j) + SMOOTH_WEIGHT·Σ|�
   than :data:`ZMP_SLEW_S` (|Δ²l| bounded); with a ``taper_s``, that room shrinks linearly to nothing over the
   last ``taper_s`` before each lift-off, so that the ZMP returns to the planned one as the feet leave (L̇_y
   continuous at the lift-off: no step of the centre of pressure for the sole to follow);
-- the joints: |v + dv| ≤ (1 + σ)·SPEED_SHARE·limit for ankle, knee and hip (dv the model's error).
+- the joints: |v + dv| ≤ (1 + σ)·SPEED_SHARE·limit for ankle, knee and hip (dv the model's error), and with
+  the feet down |τ + dτ| ≤ (1 + σ_τ)·TORQUE_SHARE·limit at every step's middle, τ = τ_up + c·(l̇ − L̇_up) the
+  legs' torques (:mod:`core.refs.leg_torques`: the trunk's turn and the ZMP's shift load the joints), dτ the
+  model's error.
 
 Beside the worst deviation s, every stretch of at most :data:`SEGMENT_S` (cut at lift-offs and touch-downs)
 has its own worst deviation s_j ≤ s, and their mean enters the cost with :data:`LOCAL_WEIGHT`: where the
@@ -45,6 +48,7 @@ __all__ = [
     "SPEED_SHARE",
     "SPEED_WEIGHT",
     "TARGET_SHARE",
+    "TORQUE_SHARE",
     "TrunkProblem",
     "TrunkSolution",
     "TrunkSolver",
@@ -55,6 +59,9 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 #: Share of each joint's speed limit the design aims at, keeping room for what the linear model misses [-].
 SPEED_SHARE = 0.95
+#: Share of each joint's torque limit the design aims at in support, keeping room for what the design rate and
+#: the linear model miss (the servo units' 1 kHz reads peaks between the program's samples) [-].
+TORQUE_SHARE = 0.95
 #: Share of the trunk's bounds the design aims at, keeping room for what the correction misses [-].
 TARGET_SHARE = 0.96
 #: Weight of the joints' speed excess against the trunk's deviation (a limit outranks a bound) [-].
@@ -100,6 +107,10 @@ class TrunkProblem:
         v_up: (N, J) upright joint speeds [rad/s].
         col: (N, J) joint speed per unit of l − L_up [rad/m²].
         limit: (J,) the joints' speed limits [rad/s].
+        tau_up: (N − 1, J) each leg's joint torques at each step's middle with the trunk held upright [N·m]
+            (:mod:`core.refs.leg_torques`; read only on steps with the feet down at both ends).
+        tau_col: (N − 1, J) their change per unit of l̇ − L̇_up there [N·m·s²/m²].
+        effort: (J,) the joints' torque limits [N·m] (inf: none).
     """
 
     dt: float
@@ -118,6 +129,9 @@ class TrunkProblem:
     v_up: FloatArray
     col: FloatArray
     limit: FloatArray
+    tau_up: FloatArray
+    tau_col: FloatArray
+    effort: FloatArray
 
 
 @dataclass(frozen=True)
@@ -129,12 +143,15 @@ class TrunkSolution:
         theta: The model's trunk pitch per sample (before the correction e) [rad].
         cost: s, the worst deviation as a share of TARGET_SHARE of its bound [-].
         speed_excess: σ, the joints' speed beyond SPEED_SHARE of their limits, as a share of them [-].
+        torque_excess: σ_τ, the joints' torque in support beyond TORQUE_SHARE of their limits, as a share of
+            them [-].
     """
 
     l_y: FloatArray
     theta: FloatArray
     cost: float
     speed_excess: float
+    torque_excess: float = 0.0
 
 
 def _segments(p: TrunkProblem) -> NDArray[np.intp]:
@@ -332,13 +349,16 @@ def _sliced(p: TrunkProblem, w: slice) -> TrunkProblem:
         p.v_up[w],
         p.col[w],
         p.limit,
+        p.tau_up[w.start : w.stop - 1],
+        p.tau_col[w.start : w.stop - 1],
+        p.effort,
     )
 
 
-def _variation(n: int, width: int) -> sp.csr_matrix:
-    """Rows ±(l[k+1] − l[k]) − u_k ≤ 0, the u_k the last n − 1 of ``width`` columns (their sum: l's variation)."""
+def _variation(n: int, width: int, first: int) -> sp.csr_matrix:
+    """Rows ±(l[k+1] − l[k]) − u_k ≤ 0, the u_k the n − 1 columns from ``first`` (their sum: l's variation)."""
     k = np.arange(max(n - 1, 0))
-    u = width - k.size + k
+    u = first + k
     rows = np.repeat(np.arange(2 * k.size), 3)
     cols = np.column_stack((k + 1, k, u, k + 1, k, u)).ravel()
     vals = np.tile([1.0, -1.0, -1.0, -1.0, 1.0, -1.0], k.size)
@@ -350,21 +370,73 @@ def _speeds(p: TrunkProblem, dv: FloatArray, l_y: FloatArray) -> FloatArray:
     return p.v_up + dv + p.col * (l_y - p.L_up)[:, None]
 
 
-def _program(p: TrunkProblem, e: FloatArray, dv: FloatArray, watched: NDArray[np.bool_], taper_s: float) -> _Program:
-    """The program's data over x = (l, θ, s, σ, s_j, u): cost, both kinds of rows, and the bounds of x."""
+def _torque_steps(p: TrunkProblem) -> NDArray[np.bool_]:
+    """(N − 1,) the steps whose torques the program holds: the feet down at both ends, not both at rest."""
+    return p.loaded[:-1] & p.loaded[1:] & ~(p.rest[:-1] & p.rest[1:])
+
+
+def _torques(p: TrunkProblem, dtau: FloatArray, l_y: FloatArray) -> FloatArray:
+    """The model's joint torques (N − 1, J) [N·m] at each step's middle along ``l_y`` (read where the feet are down)."""
+    rate = np.diff(l_y - p.L_up) / p.dt
+    return p.tau_up + dtau + p.tau_col * rate[:, None]
+
+
+def _torque_rows(
+    p: TrunkProblem, n: int, dtau: FloatArray, watched: NDArray[np.bool_], width: int, column: int
+) -> tuple[sp.csr_matrix, FloatArray]:
+    """Rows ±(τ_0 + c·(l[k+1] − l[k])) ≤ cap·(1 + σ_τ) of the ``watched`` steps, σ_τ in ``column``.
+
+    c = tau_col/Δt, τ_0 the model's torque at l = 0 there (with the correction ``dtau``) [N·m]; the joints
+    without a torque limit have no rows.
+    """
+    k = np.flatnonzero(watched & _torque_steps(p))
+    R: list[NDArray[np.intp]] = []
+    C: list[NDArray[np.intp]] = []
+    V: list[FloatArray] = []
+    rhs: list[FloatArray] = []
+    r = 0
+    cols = np.column_stack((k + 1, k, np.full(k.size, column))).ravel()
+    for j in np.flatnonzero(np.isfinite(p.effort)):
+        cap = TORQUE_SHARE * p.effort[j]
+        c = p.tau_col[k, j] / p.dt
+        base = p.tau_up[k, j] + dtau[k, j] - c * (p.L_up[k + 1] - p.L_up[k])
+        for sign in (1.0, -1.0):
+            R.append(r + np.repeat(np.arange(k.size), 3))
+            C.append(cols)
+            V.append(np.column_stack((sign * c, -sign * c, np.full(k.size, -cap))).ravel())
+            rhs.append(cap - sign * base)
+            r += k.size
+    if not R:
+        return sp.csr_matrix((0, width)), np.zeros(0)
+    A = sp.csr_matrix((np.concatenate(V), (np.concatenate(R), np.concatenate(C))), shape=(r, width))
+    return A, np.concatenate(rhs)
+
+
+def _program(
+    p: TrunkProblem,
+    e: FloatArray,
+    dv: FloatArray,
+    watched: NDArray[np.bool_],
+    taper_s: float,
+    dtau: FloatArray,
+    torque_watched: NDArray[np.bool_],
+) -> _Program:
+    """The program's data over x = (l, θ, s, σ, s_j, u, σ_τ): cost, both kinds of rows, and the bounds of x."""
     n = p.L_up.size
     seg = _segments(p)
-    width = 2 * n + 2 + (int(seg[-1]) + 1 if n else 0)
-    local = width - 2 * n - 2
-    width += max(n - 1, 0)  # u_k ≥ |l[k+1] − l[k]|
+    first_u = 2 * n + 2 + (int(seg[-1]) + 1 if n else 0)
+    local = first_u - 2 * n - 2
+    width = first_u + max(n - 1, 0) + 1  # u_k ≥ |l[k+1] − l[k]|, then σ_τ
     ramp = np.zeros_like(p.ramp) if taper_s > 0.0 else p.ramp  # with the taper, no room is left at a lift-off
     A_ub, b_ub = _inequalities(p, n, e, dv, watched, seg, taper_s, ramp)
-    A_ub = sp.vstack((sp.hstack((A_ub, sp.csr_matrix((A_ub.shape[0], max(n - 1, 0))))), _variation(n, width)))
-    b_ub = np.concatenate((b_ub, np.zeros(2 * max(n - 1, 0))))
+    A_tau, b_tau = _torque_rows(p, n, dtau, torque_watched, width, width - 1)
+    A_ub = sp.hstack((A_ub, sp.csr_matrix((A_ub.shape[0], width - first_u))))
+    A_ub = sp.vstack((A_ub, _variation(n, width, first_u), A_tau))
+    b_ub = np.concatenate((b_ub, np.zeros(2 * max(n - 1, 0)), b_tau))
     c = np.zeros(width)
-    c[2 * n], c[2 * n + 1] = 1.0, SPEED_WEIGHT
-    c[2 * n + 2 : 2 * n + 2 + local] = LOCAL_WEIGHT / max(local, 1)
-    c[2 * n + 2 + local :] = SMOOTH_WEIGHT
+    c[2 * n], c[2 * n + 1], c[width - 1] = 1.0, SPEED_WEIGHT, SPEED_WEIGHT
+    c[2 * n + 2 : first_u] = LOCAL_WEIGHT / max(local, 1)
+    c[first_u : width - 1] = SMOOTH_WEIGHT
     lower = np.full(width, -np.inf)
     lower[2 * n :] = 0.0
     equalities = {periodic: _equalities(p, n, periodic, e, width, ramp) for periodic in (True, False)}
@@ -414,57 +486,82 @@ class TrunkSolver:
         self._q = _sliced(p, self._w)
         self._warm = _Warm()
         self._watched = np.zeros(self._q.L_up.size, dtype=bool)  # once watched, always: the rows stay the same
+        self._torque_watched = np.zeros(max(self._q.L_up.size - 1, 0), dtype=bool)
 
     def solve(
-        self, e: FloatArray | None = None, dv: FloatArray | None = None, taper_s: float = 0.0
+        self,
+        e: FloatArray | None = None,
+        dv: FloatArray | None = None,
+        taper_s: float = 0.0,
+        dtau: FloatArray | None = None,
     ) -> TrunkSolution | None:
         """Solve the program (module docstring); None when it has no solution (not even without periodicity).
 
         Only the moving samples enter it (rest keeps l = 0 and the pitch), and the joint-speed rows only where a
-        speed comes within :data:`WATCH_SHARE` of its cap: rows for more samples are added, and the program
-        solved again, until the optimum keeps every speed (cutting planes; the optimum is the full program's).
+        speed comes within :data:`WATCH_SHARE` of its cap (the torque rows likewise per step): rows for more
+        samples are added, and the program solved again, until the optimum keeps every speed and torque
+        (cutting planes; the optimum is the full program's).
 
         Args:
             e: Correction of the model's pitch per sample [rad] (what the integrated motion showed), default 0.
             dv: Correction of the model's joint speeds (N, J) [rad/s], default 0.
             taper_s: Time over which the ZMP's room shrinks to nothing before each lift-off [s] (module
                 docstring); 0: the full room up to the lift-off.
+            dtau: Correction of the model's joint torques per step (N − 1, J) [N·m], default 0.
         """
         p, w, q = self._p, self._w, self._q
         N = p.L_up.size
         e = np.zeros(N) if e is None else e
         dv = np.zeros_like(p.v_up) if dv is None else dv
-        e_w, dv_w = e[w], dv[w]
+        dtau = np.zeros_like(p.tau_up) if dtau is None else dtau
+        e_w, dv_w, dtau_w = e[w], dv[w], dtau[w.start : w.stop - 1]
         n = q.L_up.size
-        cap = SPEED_SHARE * p.limit
-        watched = self._watched
+        cap, effort = SPEED_SHARE * p.limit, TORQUE_SHARE * p.effort
+        steps = _torque_steps(q)
+        watched, torque_watched = self._watched, self._torque_watched
         watched |= np.any(np.abs(q.v_up + dv_w) >= WATCH_SHARE * cap, axis=1)
-        x = self._warm.solve(_program(q, e_w, dv_w, watched, taper_s))
+        torque_watched |= steps & np.any(np.abs(q.tau_up + dtau_w) >= WATCH_SHARE * effort, axis=1)
+        x = self._warm.solve(_program(q, e_w, dv_w, watched, taper_s, dtau_w, torque_watched))
         for _ in range(WATCH_ROUNDS):
             if x is None:
                 return None
             over = np.any(np.abs(_speeds(q, dv_w, x[:n])) > cap * (1.0 + x[2 * n + 1]) + 1e-9, axis=1) & ~q.rest
-            if not np.any(over & ~watched):
+            heavy = np.any(np.abs(_torques(q, dtau_w, x[:n])) > effort * (1.0 + x[-1]) + 1e-9, axis=1) & steps
+            if not np.any(over & ~watched) and not np.any(heavy & ~torque_watched):
                 break
-            grown = over.copy()  # the violators and their neighbours
-            grown[1:] |= over[:-1]
-            grown[:-1] |= over[1:]
-            watched |= grown
-            x = self._warm.solve(_program(q, e_w, dv_w, watched, taper_s))
+            watched |= _grown(over)
+            torque_watched |= _grown(heavy) & steps
+            x = self._warm.solve(_program(q, e_w, dv_w, watched, taper_s, dtau_w, torque_watched))
         if x is None:
             return None
         moving = ~q.rest
         excess = float(np.max(np.abs(_speeds(q, dv_w, x[:n]))[moving] / cap - 1.0, initial=0.0))
+        torque = np.abs(_torques(q, dtau_w, x[:n]))[steps] / effort - 1.0
+        torque_excess = float(np.max(torque, initial=0.0, where=np.isfinite(torque)))
         l_y, theta = np.zeros(N), np.empty(N)
         l_y[w] = x[:n]
         theta[w] = x[n : 2 * n]
         theta[: w.start] = theta[w.start]
         theta[w.stop :] = theta[w.stop - 1]
-        return TrunkSolution(l_y, theta, float(x[2 * n]), max(float(x[2 * n + 1]), excess))
+        return TrunkSolution(
+            l_y, theta, float(x[2 * n]), max(float(x[2 * n + 1]), excess), max(float(x[-1]), torque_excess)
+        )
+
+
+def _grown(mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """``mask`` with the neighbours of each True."""
+    grown = mask.copy()
+    grown[1:] |= mask[:-1]
+    grown[:-1] |= mask[1:]
+    return grown
 
 
 def solve_trunk(
-    p: TrunkProblem, e: FloatArray | None = None, dv: FloatArray | None = None, taper_s: float = 0.0
+    p: TrunkProblem,
+    e: FloatArray | None = None,
+    dv: FloatArray | None = None,
+    taper_s: float = 0.0,
+    dtau: FloatArray | None = None,
 ) -> TrunkSolution | None:
     """Solve the program of ``p`` once (:meth:`TrunkSolver.solve`); None when it has no solution."""
-    return TrunkSolver(p).solve(e, dv, taper_s)
+    return TrunkSolver(p).solve(e, dv, taper_s, dtau)
