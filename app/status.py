@@ -94,6 +94,7 @@ class LimitRatio:
         unit: "rad", "rad/s", "N m".
         ratio: |value| / |limit| (> 1); infinite when the limit is 0 or of the other sign.
         time: When [s] (NaN when not known).
+        degrees: Angles [rad] shown in degrees first, then in rad (a spring's deflection, as ``check`` gives it).
     """
 
     what: str
@@ -102,14 +103,22 @@ class LimitRatio:
     unit: str
     ratio: float
     time: float = float("nan")
+    degrees: bool = False
 
     def __str__(self) -> str:
         """E.g. "hip_pitch_l velocity 4.6× its limit (32.3 of 7.0 rad/s, t = 1.20 s)"."""
         times = f", t = {self.time:.2f} s" if math.isfinite(self.time) else ""
+        in_degrees = self.degrees and self.unit == "rad"
         if math.isfinite(self.ratio):
-            return f"{self.what} {self.ratio:.2f}× its limit ({self.value:.3g} of {self.limit:.3g} {self.unit}{times})"
-        beyond = abs(self.value - self.limit)
-        return f"{self.what} {beyond:.3g} {self.unit} beyond its limit {self.limit:.3g} {self.unit}{times}"
+            values = f"{self.value:.3g} of {self.limit:.3g} {self.unit}"
+            if in_degrees:
+                values = f"{math.degrees(self.value):.2f}° of {math.degrees(self.limit):.2f}°, {values}"
+            return f"{self.what} {self.ratio:.2f}× its limit ({values}{times})"
+        beyond, limit = f"{abs(self.value - self.limit):.3g} {self.unit}", f"{self.limit:.3g} {self.unit}"
+        if in_degrees:
+            beyond = f"{math.degrees(abs(self.value - self.limit)):.2f}° ({beyond})"
+            limit = f"{math.degrees(self.limit):.2f}° ({limit})"
+        return f"{self.what} {beyond} beyond its limit {limit}{times}"
 
 
 def limit_ratios(view: DesignView) -> tuple[LimitRatio, ...]:
@@ -129,7 +138,8 @@ def limit_ratios(view: DesignView) -> tuple[LimitRatio, ...]:
     ):
         if float(peak) > float(allowed):
             ratio = float(peak) / float(allowed) if allowed > 0 else math.inf
-            ratios.append(LimitRatio(f"{name} spring deflection", float(peak), float(allowed), "rad", ratio))
+            spring = LimitRatio(f"{name} spring deflection", float(peak), float(allowed), "rad", ratio, degrees=True)
+            ratios.append(spring)
     return tuple(sorted(ratios, key=lambda r: (-r.ratio, -abs(r.value - r.limit))))
 
 

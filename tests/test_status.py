@@ -135,6 +135,14 @@ def test_a_fix_says_raise_or_lower_the_symbol_to_the_value_with_its_unit(fix: Fi
             "knee_l spring deflection 1.23× its limit (0.247 of 0.2 rad)",  # no time known: none shown
         ),
         (
+            LimitRatio("knee_l spring deflection", 0.2468, 0.2, "rad", 1.234, degrees=True),
+            "knee_l spring deflection 1.23× its limit (14.14° of 11.46°, 0.247 of 0.2 rad)",  # as check says it
+        ),
+        (
+            LimitRatio("s spring deflection", 0.01, 0.0, "rad", math.inf, degrees=True),
+            "s spring deflection 0.57° (0.01 rad) beyond its limit 0.00° (0 rad)",
+        ),
+        (
             LimitRatio("knee_l position", -0.05, 0.0, "rad", math.inf, 0.333),
             "knee_l position 0.05 rad beyond its limit 0 rad, t = 0.33 s",
         ),
@@ -162,7 +170,7 @@ def test_limit_ratios_are_the_violations_and_the_springs_worst_first() -> None:
     )
     assert limit_ratios(view) == (
         LimitRatio("ankle velocity", -21.0, -7.0, "rad/s", 3.0, 3.0),
-        LimitRatio("knee_spring spring deflection", 0.25, 0.1, "rad", 2.5),
+        LimitRatio("knee_spring spring deflection", 0.25, 0.1, "rad", 2.5, degrees=True),
         LimitRatio("hip velocity", 10.0, 5.0, "rad/s", 2.0, 1.0),
         LimitRatio("knee position", -1.5, -1.0, "rad", 1.5, 2.0),
     )  # the springs within (0.1 of 0.2) and exactly at (0.2 of 0.2) their allowed deflection are not broken
@@ -184,7 +192,7 @@ def test_a_limit_of_zero_or_of_the_other_sign_is_infinitely_broken_and_ties_go_b
         "b position 0.5 rad beyond its limit 0.2 rad, t = 0.50 s",
         "a position 0.1 rad beyond its limit 0 rad, t = 0.50 s",
         "c position 0.08 rad beyond its limit -0.05 rad, t = 0.50 s",
-        "s spring deflection 0.01 rad beyond its limit 0 rad",
+        "s spring deflection 0.57° (0.01 rad) beyond its limit 0.00° (0 rad)",
     ]
 
 
