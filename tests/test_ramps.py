@@ -103,8 +103,11 @@ def test_the_ramps_break_no_limit_that_the_hops_keep(params: HopParams) -> None:
         in_ramp, in_hops = ratio[ramp].max(axis=0), ratio[hops].max(axis=0)
         # The issue's words: no limit broken that the hops keep. Before the L_y program held the torques, the
         # forward design's start-up read the knee at 1.012 of its cap at 1 kHz (the trunk's turn that the designed
-        # L_y began at hop 1's bottom), its hops 0.986; the in-place design's 1.016 and 1.007. Now 0.973 and 0.986.
+        # L_y began at hop 1's bottom), its hops 0.986; the in-place design's 1.016 and 1.007 (both beyond it). Now
+        # 0.973 and 0.965, and 0.986 and 0.983.
         assert np.all((in_ramp <= 1.0) | (in_hops > 1.0)), (in_ramp, in_hops)
+        if values is design.dynamics.joint_torques:  # the program holds them: no torque broken anywhere
+            assert max(in_ramp.max(), in_hops.max()) <= 1.0, (in_ramp, in_hops)
 
 
 def test_a_quintic_that_leaves_little_weight_on_the_feet_gives_way_to_the_descent_and_brake() -> None:

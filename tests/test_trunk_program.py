@@ -136,41 +136,77 @@ def test_the_corrected_prediction_is_what_the_joint_references_do(problem, biped
     refs = compute_joint_references(designed, biped, am.CHECK_FACTOR * am.DESIGN_RATE_HZ)
     actual = np.interp(inputs.t, refs.t, refs.base[:, 2])
     assert np.max(np.abs(actual - predicted)) < np.radians(0.1)  # an independent integration of the same knots
-    # The torques the program holds, corrected, are the true-dynamics check's (the full model's RNEA) at the
-    # middles of its steps with the feet down where they come near a limit (uncorrected elsewhere: within 5 %).
+    # The torques the program holds, corrected, are the true-dynamics check's (the full model's RNEA) where it
+    # reads them (a step's middle, or its start where the feet leave within it) and they pass the correction's
+    # floor; uncorrected elsewhere, within 5 % of a limit.
     from core.dynamics.rigid import check_dynamics
 
     true = check_dynamics(designed, refs, biped).joint_torques
     names, leg = list(biped.joint_names), biped.legs[0]
     joints = [names.index(j) for j in (leg.ankle_pitch, leg.knee_pitch, leg.hip_pitch)]
-    middles = inputs.t[:-1] + 0.5 * p.dt
-    steps = tp._torque_steps(p) & (middles <= refs.t[-1])
-    predicted_tau = tp._torques(p, dtau, sol.l_y)[steps]
-    near = np.abs(tp._torques(p, np.zeros_like(dtau), sol.l_y)[steps]) >= am.TORQUE_ERROR_FLOOR * p.effort
+    at = np.where(p.loaded[1:], inputs.t[:-1] + 0.5 * p.dt, inputs.t[:-1])
+    steps = tp.torque_steps(p.loaded, p.rest, p.ramp) & (at <= refs.t[-1])
+    assert np.any(steps & ~p.loaded[1:])  # the lift-offs' steps, l ramping to the flight's constant, are held too
+    predicted_tau = tp._torques(p, dtau, sol.l_y, p.ramp)[steps]
+    model = tp._torques(p, np.zeros_like(dtau), sol.l_y, p.ramp)[steps]
+    near = np.abs(model) >= am.TORQUE_ERROR_FLOOR * p.effort
     assert steps.sum() > 100 and near.sum() > 5
     for j, column in enumerate(joints):
-        actual_tau = sm.left_sign * np.interp(middles[steps], refs.t, true[:, column])
+        actual_tau = sm.left_sign * np.interp(at[steps], refs.t, true[:, column])
         error = np.abs(actual_tau - predicted_tau[:, j]) / p.effort[j]
         assert np.max(error[near[:, j]], initial=0.0) < 0.002 and np.max(error) < 0.05, (j, error.max())
 
 
-def test_the_torque_rows_hold_the_legs_where_a_limit_binds(problem) -> None:  # type: ignore[no-untyped-def]
-    """With the knee's limit set just above what the upright motion needs, the optimum's model torques keep
-    TORQUE_SHARE of it at every step with the feet down (cutting planes: rows entered only where they bind), where
-    the same program without torque rows (no limit) goes beyond it: the trunk's turn loads the knee."""
+def _support_torques(p: tp.TrunkProblem, l_y: np.ndarray) -> np.ndarray:
+    """The program's model of the torques, written out: τ_up + c·(l̇ − L̇_up) on the steps it holds (untapered)."""
+    steps = p.loaded[:-1] & (p.loaded[1:] | (p.ramp > 0.0)) & ~(p.rest[:-1] & p.rest[1:])
+    share = np.where(p.ramp > 0.0, p.ramp, 1.0)  # l ramps over that share of a lift-off's step
+    upright = np.diff(p.L_up) / p.dt
+    lift = np.flatnonzero(p.ramp > 0.0)
+    upright[lift] = upright[lift - 1]  # read at the step's start: the upright rate of the step before
+    rate = np.diff(l_y) / (p.dt * share) - upright
+    return np.abs(p.tau_up + p.tau_col * rate[:, None])[steps]
+
+
+def _binding(p: tp.TrunkProblem, joints: list[int]) -> np.ndarray:
+    """Torque limits just above what the upright motion needs, at ``joints`` (inf at the others) [N m]."""
+    limit = np.full(3, np.inf)
+    limit[joints] = 1.01 * np.max(np.abs(p.tau_up[p.loaded[:-1] & p.loaded[1:]]), axis=0)[joints] / tp.TORQUE_SHARE
+    return limit
+
+
+@pytest.mark.parametrize("joints", [[1], [0, 1, 2]])
+def test_the_torque_rows_hold_the_legs_where_a_limit_binds(problem, joints: list[int]) -> None:  # type: ignore[no-untyped-def]
+    """With the limits set just above what the upright motion needs, the optimum's torques (the model written out
+    in the test) keep TORQUE_SHARE of them, up to the reported excess, on every step with the feet down, where the
+    same program without limits goes beyond them: the trunk's turn loads the joints."""
     _, _, p, _ = problem
+    limit = _binding(p, joints)
+    cap = tp.TORQUE_SHARE * limit
     free = tp.solve_trunk(dataclasses.replace(p, effort=np.full(3, np.inf)))
     assert free is not None and free.torque_excess == 0.0
-    steps = tp._torque_steps(p)
-    free_knee = np.abs(tp._torques(p, np.zeros_like(p.tau_up), free.l_y)[steps, 1])
-    upright_knee = np.abs(p.tau_up[steps, 1])
-    assert free_knee.max() > 1.02 * upright_knee.max()  # the free optimum loads the knee beyond the upright need
-    limit = upright_knee.max() * 1.01 / tp.TORQUE_SHARE
-    held = tp.solve_trunk(dataclasses.replace(p, effort=np.array([np.inf, limit, np.inf])))
+    free_excess = float(np.max(_support_torques(p, free.l_y) / cap)) - 1.0
+    assert free_excess > 0.01  # unheld, the optimum loads a joint beyond what the upright motion needs
+    held = tp.solve_trunk(dataclasses.replace(p, effort=limit))
     assert held is not None
-    knee = np.abs(tp._torques(p, np.zeros_like(p.tau_up), held.l_y)[steps, 1])
-    assert knee.max() <= tp.TORQUE_SHARE * limit * (1.0 + held.torque_excess) + 1e-6
-    assert held.torque_excess == pytest.approx(0.0, abs=1e-9)  # the upright motion keeps it: so does the optimum
+    assert np.all(_support_torques(p, held.l_y) <= cap * (1.0 + held.torque_excess) + 1e-6)
+    assert held.torque_excess < 0.25 * free_excess
+    if joints == [1]:
+        assert held.torque_excess == pytest.approx(0.0, abs=1e-9)  # the knee alone is held without excess
+
+
+def test_the_torque_rows_cutting_planes_give_the_full_program_s_optimum(  # type: ignore[no-untyped-def]
+    problem, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    _, _, p, _ = problem
+    weak = dataclasses.replace(p, effort=_binding(p, [0, 1, 2]))  # limits that bind: torque rows must enter
+    cut = tp.solve_trunk(weak)
+    monkeypatch.setattr(tp, "WATCH_SHARE", 0.0)  # every step's torque rows from the start
+    full = tp.solve_trunk(weak)
+    assert cut is not None and full is not None
+    assert cut.cost + tp.SPEED_WEIGHT * (cut.speed_excess + cut.torque_excess) == pytest.approx(
+        full.cost + tp.SPEED_WEIGHT * (full.speed_excess + full.torque_excess), abs=1e-6
+    )
 
 
 def test_a_design_s_zmp_shift_stays_inside_the_sole_with_the_stated_margin(biped: robot.Robot) -> None:

@@ -40,7 +40,15 @@ from core.refs.joint_refs import initial_configuration
 from core.refs.leg_torques import support_torques
 from core.refs.rounded_profile import corner_radii, rounded_profile, rounded_through
 from core.refs.sagittal import SagittalModel, sagittal_model
-from core.refs.trunk_program import SPEED_SHARE, TARGET_SHARE, TrunkProblem, TrunkSolution, TrunkSolver
+from core.refs.trunk_program import (
+    SPEED_SHARE,
+    TARGET_SHARE,
+    TrunkProblem,
+    TrunkSolution,
+    TrunkSolver,
+    torque_rates,
+    torque_steps,
+)
 
 if TYPE_CHECKING:
     from core.plan.planner import HopPlan
@@ -89,7 +97,8 @@ CONVERGED_PITCH = np.radians(0.05)
 CONVERGED_SPEED = 0.1
 #: The same for the joints' torques, as a share of their limits [-].
 CONVERGED_TORQUE = 0.005
-#: Share of a joint's torque limit above which the correction reads the integrated motion's torque [-].
+#: Share of a joint's torque limit that the model's torque must pass for the correction to read the integrated
+#: motion's torque there [-].
 TORQUE_ERROR_FLOOR = 0.3
 #: Largest trunk pitch the program's model describes [rad] (45°): linear in the pitch about the upright posture,
 #: it stops describing the motion beyond; a profile that needs more says why (``AngularMomentumDesign.beyond``).
@@ -109,8 +118,8 @@ class AngularMomentumDesign:
         pitch_cost: The model's worst trunk deviation as a share of its bound (≤ 1: within; inf: no
             profile the ZMP allows, L_y = 0 instead) [-].
         speed_excess: The joints' model speed beyond 95 % of their limits, as a share of them (0: within) [-].
-        torque_excess: The joints' model torque in support beyond 95 % of their limits, as a share of them
-            (0: within) [-]; not part of :attr:`within_bounds` (the torques the hops need with the trunk
+        torque_excess: The joints' model torque in support beyond 95 % of their limits, as a share of that
+            (|τ|/(0.95·limit) − 1; 0: within; inf: no profile) [-]; not part of :attr:`within_bounds` (the torques the hops need with the trunk
             upright can exceed the limits whatever L_y does, and the verdict reads the true torques).
         beyond: Why the profile needs the trunk beyond :data:`TRUNK_LIMIT` (the pitch, and the legs' fastest
             joint with the trunk upright against its limit), or "" when it does not.
@@ -190,6 +199,7 @@ def _upright_pass(
         y[0:2] -= com_xz
         y[3:5] -= sole_xz
         if dgesv(K, rhs, 0, 1)[3] != 0:  # overwrite_b: the solution replaces rhs
+            Q[k + 1 :] = q  # the posture held from here (the velocities below are the last sample's)
             T[k:, 0] = T[k - 1, 0] if k else 0.0
             Kl[k:] = Kl[k - 1] if k else 0.0
             Ks[k:] = Ks[k - 1] if k else np.eye(6)
@@ -289,8 +299,8 @@ def _problem(plan: HopPlan, robot: Robot, sm: SagittalModel, rate_hz: float) -> 
     cols: list[FloatArray] = []
     positions: list[FloatArray] = []
     L_m, g_m = _upright_pass(sm, H, X, q0, dt, speeds, cols, positions)
-    tau, tau_col = support_torques(sm, positions[0], speeds[0], Hdot, pitch_held=True)
-    assert tau_col is not None  # asked for: column=True
+    tau_up, tau_col, regular = _upright_torques(sm, positions[0], speeds[0], Hdot, s.in_contact)
+    effort = sagittal_torque_limits(robot) if regular else np.full(3, np.inf)  # singular: no torque rows
     rest, flight = _masks(plan, t, s.phase, s.in_contact)
     back, front = plan.params.sole_x
     with np.errstate(invalid="ignore"):
@@ -319,13 +329,35 @@ def _problem(plan: HopPlan, robot: Robot, sm: SagittalModel, rate_hz: float) -> 
         v_up=speeds[0][:, sag],
         col=cols[0][:, sag],
         limit=limit,
-        tau_up=0.5 * (tau[:-1] + tau[1:]),
-        tau_col=0.5 * (tau_col[:-1] + tau_col[1:]),
-        effort=sagittal_torque_limits(robot),
+        tau_up=tau_up,
+        tau_col=tau_col,
+        effort=effort,
     )
     t_check, H_check, X_check, Hdot_check = _targets(plan, CHECK_FACTOR * rate_hz)
     loaded = plan.sample(CHECK_FACTOR * rate_hz).in_contact
     return problem, _Inputs(t, t_check, H_check, X_check, Hdot_check, q0, loaded, sag)
+
+
+def _upright_torques(
+    sm: SagittalModel, Q: FloatArray, V: FloatArray, Hdot: FloatArray, loaded: NDArray[np.bool_]
+) -> tuple[FloatArray, FloatArray, bool]:
+    """The upright pass's support torques [N·m] and their column per step (N − 1, 3), and whether they exist.
+
+    At each step's middle, or at its start where the feet leave within it (:attr:`TrunkProblem.tau_up`); zeros
+    and False where a posture is singular (the program then has no torque rows).
+    """
+    try:
+        tau, column = support_torques(sm, Q, V, Hdot, pitch_held=True)
+    except np.linalg.LinAlgError:
+        zeros = np.zeros((max(Q.shape[0] - 1, 0), 3))
+        return zeros, zeros, False
+    assert column is not None  # asked for (column=True)
+    both = loaded[1:, None]
+    return (
+        np.where(both, 0.5 * (tau[:-1] + tau[1:]), tau[:-1]),
+        np.where(both, 0.5 * (column[:-1] + column[1:]), column[:-1]),
+        True,
+    )
 
 
 def _model_errors(
@@ -350,35 +382,41 @@ def _model_errors(
     model_v = p.v_up + p.col * (sol.l_y - p.L_up)[:, None]
     for j, column in enumerate(inputs.sag):
         dv[reached, j] = np.interp(inputs.t[reached], t_done, V[:done, column]) - model_v[reached, j]
-    return e, dv, _torque_errors(sm, p, inputs, sol, Q[:done], V[:done], Hdot[:done])
+    ramp = np.zeros_like(p.ramp) if taper_s > 0.0 else p.ramp  # as the program has it
+    return e, dv, _torque_errors(sm, p, inputs, sol, ramp, Q[:done], V[:done], Hdot[:done])
 
 
 def _torque_errors(
-    sm: SagittalModel, p: TrunkProblem, inputs: _Inputs, sol: TrunkSolution, Q: FloatArray, V: FloatArray,
-    Hdot: FloatArray,
+    sm: SagittalModel, p: TrunkProblem, inputs: _Inputs, sol: TrunkSolution, ramp: FloatArray, Q: FloatArray,
+    V: FloatArray, Hdot: FloatArray,
 ) -> FloatArray:  # fmt: skip
-    """The integrated motion's support torques less the model's (N − 1, J) [N·m] at the steps' middles.
+    """The integrated motion's support torques less the model's (N − 1, J) [N·m] where the program reads them.
 
-    ``Q``, ``V``, ``Hdot``: the integrated motion and its targets' rates at the check rate, as far as it got. Read
-    only on the steps whose model torque comes within :data:`TORQUE_ERROR_FLOOR` of a limit (0 elsewhere: the
-    model misses by a few % of the limit, and a torque row enters only at half of it).
+    At the steps' middles, or their starts where the feet leave within them (:attr:`TrunkProblem.tau_up`;
+    ``ramp`` as the program has it). ``Q``, ``V``, ``Hdot``: the integrated motion and its targets' rates at the
+    check rate, as far as it got. Read only on the steps whose model torque passes :data:`TORQUE_ERROR_FLOOR`
+    of a limit (0 elsewhere: the model misses by a few % of a limit, and a torque row enters at half of it).
     """
     dtau = np.zeros_like(p.tau_up)
-    model = p.tau_up + p.tau_col * (np.diff(sol.l_y - p.L_up) / p.dt)[:, None]
+    model = p.tau_up + p.tau_col * torque_rates(p, sol.l_y, ramp)[:, None]
     done = Q.shape[0]
-    middles = inputs.t[:-1] + 0.5 * p.dt
     t_check = inputs.t_check[:done]
-    steps = p.loaded[:-1] & p.loaded[1:] & (middles <= t_check[-1])
+    at = np.where(p.loaded[1:], inputs.t[:-1] + 0.5 * p.dt, inputs.t[:-1])
+    steps = torque_steps(p.loaded, p.rest, ramp) & (at <= t_check[-1])
     steps &= np.any(np.abs(model) >= TORQUE_ERROR_FLOOR * p.effort, axis=1)
     k = np.flatnonzero(steps)
     if k.size == 0:
         return dtau
-    after = np.clip(np.searchsorted(t_check, middles[k]), 1, done - 1)  # the check samples either side
+    after = np.clip(np.searchsorted(t_check, at[k]), 1, done - 1)  # the check samples either side
     near = np.unique(np.concatenate((after - 1, after)))
     near = near[inputs.loaded[near]]
     tau = np.zeros((done, dtau.shape[1]))
-    tau[near] = support_torques(sm, Q[near], V[near], Hdot[near], column=False)[0]
-    w = ((middles[k] - t_check[after - 1]) / (t_check[after] - t_check[after - 1]))[:, None]
+    try:
+        tau[near] = support_torques(sm, Q[near], V[near], Hdot[near], column=False)[0]
+    except np.linalg.LinAlgError:  # a singular posture: the model's torques stand uncorrected
+        return dtau
+    w = np.clip((at[k] - t_check[after - 1]) / (t_check[after] - t_check[after - 1]), 0.0, 1.0)
+    w = np.where(inputs.loaded[after - 1], np.where(inputs.loaded[after], w, 0.0), 1.0)[:, None]  # feet down only
     dtau[k] = (1.0 - w) * tau[after - 1] + w * tau[after] - model[k]
     return dtau
 
@@ -467,13 +505,12 @@ def _corrected(
     """
     solver = TrunkSolver(problem) if solver is None else solver
     e_prev, dv_prev, dtau_prev = np.zeros_like(problem.L_up), np.zeros_like(problem.v_up), np.zeros_like(problem.tau_up)
-    scale = np.where(np.isfinite(problem.effort), problem.effort, np.inf)
     for _ in range(rounds):
         e, dv, dtau = _model_errors(sm, plan, problem, inputs, sol, taper_s)
         if (
             np.max(np.abs(e - e_prev)) < CONVERGED_PITCH
             and np.max(np.abs(dv - dv_prev)) < CONVERGED_SPEED
-            and np.max(np.abs(dtau - dtau_prev) / scale, initial=0.0) < CONVERGED_TORQUE
+            and np.max(np.abs(dtau - dtau_prev) / problem.effort, initial=0.0) < CONVERGED_TORQUE
         ):
             break  # the last solution was solved with these errors already
         better = solver.solve(e, dv, taper_s, dtau)
@@ -539,7 +576,7 @@ def design_angular_momentum(plan: HopPlan, robot: Robot, rate_hz: float = DESIGN
         rounds = CORRECTIONS if rate_hz >= DESIGN_RATE_HZ else 1
         sol = _corrected(sm, plan, problem, inputs, sol, rounds, taper_s, solver)
     if sol is None:  # no profile the ZMP allows: the paper's L_y = 0, and the pitch cost says so
-        sol = TrunkSolution(np.zeros_like(problem.L_up), np.zeros_like(problem.L_up), np.inf, np.inf)
+        sol = TrunkSolution(np.zeros_like(problem.L_up), np.zeros_like(problem.L_up), np.inf, np.inf, np.inf)
     knots = _designed_knots(plan, inputs.t, sol, problem.rest, sm.mass, taper_s)
     flights = [ph for ph in plan.phases if ph.kind == "flight"]
     values = tuple(dict(knots)[ph.t_start] for ph in flights)

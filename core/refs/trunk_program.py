@@ -18,9 +18,10 @@ minimises ``s + SPEED_WEIGHT·(σ + σ_τ) + LOCAL_WEIGHT·mean(s_j) + SMOOTH_WE
   last ``taper_s`` before each lift-off, so that the ZMP returns to the planned one as the feet leave (L̇_y
   continuous at the lift-off: no step of the centre of pressure for the sole to follow);
 - the joints: |v + dv| ≤ (1 + σ)·SPEED_SHARE·limit for ankle, knee and hip (dv the model's error), and with
-  the feet down |τ + dτ| ≤ (1 + σ_τ)·TORQUE_SHARE·limit at every step's middle, τ = τ_up + c·(l̇ − L̇_up) the
-  legs' torques (:mod:`core.refs.leg_torques`: the trunk's turn and the ZMP's shift load the joints), dτ the
-  model's error.
+  the feet down |τ + dτ| ≤ (1 + σ_τ)·TORQUE_SHARE·limit at every step's middle (at its start where the feet
+  leave within it, l ramping to the lift-off), τ = τ_up + c·(l̇ − L̇_up) the legs' torques
+  (:mod:`core.refs.leg_torques`: the trunk's turn and the ZMP's shift load the joints), dτ the model's error.
+  Between the middles the model does not look: TORQUE_SHARE keeps room for what lies there.
 
 Beside the worst deviation s, every stretch of at most :data:`SEGMENT_S` (cut at lift-offs and touch-downs)
 has its own worst deviation s_j ≤ s, and their mean enters the cost with :data:`LOCAL_WEIGHT`: where the
@@ -54,6 +55,8 @@ __all__ = [
     "TrunkSolver",
     "lift_off_taper",
     "solve_trunk",
+    "torque_rates",
+    "torque_steps",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -107,8 +110,9 @@ class TrunkProblem:
         v_up: (N, J) upright joint speeds [rad/s].
         col: (N, J) joint speed per unit of l − L_up [rad/m²].
         limit: (J,) the joints' speed limits [rad/s].
-        tau_up: (N − 1, J) each leg's joint torques at each step's middle with the trunk held upright [N·m]
-            (:mod:`core.refs.leg_torques`; read only on steps with the feet down at both ends).
+        tau_up: (N − 1, J) each leg's joint torques with the trunk held upright [N·m] (:mod:`core.refs.leg_torques`)
+            at each step's middle, or at its start where the feet leave the ground within it; read only on the
+            steps of :func:`torque_steps`.
         tau_col: (N − 1, J) their change per unit of l̇ − L̇_up there [N·m·s²/m²].
         effort: (J,) the joints' torque limits [N·m] (inf: none).
     """
@@ -144,7 +148,7 @@ class TrunkSolution:
         cost: s, the worst deviation as a share of TARGET_SHARE of its bound [-].
         speed_excess: σ, the joints' speed beyond SPEED_SHARE of their limits, as a share of them [-].
         torque_excess: σ_τ, the joints' torque in support beyond TORQUE_SHARE of their limits, as a share of
-            them [-].
+            that (|τ|/(TORQUE_SHARE·limit) − 1, 0 within) [-].
     """
 
     l_y: FloatArray
@@ -370,36 +374,68 @@ def _speeds(p: TrunkProblem, dv: FloatArray, l_y: FloatArray) -> FloatArray:
     return p.v_up + dv + p.col * (l_y - p.L_up)[:, None]
 
 
-def _torque_steps(p: TrunkProblem) -> NDArray[np.bool_]:
-    """(N − 1,) the steps whose torques the program holds: the feet down at both ends, not both at rest."""
-    return p.loaded[:-1] & p.loaded[1:] & ~(p.rest[:-1] & p.rest[1:])
+def torque_steps(loaded: NDArray[np.bool_], rest: NDArray[np.bool_], ramp: FloatArray) -> NDArray[np.bool_]:
+    """(N − 1,) the steps whose torques the program holds, not at rest at both ends.
+
+    The feet down at the start, and at the end too or l ramping to a lift-off inside the step (``ramp``,
+    :attr:`TrunkProblem.ramp`, as the program has it).
+    """
+    return loaded[:-1] & (loaded[1:] | (ramp > 0.0)) & ~(rest[:-1] & rest[1:])
 
 
-def _torques(p: TrunkProblem, dtau: FloatArray, l_y: FloatArray) -> FloatArray:
-    """The model's joint torques (N − 1, J) [N·m] at each step's middle along ``l_y`` (read where the feet are down)."""
-    rate = np.diff(l_y - p.L_up) / p.dt
-    return p.tau_up + dtau + p.tau_col * rate[:, None]
+def _ramp_share(ramp: FloatArray) -> FloatArray:
+    """(N − 1,) the share of each step over which l changes: the ramp's before a lift-off, else the whole step [-]."""
+    return np.where(ramp > 0.0, ramp, 1.0)
+
+
+def _upright_rates(p: TrunkProblem, ramp: FloatArray) -> FloatArray:
+    """(N − 1,) L̇_up per step [m²/s²] where the torques are read.
+
+    Over the step, or over the step before it at the start of a lift-off's (``ramp``): the upright motion's
+    momentum turns in the flight that follows.
+    """
+    rates = np.diff(p.L_up) / p.dt
+    k = np.flatnonzero(ramp > 0.0)
+    k = k[k >= 1]
+    rates[k] = rates[k - 1]
+    return np.asarray(rates, dtype=np.float64)
+
+
+def torque_rates(p: TrunkProblem, l_y: FloatArray, ramp: FloatArray) -> FloatArray:
+    """(N − 1,) l̇ − L̇_up per step [m²/s²]: l's change over the share of the step it changes in (``ramp``)."""
+    return np.asarray(np.diff(l_y) / (p.dt * _ramp_share(ramp)) - _upright_rates(p, ramp), dtype=np.float64)
+
+
+def _torques(p: TrunkProblem, dtau: FloatArray, l_y: FloatArray, ramp: FloatArray) -> FloatArray:
+    """The model's joint torques (N − 1, J) [N·m] along ``l_y`` at each step's middle (:attr:`TrunkProblem.tau_up`)."""
+    return p.tau_up + dtau + p.tau_col * torque_rates(p, l_y, ramp)[:, None]
 
 
 def _torque_rows(
-    p: TrunkProblem, n: int, dtau: FloatArray, watched: NDArray[np.bool_], width: int, column: int
+    p: TrunkProblem,
+    dtau: FloatArray,
+    watched: NDArray[np.bool_],
+    ramp: FloatArray,
+    width: int,
+    column: int,
 ) -> tuple[sp.csr_matrix, FloatArray]:
     """Rows ±(τ_0 + c·(l[k+1] − l[k])) ≤ cap·(1 + σ_τ) of the ``watched`` steps, σ_τ in ``column``.
 
-    c = tau_col/Δt, τ_0 the model's torque at l = 0 there (with the correction ``dtau``) [N·m]; the joints
-    without a torque limit have no rows.
+    c = tau_col/(Δt·r) (r the share of the step l changes in), τ_0 the model's torque at l = 0 there (with
+    the correction ``dtau``) [N·m]; the joints without a torque limit have no rows.
     """
-    k = np.flatnonzero(watched & _torque_steps(p))
+    k = np.flatnonzero(watched & torque_steps(p.loaded, p.rest, ramp))
     R: list[NDArray[np.intp]] = []
     C: list[NDArray[np.intp]] = []
     V: list[FloatArray] = []
     rhs: list[FloatArray] = []
     r = 0
     cols = np.column_stack((k + 1, k, np.full(k.size, column))).ravel()
+    share, upright = _ramp_share(ramp)[k], _upright_rates(p, ramp)[k]
     for j in np.flatnonzero(np.isfinite(p.effort)):
         cap = TORQUE_SHARE * p.effort[j]
-        c = p.tau_col[k, j] / p.dt
-        base = p.tau_up[k, j] + dtau[k, j] - c * (p.L_up[k + 1] - p.L_up[k])
+        c = p.tau_col[k, j] / (p.dt * share)
+        base = p.tau_up[k, j] + dtau[k, j] - p.tau_col[k, j] * upright
         for sign in (1.0, -1.0):
             R.append(r + np.repeat(np.arange(k.size), 3))
             C.append(cols)
@@ -429,7 +465,7 @@ def _program(
     width = first_u + max(n - 1, 0) + 1  # u_k ≥ |l[k+1] − l[k]|, then σ_τ
     ramp = np.zeros_like(p.ramp) if taper_s > 0.0 else p.ramp  # with the taper, no room is left at a lift-off
     A_ub, b_ub = _inequalities(p, n, e, dv, watched, seg, taper_s, ramp)
-    A_tau, b_tau = _torque_rows(p, n, dtau, torque_watched, width, width - 1)
+    A_tau, b_tau = _torque_rows(p, dtau, torque_watched, ramp, width, width - 1)
     A_ub = sp.hstack((A_ub, sp.csr_matrix((A_ub.shape[0], width - first_u))))
     A_ub = sp.vstack((A_ub, _variation(n, width, first_u), A_tau))
     b_ub = np.concatenate((b_ub, np.zeros(2 * max(n - 1, 0)), b_tau))
@@ -517,7 +553,8 @@ class TrunkSolver:
         e_w, dv_w, dtau_w = e[w], dv[w], dtau[w.start : w.stop - 1]
         n = q.L_up.size
         cap, effort = SPEED_SHARE * p.limit, TORQUE_SHARE * p.effort
-        steps = _torque_steps(q)
+        ramp = np.zeros_like(q.ramp) if taper_s > 0.0 else q.ramp  # as the program has it (_program)
+        steps = torque_steps(q.loaded, q.rest, ramp)
         watched, torque_watched = self._watched, self._torque_watched
         watched |= np.any(np.abs(q.v_up + dv_w) >= WATCH_SHARE * cap, axis=1)
         torque_watched |= steps & np.any(np.abs(q.tau_up + dtau_w) >= WATCH_SHARE * effort, axis=1)
@@ -526,7 +563,7 @@ class TrunkSolver:
             if x is None:
                 return None
             over = np.any(np.abs(_speeds(q, dv_w, x[:n])) > cap * (1.0 + x[2 * n + 1]) + 1e-9, axis=1) & ~q.rest
-            heavy = np.any(np.abs(_torques(q, dtau_w, x[:n])) > effort * (1.0 + x[-1]) + 1e-9, axis=1) & steps
+            heavy = np.any(np.abs(_torques(q, dtau_w, x[:n], ramp)) > effort * (1.0 + x[-1]) + 1e-9, axis=1) & steps
             if not np.any(over & ~watched) and not np.any(heavy & ~torque_watched):
                 break
             watched |= _grown(over)
@@ -536,8 +573,7 @@ class TrunkSolver:
             return None
         moving = ~q.rest
         excess = float(np.max(np.abs(_speeds(q, dv_w, x[:n]))[moving] / cap - 1.0, initial=0.0))
-        torque = np.abs(_torques(q, dtau_w, x[:n]))[steps] / effort - 1.0
-        torque_excess = float(np.max(torque, initial=0.0, where=np.isfinite(torque)))
+        torque_excess = float(np.max(np.abs(_torques(q, dtau_w, x[:n], ramp))[steps] / effort - 1.0, initial=0.0))
         l_y, theta = np.zeros(N), np.empty(N)
         l_y[w] = x[:n]
         theta[w] = x[n : 2 * n]
