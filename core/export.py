@@ -70,6 +70,24 @@ UNITS: dict[str, str] = {
     "deflection": "rad, link angle − motor angle, positive in the joint's positive direction (= −τ/K)",
     "motor": "rad, spring-aware motor reference θ_m = q + τ/K of a compliant joint",
     "motor_vel": "rad/s, its time derivative",
+    # refs.json's own numbers, by key, wherever they appear
+    "time_step": "s", "duration": "s", "samples": "count", "limits_read_at_hz": "Hz", "rate_hz": "Hz",
+    "z0": "m", "z_d": "m", "v_m": "m/s", "t_mx": "share of the support period T_s [-]", "T_f": "s",
+    "delta_1": "Hz", "hops": "count", "x0": "m, hop 1's touch-down CoM x in the sole frame", "g": "m/s²",
+    "mass": "kg", "sole_x": "m, sole frame", "sole_y": "m, sole frame", "zmp_margin": "m", "t_rest": "s",
+    "t_startup": "s", "t_landing": "s", "swing_height": "m", "swing_pickup": "share of the flight [-]",
+    "L_y": "[time s, L_y kg m²/s] knots", "omega": "rad/s", "zdot0": "m/s", "T_s": "s", "z_star": "m",
+    "apex": "m", "t_mx_abs": "s", "given": "the unit of the derived parameter (derive)", "startup_brake": "s",
+    "landing_brake": "s", "t_start": "s", "t_end": "s", "hop": "count", "index": "count",
+    "X_zmp_in_sole": "m", "X_zmp": "m", "xdot0": "m/s", "xdot_liftoff": "m/s", "total_mass": "kg",
+    "stiffness": "N m/rad", "max_deflection": "rad", "com_error_max": "m", "sole_error_max": "m",
+    "swing_error_max": "m", "condition_max": "condition number of M [-]", "refined_samples": "count",
+    "zmp_margin_min": "m", "zmp_deviation_max": "m", "grf_deviation_max": "N",
+    "flight_residual_max": "N for the force rows, N m for the moment rows", "touchdown_forces": "N",
+    "max_abs_deflection": "rad", "max_deflection_allowed": "rad", "elastic_energy_max": "J",
+    "value": "the violation's unit (its \"unit\")", "limit": "the violation's unit (its \"unit\")",
+    "signs": "[-]", "format_version": "count", "start": "s, the violation's first sample",
+    "end": "s, the violation's last sample",
 }  # fmt: skip
 FloatArray = NDArray[np.float64]
 

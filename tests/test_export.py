@@ -70,6 +70,28 @@ def test_refs_json_documents_the_export(files: dict[str, bytes], design: Design,
     assert meta["units"]["joint velocity"] == "rad/s"
 
 
+def _numbers(node: object, key: str | None = None) -> list[tuple[str | None, object]]:
+    """Every number of a parsed JSON tree with the key it stands under (a joint's entry takes its table's key)."""
+    if isinstance(node, dict):
+        by_joint = key in ("max_abs_deflection", "max_deflection_allowed")
+        return [n for k, v in node.items() if k != "units" for n in _numbers(v, key if by_joint else k)]
+    if isinstance(node, list):
+        return [n for v in node for n in _numbers(v, key)]
+    return [(key, node)] if isinstance(node, (int, float)) and not isinstance(node, bool) else []
+
+
+def test_every_number_of_refs_json_has_its_unit(biped: robot.Robot) -> None:
+    """A servo engineer reads stiffness, deflections, forces and energy off refs.json: each key with a number has
+    its unit in ``units`` (a design beyond its limits, so that the violations' values are among them)."""
+    design = design_hop(preset("non-resonant"), biped, 200.0)
+    assert design.verdict == "exceeds limits"
+    meta = json.loads(render_export(design.plan, design.refs, design.dynamics, biped)["refs.json"])
+    keys = {str(key) for key, _ in _numbers(meta)}
+    assert {"stiffness", "max_deflection", "touchdown_forces", "elastic_energy_max", "value", "limit"} <= keys
+    assert sorted(k for k in keys if k not in meta["units"]) == []
+    assert meta["units"]["stiffness"] == "N m/rad" and meta["units"]["elastic_energy_max"] == "J"
+
+
 def test_round_trip_is_exact(tmp_path: Path, files: dict[str, bytes], design: Design) -> None:
     write_export(tmp_path / "out", files)
     back = load_export(tmp_path / "out")
