@@ -196,9 +196,11 @@ def test_a_torque_just_beyond_its_limit_shows_the_digits_that_tell_them_apart(
         effort[j] = peak - below
         weak = dataclasses.replace(biped, effort_limit=effort)
         (line,) = [w for w in check_dynamics(plan, refs, weak).warnings if w.startswith("l_knee_pitch needs")]
-        shown = re.fullmatch(r"l_knee_pitch needs (\S+) N m, beyond its (\S+) N m", line)
+        shown = re.fullmatch(r"l_knee_pitch needs (\S+) N m, beyond its (\S+) N m, at t = (\S+) s", line)
         assert shown is not None, line
         assert shown[1] != shown[2] and float(shown[1]) > float(shown[2]), line
+        at = refs.t[int(np.argmax(np.abs(dyn.joint_torques[:, j])))]  # when the torque peaks, as the speeds say
+        assert shown[3] == f"{at:.3f}", line
     # The fewest decimals (from one) that tell them apart.
     assert _apart(19.1031, 19.0952) == ("19.103", "19.095")
     assert _apart(19.13, 19.09) == ("19.13", "19.09")

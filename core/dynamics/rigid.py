@@ -247,6 +247,7 @@ def _warnings(
     t_loaded: FloatArray,
     rel: FloatArray,
     torques: FloatArray,
+    t: FloatArray,
 ) -> list[str]:
     """Findings of the check: springs near or beyond their allowed deflection, ZMP outside, efforts.
 
@@ -258,6 +259,7 @@ def _warnings(
         t_loaded: Times of the loaded support samples [s].
         rel: ZMP x relative to the sole centre at those samples [m].
         torques: (N, n_joints) joint torques [N m].
+        t: (N,) their sample times [s].
     """
     warnings = []
     for c, worst, limit in zip(robot.compliant, peak, allowed, strict=True):
@@ -277,7 +279,8 @@ def _warnings(
     effort = np.max(np.abs(torques), axis=0, initial=0.0) - robot.effort_cap
     for j in np.flatnonzero(effort > 0.0):
         need, limit = _apart(effort[j] + robot.effort_limit[j], robot.effort_limit[j])
-        warnings.append(f"{names[j]} needs {need} N m, beyond its {limit} N m")
+        when = float(t[int(np.argmax(np.abs(torques[:, j])))])
+        warnings.append(f"{names[j]} needs {need} N m, beyond its {limit} N m, at t = {when:.3f} s")
     return warnings
 
 
@@ -335,7 +338,7 @@ def check_dynamics(plan: HopPlan, refs: JointReferences, robot: Robot) -> Dynami
     peak = np.max(np.abs(deflection), axis=0) if len(deflection) else np.zeros(len(compliant))
     touchdowns = np.flatnonzero(contact[1:] & ~contact[:-1]) + 1
     forces = tuple(float(f_z[k]) for k in touchdowns)
-    warnings = _warnings(robot, peak, allowed, margin, s.t[loaded], rel, torques)
+    warnings = _warnings(robot, peak, allowed, margin, s.t[loaded], rel, torques, s.t)
     flight = ~contact
     residual = _flight_residual(robot, refs, wrench, flight)
     norms = np.linalg.norm(residual, axis=1)
