@@ -212,6 +212,7 @@ def find_fixes(
     limit: int = 2,
     cancelled: Callable[[], bool] = lambda: False,
     known: MutableMapping[tuple[HopParams, float], tuple[bool, bool]] | None = None,
+    judge: Callable[[HopParams, float], bool] | None = None,
 ) -> tuple[Fix, ...]:
     """Changes of one parameter each that make ``params`` feasible, confirmed with the full pipeline.
 
@@ -237,6 +238,9 @@ def find_fixes(
         known: What the pipeline said of each candidate on ``robot`` at each rate, (plans, keeps the limits):
             read and added to, so that a search again (back to an earlier design) designs nothing twice; emptied
             first once it holds :data:`OUTCOMES_KEPT`. None: this search's own.
+        judge: Designs a candidate at a rate [Hz] and says whether it keeps every limit (raising
+            :class:`core.HopDesignerError` where it does not plan); default :func:`core.pipeline.design_hop` with
+            every ZMP at the sole's centre (``check --fixes`` also runs the export's independent check).
     """
     reach = reach_of(robot, params)
     known = {} if known is None else known
@@ -248,7 +252,8 @@ def find_fixes(
             return False, False
         if (candidate, rate_hz) not in known:
             try:
-                known[candidate, rate_hz] = True, design_hop(candidate, robot, rate_hz, place_zmp=False).within_limits
+                keeps = _centred(candidate, robot, rate_hz) if judge is None else judge(candidate, rate_hz)
+                known[candidate, rate_hz] = True, keeps
             except HopDesignerError:
                 known[candidate, rate_hz] = False, False
         return known[candidate, rate_hz]
@@ -285,6 +290,11 @@ def find_fixes(
                 add(near_key, nearest, clean)
                 break
     return tuple(fixes)
+
+
+def _centred(candidate: HopParams, robot: Any, rate_hz: float) -> bool:
+    """Whether ``candidate`` keeps every limit with every ZMP at the sole's centre (raises where it does not plan)."""
+    return design_hop(candidate, robot, rate_hz, place_zmp=False).within_limits
 
 
 _SYMBOL = re.compile(r"(?<![A-Za-z_])(" + "|".join(map(re.escape, _KEY_OF_SYMBOL)) + r")(?![A-Za-z0-9_])")

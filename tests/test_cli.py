@@ -297,3 +297,42 @@ def test_a_design_file_that_gives_a_key_twice_is_refused(tmp_path: Path, capsys:
     assert capsys.readouterr().err == (
         f"hop-designer check: design file {design}: 'z0' is given twice (0.3, then 0.38): give it once\n"
     )
+
+
+def _fixes(printed: str) -> list[tuple[str, str]]:
+    """The ``--set KEY=VALUE`` of each fix that ``check --fixes`` printed."""
+    (line,) = [line for line in printed.splitlines() if line.startswith("fixes")]
+    assert line.startswith("fixes (searched at 50 Hz, each confirmed as check judges it at 1000 Hz): "), line
+    return re.findall(r"\(--set (\w+)=([-.\d]+)\)", line)
+
+
+def test_check_fixes_gives_the_app_s_confirmed_fixes_of_a_refusal_and_each_plans(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """The paper's refusal advises its bounds ("raise z_d above 0.349 m"); z_d = 0.3491, just above, is refused (a
+    singular M), and 0.350, the app's fix, fails the export's independent check, which a new user found.
+    ``--fixes`` searches past the bounds with the pipeline, as the app does, and confirms each value as check
+    judges it: each value it prints, set, passes check (here beyond the limits, as it says)."""
+    assert cli.main(["check", "--preset", "paper", "--fixes"]) == 2
+    out = capsys.readouterr()
+    assert "raise z_d above 0.349 m or δ₁ above 0.911 Hz" in out.err  # the refusal itself, unchanged
+    fixes = _fixes(out.out)
+    assert [key for key, _ in fixes] == ["z_d", "delta_1"] and "(plans; exceeds limits)" in out.out
+    for key, value in fixes:
+        assert cli.main(["check", "--preset", "paper", "--set", f"{key}={value}"]) == 0, (key, value)
+        assert "exceeds limits" in capsys.readouterr().out
+
+
+def test_check_fixes_of_a_design_beyond_its_limits_searches_each_parameter_set(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """z_d set last has no fix; z0, set before it, has: lower z₀ to 0.386 m, clean (the app, z₀ changed last, offers
+    0.385 m: its search keeps every ZMP at the sole's centre, check places it)."""
+    assert cli.main(["check", "--set", "z0=0.4", "--set", "z_d=0.32", "--fixes"]) == 0
+    out = capsys.readouterr().out
+    assert "exceeds limits: l_knee_pitch speed 13.4 of 10.0 rad/s" in out
+    assert _fixes(out) == [("z0", "0.386")] and "(plans; exceeds limits)" not in out
+    assert cli.main(["check", "--set", "z0=0.386", "--set", "z_d=0.32"]) == 0
+    assert "\nfeasible\n" in capsys.readouterr().out
+    assert cli.main(["check", "--fixes"]) == 0  # a clean design: nothing to fix, nothing searched
+    assert "fixes" not in capsys.readouterr().out

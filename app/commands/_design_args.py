@@ -10,12 +10,20 @@ from typing import Any
 import robot
 from core.defaults import design_params
 from core.pipeline import LIMITS_RATE_HZ, Design, design_hop
-from core.plan.params import MAX_DESIGN_BYTES, PARAMETER_KEYS, parse_real, parse_whole, read_design, read_design_json
+from core.plan.params import (
+    MAX_DESIGN_BYTES,
+    PARAMETER_KEYS,
+    HopParams,
+    parse_real,
+    parse_whole,
+    read_design,
+    read_design_json,
+)
 from core.refs.joint_refs import METHODS
 from robot import DEFAULT_ROBOT
 from robot.errors import InvalidParameter
 
-__all__ = ["add_design_arguments", "design_from_args", "load_robot", "real", "whole"]
+__all__ = ["add_design_arguments", "design_from_args", "design_of", "inputs_from_args", "load_robot", "real", "whole"]
 
 
 def real(name: str) -> Callable[[str], float]:
@@ -146,11 +154,11 @@ def reference_rate(args: argparse.Namespace, export: dict[str, Any] | None = Non
     return LIMITS_RATE_HZ if exported is None else exported
 
 
-def design_from_args(args: argparse.Namespace) -> tuple[robot.Robot, Design]:
-    """Load the robot, build the parameters and run :func:`core.pipeline.design_hop`.
+def inputs_from_args(args: argparse.Namespace) -> tuple[robot.Robot, HopParams, float]:
+    """Load the robot and build the parameters and the reference rate [Hz] of the design options.
 
     Raises:
-        HopDesignerError: Any refusal of the input or the design (the CLI prints it and exits 2).
+        HopDesignerError: A refusal of the input (the CLI prints it and exits 2).
     """
     values, export = None, None
     if args.params is not None:
@@ -158,5 +166,19 @@ def design_from_args(args: argparse.Namespace) -> tuple[robot.Robot, Design]:
     rate = reference_rate(args, export)  # an export checked again: at the rate it was made at
     r = load_robot(args, None if export is None else export.get("robot"), str(args.params))
     params = design_params(r, "default" if args.params is not None else args.preset, values, args.assignments)
-    design = design_hop(params, r, rate_hz=rate, method=args.method, strict=args.strict, limits_rate_hz=LIMITS_RATE_HZ)
-    return r, design
+    return r, params, rate
+
+
+def design_of(args: argparse.Namespace, r: robot.Robot, params: HopParams, rate: float) -> Design:
+    """Run :func:`core.pipeline.design_hop` on ``params`` as the design options ask (method, strict, 1 kHz limits)."""
+    return design_hop(params, r, rate_hz=rate, method=args.method, strict=args.strict, limits_rate_hz=LIMITS_RATE_HZ)
+
+
+def design_from_args(args: argparse.Namespace) -> tuple[robot.Robot, Design]:
+    """Load the robot, build the parameters and run :func:`core.pipeline.design_hop`.
+
+    Raises:
+        HopDesignerError: Any refusal of the input or the design (the CLI prints it and exits 2).
+    """
+    r, params, rate = inputs_from_args(args)
+    return r, design_of(args, r, params, rate)

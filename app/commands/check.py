@@ -10,15 +10,16 @@ from __future__ import annotations
 import argparse
 import math
 
-from app.commands._design_args import add_design_arguments, design_from_args
+from app.commands._design_args import add_design_arguments, design_of, inputs_from_args
 from core.export import render_export
 from core.export_check import verify_export
+from core.pipeline import Design, design_hop
 from core.plan.params import HopParams
 from core.resonance.model import resonance_frequencies
 from robot import Robot
 from robot.errors import HopDesignerError
 
-__all__ = ["HELP", "NAME", "add_arguments", "parameters_line", "resonance_line", "run"]
+__all__ = ["HELP", "NAME", "add_arguments", "fixes_line", "parameters_line", "resonance_line", "run"]
 
 NAME = "check"
 HELP = "Print the derived values and the feasibility report of a design (exit 2 when infeasible)."
@@ -30,24 +31,36 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--drift", action="store_true", help="also integrate open loop (the paper's eq. 29) and print its drift"
     )
+    parser.add_argument(
+        "--fixes",
+        action="store_true",
+        help="where the design is refused or breaks a limit, search the one-parameter changes that fix it, as the "
+        "app's status does (each confirmed by the pipeline at 50 Hz and 1 kHz: seconds)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     """Check the design and print the report; 0 when feasible."""
-    r, design = design_from_args(args)
+    r, params, rate = inputs_from_args(args)
+    try:
+        design = design_of(args, r, params, rate)
+    except HopDesignerError as error:
+        if args.fixes:
+            print(fixes_line(args, r, params, rate, str(error), within_limits=False))
+        raise
     print(f"robot {r.name}: {r.total_mass:.3f} kg, soles x [{r.sole_x[0]:.3f}, {r.sole_x[1]:.3f}] m")
     print(parameters_line(design.params))
     print(resonance_line(r, design.params, design.plan.derived.delta_1))
     print(design.report)
-    findings = (design.verdict, design.warnings)
-    files = render_export(design.plan, design.refs, design.dynamics, r, findings=findings, finer=design.finer_reading)
-    motion = verify_export(design.refs, design.dynamics, r, files, strict=args.strict)
+    motion = verify_export(design.refs, design.dynamics, r, _files(design, r), strict=args.strict)
     listed = " (beyond it where the verdict lists a speed excursion)" if motion.step_ratio_max > 1.0 else ""
     print(
         f"independent motion check: passed (largest step {motion.step_ratio_max:.3f} of velocity limit × dt{listed}, "
         f"velocity column within {100 * motion.velocity_mismatch_max:.2g} % of the limit, FK CoM "
         f"{motion.com_error_max:.1e} m and soles {motion.sole_error_max:.1e} m from the plan)"
     )
+    if args.fixes and (design.verdict != "feasible" or design.warnings):
+        print(fixes_line(args, r, design.params, rate, "", within_limits=True))
     if args.drift:
         from core.refs.joint_refs import compute_joint_references
 
@@ -86,4 +99,69 @@ def parameters_line(p: HopParams) -> str:
         f"parameters: z0 = {p.z0:.4f} m, {given('z_d', f'z_d = {p.z_d:.4f} m')}, v_m = {p.v_m:.4f} m/s, "
         f"t_mx = {p.t_mx:.3f} × T_s, {given('T_f', f'T_f = {p.T_f:.4f} s')}, "
         f"{given('delta_1', f'δ₁ = {p.delta_1:.4f} Hz')}, hops = {p.hops}, {x0}, {ly}"
+    )
+
+
+def _changed(args: argparse.Namespace) -> tuple[str, ...]:
+    """The parameters set with ``--set``, the last first (each, in turn, the app's "control changed last")."""
+    keys = [text.split("=", 1)[0].strip() for text in args.assignments]
+    return tuple(dict.fromkeys(reversed(keys)))
+
+
+def fixes_line(
+    args: argparse.Namespace, robot: Robot, params: HopParams, rate: float, message: str, within_limits: bool
+) -> str:
+    """The one-parameter changes that fix ``params`` (:func:`app.hints.find_fixes`, as the app's status offers them).
+
+    The parameters set with ``--set``, the last first, are each searched in turn for their nearest value that
+    works (as the app searches the control changed last), until two fixes are found. At the full rate a candidate
+    is judged as ``check`` judges it (the design at the command's rate, read at 1 kHz, and the export's independent
+    check): every fix printed, set, passes ``check``.
+
+    Args:
+        args: The command's arguments (the ``--set`` keys, the rate, method and ``--strict``).
+        robot: The robot.
+        params: The design that is refused (``message`` its refusal) or breaks a limit (``message`` empty).
+        rate: The command's reference rate [Hz].
+        message: The refusal's message: the bounds it states are candidates.
+        within_limits: Whether a fix must keep every limit.
+    """
+    from app.compute import FULL_RATE_HZ, PREVIEW_RATE_HZ
+    from app.controls import slider_specs
+    from app.hints import find_fixes
+    from app.status import Fix
+
+    z_min, z_max = (float(z) for z in robot.reachable_com_z())
+    specs = {spec.key: spec for spec in slider_specs((z_min, z_max))}
+    rates = (PREVIEW_RATE_HZ, FULL_RATE_HZ)
+
+    def judge(candidate: HopParams, rate_hz: float) -> bool:
+        if rate_hz < FULL_RATE_HZ:  # the preview: the pipeline alone, as the app's search
+            return design_hop(candidate, robot, rate_hz, place_zmp=False).within_limits
+        design = design_of(args, robot, candidate, rate)
+        verify_export(design.refs, design.dynamics, robot, _files(design, robot), strict=args.strict)
+        return design.within_limits
+
+    known: dict[tuple[HopParams, float], tuple[bool, bool]] = {}  # each candidate designed once
+    fixes: list[Fix] = []
+    for key in _changed(args) or ("",):
+        found = find_fixes(params, key, message, specs, robot, rates, within_limits, known=known, judge=judge)
+        for fix in found:
+            if len(fixes) < 2 and all(fix.key != other.key for other in fixes):
+                fixes.append(fix)
+        if len(fixes) >= 2:
+            break
+    confirmed = f"searched at {rates[0]:g} Hz, each confirmed as check judges it at {rate:g} Hz"
+    if not fixes:
+        return f"fixes: no one-parameter change found ({confirmed})"
+    return f"fixes ({confirmed}): " + " or ".join(
+        f"{fix.text} (--set {fix.key}={fix.value:.{fix.digits}f})" for fix in fixes
+    )
+
+
+def _files(design: Design, robot: Robot) -> dict[str, bytes]:
+    """The export files of ``design``, with its verdict and its 1 kHz reading (what ``export`` would write)."""
+    findings = (design.verdict, design.warnings)
+    return render_export(
+        design.plan, design.refs, design.dynamics, robot, findings=findings, finer=design.finer_reading
     )
