@@ -24,6 +24,7 @@ from app.controls import SliderSpec
 from app.status import Fix
 from app.symbols import SYMBOLS, UNITS
 from core import HopDesignerError, HopParams, plan_hop
+from core.export import render_checked_export
 from core.pipeline import design_hop
 from core.plan.feasibility import nearest_feasible, plan_cell, step_decimals, within_reach
 from core.plan.planner import HopPlan
@@ -33,6 +34,7 @@ __all__ = [
     "MAPS_KEPT",
     "OUTCOMES_KEPT",
     "MapCache",
+    "exportable_judge",
     "feasibility_map",
     "find_fixes",
     "nearest_hint",
@@ -295,6 +297,24 @@ def find_fixes(
 def _centred(candidate: HopParams, robot: Any, rate_hz: float) -> bool:
     """Whether ``candidate`` keeps every limit with every ZMP at the sole's centre (raises where it does not plan)."""
     return design_hop(candidate, robot, rate_hz, place_zmp=False).within_limits
+
+
+def exportable_judge(robot: Any, full_rate_hz: float) -> Callable[[HopParams, float], bool]:
+    """A judge for :func:`find_fixes` whose fixes also export.
+
+    At ``full_rate_hz`` [Hz] the motion in the files must pass its independent check
+    (:func:`core.export.render_checked_export`), as the Files tab's export asks. Just past a bound the planner states, a design can plan and still fail that check (``paper``'s z_d = 0.350 m:
+    a hip's velocity column off its positions), so that the fix the status offered could not be exported.
+    """
+
+    def judge(candidate: HopParams, rate_hz: float) -> bool:
+        design = design_hop(candidate, robot, rate_hz, place_zmp=False)
+        if rate_hz >= full_rate_hz:
+            findings = (design.verdict, design.warnings)
+            render_checked_export(design.plan, design.refs, design.dynamics, robot, findings=findings)
+        return design.within_limits
+
+    return judge
 
 
 _SYMBOL = re.compile(r"(?<![A-Za-z_])(" + "|".join(map(re.escape, _KEY_OF_SYMBOL)) + r")(?![A-Za-z0-9_])")

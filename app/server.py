@@ -25,7 +25,7 @@ from app._form_echo import commit_without_echo
 from app.compute import FULL_RATE_HZ, PREVIEW_RATE_HZ, DesignView, compute_view, export_files
 from app.controls import Controls
 from app.files import Files
-from app.hints import MapCache, find_fixes, reach_of
+from app.hints import MapCache, exportable_judge, find_fixes, reach_of
 from app.playback import Playback
 from app.plots import FeasibilityMap, Plots
 from app.published import Published, PublishedLog
@@ -96,6 +96,7 @@ class App:
         self.errors: list[BaseException] = []
         self._maps = MapCache(self._within_limits)  # the worker's only, as the fixes' outcomes
         self._outcomes: dict[tuple[HopParams, float], tuple[bool, bool]] = {}
+        self._judge = exportable_judge(self.robot, self.full_rate_hz)  # a fix offered also exports
 
         self.guard = MessageGuard(server.gui).install()  # every client message checked before it applies
         server.gui.configure_theme(control_width="large", dark_mode=False)
@@ -318,6 +319,7 @@ class App:
             within_limits=within_limits,
             cancelled=lambda: self.worker.pending,
             known=self._outcomes,
+            judge=self._judge,
         )
         if not fixes or self.worker.pending:
             return

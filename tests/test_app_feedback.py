@@ -18,6 +18,8 @@ from app import hints
 from app.hints import nearest_hint
 from app.server import App
 from core import HopParams, design_params
+from core.export import render_checked_export
+from core.pipeline import design_hop
 
 StateOf = Callable[[App], dict[str, tuple[float, float, float, bool]]]
 
@@ -167,8 +169,13 @@ def test_paper_preset_shows_the_planner_s_bounds_as_nearest_feasible(app: App) -
     )
     fixes = {fix.key: fix.value for fix in app.status.state.fixes}
     # δ₁ just past 0.910 Hz gives a CoM bottom barely above g/ω²: the trunk would need 62° (refused), so the fix
-    # lies a few slider steps further.
-    assert set(fixes) == {"z_d", "delta_1"} and 0.348 < fixes["z_d"] <= 0.352 and 0.910 <= fixes["delta_1"] <= 0.935
+    # lies a few slider steps further. z_d = 0.350 m plans, but the motion in its files fails the export's own
+    # check (a hip's velocity column off its positions): a fix offered also exports, so z_d lies further too.
+    assert set(fixes) == {"z_d", "delta_1"} and 0.350 < fixes["z_d"] <= 0.356 and 0.910 <= fixes["delta_1"] <= 0.935
+    for fix in app.status.state.fixes:  # each exports: the files' motion passes its independent check
+        fixed = app.controls.get_params().replace(**{fix.key: fix.value})
+        design = design_hop(fixed, app.robot, app.full_rate_hz, place_zmp=False)
+        render_checked_export(design.plan, design.refs, design.dynamics, app.robot)
     # No value of z_d or δ₁ past its bound keeps the limits here (the hip 1.8-35× its torque or speed): each fix
     # plans, and says that it exceeds limits.
     assert [f.within_limits for f in app.status.state.fixes] == [False, False]
