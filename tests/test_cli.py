@@ -336,3 +336,8 @@ def test_check_fixes_of_a_design_beyond_its_limits_searches_each_parameter_set(
     assert "\nfeasible\n" in capsys.readouterr().out
     assert cli.main(["check", "--fixes"]) == 0  # a clean design: nothing to fix, nothing searched
     assert "fixes" not in capsys.readouterr().out
+    # Warnings that are not limits (the trunk 6.5° in support): a fix keeps the limits, which this one keeps already.
+    warned = ["--set", "delta_1=1.0279", "--set", "z0=0.34", "--set", "z_d=0.26", "--set", "v_m=0.08"]
+    assert cli.main(["check", *warned, "--fixes"]) == 0
+    out = capsys.readouterr().out
+    assert "\nfeasible with warnings (2):" in out and "fixes" not in out

@@ -59,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
         f"velocity column within {100 * motion.velocity_mismatch_max:.2g} % of the limit, FK CoM "
         f"{motion.com_error_max:.1e} m and soles {motion.sole_error_max:.1e} m from the plan)"
     )
-    if args.fixes and (design.verdict != "feasible" or design.warnings):
+    if args.fixes and design.verdict == "exceeds limits":  # a fix keeps every limit (warnings are not limits)
         print(fixes_line(args, r, design.params, rate, "", within_limits=True))
     if args.drift:
         from core.refs.joint_refs import compute_joint_references
