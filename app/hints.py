@@ -25,7 +25,7 @@ from app.status import Fix
 from app.symbols import SYMBOLS, UNITS
 from core import HopDesignerError, HopParams, plan_hop
 from core.export import render_checked_export
-from core.pipeline import design_hop
+from core.pipeline import Design, design_hop
 from core.plan.feasibility import nearest_feasible, plan_cell, step_decimals, within_reach
 from core.plan.planner import HopPlan
 
@@ -299,19 +299,30 @@ def _centred(candidate: HopParams, robot: Any, rate_hz: float) -> bool:
     return design_hop(candidate, robot, rate_hz, place_zmp=False).within_limits
 
 
-def exportable_judge(robot: Any, full_rate_hz: float) -> Callable[[HopParams, float], bool]:
+def exportable_judge(
+    robot: Any,
+    full_rate_hz: float,
+    full: Callable[[HopParams], Design] | None = None,
+    strict: bool = False,
+) -> Callable[[HopParams, float], bool]:
     """A judge for :func:`find_fixes` whose fixes also export.
 
-    At ``full_rate_hz`` [Hz] the motion in the files must pass its independent check
-    (:func:`core.export.render_checked_export`), as the Files tab's export asks. Just past a bound the planner states, a design can plan and still fail that check (``paper``'s z_d = 0.350 m:
-    a hip's velocity column off its positions), so that the fix the status offered could not be exported.
+    Below ``full_rate_hz`` [Hz] a candidate is the pipeline's, every ZMP at the sole's centre. At it, the design
+    ``full`` makes of it (default the same, at ``full_rate_hz``) must also give files whose motion passes the
+    independent check (:func:`core.export.render_checked_export`, ``strict`` as for the export), as the Files tab's
+    export and ``check`` ask. Just past a bound the planner states, a design can plan and still fail that check
+    (``paper``'s z_d = 0.350 m: a hip's velocity column off its positions), so that the fix offered would not export.
     """
 
     def judge(candidate: HopParams, rate_hz: float) -> bool:
-        design = design_hop(candidate, robot, rate_hz, place_zmp=False)
-        if rate_hz >= full_rate_hz:
-            findings = (design.verdict, design.warnings)
-            render_checked_export(design.plan, design.refs, design.dynamics, robot, findings=findings)
+        if rate_hz < full_rate_hz:
+            return _centred(candidate, robot, rate_hz)
+        design = design_hop(candidate, robot, rate_hz, place_zmp=False) if full is None else full(candidate)
+        findings = (design.verdict, design.warnings)
+        finer = design.finer_reading
+        render_checked_export(
+            design.plan, design.refs, design.dynamics, robot, strict=strict, findings=findings, finer=finer
+        )
         return design.within_limits
 
     return judge

@@ -13,7 +13,7 @@ import math
 from app.commands._design_args import add_design_arguments, design_of, inputs_from_args
 from core.export import render_export
 from core.export_check import verify_export
-from core.pipeline import Design, design_hop
+from core.pipeline import Design
 from core.plan.params import HopParams
 from core.resonance.model import resonance_frequencies
 from robot import Robot
@@ -128,20 +128,16 @@ def fixes_line(
     """
     from app.compute import FULL_RATE_HZ, PREVIEW_RATE_HZ
     from app.controls import slider_specs
-    from app.hints import find_fixes
+    from app.hints import exportable_judge, find_fixes
     from app.status import Fix
 
     z_min, z_max = (float(z) for z in robot.reachable_com_z())
     specs = {spec.key: spec for spec in slider_specs((z_min, z_max))}
     rates = (PREVIEW_RATE_HZ, FULL_RATE_HZ)
 
-    def judge(candidate: HopParams, rate_hz: float) -> bool:
-        if rate_hz < FULL_RATE_HZ:  # the preview: the pipeline alone, as the app's search
-            return design_hop(candidate, robot, rate_hz, place_zmp=False).within_limits
-        design = design_of(args, robot, candidate, rate)
-        verify_export(design.refs, design.dynamics, robot, _files(design, robot), strict=args.strict)
-        return design.within_limits
-
+    judge = exportable_judge(
+        robot, FULL_RATE_HZ, lambda candidate: design_of(args, robot, candidate, rate), args.strict
+    )
     known: dict[tuple[HopParams, float], tuple[bool, bool]] = {}  # each candidate designed once
     fixes: list[Fix] = []
     for key in _changed(args) or ("",):

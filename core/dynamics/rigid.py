@@ -23,9 +23,6 @@ L̇_y/(m(z̈ + g)) term the planner left out.
 
 from __future__ import annotations
 
-import os
-import threading
-import weakref
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -35,7 +32,7 @@ from numpy.typing import NDArray
 
 from core.refs.integration import forward_kinematics
 from core.refs.joint_limits import LimitViolation, find_torque_violations
-from core.refs.leg_torques import reduced_accelerations
+from core.refs.leg_torques import inverse_dynamics, reduced_accelerations
 from core.refs.sagittal import SagittalModel, sagittal_model, to_full_acceleration
 from robot.errors import InvalidParameter
 
@@ -58,10 +55,6 @@ DEFLECTION_CONVENTION = (
     "−K·deflection to the link, so deflection = −τ/K of the joint torque τ the motion needs"
 )
 _MIN_LOAD = 1e-6  # [N] vertical force below which the ZMP is undefined
-#: Threads of the batched inverse dynamics [-], and its pools of model copies, one per robot model.
-_THREADS = min(2, os.cpu_count() or 1)
-_POOLS: weakref.WeakKeyDictionary[pin.Model, pin.ModelPool] = weakref.WeakKeyDictionary()
-_POOL_LOCK = threading.Lock()
 
 
 @dataclass(frozen=True)
@@ -189,20 +182,6 @@ def _sole_positions(robot: Robot, sm: SagittalModel, refs: JointReferences) -> F
     return soles
 
 
-def _inverse_dynamics(model: pin.Model, q: FloatArray, v: FloatArray, a: FloatArray) -> FloatArray:
-    """(N, nv) the generalized forces of RNEA per sample, batched in Pinocchio's C++ (:data:`_POOLS`).
-
-    A pool's datas are shared: one batch at a time (the app designs from more than one thread).
-    """
-    tau = np.empty((model.nv, q.shape[0]), order="F")
-    with _POOL_LOCK:
-        pool = _POOLS.get(model)
-        if pool is None:
-            pool = _POOLS[model] = pin.ModelPool(model, _THREADS)
-        pin.rneaInParallel(_THREADS, pool, np.asfortranarray(q.T), np.asfortranarray(v.T), np.asfortranarray(a.T), tau)
-    return np.ascontiguousarray(tau.T)
-
-
 def _wrenches(
     robot: Robot, q: FloatArray, v: FloatArray, a: FloatArray, soles: FloatArray, contact: NDArray[np.bool_]
 ) -> tuple[FloatArray, FloatArray]:
@@ -216,7 +195,7 @@ def _wrenches(
     """
     model, data = robot.model, robot.model.createData()
     n = q.shape[0]
-    tau, J = _inverse_dynamics(model, q, v, a), np.zeros((n, 6, model.nv))
+    tau, J = inverse_dynamics(model, q, v, a), np.zeros((n, 6, model.nv))
     jacobians = pin.computeJointJacobians
     for k in np.flatnonzero(contact):
         J[k] = jacobians(model, data, q[k])

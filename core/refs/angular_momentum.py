@@ -47,6 +47,7 @@ from core.refs.trunk_program import (
     TrunkSolution,
     TrunkSolver,
     torque_rates,
+    torque_read_at,
     torque_steps,
 )
 
@@ -119,8 +120,9 @@ class AngularMomentumDesign:
             profile the ZMP allows, L_y = 0 instead) [-].
         speed_excess: The joints' model speed beyond 95 % of their limits, as a share of them (0: within) [-].
         torque_excess: The joints' model torque in support beyond 95 % of their limits, as a share of that
-            (|τ|/(0.95·limit) − 1; 0: within; inf: no profile) [-]; not part of :attr:`within_bounds` (the torques the hops need with the trunk
-            upright can exceed the limits whatever L_y does, and the verdict reads the true torques).
+            (|τ|/(0.95·limit) − 1; 0: within; inf: no profile) [-]; not part of :attr:`within_bounds` (the
+            torques the hops need with the trunk upright can exceed the limits whatever L_y does, and the
+            verdict reads the true torques).
         beyond: Why the profile needs the trunk beyond :data:`TRUNK_LIMIT` (the pitch, and the legs' fastest
             joint with the trunk upright against its limit), or "" when it does not.
         lift_off_taper_s: Time over which the ZMP's room tapered to nothing before each lift-off [s]:
@@ -352,12 +354,8 @@ def _upright_torques(
         zeros = np.zeros((max(Q.shape[0] - 1, 0), 3))
         return zeros, zeros, False
     assert column is not None  # asked for (column=True)
-    both = loaded[1:, None]
-    return (
-        np.where(both, 0.5 * (tau[:-1] + tau[1:]), tau[:-1]),
-        np.where(both, 0.5 * (column[:-1] + column[1:]), column[:-1]),
-        True,
-    )
+    w = torque_read_at(loaded)[:, None]
+    return (1.0 - w) * tau[:-1] + w * tau[1:], (1.0 - w) * column[:-1] + w * column[1:], True
 
 
 def _model_errors(
@@ -401,7 +399,7 @@ def _torque_errors(
     model = p.tau_up + p.tau_col * torque_rates(p, sol.l_y, ramp)[:, None]
     done = Q.shape[0]
     t_check = inputs.t_check[:done]
-    at = np.where(p.loaded[1:], inputs.t[:-1] + 0.5 * p.dt, inputs.t[:-1])
+    at = inputs.t[:-1] + torque_read_at(p.loaded) * p.dt
     steps = torque_steps(p.loaded, p.rest, ramp) & (at <= t_check[-1])
     steps &= np.any(np.abs(model) >= TORQUE_ERROR_FLOOR * p.effort, axis=1)
     k = np.flatnonzero(steps)

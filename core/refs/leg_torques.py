@@ -20,6 +20,7 @@ program's torque rows.
 
 from __future__ import annotations
 
+import os
 import threading
 import weakref
 
@@ -29,10 +30,12 @@ from numpy.typing import NDArray
 
 from core.refs.sagittal import SagittalModel, planar_rates
 
-__all__ = ["reduced_accelerations", "support_torques"]
+__all__ = ["inverse_dynamics", "reduced_accelerations", "support_torques"]
 
 FloatArray = NDArray[np.float64]
-_THREADS = 1
+#: Threads of the batched inverse dynamics [-], and its pools of model copies, one per model (the robot's own, as
+#: :mod:`core.dynamics.rigid` reads it, and its sagittal model, as :func:`support_torques` does).
+_THREADS = min(2, os.cpu_count() or 1)
 _POOLS: weakref.WeakKeyDictionary[pin.Model, pin.ModelPool] = weakref.WeakKeyDictionary()
 _POOL_LOCK = threading.Lock()
 
@@ -97,8 +100,11 @@ def _l_y_column(Ks: FloatArray) -> FloatArray:
     return np.asarray(np.linalg.solve(Ks, unit)[..., 0], dtype=np.float64)
 
 
-def _rnea(model: pin.Model, q: FloatArray, v: FloatArray, a: FloatArray) -> FloatArray:
-    """(N, nv) the generalized forces of RNEA per sample, batched in Pinocchio's C++."""
+def inverse_dynamics(model: pin.Model, q: FloatArray, v: FloatArray, a: FloatArray) -> FloatArray:
+    """(N, nv) the generalized forces of RNEA per sample, batched in Pinocchio's C++ (:data:`_POOLS`).
+
+    A pool's datas are shared: one batch at a time (the app designs from more than one thread).
+    """
     tau = np.empty((model.nv, q.shape[0]), order="F")
     with _POOL_LOCK:
         pool = _POOLS.get(model)
@@ -137,7 +143,7 @@ def support_torques(
     Ks, drift = _rates(sm, Q, V)
     a = _accelerations(Ks, drift, Hdot, pitch_held)
     if not column:
-        return _leg_share(sm, _rnea(sm.model, Q, V, a), Ks), None
+        return _leg_share(sm, inverse_dynamics(sm.model, Q, V, a), Ks), None
     n = Q.shape[0]
-    generalized = _rnea(sm.model, np.vstack((Q, Q)), np.vstack((V, V)), np.vstack((a, a + _l_y_column(Ks))))
+    generalized = inverse_dynamics(sm.model, np.vstack((Q, Q)), np.vstack((V, V)), np.vstack((a, a + _l_y_column(Ks))))
     return _leg_share(sm, generalized[:n], Ks), _leg_share(sm, generalized[n:] - generalized[:n], Ks)

@@ -56,6 +56,7 @@ __all__ = [
     "lift_off_taper",
     "solve_trunk",
     "torque_rates",
+    "torque_read_at",
     "torque_steps",
 ]
 
@@ -381,6 +382,14 @@ def torque_steps(loaded: NDArray[np.bool_], rest: NDArray[np.bool_], ramp: Float
     :attr:`TrunkProblem.ramp`, as the program has it).
     """
     return loaded[:-1] & (loaded[1:] | (ramp > 0.0)) & ~(rest[:-1] & rest[1:])
+
+
+def torque_read_at(loaded: NDArray[np.bool_]) -> FloatArray:
+    """(N − 1,) where in each step its torque is read, as a share of it from its start [-] (:attr:`TrunkProblem.tau_up`).
+
+    Its middle (0.5), or its start (0) where the feet leave within it.
+    """
+    return np.where(loaded[1:], 0.5, 0.0)
 
 
 def _ramp_share(ramp: FloatArray) -> FloatArray:
