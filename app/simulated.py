@@ -10,6 +10,10 @@ result at once (it belongs to another design). What is shown:
 * the simulated vertical GRF, ZMP, largest spring deflection and total elastic energy as the last series of the
   planned / rigid-check charts (:meth:`app.plots.Plots.draw_simulated`);
 * one status line, e.g. "simulated: 3 of 3 flights, clearance 4–4 mm, l_knee_pitch 1.6° of 11.45°, ...".
+
+What the simulated servos play is chosen beside the checkbox (:data:`core.dynamics.MOTOR_KINDS`): the link
+references (refs.csv's positions, the default), or the spring-aware motor references θ_m = q + τ/K (plan.csv's
+``<joint>_motor`` columns), which a robot whose springs deflect far under load may need to leave the ground.
 """
 
 from __future__ import annotations
@@ -28,14 +32,26 @@ from viser.extras import ViserUrdf
 from app.compute import DesignView
 from app.plots import Plots
 from app.worker import LatestWorker, Request
-from core.dynamics import SimulationResult, simulate_design
+from core.dynamics import MOTOR_KINDS, SimulationResult, simulate_design
 from core.dynamics.simulator import SimulationCancelled
 from robot.errors import HopDesignerError
 
-__all__ = ["SIM_COLOR", "SimulatedRobot", "Simulation"]
+__all__ = ["MOTOR_LABELS", "SIM_COLOR", "SimulatedRobot", "Simulation", "simulated_line"]
 
 #: The simulated robot's colour and opacity (RGBA, 0-1).
 SIM_COLOR = (0.15, 0.45, 0.95, 0.35)
+#: The motor-references dropdown's option for each kind of :data:`core.dynamics.MOTOR_KINDS`.
+MOTOR_LABELS = {"link": "link (refs.csv)", "spring-aware": "spring-aware θ_m = q + τ/K (plan.csv)"}
+
+
+def simulated_line(result: SimulationResult, kind: str) -> str:
+    """The status line of ``result``, simulated with motor references ``kind``.
+
+    The summary's own line, which names the kind unless the servos played the link references (the default, as
+    ``hop-designer simulate``).
+    """
+    line = result.summary.line()
+    return line if kind == "link" else line.replace("simulated:", f"simulated ({kind} motors):", 1)
 
 
 class SimulatedRobot:
@@ -73,6 +89,12 @@ class Simulation:
         self._lock = lock
         self._flush = flush
         self.toggle = gui.add_checkbox("Show the simulated robot", initial_value=False, hint="MuJoCo, series springs")
+        self.motor = gui.add_dropdown(
+            "Motor refs",
+            tuple(MOTOR_LABELS[kind] for kind in MOTOR_KINDS),
+            initial_value=MOTOR_LABELS["link"],
+            hint="What the simulated servos play: the link references, or θ_m = q + τ/K (the springs pre-wound)",
+        )
         self.line = gui.add_markdown("simulated: –")
         self.view: DesignView | None = None  # the design whose simulation is wanted
         self.result: SimulationResult | None = None  # the simulation of ``view``, once done
@@ -82,6 +104,7 @@ class Simulation:
         self.errors: list[BaseException] = []
         self._stopping = False
         self.toggle.on_update(lambda _: self._on_toggle())
+        self.motor.on_update(lambda _: self._on_motor())
         self.worker: LatestWorker[DesignView] = LatestWorker(
             self._handle, self._on_error, settle_s=0.0, name="hop-designer-simulation"
         )
@@ -95,6 +118,12 @@ class Simulation:
         self.plots = plots
 
     # ------------------------------------------------------------------ from the app (worker thread)
+
+    @property
+    def kind(self) -> str:
+        """The motor references the simulated servos play (one of :data:`core.dynamics.MOTOR_KINDS`)."""
+        label = str(self.motor.value)
+        return next(kind for kind, shown in MOTOR_LABELS.items() if shown == label)
 
     def submit(self, view: DesignView) -> int:
         """Simulate ``view`` (a full design) in the background; its plots show the plan until it is done."""
@@ -126,9 +155,11 @@ class Simulation:
     # ------------------------------------------------------------------ own worker
 
     def _handle(self, request: Request[DesignView]) -> None:
-        view = request.payload
+        view, kind = request.payload, self.kind
         try:  # given up between chunks as soon as a newer design (or stop) is waiting
-            result = simulate_design(view.design, self.robot, cancel=lambda: self.worker.pending or self._stopping)
+            result = simulate_design(
+                view.design, self.robot, kind, cancel=lambda: self.worker.pending or self._stopping
+            )
         except SimulationCancelled:
             return
         except HopDesignerError as error:
@@ -138,10 +169,10 @@ class Simulation:
             self._flush()
             return
         with self._lock:
-            if self.view is not view:  # a newer design is shown: this result is not wanted any more
+            if self.view is not view or self.kind != kind:  # a newer design or motor choice: not wanted any more
                 return
             self.result = result
-            self.line.content = result.summary.line()
+            self.line.content = simulated_line(result, kind)
             self._draw_locked()
         self._flush()
 
@@ -153,6 +184,14 @@ class Simulation:
             self.robot3d.show(shown)
             if shown and self.result is not None:
                 self.robot3d.draw(self.result, self.marker_t)
+
+    def _on_motor(self) -> None:
+        """Simulate the shown design again with the motor references now chosen (none shown: nothing to do)."""
+        with self._lock:
+            view = self.view
+        if view is not None:
+            self.submit(view)
+        self._flush()
 
     def _on_toggle(self) -> None:
         with self._lock:

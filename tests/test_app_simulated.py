@@ -9,6 +9,7 @@ import numpy as np
 import zstandard
 
 from app.server import App
+from app.simulated import MOTOR_LABELS
 from core.dynamics import simulate_design
 
 
@@ -30,6 +31,25 @@ def test_each_full_design_is_simulated_and_summarised(app: App) -> None:
     assert sim.robot3d.frame.visible
     sim.toggle.value = False
     assert not sim.robot3d.frame.visible
+
+
+def test_the_motor_references_chosen_are_what_the_servos_play_and_the_line_says_so(app: App) -> None:
+    sim = app.simulation
+    assert sim.wait_idle(30.0) and sim.result is not None and sim.kind == "link"
+    link = sim.result
+    sim.motor.value = MOTOR_LABELS["spring-aware"]  # the shown design, simulated again
+    assert sim.wait_idle(30.0) and sim.result is not None and sim.result is not link
+    view = app.view
+    assert view is not None and sim.view is view
+    expected = simulate_design(view.design, app.robot, "spring-aware").summary
+    assert sim.result.summary == expected and expected != link.summary  # the servos played θ_m = q + τ/K
+    assert sim.line.content == expected.line().replace("simulated:", "simulated (spring-aware motors):", 1)
+    app.controls.sliders["z_d"].value = round(float(app.controls.sliders["z_d"].value) + 0.004, 4)
+    assert app.wait_idle() and sim.wait_idle(30.0)  # a new design keeps the choice
+    assert sim.result is not None and sim.line.content.startswith("simulated (spring-aware motors): ")
+    sim.motor.value = MOTOR_LABELS["link"]
+    assert sim.wait_idle(30.0) and sim.result is not None
+    assert app.view is not None and sim.line.content == simulate_design(app.view.design, app.robot).summary.line()
 
 
 def test_a_drag_preview_clears_the_simulation_of_the_previous_design(app: App) -> None:
