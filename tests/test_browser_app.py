@@ -19,6 +19,7 @@ from app._chromium import chromium_context
 from app._page import commit_latency
 from app._screenshots import take_screenshots
 from app.server import App
+from app.simulated import MOTOR_LABELS
 
 pytestmark = pytest.mark.browser
 
@@ -306,3 +307,20 @@ def test_one_clock_for_the_3d_label_the_panel_and_the_plots(app: App, page: Any)
     _wait_text(page, f"at t = {t} s")  # its 3D batch waits for the page's next frame (seconds in software WebGL)
     assert _panel_time(page) == t != times[-1]  # it played (and may have looped)
     assert _plots_time(page) == t and app.scene.phase_label.text.endswith(f"· t = {t} s")
+
+
+def test_the_motor_refs_dropdown_simulates_the_shown_design_again_with_them(app: App, page: Any) -> None:
+    """A person picks the spring-aware motor references: the line under the status says so, then back to link."""
+    assert app.wait_idle() and app.simulation.wait_idle(60.0)
+    _wait_text(page, "simulated: ")
+    sim = app.simulation
+    for kind, prefix in (("spring-aware", "simulated (spring-aware motors): "), ("link", "simulated: ")):
+        page.locator(f'[id="{_slider_id(page, "Motor refs")}"]').click()
+        page.get_by_role("option", name=MOTOR_LABELS[kind], exact=True).click()
+
+        def simulated(chosen: str = kind, start: str = prefix) -> bool:
+            line = sim.line.content
+            return sim.kind == chosen and sim.result is not None and line.startswith(start) and "running" not in line
+
+        assert wait_until(simulated, timeout=60.0), sim.line.content
+        _wait_text(page, sim.line.content, timeout_ms=20_000)  # the page shows the line of this simulation
