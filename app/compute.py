@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 
 from core import HopParams, HopPlan, PlanSamples
 from core.dynamics.rigid import DynamicsCheck
-from core.export import render_checked_export
+from core.export import render_design
 from core.pipeline import LIMITS_RATE_HZ, Design, design_hop
 from core.refs.joint_refs import JointReferences
 
@@ -136,5 +136,4 @@ def export_files(params: HopParams, robot: Any, rate_hz: float, shown: DesignVie
         design = shown.design
     else:
         design = compute_view(params, robot, rate_hz, final=True).design
-    findings = (design.verdict, design.warnings)
-    return dict(render_checked_export(design.plan, design.refs, design.dynamics, robot, findings=findings))
+    return render_design(design, robot)

@@ -24,7 +24,7 @@ from app.controls import SliderSpec
 from app.status import Fix
 from app.symbols import SYMBOLS, UNITS
 from core import HopDesignerError, HopParams, plan_hop
-from core.export import render_checked_export
+from core.export import render_design
 from core.pipeline import Design, design_hop
 from core.plan.feasibility import nearest_feasible, plan_cell, step_decimals, within_reach
 from core.plan.planner import HopPlan
@@ -309,7 +309,7 @@ def exportable_judge(
 
     Below ``full_rate_hz`` [Hz] a candidate is the pipeline's, every ZMP at the sole's centre. At it, the design
     ``full`` makes of it (default the same, at ``full_rate_hz``) must also give files whose motion passes the
-    independent check (:func:`core.export.render_checked_export`, ``strict`` as for the export), as the Files tab's
+    independent check (:func:`core.export.render_design`, ``strict`` as for the export), as the Files tab's
     export and ``check`` ask. Just past a bound the planner states, a design can plan and still fail that check
     (``paper``'s z_d = 0.350 m: a hip's velocity column off its positions), so that the fix offered would not export.
     """
@@ -318,11 +318,7 @@ def exportable_judge(
         if rate_hz < full_rate_hz:
             return _centred(candidate, robot, rate_hz)
         design = design_hop(candidate, robot, rate_hz, place_zmp=False) if full is None else full(candidate)
-        findings = (design.verdict, design.warnings)
-        finer = design.finer_reading
-        render_checked_export(
-            design.plan, design.refs, design.dynamics, robot, strict=strict, findings=findings, finer=finer
-        )
+        render_design(design, robot, strict=strict)
         return design.within_limits
 
     return judge

@@ -40,6 +40,7 @@ from core.plan.samples import PHASES
 from robot.errors import ExportError
 
 if TYPE_CHECKING:
+    from core.design import Design
     from core.dynamics.rigid import DynamicsCheck
     from core.plan.planner import HopPlan
     from core.refs.joint_refs import JointReferences
@@ -52,6 +53,7 @@ __all__ = [
     "ExportError",
     "load_export",
     "render_checked_export",
+    "render_design",
     "render_export",
     "tool_version",
     "write_export",
@@ -322,6 +324,22 @@ def render_checked_export(
     files = render_export(plan, refs, dyn, robot, findings=findings, finer=finer)
     verify_export(refs, dyn, robot, files, strict=strict)
     return files
+
+
+def render_design(design: Design, robot: Robot, *, checked: bool = True, strict: bool = False) -> dict[str, bytes]:
+    """The export of a whole design: with its verdict and warnings, and its finer reading where it has one.
+
+    Args:
+        design: The design (:func:`core.pipeline.design_hop`).
+        robot: The robot it was designed on.
+        checked: Whether the files' motion must pass the independent check (:func:`render_checked_export`).
+        strict: As for :func:`render_checked_export`.
+    """
+    findings = (design.verdict, design.warnings)
+    args = (design.plan, design.refs, design.dynamics, robot)
+    if not checked:
+        return render_export(*args, findings=findings, finer=design.finer_reading)
+    return render_checked_export(*args, strict=strict, findings=findings, finer=design.finer_reading)
 
 
 def _read_csv(path: Path, digest: str | None) -> tuple[list[str], list[list[str]]]:

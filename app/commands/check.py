@@ -11,9 +11,8 @@ import argparse
 import math
 
 from app.commands._design_args import add_design_arguments, design_of, inputs_from_args
-from core.export import render_export
+from core.export import render_design
 from core.export_check import verify_export
-from core.pipeline import Design
 from core.plan.params import HopParams
 from core.resonance.model import resonance_frequencies
 from robot import Robot
@@ -52,7 +51,8 @@ def run(args: argparse.Namespace) -> int:
     print(parameters_line(design.params))
     print(resonance_line(r, design.params, design.plan.derived.delta_1))
     print(design.report)
-    motion = verify_export(design.refs, design.dynamics, r, _files(design, r), strict=args.strict)
+    files = render_design(design, r, checked=False)
+    motion = verify_export(design.refs, design.dynamics, r, files, strict=args.strict)
     listed = " (beyond it where the verdict lists a speed excursion)" if motion.step_ratio_max > 1.0 else ""
     print(
         f"independent motion check: passed (largest step {motion.step_ratio_max:.3f} of velocity limit × dt{listed}, "
@@ -152,12 +152,4 @@ def fixes_line(
         return f"fixes: no one-parameter change found ({confirmed})"
     return f"fixes ({confirmed}): " + " or ".join(
         f"{fix.text} (--set {fix.key}={fix.value:.{fix.digits}f})" for fix in fixes
-    )
-
-
-def _files(design: Design, robot: Robot) -> dict[str, bytes]:
-    """The export files of ``design``, with its verdict and its 1 kHz reading (what ``export`` would write)."""
-    findings = (design.verdict, design.warnings)
-    return render_export(
-        design.plan, design.refs, design.dynamics, robot, findings=findings, finer=design.finer_reading
     )

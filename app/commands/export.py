@@ -10,7 +10,7 @@ import argparse
 from pathlib import Path
 
 from app.commands._design_args import add_design_arguments, design_from_args
-from core.export import render_checked_export, write_export
+from core.export import render_design, write_export
 
 __all__ = ["HELP", "NAME", "add_arguments", "run"]
 
@@ -27,10 +27,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Compute the design, then write its three files; 0 on success."""
     r, design = design_from_args(args)
-    findings = (design.verdict, design.warnings)
-    files = render_checked_export(
-        design.plan, design.refs, design.dynamics, r, strict=args.strict, findings=findings, finer=design.finer_reading
-    )
+    files = render_design(design, r, strict=args.strict)
     for path in write_export(args.out, files):
         print(path)
     if design.worst_limit is not None:
