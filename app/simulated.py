@@ -36,22 +36,15 @@ from core.dynamics import MOTOR_KINDS, SimulationResult, simulate_design
 from core.dynamics.simulator import SimulationCancelled
 from robot.errors import HopDesignerError
 
-__all__ = ["MOTOR_LABELS", "SIM_COLOR", "SimulatedRobot", "Simulation", "simulated_line"]
+__all__ = ["MOTOR_LABELS", "SIM_COLOR", "SimulatedRobot", "Simulation"]
 
 #: The simulated robot's colour and opacity (RGBA, 0-1).
 SIM_COLOR = (0.15, 0.45, 0.95, 0.35)
 #: The motor-references dropdown's option for each kind of :data:`core.dynamics.MOTOR_KINDS`.
 MOTOR_LABELS = {"link": "link (refs.csv)", "spring-aware": "spring-aware θ_m = q + τ/K (plan.csv)"}
 
-
-def simulated_line(result: SimulationResult, kind: str) -> str:
-    """The status line of ``result``, simulated with motor references ``kind``.
-
-    The summary's own line, which names the kind unless the servos played the link references (the default, as
-    ``hop-designer simulate``).
-    """
-    line = result.summary.line()
-    return line if kind == "link" else line.replace("simulated:", f"simulated ({kind} motors):", 1)
+#: The motor references of each option of the dropdown.
+_KIND_OF_LABEL = {label: kind for kind, label in MOTOR_LABELS.items()}
 
 
 class SimulatedRobot:
@@ -122,8 +115,7 @@ class Simulation:
     @property
     def kind(self) -> str:
         """The motor references the simulated servos play (one of :data:`core.dynamics.MOTOR_KINDS`)."""
-        label = str(self.motor.value)
-        return next(kind for kind, shown in MOTOR_LABELS.items() if shown == label)
+        return _KIND_OF_LABEL[str(self.motor.value)]
 
     def submit(self, view: DesignView) -> int:
         """Simulate ``view`` (a full design) in the background; its plots show the plan until it is done."""
@@ -172,7 +164,7 @@ class Simulation:
             if self.view is not view or self.kind != kind:  # a newer design or motor choice: not wanted any more
                 return
             self.result = result
-            self.line.content = simulated_line(result, kind)
+            self.line.content = result.summary.line()
             self._draw_locked()
         self._flush()
 

@@ -43,7 +43,7 @@ def test_the_motor_references_chosen_are_what_the_servos_play_and_the_line_says_
     assert view is not None and sim.view is view
     expected = simulate_design(view.design, app.robot, "spring-aware").summary
     assert sim.result.summary == expected and expected != link.summary  # the servos played θ_m = q + τ/K
-    assert sim.line.content == expected.line().replace("simulated:", "simulated (spring-aware motors):", 1)
+    assert sim.line.content == expected.line() and expected.line().startswith("simulated (spring-aware motors): ")
     app.controls.sliders["z_d"].value = round(float(app.controls.sliders["z_d"].value) + 0.004, 4)
     assert app.wait_idle() and sim.wait_idle(30.0)  # a new design keeps the choice
     assert sim.result is not None and sim.line.content.startswith("simulated (spring-aware motors): ")

@@ -162,10 +162,12 @@ class SimulationSummary:
     def line(self) -> str:
         """One line, e.g. "simulated: 3 of 3 flights, clearance 24 mm, l_ankle_pitch 9.8° of 11.45°, no fall".
 
-        A worst spring beyond its allowed deflection says so ("(BEYOND its allowed deflection)"), as a fall does.
+        A worst spring beyond its allowed deflection says so ("(BEYOND its allowed deflection)"), as a fall does;
+        motor references other than the link ones are named ("simulated (spring-aware motors): ...").
         """
         n, planned = len(self.flights), len(self.planned_flights)
-        parts = [f"simulated: {n} of {planned} flights" if n <= planned else f"simulated: {n} flights for {planned}"]
+        start = "simulated:" if self.motor_kind == "link" else f"simulated ({self.motor_kind} motors):"
+        parts = [f"{start} {n} of {planned} flights" if n <= planned else f"{start} {n} flights for {planned}"]
         if self.clearance:
             parts.append(f"clearance {1000 * min(self.clearance):.0f}–{1000 * max(self.clearance):.0f} mm")
         k = self.worst_spring()
