@@ -147,8 +147,8 @@ def test_the_corrected_prediction_is_what_the_joint_references_do(problem, biped
     at = np.where(p.loaded[1:], inputs.t[:-1] + 0.5 * p.dt, inputs.t[:-1])
     steps = tp.torque_steps(p.loaded, p.rest, p.ramp) & (at <= refs.t[-1])
     assert np.any(steps & ~p.loaded[1:])  # the lift-offs' steps, l ramping to the flight's constant, are held too
-    predicted_tau = tp._torques(p, dtau, sol.l_y, p.ramp)[steps]
-    model = tp._torques(p, np.zeros_like(dtau), sol.l_y, p.ramp)[steps]
+    predicted_tau = tp.model_torques(p, sol.l_y, p.ramp, dtau)[steps]
+    model = tp.model_torques(p, sol.l_y, p.ramp)[steps]
     near = np.abs(model) >= am.TORQUE_ERROR_FLOOR * p.effort
     assert steps.sum() > 100 and near.sum() > 5
     for j, column in enumerate(joints):

@@ -46,7 +46,8 @@ from core.refs.trunk_program import (
     TrunkProblem,
     TrunkSolution,
     TrunkSolver,
-    torque_rates,
+    model_torques,
+    program_ramp,
     torque_read_at,
     torque_steps,
 )
@@ -380,7 +381,7 @@ def _model_errors(
     model_v = p.v_up + p.col * (sol.l_y - p.L_up)[:, None]
     for j, column in enumerate(inputs.sag):
         dv[reached, j] = np.interp(inputs.t[reached], t_done, V[:done, column]) - model_v[reached, j]
-    ramp = np.zeros_like(p.ramp) if taper_s > 0.0 else p.ramp  # as the program has it
+    ramp = program_ramp(p, taper_s)
     return e, dv, _torque_errors(sm, p, inputs, sol, ramp, Q[:done], V[:done], Hdot[:done])
 
 
@@ -396,7 +397,7 @@ def _torque_errors(
     of a limit (0 elsewhere: the model misses by a few % of a limit, and a torque row enters at half of it).
     """
     dtau = np.zeros_like(p.tau_up)
-    model = p.tau_up + p.tau_col * torque_rates(p, sol.l_y, ramp)[:, None]
+    model = model_torques(p, sol.l_y, ramp)
     done = Q.shape[0]
     t_check = inputs.t_check[:done]
     at = inputs.t[:-1] + torque_read_at(p.loaded) * p.dt

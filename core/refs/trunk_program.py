@@ -54,8 +54,9 @@ __all__ = [
     "TrunkSolution",
     "TrunkSolver",
     "lift_off_taper",
+    "model_torques",
+    "program_ramp",
     "solve_trunk",
-    "torque_rates",
     "torque_read_at",
     "torque_steps",
 ]
@@ -415,9 +416,18 @@ def torque_rates(p: TrunkProblem, l_y: FloatArray, ramp: FloatArray) -> FloatArr
     return np.asarray(np.diff(l_y) / (p.dt * _ramp_share(ramp)) - _upright_rates(p, ramp), dtype=np.float64)
 
 
-def _torques(p: TrunkProblem, dtau: FloatArray, l_y: FloatArray, ramp: FloatArray) -> FloatArray:
-    """The model's joint torques (N − 1, J) [N·m] along ``l_y`` at each step's middle (:attr:`TrunkProblem.tau_up`)."""
-    return p.tau_up + dtau + p.tau_col * torque_rates(p, l_y, ramp)[:, None]
+def model_torques(p: TrunkProblem, l_y: FloatArray, ramp: FloatArray, dtau: FloatArray | None = None) -> FloatArray:
+    """The model's joint torques (N − 1, J) [N·m] along ``l_y`` where the steps' torques are read.
+
+    At :attr:`TrunkProblem.tau_up`'s points, with the correction ``dtau`` (None: none).
+    """
+    model = p.tau_up + p.tau_col * torque_rates(p, l_y, ramp)[:, None]
+    return model if dtau is None else model + dtau
+
+
+def program_ramp(p: TrunkProblem, taper_s: float) -> FloatArray:
+    """The share of each step before a lift-off that l ramps over, as the program has it: none with a taper."""
+    return np.zeros_like(p.ramp) if taper_s > 0.0 else p.ramp
 
 
 def _torque_rows(
@@ -472,7 +482,7 @@ def _program(
     first_u = 2 * n + 2 + (int(seg[-1]) + 1 if n else 0)
     local = first_u - 2 * n - 2
     width = first_u + max(n - 1, 0) + 1  # u_k ≥ |l[k+1] − l[k]|, then σ_τ
-    ramp = np.zeros_like(p.ramp) if taper_s > 0.0 else p.ramp  # with the taper, no room is left at a lift-off
+    ramp = program_ramp(p, taper_s)  # with the taper, no room is left at a lift-off
     A_ub, b_ub = _inequalities(p, n, e, dv, watched, seg, taper_s, ramp)
     A_tau, b_tau = _torque_rows(p, dtau, torque_watched, ramp, width, width - 1)
     A_ub = sp.hstack((A_ub, sp.csr_matrix((A_ub.shape[0], width - first_u))))
@@ -562,7 +572,7 @@ class TrunkSolver:
         e_w, dv_w, dtau_w = e[w], dv[w], dtau[w.start : w.stop - 1]
         n = q.L_up.size
         cap, effort = SPEED_SHARE * p.limit, TORQUE_SHARE * p.effort
-        ramp = np.zeros_like(q.ramp) if taper_s > 0.0 else q.ramp  # as the program has it (_program)
+        ramp = program_ramp(q, taper_s)  # as the program has it (_program)
         steps = torque_steps(q.loaded, q.rest, ramp)
         watched, torque_watched = self._watched, self._torque_watched
         watched |= np.any(np.abs(q.v_up + dv_w) >= WATCH_SHARE * cap, axis=1)
@@ -572,7 +582,9 @@ class TrunkSolver:
             if x is None:
                 return None
             over = np.any(np.abs(_speeds(q, dv_w, x[:n])) > cap * (1.0 + x[2 * n + 1]) + 1e-9, axis=1) & ~q.rest
-            heavy = np.any(np.abs(_torques(q, dtau_w, x[:n], ramp)) > effort * (1.0 + x[-1]) + 1e-9, axis=1) & steps
+            heavy = (
+                np.any(np.abs(model_torques(q, x[:n], ramp, dtau_w)) > effort * (1.0 + x[-1]) + 1e-9, axis=1) & steps
+            )
             if not np.any(over & ~watched) and not np.any(heavy & ~torque_watched):
                 break
             watched |= _grown(over)
@@ -582,7 +594,7 @@ class TrunkSolver:
             return None
         moving = ~q.rest
         excess = float(np.max(np.abs(_speeds(q, dv_w, x[:n]))[moving] / cap - 1.0, initial=0.0))
-        torque_excess = float(np.max(np.abs(_torques(q, dtau_w, x[:n], ramp))[steps] / effort - 1.0, initial=0.0))
+        torque_excess = float(np.max(np.abs(model_torques(q, x[:n], ramp, dtau_w))[steps] / effort - 1.0, initial=0.0))
         l_y, theta = np.zeros(N), np.empty(N)
         l_y[w] = x[:n]
         theta[w] = x[n : 2 * n]
