@@ -20,8 +20,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from app.controls import SliderSpec
-from app.status import Fix
+from app.fix import Fix
+from app.specs import SliderSpec
 from app.symbols import SYMBOLS, UNITS
 from core import HopDesignerError, HopParams, plan_hop
 from core.export import render_design

@@ -20,7 +20,8 @@ from typing import Any
 import viser
 
 from app.compute import DesignView
-from app.symbols import SYMBOLS, UNITS
+from app.fix import Fix
+from app.symbols import SYMBOLS
 
 __all__ = [
     "AMBER",
@@ -53,34 +54,6 @@ def fmt(value: float | None, unit: str = "", digits: int = 3) -> str:
     if text.startswith("-") and float(text) == 0.0:  # -0.0004 rounds to "-0.000": no negative zero shown
         text = text[1:]
     return f"{text} {unit}".strip()
-
-
-@dataclass(frozen=True)
-class Fix:
-    """One change that makes the design feasible (confirmed by computing it).
-
-    Attributes:
-        key: The control ("z_d", "delta_1", ...).
-        value: Its new value, on the slider's step lattice.
-        current: Its value now.
-        digits: Decimals to show (the slider's step).
-        within_limits: Whether the design it gives keeps every joint and spring limit; when False it only
-            plans (no candidate of that parameter did both), and the text says so.
-    """
-
-    key: str
-    value: float
-    current: float
-    digits: int = 3
-    within_limits: bool = True
-
-    @property
-    def text(self) -> str:
-        """E.g. "raise z_d to 0.349 m", "raise z_d to 0.349 m (plans; exceeds limits)"."""
-        verb = "raise" if self.value > self.current else "lower"
-        unit = UNITS.get(self.key, "")
-        text = f"{verb} {SYMBOLS.get(self.key, self.key)} to {self.value:.{self.digits}f} {unit}".strip()
-        return text if self.within_limits else f"{text} (plans; exceeds limits)"
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from typing import Any
 
 import viser
 
-from app.controls import SliderSpec
+from app.specs import SliderSpec
 from app.symbols import SYMBOLS, UNITS
 from core import HopDesignerError, HopParams, InvalidParameter
 from core.resonance.chirp_log import MAX_LOG_BYTES

@@ -127,9 +127,9 @@ def fixes_line(
         within_limits: Whether a fix must keep every limit.
     """
     from app.compute import FULL_RATE_HZ, PREVIEW_RATE_HZ
-    from app.controls import slider_specs
+    from app.fix import Fix
     from app.hints import exportable_judge, find_fixes
-    from app.status import Fix
+    from app.specs import slider_specs
 
     z_min, z_max = (float(z) for z in robot.reachable_com_z())
     specs = {spec.key: spec for spec in slider_specs((z_min, z_max))}
