@@ -37,7 +37,9 @@ def app() -> Iterator[App]:
 
 @pytest.fixture(scope="module")
 def browser_context(app: App) -> Iterator[Any]:
-    with chromium_context(1400, 900, accept_downloads=True) as context:
+    # a 13-inch laptop's window: every control and the status in view, and software WebGL draws a smaller canvas
+    # (about a tenth less CPU than 1400×900 for the same tests)
+    with chromium_context(1280, 800, accept_downloads=True) as context:
         yield context
 
 
