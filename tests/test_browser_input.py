@@ -67,7 +67,7 @@ def recorder(app: App) -> Recorder:
 @pytest.fixture(scope="module")
 def page(app: App) -> Iterator[Any]:
     # a 13-inch laptop's window: every control and the status in view, and software WebGL draws a smaller canvas
-    # (about a tenth less CPU than 1400×900 for the same tests)
+    # (a tenth to a fifth less CPU than 1400×900 or 1400×1000 for the same tests)
     with chromium_context(1280, 800, accept_downloads=True) as context:
         yield open_app_page(context, app)
 
