@@ -223,7 +223,8 @@ def find_fixes(
     the control that changed last and, where none of these gives a fix, of each parameter the message names
     (whichever control was changed last, a message about z₀ and z_d gets its fix). Each is searched with the
     pipeline at the preview rate and confirmed at the full rate (a singular posture can show at the full rate only),
-    every ZMP at the sole's centre (``place_zmp=False``: within the limits there, within them as designed). A fix
+    by default every ZMP at the sole's centre (``place_zmp=False``: within the limits there, within them as
+    designed); the app's and ``check``'s ``judge`` confirm on the design they export (the ZMP placed). A fix
     that keeps every limit is preferred; without ``within_limits``, one that only plans is taken where no candidate
     of its parameter keeps them (:attr:`Fix.within_limits` False: its text says so).
 
@@ -242,7 +243,7 @@ def find_fixes(
             first once it holds :data:`OUTCOMES_KEPT`. None: this search's own.
         judge: Designs a candidate at a rate [Hz] and says whether it keeps every limit (raising
             :class:`core.HopDesignerError` where it does not plan); default :func:`core.pipeline.design_hop` with
-            every ZMP at the sole's centre (``check --fixes`` also runs the export's independent check).
+            every ZMP at the sole's centre (:func:`exportable_judge`: the design exported, checked as exported).
     """
     reach = reach_of(robot, params)
     known = {} if known is None else known
@@ -308,7 +309,8 @@ def exportable_judge(
     """A judge for :func:`find_fixes` whose fixes also export.
 
     Below ``full_rate_hz`` [Hz] a candidate is the pipeline's, every ZMP at the sole's centre. At it, the design
-    ``full`` makes of it (default the same, at ``full_rate_hz``) must also give files whose motion passes the
+    ``full`` makes of it (the design exported: the app's Files tab passes its own, the ZMP placed, ``check`` its;
+    default the centred one at ``full_rate_hz``) must keep the limits and give files whose motion passes the
     independent check (:func:`core.export.render_design`, ``strict`` as for the export), as the Files tab's
     export and ``check`` ask. Just past a bound the planner states, a design can plan and still fail that check
     (``paper``'s z_d = 0.350 m: a hip's velocity column off its positions), so that the fix offered would not export.

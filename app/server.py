@@ -37,6 +37,7 @@ from app.worker import LatestWorker, Request
 from core import HopDesignerError, HopParams, InvalidParameter
 from core.defaults import robot_presets
 from core.dynamics import SimulationResult
+from core.pipeline import Design
 from core.plan.planner import HopPlan
 from core.plan.robot_presets import for_robot
 from core.refs.angular_momentum import upright_within_limits
@@ -96,7 +97,8 @@ class App:
         self.errors: list[BaseException] = []
         self._maps = MapCache(self._within_limits)  # the worker's only, as the fixes' outcomes
         self._outcomes: dict[tuple[HopParams, float], tuple[bool, bool]] = {}
-        self._judge = exportable_judge(self.robot, self.full_rate_hz)  # a fix offered also exports
+        # a fix offered also exports: judged at the full rate on the design the Files tab exports (the ZMP placed)
+        self._judge = exportable_judge(self.robot, self.full_rate_hz, self._exported)
 
         self.guard = MessageGuard(server.gui).install()  # every client message checked before it applies
         server.gui.configure_theme(control_width="large", dark_mode=False)
@@ -384,6 +386,10 @@ class App:
             return
         with self._lock:
             self.feasibility.draw(grid[0], grid[0], grid[1], delta_1, grid[2])
+
+    def _exported(self, params: HopParams) -> Design:
+        """The design the Files tab exports of ``params``: at the full rate, the ZMP placed (:func:`app.compute.compute_view`)."""
+        return compute_view(params, self.robot, self.full_rate_hz, final=True).design
 
     def _within_limits(self, plan: HopPlan) -> bool:
         """The map's limit check of a cell's plan: the joint speeds in support with the trunk upright (see the note)."""

@@ -15,11 +15,10 @@ import numpy as np
 import pytest
 
 from app import hints
+from app.compute import export_files
 from app.hints import nearest_hint
 from app.server import App
 from core import HopParams, design_params
-from core.export import render_checked_export
-from core.pipeline import design_hop
 
 StateOf = Callable[[App], dict[str, tuple[float, float, float, bool]]]
 
@@ -172,10 +171,8 @@ def test_paper_preset_shows_the_planner_s_bounds_as_nearest_feasible(app: App) -
     # lies a few slider steps further. z_d = 0.350 m plans, but the motion in its files fails the export's own
     # check (a hip's velocity column off its positions): a fix offered also exports, so z_d lies further too.
     assert set(fixes) == {"z_d", "delta_1"} and 0.350 < fixes["z_d"] <= 0.356 and 0.910 <= fixes["delta_1"] <= 0.935
-    for fix in app.status.state.fixes:  # each exports: the files' motion passes its independent check
-        fixed = app.controls.get_params().replace(**{fix.key: fix.value})
-        design = design_hop(fixed, app.robot, app.full_rate_hz, place_zmp=False)
-        render_checked_export(design.plan, design.refs, design.dynamics, app.robot)
+    for fix in app.status.state.fixes:  # each exports as the Files tab does: the files' motion passes its own check
+        export_files(app.controls.get_params().replace(**{fix.key: fix.value}), app.robot, app.full_rate_hz, None)
     # No value of z_d or δ₁ past its bound keeps the limits here (the hip 1.8-35× its torque or speed): each fix
     # plans, and says that it exceeds limits.
     assert [f.within_limits for f in app.status.state.fixes] == [False, False]

@@ -232,3 +232,24 @@ def test_html_replay_is_a_standalone_page(app: App) -> None:
     name, content = app.files.downloads[-1]
     assert name == "hop_replay.html"
     assert content.startswith(b"<!") and b"__VISER_EMBED_DATA__" in content
+
+
+def test_a_fix_is_judged_on_the_design_the_files_tab_exports(app: App) -> None:
+    """A candidate fix is confirmed at the full rate as the Files tab exports it, the ZMP placed: a near miss with the
+    ZMP at the sole's centre that the placed ZMP makes clean is a fix that keeps the limits (and its files export)."""
+    from app.compute import export_files
+    from core.census import grid_for
+    from core.pipeline import design_hop
+    from core.plan.robot_presets import for_robot
+
+    near = (0.845, 0.42, 0.36, 0.04)  # (δ₁, z₀, z_d, v_m): the hip 1.05× its speed limit at 1 kHz, centred
+    params = for_robot(
+        next(p for p in grid_for(app.robot) if (round(p.delta_1, 3), p.z0, p.z_d, p.v_m) == near), app.robot
+    )
+    centred = design_hop(params, app.robot, app.full_rate_hz, place_zmp=False)
+    assert (
+        centred.worst_limit is not None and 1.0 < centred.worst_limit.ratio < 1.1
+    )  # the control: centred, a near miss
+    files = export_files(params, app.robot, app.full_rate_hz, None)  # what the Files tab writes
+    assert json.loads(files["refs.json"])["verdict"] == "feasible"
+    assert app._judge(params, app.full_rate_hz)  # judged on that design: a fix that keeps every limit
