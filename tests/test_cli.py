@@ -326,14 +326,16 @@ def test_check_fixes_gives_the_app_s_confirmed_fixes_of_a_refusal_and_each_plans
 def test_check_fixes_of_a_design_beyond_its_limits_searches_each_parameter_set(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
-    """z_d set last has no fix; z0, set before it, has: lower z₀ to 0.386 m, clean (the app, z₀ changed last, offers
+    """z_d set last, then z0 set before it, each get a clean fix: raise z_d to 0.357 m (0.356 m: the knee 1.03× its
+    speed; the search's furthest scan point reaches it), lower z₀ to 0.386 m (the app, z₀ changed last, offers
     0.385 m: its search keeps every ZMP at the sole's centre, check places it)."""
     assert cli.main(["check", "--set", "z0=0.4", "--set", "z_d=0.32", "--fixes"]) == 0
     out = capsys.readouterr().out
     assert "exceeds limits: l_knee_pitch speed 13.4 of 10.0 rad/s" in out
-    assert _fixes(out) == [("z0", "0.386")] and "(plans; exceeds limits)" not in out
-    assert cli.main(["check", "--set", "z0=0.386", "--set", "z_d=0.32"]) == 0
-    assert "\nfeasible\n" in capsys.readouterr().out
+    assert _fixes(out) == [("z_d", "0.357"), ("z0", "0.386")] and "(plans; exceeds limits)" not in out
+    for fixed in (["z0=0.4", "z_d=0.357"], ["z0=0.386", "z_d=0.32"]):
+        assert cli.main(["check", "--set", fixed[0], "--set", fixed[1]]) == 0
+        assert "\nfeasible\n" in capsys.readouterr().out
     assert cli.main(["check", "--fixes"]) == 0  # a clean design: nothing to fix, nothing searched
     assert "fixes" not in capsys.readouterr().out
     # Warnings that are not limits (the trunk 6.5° in support): a fix keeps the limits, which this one keeps already.

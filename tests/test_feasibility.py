@@ -126,6 +126,22 @@ def test_nearest_honours_the_extra_check_and_the_confirmation() -> None:
     assert all(is_feasible(DEFAULT.replace(z_d=z)) for z in confirmed)  # only planner-feasible values are confirmed
 
 
+def test_nearest_reaches_a_fix_at_the_far_end_of_the_range_with_few_confirmations() -> None:
+    """Where only the range's end keeps the limits (G1 at 4 hops: v_m 0.01-0.03 m/s break the waist's torque at the
+    landing, v_m = 0 keeps it), the few confirmations the app allows reach it: each side's furthest scan point is
+    confirmed too, after the nearest ones."""
+    confirmed: list[float] = []
+
+    def only_at_rest(p: HopParams) -> bool:
+        confirmed.append(p.v_m)
+        return p.v_m == 0.0
+
+    start = DEFAULT.replace(v_m=0.03)
+    assert nearest_feasible(start, "v_m", 0.0, 0.30, step=0.001, confirm=only_at_rest, max_confirms=12) == 0.0
+    assert confirmed[:2] == pytest.approx([0.03, 0.025])  # the nearest first: the current value, then its neighbour
+    assert nearest_feasible(start, "v_m", 0.0, 0.30, step=0.001, confirm=lambda p: False, max_confirms=12) is None
+
+
 def test_nearest_delta_1_is_on_the_lattice_and_plans() -> None:
     start = DEFAULT.replace(delta_1=0.70)  # g/ω² = 0.507 m: above z_d
     value = nearest_feasible(start, "delta_1", 0.3, 3.0, step=0.005)

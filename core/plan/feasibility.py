@@ -106,6 +106,17 @@ def _on_lattice(value: float, step: float, digits: int) -> float:
     return round(round(value / step) * step, digits)
 
 
+#: Indices of the scan points (nearest first) that :func:`nearest_feasible` confirms first [-].
+_FIBONACCI = frozenset((0, 1, 2, 3, 5, 8, 13, 21, 34, 55, 89))
+
+
+def _furthest(candidates: list[float], current: float) -> set[int]:
+    """The indices in ``candidates`` (sorted by distance from ``current``) of the furthest one below it and above it."""
+    below = [i for i, v in enumerate(candidates) if v < current]
+    above = [i for i, v in enumerate(candidates) if v > current]
+    return {side[-1] for side in (below, above) if side}
+
+
 def nearest_feasible(
     params: HopParams,
     key: str,
@@ -164,9 +175,10 @@ def nearest_feasible(
 
     grid = np.linspace(lo, hi, samples)
     candidates = sorted((float(v) for v in grid if cheap(v)), key=lambda v: abs(v - current))
-    # Confirm the nearest few, then ever further ones (Fibonacci steps): a boundary far from the current value
-    # costs a few confirmations, not one per scan point; the bisection below then finds it.
-    probes = sorted({i for i in (0, 1, 2, 3, 5, 8, 13, 21, 34, 55, 89) if i < len(candidates)})[:max_confirms]
+    # Confirm the nearest few, then ever further ones (Fibonacci steps), then each side's furthest: a boundary far
+    # from the current value costs a few confirmations, not one per scan point, and one at an end of the range (v_m
+    # back to 0) is not stepped over; the bisection below then finds it.
+    probes = sorted(_FIBONACCI.intersection(range(len(candidates))) | _furthest(candidates, current))[:max_confirms]
     best = next((candidates[i] for i in probes if full(candidates[i])), None)
     if best is None:
         return None
