@@ -15,11 +15,11 @@ import viser
 
 from app._quiet import Quiet, set_value
 from app.drafts import COMMIT_AFTER_S, Debouncer, Draft, judge, pause_s
-from app.specs import SliderSpec, slider_specs
+from app.specs import slider_specs
 from app.symbols import SYMBOLS, UNITS
 from core import DERIVABLE, Derived, HopParams
 
-__all__ = ["SLIDER_KEYS", "Controls", "SliderSpec", "input_html", "input_text", "slider_specs"]
+__all__ = ["SLIDER_KEYS", "Controls", "input_html", "input_text"]
 
 #: The paper's six parameters, in the order the sliders appear.
 SLIDER_KEYS: tuple[str, ...] = ("z0", "z_d", "v_m", "t_mx", "T_f", "delta_1")

@@ -25,13 +25,14 @@ from app._form_echo import commit_without_echo
 from app.compute import FULL_RATE_HZ, PREVIEW_RATE_HZ, DesignView, compute_view, export_files
 from app.controls import Controls
 from app.files import Files
+from app.fix import Fix
 from app.hints import MapCache, exportable_judge, find_fixes, reach_of
 from app.playback import Playback
 from app.plots import FeasibilityMap, Plots
 from app.published import Published, PublishedLog
 from app.scene import VIEWS, Scene, camera_pose
 from app.simulated import Simulation
-from app.status import Fix, Status, StatusState, split_warnings
+from app.status import Status, StatusState, split_warnings
 from app.validation import MessageGuard, check_design
 from app.worker import LatestWorker, Request
 from core import HopDesignerError, HopParams, InvalidParameter

@@ -25,7 +25,6 @@ from app.symbols import SYMBOLS
 
 __all__ = [
     "AMBER",
-    "Fix",
     "LimitRatio",
     "Status",
     "StatusState",

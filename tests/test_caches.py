@@ -13,8 +13,8 @@ import pytest
 
 import robot
 from app import hints
-from app.controls import slider_specs
 from app.hints import MAPS_KEPT, OUTCOMES_KEPT, MapCache, feasibility_map, find_fixes, reach_of
+from app.specs import slider_specs
 from core import HopDesignerError, HopParams, design_params
 from core.plan.planner import HopPlan
 from core.refs.angular_momentum import upright_within_limits

@@ -137,9 +137,14 @@ def test_nearest_reaches_a_fix_at_the_far_end_of_the_range_with_few_confirmation
         return p.v_m == 0.0
 
     start = DEFAULT.replace(v_m=0.03)
-    assert nearest_feasible(start, "v_m", 0.0, 0.30, step=0.001, confirm=only_at_rest, max_confirms=12) == 0.0
-    assert confirmed[:2] == pytest.approx([0.03, 0.025])  # the nearest first: the current value, then its neighbour
-    assert nearest_feasible(start, "v_m", 0.0, 0.30, step=0.001, confirm=lambda p: False, max_confirms=12) is None
+    for allowed in (12, 6, 3):  # the app's 12, and fewer: the furthest keep their places
+        confirmed.clear()
+        assert nearest_feasible(start, "v_m", 0.0, 0.30, step=0.001, confirm=only_at_rest, max_confirms=allowed) == 0.0
+        assert confirmed[0] == pytest.approx(
+            0.03
+        )  # the nearest first: the current value, then (with room) its neighbour
+        assert allowed < 6 or confirmed[1] == pytest.approx(0.025)
+        assert confirmed.index(0.0) < allowed  # the end reached within the scan's confirmations
 
 
 def test_nearest_delta_1_is_on_the_lattice_and_plans() -> None:

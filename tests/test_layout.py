@@ -177,7 +177,7 @@ def test_the_pipeline_imports_without_the_viewer_s_and_the_identification_s_libr
 def test_check_s_fix_search_imports_without_the_gui_library() -> None:
     """`hop-designer check --fixes` searches the sliders' values with the app's fix search (app.hints, the slider
     specifications, the fixes' text): none of it is GUI code, so the command leaves viser (about 0.3 s) alone."""
-    probe = "import sys, app.commands.check, app.compute, app.hints, app.specs, app.fix; print('viser' in sys.modules)"
+    probe = "import sys, app.cli, app.commands.check, app.compute, app.hints, app.specs, app.fix; print('viser' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True, timeout=120)
     assert out.stdout.strip() == "False"
     control = "import sys, app.controls; print('viser' in sys.modules)"

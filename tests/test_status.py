@@ -20,7 +20,8 @@ import viser
 
 import robot
 from app.compute import DesignView, compute_view
-from app.status import AMBER, Fix, LimitRatio, Status, StatusState, fmt, limit_ratios, plain_reason, split_warnings
+from app.fix import Fix
+from app.status import AMBER, LimitRatio, Status, StatusState, fmt, limit_ratios, plain_reason, split_warnings
 from core import preset
 from core.plan.robot_presets import for_robot
 from core.plan.support import derive_vertical

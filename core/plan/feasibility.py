@@ -145,7 +145,8 @@ def nearest_feasible(
         check: Extra condition (besides the planner) every probe must meet, e.g. the robot's reach.
         confirm: A costlier condition (e.g. the full pipeline), checked on the planner-feasible scan
             points nearest the current value (``max_confirms`` at most), in the bisection and on the answer.
-        max_confirms: Scan points to confirm at most before giving up (the nearest ones, then ever further).
+        max_confirms: Scan points to confirm at most before giving up (the nearest ones, then ever further and
+            each side's furthest, in order of distance).
         budget_s: Time for the confirmations of the search [s]; past it, unconfirmed probes count as
             infeasible (failing designs can take ~0.5 s each). The answer itself is always confirmed.
 
@@ -175,10 +176,13 @@ def nearest_feasible(
 
     grid = np.linspace(lo, hi, samples)
     candidates = sorted((float(v) for v in grid if cheap(v)), key=lambda v: abs(v - current))
-    # Confirm the nearest few, then ever further ones (Fibonacci steps), then each side's furthest: a boundary far
-    # from the current value costs a few confirmations, not one per scan point, and one at an end of the range (v_m
-    # back to 0) is not stepped over; the bisection below then finds it.
-    probes = sorted(_FIBONACCI.intersection(range(len(candidates))) | _furthest(candidates, current))[:max_confirms]
+    # Confirm the nearest few, then ever further ones (Fibonacci steps) and each side's furthest, nearest first: a
+    # boundary far from the current value costs a few confirmations, not one per scan point, and one at an end of
+    # the range (v_m back to 0) is not stepped over (the furthest keep their places within max_confirms); the
+    # bisection below then finds it.
+    far = _furthest(candidates, current)
+    near = sorted(_FIBONACCI.intersection(range(len(candidates))) - far)[: max(1, max_confirms - len(far))]
+    probes = sorted(set(near) | far)[:max_confirms]
     best = next((candidates[i] for i in probes if full(candidates[i])), None)
     if best is None:
         return None
