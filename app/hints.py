@@ -1,10 +1,10 @@
-"""What the app tells a user about where to move: the nearest feasible value and the feasibility map's grid.
+"""What the app tells a user about where to move: the fixes (one parameter each) and the feasibility map's grid.
 
 "Feasible" in both is what the app itself accepts: the planner, and z₀ / z_d within the robot's reachable
-CoM heights at x0 (``robot.reachable_com_z``). The nearest value is also confirmed with the full pipeline at
-the preview rate, joint limits included (no "exceeds limits"); the map's cells are not (joint limits are not
-part of the map). Both keep what they computed (:class:`MapCache`, ``find_fixes``'s ``known``): a user who goes
-back and forth, or moves z₀ and z_d across the map, waits for nothing twice.
+CoM heights at x0 (``robot.reachable_com_z``). A fix is also confirmed with the full pipeline at the preview and
+the full rate, joint limits included (:func:`find_fixes`); the map's cells are not (joint limits are not part of
+the map). Both keep what they computed (:class:`MapCache`, ``find_fixes``'s ``known``): a user who goes back and
+forth, or moves z₀ and z_d across the map, waits for nothing twice.
 """
 
 from __future__ import annotations
@@ -22,8 +22,7 @@ from numpy.typing import NDArray
 
 from app.fix import Fix
 from app.specs import SliderSpec
-from app.symbols import SYMBOLS, UNITS
-from core import HopDesignerError, HopParams, plan_hop
+from core import HopDesignerError, HopParams
 from core.export import render_design
 from core.pipeline import Design, design_hop
 from core.plan.feasibility import nearest_feasible, plan_cell, step_decimals, within_reach
@@ -37,8 +36,6 @@ __all__ = [
     "exportable_judge",
     "feasibility_map",
     "find_fixes",
-    "nearest_hint",
-    "planner_hint",
     "reach_of",
 ]
 
@@ -57,54 +54,11 @@ def reach_of(robot: Any, params: HopParams) -> tuple[float, float] | None:
     return lo, hi
 
 
-def nearest_hint(params: HopParams, key: str, low: float, high: float, step: float, robot: Any, rate_hz: float) -> str:
-    """The nearest feasible value of ``key`` in the slider's [low, high] with the others kept, as a status line.
-
-    The value is on the slider's ``step`` lattice, inside the feasible side, within the robot's reach, and
-    confirmed with :func:`core.pipeline.design_hop` at ``rate_hz``; empty when there is none in the range.
-    The pipeline keeps every ZMP at the sole's centre here (``place_zmp=False``): a value within the limits there
-    is within them as the app designs it too, and the search designs many values.
-    """
-    reach = reach_of(robot, params)
-
-    def check(candidate: HopParams) -> bool:
-        if reach is None or not within_reach(candidate, reach):
-            return False
-        try:  # the CoM over the soles (flight apex included) within the straight leg: cheap, before the pipeline
-            s = plan_hop(candidate).sample(100.0)
-        except HopDesignerError:
-            return False
-        return float(np.max(s.com_z - s.foot_z)) <= reach[1]
-
-    def confirm(candidate: HopParams) -> bool:
-        try:
-            return design_hop(candidate, robot, rate_hz, place_zmp=False).worst_limit is None  # limits included
-        except HopDesignerError:
-            return False
-
-    value = nearest_feasible(
-        params, key, low, high, step=step, check=check, confirm=confirm, max_confirms=HINT_CONFIRMS, budget_s=math.inf
-    )
-    if value is None:
-        return ""
-    return f"{SYMBOLS[key]} = {value:.{step_decimals(step)}f} {UNITS[key]}".strip()
-
-
 #: Bounds the planner's messages state, e.g. "δ₁ must be at most 0.910 Hz" or "z_d above 0.348 m".
 _BOUND = re.compile(
     r"(?P<sym>δ₁|delta_1|z_d|z0|z₀|T_f|v_m|t_mx)\s*(?:=\s*[-0-9.e]+\s*\w*\s*)?[^.;:]*?"
     r"(?P<rel>at most|at least|below|above|≤|≥|<|>)\s*(?P<val>-?[0-9]+\.?[0-9]*)\s*(?P<unit>Hz|m/s|m|s)?"
 )
-
-
-def planner_hint(message: str) -> str:
-    """The bound the planner's error ``message`` states, as a "Nearest feasible" line; empty when none."""
-    hints = []
-    for match in _BOUND.finditer(message):
-        sym = SYMBOLS.get(match["sym"], match["sym"])
-        rel = {"at most": "≤", "below": "<", "at least": "≥", "above": ">"}.get(match["rel"], match["rel"])
-        hints.append(f"{sym} {rel} {match['val']} {match['unit'] or ''}".strip())
-    return " or ".join(hints)
 
 
 def feasibility_map(

@@ -6,7 +6,7 @@ and the plots' styles (a real ViserServer on port 0, the GUI driven from Python)
 
 from __future__ import annotations
 
-import re
+import dataclasses
 from collections.abc import Callable
 from types import SimpleNamespace
 from typing import Any
@@ -16,7 +16,7 @@ import pytest
 
 from app import hints
 from app.compute import export_files
-from app.hints import nearest_hint
+from app.hints import find_fixes
 from app.server import App
 from core import HopParams, design_params
 
@@ -54,17 +54,15 @@ def test_nearest_z_d_below_z0_is_feasible_when_set(app: App) -> None:
 
 
 def test_nearest_z0_above_the_reach_is_reachable_and_feasible(app: App) -> None:
-    # z₀ = 0.5 m is out of the robot's reach at x0 (the slider refuses it; the hint alone is asked here).
+    # z₀ = 0.5 m is out of the robot's reach at x0 (the slider refuses it; the fix search alone is asked here).
     assert app.view is not None
     params = app.view.params.replace(z0=0.5)
-    spec = app.controls.specs["z0"]
-    hint = nearest_hint(params, "z0", spec.low, spec.high, spec.step, app.robot, app.preview_rate_hz)
-    match = re.fullmatch(r"z₀ = ([0-9.]+) m", hint)
-    assert match is not None, hint
-    value = float(match[1])
+    rates = (app.preview_rate_hz, app.full_rate_hz)
+    fixes = find_fixes(params, "z0", "", app.controls.specs, app.robot, rates)
+    assert [fix.key for fix in fixes] == ["z0"] and fixes[0].text.startswith("lower z₀ to "), fixes
     z_min, z_max = app.robot.reachable_com_z(com_x=params.stance_x)
-    assert z_min <= value <= z_max and value != pytest.approx(0.5)
-    _set(app, "z0", value)
+    assert z_min <= fixes[0].value <= z_max and fixes[0].value != pytest.approx(0.5)
+    _set(app, "z0", fixes[0].value)
     _assert_feasible(app)
 
 
@@ -81,8 +79,9 @@ def test_nearest_delta_1_far_out_is_confirmed_by_the_pipeline(app: App) -> None:
 def test_no_nearest_value_when_none_is_in_the_range(app: App) -> None:
     assert app.view is not None
     params = app.view.params.replace(v_m=0.3)
-    # A range in which nothing plans: say nothing rather than an infeasible value.
-    assert nearest_hint(params, "v_m", 0.28, 0.30, 0.001, app.robot, app.preview_rate_hz) == ""
+    specs = {**app.controls.specs, "v_m": dataclasses.replace(app.controls.specs["v_m"], low=0.28, high=0.30)}
+    # A range in which nothing plans: no fix rather than an infeasible value.
+    assert find_fixes(params, "v_m", "", specs, app.robot, (app.preview_rate_hz, app.full_rate_hz)) == ()
 
 
 def test_a_fix_of_the_parameters_the_message_names_whichever_control_changed_last(app: App) -> None:
