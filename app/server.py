@@ -23,7 +23,7 @@ import viser
 import robot as robot_pkg
 from app._form_echo import commit_without_echo
 from app.compute import FULL_RATE_HZ, PREVIEW_RATE_HZ, DesignView, compute_view, export_files
-from app.controls import Controls
+from app.controls import SLIDER_KEYS, Controls
 from app.files import Files
 from app.fix import Fix
 from app.hints import MapCache, exportable_judge, find_fixes, reach_of
@@ -58,6 +58,7 @@ INTERNAL_ERROR = "internal error: the computation failed unexpectedly (details i
 class _Job:
     params: HopParams
     key: str
+    changed: tuple[str, ...] = ()  #: the sliders changed since the last preset or load, the last first
 
 
 class App:
@@ -99,6 +100,7 @@ class App:
         self._maps = MapCache(self._within_limits)  # the worker's only, as the fixes' outcomes
         self._outcomes: dict[tuple[HopParams, float], tuple[bool, bool]] = {}
         # a fix offered also exports: judged at the full rate on the design the Files tab exports (the ZMP placed)
+        self._changed: tuple[str, ...] = ()  # the sliders changed since the last preset or load, the last first
         self._judge = exportable_judge(self.robot, self.full_rate_hz, self._exported)
 
         self.guard = MessageGuard(server.gui).install()  # every client message checked before it applies
@@ -160,7 +162,8 @@ class App:
         except HopDesignerError as error:
             self._show_infeasible(str(error))
             return None
-        serial = self.worker.submit(_Job(params, key), final=final, settle_s=settle_s)
+        self._changed = _changed_after(self._changed, key)
+        serial = self.worker.submit(_Job(params, key, self._changed), final=final, settle_s=settle_s)
         self.last_serial = serial
         return serial
 
@@ -309,21 +312,29 @@ class App:
     def _show_fixes(self, job: _Job, message: str, drawn: StatusState, within_limits: bool) -> None:
         """Find the changes that fix ``job``'s design and add them to the status (unless a newer change waits).
 
+        The controls changed since the last preset or load are searched, the last first, until one gives a fix (as
+        ``check --fixes`` searches its ``--set`` keys): a last change that has none (the hops, or a slider whose
+        every value breaks the limit) does not hide the fix of one changed before it.
+
         Only to ``drawn``, the status that ``job``'s design drew: a value refused at once by a callback since
         draws its own, which the old design's fixes do not fix.
         """
-        fixes = find_fixes(
-            job.params,
-            job.key,
-            message,
-            self.controls.specs,
-            self.robot,
-            (self.preview_rate_hz, self.full_rate_hz),
-            within_limits=within_limits,
-            cancelled=lambda: self.worker.pending,
-            known=self._outcomes,
-            judge=self._judge,
-        )
+        fixes: tuple[Fix, ...] = ()
+        for key in dict.fromkeys((job.key, *job.changed)):  # as check --fixes: each control changed, the last first
+            fixes = find_fixes(
+                job.params,
+                key,
+                message,
+                self.controls.specs,
+                self.robot,
+                (self.preview_rate_hz, self.full_rate_hz),
+                within_limits=within_limits,
+                cancelled=lambda: self.worker.pending,
+                known=self._outcomes,
+                judge=self._judge,
+            )
+            if fixes or self.worker.pending:
+                break
         if not fixes or self.worker.pending:
             return
         with self._lock:
@@ -473,3 +484,12 @@ class App:
     def threads_alive(self) -> bool:
         """Whether any of the app's threads still runs."""
         return self.playback.alive or self.worker.alive or self.controls.alive or self.simulation.alive
+
+
+def _changed_after(changed: tuple[str, ...], key: str) -> tuple[str, ...]:
+    """The sliders changed (the last first) once ``key`` changed: a preset or a load starts them afresh."""
+    if key in ("preset", "load"):
+        return ()
+    if key not in SLIDER_KEYS:
+        return changed
+    return (key, *(k for k in changed if k != key))

@@ -17,7 +17,7 @@ import pytest
 from app import hints
 from app.compute import export_files
 from app.hints import find_fixes
-from app.server import App
+from app.server import App, _changed_after
 from core import HopParams, design_params
 
 StateOf = Callable[[App], dict[str, tuple[float, float, float, bool]]]
@@ -351,3 +351,23 @@ def test_phase_label_is_above_the_head(app: App) -> None:
     assert view is not None
     top = float(view.refs.q[app.scene.frame_index][2]) + 0.1
     assert app.scene.phase_label.position[2] > top
+
+
+def test_a_last_change_without_a_fix_does_not_hide_the_fix_of_one_before_it(app: App) -> None:
+    """z₀ 0.40 and z_d 0.32 break the knee's speed (1.3×): "raise z_d to 0.357 m". Then the hops changed (no slider, no
+    fix of its own): the status still offers z_d's fix, as ``check --fixes`` searches every control set; applied,
+    the design keeps every limit. A preset starts the changed controls afresh."""
+    _set(app, "z0", 0.40)
+    _set(app, "z_d", 0.32)
+    assert app.status.state.level == "limits" and [f.key for f in app.status.state.fixes] == ["z_d"]
+    fix = app.status.state.fixes[0]
+    app.controls.hops.value = 4
+    assert app.wait_idle()
+    assert app.status.state.level == "limits" and app.status.state.fixes == (fix,), app.status.text
+    app.apply_fix(fix)
+    assert app.wait_idle()
+    assert app.status.state.level == "feasible", app.status.text
+    assert (app.controls.get_params().z_d, int(app.controls.hops.value)) == (fix.value, 4)
+    assert _changed_after(("z_d", "z0"), "z0") == ("z0", "z_d")  # the last first
+    assert _changed_after(("z_d", "z0"), "hops") == ("z_d", "z0")  # not a slider: nothing to search
+    assert _changed_after(("z_d", "z0"), "preset") == () == _changed_after(("z_d",), "load")
