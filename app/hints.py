@@ -14,7 +14,7 @@ import functools
 import math
 import re
 from collections import OrderedDict
-from collections.abc import Callable, Mapping, MutableMapping
+from collections.abc import Callable, Mapping, MutableMapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -36,6 +36,7 @@ __all__ = [
     "exportable_judge",
     "feasibility_map",
     "find_fixes",
+    "fixes_of_changes",
     "reach_of",
 ]
 
@@ -246,6 +247,41 @@ def find_fixes(
             if nearest is not None and nearest != float(getattr(params, near_key)):
                 add(near_key, nearest, clean)
                 break
+    return tuple(fixes)
+
+
+def fixes_of_changes(
+    params: HopParams,
+    changed: Sequence[str],
+    message: str,
+    specs: Mapping[str, SliderSpec],
+    robot: Any,
+    rates_hz: tuple[float, float],
+    within_limits: bool = False,
+    enough: int = 2,
+    limit: int = 2,
+    cancelled: Callable[[], bool] = lambda: False,
+    known: MutableMapping[tuple[HopParams, float], tuple[bool, bool]] | None = None,
+    judge: Callable[[HopParams, float], bool] | None = None,
+) -> tuple[Fix, ...]:
+    """:func:`find_fixes` with each control in ``changed`` (the last changed first) in turn, until ``enough`` fixes.
+
+    Each control is in its turn the one "changed last" (its nearest value searched), so that a last change without
+    a fix of its own (the hops, or a slider whose every value breaks the limit) does not hide the fix of one
+    changed before it. At most ``limit`` fixes, one per parameter, in the order found; ``changed`` empty: one
+    search of the message's bounds and the parameters it names. The other arguments are :func:`find_fixes`'s
+    (``known`` shared by the searches: nothing is designed twice).
+    """
+    known = {} if known is None else known
+    fixes: list[Fix] = []
+    for key in dict.fromkeys(changed or ("",)):
+        for fix in find_fixes(
+            params, key, message, specs, robot, rates_hz, within_limits, limit, cancelled, known, judge
+        ):
+            if len(fixes) < limit and all(fix.key != other.key for other in fixes):
+                fixes.append(fix)
+        if len(fixes) >= enough or cancelled():
+            break
     return tuple(fixes)
 
 

@@ -26,7 +26,7 @@ from app.compute import FULL_RATE_HZ, PREVIEW_RATE_HZ, DesignView, compute_view,
 from app.controls import SLIDER_KEYS, Controls
 from app.files import Files
 from app.fix import Fix
-from app.hints import MapCache, exportable_judge, find_fixes, reach_of
+from app.hints import MapCache, exportable_judge, fixes_of_changes, reach_of
 from app.playback import Playback
 from app.plots import FeasibilityMap, Plots
 from app.published import Published, PublishedLog
@@ -99,8 +99,8 @@ class App:
         self.errors: list[BaseException] = []
         self._maps = MapCache(self._within_limits)  # the worker's only, as the fixes' outcomes
         self._outcomes: dict[tuple[HopParams, float], tuple[bool, bool]] = {}
-        # a fix offered also exports: judged at the full rate on the design the Files tab exports (the ZMP placed)
         self._changed: tuple[str, ...] = ()  # the sliders changed since the last preset or load, the last first
+        # a fix offered also exports: judged at the full rate on the design the Files tab exports (the ZMP placed)
         self._judge = exportable_judge(self.robot, self.full_rate_hz, self._exported)
 
         self.guard = MessageGuard(server.gui).install()  # every client message checked before it applies
@@ -319,22 +319,19 @@ class App:
         Only to ``drawn``, the status that ``job``'s design drew: a value refused at once by a callback since
         draws its own, which the old design's fixes do not fix.
         """
-        fixes: tuple[Fix, ...] = ()
-        for key in dict.fromkeys((job.key, *job.changed)):  # as check --fixes: each control changed, the last first
-            fixes = find_fixes(
-                job.params,
-                key,
-                message,
-                self.controls.specs,
-                self.robot,
-                (self.preview_rate_hz, self.full_rate_hz),
-                within_limits=within_limits,
-                cancelled=lambda: self.worker.pending,
-                known=self._outcomes,
-                judge=self._judge,
-            )
-            if fixes or self.worker.pending:
-                break
+        fixes = fixes_of_changes(
+            job.params,
+            (job.key, *job.changed),
+            message,
+            self.controls.specs,
+            self.robot,
+            (self.preview_rate_hz, self.full_rate_hz),
+            within_limits=within_limits,
+            enough=1,  # the first control that has a fix: its fixes, at once
+            cancelled=lambda: self.worker.pending,
+            known=self._outcomes,
+            judge=self._judge,
+        )
         if not fixes or self.worker.pending:
             return
         with self._lock:

@@ -128,13 +128,13 @@ def test_fixes_found_for_a_design_go_only_to_the_status_that_design_drew(
         refused.wait(30.0)
 
     if held_at == "search":
-        find_fixes = server_module.find_fixes
+        search = server_module.fixes_of_changes
 
         def searched(*args: Any, **kwargs: Any) -> Any:
             hold()
-            return find_fixes(*args, **kwargs)
+            return search(*args, **kwargs)
 
-        monkeypatch.setattr(server_module, "find_fixes", searched)
+        monkeypatch.setattr(server_module, "fixes_of_changes", searched)
     else:
         record = app._record
 

@@ -111,7 +111,7 @@ def _changed(args: argparse.Namespace) -> tuple[str, ...]:
 def fixes_line(
     args: argparse.Namespace, robot: Robot, params: HopParams, rate: float, message: str, within_limits: bool
 ) -> str:
-    """The one-parameter changes that fix ``params`` (:func:`app.hints.find_fixes`, as the app's status offers them).
+    """The one-parameter changes that fix ``params`` (:func:`app.hints.fixes_of_changes`, as the app's status offers them).
 
     The parameters set with ``--set``, the last first, are each searched in turn for their nearest value that
     works (as the app searches the control changed last), until two fixes are found. At the full rate a candidate
@@ -127,8 +127,7 @@ def fixes_line(
         within_limits: Whether a fix must keep every limit.
     """
     from app.compute import FULL_RATE_HZ, PREVIEW_RATE_HZ
-    from app.fix import Fix
-    from app.hints import exportable_judge, find_fixes
+    from app.hints import exportable_judge, fixes_of_changes
     from app.specs import slider_specs
 
     z_min, z_max = (float(z) for z in robot.reachable_com_z())
@@ -138,15 +137,7 @@ def fixes_line(
     judge = exportable_judge(
         robot, FULL_RATE_HZ, lambda candidate: design_of(args, robot, candidate, rate), args.strict
     )
-    known: dict[tuple[HopParams, float], tuple[bool, bool]] = {}  # each candidate designed once
-    fixes: list[Fix] = []
-    for key in _changed(args) or ("",):
-        found = find_fixes(params, key, message, specs, robot, rates, within_limits, known=known, judge=judge)
-        for fix in found:
-            if len(fixes) < 2 and all(fix.key != other.key for other in fixes):
-                fixes.append(fix)
-        if len(fixes) >= 2:
-            break
+    fixes = fixes_of_changes(params, _changed(args), message, specs, robot, rates, within_limits, judge=judge)
     confirmed = f"searched at {rates[0]:g} Hz, each confirmed as check judges it at {rate:g} Hz"
     if not fixes:
         return f"fixes: no one-parameter change found ({confirmed})"
