@@ -4,6 +4,9 @@ they are the full model's, and their column per unit of L̇_y is what the full m
 from __future__ import annotations
 
 import dataclasses
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pinocchio as pin
@@ -93,3 +96,33 @@ def test_with_the_pitch_held_the_trunk_does_not_turn_and_the_targets_are_kept() 
     np.testing.assert_allclose(
         np.einsum("nij,nj->ni", K, held)[:, kept] + drift[:, kept], h_dot[loaded][:, kept], atol=1e-9
     )
+
+
+_THREADS_SCRIPT = """
+import os
+import numpy as np
+import pinocchio as pin
+import robot
+from core.refs.leg_torques import inverse_dynamics
+
+r = robot.load("compliant_biped")
+model = r.model
+before = len(os.listdir("/proc/self/task"))
+q = np.tile(pin.neutral(model), (4000, 1))
+v = np.zeros((4000, model.nv))
+tau = inverse_dynamics(model, q, v, v)
+expected = pin.rnea(model, model.createData(), q[0], v[0], v[0])
+print(before, len(os.listdir("/proc/self/task")), float(np.max(np.abs(tau - expected))))
+"""
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="counts threads in /proc (Linux)")
+def test_the_batched_inverse_dynamics_starts_no_thread() -> None:
+    """A second OpenMP thread spun between the batches and took the other process's core where two run (the
+    census's workers, the test suite's): the batched RNEA runs in the calling thread, and gives RNEA's torques."""
+    out = subprocess.run(
+        [sys.executable, "-c", _THREADS_SCRIPT], capture_output=True, text=True, check=True, timeout=120
+    ).stdout.split()
+    before, after, error = int(out[0]), int(out[1]), float(out[2])
+    assert after == before
+    assert error < 1e-9

@@ -20,7 +20,6 @@ program's torque rows.
 
 from __future__ import annotations
 
-import os
 import threading
 import weakref
 
@@ -34,8 +33,12 @@ __all__ = ["inverse_dynamics", "reduced_accelerations", "support_torques"]
 
 FloatArray = NDArray[np.float64]
 #: Threads of the batched inverse dynamics [-], and its pools of model copies, one per model (the robot's own, as
-#: :mod:`core.dynamics.rigid` reads it, and its sagittal model, as :func:`support_torques` does).
-_THREADS = min(2, os.cpu_count() or 1)
+#: :mod:`core.dynamics.rigid` reads it, and its sagittal model, as :func:`support_torques` does). One: a second
+#: OpenMP thread saved no measurable time of a design (the 10-hop 1 kHz ``design_hop`` 211-212 ms best on one,
+#: 205-214 ms on two) but spun between the batches, 7 s of CPU over the census's 240 designs in one process,
+#: taken from the other process where the census (or the test suite) runs two: 16.8-19.8 s on one, 21.7-24.1 s
+#: on two.
+_THREADS = 1
 _POOLS: weakref.WeakKeyDictionary[pin.Model, pin.ModelPool] = weakref.WeakKeyDictionary()
 _POOL_LOCK = threading.Lock()
 
