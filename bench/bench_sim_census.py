@@ -1,0 +1,84 @@
+"""The census's clean designs on the elastic robot: how many hop as planned in the MuJoCo simulation.
+
+Run: ``.venv/bin/python bench/bench_sim_census.py [--workers N] [--motor KIND ...] [ROBOT]`` (default: the
+default robot, link references, then spring-aware ones; N: the machine's cores).
+
+The census (:func:`core.census.census`, 200 Hz) picks the clean designs of the grid; each is designed again at the
+servo rate (1 kHz, as exported) and its references simulated (:func:`core.dynamics.simulate_design`). A design
+hops as planned where the robot flies as often as planned, does not fall, and no spring goes beyond its allowed
+deflection. Prints the counts per outcome, then the designs that do not hop as planned with the CoM's largest
+departure from the plan [m].
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor
+
+import robot
+from core import HopParams, design_hop
+from core.census import census, grid_for
+from core.dynamics import MOTOR_KINDS, simulate_design
+
+_ROBOT: dict[str, robot.Robot] = {}
+
+
+def _simulated(job: tuple[str, HopParams, str]) -> tuple[HopParams, str, float]:
+    """One design at 1 kHz on the elastic robot: its outcome and the CoM's largest departure from the plan [m]."""
+    name, params, kind = job
+    r = _ROBOT.setdefault(name, robot.load(name))
+    design = design_hop(params, r, 1000.0)
+    if design.verdict != "feasible":
+        return params, f"not clean at 1 kHz ({design.verdict})", 0.0
+    s = simulate_design(design, r, kind).summary
+    if s.fell:
+        outcome = "fell"
+    elif any(peak > allowed for peak, allowed in zip(s.peak_deflection, s.max_deflection_allowed, strict=True)):
+        outcome = "a spring beyond its allowed deflection"
+    elif len(s.flights) != len(s.planned_flights):
+        outcome = f"{len(s.flights)} of {len(s.planned_flights)} flights"
+    else:
+        outcome = "as planned"
+    return params, outcome, s.com_departure
+
+
+def main(name: str, kinds: list[str], workers: int) -> None:
+    """The census of ``name``, then its clean designs simulated with each of ``kinds`` of motor references."""
+    r = robot.load(name)
+    t0 = time.perf_counter()
+    clean = [row.params for row in census(r, grid_for(r), workers=workers).rows if row.outcome == "feasible"]
+    print(f"{r.name}: {len(clean)} clean designs in the census ({time.perf_counter() - t0:.1f} s)", flush=True)
+    for kind in kinds:
+        t0 = time.perf_counter()
+        with ProcessPoolExecutor(workers) as pool:
+            results = list(pool.map(_simulated, [(name, p, kind) for p in clean]))
+        counts = Counter(outcome for _, outcome, _ in results)
+        print(
+            f"  {kind} references ({time.perf_counter() - t0:.1f} s): "
+            + ", ".join(f"{k} {n}" for k, n in counts.most_common())
+        )
+        for p, outcome, departure in results:
+            if outcome != "as planned":
+                print(
+                    f"    δ₁ {p.delta_1:.4f} Hz, z₀ {p.z0:.3f} m, z_d {p.z_d:.3f} m, v_m {p.v_m:.3f} m/s: {outcome} "
+                    f"(departure {departure:.3f} m)"
+                )
+
+
+if __name__ == "__main__":
+    args = sys.argv[1:]
+    n = os.cpu_count() or 1
+    chosen: list[str] = []
+    while args[:1] in (["--workers"], ["--motor"]):
+        if args[0] == "--workers":
+            n = int(args[1])
+        else:
+            chosen.append(args[1])
+        args = args[2:]
+    unknown = [k for k in chosen if k not in MOTOR_KINDS]
+    if unknown:
+        sys.exit(f"unknown motor references {unknown[0]!r}; valid: {', '.join(MOTOR_KINDS)}")
+    main(args[0] if args else "compliant_biped", chosen or list(MOTOR_KINDS), n)
