@@ -6,8 +6,9 @@ default robot, link references, then spring-aware ones; N: the machine's cores).
 The census (:func:`core.census.census`, 200 Hz) picks the clean designs of the grid; each is designed again at the
 servo rate (1 kHz, as exported) and its references simulated (:func:`core.dynamics.simulate_design`). A design
 hops as planned where the robot flies as often as planned, does not fall, and no spring goes beyond its allowed
-deflection. Prints the counts per outcome, then the designs that do not hop as planned with the CoM's largest
-departure from the plan [m].
+deflection. Prints the counts per outcome, then the designs that do not hop as planned: where the supports' ZMP
+sits (the sole's centre, or the place the pipeline chose), the CoM's x at rest in the sole frame and its largest
+departure from the plan.
 """
 
 from __future__ import annotations
@@ -26,23 +27,26 @@ from core.dynamics import MOTOR_KINDS, simulate_design
 _ROBOT: dict[str, robot.Robot] = {}
 
 
-def _simulated(job: tuple[str, HopParams, str]) -> tuple[HopParams, str, float]:
-    """One design at 1 kHz on the elastic robot: its outcome and the CoM's largest departure from the plan [m]."""
+def _simulated(job: tuple[str, HopParams, str]) -> tuple[HopParams, str, str]:
+    """One design at 1 kHz on the elastic robot: its outcome, and where it rests and departs from the plan."""
     name, params, kind = job
     r = _ROBOT.setdefault(name, robot.load(name))
     design = design_hop(params, r, 1000.0)
     if design.verdict != "feasible":
-        return params, f"not clean at 1 kHz ({design.verdict})", 0.0
+        return params, f"not clean at 1 kHz ({design.verdict})", ""
     s = simulate_design(design, r, kind).summary
+    place = "centre" if design.params.zmp_x is None else f"{design.params.zmp_x:+.4f} m"
+    rest = float(design.plan.sample(1000.0).com_x[0])
+    where = f"ZMP {place}, CoM at rest {rest:+.4f} m, departure {s.com_departure:.3f} m"
     if s.fell:
-        outcome = "fell"
+        outcome = f"fell at {s.fall_time:.2f} s"
     elif any(peak > allowed for peak, allowed in zip(s.peak_deflection, s.max_deflection_allowed, strict=True)):
         outcome = "a spring beyond its allowed deflection"
     elif len(s.flights) != len(s.planned_flights):
         outcome = f"{len(s.flights)} of {len(s.planned_flights)} flights"
     else:
         outcome = "as planned"
-    return params, outcome, s.com_departure
+    return params, outcome, where
 
 
 def main(name: str, kinds: list[str], workers: int) -> None:
@@ -55,16 +59,21 @@ def main(name: str, kinds: list[str], workers: int) -> None:
         t0 = time.perf_counter()
         with ProcessPoolExecutor(workers) as pool:
             results = list(pool.map(_simulated, [(name, p, kind) for p in clean]))
-        counts = Counter(outcome for _, outcome, _ in results)
+        counts = Counter(outcome.split(" at ")[0] for _, outcome, _ in results)
+        placed = Counter(outcome.split(" at ")[0] for _, outcome, where in results if where.startswith("ZMP -"))
+        placed += Counter(outcome.split(" at ")[0] for _, outcome, where in results if where.startswith("ZMP +"))
         print(
             f"  {kind} references ({time.perf_counter() - t0:.1f} s): "
             + ", ".join(f"{k} {n}" for k, n in counts.most_common())
         )
-        for p, outcome, departure in results:
+        print(
+            "    of them with the ZMP placed off the sole's centre: "
+            + ", ".join(f"{k} {n}" for k, n in placed.most_common())
+        )
+        for p, outcome, where in results:
             if outcome != "as planned":
                 print(
-                    f"    δ₁ {p.delta_1:.4f} Hz, z₀ {p.z0:.3f} m, z_d {p.z_d:.3f} m, v_m {p.v_m:.3f} m/s: {outcome} "
-                    f"(departure {departure:.3f} m)"
+                    f"    δ₁ {p.delta_1:.4f} Hz, z₀ {p.z0:.3f} m, z_d {p.z_d:.3f} m, v_m {p.v_m:.3f} m/s: {outcome} ({where})"
                 )
 
 
