@@ -60,8 +60,9 @@ def main(name: str, kinds: list[str], workers: int) -> None:
         with ProcessPoolExecutor(workers) as pool:
             results = list(pool.map(_simulated, [(name, p, kind) for p in clean]))
         counts = Counter(outcome.split(" at ")[0] for _, outcome, _ in results)
-        placed = Counter(outcome.split(" at ")[0] for _, outcome, where in results if where.startswith("ZMP -"))
-        placed += Counter(outcome.split(" at ")[0] for _, outcome, where in results if where.startswith("ZMP +"))
+        placed = Counter(
+            outcome.split(" at ")[0] for _, outcome, where in results if where and not where.startswith("ZMP centre")
+        )
         print(
             f"  {kind} references ({time.perf_counter() - t0:.1f} s): "
             + ", ".join(f"{k} {n}" for k, n in counts.most_common())
