@@ -27,26 +27,24 @@ from core.dynamics import MOTOR_KINDS, simulate_design
 _ROBOT: dict[str, robot.Robot] = {}
 
 
-def _simulated(job: tuple[str, HopParams, str]) -> tuple[HopParams, str, str]:
-    """One design at 1 kHz on the elastic robot: its outcome, and where it rests and departs from the plan."""
+def _simulated(job: tuple[str, HopParams, str]) -> tuple[HopParams, str, str, str]:
+    """One design at 1 kHz on the elastic robot: its outcome, a detail of it, and where it rests and departs."""
     name, params, kind = job
     r = _ROBOT.setdefault(name, robot.load(name))
     design = design_hop(params, r, 1000.0)
     if design.verdict != "feasible":
-        return params, f"not clean at 1 kHz ({design.verdict})", ""
+        return params, "not clean at 1 kHz", design.verdict, ""
     s = simulate_design(design, r, kind).summary
     place = "centre" if design.params.zmp_x is None else f"{design.params.zmp_x:+.4f} m"
     rest = float(design.plan.sample(1000.0).com_x[0])
     where = f"ZMP {place}, CoM at rest {rest:+.4f} m, departure {s.com_departure:.3f} m"
     if s.fell:
-        outcome = f"fell at {s.fall_time:.2f} s"
-    elif any(peak > allowed for peak, allowed in zip(s.peak_deflection, s.max_deflection_allowed, strict=True)):
-        outcome = "a spring beyond its allowed deflection"
-    elif len(s.flights) != len(s.planned_flights):
-        outcome = f"{len(s.flights)} of {len(s.planned_flights)} flights"
-    else:
-        outcome = "as planned"
-    return params, outcome, where
+        return params, "fell", f"at {s.fall_time:.2f} s", where
+    if s.springs_beyond:  # the summary's own tests, as `simulate`'s exit status reads them
+        return params, "a spring beyond its allowed deflection", ", ".join(s.springs_beyond), where
+    if not s.hops_as_planned:
+        return params, f"{len(s.flights)} of {len(s.planned_flights)} flights", "", where
+    return params, "as planned", "", where
 
 
 def main(name: str, kinds: list[str], workers: int) -> None:
@@ -59,10 +57,8 @@ def main(name: str, kinds: list[str], workers: int) -> None:
         t0 = time.perf_counter()
         with ProcessPoolExecutor(workers) as pool:
             results = list(pool.map(_simulated, [(name, p, kind) for p in clean]))
-        counts = Counter(outcome.split(" at ")[0] for _, outcome, _ in results)
-        placed = Counter(
-            outcome.split(" at ")[0] for _, outcome, where in results if where and not where.startswith("ZMP centre")
-        )
+        counts = Counter(outcome for _, outcome, _, _ in results)
+        placed = Counter(outcome for _, outcome, _, where in results if where and not where.startswith("ZMP centre"))
         print(
             f"  {kind} references ({time.perf_counter() - t0:.1f} s): "
             + ", ".join(f"{k} {n}" for k, n in counts.most_common())
@@ -71,10 +67,10 @@ def main(name: str, kinds: list[str], workers: int) -> None:
             "    of them with the ZMP placed off the sole's centre: "
             + ", ".join(f"{k} {n}" for k, n in placed.most_common())
         )
-        for p, outcome, where in results:
+        for p, outcome, detail, where in results:
             if outcome != "as planned":
                 print(
-                    f"    δ₁ {p.delta_1:.4f} Hz, z₀ {p.z0:.3f} m, z_d {p.z_d:.3f} m, v_m {p.v_m:.3f} m/s: {outcome} ({where})"
+                    f"    δ₁ {p.delta_1:.4f} Hz, z₀ {p.z0:.3f} m, z_d {p.z_d:.3f} m, v_m {p.v_m:.3f} m/s: {outcome}{' ' + detail if detail else ''} ({where})"
                 )
 
 
