@@ -25,17 +25,31 @@ lint: install
 typecheck: install
 	$(BIN)/mypy
 
-# Two workers (the machine's two cores), a test file to a worker (its app server and browser shared by its tests);
-# then the browser tests on their own: they type at a person's pace, and a page or server starved of CPU by the
-# other worker's numerics stalls for seconds (a stall longer than the pause in typing applies an in-between value).
-pytest: install
-	$(BIN)/pytest -n 2 --dist loadfile -m "not slow and not browser"
-	@# Without Chromium or Playwright (and CI unset) the browser modules skip and pytest collects nothing (its status 5): not a failure.
-	$(BIN)/pytest -m "browser and not slow"; status=$$?; \
-	if [ $$status -eq 5 ] && [ -z "$$CI" ]; then echo "browser tests skipped: no Chromium (apt-get install -y chromium) or no Playwright"; \
-	else exit $$status; fi
+NUMERIC_TESTS := $(BIN)/pytest -n 2 --dist loadfile -m "not slow and not browser"
+BROWSER_TESTS := $(BIN)/pytest -m "browser and not slow"
 
-test: lint typecheck pytest
+# The browser tests run beside the others, those at the lowest CPU priority (nice 19): the browser tests type at a
+# person's pace, and a page or server starved of CPU by the numerics stalls for seconds (a stall longer than the pause
+# in typing applies an in-between value); niced, the numerics get only the CPU the browser side leaves. The numeric
+# tests run in two workers (the machine's two cores), a test file to a worker (its app server shared by its tests).
+# $(1): what runs niced before the numeric tests (e.g. mypy). The browser tests' report follows the others'.
+# Without Chromium or Playwright (and CI unset) the browser modules skip and pytest collects nothing (its status 5):
+# not a failure.
+define beside_the_browser_tests
+	@log=$$(mktemp); $(BROWSER_TESTS) >$$log 2>&1 & browser=$$!; \
+	nice -n 19 sh -c '$(1) $(NUMERIC_TESTS)'; numeric=$$?; \
+	wait $$browser; status=$$?; echo "== the browser tests (pytest -m browser)"; cat $$log; rm -f $$log; \
+	if [ $$status -eq 5 ] && [ -z "$$CI" ]; then \
+	  echo "browser tests skipped: no Chromium (apt-get install -y chromium) or no Playwright"; status=0; fi; \
+	[ $$numeric -eq 0 ] && [ $$status -eq 0 ]
+endef
+
+pytest: install
+	$(call beside_the_browser_tests,)
+
+# mypy runs niced before the numeric tests, beside the browser tests.
+test: lint install
+	$(call beside_the_browser_tests,$(BIN)/mypy &&)
 
 # Mutation testing of the modules listed under [tool.mutmut] in pyproject.toml (slow: minutes per module on 2
 # cores); the score and the survivors are in the README's "Testing" section. `mutmut show NAME` shows a mutant.
