@@ -232,20 +232,20 @@ class App:
         try:
             view = compute_view(job.params, self.robot, rate, request.final)
         except HopDesignerError as error:
-            drawn = self._show_infeasible(str(error), final=request.final, rate_hz=rate)
+            drawn = self._show_infeasible(str(error), final=request.final, rate_hz=rate, searching=request.final)
             self._record(request, feasible=False)
-            if request.final:
-                self._show_fixes(job, str(error), drawn, within_limits=False)
+            if request.final:  # the map first: it takes a fraction of a second, the fix search seconds
                 self._draw_map(job.params, None)
+                self._show_fixes(job, str(error), drawn, within_limits=False)
             return
-        state = self._publish(view)
+        state = self._publish(view, searching=view.final)
         self._record(request, feasible=True)
-        if request.final:
-            if state.level == "limits":
-                self._show_fixes(job, "", state, within_limits=True)
+        if request.final:  # the model, the simulated robot and the map are not held back by a fix search
             self._draw_model(job.params)
             self._await_simulation()
             self._draw_map(job.params, view)
+            if state.level == "limits":
+                self._show_fixes(job, "", state, within_limits=True)
 
     def _await_simulation(self, timeout: float = 10.0) -> None:
         """Let the simulation of the shown design finish first (the map's 196 planner calls would share the CPU).
@@ -254,13 +254,14 @@ class App:
         """
         deadline = time.perf_counter() + timeout
         while not self.simulation.wait_idle(0.01):
-            if self.worker.pending or time.perf_counter() > deadline:
+            if self.worker.cancelled or time.perf_counter() > deadline:
                 return
 
     def _record(self, request: Request[_Job], feasible: bool) -> None:
         self.published.add(Published(request.serial, request.final, feasible, request.submitted, time.perf_counter()))
 
-    def _publish(self, view: DesignView) -> StatusState:
+    def _publish(self, view: DesignView, searching: bool = False) -> StatusState:
+        """Draw ``view``; ``searching``: a search for fixes follows where it exceeds limits. Return the status drawn."""
         warnings, limits = split_warnings(view)
         level = "limits" if limits else "warnings" if warnings else "feasible"
         state = StatusState(
@@ -270,6 +271,7 @@ class App:
             final=view.final,
             rate_hz=view.rate_hz,
             detail=view.design.report,
+            searching=searching and level == "limits",
         )
         with self._lock:
             # What a user reads first goes first: the status and the derived values, then the 3D view and
@@ -296,12 +298,19 @@ class App:
             self.simulation.clear("simulated after the full check")
         return state
 
-    def _show_infeasible(self, message: str, final: bool = True, rate_hz: float = 0.0) -> StatusState:
-        """Show the design as infeasible (the last feasible motion stale); return the status drawn."""
+    def _show_infeasible(
+        self, message: str, final: bool = True, rate_hz: float = 0.0, searching: bool = False
+    ) -> StatusState:
+        """Show the design as infeasible (the last feasible motion stale); return the status drawn.
+
+        ``searching``: a search for fixes follows (the fix button says so until it ends).
+        """
         self.simulation.clear("infeasible design")
         with self._lock, self.server.atomic():
             self.stale = self.view is not None
-            state = StatusState("infeasible", message=message, stale=self.stale, final=final, rate_hz=rate_hz)
+            state = StatusState(
+                "infeasible", message=message, stale=self.stale, final=final, rate_hz=rate_hz, searching=searching
+            )
             self.status.draw(state)
             if self.view is not None:
                 self.scene.draw_design(self.view, stale=True)
@@ -319,26 +328,26 @@ class App:
         Only to ``drawn``, the status that ``job``'s design drew: a value refused at once by a callback since
         draws its own, which the old design's fixes do not fix.
         """
-        fixes = fixes_of_changes(
-            job.params,
-            (job.key, *job.changed),
-            message,
-            self.controls.specs,
-            self.robot,
-            (self.preview_rate_hz, self.full_rate_hz),
-            within_limits=within_limits,
-            enough=1,  # the first control that has a fix: its fixes, at once
-            cancelled=lambda: self.worker.pending,
-            known=self._outcomes,
-            judge=self._judge,
-        )
-        if not fixes or self.worker.pending:
-            return
-        with self._lock:
-            if self.status.state is not drawn:
-                return
-            self.status.draw(replace(drawn, fixes=fixes))
-        self.server.flush()
+        fixes: tuple[Fix, ...] = ()
+        try:
+            fixes = fixes_of_changes(
+                job.params,
+                (job.key, *job.changed),
+                message,
+                self.controls.specs,
+                self.robot,
+                (self.preview_rate_hz, self.full_rate_hz),
+                within_limits=within_limits,
+                enough=1,  # the first control that has a fix: its fixes, at once
+                cancelled=lambda: self.worker.cancelled,
+                known=self._outcomes,
+                judge=self._judge,
+            )
+        finally:  # found, none found, or the search failed: the button stops saying "Searching"
+            with self._lock:
+                if self.status.state is drawn and not self.worker.cancelled:  # else a newer status is drawn
+                    self.status.draw(replace(drawn, fixes=fixes, searching=False))
+            self.server.flush()
 
     def _draw_model(self, params: HopParams) -> None:
         try:
@@ -389,7 +398,7 @@ class App:
             return
         reach = reach_of(self.robot, params)
         grid = self._maps.get(
-            map_params, (self.z_range[0], self.z_range[1]), _MAP_SIZE, lambda: self.worker.pending, reach
+            map_params, (self.z_range[0], self.z_range[1]), _MAP_SIZE, lambda: self.worker.cancelled, reach
         )
         if grid is None:
             return

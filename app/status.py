@@ -189,6 +189,7 @@ class StatusState:
         final: Whether this is the full-rate result (else the preview's).
         rate_hz: The rate of that result [Hz] (0 when unknown).
         detail: The technical report (times, postures, condition numbers), for the collapsed section.
+        searching: Whether the search for fixes still runs (its fixes, or that it found none, follow).
     """
 
     level: str
@@ -200,6 +201,7 @@ class StatusState:
     final: bool = True
     rate_hz: float = 0.0
     detail: str = ""
+    searching: bool = False
 
     @property
     def headline(self) -> str:
@@ -247,6 +249,8 @@ def _no_fix_label(state: StatusState) -> str:
         return "No change needed"
     if not state.final:
         return "Fixes follow the full check"
+    if state.searching:
+        return "Searching for a one-parameter fix…"
     return "No one-parameter fix found"
 
 

@@ -112,6 +112,12 @@ class LatestWorker(Generic[T]):
             return self._pending is not None
 
     @property
+    def cancelled(self) -> bool:
+        """Whether the computation running should give up: a newer change waits, or the worker is stopping."""
+        with self._cond:
+            return self._pending is not None or self._stopped
+
+    @property
     def alive(self) -> bool:
         """Whether the thread still runs."""
         return self._thread.is_alive()

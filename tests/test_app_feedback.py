@@ -7,6 +7,7 @@ and the plots' styles (a real ViserServer on port 0, the GUI driven from Python)
 from __future__ import annotations
 
 import dataclasses
+import threading
 from collections.abc import Callable
 from types import SimpleNamespace
 from typing import Any
@@ -18,7 +19,7 @@ from app import hints
 from app.compute import export_files
 from app.hints import find_fixes
 from app.server import App, _changed_after
-from core import HopParams, design_params
+from core import HopDesignerError, HopParams, design_params
 
 StateOf = Callable[[App], dict[str, tuple[float, float, float, bool]]]
 
@@ -155,6 +156,44 @@ def test_fixes_found_for_a_design_go_only_to_the_status_that_design_drew(
     refused.set()
     assert app.wait_idle()
     assert app.status.state.message == "refused at once, for the test" and app.status.state.fixes == ()
+
+
+def test_the_map_is_drawn_and_the_fix_button_says_searching_while_the_fixes_are_searched(
+    app: App, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The map (a fraction of a second) is not held back by the fix search (seconds): it is drawn first, and while
+    the search runs the empty fix button says so; once it ends without a fix, the button says that."""
+    judging, release, armed = threading.Event(), threading.Event(), threading.Event()
+
+    def held(candidate: HopParams, rate_hz: float) -> bool:
+        if armed.is_set():
+            judging.set()
+            release.wait(60.0)
+        raise HopDesignerError("held")  # no candidate plans: the search ends without a fix
+
+    monkeypatch.setattr(app, "_judge", held)
+    _set(app, "z0", 0.40)
+    maps: list[float] = []
+    draw = app.feasibility.draw
+
+    def drawn(*args: Any, **kwargs: Any) -> None:
+        maps.append(float(app.feasibility.current[1]))
+        draw(*args, **kwargs)
+
+    monkeypatch.setattr(app.feasibility, "draw", drawn)
+    armed.set()
+    app.controls.sliders["z_d"].value = 0.41  # not below z₀: infeasible
+    try:
+        assert judging.wait(60.0)
+        state = app.status.state
+        assert state.level == "infeasible" and state.final and state.searching, app.status.text
+        assert app.status.fix_buttons[0].label == "Searching for a one-parameter fix…"
+        assert maps and maps[-1] == pytest.approx(0.41)  # the map of this design, drawn before the search
+    finally:
+        release.set()
+    assert app.wait_idle()
+    assert not app.status.state.searching and app.status.state.fixes == ()
+    assert app.status.fix_buttons[0].label == "No one-parameter fix found"
 
 
 def test_paper_preset_shows_the_planner_s_bounds_as_nearest_feasible(app: App) -> None:

@@ -52,6 +52,26 @@ def test_a_client_connects_and_closes_and_stop_leaves_no_thread() -> None:
     )
 
 
+def test_stop_ends_a_running_fix_search_at_its_next_candidate(app: App, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A fix search still running when the app stops gives up at its next candidate, and stop joins the worker
+    (the search does not run on, unjoined, on the CPU of whatever comes next)."""
+    judging = threading.Event()
+
+    def slow(candidate: object, rate_hz: float) -> bool:
+        judging.set()
+        time.sleep(0.3)
+        return False  # the search goes on to its next candidate
+
+    monkeypatch.setattr(app, "_judge", slow)
+    app.controls.sliders["z_d"].value = float(app.controls.sliders["z0"].value) + 0.01  # infeasible: a search
+    assert judging.wait(60.0)
+    assert app.status.state.searching, app.status.text
+    start = time.perf_counter()
+    app.stop()
+    assert time.perf_counter() - start < 2.0
+    assert not app.threads_alive
+
+
 def test_an_unexpected_exception_shows_a_short_message_and_logs_the_traceback(
     app: App, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -483,6 +483,8 @@ def test_an_infeasible_design_is_red_with_its_message_in_symbols_and_its_fixes_a
             "No one-parameter fix found",
         ),
         (StatusState("infeasible", message="m", final=False, rate_hz=50.0), "Fixes follow the full check"),
+        (StatusState("infeasible", message="m", searching=True), "Searching for a one-parameter fix…"),
+        (StatusState("infeasible", message="m", searching=False), "No one-parameter fix found"),
     ],
 )
 def test_an_empty_fix_button_says_why_it_is_empty(status: Status, state: StatusState, label: str) -> None:
