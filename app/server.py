@@ -93,6 +93,8 @@ class App:
         self.z_range = tuple(float(z) for z in self.robot.reachable_com_z())
         self._lock = threading.RLock()
         self.published = PublishedLog()
+        #: The full-rate passes drawn whole (status, scene, model, simulated robot, map), before their fix search.
+        self.shown = PublishedLog()
         self.view: DesignView | None = None
         self.stale = False
         self.last_serial = -1
@@ -208,6 +210,14 @@ class App:
         """Block until every change has been computed and drawn, final pass included [s]."""
         return self.worker.wait_idle(timeout)
 
+    def wait_shown(self, timeout: float = 20.0) -> bool:
+        """Block until the last change's full-rate pass is drawn whole, its fix search aside (which may still run) [s].
+
+        Status, scene, charts, resonance model, simulated robot and feasibility map: what a change draws before
+        its search for fixes, which the next change cancels (:meth:`wait_idle` waits for that search too).
+        """
+        return self.shown.wait(self.last_serial, final=True, timeout=timeout) is not None
+
     def wait_published(self, serial: int, final: bool = False, timeout: float = 10.0) -> Published | None:
         """Block until request ``serial`` (preview or final) is drawn; return its record, None on timeout [s]."""
         return self.published.wait(serial, final, timeout)
@@ -235,15 +245,21 @@ class App:
             drawn = self._show_infeasible(str(error), final=request.final, rate_hz=rate, searching=request.final)
             self._record(request, feasible=False)
             if request.final:  # the map first: it takes a fraction of a second, the fix search seconds
-                self._draw_map(job.params, None)
+                try:
+                    self._draw_map(job.params, None)
+                finally:
+                    self._record(request, feasible=False, log=self.shown)
                 self._show_fixes(job, str(error), drawn, within_limits=False)
             return
         state = self._publish(view, searching=view.final)
         self._record(request, feasible=True)
         if request.final:  # the model, the simulated robot and the map are not held back by a fix search
-            self._draw_model(job.params)
-            self._await_simulation()
-            self._draw_map(job.params, view)
+            try:
+                self._draw_model(job.params)
+                self._await_simulation()
+                self._draw_map(job.params, view)
+            finally:
+                self._record(request, feasible=True, log=self.shown)
             if state.level == "limits":
                 self._show_fixes(job, "", state, within_limits=True)
 
@@ -257,8 +273,9 @@ class App:
             if self.worker.cancelled or time.perf_counter() > deadline:
                 return
 
-    def _record(self, request: Request[_Job], feasible: bool) -> None:
-        self.published.add(Published(request.serial, request.final, feasible, request.submitted, time.perf_counter()))
+    def _record(self, request: Request[_Job], feasible: bool, log: PublishedLog | None = None) -> None:
+        record = Published(request.serial, request.final, feasible, request.submitted, time.perf_counter())
+        (self.published if log is None else log).add(record)
 
     def _publish(self, view: DesignView, searching: bool = False) -> StatusState:
         """Draw ``view``; ``searching``: a search for fixes follows where it exceeds limits. Return the status drawn."""

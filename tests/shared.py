@@ -55,16 +55,20 @@ IDLE_TIMEOUT_S = 120.0
 def running_app(server: viser.ViserServer | None = None, **options: Any) -> Iterator[App]:
     """The web app on ``server`` (a new one on a free local port by default), its first design drawn; stopped after.
 
-    Its ``wait_idle()`` waits up to :data:`IDLE_TIMEOUT_S` unless given a timeout.
+    Its ``wait_idle()`` and ``wait_shown()`` wait up to :data:`IDLE_TIMEOUT_S` unless given a timeout.
     """
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False) if server is None else server
     application = App(server, **options)
-    wait = application.wait_idle
+    wait, shown = application.wait_idle, application.wait_shown
 
     def wait_idle(timeout: float = IDLE_TIMEOUT_S) -> bool:
         return wait(timeout)
 
+    def wait_shown(timeout: float = IDLE_TIMEOUT_S) -> bool:
+        return shown(timeout)
+
     setattr(application, "wait_idle", wait_idle)  # noqa: B010 (an instance attribute over the method, for mypy)
+    setattr(application, "wait_shown", wait_shown)  # noqa: B010
     try:
         assert application.wait_idle()
         yield application

@@ -33,8 +33,15 @@ def _nearest(app: App, key: str | None = None) -> tuple[str, float]:
 
 
 def _set(app: App, key: str, value: float) -> None:
+    """Set ``key`` to ``value`` and wait for everything it draws, its fixes included."""
     app.controls.sliders[key].value = value
     assert app.wait_idle()
+
+
+def _show(app: App, key: str, value: float) -> None:
+    """Set ``key`` to ``value`` and wait for everything it draws but its fixes (the next change cancels their search)."""
+    app.controls.sliders[key].value = value
+    assert app.wait_shown()
 
 
 def _assert_feasible(app: App) -> None:
@@ -43,14 +50,14 @@ def _assert_feasible(app: App) -> None:
 
 
 def test_nearest_z_d_below_z0_is_feasible_when_set(app: App) -> None:
-    _set(app, "z0", 0.4)
+    _show(app, "z0", 0.4)
     _assert_feasible(app)
     _set(app, "z_d", 0.41)
     assert app.status.state.level == "infeasible" and "not below" in app.status.state.message
     key, value = _nearest(app, "z_d")
     assert value < 0.4  # never the boundary z_d = z0 itself
     assert f"lower z_d to {value:.3f} m" in app.status.state.first_line  # the slider's precision (step 0.001)
-    _set(app, key, value)
+    _show(app, key, value)
     _assert_feasible(app)
 
 
@@ -139,9 +146,9 @@ def test_fixes_found_for_a_design_go_only_to_the_status_that_design_drew(
     else:
         record = app._record
 
-        def recorded(request: Any, feasible: bool) -> None:
-            record(request, feasible)
-            if request.final and not feasible:
+        def recorded(request: Any, feasible: bool, log: Any = None) -> None:
+            record(request, feasible, log)
+            if log is None and request.final and not feasible:
                 hold()  # the status is drawn, its fixes not yet searched
 
         monkeypatch.setattr(app, "_record", recorded)
@@ -184,7 +191,8 @@ def test_the_map_is_drawn_and_the_fix_button_says_searching_while_the_fixes_are_
     armed.set()
     app.controls.sliders["z_d"].value = 0.41  # not below z₀: infeasible
     try:
-        assert judging.wait(60.0)
+        assert app.wait_shown() and judging.wait(60.0)
+        assert not app.wait_idle(0.2)  # the search is held
         state = app.status.state
         assert state.level == "infeasible" and state.final and state.searching, app.status.text
         assert app.status.fix_buttons[0].label == "Searching for a one-parameter fix…"
@@ -221,7 +229,7 @@ def test_paper_preset_shows_the_planner_s_bounds_as_nearest_feasible(app: App) -
             app.controls.preset.value = "paper"
             assert app.wait_idle() and app.status.state.fixes[slot] == fix
         app.status.fix_buttons[slot].value = True
-        assert app.wait_idle()
+        assert app.wait_shown()  # the fixes of the design it gives are not read
         assert app.status.state.level == "limits", app.status.text
         assert getattr(app.controls.get_params(), fix.key) == fix.value
 
@@ -291,23 +299,23 @@ def test_typing_into_the_derived_slider_changes_nothing_and_says_so(app: App) ->
 def test_infeasible_design_greys_the_robot_and_tags_the_derived_values(app: App) -> None:
     scene = app.scene
     assert scene.active_urdf.show_visual and not scene.urdf_stale.show_visual
-    _set(app, "delta_1", 0.845)  # the identified δ₁: z_d = 0.30 m has no bottom there
-    _set(app, "z_d", 0.30)
+    _show(app, "delta_1", 0.845)  # the identified δ₁: z_d = 0.30 m has no bottom there
+    _show(app, "z_d", 0.30)
     assert app.stale
     assert scene.urdf_stale.show_visual and not scene.urdf.show_visual and not scene.urdf_glass.show_visual
     assert app.status.derived is not None and "(last feasible design)" in app.status.derived.content
     assert app.controls.t_mx_text.endswith("(last feasible design)")
     assert "(last feasible design)</div>" in app.controls.t_mx_abs.content
     assert tuple(app.scene.com.color) == (170, 170, 170)
-    _set(app, "z_d", 0.36)
+    _show(app, "z_d", 0.36)
     assert not app.stale and scene.active_urdf.show_visual and not scene.urdf_stale.show_visual
     assert "(last feasible design)" not in app.status.derived.content
     assert "last feasible" not in app.controls.t_mx_text and "last feasible" not in app.controls.t_mx_abs.content
 
 
 def test_map_marks_an_infeasible_current_design_where_it_is(app: App) -> None:
-    _set(app, "delta_1", 0.845)
-    _set(app, "z_d", 0.30)
+    _show(app, "delta_1", 0.845)
+    _show(app, "z_d", 0.30)
     data = app.feasibility.handle.data
     assert np.all(np.isnan(np.asarray(data[4])))  # no feasible current marker
     bad = np.asarray(data[5])
@@ -396,7 +404,7 @@ def test_a_last_change_without_a_fix_does_not_hide_the_fix_of_one_before_it(app:
     """z₀ 0.40 and z_d 0.32 break the knee's speed (1.3×): "raise z_d to 0.357 m". Then the hops changed (no slider, no
     fix of its own): the status still offers z_d's fix, as ``check --fixes`` searches every control set; applied,
     the design keeps every limit. A preset starts the changed controls afresh."""
-    _set(app, "z0", 0.40)
+    _show(app, "z0", 0.40)  # its own fixes are not read
     _set(app, "z_d", 0.32)
     assert app.status.state.level == "limits" and [f.key for f in app.status.state.fixes] == ["z_d"]
     fix = app.status.state.fixes[0]

@@ -89,9 +89,9 @@ def test_a_design_whose_file_fails_its_check_is_not_exported_and_the_advice_fits
     The refusal said "the current design is infeasible (… raise --rate)": neither holds in the app.
     """
     app.controls.preset.value = "paper"
-    assert app.wait_idle()
+    assert app.wait_shown()  # the fixes are not read
     app.controls.sliders["z_d"].value = 0.349
-    assert app.wait_idle() and app.status.state.level == "limits"
+    assert app.wait_shown() and app.status.state.level == "limits"
     count = len(app.files.downloads)
     assert not app.files.export(None, zipped=True)
     assert len(app.files.downloads) == count
@@ -101,14 +101,14 @@ def test_a_design_whose_file_fails_its_check_is_not_exported_and_the_advice_fits
     assert "the app exports at 1000 Hz; `hop-designer export --rate` exports finer)" in message
     assert "raise --rate" not in message
     app.controls.preset.value = "default"
-    assert app.wait_idle()
+    assert app.wait_shown()
 
 
 def test_an_infeasible_design_is_not_exported(app: App) -> None:
     """The scene keeps the last feasible motion (stale); the export refuses rather than send it."""
     app.controls.sliders["delta_1"].value = 0.845  # the identified δ₁: z_d = 0.30 m has no bottom there
     app.controls.sliders["z_d"].value = 0.30
-    assert app.wait_idle()
+    assert app.wait_shown()  # the fixes are not read
     assert app.stale
     count = len(app.files.downloads)
     assert not app.files.export(None, zipped=True)

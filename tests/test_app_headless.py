@@ -136,7 +136,7 @@ def test_infeasible_value_keeps_the_last_plan_marked_stale_and_shows_the_error(a
     app.controls.sliders["delta_1"].value = 0.845  # the identified δ₁: g/ω² = 0.348 m
     app.controls.sliders["v_m"].value = 0.0  # in place: the flights there are short
     app.controls.sliders["z_d"].value = 0.362
-    assert app.wait_idle()
+    assert app.wait_shown()
     last = app.view
     assert last is not None
     app.controls.sliders["z_d"].value = 0.30
@@ -151,7 +151,7 @@ def test_infeasible_value_keeps_the_last_plan_marked_stale_and_shows_the_error(a
     assert "nan" not in content.lower()
     # Back to feasible: no longer stale.
     app.controls.sliders["z_d"].value = 0.364
-    assert app.wait_idle()
+    assert app.wait_shown()
     assert not app.stale and not app.scene.stale_label.visible
     assert app.view is not last and app.view.params.z_d == pytest.approx(0.364)
 
@@ -164,7 +164,7 @@ def test_presets_apply_all_values(app: App) -> None:
     assert app.view is not None and app.view.params.delta_1 == pytest.approx(1.25 * 1.1205)
     assert int(app.controls.hops.value) == 3
     app.controls.preset.value = "paper"  # infeasible as published
-    assert app.wait_idle()
+    assert app.wait_shown()  # its fixes are not read
     assert app.status.state.level == "infeasible" and app.stale
     assert app.controls.sliders["z_d"].value == pytest.approx(0.30)
 

@@ -68,7 +68,7 @@ def test_an_infeasible_change_hides_the_simulated_robot(app: App) -> None:
     sim.toggle.value = True
     assert sim.robot3d.frame.visible
     app.controls.sliders["delta_1"].value = 0.5  # g/ω² = 0.99 m: above any z_d, infeasible
-    assert app.wait_idle()
+    assert app.wait_shown()  # the fixes are not read
     assert app.status.state.level == "infeasible"
     assert sim.result is None and not sim.robot3d.frame.visible
     assert sim.line.content == "simulated: – (infeasible design)"
