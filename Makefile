@@ -32,11 +32,13 @@ BROWSER_TESTS := $(BIN)/pytest -m "browser and not slow"
 # person's pace, and a page or server starved of CPU by the numerics stalls for seconds (a stall longer than the pause
 # in typing applies an in-between value); niced, the numerics get only the CPU the browser side leaves. The numeric
 # tests run in two workers (the machine's two cores), a test file to a worker (its app server shared by its tests).
-# $(1): what runs niced before the numeric tests (e.g. mypy). The browser tests' report follows the others'.
+# $(1): what runs niced before the numeric tests (e.g. mypy). The browser tests' report follows the others' (on Ctrl-C
+# too: a background job ignores SIGINT, so the trap stops it).
 # Without Chromium or Playwright (and CI unset) the browser modules skip and pytest collects nothing (its status 5):
 # not a failure.
 define beside_the_browser_tests
 	@log=$$(mktemp); $(BROWSER_TESTS) >$$log 2>&1 & browser=$$!; \
+	trap 'kill $$browser 2>/dev/null; wait $$browser; cat $$log; rm -f $$log; exit 130' INT TERM; \
 	nice -n 19 sh -c '$(1) $(NUMERIC_TESTS)'; numeric=$$?; \
 	wait $$browser; status=$$?; echo "== the browser tests (pytest -m browser)"; cat $$log; rm -f $$log; \
 	if [ $$status -eq 5 ] && [ -z "$$CI" ]; then \

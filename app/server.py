@@ -237,31 +237,41 @@ class App:
     # ----------------------------------------------------------------------------- worker side
 
     def _handle(self, request: Request[_Job]) -> None:
+        fixes = self._draw_pass(request)
+        if fixes is not None:  # after the record: the next change cancels the search
+            self._show_fixes(*fixes)
+
+    def _draw_pass(self, request: Request[_Job]) -> tuple[_Job, str, StatusState, bool] | None:
+        """Compute and draw ``request``'s pass; return the fix search it asks for, if any (job, message, status, limits).
+
+        A full-rate pass is recorded in :attr:`shown` once drawn whole, or once it failed (an unexpected error too):
+        :meth:`wait_shown` never waits for a pass that will not come.
+        """
         job = request.payload
         rate = self.full_rate_hz if request.final else self.preview_rate_hz
+        feasible = False
         try:
-            view = compute_view(job.params, self.robot, rate, request.final)
-        except HopDesignerError as error:
-            drawn = self._show_infeasible(str(error), final=request.final, rate_hz=rate, searching=request.final)
-            self._record(request, feasible=False)
-            if request.final:  # the map first: it takes a fraction of a second, the fix search seconds
-                try:
-                    self._draw_map(job.params, None)
-                finally:
-                    self._record(request, feasible=False, log=self.shown)
-                self._show_fixes(job, str(error), drawn, within_limits=False)
-            return
-        state = self._publish(view, searching=view.final)
-        self._record(request, feasible=True)
-        if request.final:  # the model, the simulated robot and the map are not held back by a fix search
             try:
-                self._draw_model(job.params)
-                self._await_simulation()
-                self._draw_map(job.params, view)
-            finally:
-                self._record(request, feasible=True, log=self.shown)
-            if state.level == "limits":
-                self._show_fixes(job, "", state, within_limits=True)
+                view = compute_view(job.params, self.robot, rate, request.final)
+            except HopDesignerError as error:
+                drawn = self._show_infeasible(str(error), final=request.final, rate_hz=rate, searching=request.final)
+                self._record(request, feasible=False)
+                if not request.final:
+                    return None
+                self._draw_map(job.params, None)  # the map first: a fraction of a second, the fix search seconds
+                return job, str(error), drawn, False
+            feasible = True
+            state = self._publish(view, searching=view.final)
+            self._record(request, feasible=True)
+            if not request.final:
+                return None
+            self._draw_model(job.params)  # the model, the simulated robot and the map are not held back by a search
+            self._await_simulation()
+            self._draw_map(job.params, view)
+            return (job, "", state, True) if state.level == "limits" else None
+        finally:
+            if request.final:
+                self._record(request, feasible=feasible, log=self.shown)
 
     def _await_simulation(self, timeout: float = 10.0) -> None:
         """Let the simulation of the shown design finish first (the map's 196 planner calls would share the CPU).

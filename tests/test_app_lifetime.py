@@ -82,6 +82,7 @@ def test_an_unexpected_exception_shows_a_short_message_and_logs_the_traceback(
 
     monkeypatch.setattr(server_module, "compute_view", overflow)
     app.controls.sliders["v_m"].value = 0.03
+    assert app.wait_shown(5.0)  # a pass that failed is recorded as shown: nothing waits for it
     assert app.wait_idle()
     content = app.status.text
     assert content.startswith("Infeasible") and INTERNAL_ERROR in content
