@@ -95,7 +95,6 @@ class Simulation:
         self.robot3d: SimulatedRobot | None = None
         self.plots: Plots | None = None
         self.errors: list[BaseException] = []
-        self._stopping = False
         self.toggle.on_update(lambda _: self._on_toggle())
         self.motor.on_update(lambda _: self._on_motor())
         self.worker: LatestWorker[DesignView] = LatestWorker(
@@ -150,7 +149,7 @@ class Simulation:
         view, kind = request.payload, self.kind
         try:  # given up between chunks as soon as a newer design (or stop) is waiting
             result = simulate_design(
-                view.design, self.robot, kind, cancel=lambda: self.worker.pending or self._stopping
+                view.design, self.robot, kind, cancel=lambda: self.worker.cancelled
             )
         except SimulationCancelled:
             return
@@ -206,7 +205,6 @@ class Simulation:
 
     def stop(self) -> None:
         """Stop and join the simulation thread (a running simulation gives up at its next chunk)."""
-        self._stopping = True
         self.worker.stop()
 
     @property
