@@ -13,8 +13,8 @@ departure from the plan.
 
 from __future__ import annotations
 
+import argparse
 import os
-import sys
 import time
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
@@ -27,24 +27,26 @@ from core.dynamics import MOTOR_KINDS, simulate_design
 _ROBOT: dict[str, robot.Robot] = {}
 
 
-def _simulated(job: tuple[str, HopParams, str]) -> tuple[HopParams, str, str, str]:
-    """One design at 1 kHz on the elastic robot: its outcome, a detail of it, and where it rests and departs."""
+def _simulated(job: tuple[str, HopParams, str]) -> tuple[HopParams, str, str, str, bool]:
+    """One design at 1 kHz on the elastic robot: its outcome, a detail of it, where it rests and departs, and
+    whether the pipeline placed its ZMP off the sole's centre."""
     name, params, kind = job
     r = _ROBOT.setdefault(name, robot.load(name))
     design = design_hop(params, r, 1000.0)
     if design.verdict != "feasible":
-        return params, "not clean at 1 kHz", design.verdict, ""
+        return params, "not clean at 1 kHz", design.verdict, "", False
     s = simulate_design(design, r, kind).summary
-    place = "centre" if design.params.zmp_x is None else f"{design.params.zmp_x:+.4f} m"
+    placed = design.params.zmp_x is not None
+    place = f"{design.params.zmp_x:+.4f} m" if design.params.zmp_x is not None else "centre"
     rest = float(design.plan.sample(1000.0).com_x[0])
     where = f"ZMP {place}, CoM at rest {rest:+.4f} m, departure {s.com_departure:.3f} m"
     if s.fell:
-        return params, "fell", f"at {s.fall_time:.2f} s", where
+        return params, "fell", f"at {s.fall_time:.2f} s", where, placed
     if s.springs_beyond:  # the summary's own tests, as `simulate`'s exit status reads them
-        return params, "a spring beyond its allowed deflection", ", ".join(s.springs_beyond), where
+        return params, "a spring beyond its allowed deflection", ", ".join(s.springs_beyond), where, placed
     if not s.hops_as_planned:
-        return params, f"{len(s.flights)} of {len(s.planned_flights)} flights", "", where
-    return params, "as planned", "", where
+        return params, f"{len(s.flights)} of {len(s.planned_flights)} flights", "", where, placed
+    return params, "as planned", "", where, placed
 
 
 def main(name: str, kinds: list[str], workers: int) -> None:
@@ -57,8 +59,8 @@ def main(name: str, kinds: list[str], workers: int) -> None:
         t0 = time.perf_counter()
         with ProcessPoolExecutor(workers) as pool:
             results = list(pool.map(_simulated, [(name, p, kind) for p in clean]))
-        counts = Counter(outcome for _, outcome, _, _ in results)
-        placed = Counter(outcome for _, outcome, _, where in results if where and not where.startswith("ZMP centre"))
+        counts = Counter(outcome for _, outcome, _, _, _ in results)
+        placed = Counter(outcome for _, outcome, _, _, off_centre in results if off_centre)
         print(
             f"  {kind} references ({time.perf_counter() - t0:.1f} s): "
             + ", ".join(f"{k} {n}" for k, n in counts.most_common())
@@ -67,7 +69,7 @@ def main(name: str, kinds: list[str], workers: int) -> None:
             "    of them with the ZMP placed off the sole's centre: "
             + ", ".join(f"{k} {n}" for k, n in placed.most_common())
         )
-        for p, outcome, detail, where in results:
+        for p, outcome, detail, where, _ in results:
             if outcome != "as planned":
                 print(
                     f"    δ₁ {p.delta_1:.4f} Hz, z₀ {p.z0:.3f} m, z_d {p.z_d:.3f} m, v_m {p.v_m:.3f} m/s: {outcome}{' ' + detail if detail else ''} ({where})"
@@ -75,16 +77,9 @@ def main(name: str, kinds: list[str], workers: int) -> None:
 
 
 if __name__ == "__main__":
-    args = sys.argv[1:]
-    n = os.cpu_count() or 1
-    chosen: list[str] = []
-    while args[:1] in (["--workers"], ["--motor"]):
-        if args[0] == "--workers":
-            n = int(args[1])
-        else:
-            chosen.append(args[1])
-        args = args[2:]
-    unknown = [k for k in chosen if k not in MOTOR_KINDS]
-    if unknown:
-        sys.exit(f"unknown motor references {unknown[0]!r}; valid: {', '.join(MOTOR_KINDS)}")
-    main(args[0] if args else "compliant_biped", chosen or list(MOTOR_KINDS), n)
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("robot", nargs="?", default="compliant_biped", help="robot name or robot.toml path")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes (default: the cores)")
+    parser.add_argument("--motor", action="append", choices=MOTOR_KINDS, help="motor references (default: all)")
+    args = parser.parse_args()
+    main(args.robot, args.motor or list(MOTOR_KINDS), args.workers)
