@@ -148,9 +148,7 @@ class Simulation:
     def _handle(self, request: Request[DesignView]) -> None:
         view, kind = request.payload, self.kind
         try:  # given up between chunks as soon as a newer design (or stop) is waiting
-            result = simulate_design(
-                view.design, self.robot, kind, cancel=lambda: self.worker.cancelled
-            )
+            result = simulate_design(view.design, self.robot, kind, cancel=lambda: self.worker.cancelled)
         except SimulationCancelled:
             return
         except HopDesignerError as error:
